@@ -1,0 +1,77 @@
+cmake_minimum_required(VERSION 3.25)
+project(caustic LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(CAUSTIC_NATIVE "Build for this CPU (-march=native); the default is portable x86-64-v2" OFF)
+option(CAUSTIC_BUILD_TESTS "Build the test suite" ON)
+option(CAUSTIC_BUILD_BENCH "Build the benchmarks" ON)
+set(CAUSTIC_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
+    "The shared folder beside the repository (reference renders)")
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wno-unused-parameter)
+if(CAUSTIC_NATIVE)
+  add_compile_options(-march=native)
+elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_compile_options(-march=x86-64-v2)
+endif()
+
+find_package(embree 3 REQUIRED)
+find_package(flann CONFIG REQUIRED)
+find_package(TBB REQUIRED)
+find_package(OpenEXR REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(OpenImageIO CONFIG REQUIRED)
+# Debian's OpenImageIO target lists a non-existent include/opencv4 folder, which
+# fails CMake's generate step: drop it.
+get_target_property(_oiio_inc OpenImageIO::OpenImageIO INTERFACE_INCLUDE_DIRECTORIES)
+list(FILTER _oiio_inc EXCLUDE REGEX "opencv4")
+set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_oiio_inc}")
+
+# One static library per folder; a folder with no sources yet is an interface library.
+function(caustic_library name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${folder}/*.cpp)
+  if(sources)
+    add_library(${name} STATIC ${sources})
+    target_link_libraries(${name} PUBLIC ${ARGN})
+  else()
+    add_library(${name} INTERFACE)
+    target_link_libraries(${name} INTERFACE ${ARGN})
+  endif()
+endfunction()
+
+# core/: math, sampling, BSDFs, lights, camera, film, image I/O, Embree, threading, stats.
+caustic_library(caustic_core core embree TBB::tbb OpenImageIO::OpenImageIO OpenEXR::OpenEXR
+                nlohmann_json::nlohmann_json)
+target_include_directories(caustic_core PUBLIC ${CMAKE_SOURCE_DIR})
+# photon/: the shooting pass and the photon maps (depends on core only).
+caustic_library(caustic_photon photon caustic_core flann::flann_cpp)
+# lightmaps/: atlas, texel baking, filtering.
+caustic_library(caustic_lightmaps lightmaps caustic_core caustic_photon)
+# scenes/: the glTF loader and scene analysis.
+caustic_library(caustic_scenes scenes caustic_core TinyGLTF::TinyGLTF)
+# passes/: one render pass per file.
+caustic_library(caustic_passes passes caustic_core caustic_photon caustic_lightmaps)
+
+# app/: the caustic command.
+file(GLOB APP_SOURCES CONFIGURE_DEPENDS app/*.cpp)
+add_executable(caustic ${APP_SOURCES})
+target_link_libraries(caustic PRIVATE caustic_passes caustic_scenes)
+target_compile_definitions(caustic PRIVATE
+  CAUSTIC_DEFAULT_SCENE="${CMAKE_SOURCE_DIR}/scenes/cornell-box/cornell-box.gltf")
+set_target_properties(caustic PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+if(CAUSTIC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(CAUSTIC_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,63 @@
+// BSDFs in the local shading frame (normal = +z). Directions point away from the surface.
+//
+// eval() returns f(wo, wi) * |cos(theta_i)|, pdf() the solid-angle density that sample()
+// uses, and sample() a direction with weight = eval / pdf (for delta components, the
+// weight of the chosen ideal direction). Delta components are never returned by eval/pdf.
+//
+// Sidedness: Lambertian, Glossy and Mirror are two-sided: the caller flips the frame so that
+// wo.z >= 0 (up to shading-normal deviation). Dielectric is not flipped: wo.z > 0 means wo
+// is on the outside (the side the geometric normal points to).
+#pragma once
+
+#include <optional>
+
+#include "core/material.h"
+#include "core/math.h"
+
+namespace caustic {
+
+/// Radiance: the quantity carried from lights to the eye (path tracing). Importance: the
+/// adjoint (light tracing, photons); refraction's 1/eta^2 radiance scaling is omitted.
+enum class Transport : uint8_t { Radiance, Importance };
+
+struct BsdfSample {
+  Vec3 wi;
+  Color weight;   // f * |cos theta_i| / pdf
+  float pdf = 0;  // solid-angle density; for delta components the discrete probability
+  bool delta = false;
+  bool transmission = false;
+};
+
+/// A material resolved at one surface point (texture applied).
+struct Bsdf {
+  MaterialKind kind = MaterialKind::Lambertian;
+  Color color{0.8f, 0.8f, 0.8f};
+  float metallic = 0;
+  float alpha = 1;  // GGX roughness alpha = roughness^2 (clamped away from 0)
+  float ior = 1.5f;
+
+  static Bsdf from_material(const Material& m, Color texture = Color(1.0f));
+
+  bool is_delta() const { return kind == MaterialKind::Mirror || kind == MaterialKind::Dielectric; }
+  bool has_transmission() const { return kind == MaterialKind::Dielectric; }
+
+  Color eval(Vec3 wo, Vec3 wi) const;
+  float pdf(Vec3 wo, Vec3 wi) const;
+  /// u_lobe picks a component, u the direction. nullopt when no direction can be sampled.
+  std::optional<BsdfSample> sample(Vec3 wo, float u_lobe, Vec2 u,
+                                   Transport mode = Transport::Radiance) const;
+  /// Rough reflectance at wo, used for Russian roulette and photon survival (in [0, 1]).
+  Color albedo_hint(Vec3 wo) const;
+};
+
+/// Unpolarised Fresnel reflectance of a smooth dielectric interface; cos_i is the cosine on
+/// the incident side (may be negative: then the ray arrives from inside, eta is inverted).
+/// Under total internal reflection: reflectance 1, cos_t 0. cos_t is the transmitted
+/// cosine's magnitude.
+struct Fresnel {
+  float reflectance;
+  float cos_t;
+};
+Fresnel fresnel_dielectric(float cos_i, float eta);
+
+}  // namespace caustic

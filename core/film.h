@@ -1,0 +1,75 @@
+// Per-pixel accumulation of samples (sum, sum of squares, count) plus light-tracing splats,
+// and optional auxiliary layers (albedo, normal, depth) averaged over the first hits.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/math.h"
+
+namespace caustic {
+
+struct FilmLayers {
+  bool albedo = false, normal = false, depth = false, variance = false;
+};
+
+/// A finished image: named channels, row-major, top row first.
+struct Image {
+  int width = 0, height = 0;
+  std::vector<std::string> channels;  // e.g. R G B albedo.R ...
+  std::vector<float> pixels;          // width * height * channels.size()
+  float at(int x, int y, int c) const { return pixels[(static_cast<size_t>(y) * width + x) * channels.size() + c]; }
+  Color rgb(int x, int y) const { return {at(x, y, 0), at(x, y, 1), at(x, y, 2)}; }
+};
+
+class Film {
+ public:
+  Film(int width, int height, FilmLayers layers = {});
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+  const FilmLayers& layers() const { return layers_; }
+
+  /// A sample of radiance that fell in pixel (x, y). Not thread-safe per pixel: callers own
+  /// disjoint tiles.
+  void add(int x, int y, Color radiance) {
+    Pixel& px = pixels_[static_cast<size_t>(y) * width_ + x];
+    for (int c = 0; c < 3; ++c) {
+      px.sum[c] += radiance[c];
+      px.sum2[c] += static_cast<double>(radiance[c]) * radiance[c];
+    }
+    px.count += 1;
+  }
+  void add_aux(int x, int y, Color albedo, Vec3 normal, float depth);
+  /// Light-tracing splat (already weighted); merged deterministically by the caller.
+  void splat(int x, int y, Color value) {
+    Pixel& px = pixels_[static_cast<size_t>(y) * width_ + x];
+    for (int c = 0; c < 3; ++c) px.splat[c] += value[c];
+  }
+  /// Splats count as the sum over `light_paths` paths: pixel = splat_sum / light_paths.
+  void set_splat_scale(double light_paths) { splat_paths_ = light_paths; }
+  /// Samples per pixel taken by light tracing, for the variance layer of splat-only films.
+  uint64_t samples(int x, int y) const { return pixels_[static_cast<size_t>(y) * width_ + x].count; }
+
+  Color value(int x, int y) const;
+  /// Variance of the pixel's mean (sample variance / count), per channel.
+  Color variance_of_mean(int x, int y) const;
+  Image develop() const;
+
+ private:
+  struct Pixel {
+    double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0}, splat[3] = {0, 0, 0};
+    uint64_t count = 0;
+  };
+  struct Aux {
+    double albedo[3] = {0, 0, 0}, normal[3] = {0, 0, 0}, depth = 0;
+    uint64_t count = 0;
+  };
+  int width_, height_;
+  FilmLayers layers_;
+  std::vector<Pixel> pixels_;
+  std::vector<Aux> aux_;
+  double splat_paths_ = 0;
+};
+
+}  // namespace caustic

@@ -1,0 +1,88 @@
+// Lights: emissive triangles (area lights), point, spot and directional lights, and the
+// constant environment. All are chosen in proportion to their power, for both light
+// sampling (next-event estimation) and emission (light tracing, photons).
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "core/distribution.h"
+#include "core/scene_data.h"
+
+namespace caustic {
+
+struct TriangleData;
+
+enum class LightKind : uint8_t { Area, Point, Spot, Directional, Environment };
+
+struct Light {
+  LightKind kind = LightKind::Point;
+  uint32_t triangle = 0;   // Area: index into the scene's triangles
+  Vec3 position;           // Point/Spot
+  Vec3 direction;          // Spot/Directional: the direction light travels
+  Color radiance;          // Area: Le; Environment: L
+  Color intensity;         // Point/Spot: W/sr; Directional: irradiance W/m^2
+  float cos_inner = 1, cos_outer = 0;  // Spot
+  Color power;             // total emitted power, W
+};
+
+/// Light arriving at a reference point from a sampled point on a light.
+struct LightSample {
+  Vec3 wi;         // unit direction from the reference point toward the light
+  float dist = 0;  // distance to the light point (infinite for directional/environment)
+  Vec3 p_light;    // the point on the light (for shadow rays); meaningless at infinity
+  Vec3 n_light;    // area lights: the light's normal at p_light (zero for others)
+  float p_light_error = 0;  // area lights: floating-point error bound of p_light
+  Color li;        // radiance (area, env) or irradiance-like term (punctual) arriving
+  float pdf = 0;   // solid-angle density incl. the light choice; discrete for delta lights
+  bool delta = false;
+};
+
+/// A ray leaving a light, for light tracing and photon emission.
+struct EmissionSample {
+  Ray ray;
+  Vec3 n;             // surface normal at the origin (area lights), else the ray direction
+  Color weight;       // Le * |cos| / (pdf_choice * pdf_pos * pdf_dir): flux carried by the ray
+  Color le;           // radiance (area) or intensity (point/spot) along the ray
+  float pdf_pos = 0;  // area density of the origin, incl. the light choice
+  float pdf_dir = 0;  // solid-angle density of the direction
+  bool delta_pos = false;
+  uint32_t light = 0;
+};
+
+class LightSet {
+ public:
+  LightSet(const SceneData& data, const std::vector<TriangleData>& tris, Bounds bounds);
+
+  const std::vector<Light>& lights() const { return lights_; }
+  bool empty() const { return choice_.empty(); }
+  Color total_power() const { return total_power_; }
+  float choice_pmf(uint32_t light) const { return choice_.pmf(light); }
+  /// Index of the area light of a triangle, or -1.
+  int area_light_of(uint32_t triangle) const;
+
+  std::optional<LightSample> sample_li(Vec3 p, float u_choice, Vec2 u) const;
+  /// Density (solid angle, incl. choice) with which sample_li picks the point `p_light` on
+  /// the area light of `triangle` (normal n_light) from reference point p.
+  float pdf_li_area(Vec3 p, uint32_t triangle, Vec3 p_light, Vec3 n_light) const;
+  /// Density with which sample_li picks direction wi toward the environment.
+  float pdf_li_environment() const;
+
+  std::optional<EmissionSample> sample_le(float u_choice, Vec2 u_pos, Vec2 u_dir) const;
+
+  /// Spot attenuation (glTF's smooth falloff, squared ramp) for cosine c to the axis.
+  static float spot_falloff(const Light& l, float c);
+  /// Environment and directional lights emit from a disc of this radius around the centre.
+  float scene_radius() const { return radius_; }
+
+ private:
+  std::vector<Light> lights_;
+  std::vector<int> area_of_triangle_;
+  Distribution1D choice_;
+  Color total_power_;
+  const std::vector<TriangleData>* tris_;
+  Vec3 center_;
+  float radius_ = 1;
+};
+
+}  // namespace caustic

@@ -1,0 +1,193 @@
+#include "core/scene.h"
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace caustic {
+
+namespace {
+
+void embree_error(void*, RTCError code, const char* str) {
+  std::fprintf(stderr, "caustic: error: embree: %s (code %d)\n", str ? str : "", static_cast<int>(code));
+}
+
+constexpr float gamma_bound(int n) {
+  constexpr float eps = std::numeric_limits<float>::epsilon() * 0.5f;
+  return (n * eps) / (1 - n * eps);
+}
+
+}  // namespace
+
+RTCDevice Scene::device() {
+  static RTCDevice dev = [] {
+    RTCDevice d = rtcNewDevice(nullptr);
+    if (!d) throw std::runtime_error("embree: cannot create a device");
+    rtcSetDeviceErrorFunction(d, embree_error, nullptr);
+    return d;
+  }();
+  return dev;
+}
+
+Vec3 offset_ray_origin(Vec3 p, Vec3 p_error, Vec3 ng, Vec3 w) {
+  float d = dot(vabs(ng), p_error);
+  Vec3 offset = ng * d;
+  if (dot(w, ng) < 0) offset = -offset;
+  Vec3 po = p + offset;
+  for (int i = 0; i < 3; ++i) {
+    if (offset[i] > 0)
+      po[i] = std::nextafter(po[i], kInf);
+    else if (offset[i] < 0)
+      po[i] = std::nextafter(po[i], -kInf);
+  }
+  return po;
+}
+
+Scene::Scene(SceneData data) : data_(std::move(data)) {
+  tris_.reserve(data_.triangles.size());
+  for (const Triangle& t : data_.triangles) {
+    TriangleData d;
+    d.p0 = data_.positions[t.v[0]];
+    d.e1 = data_.positions[t.v[1]] - d.p0;
+    d.e2 = data_.positions[t.v[2]] - d.p0;
+    Vec3 c = cross(d.e1, d.e2);
+    float len = length(c);
+    d.area = 0.5f * len;
+    d.ng = len > 0 ? c / len : Vec3(0, 0, 1);
+    d.material = t.material;
+    d.v[0] = t.v[0];
+    d.v[1] = t.v[1];
+    d.v[2] = t.v[2];
+    d.has_normals = t.has_normals;
+    d.has_uvs = t.has_uvs;
+    tris_.push_back(d);
+    for (uint32_t v : t.v) bounds_.expand(data_.positions[v]);
+  }
+  for (const PunctualLight& l : data_.lights) bounds_.expand(l.position);
+
+  RTCDevice dev = device();
+  rtc_scene_ = rtcNewScene(dev);
+  rtcSetSceneFlags(rtc_scene_, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(rtc_scene_, RTC_BUILD_QUALITY_HIGH);
+  if (!tris_.empty()) {
+    RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                           3 * sizeof(float), data_.positions.size()));
+    for (size_t i = 0; i < data_.positions.size(); ++i) {
+      vb[3 * i] = data_.positions[i].x;
+      vb[3 * i + 1] = data_.positions[i].y;
+      vb[3 * i + 2] = data_.positions[i].z;
+    }
+    auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                              3 * sizeof(uint32_t), tris_.size()));
+    for (size_t i = 0; i < tris_.size(); ++i)
+      for (int k = 0; k < 3; ++k) ib[3 * i + k] = tris_[i].v[k];
+    rtcSetGeometryBuildQuality(geom, RTC_BUILD_QUALITY_HIGH);
+    rtcCommitGeometry(geom);
+    rtcAttachGeometry(rtc_scene_, geom);
+    rtcReleaseGeometry(geom);
+  }
+  rtcCommitScene(rtc_scene_);
+  lights_ = std::make_unique<LightSet>(data_, tris_, bounds_);
+}
+
+Scene::~Scene() {
+  if (rtc_scene_) rtcReleaseScene(rtc_scene_);
+}
+
+std::optional<SurfaceHit> Scene::intersect(const Ray& ray) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  rh.ray.org_x = ray.o.x;
+  rh.ray.org_y = ray.o.y;
+  rh.ray.org_z = ray.o.z;
+  rh.ray.dir_x = ray.d.x;
+  rh.ray.dir_y = ray.d.y;
+  rh.ray.dir_z = ray.d.z;
+  rh.ray.tnear = 0;
+  rh.ray.tfar = ray.tmax;
+  rh.ray.mask = ~0u;
+  rh.ray.flags = 0;
+  rh.ray.time = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(rtc_scene_, &ctx, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+
+  const uint32_t prim = rh.hit.primID;
+  const TriangleData& t = tris_[prim];
+  const float b1 = rh.hit.u, b2 = rh.hit.v, b0 = 1 - b1 - b2;
+  const Vec3 p0 = t.p0, p1 = data_.positions[t.v[1]], p2 = data_.positions[t.v[2]];
+  SurfaceHit h;
+  h.p = p0 * b0 + p1 * b1 + p2 * b2;
+  // pbrt's bound, made isotropic: per-axis bounds vanish on axis-aligned planes through
+  // zero, where a ray starting exactly on the plane would hit it again at t = 0.
+  h.p_error = Vec3(max_component(vabs(p0 * b0) + vabs(p1 * b1) + vabs(p2 * b2)) * gamma_bound(7));
+  h.ng = t.ng;
+  h.t = rh.ray.tfar;
+  h.prim = prim;
+  h.material = t.material;
+  h.ns = t.ng;
+  if (t.has_normals) {
+    Vec3 n = data_.normals[t.v[0]] * b0 + data_.normals[t.v[1]] * b1 + data_.normals[t.v[2]] * b2;
+    float len = length(n);
+    if (len > 0 && std::isfinite(len)) {
+      n = n / len;
+      h.ns = dot(n, t.ng) < 0 ? -n : n;
+    }
+  }
+  if (t.has_uvs) {
+    Vec2 a = data_.uvs[t.v[0]], b = data_.uvs[t.v[1]], c = data_.uvs[t.v[2]];
+    h.uv = {a.x * b0 + b.x * b1 + c.x * b2, a.y * b0 + b.y * b1 + c.y * b2};
+  }
+  return h;
+}
+
+bool Scene::occluded(const Ray& ray) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRay r;
+  r.org_x = ray.o.x;
+  r.org_y = ray.o.y;
+  r.org_z = ray.o.z;
+  r.dir_x = ray.d.x;
+  r.dir_y = ray.d.y;
+  r.dir_z = ray.d.z;
+  r.tnear = 0;
+  r.tfar = ray.tmax;
+  r.mask = ~0u;
+  r.flags = 0;
+  r.time = 0;
+  rtcOccluded1(rtc_scene_, &ctx, &r);
+  return r.tfar < 0;  // Embree sets tfar to -inf on a hit
+}
+
+Ray Scene::spawn(const SurfaceHit& hit, Vec3 w) {
+  return {offset_ray_origin(hit.p, hit.p_error, hit.ng, w), w, kInf};
+}
+
+Ray Scene::spawn_to(const SurfaceHit& hit, Vec3 target, Vec3 target_n, float target_error) {
+  Vec3 o = offset_ray_origin(hit.p, hit.p_error, hit.ng, target - hit.p);
+  if (target_error > 0) target = offset_ray_origin(target, Vec3(target_error), target_n, o - target);
+  Vec3 d = target - o;
+  float len = length(d);
+  if (!(len > 0)) return {o, hit.ng, 0};
+  return {o, d / len, len * (1 - 1e-4f)};
+}
+
+Bsdf Scene::bsdf(const SurfaceHit& hit) const {
+  const Material& m = data_.materials[hit.material];
+  Color tex(1.0f);
+  if (m.base_color_texture >= 0 && tris_[hit.prim].has_uvs)
+    tex = data_.textures[m.base_color_texture].lookup(hit.uv);
+  return Bsdf::from_material(m, tex);
+}
+
+Color Scene::emitted(const SurfaceHit& hit, Vec3 wo) const {
+  const Material& m = data_.materials[hit.material];
+  if (!m.is_emissive() || dot(wo, hit.ng) <= 0) return {};
+  return m.emission;
+}
+
+}  // namespace caustic

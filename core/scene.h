@@ -1,0 +1,83 @@
+// The renderable scene: triangles in an Embree BVH, materials, textures, lights, background.
+#pragma once
+
+#include <embree3/rtcore.h>
+
+#include <memory>
+#include <optional>
+
+#include "core/bsdf.h"
+#include "core/lights.h"
+#include "core/scene_data.h"
+
+namespace caustic {
+
+/// A ray's hit on a triangle, with everything shading needs.
+struct SurfaceHit {
+  Vec3 p;          // hit point, from barycentrics (not o + t d)
+  Vec3 p_error;    // conservative absolute error bound of p, per axis
+  Vec3 ng;         // geometric normal, counter-clockwise winding, unit
+  Vec3 ns;         // shading normal, unit, on the same side as ng
+  Vec2 uv;
+  float t = 0;
+  uint32_t prim = 0;
+  uint32_t material = 0;
+};
+
+/// Per-triangle data precomputed once, so that shading touches one cache line per hit.
+struct TriangleData {
+  Vec3 p0, e1, e2;  // p1 = p0 + e1, p2 = p0 + e2
+  Vec3 ng;          // unit geometric normal
+  float area = 0;
+  uint32_t material = 0;
+  uint32_t v[3];
+  bool has_normals = false, has_uvs = false;
+};
+
+/// Spawns rays off surfaces without self-intersection or leaks at any scene scale: the
+/// origin moves along the geometric normal by the hit point's floating-point error bound
+/// (to the side of `w`), then one ulp further away from the surface.
+Vec3 offset_ray_origin(Vec3 p, Vec3 p_error, Vec3 ng, Vec3 w);
+
+class Scene {
+ public:
+  explicit Scene(SceneData data);
+  ~Scene();
+  Scene(const Scene&) = delete;
+  Scene& operator=(const Scene&) = delete;
+
+  std::optional<SurfaceHit> intersect(const Ray& ray) const;
+  /// True when anything blocks the open segment of `ray` in (0, ray.tmax).
+  bool occluded(const Ray& ray) const;
+  /// Ray from a surface point in direction w.
+  static Ray spawn(const SurfaceHit& hit, Vec3 w);
+  /// Shadow ray from a surface point to a point, stopping just short of it. When the target
+  /// lies on a surface, give its normal and error bound: the end is then moved off that
+  /// surface too (otherwise grazing rays can hit the target's own triangle).
+  static Ray spawn_to(const SurfaceHit& hit, Vec3 target, Vec3 target_n = {}, float target_error = 0);
+  static Ray spawn_to(const SurfaceHit& hit, const SurfaceHit& target) {
+    return spawn_to(hit, target.p, target.ng, target.p_error.x);
+  }
+
+  const Material& material(const SurfaceHit& hit) const { return data_.materials[hit.material]; }
+  Bsdf bsdf(const SurfaceHit& hit) const;
+  /// Emitted radiance leaving the hit point toward wo (front face only).
+  Color emitted(const SurfaceHit& hit, Vec3 wo) const;
+
+  const SceneData& data() const { return data_; }
+  const std::vector<TriangleData>& triangles() const { return tris_; }
+  const LightSet& lights() const { return *lights_; }
+  const Bounds& bounds() const { return bounds_; }
+  Color background() const { return data_.background; }
+  RTCScene embree_scene() const { return rtc_scene_; }
+  static RTCDevice device();
+
+ private:
+  SceneData data_;
+  std::vector<TriangleData> tris_;
+  std::unique_ptr<LightSet> lights_;
+  Bounds bounds_;
+  RTCScene rtc_scene_ = nullptr;
+};
+
+}  // namespace caustic

@@ -1,0 +1,56 @@
+// The scene as loaded from a file: plain data in world space, before any acceleration
+// structure is built. scenes/loader produces it; core/scene turns it into a renderable Scene.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/material.h"
+#include "core/math.h"
+#include "core/texture.h"
+
+namespace caustic {
+
+struct Camera {
+  std::string name;  // the glTF node's name
+  Vec3 position;
+  Vec3 right, up, forward;  // world-space unit vectors: +X, +Y and -Z of the node
+  float yfov = 0.8f;        // vertical field of view, radians
+  float aspect = 0;         // glTF aspectRatio; 0 when the file gives none
+};
+
+enum class PunctualKind : uint8_t { Point, Spot, Directional };
+
+struct PunctualLight {
+  std::string name;
+  PunctualKind kind = PunctualKind::Point;
+  Vec3 position;
+  Vec3 direction{0, 0, -1};  // direction the light travels (node's -Z), spot/directional
+  Color intensity;           // point/spot: W sr^-1; directional: irradiance W m^-2
+  float inner_cone = 0;      // spot: radians
+  float outer_cone = kPi / 4;
+};
+
+struct Triangle {
+  std::array<uint32_t, 3> v;  // indices into positions (and normals / uvs)
+  uint32_t material = 0;
+  bool has_normals = false;
+  bool has_uvs = false;
+};
+
+struct SceneData {
+  std::string source;  // file name, for messages
+  std::vector<Vec3> positions;
+  std::vector<Vec3> normals;  // same size as positions (unused entries zero)
+  std::vector<Vec2> uvs;      // same size as positions (unused entries zero)
+  std::vector<Triangle> triangles;
+  std::vector<Material> materials;
+  std::vector<Texture> textures;
+  std::vector<PunctualLight> lights;
+  std::vector<Camera> cameras;  // depth-first order from the default scene's nodes
+  Color background{0, 0, 0};
+};
+
+}  // namespace caustic

@@ -1,0 +1,51 @@
+// Run statistics: named figures with units, printed on stderr and written as JSON.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+namespace caustic {
+
+class Stats {
+ public:
+  /// A figure shown as "label: value unit" and stored in JSON under key.
+  void add(const std::string& key, double value, const std::string& unit, const std::string& label = "");
+  void add_text(const std::string& key, const std::string& value, const std::string& label = "");
+  /// Seconds spent in a named pass (accumulates).
+  void add_seconds(const std::string& pass, double seconds);
+  double seconds(const std::string& pass) const;
+
+  nlohmann::json to_json() const;
+  void print(std::FILE* out) const;
+  /// Writes JSON atomically. Throws std::runtime_error.
+  void write_json(const std::string& path) const;
+
+ private:
+  struct Entry {
+    std::string key, label, unit, text;
+    double value = 0;
+    bool is_text = false;
+  };
+  std::vector<Entry> entries_;
+  std::vector<std::pair<std::string, double>> passes_;
+};
+
+/// Wall-clock stopwatch.
+class Timer {
+ public:
+  Timer() : start_(std::chrono::steady_clock::now()) {}
+  double seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_;
+};
+
+/// Writes text to a file atomically (temporary file + rename). Throws std::runtime_error.
+void write_text_atomic(const std::string& path, const std::string& text);
+
+}  // namespace caustic

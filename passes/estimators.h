@@ -1,0 +1,37 @@
+// Per-sample radiance estimators of the gathering passes (one per file), and the light
+// tracer, which drives its own loop because it splats.
+#pragma once
+
+#include <vector>
+
+#include "core/sampler.h"
+#include "core/scene.h"
+#include "passes/pass.h"
+
+namespace caustic {
+
+struct EstimatorContext {
+  const Scene& scene;
+  const RenderOptions& options;
+};
+
+/// L D E: emission seen directly plus direct light at the first hit.
+Color raycast_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCounts& rays);
+/// L [D] S* E: emission and direct light at diffuse hits, recursion through ideal specular.
+Color whitted_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCounts& rays);
+/// L (S|D)* E: unidirectional path tracing, light sampling + BSDF sampling with MIS.
+Color path_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCounts& rays);
+
+/// A light-tracing contribution to one pixel (index y * width + x).
+struct Splat {
+  uint32_t pixel;
+  Color value;
+};
+
+/// Light tracing: traces the light path of sampler sample (px, py, index) (the pixel only
+/// seeds the sampler; the path lands wherever it projects) and appends its camera
+/// connections to `out`.
+void light_trace(const EstimatorContext& ctx, const PerspectiveCamera& camera, Sampler& sampler, RayCounts& rays,
+                 std::vector<Splat>& out);
+
+}  // namespace caustic

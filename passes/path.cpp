@@ -1,0 +1,63 @@
+// Path tracing: L (S|D)* E. Next-event estimation and BSDF sampling combined with the power
+// heuristic; Russian roulette after rr_depth bounces with survival probability equal to the
+// path throughput's largest channel (capped at 0.95).
+#include "passes/estimators.h"
+#include "passes/shading.h"
+
+namespace caustic {
+
+Color path_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCounts& rays) {
+  const Scene& scene = ctx.scene;
+  const LightSet& lights = scene.lights();
+  Color l, beta(1.0f);
+  bool prev_delta = true;
+  float prev_pdf = 0;
+  Vec3 prev_p;
+  for (int depth = 0;; ++depth) {
+    auto hit = scene.intersect(ray);
+    if (!hit) {
+      Color bg = scene.background();
+      if (!is_black(bg)) {
+        float w = prev_delta ? 1.0f : power_heuristic(prev_pdf, lights.pdf_li_environment());
+        l += beta * bg * w;
+      }
+      break;
+    }
+    Vec3 wo = -ray.d;
+    Color le = scene.emitted(*hit, wo);
+    if (!is_black(le)) {
+      float w = prev_delta ? 1.0f
+                           : power_heuristic(prev_pdf, lights.pdf_li_area(prev_p, hit->prim, hit->p, hit->ng));
+      l += beta * le * w;
+    }
+    if (depth >= ctx.options.max_depth) break;
+
+    Shading sh = shade(scene, *hit, wo);
+    const uint32_t dim = dims::bounce(static_cast<uint32_t>(depth));
+    if (!sh.bsdf.is_delta()) l += beta * direct_light(scene, *hit, sh, wo, sampler, dim, true, rays);
+
+    sampler.seek(dim + dims::kBsdfLobe);
+    float u_lobe = sampler.next_1d();
+    Vec2 u = sampler.next_2d();
+    auto bs = sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Radiance);
+    if (!bs || is_black(bs->weight)) break;
+    Vec3 wi = sh.frame.to_world(bs->wi);
+    if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) break;
+    beta *= bs->weight;
+    prev_delta = bs->delta;
+    prev_pdf = bs->pdf;
+    prev_p = hit->p;
+
+    if (depth + 1 >= ctx.options.rr_depth) {
+      float q = std::min(max_component(beta), 0.95f);
+      sampler.seek(dim + dims::kRoulette);
+      if (!(q > 0) || sampler.next_1d() >= q) break;
+      beta /= q;
+    }
+    ray = Scene::spawn(*hit, wi);
+    ++rays.bounce;
+  }
+  return l;
+}
+
+}  // namespace caustic

@@ -1,0 +1,209 @@
+// The tile driver shared by all passes: tiles rendered in parallel with TBB, each pixel
+// sample seeded by (seed, pixel, sample index) so that results do not depend on thread
+// count or scheduling; progressive rounds for time budgets; stats.
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <cmath>
+#include <stdexcept>
+
+#include "core/progress.h"
+#include "passes/estimators.h"
+#include "passes/pass.h"
+
+namespace caustic {
+
+Method parse_method(std::string_view name) {
+  if (name == "raycast") return Method::Raycast;
+  if (name == "whitted") return Method::Whitted;
+  if (name == "path") return Method::Path;
+  if (name == "light") return Method::Light;
+  throw std::invalid_argument("unknown method '" + std::string(name) + "' (expected raycast, whitted, path or light)");
+}
+
+std::string_view method_name(Method m) {
+  switch (m) {
+    case Method::Raycast: return "raycast";
+    case Method::Whitted: return "whitted";
+    case Method::Path: return "path";
+    case Method::Light: return "light";
+  }
+  return "?";
+}
+
+namespace {
+
+constexpr int kTile = 16;
+
+struct Tile {
+  int x0, y0, x1, y1;
+};
+
+std::vector<Tile> make_tiles(int w, int h) {
+  std::vector<Tile> tiles;
+  for (int y = 0; y < h; y += kTile)
+    for (int x = 0; x < w; x += kTile) tiles.push_back({x, y, std::min(x + kTile, w), std::min(y + kTile, h)});
+  return tiles;
+}
+
+using Estimator = Color (*)(const EstimatorContext&, Ray, Sampler&, RayCounts&);
+
+Estimator estimator_for(Method m) {
+  switch (m) {
+    case Method::Raycast: return raycast_li;
+    case Method::Whitted: return whitted_li;
+    case Method::Path: return path_li;
+    case Method::Light: return nullptr;
+  }
+  return nullptr;
+}
+
+/// First-hit albedo, normal and depth for the auxiliary layers.
+void add_aux(const Scene& scene, const Ray& ray, Film& film, int x, int y) {
+  auto hit = scene.intersect(ray);
+  if (!hit) {
+    film.add_aux(x, y, {}, {}, 0);
+    return;
+  }
+  Bsdf b = scene.bsdf(*hit);
+  Vec3 n = dot(hit->ns, ray.d) > 0 ? -hit->ns : hit->ns;
+  film.add_aux(x, y, b.color, n, hit->t);
+}
+
+struct Round {
+  uint64_t first;
+  uint32_t count;
+};
+
+class Driver {
+ public:
+  Driver(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options)
+      : scene_(scene),
+        camera_(camera),
+        options_(options),
+        ctx_{scene, options},
+        tiles_(make_tiles(camera.width(), camera.height())),
+        proto_(make_sampler(options.sampler, options.seed, std::max<uint32_t>(options.spp, 1))),
+        samplers_([this] { return proto_->clone(); }) {}
+
+  void run_round(Round r, Film& film, Progress& progress) {
+    Estimator li = estimator_for(options_.method);
+    std::vector<std::vector<Splat>> splats(li ? 0 : tiles_.size());
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, tiles_.size(), 1),
+        [&](const tbb::blocked_range<size_t>& range) {
+          Sampler& sampler = *samplers_.local();
+          for (size_t ti = range.begin(); ti != range.end(); ++ti) {
+            const Tile& t = tiles_[ti];
+            RayCounts rays;
+            uint64_t bad = 0;
+            for (int y = t.y0; y < t.y1; ++y)
+              for (int x = t.x0; x < t.x1; ++x)
+                for (uint32_t s = 0; s < r.count; ++s) {
+                  sampler.start(static_cast<uint32_t>(x), static_cast<uint32_t>(y), r.first + s);
+                  if (!li) {
+                    light_trace(ctx_, camera_, sampler, rays, splats[ti]);
+                    continue;
+                  }
+                  sampler.seek(dims::kPixel);
+                  Vec2 j = sampler.next_2d();
+                  Ray ray = camera_.generate({x + j.x, y + j.y});
+                  ++rays.camera;
+                  Color l = li(ctx_, ray, sampler, rays);
+                  if (!is_finite(l) || min_component(l) < 0) {
+                    ++bad;
+                    l = Color();
+                  }
+                  film.add(x, y, l);
+                  if (film.layers().albedo || film.layers().normal || film.layers().depth)
+                    add_aux(scene_, ray, film, x, y);
+                }
+            add_counts(rays, bad);
+            if (options_.time_budget <= 0) progress.add(r.count);
+          }
+        },
+        tbb::simple_partitioner());
+    for (const auto& tile_splats : splats)  // merged in tile order: deterministic
+      for (const Splat& s : tile_splats) {
+        if (!is_finite(s.value)) {
+          ++nonfinite_;
+          continue;
+        }
+        film.splat(static_cast<int>(s.pixel % camera_.width()), static_cast<int>(s.pixel / camera_.width()), s.value);
+      }
+  }
+
+  RayCounts rays() const { return {camera_rays_.load(), bounce_rays_.load(), shadow_rays_.load()}; }
+  uint64_t nonfinite() const { return nonfinite_.load(); }
+  size_t tile_count() const { return tiles_.size(); }
+
+ private:
+  void add_counts(const RayCounts& r, uint64_t bad) {
+    camera_rays_ += r.camera;
+    bounce_rays_ += r.bounce;
+    shadow_rays_ += r.shadow;
+    nonfinite_ += bad;
+  }
+
+  const Scene& scene_;
+  const PerspectiveCamera& camera_;
+  const RenderOptions& options_;
+  EstimatorContext ctx_;
+  std::vector<Tile> tiles_;
+  std::unique_ptr<Sampler> proto_;
+  tbb::enumerable_thread_specific<std::unique_ptr<Sampler>> samplers_;
+  std::atomic<uint64_t> camera_rays_{0}, bounce_rays_{0}, shadow_rays_{0}, nonfinite_{0};
+};
+
+}  // namespace
+
+RenderResult render(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options) {
+  if (options.spp == 0 && options.time_budget <= 0) throw std::invalid_argument("spp must be at least 1");
+  RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}};
+  Driver driver(scene, camera, options);
+  Timer timer;
+  std::string label(method_name(options.method));
+  if (options.time_budget > 0) {
+    Progress progress(label, options.time_budget, options.quiet);
+    uint64_t done = 0;
+    uint32_t chunk = 1;
+    for (;;) {
+      Timer round_timer;
+      driver.run_round({done, chunk}, result.film, progress);
+      done += chunk;
+      double elapsed = timer.seconds(), per_spp = round_timer.seconds() / chunk;
+      progress.set_fraction(elapsed / options.time_budget);
+      double left = options.time_budget - elapsed;
+      if (left < per_spp) break;
+      chunk = static_cast<uint32_t>(std::clamp(std::floor(left / per_spp), 1.0, 2.0 * chunk));
+    }
+    progress.finish();
+    result.samples_per_pixel = done;
+  } else {
+    Progress progress(label, static_cast<double>(options.spp) * driver.tile_count(), options.quiet);
+    driver.run_round({0, options.spp}, result.film, progress);
+    progress.finish();
+    result.samples_per_pixel = options.spp;
+  }
+  if (options.method == Method::Light)
+    result.film.set_splat_scale(static_cast<double>(result.samples_per_pixel) * camera.width() * camera.height());
+  double seconds = timer.seconds();
+  result.rays = driver.rays();
+  Stats& st = result.stats;
+  st.add_text("method", label);
+  st.add("width", camera.width(), "px");
+  st.add("height", camera.height(), "px");
+  st.add("samples_per_pixel", static_cast<double>(result.samples_per_pixel),
+         options.method == Method::Light ? "light paths/px" : "samples/px", "samples per pixel");
+  st.add("rays", static_cast<double>(result.rays.total()), "rays", "rays traced");
+  st.add("camera_rays", static_cast<double>(result.rays.camera), "rays", "camera rays");
+  st.add("bounce_rays", static_cast<double>(result.rays.bounce), "rays", "bounce rays");
+  st.add("shadow_rays", static_cast<double>(result.rays.shadow), "rays", "shadow/connection rays");
+  st.add("rays_per_second", seconds > 0 ? result.rays.total() / seconds : 0.0, "rays/s", "rays per second");
+  st.add("nonfinite_samples", static_cast<double>(driver.nonfinite()), "samples", "non-finite samples dropped");
+  st.add_seconds("render", seconds);
+  return result;
+}
+
+}  // namespace caustic

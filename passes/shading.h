@@ -1,0 +1,62 @@
+// Shading helpers shared by the gathering passes: the local frame at a hit, the geometric
+// validity of a direction, next-event estimation, and the MIS power heuristic.
+#pragma once
+
+#include "core/sampler.h"
+#include "core/scene.h"
+#include "passes/pass.h"
+
+namespace caustic {
+
+struct Shading {
+  Frame frame;  // shading frame (n = shading normal, turned toward wo for two-sided BSDFs)
+  Vec3 ng;      // geometric normal, turned like the frame
+  Bsdf bsdf;
+};
+
+inline Shading shade(const Scene& scene, const SurfaceHit& hit, Vec3 wo) {
+  Bsdf b = scene.bsdf(hit);
+  Vec3 ng = hit.ng, ns = hit.ns;
+  if (!b.has_transmission() && dot(wo, ng) < 0) {
+    ng = -ng;
+    ns = -ns;
+  }
+  return {Frame(ns), ng, b};
+}
+
+/// A direction pair is geometrically consistent when reflection stays on one side of the
+/// true surface and transmission crosses it (shading normals can claim otherwise).
+inline bool geometric_ok(Vec3 wo, Vec3 wi, Vec3 ng, bool transmission) {
+  float a = dot(wo, ng), b = dot(wi, ng);
+  return transmission ? a * b < 0 : (a > 0 && b > 0);
+}
+
+inline float power_heuristic(float pdf_a, float pdf_b) {
+  float a = pdf_a * pdf_a, b = pdf_b * pdf_b;
+  if (!(a > 0)) return 0;
+  if (!std::isfinite(a)) return 1;
+  return a / (a + b);
+}
+
+/// Next-event estimation at a non-delta hit: one light sample, shadow ray, optional MIS
+/// against BSDF sampling. Draws the light dimensions of the current bounce.
+inline Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler,
+                          uint32_t bounce_dim, bool mis, RayCounts& rays) {
+  sampler.seek(bounce_dim + dims::kLightChoice);
+  float u_choice = sampler.next_1d();
+  Vec2 u = sampler.next_2d();
+  auto ls = scene.lights().sample_li(hit.p, u_choice, u);
+  if (!ls || is_black(ls->li) || !(ls->pdf > 0)) return {};
+  bool transmission = dot(ls->wi, sh.ng) * dot(wo, sh.ng) < 0;
+  if (transmission && !sh.bsdf.has_transmission()) return {};
+  Vec3 wo_l = sh.frame.to_local(wo), wi_l = sh.frame.to_local(ls->wi);
+  Color f = sh.bsdf.eval(wo_l, wi_l);
+  if (is_black(f)) return {};
+  Ray shadow = std::isinf(ls->dist) ? Scene::spawn(hit, ls->wi) : Scene::spawn_to(hit, ls->p_light, ls->n_light, ls->p_light_error);
+  ++rays.shadow;
+  if (scene.occluded(shadow)) return {};
+  float w = (mis && !ls->delta) ? power_heuristic(ls->pdf, sh.bsdf.pdf(wo_l, wi_l)) : 1.0f;
+  return f * ls->li * (w / ls->pdf);
+}
+
+}  // namespace caustic
