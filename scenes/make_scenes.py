@@ -1,0 +1,467 @@
+#!/usr/bin/env python3
+"""Writes the scenes that ship with Caustic, and the bad inputs the loader tests use.
+
+Regenerate everything with `python3 scenes/make_scenes.py` from the repository root (or from
+anywhere: paths are relative to this file); it needs only the Python 3 standard library and
+overwrites scenes/<name>/<name>.gltf + .bin and tests/data/bad/*.gltf. The output is
+deterministic, so running it again on an unchanged script changes no file. Every scene follows
+docs/scene-conventions.md and has a perspective camera node named "camera"; cornell-diffuse
+reproduces the reference scene in ../shared/refs/cornell-diffuse triangle for triangle.
+"""
+
+import base64
+import json
+import math
+import os
+import struct
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+FLOAT, UINT = 5126, 5125
+ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
+
+
+def f32(x):
+    """x rounded to float32, as the .bin stores it (so min/max match the data exactly)."""
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
+class Gltf:
+    """Accumulates one glTF document and its single binary buffer."""
+
+    def __init__(self, name, note):
+        self.name = name
+        self.bin = bytearray()
+        self.doc = {
+            "asset": {"version": "2.0", "generator": "scenes/make_scenes.py",
+                      "extras": {"scene": name, "note": note}},
+            "scene": 0,
+            "scenes": [{"name": name, "nodes": []}],
+            "nodes": [], "meshes": [], "materials": [], "cameras": [],
+            "accessors": [], "bufferViews": [], "buffers": [],
+        }
+        self.extensions_used = set()
+
+    # -- binary data ------------------------------------------------------------------------
+    def _view(self, data, target):
+        while len(self.bin) % 4:
+            self.bin.append(0)
+        self.doc["bufferViews"].append({"buffer": 0, "byteOffset": len(self.bin),
+                                        "byteLength": len(data), "target": target})
+        self.bin += data
+        return len(self.doc["bufferViews"]) - 1
+
+    def vec3s(self, points):
+        """An accessor of float VEC3s, with min/max."""
+        flat = [f32(c) for p in points for c in p]
+        view = self._view(struct.pack("<%df" % len(flat), *flat), ARRAY_BUFFER)
+        cols = [flat[i::3] for i in range(3)]
+        self.doc["accessors"].append({
+            "componentType": FLOAT, "count": len(points), "type": "VEC3",
+            "min": [min(c) for c in cols], "max": [max(c) for c in cols], "bufferView": view})
+        return len(self.doc["accessors"]) - 1
+
+    def indices(self, triangles):
+        flat = [i for t in triangles for i in t]
+        view = self._view(struct.pack("<%dI" % len(flat), *flat), ELEMENT_ARRAY_BUFFER)
+        self.doc["accessors"].append({"componentType": UINT, "count": len(flat),
+                                      "type": "SCALAR", "bufferView": view})
+        return len(self.doc["accessors"]) - 1
+
+    # -- scene objects ----------------------------------------------------------------------
+    def material(self, name, base, metallic=0.0, roughness=1.0, emissive=None, strength=None,
+                 transmission=None, ior=None):
+        m = {"name": name, "pbrMetallicRoughness": {
+            "baseColorFactor": list(base) + [1.0], "metallicFactor": metallic,
+            "roughnessFactor": roughness}, "doubleSided": True}
+        ext = {}
+        if emissive is not None:
+            m["emissiveFactor"] = list(emissive)
+        if strength is not None:
+            ext["KHR_materials_emissive_strength"] = {"emissiveStrength": strength}
+        if transmission is not None:
+            ext["KHR_materials_transmission"] = {"transmissionFactor": transmission}
+        if ior is not None:
+            ext["KHR_materials_ior"] = {"ior": ior}
+        if ext:
+            m["extensions"] = ext
+            self.extensions_used.update(ext)
+        self.doc["materials"].append(m)
+        return len(self.doc["materials"]) - 1
+
+    def primitive(self, positions, triangles, material, normals=None):
+        attributes = {"POSITION": self.vec3s(positions)}
+        if normals is not None:
+            attributes["NORMAL"] = self.vec3s(normals)
+        return {"attributes": attributes, "mode": 4, "indices": self.indices(triangles),
+                "material": material}
+
+    def mesh(self, name, primitives):
+        self.doc["meshes"].append({"name": name, "primitives": primitives})
+        return len(self.doc["meshes"]) - 1
+
+    def node(self, name, **fields):
+        self.doc["nodes"].append(dict(name=name, **fields))
+        index = len(self.doc["nodes"]) - 1
+        self.doc["scenes"][0]["nodes"].append(index)
+        return index
+
+    def camera(self, name, translation, yfov, rotation=None, aspect=1.0):
+        self.doc["cameras"].append({"name": name, "type": "perspective", "perspective": {
+            "yfov": yfov, "aspectRatio": aspect, "znear": 0.01}})
+        fields = {"translation": list(translation),
+                  "camera": len(self.doc["cameras"]) - 1}
+        if rotation is not None:
+            fields = {"translation": list(translation), "rotation": list(rotation),
+                      "camera": fields["camera"]}
+        return self.node(name, **fields)
+
+    def point_light(self, name, position, color, intensity):
+        ext = self.doc.setdefault("extensions", {}).setdefault("KHR_lights_punctual",
+                                                               {"lights": []})
+        ext["lights"].append({"name": name, "type": "point", "color": list(color),
+                              "intensity": intensity})
+        self.extensions_used.add("KHR_lights_punctual")
+        return self.node(name, translation=list(position),
+                         extensions={"KHR_lights_punctual": {"light": len(ext["lights"]) - 1}})
+
+    # -- output -----------------------------------------------------------------------------
+    def write(self, folder):
+        os.makedirs(folder, exist_ok=True)
+        while len(self.bin) % 4:
+            self.bin.append(0)
+        self.doc["buffers"] = [{"uri": self.name + ".bin", "byteLength": len(self.bin)}]
+        if self.extensions_used:
+            self.doc["extensionsUsed"] = sorted(self.extensions_used)
+        if not self.doc["cameras"]:
+            del self.doc["cameras"]
+        with open(os.path.join(folder, self.name + ".bin"), "wb") as f:
+            f.write(self.bin)
+        with open(os.path.join(folder, self.name + ".gltf"), "w") as f:
+            json.dump(self.doc, f, indent=1)
+            f.write("\n")
+
+
+# ------------------------------------------------------------------------------------------
+# Geometry
+
+def uv_sphere(segments, rings, inward=False):
+    """Unit sphere: shared vertices (closed, no seam), one vertex per pole; CCW seen from
+    outside, or from inside when `inward`. Returns positions and triangles (normal = position)."""
+    points = [(0.0, 1.0, 0.0)]
+    for i in range(1, rings):
+        theta = math.pi * i / rings
+        for j in range(segments):
+            phi = 2 * math.pi * j / segments
+            points.append((math.sin(theta) * math.cos(phi), math.cos(theta),
+                           -math.sin(theta) * math.sin(phi)))
+    bottom = len(points)
+    points.append((0.0, -1.0, 0.0))
+
+    def ring(i, j):
+        return 1 + (i - 1) * segments + j % segments
+
+    tris = []
+    for j in range(segments):
+        tris.append((0, ring(1, j), ring(1, j + 1)))
+        tris.append((bottom, ring(rings - 1, j + 1), ring(rings - 1, j)))
+        for i in range(1, rings - 1):
+            a, b = ring(i, j), ring(i, j + 1)
+            c, d = ring(i + 1, j), ring(i + 1, j + 1)
+            tris += [(a, c, d), (a, d, b)]
+    if inward:
+        tris = [(t[0], t[2], t[1]) for t in tris]
+    return points, tris
+
+
+def look_at_rotation(eye, target):
+    """Quaternion (x, y, z, w) turning a camera (looking down -Z, +Y up) toward target."""
+    f = [t - e for t, e in zip(target, eye)]
+    n = math.sqrt(sum(c * c for c in f))
+    f = [c / n for c in f]
+    r = [-f[2], 0.0, f[0]]  # f x (0, 1, 0)
+    n = math.sqrt(sum(c * c for c in r))
+    r = [c / n for c in r]
+    u = [r[1] * f[2] - r[2] * f[1], r[2] * f[0] - r[0] * f[2], r[0] * f[1] - r[1] * f[0]]
+    b = [-c for c in f]  # columns of the rotation: r, u, b
+    m00, m01, m02 = r[0], u[0], b[0]
+    m10, m11, m12 = r[1], u[1], b[1]
+    m20, m21, m22 = r[2], u[2], b[2]
+    w = math.sqrt(max(0.0, 1 + m00 + m11 + m22)) / 2
+    return [(m21 - m12) / (4 * w), (m02 - m20) / (4 * w), (m10 - m01) / (4 * w), w]
+
+
+def x_rotation(angle):
+    return [math.sin(angle / 2), 0.0, 0.0, math.cos(angle / 2)]
+
+
+def y_rotation(angle):
+    return [0.0, math.sin(angle / 2), 0.0, math.cos(angle / 2)]
+
+
+# ------------------------------------------------------------------------------------------
+# The Cornell box of the reference scene
+
+ROOM_QUADS = [  # (corners, normal, material): floor, ceiling, back, left (red), right (green)
+    ([(-1, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)], (0, 1, 0), "white"),
+    ([(-1, 2, -1), (1, 2, -1), (1, 2, 1), (-1, 2, 1)], (0, -1, 0), "white"),
+    ([(-1, 0, -1), (1, 0, -1), (1, 2, -1), (-1, 2, -1)], (0, 0, 1), "white"),
+    ([(-1, 2, -1), (-1, 2, 1), (-1, 0, 1), (-1, 0, -1)], (1, 0, 0), "red"),
+    ([(1, 0, -1), (1, 0, 1), (1, 2, 1), (1, 2, -1)], (-1, 0, 0), "green"),
+]
+LIGHT_Y = 1.98
+
+
+def cornell_room(g):
+    """Room, ceiling light and camera of the reference; returns the material table."""
+    mats = {
+        "white": g.material("white", (0.725, 0.71, 0.68)),
+        "red": g.material("red", (0.63, 0.065, 0.05)),
+        "green": g.material("green", (0.14, 0.45, 0.091)),
+        "light": g.material("light", (0.0, 0.0, 0.0), emissive=(1.0, 0.8, 0.55), strength=20.0),
+    }
+    room = [g.primitive(c, [(0, 1, 2), (0, 2, 3)], mats[m], [n] * 4) for c, n, m in ROOM_QUADS]
+    g.node("room", mesh=g.mesh("room", room))
+    return mats
+
+
+def cornell_light_and_camera(g, mats):
+    h = 0.25
+    corners = [(-h, LIGHT_Y, -h), (h, LIGHT_Y, -h), (h, LIGHT_Y, h), (-h, LIGHT_Y, h)]
+    light = g.primitive(corners, [(0, 1, 2), (0, 2, 3)], mats["light"], [(0, -1, 0)] * 4)
+    g.node("light", mesh=g.mesh("light", [light]))
+    g.camera("camera", (0.0, 1.0, 3.9), math.radians(40))
+
+
+def open_box(g, material):
+    """Unit cube without its bottom face, as in the reference."""
+    faces = [
+        ([(.5, -.5, -.5), (.5, .5, -.5), (.5, .5, .5), (.5, -.5, .5)], (1, 0, 0)),
+        ([(-.5, -.5, .5), (-.5, .5, .5), (-.5, .5, -.5), (-.5, -.5, -.5)], (-1, 0, 0)),
+        ([(-.5, .5, .5), (.5, .5, .5), (.5, .5, -.5), (-.5, .5, -.5)], (0, 1, 0)),
+        ([(-.5, -.5, .5), (.5, -.5, .5), (.5, .5, .5), (-.5, .5, .5)], (0, 0, 1)),
+        ([(-.5, .5, -.5), (.5, .5, -.5), (.5, -.5, -.5), (-.5, -.5, -.5)], (0, 0, -1)),
+    ]
+    positions = [p for c, _ in faces for p in c]
+    normals = [n for _, n in faces for _ in range(4)]
+    tris = [t for k in range(0, 20, 4) for t in ((k, k + 1, k + 2), (k, k + 2, k + 3))]
+    return g.mesh("box", [g.primitive(positions, tris, material, normals)])
+
+
+def cornell_diffuse():
+    g = Gltf("cornell-diffuse", "Cornell box, all Lambertian, two boxes, 0.5 m square light")
+    mats = cornell_room(g)
+    box = open_box(g, mats["white"])
+    # The reference lists the boxes between the room and the light.
+    angle = math.radians(17)
+    g.node("short_box", translation=[0.35, 0.3, 0.35], rotation=y_rotation(-angle),
+           scale=[0.6, 0.6, 0.6], mesh=box)
+    g.node("tall_box", translation=[-0.35, 0.6, -0.3], rotation=y_rotation(angle),
+           scale=[0.6, 1.2, 0.6], mesh=box)
+    cornell_light_and_camera(g, mats)
+    g.write(os.path.join(ROOT, "scenes", "cornell-diffuse"))
+
+
+def cornell_box():
+    g = Gltf("cornell-box", "Cornell box with a glass sphere and a mirror sphere (the default)")
+    mats = cornell_room(g)
+    glass = g.material("glass", (1.0, 1.0, 1.0), metallic=0.0, roughness=0.0, transmission=1.0,
+                       ior=1.5)
+    mirror = g.material("mirror", (0.9, 0.9, 0.9), metallic=1.0, roughness=0.0)
+    points, tris = uv_sphere(32, 16)
+    pos, nrm, idx = g.vec3s(points), g.vec3s(points), g.indices(tris)
+
+    def sphere_mesh(name, material):
+        prim = {"attributes": {"POSITION": pos, "NORMAL": nrm}, "mode": 4, "indices": idx,
+                "material": material}
+        return g.mesh(name, [prim])
+
+    r = 0.35  # resting on the floor: centre at height r
+    g.node("mirror_sphere", translation=[-0.45, r, -0.35], scale=[r, r, r],
+           mesh=sphere_mesh("mirror_sphere", mirror))
+    g.node("glass_sphere", translation=[0.45, r, 0.3], scale=[r, r, r],
+           mesh=sphere_mesh("glass_sphere", glass))
+    cornell_light_and_camera(g, mats)
+    g.write(os.path.join(ROOT, "scenes", "cornell-box"))
+
+
+# ------------------------------------------------------------------------------------------
+# Furnace: a closed emissive Lambertian sphere seen from its centre; L = 1 / (1 - a) exactly.
+
+def furnace(albedo):
+    name = "furnace-%g" % albedo
+    g = Gltf(name, "closed sphere, albedo %g, emission 1, inward-facing: radiance 1/(1-a) = %g"
+             % (albedo, 1 / (1 - albedo)))
+    m = g.material("furnace", (albedo,) * 3, metallic=0.0, roughness=1.0, emissive=(1.0, 1.0, 1.0))
+    points, tris = uv_sphere(40, 20, inward=True)
+    prim = {"attributes": {"POSITION": g.vec3s(points)}, "mode": 4,
+            "indices": g.indices(tris), "material": m}
+    g.node("sphere", mesh=g.mesh("sphere", [prim]))
+    g.camera("camera", (0.0, 0.0, 0.0), 1.2)
+    g.write(os.path.join(ROOT, "scenes", name))
+
+
+# ------------------------------------------------------------------------------------------
+# Glossy: Veach's multiple-importance-sampling scene in spirit.
+
+GLOSSY_EYE, GLOSSY_TARGET = (0.0, 2.4, 6.0), (0.0, 0.7, 0.0)
+GLOSSY_LIGHT_ROW = (2.3, -1.9)  # height and depth of the emitters' centres
+
+
+def glossy():
+    g = Gltf("glossy", "four GGX plates (roughness 0.05-0.7) lit by spheres of radius "
+             "0.03-0.5 of equal power, plus a point light")
+    floor_m = g.material("floor", (0.4, 0.4, 0.4))
+    wall_m = g.material("wall", (0.3, 0.3, 0.3))
+    floor = g.primitive([(-4, 0, 6.5), (4, 0, 6.5), (4, 0, -2.5), (-4, 0, -2.5)],
+                        [(0, 1, 2), (0, 2, 3)], floor_m, [(0, 1, 0)] * 4)
+    wall = g.primitive([(-4, 0, -2.5), (4, 0, -2.5), (4, 4, -2.5), (-4, 4, -2.5)],
+                       [(0, 1, 2), (0, 2, 3)], wall_m, [(0, 0, 1)] * 4)
+    g.node("floor", mesh=g.mesh("floor", [floor]))
+    g.node("wall", mesh=g.mesh("wall", [wall]))
+
+    # Plates: a unit quad in the xz plane facing +y, tilted about x so that each mirrors the
+    # row of lights toward the camera.
+    plate_pos = g.vec3s([(-.5, 0, .5), (.5, 0, .5), (.5, 0, -.5), (-.5, 0, -.5)])
+    plate_nrm = g.vec3s([(0, 1, 0)] * 4)
+    plate_idx = g.indices([(0, 1, 2), (0, 2, 3)])
+    ly, lz = GLOSSY_LIGHT_ROW
+    for k, roughness in enumerate((0.05, 0.15, 0.35, 0.7)):
+        y, z = 0.3 + 0.25 * k, 1.5 - 0.9 * k
+        to_eye = _unit((GLOSSY_EYE[1] - y, GLOSSY_EYE[2] - z))
+        to_light = _unit((ly - y, lz - z))
+        half = _unit((to_eye[0] + to_light[0], to_eye[1] + to_light[1]))
+        tilt = math.atan2(half[1], half[0])  # rotation about +x taking +y to the half vector
+        m = g.material("plate %g" % roughness, (0.9, 0.9, 0.9), metallic=1.0,
+                       roughness=roughness)
+        prim = {"attributes": {"POSITION": plate_pos, "NORMAL": plate_nrm}, "mode": 4,
+                "indices": plate_idx, "material": m}
+        g.node("plate_%d" % k, translation=[0.0, y, z], rotation=x_rotation(tilt),
+               scale=[3.2, 1.0, 0.6], mesh=g.mesh("plate_%d" % k, [prim]))
+
+    # Emitters of equal power: radiance ~ 1 / r^2 (the largest has radiance 1).
+    points, tris = uv_sphere(16, 8)
+    s_pos, s_nrm, s_idx = g.vec3s(points), g.vec3s(points), g.indices(tris)
+    tints = [(1.0, 0.85, 0.6), (0.7, 1.0, 0.7), (0.6, 0.8, 1.0), (1.0, 0.7, 0.9)]
+    for k, radius in enumerate((0.03, 0.1, 0.25, 0.5)):
+        m = g.material("emitter %g" % radius, (0.0, 0.0, 0.0), emissive=tints[k],
+                       strength=round(0.25 / radius ** 2, 4))
+        prim = {"attributes": {"POSITION": s_pos, "NORMAL": s_nrm}, "mode": 4,
+                "indices": s_idx, "material": m}
+        g.node("emitter_%d" % k, translation=[-1.5 + k, ly, lz], scale=[radius] * 3,
+               mesh=g.mesh("emitter_%d" % k, [prim]))
+
+    g.point_light("key_light", (0.0, 3.5, 3.0), (1.0, 1.0, 1.0), 5.0)
+    g.camera("camera", GLOSSY_EYE, math.radians(40), look_at_rotation(GLOSSY_EYE, GLOSSY_TARGET))
+    g.write(os.path.join(ROOT, "scenes", "glossy"))
+
+
+def _unit(v):
+    n = math.sqrt(sum(c * c for c in v))
+    return tuple(c / n for c in v)
+
+
+# ------------------------------------------------------------------------------------------
+# Bad inputs for the loader and CLI tests: small self-contained files (data URIs).
+
+BAD = os.path.join(ROOT, "tests", "data", "bad")
+CAMERA = {"name": "camera", "type": "perspective",
+          "perspective": {"yfov": 0.7, "aspectRatio": 1.0, "znear": 0.01}}
+
+
+def bad_file(name, positions, indices=None, count=None, extra=None):
+    """One triangle mesh (white Lambertian) plus a camera at z = 2 looking at it; `count`
+    overrides the POSITION accessor's count; `extra` is merged into the document."""
+    floats = struct.pack("<%df" % (3 * len(positions)), *[c for p in positions for c in p])
+    data = bytearray(floats)
+    views = [{"buffer": 0, "byteOffset": 0, "byteLength": len(floats)}]
+    accessors = [{"bufferView": 0, "componentType": FLOAT, "type": "VEC3",
+                  "count": len(positions) if count is None else count}]
+    prim = {"attributes": {"POSITION": 0}, "material": 0}
+    if indices is not None:
+        idx = struct.pack("<%dH" % len(indices), *indices)
+        views.append({"buffer": 0, "byteOffset": len(data), "byteLength": len(idx)})
+        data += idx
+        while len(data) % 4:
+            data.append(0)
+        accessors.append({"bufferView": 1, "componentType": 5123, "type": "SCALAR",
+                          "count": len(indices)})
+        prim["indices"] = 1
+    doc = {
+        "asset": {"version": "2.0", "generator": "scenes/make_scenes.py"},
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1]}],
+        "nodes": [{"name": "triangle", "mesh": 0},
+                  {"name": "camera", "camera": 0, "translation": [0.0, 0.0, 2.0]}],
+        "meshes": [{"name": "triangle", "primitives": [prim]}],
+        "materials": [{"name": "white", "pbrMetallicRoughness": {
+            "baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 0.0,
+            "roughnessFactor": 1.0}}],
+        "cameras": [CAMERA],
+        "accessors": accessors,
+        "bufferViews": views,
+        "buffers": [{"byteLength": len(data), "uri": "data:application/octet-stream;base64,"
+                     + base64.b64encode(bytes(data)).decode("ascii")}],
+    }
+    for key, value in (extra or {}).items():
+        doc[key] = value
+    write_json(name, doc)
+    return doc
+
+
+def write_json(name, doc):
+    os.makedirs(BAD, exist_ok=True)
+    with open(os.path.join(BAD, name), "w") as f:
+        json.dump(doc, f, indent=1)
+        f.write("\n")
+
+
+TRIANGLE = [(-0.5, -0.5, 0.0), (0.5, -0.5, 0.0), (0.0, 0.5, 0.0)]
+
+
+def bad_inputs():
+    os.makedirs(BAD, exist_ok=True)
+    with open(os.path.join(BAD, "not-gltf.gltf"), "w") as f:
+        f.write("This is not a glTF file; it is plain text.\n")
+
+    doc = bad_file("missing-bin.gltf", TRIANGLE)
+    doc["buffers"][0]["uri"] = "missing-bin.bin"  # deliberately absent
+    write_json("missing-bin.gltf", doc)
+
+    bad_file("accessor-out-of-range.gltf", TRIANGLE, count=30)
+    bad_file("index-out-of-range.gltf", TRIANGLE, indices=[0, 1, 7])
+    bad_file("nan-position.gltf", [TRIANGLE[0], (math.nan, -0.5, 0.0), TRIANGLE[2]])
+    bad_file("inf-position.gltf", [TRIANGLE[0], TRIANGLE[1], (0.0, 0.5, math.inf)])
+    # Triangle 1 is degenerate: its third vertex lies on the edge between its first two.
+    bad_file("zero-area.gltf", TRIANGLE + [(0.0, -0.5, 0.0)], indices=[0, 1, 2, 0, 1, 3])
+
+    doc = bad_file("no-camera.gltf", TRIANGLE)
+    doc["scenes"] = [{"nodes": [0]}]
+    doc["nodes"] = doc["nodes"][:1]
+    del doc["cameras"]
+    write_json("no-camera.gltf", doc)
+
+    bad_file("required-extension.gltf", TRIANGLE, extra={
+        "extensionsUsed": ["EXT_unknown_thing"], "extensionsRequired": ["EXT_unknown_thing"]})
+
+    doc = bad_file("zero-power-light.gltf", TRIANGLE, extra={
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "extensions": {"KHR_lights_punctual": {"lights": [
+            {"name": "dark", "type": "point", "color": [1.0, 1.0, 1.0], "intensity": 0.0}]}}})
+    doc["nodes"].append({"name": "dark_light", "translation": [0.0, 1.0, 1.0],
+                         "extensions": {"KHR_lights_punctual": {"light": 0}}})
+    doc["scenes"][0]["nodes"].append(2)
+    write_json("zero-power-light.gltf", doc)
+
+
+def main():
+    cornell_box()
+    cornell_diffuse()
+    furnace(0.5)
+    furnace(0.95)
+    glossy()
+    bad_inputs()
+
+
+if __name__ == "__main__":
+    main()

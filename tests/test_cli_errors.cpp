@@ -1,0 +1,193 @@
+// The caustic command as a new user meets it: bad scene files and bad flags give exit status
+// 2, exactly one "caustic: error: " line on stderr naming the file and the element, and no
+// output file; legal-but-odd scenes give a warning and an image.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CommandResult {
+  int status = -1;  // exit status, or -1 if the command did not exit normally
+  std::string err;  // everything written to stderr
+  std::vector<std::string> err_lines() const {
+    std::vector<std::string> lines;
+    std::istringstream in(err);
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    return lines;
+  }
+};
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// Runs `caustic args...` from the repository root, with stdout and stderr sent to files in
+/// `capture` (which is not the output folder, so that the latter can be checked empty).
+CommandResult run_caustic(const std::vector<std::string>& args, const fs::path& capture) {
+  fs::path out_file = capture / "stdout", err_file = capture / "stderr";
+  pid_t pid = fork();
+  if (pid == 0) {
+    int out = open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    int err = open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (out < 0 || err < 0 || chdir(CAUSTIC_SOURCE_DIR) != 0) _exit(127);
+    dup2(out, 1);
+    dup2(err, 2);
+    std::vector<char*> argv;
+    std::string binary = CAUSTIC_BINARY;
+    argv.push_back(binary.data());
+    std::vector<std::string> copies = args;
+    for (std::string& a : copies) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(binary.c_str(), argv.data());
+    _exit(127);
+  }
+  CommandResult run;
+  int status = 0;
+  if (pid > 0 && waitpid(pid, &status, 0) == pid && WIFEXITED(status))
+    run.status = WEXITSTATUS(status);
+  run.err = slurp(err_file);
+  return run;
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(fs::exists(CAUSTIC_BINARY)) << "build the caustic target first";
+    out_dir_ = make_temp("caustic-cli-out-XXXXXX");
+    capture_dir_ = make_temp("caustic-cli-capture-XXXXXX");
+  }
+  void TearDown() override {
+    fs::remove_all(out_dir_);
+    fs::remove_all(capture_dir_);
+  }
+  static fs::path make_temp(const char* pattern) {
+    std::string tmpl = (fs::temp_directory_path() / pattern).string();
+    EXPECT_NE(mkdtemp(tmpl.data()), nullptr);
+    return tmpl;
+  }
+  std::string output() const { return (out_dir_ / "out.exr").string(); }
+
+  /// The standard small render of `scene` with extra flags appended.
+  CommandResult render(const std::string& scene, std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {"render", scene,      "-o", output(), "--width",
+                                     "16",     "--height", "16", "--spp",  "1"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return run_caustic(args, capture_dir_);
+  }
+
+  /// Exit 2, exactly one stderr line, "caustic: error: " + every part, nothing written.
+  void expect_usage_error(const CommandResult& run, std::initializer_list<std::string> parts) {
+    EXPECT_EQ(run.status, 2) << run.err;
+    std::vector<std::string> lines = run.err_lines();
+    ASSERT_EQ(lines.size(), 1u) << "stderr:\n" << run.err;
+    EXPECT_EQ(lines[0].rfind("caustic: error: ", 0), 0u) << lines[0];
+    for (const std::string& part : parts)
+      EXPECT_NE(lines[0].find(part), std::string::npos) << "missing '" << part << "' in\n"
+                                                        << lines[0];
+    EXPECT_TRUE(fs::is_empty(out_dir_)) << "the failed run left files in the output folder";
+  }
+
+  /// Exit 0, a "caustic: warning: " line containing every part, and the image written.
+  void expect_warning_and_image(const CommandResult& run,
+                                std::initializer_list<std::string> parts) {
+    EXPECT_EQ(run.status, 0) << run.err;
+    bool found = false;
+    for (const std::string& line : run.err_lines()) {
+      if (line.rfind("caustic: warning: ", 0) != 0) continue;
+      bool all = true;
+      for (const std::string& part : parts) all = all && line.find(part) != std::string::npos;
+      found = found || all;
+    }
+    EXPECT_TRUE(found) << "no matching warning in stderr:\n" << run.err;
+    EXPECT_TRUE(fs::exists(output())) << "no image written";
+    EXPECT_FALSE(run.err.find("caustic: error: ") != std::string::npos) << run.err;
+  }
+
+  fs::path out_dir_, capture_dir_;
+};
+
+std::string bad(const std::string& name) { return "tests/data/bad/" + name; }
+
+TEST_F(CliTest, NotGltf) {
+  expect_usage_error(render(bad("not-gltf.gltf")), {"not-gltf.gltf", "not a glTF 2.0 file"});
+}
+
+TEST_F(CliTest, MissingBin) {
+  expect_usage_error(render(bad("missing-bin.gltf")),
+                     {"missing-bin.gltf", "buffer 0", "missing-bin.bin"});
+}
+
+TEST_F(CliTest, AccessorOutOfRange) {
+  expect_usage_error(render(bad("accessor-out-of-range.gltf")),
+                     {"accessor-out-of-range.gltf", "mesh 0 primitive 0", "POSITION accessor 0"});
+}
+
+TEST_F(CliTest, IndexOutOfRange) {
+  expect_usage_error(render(bad("index-out-of-range.gltf")),
+                     {"index-out-of-range.gltf", "mesh 0 primitive 0", "index 7"});
+}
+
+TEST_F(CliTest, NanPosition) {
+  expect_usage_error(render(bad("nan-position.gltf")),
+                     {"nan-position.gltf", "mesh 0 primitive 0", "POSITION", "vertex 1"});
+}
+
+TEST_F(CliTest, InfPosition) {
+  expect_usage_error(render(bad("inf-position.gltf")),
+                     {"inf-position.gltf", "mesh 0 primitive 0", "POSITION", "vertex 2"});
+}
+
+TEST_F(CliTest, NoCamera) {
+  expect_usage_error(render(bad("no-camera.gltf")), {"no-camera.gltf", "no camera"});
+}
+
+TEST_F(CliTest, RequiredExtension) {
+  expect_usage_error(render(bad("required-extension.gltf")),
+                     {"required-extension.gltf", "extensionsRequired", "EXT_unknown_thing"});
+}
+
+TEST_F(CliTest, MissingSceneFile) {
+  expect_usage_error(render(bad("no-such-scene.gltf")), {"no-such-scene.gltf"});
+}
+
+TEST_F(CliTest, ZeroAreaTriangleWarnsAndRenders) {
+  expect_warning_and_image(render(bad("zero-area.gltf")),
+                           {"zero-area.gltf", "mesh 0 primitive 0", "zero-area"});
+}
+
+TEST_F(CliTest, ZeroPowerLightWarnsAndRenders) {
+  expect_warning_and_image(render(bad("zero-power-light.gltf")),
+                           {"zero-power-light.gltf", "light 0", "zero power"});
+}
+
+const char* kGoodScene = "scenes/cornell-box/cornell-box.gltf";
+
+TEST_F(CliTest, UnknownFlag) { expect_usage_error(render(kGoodScene, {"--bogus"}), {"--bogus"}); }
+
+TEST_F(CliTest, ZeroSamplesPerPixel) {
+  std::vector<std::string> args = {"render", kGoodScene, "-o", output(), "--width",
+                                   "16",     "--height", "16", "--spp",  "0"};
+  expect_usage_error(run_caustic(args, capture_dir_), {"--spp"});
+}
+
+TEST_F(CliTest, NegativeWidth) {
+  std::vector<std::string> args = {"render", kGoodScene, "-o", output(), "--width",
+                                   "-3",     "--height", "16", "--spp",  "1"};
+  expect_usage_error(run_caustic(args, capture_dir_), {"--width"});
+}
+
+}  // namespace
