@@ -1,0 +1,197 @@
+// The unbiased reference tracers against exact answers and against each other:
+// - furnace scenes: `path` and `light` agree with 1/(1-a) (one-sample t-tests over seeds);
+// - diffuse Cornell box: `path` and `light` agree per block (Welch t-tests, Sidak-corrected);
+// - diffuse Cornell box against Mitsuba 3 (../shared/refs): mean RGB by z-test and the
+//   image MSE against the error budget sigma^2/n + noise^2 that an unbiased renderer has.
+// Each test states its significance and fails for a factor-of-two (or far smaller) error.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+
+#include "render_util.h"
+#include "stats.h"
+
+namespace caustic {
+namespace {
+
+using test::render_scene;
+
+constexpr double kAlpha = 0.01;
+
+std::vector<double> furnace_means(const Scene& scene, const Camera& cam, Method method, uint32_t spp, int repeats) {
+  std::vector<double> means;
+  for (int r = 0; r < repeats; ++r) {
+    RenderOptions opt;
+    opt.method = method;
+    opt.spp = spp;
+    opt.seed = 1000 + r;
+    RenderResult res = render_scene(scene, cam, 16, 16, opt);
+    double m = 0;
+    for (int c = 0; c < 3; ++c) m += test::image_mean(res.film, c) / 3;
+    means.push_back(m);
+  }
+  return means;
+}
+
+void check_furnace(const std::string& name, double albedo, Method method, uint32_t spp) {
+  SceneData data = load_gltf(test::scene_path(name));
+  Camera cam = data.cameras.front();
+  Scene scene(std::move(data));
+  const double exact = 1.0 / (1.0 - albedo);
+  std::vector<double> means = furnace_means(scene, cam, method, spp, 10);
+  test::MeanVar mv = test::mean_var(means);
+  double p = test::t_test_one_sample(means, exact);
+  EXPECT_GT(p, kAlpha) << name << " " << method_name(method) << ": mean " << mv.mean << " +- "
+                       << mv.standard_error() << ", exact " << exact;
+  // Power: the test resolves a 2% error (so a factor of two cannot pass).
+  EXPECT_LT(mv.standard_error() / exact, 0.005) << "too noisy to be a test";
+}
+
+TEST(Furnace, PathHalf) { check_furnace("furnace-0.5", 0.5, Method::Path, 16); }
+TEST(Furnace, PathNinetyFive) { check_furnace("furnace-0.95", 0.95, Method::Path, 32); }
+TEST(Furnace, LightHalf) { check_furnace("furnace-0.5", 0.5, Method::Light, 128); }
+TEST(Furnace, LightNinetyFive) { check_furnace("furnace-0.95", 0.95, Method::Light, 32); }
+
+TEST(CornellDiffuse, PathAndLightAgreePerBlock) {
+  SceneData data = load_gltf(test::scene_path("cornell-diffuse"));
+  Camera cam = data.cameras.front();
+  Scene scene(std::move(data));
+  constexpr int kW = 32, kH = 32, kB = 8, kRepeats = 6;
+  auto blocks = [&](Method m, uint32_t spp, uint64_t seed0) {
+    std::vector<std::vector<double>> v((kW / kB) * (kH / kB) * 3);
+    for (int r = 0; r < kRepeats; ++r) {
+      RenderOptions opt;
+      opt.method = m;
+      opt.spp = spp;
+      opt.seed = seed0 + r;
+      RenderResult res = render_scene(scene, cam, kW, kH, opt);
+      size_t k = 0;
+      for (int by = 0; by < kH; by += kB)
+        for (int bx = 0; bx < kW; bx += kB)
+          for (int c = 0; c < 3; ++c) v[k++].push_back(test::block_mean(res.film, bx, by, kB, kB, c));
+    }
+    return v;
+  };
+  auto path = blocks(Method::Path, 64, 10);
+  auto light = blocks(Method::Light, 256, 20);
+  const double alpha = test::sidak(kAlpha, static_cast<int>(path.size()));
+  int tested = 0;
+  for (size_t k = 0; k < path.size(); ++k) {
+    test::MeanVar a = test::mean_var(path[k]), b = test::mean_var(light[k]);
+    if (a.mean == 0 && b.mean == 0) continue;
+    ++tested;
+    EXPECT_GT(test::welch_t_test(path[k], light[k]), alpha)
+        << "block " << k / 3 << " channel " << k % 3 << ": path " << a.mean << " +- " << a.standard_error()
+        << ", light " << b.mean << " +- " << b.standard_error();
+    // Power: each block's comparison resolves a 10% difference.
+    EXPECT_LT(std::hypot(a.standard_error(), b.standard_error()), 0.1 * std::max(a.mean, b.mean) / 3.5)
+        << "block " << k / 3 << " too noisy to test";
+  }
+  EXPECT_GT(tested, 40);
+}
+
+TEST(CornellDiffuse, PathMatchesMitsubaReference) {
+  const std::string dir = std::string(CAUSTIC_SHARED_DIR) + "/refs/cornell-diffuse/";
+  Image ref = read_image(dir + "cornell-diffuse.exr");
+  ASSERT_GE(ref.channels.size(), 3u);
+  SceneData data = load_gltf(dir + "cornell-diffuse.gltf");
+  Camera cam = data.cameras.front();
+  Scene scene(std::move(data));
+  RenderOptions opt;
+  opt.method = Method::Path;
+  opt.spp = 32;
+  opt.seed = 77;
+  // Independent samples, as the reference used: the per-pixel variance estimate is then an
+  // unbiased estimate of the squared error (with QMC it would overstate it).
+  opt.sampler = SamplerKind::Independent;
+  RenderResult res = render_scene(scene, cam, ref.width, ref.height, opt);
+  constexpr double kRefNoise = 0.0030;  // the reference's own RMSE, from refs/README.md
+  const double n_pix = static_cast<double>(ref.width) * ref.height;
+  double se2 = 0, var_sum[3] = {0, 0, 0}, ours[3] = {0, 0, 0}, theirs[3] = {0, 0, 0};
+  for (int y = 0; y < ref.height; ++y)
+    for (int x = 0; x < ref.width; ++x) {
+      Color v = res.film.value(x, y), var = res.film.variance_of_mean(x, y);
+      for (int c = 0; c < 3; ++c) {
+        double d = v[c] - ref.at(x, y, c);
+        se2 += d * d;
+        var_sum[c] += var[c];
+        ours[c] += v[c];
+        theirs[c] += ref.at(x, y, c);
+      }
+    }
+  const double mse = se2 / (3 * n_pix);
+  const double expected = (var_sum[0] + var_sum[1] + var_sum[2]) / (3 * n_pix) + kRefNoise * kRefNoise;
+  // Mean RGB: z-test per channel (alpha 0.01, Sidak over 3), with our pixels' noise and the
+  // reference's noise per pixel both entering the standard error.
+  const double alpha = test::sidak(kAlpha, 3);
+  for (int c = 0; c < 3; ++c) {
+    double se = std::sqrt(var_sum[c] + n_pix * kRefNoise * kRefNoise) / n_pix;
+    double z = (ours[c] - theirs[c]) / n_pix / se;
+    EXPECT_GT(test::z_two_sided_p(z), alpha) << "channel " << c << ": ours " << ours[c] / n_pix << ", Mitsuba "
+                                             << theirs[c] / n_pix << ", se " << se;
+    EXPECT_LT(se, 0.002 * theirs[c] / n_pix * 3) << "mean test too weak";
+  }
+  // MSE against the budget of an unbiased renderer: the ratio's own spread over 196k values
+  // is a few percent; a bias of 2% of the mean would add (0.006)^2, about doubling it.
+  EXPECT_GT(mse / expected, 0.8) << "mse " << mse << ", expected " << expected;
+  EXPECT_LT(mse / expected, 1.25) << "mse " << mse << ", expected " << expected;
+}
+
+TEST(Determinism, SameSeedSameImageAcrossThreadCounts) {
+  SceneData data = load_gltf(test::scene_path("cornell-box"));
+  Camera cam = data.cameras.front();
+  Scene scene(std::move(data));
+  for (Method m : {Method::Path, Method::Light}) {
+    RenderOptions opt;
+    opt.method = m;
+    opt.spp = 2;
+    opt.seed = 5;
+    std::vector<Color> one, two;
+    {
+      tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+      RenderResult r = render_scene(scene, cam, 24, 24, opt);
+      for (int y = 0; y < 24; ++y)
+        for (int x = 0; x < 24; ++x) one.push_back(r.film.value(x, y));
+    }
+    {
+      tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+      RenderResult r = render_scene(scene, cam, 24, 24, opt);
+      for (int y = 0; y < 24; ++y)
+        for (int x = 0; x < 24; ++x) two.push_back(r.film.value(x, y));
+    }
+    ASSERT_EQ(one.size(), two.size());
+    for (size_t i = 0; i < one.size(); ++i) ASSERT_TRUE(one[i] == two[i]) << method_name(m) << " pixel " << i;
+    opt.seed = 6;
+    RenderResult other = render_scene(scene, cam, 24, 24, opt);
+    bool differs = false;
+    for (int i = 0; i < 24 * 24 && !differs; ++i) differs = !(other.film.value(i % 24, i / 24) == one[i]);
+    EXPECT_TRUE(differs) << "a different seed must give a different image";
+  }
+}
+
+TEST(AllMethods, FiniteOnEveryShippedScene) {
+  for (const char* name : {"cornell-box", "cornell-diffuse", "glossy", "furnace-0.95"}) {
+    SceneData data = load_gltf(test::scene_path(name));
+    Camera cam = data.cameras.front();
+    Scene scene(std::move(data));
+    for (Method m : {Method::Raycast, Method::Whitted, Method::Path, Method::Light}) {
+      RenderOptions opt;
+      opt.method = m;
+      opt.spp = 2;
+      RenderResult r = render_scene(scene, cam, 24, 24, opt);
+      double sum = 0;
+      for (int y = 0; y < 24; ++y)
+        for (int x = 0; x < 24; ++x) {
+          Color v = r.film.value(x, y);
+          ASSERT_TRUE(is_finite(v) && min_component(v) >= 0) << name << " " << method_name(m);
+          sum += average(v);
+        }
+      EXPECT_GT(sum, 0) << name << " " << method_name(m) << " rendered black";
+      EXPECT_EQ(r.stats.to_json()["nonfinite_samples"]["value"].get<double>(), 0) << name << " " << method_name(m);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace caustic
