@@ -1,5 +1,6 @@
 #include "core/scene.h"
 
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -29,6 +30,27 @@ RTCDevice Scene::device() {
   return dev;
 }
 
+namespace {
+
+/// One ulp toward +infinity / -infinity (cheaper than std::nextafter, which goes through
+/// the PLT and handles cases that cannot occur here).
+inline float next_float_up(float v) {
+  if (std::isinf(v) && v > 0) return v;
+  if (v == -0.0f) v = 0.0f;
+  uint32_t u = std::bit_cast<uint32_t>(v);
+  u = v >= 0 ? u + 1 : u - 1;
+  return std::bit_cast<float>(u);
+}
+inline float next_float_down(float v) {
+  if (std::isinf(v) && v < 0) return v;
+  if (v == 0.0f) v = -0.0f;
+  uint32_t u = std::bit_cast<uint32_t>(v);
+  u = v > 0 ? u - 1 : u + 1;
+  return std::bit_cast<float>(u);
+}
+
+}  // namespace
+
 Vec3 offset_ray_origin(Vec3 p, Vec3 p_error, Vec3 ng, Vec3 w) {
   float d = dot(vabs(ng), p_error);
   Vec3 offset = ng * d;
@@ -36,9 +58,9 @@ Vec3 offset_ray_origin(Vec3 p, Vec3 p_error, Vec3 ng, Vec3 w) {
   Vec3 po = p + offset;
   for (int i = 0; i < 3; ++i) {
     if (offset[i] > 0)
-      po[i] = std::nextafter(po[i], kInf);
+      po[i] = next_float_up(po[i]);
     else if (offset[i] < 0)
-      po[i] = std::nextafter(po[i], -kInf);
+      po[i] = next_float_down(po[i]);
   }
   return po;
 }

@@ -1,0 +1,107 @@
+// The caustic command's successful paths: every method writes an EXR that reads back with
+// the requested layers, the PNG preview and the stats JSON are written, `--time` renders
+// progressively within its budget, help documents every flag, and `--threads` / `--seed`
+// give bit-identical images.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "cli_util.h"
+#include "core/image_io.h"
+
+namespace caustic {
+namespace {
+
+namespace fs = std::filesystem;
+using test::run_caustic;
+
+class CliRender : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = (fs::temp_directory_path() / "caustic-render-XXXXXX").string();
+    ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
+    dir_ = tmpl;
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  test::CommandResult run(std::vector<std::string> args) { return run_caustic(args, dir_); }
+  fs::path dir_;
+};
+
+TEST_F(CliRender, EveryMethodWritesAnExrWithLayers) {
+  for (const char* method : {"raycast", "whitted", "path", "light"}) {
+    auto r = run({"render", "-o", path("out.exr"), "--method", method, "--width", "20", "--height", "12", "--spp",
+                  "2", "--aov", "albedo,normal,depth,variance", "--preview", path("out.png"), "--stats",
+                  path("stats.json"), "-q"});
+    ASSERT_EQ(r.status, 0) << method << ": " << r.err;
+    Image img = read_image(path("out.exr"));
+    EXPECT_EQ(img.width, 20);
+    EXPECT_EQ(img.height, 12);
+    std::vector<std::string> want = {"R", "G", "B", "albedo.R", "albedo.G", "albedo.B", "normal.X", "normal.Y",
+                                     "normal.Z", "depth.Z", "variance.R", "variance.G", "variance.B"};
+    for (const std::string& c : want)
+      EXPECT_NE(std::find(img.channels.begin(), img.channels.end(), c), img.channels.end()) << method << " " << c;
+    Image png = read_image(path("out.png"));
+    EXPECT_EQ(png.width, 20);
+    auto stats = nlohmann::json::parse(test::slurp(path("stats.json")));
+    EXPECT_EQ(stats["method"], method);
+    EXPECT_EQ(stats["samples_per_pixel"]["value"].get<double>(), 2);
+    EXPECT_GT(stats["rays"]["value"].get<double>(), 0);
+    EXPECT_GT(stats["pass_seconds"]["render"].get<double>(), 0);
+    EXPECT_NE(r.err.find("rays per second"), std::string::npos) << "stats on stderr";
+    // No temporary files are left beside the outputs.
+    for (const auto& e : fs::directory_iterator(dir_))
+      EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos) << e.path();
+  }
+}
+
+TEST_F(CliRender, TimeBudgetRendersProgressively) {
+  auto r = run({"render", "-o", path("t.exr"), "--width", "32", "--height", "32", "--time", "1.0", "--stats",
+                path("t.json"), "-q"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  auto stats = nlohmann::json::parse(test::slurp(path("t.json")));
+  // More than the one-round minimum: the budget was used to add samples.
+  EXPECT_GT(stats["samples_per_pixel"]["value"].get<double>(), 4);
+  EXPECT_TRUE(fs::exists(path("t.exr")));
+}
+
+TEST_F(CliRender, ThreadsAndSeedGiveIdenticalImages) {
+  std::vector<std::string> base = {"render", "--width", "24", "--height", "24", "--spp", "3", "--seed", "9", "-q"};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> a = base;
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  ASSERT_EQ(run(with({"-o", path("a.exr"), "--threads", "1"})).status, 0);
+  ASSERT_EQ(run(with({"-o", path("b.exr"), "--threads", "2"})).status, 0);
+  Image a = read_image(path("a.exr")), b = read_image(path("b.exr"));
+  ASSERT_EQ(a.pixels.size(), b.pixels.size());
+  EXPECT_TRUE(a.pixels == b.pixels);
+}
+
+TEST_F(CliRender, HelpDocumentsEveryFlag) {
+  auto r = run({"render", "--help"});
+  EXPECT_EQ(r.status, 0);
+  std::string out = test::slurp(dir_ / "stdout");
+  for (const char* flag : {"--output", "--method", "--width", "--height", "--spp", "--time", "--max-depth",
+                           "--sampler", "--seed", "--threads", "--camera", "--preview", "--stats", "--aov"})
+    EXPECT_NE(out.find(flag), std::string::npos) << flag;
+  EXPECT_NE(out.find("default"), std::string::npos);
+  auto top = run({"--help"});
+  EXPECT_EQ(top.status, 0);
+  EXPECT_NE(test::slurp(dir_ / "stdout").find("render"), std::string::npos);
+}
+
+TEST_F(CliRender, CameraByNameAndAspect) {
+  auto bad = run({"render", "-o", path("c.exr"), "--camera", "nope", "--width", "8", "-q"});
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.err.find("no camera named 'nope'"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(path("c.exr")));
+  auto good = run({"render", "-o", path("c.exr"), "--camera", "camera", "--width", "10", "--spp", "1", "-q"});
+  ASSERT_EQ(good.status, 0) << good.err;
+  Image img = read_image(path("c.exr"));
+  EXPECT_EQ(img.width, 10);
+  EXPECT_EQ(img.height, 10);  // the default scene's camera has aspectRatio 1
+}
+
+}  // namespace
+}  // namespace caustic
