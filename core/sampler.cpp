@@ -1,0 +1,438 @@
+// The five samplers of core/sampler.h. docs/sampling.md describes how each one randomises
+// its points; the comments here concentrate on why the bit tricks are correct.
+//
+// Every value is computed from (seed, pixel, sample index, dimension) by integer hashing: no
+// tables beyond the primes, no allocation, no virtual calls besides the Sampler interface
+// itself (every class is final). The quasi-random samplers' values are pure functions of those
+// four; the independent sampler's stream restarts at each seek.
+#include "core/sampler.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "core/rng.h"
+
+namespace caustic {
+namespace {
+
+constexpr float kOneMinusEps = 0x1.fffffep-1f;  // largest float below 1
+
+// Salts that separate the hash keys of different uses of one (pixel, dimension).
+constexpr uint64_t kSalt2d = 0x8000000000000000ULL;
+constexpr uint64_t kSaltX = 0x243f6a8885a308d3ULL;
+constexpr uint64_t kSaltY = 0x13198a2e03707344ULL;
+constexpr uint64_t kSaltOrder = 0xa4093822299f31d0ULL;
+constexpr uint64_t kSaltRound = 0x082efa98ec4e6c89ULL;
+constexpr uint64_t kLcgMul = 6364136223846793005ULL, kLcgAdd = 1442695040888963407ULL;
+
+// ---------------------------------------------------------------------------------------
+// Bit and hash tools
+// ---------------------------------------------------------------------------------------
+
+/// The top 24 bits of `bits` as a float in [0, 1).
+inline float unit_float(uint32_t bits) { return static_cast<float>(bits >> 8) * 0x1p-24f; }
+inline float unit_float(uint64_t hash) { return unit_float(static_cast<uint32_t>(hash >> 32)); }
+
+/// Uniform integer in [0, n) from 32 random bits (multiply-high; bias below n / 2^32).
+inline uint32_t scale_to(uint32_t bits, uint32_t n) {
+  return static_cast<uint32_t>((static_cast<uint64_t>(bits) * n) >> 32);
+}
+
+inline uint32_t reverse_bits(uint32_t x) {
+  x = (x << 16) | (x >> 16);
+  x = ((x & 0x00ff00ffu) << 8) | ((x >> 8) & 0x00ff00ffu);
+  x = ((x & 0x0f0f0f0fu) << 4) | ((x >> 4) & 0x0f0f0f0fu);
+  x = ((x & 0x33333333u) << 2) | ((x >> 2) & 0x33333333u);
+  x = ((x & 0x55555555u) << 1) | ((x >> 1) & 0x55555555u);
+  return x;
+}
+
+/// A keyed bijection of 32-bit words in which bit k of the result is bit k of the input
+/// XOR a pseudo-random function of the input's bits below k (Laine & Karras 2011). Read in
+/// bit-reversed order (bit 31 = first binary digit) this is a nested uniform (Owen) scramble:
+/// one random flip per node of the binary digit tree. Only additions, odd multiplications and
+/// x ^= x * even are used, since those move information from low bits to high bits only; two
+/// rounds with independent key words keep the flips of neighbouring tree nodes uncorrelated.
+inline uint32_t owen_hash(uint32_t x, uint64_t key) {
+  uint32_t k0 = static_cast<uint32_t>(key), k1 = static_cast<uint32_t>(key >> 32);
+  x += k0;
+  x ^= x * 0x6c8e9cf4u;
+  x *= k1 | 1u;
+  x ^= x * 0xa2d1b96cu;
+  const uint64_t key2 = key * 0x9e3779b97f4a7c15ULL;
+  k0 = static_cast<uint32_t>(key2 >> 32);
+  k1 = static_cast<uint32_t>(key2);
+  x += k0;
+  x ^= x * 0x3b4f3f52u;
+  x *= k1 | 1u;
+  x ^= x * 0x1d9a7e34u;
+  return x;
+}
+
+/// Owen scramble of a base-2 fraction stored in the top bits of `x` (bit 31 = 1/2): each digit
+/// is flipped according to the digits before it.
+inline uint32_t nested_scramble(uint32_t x, uint64_t key) {
+  return reverse_bits(owen_hash(reverse_bits(x), key));
+}
+
+/// A keyed pseudo-random permutation of [0, n): "swap-or-not" rounds (Hoang, Morris & Rogaway
+/// 2012), each an involution of [0, n) pairing i with pivot - i, so no cycle walking is needed,
+/// followed by a random rotation that makes every element's image exactly uniform over keys
+/// (and the images of one element under two keys independent).
+inline uint32_t permute(uint32_t i, uint32_t n, uint64_t key) {
+  if (n <= 1) return 0;
+  constexpr int kRounds = 6;
+  uint64_t k = key;
+  for (int r = 0; r < kRounds; ++r) {
+    k = k * kLcgMul + kLcgAdd;
+    const uint32_t pivot = scale_to(static_cast<uint32_t>(k >> 32), n);
+    const uint32_t partner = pivot >= i ? pivot - i : pivot + n - i;
+    const uint64_t y = std::max(i, partner);  // the pair's shared name decides the swap
+    const uint64_t coin = ((y * 0x9e3779b97f4a7c15ULL) ^ k) * 0xd1342543de82ef95ULL;
+    i = (coin >> 63) ? partner : i;
+  }
+  const uint32_t rotated = i + scale_to(static_cast<uint32_t>(key), n);
+  return rotated >= n ? rotated - n : rotated;
+}
+
+/// (s + jitter) / n as a float, nudged by one ulp where rounding to float would carry it
+/// across a stratum boundary, so that floor(v * n) == s holds exactly (and so v < 1). Exact
+/// for n <= 2^24, where v * n is exact in double and a stratum is at least one float wide.
+inline float in_stratum(uint32_t s, float jitter, uint32_t n) {
+  float v = static_cast<float>((s + static_cast<double>(jitter)) / n);
+  if (static_cast<double>(v) * n >= s + 1.0) {
+    v = std::nextafter(v, 0.0f);
+  } else if (static_cast<double>(v) * n < s) {
+    v = std::nextafter(v, 1.0f);
+  }
+  return v;
+}
+
+/// A key for item `i` below an already random `key` (one mix64; cheaper than hash_combine).
+inline uint64_t derive(uint64_t key, uint64_t i) {
+  return mix64(key + (i + 1) * 0x9e3779b97f4a7c15ULL);
+}
+
+inline uint64_t pixel_key(uint64_t seed, uint32_t px, uint32_t py) {
+  return hash_combine(seed, (static_cast<uint64_t>(px) << 32) | py);
+}
+
+// ---------------------------------------------------------------------------------------
+// Radical inverses
+// ---------------------------------------------------------------------------------------
+
+constexpr int kPrimeCount = 256;
+
+constexpr std::array<uint32_t, kPrimeCount> first_primes() {
+  std::array<uint32_t, kPrimeCount> primes{};
+  int count = 0;
+  for (uint32_t n = 2; count < kPrimeCount; ++n) {
+    bool prime = true;
+    for (int i = 0; i < count && primes[i] * primes[i] <= n; ++i) {
+      if (n % primes[i] == 0) {
+        prime = false;
+        break;
+      }
+    }
+    if (prime) primes[count++] = n;
+  }
+  return primes;
+}
+constexpr std::array<uint32_t, kPrimeCount> kPrimes = first_primes();
+static_assert(kPrimes[0] == 2 && kPrimes[1] == 3 && kPrimes[255] == 1619);
+
+/// Random affine permutation a -> m a + r (mod p) of the digits of a prime base p, keyed by
+/// one node of the digit tree. AGL(1, p) is sharply 2-transitive: two distinct digits map to a
+/// uniformly random pair of distinct digits, which is all the variance of an Owen-scrambled
+/// estimator depends on, so this costs one multiply where a uniform permutation costs a loop.
+inline uint32_t affine_digit(uint32_t digit, uint32_t p, uint64_t node) {
+  const uint32_t m = 1 + scale_to(static_cast<uint32_t>(node >> 32), p - 1);
+  const uint32_t r = scale_to(static_cast<uint32_t>(node), p);
+  return (m * digit + r) % p;
+}
+
+/// The digit loop of owen_radical_inverse; `Index` is uint32_t where the index fits, as 32-bit
+/// division is several times faster than 64-bit division.
+template <typename Index>
+float scrambled_digits(Index index, uint32_t p, uint64_t key) {
+  uint64_t node = key;
+  uint32_t digits = 0, scale = 1;  // the scrambled digits so far as an integer, and p^count
+  do {
+    const Index rest = index / p;
+    const uint32_t digit = static_cast<uint32_t>(index - rest * p);
+    digits = digits * p + affine_digit(digit, p, node);
+    scale *= p;
+    node = mix64(node + digit + 1);
+    index = rest;
+  } while (static_cast<uint64_t>(scale) * p <= (1u << 24));
+  // Digits below 1 / scale are finer than float resolution: one uniform tail stands in for
+  // them, hashed with the index digits not yet used so that no two indices coincide. The
+  // result stays inside the digits' interval, so every stratification is kept exactly.
+  return in_stratum(digits, unit_float(derive(node, index)), scale);
+}
+
+/// Owen-scrambled radical inverse of `index` in prime base `p`: digit k of the result is
+/// digit k of the index permuted by a permutation chosen by hashing `key` with digits 0..k-1
+/// (the node of the digit tree), for every digit of weight >= 2^-24; digits past the index's
+/// last non-zero one are scrambled zeros, i.e. random, as in Owen's infinite-digit scrambling.
+/// Base 2 uses the bitwise hash on the index's low 32 bits (24 reach a float), rekeyed by the
+/// high bits so that indices 2^32 apart do not coincide.
+float owen_radical_inverse(uint64_t index, uint32_t p, uint64_t key) {
+  if (p == 2) {
+    const uint64_t block_key = index >> 32 ? derive(key, index >> 32) : key;
+    return unit_float(reverse_bits(owen_hash(static_cast<uint32_t>(index), block_key)));
+  }
+  if (index <= UINT32_MAX) return scrambled_digits(static_cast<uint32_t>(index), p, key);
+  return scrambled_digits(index, p, key);
+}
+
+// ---------------------------------------------------------------------------------------
+// Samplers
+// ---------------------------------------------------------------------------------------
+
+/// PCG32 reseeded by hashing (seed, pixel, index, dimension) at every seek; the dimensions
+/// after a seek are the stream's successive outputs.
+class IndependentSampler final : public Sampler {
+ public:
+  explicit IndependentSampler(uint64_t seed) : seed_(seed) {}
+  void start(uint32_t px, uint32_t py, uint64_t index) override {
+    sample_key_ = derive(pixel_key(seed_, px, py), index);
+    seek(0);
+  }
+  void seek(uint32_t dim) override { rng_.set_seed(derive(sample_key_, dim), sample_key_); }
+  float next_1d() override { return rng_.next_float(); }
+  Vec2 next_2d() override { return rng_.next_2d(); }
+  std::unique_ptr<Sampler> clone() const override {
+    return std::make_unique<IndependentSampler>(*this);
+  }
+
+ private:
+  uint64_t seed_;
+  uint64_t sample_key_ = 0;
+  Pcg32 rng_;
+};
+
+/// Jittered strata over the spp samples of a round: 1D requests use spp strata, 2D requests a
+/// multi-jittered grid (Chiu, Shirley & Wang 1994) of nx x ny = spp cells that is also
+/// stratified into spp strata along each axis. Sample j of the round gets stratum/cell
+/// permute(j) with a permutation keyed by (pixel, dimension, round).
+class StratifiedSampler final : public Sampler {
+ public:
+  StratifiedSampler(uint64_t seed, uint32_t spp) : seed_(seed), spp_(spp) {
+    // The most square factorisation spp = nx * ny (nx <= ny); a prime spp gives nx = 1, a
+    // Latin hypercube.
+    nx_ = 1;
+    for (uint32_t f = 1; static_cast<uint64_t>(f) * f <= spp; ++f) {
+      if (spp % f == 0) nx_ = f;
+    }
+    ny_ = spp / nx_;
+  }
+  void start(uint32_t px, uint32_t py, uint64_t index) override {
+    const uint64_t pixel = pixel_key(seed_, px, py);
+    round_key_ = derive(pixel ^ kSaltRound, index / spp_);
+    sample_key_ = derive(pixel, index);
+    j_ = static_cast<uint32_t>(index % spp_);
+    dim_ = 0;
+  }
+  void seek(uint32_t dim) override { dim_ = dim; }
+  float next_1d() override {
+    const uint32_t d = dim_++;
+    const uint32_t s = permute(j_, spp_, derive(round_key_, d));
+    return in_stratum(s, unit_float(derive(sample_key_, d)), spp_);
+  }
+  Vec2 next_2d() override {
+    const uint32_t d = dim_;
+    dim_ += 2;
+    const uint64_t key = derive(round_key_, d | kSalt2d);
+    const uint32_t cell = permute(j_, spp_, key);
+    const uint32_t cx = cell % nx_, cy = cell / nx_;
+    // Within column cx the ny samples take distinct x sub-strata, within row cy the nx
+    // samples distinct y sub-strata: spp fine strata per axis, one sample each.
+    const uint32_t sx = permute(cy, ny_, derive(key ^ kSaltX, cx));
+    const uint32_t sy = permute(cx, nx_, derive(key ^ kSaltY, cy));
+    const uint64_t jitter = derive(sample_key_, d | kSalt2d);
+    return {in_stratum(cx * ny_ + sx, unit_float(jitter), spp_),
+            in_stratum(cy * nx_ + sy, unit_float(static_cast<uint32_t>(jitter)), spp_)};
+  }
+  std::unique_ptr<Sampler> clone() const override {
+    return std::make_unique<StratifiedSampler>(*this);
+  }
+
+ private:
+  uint64_t seed_;
+  uint32_t spp_, nx_, ny_;
+  uint64_t round_key_ = 0, sample_key_ = 0;
+  uint32_t j_ = 0, dim_ = 0;
+};
+
+/// Halton: dimension d is the radical inverse in base kPrimes[d], Owen-scrambled per
+/// (pixel, dimension); past the table, independent hashed values.
+class HaltonSampler final : public Sampler {
+ public:
+  explicit HaltonSampler(uint64_t seed) : seed_(seed) {}
+  void start(uint32_t px, uint32_t py, uint64_t index) override {
+    pixel_key_ = pixel_key(seed_, px, py);
+    index_ = index;
+    dim_ = 0;
+  }
+  void seek(uint32_t dim) override { dim_ = dim; }
+  float next_1d() override { return value(dim_++); }
+  Vec2 next_2d() override {
+    const float x = value(dim_);
+    const float y = value(dim_ + 1);
+    dim_ += 2;
+    return {x, y};
+  }
+  std::unique_ptr<Sampler> clone() const override { return std::make_unique<HaltonSampler>(*this); }
+
+ private:
+  float value(uint32_t d) const {
+    if (d < kPrimeCount) return owen_radical_inverse(index_, kPrimes[d], derive(pixel_key_, d));
+    return unit_float(derive(derive(pixel_key_, index_), d));
+  }
+
+  uint64_t seed_;
+  uint64_t pixel_key_ = 0, index_ = 0;
+  uint32_t dim_ = 0;
+};
+
+/// Hammersley: the spp points of a round are i = 0..spp-1 with dimension 0 = (i + jitter) / spp
+/// and dimension d >= 1 the radical inverse of i in base kPrimes[d - 1], Owen-scrambled per
+/// (pixel, round, dimension). The round's points are visited in an order permuted per
+/// (pixel, round), so that sample j of neighbouring pixels is not the same point.
+class HammersleySampler final : public Sampler {
+ public:
+  HammersleySampler(uint64_t seed, uint32_t spp) : seed_(seed), spp_(spp) {}
+  void start(uint32_t px, uint32_t py, uint64_t index) override {
+    const uint64_t pixel = pixel_key(seed_, px, py);
+    round_key_ = derive(pixel ^ kSaltRound, index / spp_);
+    sample_key_ = derive(pixel, index);
+    point_ = permute(static_cast<uint32_t>(index % spp_), spp_, round_key_ ^ kSaltOrder);
+    dim_ = 0;
+  }
+  void seek(uint32_t dim) override { dim_ = dim; }
+  float next_1d() override { return value(dim_++); }
+  Vec2 next_2d() override {
+    const float x = value(dim_);
+    const float y = value(dim_ + 1);
+    dim_ += 2;
+    return {x, y};
+  }
+  std::unique_ptr<Sampler> clone() const override {
+    return std::make_unique<HammersleySampler>(*this);
+  }
+
+ private:
+  float value(uint32_t d) const {
+    if (d == 0) return in_stratum(point_, unit_float(derive(sample_key_, 0)), spp_);
+    if (d <= kPrimeCount) {
+      return owen_radical_inverse(point_, kPrimes[d - 1], derive(round_key_, d));
+    }
+    return unit_float(derive(sample_key_, d));
+  }
+
+  uint64_t seed_;
+  uint32_t spp_;
+  uint64_t round_key_ = 0, sample_key_ = 0;
+  uint32_t point_ = 0, dim_ = 0;
+};
+
+/// Bit-reversed Sobol dimension 1: bit k of the result is the XOR of the index bits j whose
+/// position j contains k as a bit subset (Lucas: C(j, k) is odd), since the generator matrix of
+/// that dimension is Pascal's triangle mod 2. Five steps of a subset-sum transform.
+inline uint32_t sobol1_reversed(uint32_t i) {
+  i ^= (i >> 1) & 0x55555555u;
+  i ^= (i >> 2) & 0x33333333u;
+  i ^= (i >> 4) & 0x0f0f0f0fu;
+  i ^= (i >> 8) & 0x00ff00ffu;
+  i ^= (i >> 16) & 0x0000ffffu;
+  return i;
+}
+
+/// Owen-scrambled Sobol after Burley 2020. Every 2D request takes Sobol dimensions 0 and 1
+/// (van der Corput and Pascal), a (0,2)-sequence, at an index shuffled by an Owen scramble of
+/// the index's bits (which maps each aligned block of 2^m indices onto an aligned block) and
+/// scrambles each coordinate, all keyed by (pixel, dimension): the first 2^m samples of every
+/// pair are a (0,m,2)-net. 1D requests use van der Corput with their own shuffle and scramble.
+/// Indices past 2^32 start a new, independently scrambled sequence.
+class SobolSampler final : public Sampler {
+ public:
+  explicit SobolSampler(uint64_t seed) : seed_(seed) {}
+  void start(uint32_t px, uint32_t py, uint64_t index) override {
+    block_key_ = hash_combine(pixel_key(seed_, px, py), index >> 32);
+    index_ = static_cast<uint32_t>(index);
+    dim_ = 0;
+  }
+  void seek(uint32_t dim) override { dim_ = dim; }
+  float next_1d() override {
+    const uint64_t key = derive(block_key_, dim_++);
+    const uint32_t i = nested_scramble(index_, key);
+    return unit_float(reverse_bits(owen_hash(i, mix64(key ^ kSaltX))));
+  }
+  Vec2 next_2d() override {
+    const uint64_t key = derive(block_key_, dim_ | kSalt2d);
+    dim_ += 2;
+    const uint32_t i = nested_scramble(index_, key);
+    // nested_scramble(van der Corput(i)) = reverse(owen_hash(i)), and likewise for dim 1.
+    return {unit_float(reverse_bits(owen_hash(i, mix64(key ^ kSaltX)))),
+            unit_float(reverse_bits(owen_hash(sobol1_reversed(i), mix64(key ^ kSaltY))))};
+  }
+  std::unique_ptr<Sampler> clone() const override { return std::make_unique<SobolSampler>(*this); }
+
+ private:
+  uint64_t seed_;
+  uint64_t block_key_ = 0;
+  uint32_t index_ = 0, dim_ = 0;
+};
+
+constexpr std::array<std::pair<SamplerKind, std::string_view>, 5> kKindNames = {{
+    {SamplerKind::Independent, "independent"},
+    {SamplerKind::Stratified, "stratified"},
+    {SamplerKind::Halton, "halton"},
+    {SamplerKind::Hammersley, "hammersley"},
+    {SamplerKind::Sobol, "sobol"},
+}};
+
+}  // namespace
+
+SamplerKind parse_sampler_kind(std::string_view name) {
+  for (const auto& [kind, kind_name] : kKindNames) {
+    if (name == kind_name) return kind;
+  }
+  std::string valid;
+  for (const auto& entry : kKindNames) {
+    if (!valid.empty()) valid += ", ";
+    valid += entry.second;
+  }
+  throw std::invalid_argument("unknown sampler '" + std::string(name) + "' (valid: " + valid + ")");
+}
+
+std::string_view sampler_kind_name(SamplerKind kind) {
+  for (const auto& [k, name] : kKindNames) {
+    if (k == kind) return name;
+  }
+  throw std::invalid_argument("invalid SamplerKind " + std::to_string(static_cast<int>(kind)));
+}
+
+std::unique_ptr<Sampler> make_sampler(SamplerKind kind, uint64_t seed, uint32_t spp) {
+  if (spp == 0) throw std::invalid_argument("make_sampler: spp must be at least 1");
+  switch (kind) {
+    case SamplerKind::Independent:
+      return std::make_unique<IndependentSampler>(seed);
+    case SamplerKind::Stratified:
+      return std::make_unique<StratifiedSampler>(seed, spp);
+    case SamplerKind::Halton:
+      return std::make_unique<HaltonSampler>(seed);
+    case SamplerKind::Hammersley:
+      return std::make_unique<HammersleySampler>(seed, spp);
+    case SamplerKind::Sobol:
+      return std::make_unique<SobolSampler>(seed);
+  }
+  throw std::invalid_argument("make_sampler: invalid SamplerKind " +
+                              std::to_string(static_cast<int>(kind)));
+}
+
+}  // namespace caustic
