@@ -1,0 +1,58 @@
+#include "app/common.h"
+
+#include <cmath>
+#include <filesystem>
+
+namespace caustic::app {
+
+namespace fs = std::filesystem;
+using cli::UsageError;
+
+namespace {
+
+std::string extension_of(const std::string& path) {
+  std::string e = fs::path(path).extension().string();
+  for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
+}  // namespace
+
+void check_writable_destination(const std::string& flag, const std::string& path, const std::string& ext) {
+  if (extension_of(path) != ext) throw UsageError(flag + ": '" + path + "' must end in " + ext);
+  fs::path parent = fs::path(path).parent_path();
+  if (!parent.empty() && !fs::is_directory(parent))
+    throw UsageError(flag + ": folder '" + parent.string() + "' does not exist");
+}
+
+std::string default_scene() {
+  std::string compiled = CAUSTIC_DEFAULT_SCENE;
+  if (fs::exists(compiled)) return compiled;
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  fs::path rel = exe.parent_path().parent_path() / "scenes/cornell-box/cornell-box.gltf";
+  if (!ec && fs::exists(rel)) return rel.string();
+  return compiled;
+}
+
+const Camera& choose_camera(const SceneData& data, const std::optional<std::string>& name) {
+  if (!name) return data.cameras.front();
+  for (const Camera& c : data.cameras)
+    if (c.name == *name) return c;
+  std::string names;
+  for (const Camera& c : data.cameras) names += (names.empty() ? "" : ", ") + c.name;
+  throw UsageError("--camera: no camera named '" + *name + "' in " + data.source + " (cameras: " + names + ")");
+}
+
+ImageSize image_size(const cli::Args& args, const Camera& camera) {
+  const long long width_flag = args.integer("--width", 0, 1, 16384);
+  const long long height_flag = args.integer("--height", 0, 1, 16384);
+  const double aspect = camera.aspect > 0 ? camera.aspect : 1.0;
+  int width = static_cast<int>(width_flag), height = static_cast<int>(height_flag);
+  if (!width && !height) width = 512;
+  if (!height) height = std::max(1, static_cast<int>(std::lround(width / aspect)));
+  if (!width) width = std::max(1, static_cast<int>(std::lround(height * aspect)));
+  return {width, height};
+}
+
+}  // namespace caustic::app

@@ -1,0 +1,42 @@
+// Pieces shared by the caustic subcommands: destinations, the default scene, cameras.
+#pragma once
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "app/cli.h"
+#include "core/scene_data.h"
+
+namespace caustic::app {
+
+inline constexpr int kExitUsage = 2;  // bad flags or bad input files
+inline constexpr int kExitFailure = 1;
+
+/// Usage error unless `path` ends in `ext` and its folder exists.
+void check_writable_destination(const std::string& flag, const std::string& path, const std::string& ext);
+/// The shipped default scene (scenes/cornell-box).
+std::string default_scene();
+/// The camera named by --camera, else the first one.
+const Camera& choose_camera(const SceneData& data, const std::optional<std::string>& name);
+/// Image size from --width/--height and the camera's aspect ratio.
+struct ImageSize {
+  int width, height;
+};
+ImageSize image_size(const cli::Args& args, const Camera& camera);
+
+/// Runs a parser of names, turning its std::invalid_argument into a usage error for `flag`.
+template <typename Parse>
+auto parse_choice(const std::string& flag, const std::string& value, Parse parse) {
+  try {
+    return parse(value);
+  } catch (const std::invalid_argument& e) {
+    throw cli::UsageError(flag + ": " + e.what());
+  }
+}
+
+// Subcommands: each takes the arguments after its name and returns the exit status.
+int cmd_render(const std::vector<std::string>& argv);
+
+}  // namespace caustic::app
