@@ -25,10 +25,11 @@ inline Shading shade(const Scene& scene, const SurfaceHit& hit, Vec3 wo) {
 }
 
 /// A direction pair is geometrically consistent when reflection stays on one side of the
-/// true surface and transmission crosses it (shading normals can claim otherwise).
+/// true surface and transmission crosses it (shading normals can claim otherwise). Either
+/// side: glass is shaded without turning ng, so reflection inside it has both below ng.
 inline bool geometric_ok(Vec3 wo, Vec3 wi, Vec3 ng, bool transmission) {
   float a = dot(wo, ng), b = dot(wi, ng);
-  return transmission ? a * b < 0 : (a > 0 && b > 0);
+  return transmission ? a * b < 0 : a * b > 0;
 }
 
 inline float power_heuristic(float pdf_a, float pdf_b) {

@@ -301,6 +301,29 @@ def furnace(albedo):
     g.write(os.path.join(ROOT, "scenes", name))
 
 
+def furnace_glass():
+    """The a = 0.5 furnace with a flat-faceted, untinted glass sphere in front of the camera.
+    A lossless dielectric inside an enclosure of uniform radiance leaves it uniform, so every
+    pixel, through the glass or not, is exactly 1 / (1 - a) = 2 (internal reflection and
+    total internal reflection included: losing them darkens the glass)."""
+    name = "furnace-glass"
+    g = Gltf(name, "furnace a = 0.5 with a glass sphere in view: radiance 2 everywhere")
+    m = g.material("furnace", (0.5,) * 3, metallic=0.0, roughness=1.0, emissive=(1.0, 1.0, 1.0))
+    glass = g.material("glass", (1.0, 1.0, 1.0), metallic=0.0, roughness=0.0, transmission=1.0,
+                       ior=1.5)
+    points, tris = uv_sphere(40, 20, inward=True)
+    prim = {"attributes": {"POSITION": g.vec3s(points)}, "mode": 4,
+            "indices": g.indices(tris), "material": m}
+    g.node("sphere", mesh=g.mesh("sphere", [prim]))
+    gp, gt = uv_sphere(24, 12)
+    gprim = {"attributes": {"POSITION": g.vec3s(gp)}, "mode": 4, "indices": g.indices(gt),
+             "material": glass}
+    g.node("glass_sphere", translation=[0.0, 0.0, -0.55], scale=[0.3, 0.3, 0.3],
+           mesh=g.mesh("glass_sphere", [gprim]))
+    g.camera("camera", (0.0, 0.0, 0.0), 1.2)
+    g.write(os.path.join(ROOT, "scenes", name))
+
+
 # ------------------------------------------------------------------------------------------
 # Glossy: Veach's multiple-importance-sampling scene in spirit.
 
@@ -459,6 +482,7 @@ def main():
     cornell_diffuse()
     furnace(0.5)
     furnace(0.95)
+    furnace_glass()
     glossy()
     bad_inputs()
 

@@ -53,6 +53,35 @@ TEST(Furnace, PathNinetyFive) { check_furnace("furnace-0.95", 0.95, Method::Path
 TEST(Furnace, LightHalf) { check_furnace("furnace-0.5", 0.5, Method::Light, 128); }
 TEST(Furnace, LightNinetyFive) { check_furnace("furnace-0.95", 0.95, Method::Light, 32); }
 
+// A lossless glass sphere inside the furnace leaves the radiance uniform: the pixels that see
+// it (the central block) must be exactly 1/(1-a) too. Losing internal reflection inside the
+// glass, or mis-scaling radiance at refraction, darkens or brightens them.
+TEST(Furnace, PathSeesThroughGlassExactly) {
+  SceneData data = load_gltf(test::scene_path("furnace-glass"));
+  Camera cam = data.cameras.front();
+  Scene scene(std::move(data));
+  std::vector<double> centre, whole;
+  for (int r = 0; r < 10; ++r) {
+    RenderOptions opt;
+    opt.method = Method::Path;
+    opt.spp = 64;
+    opt.seed = 300 + r;
+    RenderResult res = render_scene(scene, cam, 24, 24, opt);
+    double c = 0, w = 0;
+    for (int ch = 0; ch < 3; ++ch) {
+      c += test::block_mean(res.film, 8, 8, 8, 8, ch) / 3;  // inside the sphere's silhouette
+      w += test::image_mean(res.film, ch) / 3;
+    }
+    centre.push_back(c);
+    whole.push_back(w);
+  }
+  const double alpha = test::sidak(kAlpha, 2);
+  test::MeanVar mc = test::mean_var(centre);
+  EXPECT_GT(test::t_test_one_sample(centre, 2.0), alpha) << "through glass: " << mc.mean << " +- " << mc.standard_error();
+  EXPECT_GT(test::t_test_one_sample(whole, 2.0), alpha) << "whole image: " << test::mean_var(whole).mean;
+  EXPECT_LT(mc.standard_error() / 2.0, 0.005) << "too noisy to be a test";
+}
+
 TEST(CornellDiffuse, PathAndLightAgreePerBlock) {
   SceneData data = load_gltf(test::scene_path("cornell-diffuse"));
   Camera cam = data.cameras.front();
@@ -171,7 +200,7 @@ TEST(Determinism, SameSeedSameImageAcrossThreadCounts) {
 }
 
 TEST(AllMethods, FiniteOnEveryShippedScene) {
-  for (const char* name : {"cornell-box", "cornell-diffuse", "glossy", "furnace-0.95"}) {
+  for (const char* name : {"cornell-box", "cornell-diffuse", "glossy", "furnace-0.95", "furnace-glass"}) {
     SceneData data = load_gltf(test::scene_path(name));
     Camera cam = data.cameras.front();
     Scene scene(std::move(data));
