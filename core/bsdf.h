@@ -50,6 +50,13 @@ struct Bsdf {
   Color albedo_hint(Vec3 wo) const;
 };
 
+/// Directional albedo E(cos_o) of the Glossy BSDF's dielectric specular lobe (Schlick Fresnel
+/// with F0 = 0.04 times GGX D and height-correlated Smith V, integrated over the hemisphere)
+/// at GGX alpha, from the table the Glossy BSDF uses; and its cosine-weighted average
+/// E_avg = 2 int_0^1 E(mu) mu dmu. See docs/bsdfs.md.
+float glossy_specular_albedo(float cos_o, float alpha);
+float glossy_specular_albedo_average(float alpha);
+
 /// Unpolarised Fresnel reflectance of a smooth dielectric interface; cos_i is the cosine on
 /// the incident side (may be negative: then the ray arrives from inside, eta is inverted).
 /// Under total internal reflection: reflectance 1, cos_t 0. cos_t is the transmitted

@@ -1,5 +1,6 @@
-// Tests of core/bsdf: sampling against the density (chi-square), sample weights, energy,
-// reciprocity, the delta BSDFs and the Fresnel equations, and robustness at degenerate inputs.
+// Tests of core/bsdf: sampling against the density (chi-square), sample weights, energy (white
+// furnace, the glossy BSDF's albedo scaling and its albedo table), reciprocity, the delta BSDFs
+// and the Fresnel equations, and robustness at degenerate inputs.
 // Every statistical test states its significance level; seeds are fixed, so outcomes are
 // deterministic.
 #include <gtest/gtest.h>
@@ -7,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -316,26 +318,129 @@ Estimate albedo_by_sampling(const Bsdf& b, Vec3 wo, int n, uint64_t seed) {
   return e;
 }
 
+constexpr float kFurnaceAngles[] = {0, 20, 40, 60, 80, 85, 89};
+
+/// Albedo of the glossy BSDF with a white base at theta_deg, 2e5 samples; memoised, since the
+/// white furnace and the albedo-scaling test below share the metallic-0 cases.
+const Estimate& white_glossy_albedo(float roughness, float metallic, float theta_deg) {
+  static std::map<std::array<float, 3>, Estimate> cache;
+  auto [it, inserted] = cache.try_emplace({roughness, metallic, theta_deg});
+  if (inserted) {
+    it->second = albedo_by_sampling(glossy(roughness, metallic, Color(1.0f)),
+                                    direction_at(theta_deg), 200000, 3);
+  }
+  return it->second;
+}
+
 // White furnace: albedo <= 1 + 3 sigma per channel (one-sided, ~0.13% per check), plus 1e-5 for
-// float rounding in weights that are exactly 1 in theory. 2e5 samples per case.
-//
-// The glTF metallic-roughness BRDF is only energy-conserving where its fresnel_mix is: the
-// diffuse base is weighted by 1 - F(v.h) at its own half vectors, not by what the specular
-// layer reflects, so for metallic < 1 the model as specified exceeds 1 beyond ~45 degrees
-// (e.g. ~1.35 at 80 degrees for roughness 0.05). Those angles are checked for metal only.
+// float rounding in weights that are exactly 1 in theory, for every roughness and metallic from
+// normal incidence to 89 degrees. 2e5 samples per case. (glTF's literal fresnel_mix fails this
+// beyond ~45 degrees, e.g. 1.35 at 80 and 1.84 at 89 degrees for roughness 0.05 metallic 0; the
+// albedo-scaled coupling of docs/bsdfs.md does not.)
 TEST(Bsdf, GlossyWhiteFurnace) {
-  const std::vector<float> all_metal_angles = {0, 20, 40}, metal_only_angles = {60, 80, 85, 89};
   for (float r : kRoughness)
-    for (float m : kMetallic) {
-      std::vector<float> angles = all_metal_angles;
-      if (m == 1) angles.insert(angles.end(), metal_only_angles.begin(), metal_only_angles.end());
-      for (float th : angles) {
-        Estimate e = albedo_by_sampling(glossy(r, m, Color(1.0f)), direction_at(th), 200000, 3);
+    for (float m : kMetallic)
+      for (float th : kFurnaceAngles) {
+        const Estimate& e = white_glossy_albedo(r, m, th);
         for (int k = 0; k < 3; ++k)
           EXPECT_LE(e.mean[k], 1 + 3 * e.sigma[k] + 1e-5)
               << "roughness " << r << " metallic " << m << " theta " << th;
       }
+}
+
+// The albedo scaling does what it claims: for metallic 0 the directional albedo is
+// E(mu_o) + (1 - E(mu_o)) * base per channel, E from the table (glossy_specular_albedo). The
+// specular lobe contributes its true albedo and the diffuse base exactly (1 - E_table(mu_o)) times
+// the base colour, so this checks the table at mu_o as well, to the test's resolution (3 sigma is
+// 4e-4 to 2e-3 here; the table is within 7e-4 at these angles, docs/bsdfs.md). Two-sided, within
+// 3 sigma (~0.27% per check) plus 1e-5; a white base (albedo then exactly 1) and the tint, 2e5
+// samples per case.
+TEST(Bsdf, GlossyDielectricAlbedoIsSpecularPlusScaledBase) {
+  for (float r : kRoughness)
+    for (Color base : {Color(1.0f), kTint})
+      for (float th : kFurnaceAngles) {
+        const Bsdf b = glossy(r, 0, base);
+        const Vec3 wo = direction_at(th);
+        const double e = glossy_specular_albedo(wo.z, b.alpha);
+        const Estimate est = base == Color(1.0f) ? white_glossy_albedo(r, 0, th)
+                                                 : albedo_by_sampling(b, wo, 200000, 4);
+        for (int k = 0; k < 3; ++k)
+          EXPECT_NEAR(est.mean[k], e + (1 - e) * base[k], 3 * est.sigma[k] + 1e-5)
+              << "roughness " << r << " theta " << th << " channel " << k;
+      }
+}
+
+/// E(mu_o) of the glossy BSDF's dielectric specular lobe, estimated independently of the table's
+/// quadrature and of the visible-normal sampler: the integrand is eval() of the BSDF with a black
+/// base and metallic 0 (exactly that lobe), the samples are GGX normals h drawn from D(h) cos(h)
+/// by pseudo-random numbers, reflected about h; wi has density D cos(h) / (4 wo.h) where wo.h > 0
+/// (the normals facing away from wo contribute 0). With cosine_wo, wo is drawn cosine-weighted
+/// for each sample instead, and the mean is E_avg.
+Estimate specular_albedo_by_normal_sampling(float roughness, Vec3 wo, int n, uint64_t seed,
+                                            bool cosine_wo = false) {
+  const Bsdf b = glossy(roughness, 0, Color(0.0f));
+  const double a2 = double(b.alpha) * b.alpha;
+  Pcg32 rng(seed);
+  std::vector<double> w(n);
+  for (double& v : w) {
+    if (cosine_wo) wo = warp::cosine_hemisphere(rng.next_2d());
+    Vec2 u = rng.next_2d();
+    double cos2 = (1 - u.y) / (1 + (a2 - 1) * u.y), sin2 = 1 - cos2, phi = 2 * kPi * u.x;
+    Vec3 h(float(std::sqrt(sin2) * std::cos(phi)), float(std::sqrt(sin2) * std::sin(phi)),
+           float(std::sqrt(cos2)));
+    Vec3 wi = reflect(wo, h);
+    double wo_h = dot(wo, h);
+    v = 0;
+    if (!(wo_h > 0) || !(wi.z > 0)) continue;
+    double t = sin2 + a2 * cos2, d = a2 / (kPi * t * t);
+    v = b.eval(wo, wi).y / (d * std::sqrt(cos2) / (4 * wo_h));
+  }
+  test::MeanVar mv = test::mean_var(w);
+  return {{mv.mean, mv.mean, mv.mean},
+          {mv.standard_error(), mv.standard_error(), mv.standard_error()}};
+}
+
+// The albedo table against that independent estimate at cosines and alphas off the table's
+// grid: |E_table - E_estimate| <= 3 sigma + 1e-3 (two-sided, ~0.27% per check; 1e-3 is the
+// stated accuracy of the table for mu >= 0.0175, docs/bsdfs.md), and the same for E_avg.
+// 4e5 samples per point.
+TEST(Bsdf, GlossySpecularAlbedoTableMatchesMonteCarlo) {
+  struct Point {
+    float cos_o, roughness;
+  };
+  const Point points[] = {{0.93f, 0.06f}, {0.71f, 0.13f},  {0.47f, 0.29f}, {0.26f, 0.41f},
+                          {0.12f, 0.2f},  {0.055f, 0.66f}, {0.03f, 0.09f}, {0.2f, 0.93f}};
+  for (const Point& p : points) {
+    const Vec3 wo(std::sqrt(1 - p.cos_o * p.cos_o), 0, p.cos_o);
+    const float alpha = glossy(p.roughness, 0).alpha;
+    Estimate e = specular_albedo_by_normal_sampling(p.roughness, wo, 400000, 31);
+    EXPECT_NEAR(glossy_specular_albedo(p.cos_o, alpha), e.mean[0], 3 * e.sigma[0] + 1e-3)
+        << "cos " << p.cos_o << " roughness " << p.roughness;
+  }
+  for (float r : {0.07f, 0.37f, 0.81f}) {
+    Estimate e = specular_albedo_by_normal_sampling(r, Vec3(0, 0, 1), 400000, 32, true);
+    EXPECT_NEAR(glossy_specular_albedo_average(glossy(r, 0).alpha), e.mean[0],
+                3 * e.sigma[0] + 1e-3)
+        << "roughness " << r;
+  }
+}
+
+// Deterministic: E_avg is the cosine-weighted mean of the table's own E, 2 int E(mu) mu dmu
+// (midpoint rule, 2e4 intervals), to 2e-5, on and between the table's rows: the condition under
+// which the scaled diffuse base integrates to (1 - E(mu_o)) times the base colour. E in [0, 1].
+TEST(Bsdf, GlossySpecularAlbedoAverageIsConsistent) {
+  for (float alpha : {1e-3f, 2.7e-3f, 0.01f, 0.0437f, 0.1f, 0.25f, 0.61f, 1.0f}) {
+    const int n = 20000;
+    double sum = 0;
+    for (int i = 0; i < n; ++i) {
+      double mu = (i + 0.5) / n;
+      float e = glossy_specular_albedo(float(mu), alpha);
+      ASSERT_GE(e, 0);
+      ASSERT_LE(e, 1);
+      sum += 2 * mu * e / n;
     }
+    EXPECT_NEAR(glossy_specular_albedo_average(alpha), sum, 2e-5) << "alpha " << alpha;
+  }
 }
 
 // Lambertian white albedo == 1: by its own sampling (weights are exactly the albedo) and, as an
@@ -359,10 +464,12 @@ TEST(Bsdf, LambertianWhiteAlbedoIsOne) {
   }
 }
 
-// Deterministic: spot values of the glTF formulas in the mirror configuration, where h = n so
-// that D = 1 / (pi alpha^2) and V = 0.5 / (2 cos sqrt(cos^2 (1 - alpha^2) + alpha^2)), and
-// F = F0 + (1 - F0)(1 - cos)^5 with v.h = cos. Relative 1e-5.
-TEST(Bsdf, GlossyMatchesGltfInTheMirrorConfiguration) {
+// Deterministic: spot values of the formulas in the mirror configuration, where h = n so that
+// D = 1 / (pi alpha^2) and V = 0.5 / (2 cos sqrt(cos^2 (1 - alpha^2) + alpha^2)), and
+// F = F0 + (1 - F0)(1 - cos)^5 with v.h = cos: the specular lobes are glTF's, the dielectric's
+// diffuse base is base / pi (1 - E(cos))^2 / (1 - E_avg) instead of glTF's (1 - F) base / pi.
+// Relative 1e-5.
+TEST(Bsdf, GlossyMatchesItsFormulasInTheMirrorConfiguration) {
   for (float th : {0.0f, 45.0f, 70.0f})
     for (float r : {0.2f, 0.5f, 1.0f})
       for (float m : kMetallic) {
@@ -371,9 +478,12 @@ TEST(Bsdf, GlossyMatchesGltfInTheMirrorConfiguration) {
         const double c = wo.z, a2 = double(r) * r * r * r, w = std::pow(1 - c, 5);
         const double d = 1 / (kPi * a2), v = 0.5 / (2 * c * std::sqrt(c * c * (1 - a2) + a2));
         const double f_dielectric = 0.04 + 0.96 * w;
+        const double e = glossy_specular_albedo(wo.z, b.alpha);
+        const double diffuse_scale =
+            (1 - e) * (1 - e) / (1 - glossy_specular_albedo_average(b.alpha));
         for (int k = 0; k < 3; ++k) {
           double base = kTint[k];
-          double dielectric = (1 - f_dielectric) * base / kPi + f_dielectric * d * v;
+          double dielectric = diffuse_scale * base / kPi + f_dielectric * d * v;
           double metal = (base + (1 - base) * w) * d * v;
           double expect = ((1 - m) * dielectric + m * metal) * c;
           EXPECT_NEAR(b.eval(wo, wi)[k], expect, 1e-5 * expect)
@@ -382,14 +492,42 @@ TEST(Bsdf, GlossyMatchesGltfInTheMirrorConfiguration) {
       }
 }
 
+// Deterministic: away from the mirror configuration the dielectric specular lobe is still glTF's
+// F(v.h) D V cos_i (a black base leaves only that lobe), relative 1e-4, over 2e4 random pairs per
+// roughness.
+TEST(Bsdf, GlossySpecularLobeIsGltfs) {
+  Pcg32 rng(6);
+  for (float r : {0.2f, 0.5f, 1.0f}) {
+    const Bsdf b = glossy(r, 0, Color(0.0f));
+    const double a2 = double(b.alpha) * b.alpha;
+    for (int i = 0; i < 20000; ++i) {
+      Vec3 wo = warp::uniform_hemisphere(rng.next_2d()),
+           wi = warp::uniform_hemisphere(rng.next_2d());
+      if (wo.z < 1e-3f || wi.z < 1e-3f) continue;
+      Vec3 h = normalize(wo + wi);
+      double co = wo.z, ci = wi.z;
+      double t = double(h.x) * h.x + double(h.y) * h.y + a2 * h.z * h.z;  // sin^2 + a2 cos^2
+      double d = a2 / (kPi * t * t);
+      double v =
+          0.5 / (ci * std::sqrt(co * co * (1 - a2) + a2) + co * std::sqrt(ci * ci * (1 - a2) + a2));
+      double f = 0.04 + 0.96 * std::pow(1 - double(dot(wo, h)), 5);
+      double expect = f * d * v * ci;
+      ASSERT_NEAR(b.eval(wo, wi).y, expect, 1e-4 * expect) << "roughness " << r;
+    }
+  }
+}
+
 // ---- Reciprocity and normalisation ------------------------------------------------------------
 
 // Deterministic: f(wo, wi) == f(wi, wo), i.e. eval(wo, wi) / cos_i == eval(wi, wo) / cos_o,
-// relative 1e-4, over 2e4 random pairs per BSDF.
+// relative 1e-4, over 2e4 random pairs per BSDF; the glossy ones include roughness between the
+// albedo table's rows (the scaled diffuse base (1 - E(mu_o)) (1 - E(mu_i)) is symmetric).
 TEST(Bsdf, ReflectionIsReciprocal) {
   std::vector<Bsdf> bsdfs = {lambertian(kTint)};
-  for (float r : {0.05f, 0.2f, 0.5f, 1.0f})
+  for (float r : {0.05f, 0.2f, 0.33f, 0.5f, 1.0f})
     for (float m : kMetallic) bsdfs.push_back(glossy(r, m));
+  bsdfs.push_back(glossy(0.05f, 0, Color(1.0f)));
+  bsdfs.push_back(glossy(0.71f, 0.3f, Color(1.0f)));
   Pcg32 rng(5);
   for (const Bsdf& b : bsdfs) {
     for (int i = 0; i < 20000; ++i) {
