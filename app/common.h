@@ -38,5 +38,6 @@ auto parse_choice(const std::string& flag, const std::string& value, Parse parse
 
 // Subcommands: each takes the arguments after its name and returns the exit status.
 int cmd_render(const std::vector<std::string>& argv);
+int cmd_maps(const std::vector<std::string>& argv);
 
 }  // namespace caustic::app

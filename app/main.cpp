@@ -19,6 +19,7 @@ const char* kTopHelp =
     "\n"
     "commands:\n"
     "  render [SCENE]   render a scene to an OpenEXR image (see caustic render --help)\n"
+    "  maps [SCENE]     shoot the photon maps and write pictures of them (see caustic maps --help)\n"
     "\n"
     "SCENE is a .gltf or .glb file; without it, the shipped default scene\n"
     "(scenes/cornell-box) is used. caustic --help prints this text.\n";
@@ -32,7 +33,8 @@ int run(int argc, char** argv) {
   std::string command = args[0];
   args.erase(args.begin());
   if (command == "render") return cmd_render(args);
-  throw UsageError("unknown command '" + command + "' (expected: render; see caustic --help)");
+  if (command == "maps") return cmd_maps(args);
+  throw UsageError("unknown command '" + command + "' (expected: render or maps; see caustic --help)");
 }
 
 }  // namespace

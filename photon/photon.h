@@ -25,8 +25,9 @@ struct Oct16 {
     auto q = [](float f) { return static_cast<int16_t>(std::lround(clamp(f, -1.0f, 1.0f) * 32767.0f)); };
     return {q(x), q(y)};
   }
-  Vec3 decode() const {
-    float x = u / 32767.0f, y = v / 32767.0f;
+  /// The direction before normalisation (length in [1/sqrt(3), 1]): enough for sign tests.
+  Vec3 decode_unnormalized() const {
+    float x = u * (1 / 32767.0f), y = v * (1 / 32767.0f);
     float z = 1 - std::fabs(x) - std::fabs(y);
     if (z < 0) {
       float ox = (1 - std::fabs(y)) * (x >= 0 ? 1.0f : -1.0f);
@@ -34,8 +35,9 @@ struct Oct16 {
       x = ox;
       y = oy;
     }
-    return normalize(Vec3(x, y, z));
+    return {x, y, z};
   }
+  Vec3 decode() const { return normalize(decode_unnormalized()); }
 };
 
 /// Bits of Photon::flags.

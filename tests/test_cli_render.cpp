@@ -16,15 +16,10 @@ using test::run_caustic;
 
 class CliRender : public ::testing::Test {
  protected:
-  void SetUp() override {
-    std::string tmpl = (fs::temp_directory_path() / "caustic-render-XXXXXX").string();
-    ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
-    dir_ = tmpl;
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
   test::CommandResult run(std::vector<std::string> args) { return run_caustic(args, dir_); }
-  fs::path dir_;
+  test::TempDir tmp_{"caustic-render"};
+  const fs::path& dir_ = tmp_.path();
 };
 
 TEST_F(CliRender, EveryMethodWritesAnExrWithLayers) {

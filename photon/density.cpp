@@ -1,0 +1,261 @@
+#include "photon/density.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace caustic {
+
+namespace {
+
+bool finite_vec(Vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+bool by_distance(const Neighbor& a, const Neighbor& b) {
+  return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
+}
+
+/// 1 - exp(-beta), and the integral of the alpha = 1 Gaussian shape over the unit disc / pi:
+/// int_0^1 [1 - (1 - e^{-beta u / 2}) / (1 - e^{-beta})] du, u = (d / r)^2.
+struct GaussianConstants {
+  double one_minus_e_beta, disc_mean, alpha;
+  GaussianConstants() {
+    double b = kGaussianBeta;
+    one_minus_e_beta = 1 - std::exp(-b);
+    disc_mean = 1 - (1 - (2 / b) * (1 - std::exp(-b / 2))) / one_minus_e_beta;
+    alpha = 1 / disc_mean;
+  }
+};
+const GaussianConstants& gaussian() {
+  static const GaussianConstants c;
+  return c;
+}
+
+/// The photon's surface normal turned to the side its light arrived from.
+Vec3 side_normal(const Photon& p, Vec3 wi) {
+  Vec3 np = p.surface_normal();
+  return dot(np, wi) < 0 ? -np : np;
+}
+
+/// An octahedral direction without the final normalisation (its length is in [1/sqrt(3), 1]):
+/// enough for sign tests, and for cosine tests against |v|.
+Vec3 oct_unnormalized(Oct16 o) {
+  float x = o.u * (1 / 32767.0f), y = o.v * (1 / 32767.0f);
+  float z = 1 - std::fabs(x) - std::fabs(y);
+  if (z < 0) {
+    float ox = (1 - std::fabs(y)) * (x >= 0 ? 1.0f : -1.0f);
+    float oy = (1 - std::fabs(x)) * (y >= 0 ? 1.0f : -1.0f);
+    x = ox;
+    y = oy;
+  }
+  return {x, y, z};
+}
+
+/// The rejection tests of the estimators without square roots: the photon arrived from
+/// above n (dot(wi, n) > 0), and its normal turned to the side it arrived from has
+/// cos(angle to n) >= threshold, i.e. dot(np, n) >= threshold |np|.
+bool photon_compatible(const Photon& p, Vec3 n, float threshold) {
+  Vec3 wi = oct_unnormalized(p.direction);
+  if (!(dot(wi, n) > 0)) return false;
+  if (threshold <= -1) return true;
+  Vec3 np = oct_unnormalized(Oct16{static_cast<int16_t>(p.normal[0] * 258), static_cast<int16_t>(p.normal[1] * 258)});
+  float c = dot(np, n);
+  if (dot(np, wi) < 0) c = -c;
+  float t2 = threshold * threshold * dot(np, np);
+  return threshold >= 0 ? (c >= 0 && c * c >= t2) : (c >= 0 || c * c <= t2);
+}
+
+/// The k + 1 nearest accepted photons in the flattened metric, in one exact tree traversal:
+/// rejection and flattening happen inside the search, and the flattened (k+1)-th distance
+/// prunes it (flattened >= Euclidean, so pruning on it loses nothing). Kept sorted on
+/// (dist2, index) by insertion in `buf` (capacity `need`).
+class GatherCollector final : public PhotonCollector {
+ public:
+  GatherCollector(const PhotonMap& map, Vec3 x, Vec3 n, const EstimateOptions& o, float max2, Neighbor* buf,
+                  size_t need)
+      : map_(map), x_(x), n_(n), buf_(buf), need_(need), f2m1_(o.flatten * o.flatten - 1),
+        threshold_(o.normal_threshold),
+        reject_(photon_flags::kShadow | (o.exclude_direct ? photon_flags::kDirect : 0)) {
+    worst2 = std::nextafter(max2, kInf);  // max_radius is inclusive
+  }
+  void add(uint32_t i, float d2) override {
+    const Photon& p = map_[i];
+    if (p.flags & reject_) return;
+    float dn = dot(p.position - x_, n_);
+    float df2 = d2 + f2m1_ * dn * dn;
+    if (!(df2 < worst2)) return;
+    if (!photon_compatible(p, n_, threshold_)) return;
+    Neighbor nb{i, df2};
+    size_t j = count < need_ ? count++ : need_ - 1;
+    for (; j > 0 && by_distance(nb, buf_[j - 1]); --j) buf_[j] = buf_[j - 1];
+    buf_[j] = nb;
+    if (count == need_) worst2 = buf_[need_ - 1].dist2;
+  }
+  size_t count = 0;
+
+ private:
+  const PhotonMap& map_;
+  Vec3 x_, n_;
+  Neighbor* buf_;
+  size_t need_;
+  float f2m1_, threshold_;
+  uint8_t reject_;
+};
+
+/// The nearest photon whose stored normal has dot(normal, n) >= threshold.
+class NearestCompatible final : public PhotonCollector {
+ public:
+  NearestCompatible(const PhotonMap& map, Vec3 n, float threshold, float max2)
+      : map_(map), n_(n), threshold_(threshold) {
+    worst2 = std::nextafter(max2, kInf);
+  }
+  void add(uint32_t i, float d2) override {
+    if (!(dot(map_[i].surface_normal(), n_) >= threshold_)) return;
+    best = i;
+    worst2 = d2;  // the tree only reports photons closer than worst2
+  }
+  std::optional<uint32_t> best;
+
+ private:
+  const PhotonMap& map_;
+  Vec3 n_;
+  float threshold_;
+};
+
+}  // namespace
+
+float gaussian_alpha() { return static_cast<float>(gaussian().alpha); }
+
+void EstimateOptions::validate() const {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("EstimateOptions: " + what); };
+  if (k < 1) fail("k must be >= 1");
+  if (k > (size_t{1} << 30)) fail("k too large");
+  if (!(max_radius > 0) || !std::isfinite(max_radius)) fail("max_radius must be finite and > 0");
+  if (!(max_radius * max_radius > 0) || !std::isfinite(max_radius * max_radius))
+    fail("max_radius^2 must be a finite, normal float");
+  if (!(cone_k >= 1) || !std::isfinite(cone_k)) fail("cone_k must be >= 1");
+  if (!(normal_threshold >= -1 && normal_threshold <= 1)) fail("normal_threshold must be in [-1, 1]");
+  if (!(flatten >= 1) || !std::isfinite(flatten)) fail("flatten must be >= 1");
+  if (filter != Filter::Box && filter != Filter::Cone && filter != Filter::Gaussian) fail("unknown filter");
+}
+
+float filter_weight(const EstimateOptions& o, float d2, float r2) {
+  switch (o.filter) {
+    case Filter::Box:
+      return 1.0f;
+    case Filter::Cone: {
+      float t = std::sqrt(std::max(d2, 0.0f) / r2);  // d / r
+      float w = std::max(1 - t / o.cone_k, 0.0f);
+      return w / (1 - 2 / (3 * o.cone_k));
+    }
+    case Filter::Gaussian: {
+      const GaussianConstants& g = gaussian();
+      double u = std::min(std::max(d2, 0.0f) / r2, 1.0f);
+      double w = 1 - (1 - std::exp(-kGaussianBeta * u / 2)) / g.one_minus_e_beta;
+      return static_cast<float>(g.alpha * w);
+    }
+  }
+  return 0;
+}
+
+GatherResult gather_photons(const PhotonMap& map, PhotonQuery& q, Vec3 x, Vec3 n, const EstimateOptions& o) {
+  o.validate();
+  const float max2 = o.max_radius * o.max_radius;
+  const float min_r = o.max_radius * kMinRadiusFraction;
+  GatherResult res{{}, max2};
+  float nl = length(n);
+  if (map.empty() || !finite_vec(x) || !finite_vec(n) || !(nl > 0)) return res;
+  n = n / nl;
+
+  const size_t need = o.k + 1;  // the (k+1)-th photon fixes the radius and is not counted
+  std::vector<Neighbor>& buf = q.scratch;
+  buf.resize(need);  // capacity is kept: no allocation once warm
+  GatherCollector c(map, x, n, o, max2, buf.data(), need);
+  PhotonQuery::search(map, x, c);
+  float r2;
+  size_t used;
+  if (c.count == need) {
+    r2 = buf[o.k].dist2;
+    used = o.k;
+  } else {  // fewer than k + 1 photons within max_radius: all of them, over max_radius
+    r2 = max2;
+    used = c.count;
+  }
+  res.photons = std::span<const Neighbor>(buf.data(), used);
+  res.radius2 = std::max(r2, min_r * min_r);
+  return res;
+}
+
+Color irradiance_estimate(const PhotonMap& map, PhotonQuery& q, Vec3 x, Vec3 n, const EstimateOptions& o) {
+  GatherResult g = gather_photons(map, q, x, n, o);
+  if (g.photons.empty()) return Color(0.0f);
+  Color sum(0.0f);
+  for (const Neighbor& nb : g.photons) sum += map[nb.index].power * filter_weight(o, nb.dist2, g.radius2);
+  Color e = sum * (1.0f / (kPi * g.radius2));
+  return is_finite(e) ? e : Color(0.0f);
+}
+
+Color radiance_estimate(const PhotonMap& map, PhotonQuery& q, Vec3 x, Vec3 n, Vec3 wo, const Bsdf& bsdf,
+                        const Frame& frame, const EstimateOptions& o) {
+  GatherResult g = gather_photons(map, q, x, n, o);
+  if (g.photons.empty() || !finite_vec(wo)) return Color(0.0f);
+  Vec3 wo_l = frame.to_local(wo);
+  Color sum(0.0f);
+  for (const Neighbor& nb : g.photons) {
+    const Photon& p = map[nb.index];
+    Vec3 wi_l = frame.to_local(p.incoming());
+    Color f = bsdf.eval(wo_l, wi_l) / std::max(std::fabs(wi_l.z), kMinCos);
+    sum += f * p.power * filter_weight(o, nb.dist2, g.radius2);
+  }
+  Color l = sum * (1.0f / (kPi * g.radius2));
+  return is_finite(l) ? l : Color(0.0f);
+}
+
+RadiancePhotons RadiancePhotons::build(const PhotonMap& global, float fraction, const EstimateOptions& o) {
+  o.validate();
+  if (!(fraction > 0 && fraction <= 1)) throw std::invalid_argument("RadiancePhotons: fraction must be in (0, 1]");
+  RadiancePhotons rp;
+  rp.max_radius_ = o.max_radius;
+  rp.normal_threshold_ = o.normal_threshold;
+  std::vector<uint32_t> chosen;
+  const double f = fraction;
+  for (size_t i = 0; i < global.size(); ++i)
+    if (std::floor((i + 1) * f) > std::floor(i * f)) chosen.push_back(static_cast<uint32_t>(i));
+  std::vector<Photon> out(chosen.size());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, chosen.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+    PhotonQuery q;  // one per task: its buffers warm up after the first few estimates
+    for (size_t j = r.begin(); j != r.end(); ++j) {
+      const Photon& src = global[chosen[j]];
+      Vec3 wi = src.incoming();
+      Vec3 n = side_normal(src, wi);
+      Photon& d = out[j];
+      d = src;
+      d.set_normal(n);
+      d.power = irradiance_estimate(global, q, src.position, n, o);
+    }
+  });
+  rp.map_ = PhotonMap(std::move(out));
+  return rp;
+}
+
+std::optional<uint32_t> RadiancePhotons::nearest(PhotonQuery& q, Vec3 x, Vec3 n) const {
+  float nl = length(n);
+  if (map_.empty() || !finite_vec(x) || !finite_vec(n) || !(nl > 0)) return std::nullopt;
+  NearestCompatible c(map_, n / nl, normal_threshold_, max_radius_ * max_radius_);
+  PhotonQuery::search(map_, x, c);
+  return c.best;
+}
+
+Color RadiancePhotons::lookup(PhotonQuery& q, Vec3 x, Vec3 n) const {
+  std::optional<uint32_t> i = nearest(q, x, n);
+  return i ? map_[*i].power : Color(0.0f);
+}
+
+Color RadiancePhotons::lookup(Vec3 x, Vec3 n) const {
+  static thread_local PhotonQuery q;
+  return lookup(q, x, n);
+}
+
+}  // namespace caustic
