@@ -1,0 +1,490 @@
+// Ward's irradiance cache with Ward-Heckbert gradients, pixel-footprint radius clamping and
+// Krivanek's neighbour clamping, in an octree. Formulas and rules: docs/irradiance-cache.md.
+#include "passes/irradiance_cache.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace caustic {
+
+namespace {
+
+constexpr double kPiD = 3.14159265358979323846;
+constexpr int kMaxDepth = 20;
+// Octree pruning compares a box distance with a radius; these slacks (relative to the reach,
+// and to the cell's coordinates) keep float rounding of the box from ever pruning a record
+// that the exact per-record test would accept.
+constexpr float kPruneSlack = 1.0f + 1e-4f;
+constexpr float kBoxSlack = 1e-6f;
+constexpr float kMinError = 1e-6f;  // weight cap 1/kMinError where a record matches exactly
+
+bool finite(float v) { return std::isfinite(v); }
+
+// Ward's error term eps_i = |p - p_i| / r_i + sqrt(1 - n.n_i) when record i is usable at
+// (p, n) (eps_i < a, normals not opposed, p_i not in front of p); otherwise a negative value.
+float usable_error(const CacheRecord& rec, Vec3 p, Vec3 n, float a) {
+  float ndot = dot(n, rec.n);
+  if (!(ndot > 0)) return -1;  // facing away (explicit, since a may exceed 1)
+  float normal_term = safe_sqrt(1 - ndot);
+  if (normal_term >= a) return -1;
+  Vec3 d = p - rec.p;
+  float dist = length(d);
+  float err = dist / rec.r + normal_term;  // r > 0 (sanitised on insert); r = inf -> 0
+  if (!(err < a)) return -1;
+  // Ward's "in front" test: d_i = (p - p_i).(n + n_i)/2 < -tolerance means p_i lies above the
+  // tangent plane at p. Tolerance: 1% of the distance plus float noise of the coordinates.
+  float scale = std::max(max_component(vabs(p)), max_component(vabs(rec.p)));
+  float tol = 0.01f * dist + 1e-6f * scale;
+  if (dot(d, n + rec.n) * 0.5f < -tol) return -1;
+  return err;
+}
+
+// E_i'(p, n) = E_i + (n_i x n).grad_r + (p - p_i).grad_t, clamped at 0 per channel.
+Color extrapolate(const CacheRecord& rec, Vec3 p, Vec3 n, bool gradients) {
+  if (!gradients) return rec.e;
+  Vec3 c = cross(rec.n, n), d = p - rec.p;
+  Color e = rec.e;
+  for (int i = 0; i < 3; ++i) e += rec.grad_r[i] * c[i] + rec.grad_t[i] * d[i];
+  return vmax(e, Color(0.0f));
+}
+
+struct Accumulator {
+  Color sum{0.0f};
+  float weight = 0;
+  void add(const CacheRecord& rec, float err, Vec3 p, Vec3 n, bool gradients) {
+    float w = 1.0f / std::max(err, kMinError);
+    sum += w * extrapolate(rec, p, n, gradients);
+    weight += w;
+  }
+  std::optional<Color> result() const {
+    if (!(weight > 0)) return std::nullopt;
+    return sum / weight;
+  }
+};
+
+// Query normal: unit length, or nothing for a zero / non-finite normal.
+std::optional<Vec3> unit_normal(Vec3 n) {
+  float l2 = length_squared(n);
+  if (!(l2 > 0) || !std::isfinite(l2)) return std::nullopt;
+  return n / std::sqrt(l2);
+}
+
+float box_distance_squared(Vec3 p, Vec3 lo, float size) {
+  float eps = kBoxSlack * (max_component(vabs(lo)) + size);
+  float d2 = 0;
+  for (int i = 0; i < 3; ++i) {
+    float v = p[i];
+    float a = lo[i] - eps, b = lo[i] + size + eps;
+    if (v < a) d2 += sqr(a - v);
+    else if (v > b) d2 += sqr(v - b);
+  }
+  return d2;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+// Options
+
+void CacheOptions::validate() const {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("irradiance cache: " + what); };
+  if (!finite(accuracy) || !(accuracy > 0) || accuracy > 10)
+    fail("accuracy must be in (0, 10], got " + std::to_string(accuracy));
+  if (!finite(min_pixels) || !finite(max_pixels))
+    fail("min_pixels and max_pixels must be finite");
+  if (!(min_pixels > 0)) fail("min_pixels must be > 0, got " + std::to_string(min_pixels));
+  if (!(min_pixels <= max_pixels))
+    fail("min_pixels (" + std::to_string(min_pixels) + ") must not exceed max_pixels (" +
+         std::to_string(max_pixels) + ")");
+}
+
+// ---------------------------------------------------------------------------------------
+// Hemisphere gather geometry
+
+std::vector<Vec3> stratified_gather_directions(int m, int n, std::span<const Vec2> jitter) {
+  if (m < 1 || n < 1) throw std::invalid_argument("stratified_gather_directions: m and n must be >= 1");
+  if (jitter.size() != static_cast<size_t>(m) * static_cast<size_t>(n))
+    throw std::invalid_argument("stratified_gather_directions: need m * n jitter values");
+  std::vector<Vec3> dirs(jitter.size());
+  for (int j = 0; j < m; ++j) {
+    for (int k = 0; k < n; ++k) {
+      Vec2 u = jitter[static_cast<size_t>(j) * n + k];
+      float ux = clamp(u.x, 0.0f, 0x1.fffffep-1f), uy = clamp(u.y, 0.0f, 0x1.fffffep-1f);
+      // sin^2(theta) = (j + u) / M; cos computed from (M - j - u) / M to keep grazing precision.
+      double s2 = (j + static_cast<double>(ux)) / m;
+      double c2 = (m - j - static_cast<double>(ux)) / m;
+      double sin_t = std::sqrt(std::max(s2, 0.0)), cos_t = std::sqrt(std::max(c2, 0.0));
+      double phi = 2 * kPiD * (k + static_cast<double>(uy)) / n;
+      dirs[static_cast<size_t>(j) * n + k] =
+          Vec3(static_cast<float>(sin_t * std::cos(phi)), static_cast<float>(sin_t * std::sin(phi)),
+               static_cast<float>(cos_t));
+    }
+  }
+  return dirs;
+}
+
+// The strata geometry (not gather.local_dirs) enters the formulas: the gather is assumed to
+// come from stratified_gather_directions (one sample per stratum, index j * N + k).
+CacheRecord make_record(Vec3 p, const Frame& frame, const HemisphereGather& gather, float pixel_footprint,
+                        const CacheOptions& options) {
+  options.validate();
+  const int M = gather.m, N = gather.n;
+  if (M < 1 || N < 1) throw std::invalid_argument("make_record: gather m and n must be >= 1");
+  const size_t count = static_cast<size_t>(M) * static_cast<size_t>(N);
+  if (gather.radiance.size() != count || gather.distance.size() != count ||
+      (!gather.local_dirs.empty() && gather.local_dirs.size() != count))
+    throw std::invalid_argument("make_record: gather arrays must hold m * n entries");
+
+  const bool have_footprint = std::isfinite(pixel_footprint) && pixel_footprint > 0;
+  const double r_lo = have_footprint ? double(options.min_pixels) * pixel_footprint : 0.0;
+  const double r_hi = have_footprint ? double(options.max_pixels) * pixel_footprint : kInf;
+  // Distances below this are raised to it in the translation gradient (zero distances).
+  const double grad_floor = have_footprint ? r_lo : 1e-30;
+
+  // Sanitised samples: radiance non-finite or negative -> 0; distance NaN/inf/negative-inf
+  // -> miss (inf); distance <= 0 -> 0 (a hit at the origin).
+  std::vector<Color> L(count);
+  std::vector<double> dist(count);
+  for (size_t i = 0; i < count; ++i) {
+    Color c = gather.radiance[i];
+    for (int ch = 0; ch < 3; ++ch) {
+      float v = c[ch];
+      c[ch] = (std::isfinite(v) && v > 0) ? v : 0.0f;
+    }
+    L[i] = c;
+    float d = gather.distance[i];
+    dist[i] = std::isnan(d) || d == kInf ? kInf : std::max(0.0, double(d));
+  }
+  auto at = [N](int j, int k) { return static_cast<size_t>(j) * N + k; };
+
+  CacheRecord rec;
+  rec.p = p;
+  rec.n = frame.n;
+
+  // Irradiance: E = pi / (M N) sum L_jk (each stratum has projected solid angle pi / (M N)).
+  double e[3] = {0, 0, 0};
+  for (size_t i = 0; i < count; ++i)
+    for (int ch = 0; ch < 3; ++ch) e[ch] += L[i][ch];
+  const double cell = kPiD / static_cast<double>(count);
+  constexpr double kMaxF = std::numeric_limits<float>::max();
+  rec.e = Color(float(std::min(e[0] * cell, kMaxF)), float(std::min(e[1] * cell, kMaxF)),
+                float(std::min(e[2] * cell, kMaxF)));
+
+  // Harmonic mean distance R = M N / sum 1/r_jk; misses add 0, zero distances make R = 0.
+  double inv_sum = 0;
+  for (double d : dist) {
+    if (d == kInf) continue;
+    inv_sum += d > 0 ? 1.0 / d : kInf;
+  }
+  double R = inv_sum > 0 ? static_cast<double>(count) / inv_sum : kInf;  // all misses -> inf
+  R = std::clamp(R, r_lo, r_hi);
+  if (!(R > 0)) R = std::numeric_limits<float>::min();
+  rec.r = static_cast<float>(R);  // inf only without a footprint and with every ray missing
+
+  // Cell geometry. theta boundaries: sin(theta_j-) = sqrt(j / M); phi boundaries 2 pi k / N.
+  std::vector<double> sin_b(M + 1), cos2_b(M + 1);
+  for (int j = 0; j <= M; ++j) {
+    sin_b[j] = std::sqrt(static_cast<double>(j) / M);
+    cos2_b[j] = static_cast<double>(M - j) / M;
+  }
+  // Exact integral of u(phi) = (cos phi, sin phi) over a phi cell: 2 sin(pi/N) u(phi_centre).
+  const double chord = 2 * std::sin(kPiD / N);
+
+  // Rotation gradient (Ward and Heckbert 1992): grad_r = int L (n x w) dw
+  // = int L sin(theta) v(phi) dw with v(phi) = (-sin phi, cos phi, 0), the tangent direction
+  // at phi + pi/2. Ward and Heckbert's sum pi / (M N) sum_k v_k sum_j tan(theta_j) L_jk takes
+  // tan at one theta per stratum; here each stratum gets the exact mean of tan(theta) over it
+  // (exact when L is constant over the stratum, as the translation gradient assumes):
+  //   pi / (M N) T_j = int_cell sin^2(theta) dtheta / N = (1 / 2N) [theta - sin cos]_{j-}^{j+},
+  // so grad_r = sum_k v(phi_k) sum_j (pi / (M N)) T_j L_jk, phi_k the stratum centre. The
+  // centre's tan is biased low for fields that reach the horizon (-11 % at M = 16, -6 % at
+  // M = 64) and the sample's own tan has an infinite-variance tail: docs/irradiance-cache.md.
+  // Ward and Heckbert write -tan with their orientation of v; with v at phi + pi/2 and
+  // E(n') ~ E + (n x n').grad_r the sign is +.
+  double gr[2][3] = {{0, 0, 0}, {0, 0, 0}};
+  auto tan_primitive = [&](int b) {  // theta - sin(theta) cos(theta) at boundary b
+    return std::asin(std::min(sin_b[b], 1.0)) - sin_b[b] * std::sqrt(cos2_b[b]);
+  };
+  for (int j = 0; j < M; ++j) {
+    double f = cell * M * (tan_primitive(j + 1) - tan_primitive(j));  // pi / (M N) T_j
+    for (int k = 0; k < N; ++k) {
+      double phi_c = 2 * kPiD * (k + 0.5) / N;
+      double vx = -std::sin(phi_c) * f, vy = std::cos(phi_c) * f;
+      const Color& l = L[at(j, k)];
+      for (int ch = 0; ch < 3; ++ch) {
+        gr[0][ch] += vx * l[ch];
+        gr[1][ch] += vy * l[ch];
+      }
+    }
+  }
+
+  // Translation gradient (Ward and Heckbert 1992), from the motion of the cell boundaries:
+  //   grad_t = sum_k [ U_k sum_{j=1}^{M-1} sin(theta_j-) cos^2(theta_j-) / min(r_jk, r_j-1,k)
+  //                                       * (L_jk - L_j-1,k)
+  //                  + v(phi_k-) sum_{j=0}^{M-1} (sin theta_j+ - sin theta_j-) / min(r_jk, r_j,k-1)
+  //                                       * (L_jk - L_j,k-1) ]
+  // with U_k = int u dphi over the phi cell (Ward-Heckbert: (2 pi / N) u(phi_k)), k - 1 taken
+  // mod N. The j = 0 boundary is the pole (sin = 0) and the j = M one the horizon (cos = 0):
+  // neither contributes. Pairs that both miss contribute 0 (1 / inf).
+  double gt[2][3] = {{0, 0, 0}, {0, 0, 0}};
+  auto inv_min_dist = [&](size_t a, size_t b) {
+    double r = std::min(dist[a], dist[b]);
+    if (r == kInf) return 0.0;
+    return 1.0 / std::max(r, grad_floor);
+  };
+  for (int k = 0; k < N; ++k) {
+    double phi_c = 2 * kPiD * (k + 0.5) / N, phi_b = 2 * kPiD * k / N;
+    double ux = std::cos(phi_c) * chord, uy = std::sin(phi_c) * chord;
+    double vx = -std::sin(phi_b), vy = std::cos(phi_b);
+    int km1 = (k + N - 1) % N;
+    for (int j = 1; j < M; ++j) {
+      double w = sin_b[j] * cos2_b[j] * inv_min_dist(at(j, k), at(j - 1, k));
+      if (w == 0) continue;
+      for (int ch = 0; ch < 3; ++ch) {
+        double dl = double(L[at(j, k)][ch]) - L[at(j - 1, k)][ch];
+        gt[0][ch] += ux * w * dl;
+        gt[1][ch] += uy * w * dl;
+      }
+    }
+    if (km1 == k) continue;  // N = 1: no phi boundary
+    for (int j = 0; j < M; ++j) {
+      double w = (sin_b[j + 1] - sin_b[j]) * inv_min_dist(at(j, k), at(j, km1));
+      if (w == 0) continue;
+      for (int ch = 0; ch < 3; ++ch) {
+        double dl = double(L[at(j, k)][ch]) - L[at(j, km1)][ch];
+        gt[0][ch] += vx * w * dl;
+        gt[1][ch] += vy * w * dl;
+      }
+    }
+  }
+
+  // Local (s, t) components to world space; a non-finite gradient (overflow from a
+  // zero distance without a footprint) is dropped.
+  auto to_world = [&](const double g[2][3], Color out[3]) {
+    bool ok = true;
+    for (int axis = 0; axis < 3; ++axis) {
+      for (int ch = 0; ch < 3; ++ch) {
+        double v = g[0][ch] * frame.s[axis] + g[1][ch] * frame.t[axis];
+        float f = static_cast<float>(v);
+        ok = ok && std::isfinite(f);
+        out[axis][ch] = f;
+      }
+    }
+    if (!ok)
+      for (int axis = 0; axis < 3; ++axis) out[axis] = Color(0.0f);
+  };
+  to_world(gr, rec.grad_r);
+  to_world(gt, rec.grad_t);
+  return rec;
+}
+
+// ---------------------------------------------------------------------------------------
+// The cache and its octree
+
+struct IrradianceCache::Node {
+  Vec3 lo;
+  float size = 0;
+  // Bounds on r over every record in this subtree: max_r is raised on insertion and never
+  // lowered (radii only shrink), min_r is lowered whenever a record in the subtree shrinks.
+  float max_r = 0, min_r = kInf;
+  std::array<int32_t, 8> child{-1, -1, -1, -1, -1, -1, -1, -1};
+  std::vector<uint32_t> items;  // record indices, in insertion (or re-filing) order
+};
+
+IrradianceCache::IrradianceCache(Bounds bounds, CacheOptions options) : options_(options), bounds_(bounds) {
+  options_.validate();
+  // Root cell: a cube around the bounds, padded by 0.1 %. Empty or non-finite bounds give a
+  // unit cube at the origin (every record is still found: those outside live at the root).
+  Vec3 lo(-0.5f), size3(1.0f);
+  if (!bounds.empty() && is_finite(bounds.lo) && is_finite(bounds.hi)) {
+    lo = bounds.lo;
+    size3 = bounds.extent();
+  }
+  float size = max_component(size3);
+  Vec3 c = lo + size3 * 0.5f;
+  if (!(size > 0)) size = std::max(1e-3f * max_component(vabs(c)), 1e-3f);
+  size *= 1.002f;
+  Node root;
+  root.lo = c - Vec3(size * 0.5f);
+  root.size = size;
+  nodes_.push_back(std::move(root));
+}
+
+IrradianceCache::IrradianceCache(const IrradianceCache&) = default;
+IrradianceCache::IrradianceCache(IrradianceCache&&) noexcept = default;
+IrradianceCache& IrradianceCache::operator=(const IrradianceCache&) = default;
+IrradianceCache& IrradianceCache::operator=(IrradianceCache&&) noexcept = default;
+IrradianceCache::~IrradianceCache() = default;
+
+namespace {
+
+// The node a record belongs to: the deepest cell containing p whose size is at least the
+// diameter 2 a r of the record's region of influence (Ward's rule: the influence sphere
+// then lies within the cell grown by half its size on every side). Records outside the root
+// cell, or larger than it, stay at the root. Creates nodes on the way; widens [min_r, max_r]
+// on the path to include r. Template so that it can reach the private Node type through the caller.
+template <class NodeVec>
+uint32_t file_node(NodeVec& nodes, Vec3 p, float r, float a) {
+  uint32_t idx = 0;
+  nodes[0].max_r = std::max(nodes[0].max_r, r);
+  nodes[0].min_r = std::min(nodes[0].min_r, r);
+  const auto& root = nodes[0];
+  bool inside = true;
+  for (int i = 0; i < 3; ++i) inside = inside && p[i] >= root.lo[i] && p[i] <= root.lo[i] + root.size;
+  if (!inside) return 0;
+  float diameter = 2 * a * r;
+  for (int depth = 0; depth < kMaxDepth; ++depth) {
+    float half = nodes[idx].size * 0.5f;
+    if (!(half >= diameter)) break;
+    Vec3 lo = nodes[idx].lo;
+    int octant = 0;
+    Vec3 clo = lo;
+    for (int i = 0; i < 3; ++i) {
+      if (p[i] >= lo[i] + half) {
+        octant |= 1 << i;
+        clo[i] = lo[i] + half;
+      }
+    }
+    int32_t c = nodes[idx].child[octant];
+    if (c < 0) {
+      c = static_cast<int32_t>(nodes.size());
+      typename NodeVec::value_type node;
+      node.lo = clo;
+      node.size = half;
+      nodes[idx].child[octant] = c;  // before push_back: the reference would dangle
+      nodes.push_back(std::move(node));
+    }
+    idx = static_cast<uint32_t>(c);
+    nodes[idx].max_r = std::max(nodes[idx].max_r, r);
+    nodes[idx].min_r = std::min(nodes[idx].min_r, r);
+  }
+  return idx;
+}
+
+// Visits the records of the root always, and of a child subtree when its cell is within
+// reach(child) of p (a negative reach skips it). visit(i) returns false to stop.
+template <class NodeVec, class Reach, class Visit>
+void walk(const NodeVec& nodes, Vec3 p, Reach reach, Visit visit) {
+  std::array<uint32_t, 8 * (kMaxDepth + 2)> stack;
+  size_t top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const auto& node = nodes[stack[--top]];
+    for (uint32_t i : node.items)
+      if (!visit(i)) return;
+    for (int32_t c : node.child) {
+      if (c < 0) continue;
+      const auto& ch = nodes[static_cast<size_t>(c)];
+      float r = reach(ch);
+      if (!(r >= 0)) continue;
+      r *= kPruneSlack;
+      if (box_distance_squared(p, ch.lo, ch.size) <= r * r) stack[top++] = static_cast<uint32_t>(c);
+    }
+  }
+}
+
+}  // namespace
+
+std::optional<Color> IrradianceCache::interpolate(Vec3 p, Vec3 n) const {
+  auto un = unit_normal(n);
+  if (!un || records_.empty()) return std::nullopt;
+  const float a = options_.accuracy;
+  Accumulator acc;
+  walk(nodes_, p, [a](const Node& nd) { return a * nd.max_r; }, [&](uint32_t i) {
+    float err = usable_error(records_[i], p, *un, a);
+    if (err >= 0) acc.add(records_[i], err, p, *un, options_.gradients);
+    return true;
+  });
+  return acc.result();
+}
+
+bool IrradianceCache::covered(Vec3 p, Vec3 n) const {
+  auto un = unit_normal(n);
+  if (!un || records_.empty()) return false;
+  const float a = options_.accuracy;
+  bool found = false;
+  walk(nodes_, p, [a](const Node& nd) { return a * nd.max_r; }, [&](uint32_t i) {
+    found = usable_error(records_[i], p, *un, a) >= 0;
+    return !found;
+  });
+  return found;
+}
+
+std::optional<Color> IrradianceCache::interpolate_scan(Vec3 p, Vec3 n) const {
+  auto un = unit_normal(n);
+  if (!un) return std::nullopt;
+  Accumulator acc;
+  for (const CacheRecord& rec : records_) {
+    float err = usable_error(rec, p, *un, options_.accuracy);
+    if (err >= 0) acc.add(rec, err, p, *un, options_.gradients);
+  }
+  return acc.result();
+}
+
+void IrradianceCache::insert(std::span<const CacheRecord> records) {
+  const float a = options_.accuracy;
+  std::vector<std::pair<uint32_t, float>> shrink;  // (record, new radius)
+  // Check the whole batch first, so that a bad record leaves the cache unchanged.
+  for (const CacheRecord& in : records) {
+    if (!is_finite(in.p) || !is_finite(in.n))
+      throw std::invalid_argument("IrradianceCache::insert: record position and normal must be finite");
+    if (!unit_normal(in.n)) throw std::invalid_argument("IrradianceCache::insert: record normal must be non-zero");
+  }
+  records_.reserve(records_.size() + records.size());
+  node_of_.reserve(node_of_.size() + records.size());
+  for (const CacheRecord& in : records) {
+    CacheRecord rec = in;
+    rec.n = *unit_normal(in.n);
+    // Sanitise values: irradiance >= 0 and finite, gradients finite, radius > 0 (inf allowed).
+    for (int ch = 0; ch < 3; ++ch) rec.e[ch] = std::isfinite(rec.e[ch]) && rec.e[ch] > 0 ? rec.e[ch] : 0.0f;
+    for (int i = 0; i < 3; ++i) {
+      if (!is_finite(rec.grad_t[i])) rec.grad_t[i] = Color(0.0f);
+      if (!is_finite(rec.grad_r[i])) rec.grad_r[i] = Color(0.0f);
+    }
+    if (!(rec.r > 0)) rec.r = std::numeric_limits<float>::min();  // also NaN
+
+    if (options_.neighbor_clamping && !records_.empty()) {
+      // Krivanek et al. 2006: radii obey the triangle inequality r_i <= r_j + |p_i - p_j|.
+      // 1. The new radius: r_new = min(r_new, r_j + d) over the records with r_j + d < r_new;
+      //    a subtree is skipped when its cell is farther than r_new - (its min_r). The result
+      //    is a minimum, so it does not depend on the visiting order.
+      walk(nodes_, rec.p, [&](const Node& nd) { return rec.r - nd.min_r; }, [&](uint32_t i) {
+        float d = length(rec.p - records_[i].p);
+        rec.r = std::min(rec.r, records_[i].r + d);
+        return true;
+      });
+      // 2. The existing radii: r_j = min(r_j, r_new + d) for the records with r_new + d < r_j
+      //    (subtrees farther than (their max_r) - r_new skipped), each re-filed into the
+      //    (deeper) node that matches its new radius; that node is a descendant of the old
+      //    one, since both contain p_j.
+      shrink.clear();
+      walk(nodes_, rec.p, [&](const Node& nd) { return nd.max_r - rec.r; }, [&](uint32_t i) {
+        float shrunk = rec.r + length(rec.p - records_[i].p);
+        if (shrunk < records_[i].r) shrink.emplace_back(i, shrunk);
+        return true;
+      });
+      for (auto [i, shrunk] : shrink) {
+        records_[i].r = shrunk;
+        uint32_t target = file_node(nodes_, records_[i].p, shrunk, a);  // also lowers min_r
+        uint32_t old = node_of_[i];
+        if (target != old) {
+          auto& items = nodes_[old].items;
+          items.erase(std::find(items.begin(), items.end(), i));
+          nodes_[target].items.push_back(i);
+          node_of_[i] = target;
+        }
+      }
+    }
+    uint32_t index = static_cast<uint32_t>(records_.size());
+    uint32_t node = file_node(nodes_, rec.p, rec.r, a);
+    records_.push_back(rec);
+    nodes_[node].items.push_back(index);
+    node_of_.push_back(node);
+  }
+}
+
+}  // namespace caustic
