@@ -39,28 +39,14 @@ Vec3 side_normal(const Photon& p, Vec3 wi) {
   return dot(np, wi) < 0 ? -np : np;
 }
 
-/// An octahedral direction without the final normalisation (its length is in [1/sqrt(3), 1]):
-/// enough for sign tests, and for cosine tests against |v|.
-Vec3 oct_unnormalized(Oct16 o) {
-  float x = o.u * (1 / 32767.0f), y = o.v * (1 / 32767.0f);
-  float z = 1 - std::fabs(x) - std::fabs(y);
-  if (z < 0) {
-    float ox = (1 - std::fabs(y)) * (x >= 0 ? 1.0f : -1.0f);
-    float oy = (1 - std::fabs(x)) * (y >= 0 ? 1.0f : -1.0f);
-    x = ox;
-    y = oy;
-  }
-  return {x, y, z};
-}
-
 /// The rejection tests of the estimators without square roots: the photon arrived from
 /// above n (dot(wi, n) > 0), and its normal turned to the side it arrived from has
 /// cos(angle to n) >= threshold, i.e. dot(np, n) >= threshold |np|.
 bool photon_compatible(const Photon& p, Vec3 n, float threshold) {
-  Vec3 wi = oct_unnormalized(p.direction);
+  Vec3 wi = p.direction.decode_unnormalized();
   if (!(dot(wi, n) > 0)) return false;
   if (threshold <= -1) return true;
-  Vec3 np = oct_unnormalized(Oct16{static_cast<int16_t>(p.normal[0] * 258), static_cast<int16_t>(p.normal[1] * 258)});
+  Vec3 np = p.normal_oct().decode_unnormalized();
   float c = dot(np, n);
   if (dot(np, wi) < 0) c = -c;
   float t2 = threshold * threshold * dot(np, np);

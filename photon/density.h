@@ -99,7 +99,8 @@ class RadiancePhotons {
   const PhotonMap& map() const { return map_; }
 
   /// Index (into map().photons()) of the nearest radiance photon within options.max_radius
-  /// whose normal n_r has dot(n_r, n) >= options.normal_threshold, if any.
+  /// whose normal n_r has dot(n_r, n) >= options.normal_threshold, if any. (The search needs
+  /// no buffers today; `query` keeps the signature uniform with the estimators.)
   std::optional<uint32_t> nearest(PhotonQuery& query, Vec3 x, Vec3 n) const;
   /// Its irradiance, or zero.
   Color lookup(PhotonQuery& query, Vec3 x, Vec3 n) const;

@@ -57,10 +57,11 @@ struct Photon {
   uint8_t specular_bounces = 0;  // ideal specular bounces on the path so far (saturates at 255)
 
   Vec3 incoming() const { return direction.decode(); }
-  Vec3 surface_normal() const {
-    Oct16 o{static_cast<int16_t>(normal[0] * 258), static_cast<int16_t>(normal[1] * 258)};
-    return o.decode();
+  /// The 8-bit normal widened to the 16-bit encoding.
+  Oct16 normal_oct() const {
+    return {static_cast<int16_t>(normal[0] * 258), static_cast<int16_t>(normal[1] * 258)};
   }
+  Vec3 surface_normal() const { return normal_oct().decode(); }
   void set_normal(Vec3 n) {
     Oct16 o = Oct16::encode(n);
     normal[0] = static_cast<int8_t>(std::lround(o.u / 258.0f));

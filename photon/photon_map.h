@@ -36,7 +36,7 @@ inline float distance2(Vec3 a, Vec3 b) {
 /// so the benchmark can compare them).
 enum class PhotonIndexKind : uint8_t {
   SingleTree,  // flann::KDTreeSingleIndex (exact, bucketed leaves)
-  RandomTree,  // flann::KDTreeIndex with one tree and unlimited checks (exact, 1-point leaves)
+  RandomTree,  // flann::KDTreeIndex, one tree, unlimited checks: NOT exact in FLANN 1.9.2 (bench only)
 };
 
 struct PhotonMapOptions {
@@ -80,16 +80,6 @@ class PhotonMap {
 
  private:
   friend class PhotonQuery;
-
-/// The visitor of PhotonQuery::search: worst2 is a SQUARED distance bound.
-class PhotonCollector {
- public:
-  float worst2 = kInf;
-  virtual void add(uint32_t index, float dist2) = 0;
-
- protected:
-  ~PhotonCollector() = default;
-};
   struct Index;
   std::vector<Photon> photons_;
   Bounds bounds_;
