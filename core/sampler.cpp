@@ -42,8 +42,7 @@ inline uint32_t scale_to(uint32_t bits, uint32_t n) {
 }
 
 inline uint32_t reverse_bits(uint32_t x) {
-  x = (x << 16) | (x >> 16);
-  x = ((x & 0x00ff00ffu) << 8) | ((x >> 8) & 0x00ff00ffu);
+  x = __builtin_bswap32(x);  // bytes in one instruction, then bits within bytes
   x = ((x & 0x0f0f0f0fu) << 4) | ((x >> 4) & 0x0f0f0f0fu);
   x = ((x & 0x33333333u) << 2) | ((x >> 2) & 0x33333333u);
   x = ((x & 0x55555555u) << 1) | ((x >> 1) & 0x55555555u);
@@ -363,29 +362,37 @@ class SobolSampler final : public Sampler {
   explicit SobolSampler(uint64_t seed) : seed_(seed) {}
   void start(uint32_t px, uint32_t py, uint64_t index) override {
     block_key_ = hash_combine(pixel_key(seed_, px, py), index >> 32);
-    index_ = static_cast<uint32_t>(index);
+    index_reversed_ = reverse_bits(static_cast<uint32_t>(index));
     dim_ = 0;
   }
   void seek(uint32_t dim) override { dim_ = dim; }
   float next_1d() override {
     const uint64_t key = derive(block_key_, dim_++);
-    const uint32_t i = nested_scramble(index_, key);
-    return unit_float(reverse_bits(owen_hash(i, mix64(key ^ kSaltX))));
+    const uint32_t i = shuffled_index(key);
+    return unit_float(reverse_bits(owen_hash(i, rekey(key, kSaltX))));
   }
   Vec2 next_2d() override {
     const uint64_t key = derive(block_key_, dim_ | kSalt2d);
     dim_ += 2;
-    const uint32_t i = nested_scramble(index_, key);
+    const uint32_t i = shuffled_index(key);
     // nested_scramble(van der Corput(i)) = reverse(owen_hash(i)), and likewise for dim 1.
-    return {unit_float(reverse_bits(owen_hash(i, mix64(key ^ kSaltX)))),
-            unit_float(reverse_bits(owen_hash(sobol1_reversed(i), mix64(key ^ kSaltY))))};
+    return {unit_float(reverse_bits(owen_hash(i, rekey(key, kSaltX)))),
+            unit_float(reverse_bits(owen_hash(sobol1_reversed(i), rekey(key, kSaltY))))};
   }
   std::unique_ptr<Sampler> clone() const override { return std::make_unique<SobolSampler>(*this); }
 
  private:
+  /// nested_scramble(index, key) with the index's bit reversal done once per sample.
+  uint32_t shuffled_index(uint64_t key) const { return reverse_bits(owen_hash(index_reversed_, key)); }
+  /// A second key from an already random one: half of mix64 after a salt (a bijection).
+  static uint64_t rekey(uint64_t key, uint64_t salt) {
+    uint64_t k = (key ^ salt) * 0xbf58476d1ce4e5b9ULL;
+    return k ^ (k >> 31);
+  }
+
   uint64_t seed_;
   uint64_t block_key_ = 0;
-  uint32_t index_ = 0, dim_ = 0;
+  uint32_t index_reversed_ = 0, dim_ = 0;
 };
 
 constexpr std::array<std::pair<SamplerKind, std::string_view>, 5> kKindNames = {{
