@@ -369,26 +369,21 @@ class SobolSampler final : public Sampler {
   float next_1d() override {
     const uint64_t key = derive(block_key_, dim_++);
     const uint32_t i = shuffled_index(key);
-    return unit_float(reverse_bits(owen_hash(i, rekey(key, kSaltX))));
+    return unit_float(reverse_bits(owen_hash(i, mix64(key ^ kSaltX))));
   }
   Vec2 next_2d() override {
     const uint64_t key = derive(block_key_, dim_ | kSalt2d);
     dim_ += 2;
     const uint32_t i = shuffled_index(key);
     // nested_scramble(van der Corput(i)) = reverse(owen_hash(i)), and likewise for dim 1.
-    return {unit_float(reverse_bits(owen_hash(i, rekey(key, kSaltX)))),
-            unit_float(reverse_bits(owen_hash(sobol1_reversed(i), rekey(key, kSaltY))))};
+    return {unit_float(reverse_bits(owen_hash(i, mix64(key ^ kSaltX)))),
+            unit_float(reverse_bits(owen_hash(sobol1_reversed(i), mix64(key ^ kSaltY))))};
   }
   std::unique_ptr<Sampler> clone() const override { return std::make_unique<SobolSampler>(*this); }
 
  private:
   /// nested_scramble(index, key) with the index's bit reversal done once per sample.
   uint32_t shuffled_index(uint64_t key) const { return reverse_bits(owen_hash(index_reversed_, key)); }
-  /// A second key from an already random one: half of mix64 after a salt (a bijection).
-  static uint64_t rekey(uint64_t key, uint64_t salt) {
-    uint64_t k = (key ^ salt) * 0xbf58476d1ce4e5b9ULL;
-    return k ^ (k >> 31);
-  }
 
   uint64_t seed_;
   uint64_t block_key_ = 0;
