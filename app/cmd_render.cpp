@@ -2,6 +2,7 @@
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "app/common.h"
@@ -19,7 +20,7 @@ namespace {
 std::vector<FlagSpec> render_flags() {
   return {
       {"--output", "-o", "OUT.exr", "output image, 32-bit float linear RGB OpenEXR (default: render.exr)"},
-      {"--method", "", "NAME", "raycast | whitted | path | light (default: path)"},
+      {"--method", "", "NAME", "raycast | whitted | path | light | pm | pm-direct (default: path)"},
       {"--width", "", "W", "image width in pixels, 1..16384 (default: 512, or from --height and the aspect)"},
       {"--height", "", "H", "image height in pixels, 1..16384 (default: width / camera aspectRatio, else square)"},
       {"--spp", "", "N", "samples per pixel (light: light paths per pixel), 1..10000000 (default: 16)"},
@@ -32,10 +33,95 @@ std::vector<FlagSpec> render_flags() {
       {"--camera", "", "NAME", "camera node name (default: the first camera, depth first)"},
       {"--preview", "", "OUT.png", "also write an 8-bit sRGB PNG preview (clamped, not for measuring)"},
       {"--stats", "", "OUT.json", "also write the run's statistics as JSON"},
-      {"--aov", "", "LIST", "extra EXR layers, comma separated: albedo,normal,depth,variance (default: none)"},
+      {"--aov", "", "LIST",
+       "extra EXR layers, comma separated: albedo,normal,depth,variance; pm and pm-direct also "
+       "direct,specular,caustic,indirect,cache (default: none)"},
+      // Photon mapping (pm, pm-direct); see docs/pm.md.
+      {"--photons", "", "N", "pm: photons stored in the global map, 1..2^31 (default: 200000)"},
+      {"--caustic-photons", "", "N", "pm: photons stored in the caustic map, 0..2^31 (default: 100000)"},
+      {"--shadow-photons", "", "N", "pm: photons stored in the shadow map, 0..2^31 (default: 100000; used with --shadow-map on)"},
+      {"--k", "", "K", "pm: photons per global-map estimate, 1..100000 (default: 100)"},
+      {"--caustic-k", "", "K", "pm: photons per caustic estimate, 1..100000 (default: 50)"},
+      {"--max-radius", "", "METRES", "pm: photon search radius limit in metres (default: 5% of the scene's bounding-box diagonal)"},
+      {"--filter", "", "NAME", "pm: density-estimation filter box | cone | gaussian (default: cone)"},
+      {"--gather-rays", "", "N|MxN", "pm: final-gather rays per point, N or M x N (theta x phi) strata, 1..65536 (default: 64 = 4x16)"},
+      {"--irradiance-cache", "", "on|off", "pm: cache final-gathered irradiance at Lambertian points (default: on)"},
+      {"--cache-accuracy", "", "A", "pm: irradiance cache accuracy, Ward's a: a record is used within a x its radius, in (0, 10] (default: 0.25; smaller = more records)"},
+      {"--cache-min-pixels", "", "P", "pm: smallest record radius, in pixel footprints (world size of a pixel at the record), > 0 (default: 4)"},
+      {"--cache-max-pixels", "", "P", "pm: largest record radius, in pixel footprints, >= min (default: 40)"},
+      {"--shadow-map", "", "on|off", "pm: skip shadow rays where the shadow map's photons agree (Jensen's approximation) (default: off)"},
       {"--quiet", "-q", "", "no progress bar"},
       {"--help", "-h", "", "print this help"},
   };
+}
+
+bool parse_on_off(const cli::Args& args, const std::string& flag, bool fallback) {
+  auto v = args.get(flag);
+  if (!v) return fallback;
+  if (*v == "on") return true;
+  if (*v == "off") return false;
+  throw UsageError(flag + ": expected on or off, got '" + *v + "'");
+}
+
+Filter parse_filter_name(const std::string& name) {
+  if (name == "box") return Filter::Box;
+  if (name == "cone") return Filter::Cone;
+  if (name == "gaussian") return Filter::Gaussian;
+  throw std::invalid_argument("unknown filter '" + name + "' (expected box, cone or gaussian)");
+}
+
+/// "N" or "MxN" into theta x phi strata; for a plain N, M is the divisor of N closest to
+/// sqrt(N / pi) (Ward's rule N = pi M), so that M x N = N rays exactly.
+void parse_gather_rays(const std::string& v, PhotonMappingOptions& pm) {
+  auto number = [&](const std::string& t) -> long long {
+    if (t.empty() || t.size() > 6 || t.find_first_not_of("0123456789") != std::string::npos)
+      throw UsageError("--gather-rays: expected N or MxN with positive integers, got '" + v + "'");
+    return std::stoll(t);
+  };
+  size_t x = v.find('x');
+  long long m, n;
+  if (x == std::string::npos) {
+    long long total = number(v);
+    if (total < 1 || total > 65536) throw UsageError("--gather-rays: expected 1..65536 rays, got '" + v + "'");
+    const double ideal = std::sqrt(total / 3.14159265358979);
+    m = 1;
+    for (long long d = 1; d <= total; ++d)
+      if (total % d == 0 && std::fabs(d - ideal) < std::fabs(m - ideal)) m = d;
+    n = total / m;
+  } else {
+    m = number(v.substr(0, x));
+    n = number(v.substr(x + 1));
+    if (m < 1 || n < 1 || m * n > 65536)
+      throw UsageError("--gather-rays: M and N must be >= 1 with M x N <= 65536, got '" + v + "'");
+  }
+  pm.gather_theta = static_cast<uint32_t>(m);
+  pm.gather_phi = static_cast<uint32_t>(n);
+}
+
+PhotonMappingOptions parse_pm_options(const cli::Args& args) {
+  PhotonMappingOptions pm;
+  constexpr long long kMaxPhotons = 1LL << 31;
+  pm.global_photons = static_cast<uint64_t>(args.integer("--photons", 200000, 1, kMaxPhotons));
+  pm.caustic_photons = static_cast<uint64_t>(args.integer("--caustic-photons", 100000, 0, kMaxPhotons));
+  pm.shadow_photons = static_cast<uint64_t>(args.integer("--shadow-photons", 100000, 0, kMaxPhotons));
+  pm.k = static_cast<uint32_t>(args.integer("--k", 100, 1, 100000));
+  pm.caustic_k = static_cast<uint32_t>(args.integer("--caustic-k", 50, 1, 100000));
+  pm.max_radius = static_cast<float>(args.real("--max-radius", 0, 1e-6, 1e9));
+  pm.filter = parse_choice("--filter", args.text("--filter", "cone"), parse_filter_name);
+  if (auto g = args.get("--gather-rays")) parse_gather_rays(*g, pm);
+  pm.irradiance_cache = parse_on_off(args, "--irradiance-cache", true);
+  pm.cache_accuracy = static_cast<float>(args.real("--cache-accuracy", 0.25, 1e-3, 10));
+  pm.cache_min_pixels = static_cast<float>(args.real("--cache-min-pixels", 4, 1e-3, 1e6));
+  pm.cache_max_pixels = static_cast<float>(args.real("--cache-max-pixels", 40, 1e-3, 1e6));
+  if (pm.cache_max_pixels < pm.cache_min_pixels)
+    throw UsageError("--cache-max-pixels must not be below --cache-min-pixels");
+  pm.shadow_map = parse_on_off(args, "--shadow-map", false);
+  try {
+    pm.validate();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("photon mapping: ") + e.what());
+  }
+  return pm;
 }
 
 FilmLayers parse_layers(const std::string& list) {
@@ -48,7 +134,14 @@ FilmLayers parse_layers(const std::string& list) {
     else if (item == "normal") l.normal = true;
     else if (item == "depth") l.depth = true;
     else if (item == "variance") l.variance = true;
-    else throw UsageError("--aov: unknown layer '" + item + "' (expected albedo, normal, depth, variance)");
+    else if (item == "direct") l.direct = true;
+    else if (item == "specular") l.specular = true;
+    else if (item == "caustic") l.caustic = true;
+    else if (item == "indirect") l.indirect = true;
+    else if (item == "cache") l.cache = true;
+    else
+      throw UsageError("--aov: unknown layer '" + item +
+                       "' (expected albedo, normal, depth, variance, direct, specular, caustic, indirect, cache)");
     if (end == std::string::npos) break;
     start = end + 1;
   }
@@ -77,6 +170,10 @@ int cmd_render(const std::vector<std::string>& argv) {
   opt.seed = args.unsigned_integer("--seed", 0);
   opt.quiet = args.flag("--quiet");
   if (auto aov = args.get("--aov")) opt.layers = parse_layers(*aov);
+  const bool photon_mapping = opt.method == Method::Pm || opt.method == Method::PmDirect;
+  if (opt.layers.any_component() && !photon_mapping)
+    throw UsageError("--aov: direct, specular, caustic, indirect and cache need --method pm or pm-direct");
+  opt.pm = parse_pm_options(args);
   const long long threads = args.integer("--threads", 0, 0, 1024);
   args.integer("--width", 0, 1, 16384);  // validated before the (slow) scene load
   args.integer("--height", 0, 1, 16384);

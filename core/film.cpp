@@ -5,6 +5,11 @@ namespace caustic {
 Film::Film(int width, int height, FilmLayers layers)
     : width_(width), height_(height), layers_(layers), pixels_(static_cast<size_t>(width) * height) {
   if (layers_.albedo || layers_.normal || layers_.depth) aux_.resize(pixels_.size());
+  const bool want[kFilmComponents] = {layers_.direct, layers_.specular, layers_.caustic, layers_.indirect,
+                                      layers_.cache};
+  for (int i = 0; i < kFilmComponents; ++i)
+    if (want[i]) components_[i].resize(pixels_.size());
+  if (layers_.cache) cache_records_.resize(pixels_.size());
 }
 
 void Film::add_aux(int x, int y, Color albedo, Vec3 normal, float depth) {
@@ -50,6 +55,11 @@ Image Film::develop() const {
   if (layers_.normal) img.channels.insert(img.channels.end(), {"normal.X", "normal.Y", "normal.Z"});
   if (layers_.depth) img.channels.push_back("depth.Z");
   if (layers_.variance) img.channels.insert(img.channels.end(), {"variance.R", "variance.G", "variance.B"});
+  static const char* const kComponentNames[kFilmComponents] = {"direct", "specular", "caustic", "indirect", ""};
+  for (int i = 0; i + 1 < kFilmComponents; ++i)
+    if (!components_[i].empty())
+      for (const char* c : {".R", ".G", ".B"}) img.channels.push_back(std::string(kComponentNames[i]) + c);
+  if (layers_.cache) img.channels.insert(img.channels.end(), {"cache.interpolated", "cache.computed", "cache.records"});
   const size_t nc = img.channels.size();
   img.pixels.assign(static_cast<size_t>(width_) * height_ * nc, 0.0f);
   for (int y = 0; y < height_; ++y)
@@ -69,6 +79,14 @@ Image Film::develop() const {
         Color var = variance_of_mean(x, y);
         for (int c = 0; c < 3; ++c) out[k++] = var[c];
       }
+      const size_t i = static_cast<size_t>(y) * width_ + x;
+      const uint64_t n = pixels_[i].count;
+      for (int l = 0; l < kFilmComponents; ++l) {
+        if (components_[l].empty()) continue;
+        const int channels = l + 1 < kFilmComponents ? 3 : 2;  // cache: two averaged fractions
+        for (int c = 0; c < channels; ++c) out[k++] = n ? static_cast<float>(components_[l][i].v[c] / n) : 0.0f;
+      }
+      if (layers_.cache) out[k++] = static_cast<float>(cache_records_[i]);
     }
   return img;
 }

@@ -11,7 +11,16 @@ namespace caustic {
 
 struct FilmLayers {
   bool albedo = false, normal = false, depth = false, variance = false;
+  /// Photon-mapping components (see docs/pm.md): direct + specular + caustic + indirect = the
+  /// image; cache: fraction of samples whose indirect light was interpolated from the
+  /// irradiance cache, fraction computed by an uncached gather, and cache records per pixel.
+  bool direct = false, specular = false, caustic = false, indirect = false, cache = false;
+  bool any_component() const { return direct || specular || caustic || indirect || cache; }
 };
+
+/// The photon-mapping layers a sample adds to (FilmLayers::direct ... cache).
+enum class FilmComponent : uint8_t { Direct, Specular, Caustic, Indirect, Cache };
+inline constexpr int kFilmComponents = 5;
 
 /// A finished image: named channels, row-major, top row first.
 struct Image {
@@ -46,6 +55,19 @@ class Film {
     Pixel& px = pixels_[static_cast<size_t>(y) * width_ + x];
     for (int c = 0; c < 3; ++c) px.splat[c] += value[c];
   }
+  /// A sample's share of a component layer; averaged over the pixel's sample count like the
+  /// image. No-op unless the layer was requested.
+  void add_component(int x, int y, FilmComponent layer, Color value) {
+    auto& v = components_[static_cast<int>(layer)];
+    if (v.empty()) return;
+    Sum& s = v[static_cast<size_t>(y) * width_ + x];
+    for (int c = 0; c < 3; ++c) s.v[c] += value[c];
+  }
+  /// Counts one irradiance-cache record in pixel (x, y) (the cache layer's third channel,
+  /// not averaged).
+  void add_cache_record(int x, int y) {
+    if (!cache_records_.empty()) cache_records_[static_cast<size_t>(y) * width_ + x] += 1;
+  }
   /// Splats count as the sum over `light_paths` paths: pixel = splat_sum / light_paths.
   void set_splat_scale(double light_paths) { splat_paths_ = light_paths; }
   /// Samples per pixel taken by light tracing, for the variance layer of splat-only films.
@@ -65,8 +87,13 @@ class Film {
     double albedo[3] = {0, 0, 0}, normal[3] = {0, 0, 0}, depth = 0;
     uint64_t count = 0;
   };
+  struct Sum {
+    double v[3] = {0, 0, 0};
+  };
   int width_, height_;
   FilmLayers layers_;
+  std::vector<Sum> components_[kFilmComponents];  // empty unless requested
+  std::vector<double> cache_records_;
   std::vector<Pixel> pixels_;
   std::vector<Aux> aux_;
   double splat_paths_ = 0;

@@ -10,9 +10,12 @@
 
 namespace caustic {
 
+class PhotonMapping;
+
 struct EstimatorContext {
   const Scene& scene;
   const RenderOptions& options;
+  const PhotonMapping* pm = nullptr;  // the maps and cache of pm / pm-direct (passes/pm.h)
 };
 
 /// L D E: emission seen directly plus direct light at the first hit.
@@ -21,6 +24,9 @@ Color raycast_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCoun
 Color whitted_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCounts& rays);
 /// L (S|D)* E: unidirectional path tracing, light sampling + BSDF sampling with MIS.
 Color path_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCounts& rays);
+
+/// pm / pm-direct: the per-sample estimator lives in passes/pm.h (pm_li), because it also
+/// reports components for the film layers and counters.
 
 /// A light-tracing contribution to one pixel (index y * width + x).
 struct Splat {

@@ -11,6 +11,7 @@
 #include "core/progress.h"
 #include "passes/estimators.h"
 #include "passes/pass.h"
+#include "passes/pm.h"
 
 namespace caustic {
 
@@ -19,7 +20,10 @@ Method parse_method(std::string_view name) {
   if (name == "whitted") return Method::Whitted;
   if (name == "path") return Method::Path;
   if (name == "light") return Method::Light;
-  throw std::invalid_argument("unknown method '" + std::string(name) + "' (expected raycast, whitted, path or light)");
+  if (name == "pm") return Method::Pm;
+  if (name == "pm-direct") return Method::PmDirect;
+  throw std::invalid_argument("unknown method '" + std::string(name) +
+                              "' (expected raycast, whitted, path, light, pm or pm-direct)");
 }
 
 std::string_view method_name(Method m) {
@@ -28,6 +32,8 @@ std::string_view method_name(Method m) {
     case Method::Whitted: return "whitted";
     case Method::Path: return "path";
     case Method::Light: return "light";
+    case Method::Pm: return "pm";
+    case Method::PmDirect: return "pm-direct";
   }
   return "?";
 }
@@ -54,7 +60,9 @@ Estimator estimator_for(Method m) {
     case Method::Raycast: return raycast_li;
     case Method::Whitted: return whitted_li;
     case Method::Path: return path_li;
-    case Method::Light: return nullptr;
+    case Method::Light:
+    case Method::Pm:
+    case Method::PmDirect: return nullptr;
   }
   return nullptr;
 }
@@ -78,18 +86,20 @@ struct Round {
 
 class Driver {
  public:
-  Driver(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options)
+  Driver(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options, const PhotonMapping* pm)
       : scene_(scene),
         camera_(camera),
         options_(options),
-        ctx_{scene, options},
+        ctx_{scene, options, pm},
         tiles_(make_tiles(camera.width(), camera.height())),
         proto_(make_sampler(options.sampler, options.seed, std::max<uint32_t>(options.spp, 1))),
         samplers_([this] { return proto_->clone(); }) {}
 
   void run_round(Round r, Film& film, Progress& progress) {
     Estimator li = estimator_for(options_.method);
-    std::vector<std::vector<Splat>> splats(li ? 0 : tiles_.size());
+    const PhotonMapping* pm = ctx_.pm;
+    const bool light = !li && !pm;
+    std::vector<std::vector<Splat>> splats(light ? tiles_.size() : 0);
     tbb::parallel_for(
         tbb::blocked_range<size_t>(0, tiles_.size(), 1),
         [&](const tbb::blocked_range<size_t>& range) {
@@ -97,12 +107,13 @@ class Driver {
           for (size_t ti = range.begin(); ti != range.end(); ++ti) {
             const Tile& t = tiles_[ti];
             RayCounts rays;
+            PmCounters pm_counts;
             uint64_t bad = 0;
             for (int y = t.y0; y < t.y1; ++y)
               for (int x = t.x0; x < t.x1; ++x)
                 for (uint32_t s = 0; s < r.count; ++s) {
                   sampler.start(static_cast<uint32_t>(x), static_cast<uint32_t>(y), r.first + s);
-                  if (!li) {
+                  if (light) {
                     light_trace(ctx_, camera_, sampler, rays, splats[ti]);
                     continue;
                   }
@@ -110,16 +121,32 @@ class Driver {
                   Vec2 j = sampler.next_2d();
                   Ray ray = camera_.generate({x + j.x, y + j.y});
                   ++rays.camera;
-                  Color l = li(ctx_, ray, sampler, rays);
+                  PmSample ps;
+                  Color l = pm ? pm->li(ray, sampler, rays,
+                                        {static_cast<uint32_t>(x), static_cast<uint32_t>(y), r.first + s}, ps)
+                               : li(ctx_, ray, sampler, rays);
                   if (!is_finite(l) || min_component(l) < 0) {
                     ++bad;
                     l = Color();
+                    ps = PmSample();
                   }
                   film.add(x, y, l);
+                  if (pm) {
+                    pm_counts.interpolated += ps.interpolated;
+                    pm_counts.computed += ps.computed;
+                    if (film.layers().any_component()) {
+                      film.add_component(x, y, FilmComponent::Direct, ps.direct);
+                      film.add_component(x, y, FilmComponent::Specular, ps.specular);
+                      film.add_component(x, y, FilmComponent::Caustic, ps.caustic);
+                      film.add_component(x, y, FilmComponent::Indirect, ps.indirect);
+                      film.add_component(x, y, FilmComponent::Cache,
+                                         Color(static_cast<float>(ps.interpolated), static_cast<float>(ps.computed), 0));
+                    }
+                  }
                   if (film.layers().albedo || film.layers().normal || film.layers().depth)
                     add_aux(scene_, ray, film, x, y);
                 }
-            add_counts(rays, bad);
+            add_counts(rays, bad, pm_counts);
             if (options_.time_budget <= 0) progress.add(r.count);
           }
         },
@@ -134,16 +161,23 @@ class Driver {
       }
   }
 
-  RayCounts rays() const { return {camera_rays_.load(), bounce_rays_.load(), shadow_rays_.load()}; }
+  RayCounts rays() const {
+    return {camera_rays_.load(), bounce_rays_.load(), shadow_rays_.load(), gather_rays_.load(), skipped_.load()};
+  }
+  PmCounters pm_counters() const { return {interpolated_.load(), computed_.load()}; }
   uint64_t nonfinite() const { return nonfinite_.load(); }
   size_t tile_count() const { return tiles_.size(); }
 
  private:
-  void add_counts(const RayCounts& r, uint64_t bad) {
+  void add_counts(const RayCounts& r, uint64_t bad, const PmCounters& pm) {
     camera_rays_ += r.camera;
     bounce_rays_ += r.bounce;
     shadow_rays_ += r.shadow;
+    gather_rays_ += r.gather;
+    skipped_ += r.shadow_skipped;
     nonfinite_ += bad;
+    interpolated_ += pm.interpolated;
+    computed_ += pm.computed;
   }
 
   const Scene& scene_;
@@ -153,7 +187,8 @@ class Driver {
   std::vector<Tile> tiles_;
   std::unique_ptr<Sampler> proto_;
   tbb::enumerable_thread_specific<std::unique_ptr<Sampler>> samplers_;
-  std::atomic<uint64_t> camera_rays_{0}, bounce_rays_{0}, shadow_rays_{0}, nonfinite_{0};
+  std::atomic<uint64_t> camera_rays_{0}, bounce_rays_{0}, shadow_rays_{0}, gather_rays_{0}, skipped_{0}, nonfinite_{0};
+  std::atomic<uint64_t> interpolated_{0}, computed_{0};
 };
 
 }  // namespace
@@ -161,9 +196,14 @@ class Driver {
 RenderResult render(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options) {
   if (options.spp == 0 && options.time_budget <= 0) throw std::invalid_argument("spp must be at least 1");
   RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}};
-  Driver driver(scene, camera, options);
   Timer timer;
   std::string label(method_name(options.method));
+  const bool photon_mapping = options.method == Method::Pm || options.method == Method::PmDirect;
+  if (photon_mapping) result.stats.add_text("method", label);  // first, as for every method
+  std::unique_ptr<PhotonMapping> pm;
+  if (photon_mapping) pm = std::make_unique<PhotonMapping>(scene, camera, options, result.stats, &result.film);
+  Driver driver(scene, camera, options, pm.get());
+  Timer image_timer;
   if (options.time_budget > 0) {
     Progress progress(label, options.time_budget, options.quiet);
     uint64_t done = 0;
@@ -191,7 +231,12 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera, const R
   double seconds = timer.seconds();
   result.rays = driver.rays();
   Stats& st = result.stats;
-  st.add_text("method", label);
+  if (pm) {
+    st.add_seconds("pm: gathering (image pass)", image_timer.seconds());
+    pm->add_image_stats(st, result.rays, driver.pm_counters());
+  } else {
+    st.add_text("method", label);
+  }
   st.add("width", camera.width(), "px");
   st.add("height", camera.height(), "px");
   st.add("samples_per_pixel", static_cast<double>(result.samples_per_pixel),
