@@ -166,7 +166,6 @@ struct RadianceMap {
   }
 };
 
-enum class Visibility { Trace, Lit, Shadowed };
 
 uint64_t sample_seed(uint64_t seed, uint64_t a, uint64_t b, uint64_t c) {
   return hash_combine(hash_combine(hash_combine(seed, a), b), c);
@@ -210,32 +209,13 @@ struct PhotonMapping::Impl {
     return Visibility::Trace;
   }
 
-  /// Next-event estimation as in passes/shading.h's direct_light, with the shadow map's
-  /// verdict replacing the shadow ray where it is unanimous.
+  /// Next-event estimation (passes/shading.h) with the shadow map's verdict replacing the
+  /// shadow ray where it is unanimous.
   Color nee(const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler, uint32_t dim, bool mis, bool use_map,
             RayCounts& rays) const {
-    sampler.seek(dim + dims::kLightChoice);
-    float u_choice = sampler.next_1d();
-    Vec2 u = sampler.next_2d();
-    auto ls = scene.lights().sample_li(hit.p, u_choice, u);
-    if (!ls || is_black(ls->li) || !(ls->pdf > 0)) return {};
-    bool transmission = dot(ls->wi, sh.ng) * dot(wo, sh.ng) < 0;
-    if (transmission && !sh.bsdf.has_transmission()) return {};
-    Vec3 wo_l = sh.frame.to_local(wo), wi_l = sh.frame.to_local(ls->wi);
-    Color f = sh.bsdf.eval(wo_l, wi_l);
-    if (is_black(f)) return {};
-    Visibility v = use_map ? shadow_verdict(hit.p, sh.frame.n) : Visibility::Trace;
-    if (v == Visibility::Trace) {
-      Ray ray = std::isinf(ls->dist) ? Scene::spawn(hit, ls->wi)
-                                     : Scene::spawn_to(hit, ls->p_light, ls->n_light, ls->p_light_error);
-      ++rays.shadow;
-      if (scene.occluded(ray)) return {};
-    } else {
-      ++rays.shadow_skipped;
-      if (v == Visibility::Shadowed) return {};
-    }
-    float w = (mis && !ls->delta) ? power_heuristic(ls->pdf, sh.bsdf.pdf(wo_l, wi_l)) : 1.0f;
-    return f * ls->li * (w / ls->pdf);
+    return direct_light(scene, hit, sh, wo, sampler, dim, mis, rays, [&] {
+      return use_map ? shadow_verdict(hit.p, sh.frame.n) : Visibility::Trace;
+    });
   }
 
   /// The BSDF-sampling half of MIS direct lighting at a glossy first hit: one BSDF sample

@@ -39,10 +39,16 @@ inline float power_heuristic(float pdf_a, float pdf_b) {
   return a / (a + b);
 }
 
+/// What a shadow ray would answer, when something already knows it (the shadow map).
+enum class Visibility { Trace, Lit, Shadowed };
+
 /// Next-event estimation at a non-delta hit: one light sample, shadow ray, optional MIS
-/// against BSDF sampling. Draws the light dimensions of the current bounce.
-inline Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler,
-                          uint32_t bounce_dim, bool mis, RayCounts& rays) {
+/// against BSDF sampling. Draws the light dimensions of the current bounce. `verdict()` is
+/// asked only for light samples that would contribute; Lit / Shadowed replace the shadow ray
+/// (counted in rays.shadow_skipped).
+template <typename Verdict>
+Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler,
+                   uint32_t bounce_dim, bool mis, RayCounts& rays, Verdict verdict) {
   sampler.seek(bounce_dim + dims::kLightChoice);
   float u_choice = sampler.next_1d();
   Vec2 u = sampler.next_2d();
@@ -53,11 +59,23 @@ inline Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shadi
   Vec3 wo_l = sh.frame.to_local(wo), wi_l = sh.frame.to_local(ls->wi);
   Color f = sh.bsdf.eval(wo_l, wi_l);
   if (is_black(f)) return {};
-  Ray shadow = std::isinf(ls->dist) ? Scene::spawn(hit, ls->wi) : Scene::spawn_to(hit, ls->p_light, ls->n_light, ls->p_light_error);
-  ++rays.shadow;
-  if (scene.occluded(shadow)) return {};
+  const Visibility v = verdict();
+  if (v == Visibility::Trace) {
+    Ray shadow = std::isinf(ls->dist) ? Scene::spawn(hit, ls->wi)
+                                      : Scene::spawn_to(hit, ls->p_light, ls->n_light, ls->p_light_error);
+    ++rays.shadow;
+    if (scene.occluded(shadow)) return {};
+  } else {
+    ++rays.shadow_skipped;
+    if (v == Visibility::Shadowed) return {};
+  }
   float w = (mis && !ls->delta) ? power_heuristic(ls->pdf, sh.bsdf.pdf(wo_l, wi_l)) : 1.0f;
   return f * ls->li * (w / ls->pdf);
+}
+
+inline Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler,
+                          uint32_t bounce_dim, bool mis, RayCounts& rays) {
+  return direct_light(scene, hit, sh, wo, sampler, bounce_dim, mis, rays, [] { return Visibility::Trace; });
 }
 
 }  // namespace caustic
