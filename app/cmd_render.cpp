@@ -20,7 +20,7 @@ namespace {
 std::vector<FlagSpec> render_flags() {
   return {
       {"--output", "-o", "OUT.exr", "output image, 32-bit float linear RGB OpenEXR (default: render.exr)"},
-      {"--method", "", "NAME", "raycast | whitted | path | light | pm | pm-direct (default: path)"},
+      {"--method", "", "NAME", "raycast | whitted | path | light | pm | pm-direct (default: pm)"},
       {"--width", "", "W", "image width in pixels, 1..16384 (default: 512, or from --height and the aspect)"},
       {"--height", "", "H", "image height in pixels, 1..16384 (default: width / camera aspectRatio, else square)"},
       {"--spp", "", "N", "samples per pixel (light: light paths per pixel), 1..10000000 (default: 16)"},
@@ -161,7 +161,7 @@ int cmd_render(const std::vector<std::string>& argv) {
     return 0;
   }
   RenderOptions opt;
-  opt.method = parse_choice("--method", args.text("--method", "path"), parse_method);
+  opt.method = parse_choice("--method", args.text("--method", "pm"), parse_method);
   opt.sampler = parse_choice("--sampler", args.text("--sampler", "sobol"), parse_sampler_kind);
   opt.spp = static_cast<uint32_t>(args.integer("--spp", 16, 1, 10000000));
   opt.time_budget = args.real("--time", 0, 1e-3, 1e7);

@@ -23,7 +23,7 @@ class CliRender : public ::testing::Test {
 };
 
 TEST_F(CliRender, EveryMethodWritesAnExrWithLayers) {
-  for (const char* method : {"raycast", "whitted", "path", "light"}) {
+  for (const char* method : {"raycast", "whitted", "path", "light", "pm", "pm-direct"}) {
     auto r = run({"render", "-o", path("out.exr"), "--method", method, "--width", "20", "--height", "12", "--spp",
                   "2", "--aov", "albedo,normal,depth,variance", "--preview", path("out.png"), "--stats",
                   path("stats.json"), "-q"});
