@@ -50,7 +50,9 @@ TEST_F(CliRender, EveryMethodWritesAnExrWithLayers) {
 }
 
 TEST_F(CliRender, TimeBudgetRendersProgressively) {
-  auto r = run({"render", "-o", path("t.exr"), "--width", "32", "--height", "32", "--time", "1.0", "--stats",
+  // path: the progressive driver is shared by every method, and path spends none of the
+  // budget on a shooting pass, so the sample count shows the rounds.
+  auto r = run({"render", "-o", path("t.exr"), "--method", "path", "--width", "32", "--height", "32", "--time", "1.0", "--stats",
                 path("t.json"), "-q"});
   ASSERT_EQ(r.status, 0) << r.err;
   auto stats = nlohmann::json::parse(test::slurp(path("t.json")));
