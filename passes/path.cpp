@@ -36,25 +36,13 @@ Color path_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCounts&
     const uint32_t dim = dims::bounce(static_cast<uint32_t>(depth));
     if (!sh.bsdf.is_delta()) l += beta * direct_light(scene, *hit, sh, wo, sampler, dim, true, rays);
 
-    sampler.seek(dim + dims::kBsdfLobe);
-    float u_lobe = sampler.next_1d();
-    Vec2 u = sampler.next_2d();
-    auto bs = sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Radiance);
-    if (!bs || is_black(bs->weight)) break;
-    Vec3 wi = sh.frame.to_world(bs->wi);
-    if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) break;
-    beta *= bs->weight;
-    prev_delta = bs->delta;
-    prev_pdf = bs->pdf;
+    auto next = continue_path(sh, wo, sampler, dim, depth, ctx.options.rr_depth, beta);
+    if (!next) break;
+    beta = next->beta;
+    prev_delta = next->delta;
+    prev_pdf = next->pdf;
     prev_p = hit->p;
-
-    if (depth + 1 >= ctx.options.rr_depth) {
-      float q = std::min(max_component(beta), 0.95f);
-      sampler.seek(dim + dims::kRoulette);
-      if (!(q > 0) || sampler.next_1d() >= q) break;
-      beta /= q;
-    }
-    ray = Scene::spawn(*hit, wi);
+    ray = Scene::spawn(*hit, next->wi);
     ++rays.bounce;
   }
   return l;

@@ -437,25 +437,14 @@ struct PhotonMapping::Impl {
 
       // Ideal specular, or glossy below the roughness threshold: continue like path tracing.
       if (!sh.bsdf.is_delta()) add(beta * nee(*hit, sh, wo, sampler, dim, true, false, rays), out.direct);
-      sampler.seek(dim + dims::kBsdfLobe);
-      float u_lobe = sampler.next_1d();
-      Vec2 u = sampler.next_2d();
-      auto bs = sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Radiance);
-      if (!bs || is_black(bs->weight)) break;
-      Vec3 wi = sh.frame.to_world(bs->wi);
-      if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) break;
-      beta *= bs->weight;
-      prev_delta = bs->delta;
-      prev_pdf = bs->pdf;
+      auto next = continue_path(sh, wo, sampler, dim, depth, options.rr_depth, beta);
+      if (!next) break;
+      beta = next->beta;
+      prev_delta = next->delta;
+      prev_pdf = next->pdf;
       prev_p = hit->p;
       via_specular = true;
-      if (depth + 1 >= options.rr_depth) {
-        float q = std::min(max_component(beta), 0.95f);
-        sampler.seek(dim + dims::kRoulette);
-        if (!(q > 0) || sampler.next_1d() >= q) break;
-        beta /= q;
-      }
-      ray = Scene::spawn(*hit, wi);
+      ray = Scene::spawn(*hit, next->wi);
       ++rays.bounce;
     }
     return total;

@@ -78,4 +78,34 @@ inline Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shadi
   return direct_light(scene, hit, sh, wo, sampler, bounce_dim, mis, rays, [] { return Visibility::Trace; });
 }
 
+/// A radiance path's next segment after BSDF sampling at bounce `depth`.
+struct Continuation {
+  Vec3 wi;      // world-space direction of the next ray
+  Color beta;   // path throughput after the bounce (and Russian roulette)
+  float pdf;    // the BSDF sample's density (discrete probability for delta lobes)
+  bool delta;
+};
+
+/// Samples the BSDF (dimensions of bounce `depth`), checks geometric consistency, updates the
+/// throughput, and plays Russian roulette from `rr_depth` on with survival
+/// min(0.95, max channel of the throughput). nullopt when the path ends.
+inline std::optional<Continuation> continue_path(const Shading& sh, Vec3 wo, Sampler& sampler, uint32_t dim,
+                                                 int depth, int rr_depth, Color beta) {
+  sampler.seek(dim + dims::kBsdfLobe);
+  float u_lobe = sampler.next_1d();
+  Vec2 u = sampler.next_2d();
+  auto bs = sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Radiance);
+  if (!bs || is_black(bs->weight)) return std::nullopt;
+  Vec3 wi = sh.frame.to_world(bs->wi);
+  if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) return std::nullopt;
+  beta *= bs->weight;
+  if (depth + 1 >= rr_depth) {
+    float q = std::min(max_component(beta), 0.95f);
+    sampler.seek(dim + dims::kRoulette);
+    if (!(q > 0) || sampler.next_1d() >= q) return std::nullopt;
+    beta /= q;
+  }
+  return Continuation{wi, beta, bs->pdf, bs->delta};
+}
+
 }  // namespace caustic
