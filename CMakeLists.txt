@@ -55,15 +55,17 @@ target_include_directories(caustic_core PUBLIC ${CMAKE_SOURCE_DIR})
 caustic_library(caustic_photon photon caustic_core flann::flann_cpp)
 # lightmaps/: atlas, texel baking, filtering.
 caustic_library(caustic_lightmaps lightmaps caustic_core caustic_photon)
-# scenes/: the glTF loader and scene analysis.
-caustic_library(caustic_scenes scenes caustic_core TinyGLTF::TinyGLTF)
+# scenes/: the glTF loader and the scene analysis (its pilot shoots photons).
+caustic_library(caustic_scenes scenes caustic_core caustic_photon TinyGLTF::TinyGLTF)
 # passes/: one render pass per file.
-caustic_library(caustic_passes passes caustic_core caustic_photon caustic_lightmaps)
+caustic_library(caustic_passes passes caustic_core caustic_photon caustic_lightmaps caustic_scenes)
+# study/: the bias-and-variance suite (caustic study), driving passes through render().
+caustic_library(caustic_study study caustic_passes caustic_scenes)
 
 # app/: the caustic command.
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS app/*.cpp)
 add_executable(caustic ${APP_SOURCES})
-target_link_libraries(caustic PRIVATE caustic_passes caustic_scenes)
+target_link_libraries(caustic PRIVATE caustic_passes caustic_scenes caustic_study)
 target_compile_definitions(caustic PRIVATE
   CAUSTIC_DEFAULT_SCENE="${CMAKE_SOURCE_DIR}/scenes/cornell-box/cornell-box.gltf")
 set_target_properties(caustic PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -9,6 +9,7 @@
 
 #include "app/common.h"
 #include "core/image_io.h"
+#include "lightmaps/lightmap.h"
 #include "photon/dump.h"
 #include "photon/shoot.h"
 #include "scenes/loader.h"
@@ -29,6 +30,9 @@ std::vector<FlagSpec> maps_flags() {
       {"--shadow-photons", "", "N", "photons stored in the shadow map (default: 100000)"},
       {"--max-emitted", "", "N", "cap on photons emitted per map (default: 64 x the map's target)"},
       {"--termination", "", "NAME", "rr (Russian roulette, unbiased) | fractional (biased) (default: rr)"},
+      {"--lightmap-texels-per-meter", "", "T", "lightmap texel density per metre of surface, > 0 (default: from --lightmap-texels)"},
+      {"--lightmap-texels", "", "N", "total texel budget of the lightmaps (one per mesh), 16..2^28 (default: 65536)"},
+      {"--lightmap-filter", "", "R", "lightmap box filter radius in texels within each chart, 0..8 (default: 0)"},
       {"--k", "", "K", "photons per density estimate, 1..100000 (default: 50)"},
       {"--max-radius", "", "METRES", "largest search radius in metres (default: 5% of the scene's diagonal)"},
       {"--filter", "", "NAME", "box | cone | gaussian density-estimation filter (default: cone)"},
@@ -122,6 +126,10 @@ int cmd_maps(const std::vector<std::string>& argv) {
   ViewOptions view;
   view.spp = static_cast<int>(args.integer("--spp", 4, 1, 4096));
   view.seed = shoot.seed;
+  LightmapOptions lightmap_opts;
+  lightmap_opts.atlas.texels_per_meter = static_cast<float>(args.real("--lightmap-texels-per-meter", 0, 1e-3, 1e6));
+  lightmap_opts.atlas.texel_budget = static_cast<uint64_t>(args.integer("--lightmap-texels", 65536, 16, 1LL << 28));
+  lightmap_opts.filter_radius = static_cast<int>(args.integer("--lightmap-filter", 0, 0, 8));
   const long long threads = args.integer("--threads", 0, 0, 1024);
   args.integer("--width", 0, 1, 16384);
   args.integer("--height", 0, 1, 16384);
@@ -138,7 +146,13 @@ int cmd_maps(const std::vector<std::string>& argv) {
                               threads > 0 ? static_cast<size_t>(threads)
                                           : static_cast<size_t>(tbb::info::default_concurrency()));
 
+  // Lightmaps (docs/lightmaps.md): texel areas before tracing, baked from the global map.
+  Timer atlas_timer;
+  Lightmaps lightmaps(scene.data(), lightmap_opts);
+  const double atlas_seconds = atlas_timer.seconds();
+  shoot.record_hits = shoot.global_photons > 0;
   ShootResult shot = shoot_photons(scene, shoot);
+  BakeStats baked = lightmaps.bake(shot.global.photons, shot.global.hits);
   for (const PhotonSet* s : {&shot.global, &shot.caustic, &shot.shadow})
     if (!s->note.empty()) std::fprintf(stderr, "caustic: note: %s\n", s->note.c_str());
 
@@ -167,6 +181,22 @@ int cmd_maps(const std::vector<std::string>& argv) {
   out.image("photons-caustic", view_photon_splats(scene, camera, caustic), true);
   out.image("photons-shadow", view_photon_splats(scene, camera, shadow), true);
   out.image("shadow", view_shadow(scene, camera, shadow, est), false);
+  nlohmann::json lightmap_files = nlohmann::json::array();
+  for (size_t m = 0; m < lightmaps.atlas().meshes.size(); ++m) {
+    const MeshAtlas& ma = lightmaps.atlas().meshes[m];
+    if (ma.width == 0) continue;
+    const std::string stem = lightmap_file_stem(m, ma.name);
+    out.image(stem, lightmaps.image(m), true);
+    lightmap_files.push_back({{"mesh", m},
+                              {"name", ma.name},
+                              {"file", stem + ".exr"},
+                              {"width", ma.width},
+                              {"height", ma.height},
+                              {"atlas", ma.from_uv1 ? "TEXCOORD_1" : "automatic charts"},
+                              {"charts", ma.charts},
+                              {"area_m2", ma.area},
+                              {"note", ma.note}});
+  }
   write_ply((out_dir / "global.ply").string(), global);
   write_ply((out_dir / "caustic.ply").string(), caustic);
   write_ply((out_dir / "shadow.ply").string(), shadow);
@@ -178,6 +208,14 @@ int cmd_maps(const std::vector<std::string>& argv) {
   j["maps"] = {{"global", map_json(shot.global, global, global_build)},
                {"caustic", map_json(shot.caustic, caustic, caustic_build)},
                {"shadow", map_json(shot.shadow, shadow, shadow_build)}};
+  j["lightmaps"] = {{"meshes", lightmap_files},
+                    {"texels", lightmaps.texels()},
+                    {"texels_per_meter", lightmaps.atlas().texels_per_meter},
+                    {"bytes_per_texel", lightmaps.bytes_per_texel()},
+                    {"photons_baked", baked.photons},
+                    {"atlas_seconds", atlas_seconds},
+                    {"bake_seconds", baked.seconds},
+                    {"channels", "R G B = front irradiance W/m^2; indirect.*, back.*, back_indirect.*, area (m^2), valid"}};
   j["views_seconds"] = views.seconds();
   j["shooting_stats"] = shot.stats.to_json();
   write_text_atomic((out_dir / "maps.json").string(), j.dump(2) + "\n");

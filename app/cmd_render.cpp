@@ -18,15 +18,18 @@ using cli::UsageError;
 namespace {
 
 std::vector<FlagSpec> render_flags() {
-  return {
+  std::vector<FlagSpec> flags = {
       {"--output", "-o", "OUT.exr", "output image, 32-bit float linear RGB OpenEXR (default: render.exr)"},
-      {"--method", "", "NAME", "raycast | whitted | path | light | pm | pm-direct (default: pm)"},
+      {"--method", "", "NAME", "raycast | whitted | path | light | pm | pm-direct | lightmap (default: pm)"},
       {"--width", "", "W", "image width in pixels, 1..16384 (default: 512, or from --height and the aspect)"},
       {"--height", "", "H", "image height in pixels, 1..16384 (default: width / camera aspectRatio, else square)"},
       {"--spp", "", "N", "samples per pixel (light: light paths per pixel), 1..10000000 (default: 16)"},
       {"--time", "", "SECONDS", "render progressively for this wall-clock budget in seconds; overrides --spp"},
       {"--max-depth", "", "D", "maximum scattering events per path, 1..100000 (default: 1024, i.e. Russian roulette ends paths)"},
       {"--rr-depth", "", "D", "bounces before Russian roulette starts, 1..100000 (default: 3)"},
+      {"--termination", "", "rr|fractional", "path: Russian roulette (unbiased) or fractional termination, which ends a path once its throughput falls below --fractional-threshold and is biased (default: rr)"},
+      {"--fractional-threshold", "", "F", "path: throughput (largest channel, a fraction of 1) below which --termination fractional ends a path, in (0, 1) (default: 0.01)"},
+      {"--strategy", "", "mis|light|bsdf", "path: direct light by light and BSDF sampling with MIS, light sampling only, or BSDF sampling only (misses point lights) (default: mis)"},
       {"--sampler", "", "NAME", "independent | stratified | halton | hammersley | sobol (default: sobol)"},
       {"--seed", "", "S", "random seed, a non-negative integer (default: 0)"},
       {"--threads", "", "T", "worker threads, 0 = one per core (default: 0)"},
@@ -45,22 +48,19 @@ std::vector<FlagSpec> render_flags() {
       {"--max-radius", "", "METRES", "pm: photon search radius limit in metres (default: 5% of the scene's bounding-box diagonal)"},
       {"--filter", "", "NAME", "pm: density-estimation filter box | cone | gaussian (default: cone)"},
       {"--gather-rays", "", "N|MxN", "pm: final-gather rays per point, N or M x N (theta x phi) strata, 1..65536 (default: 64 = 4x16)"},
-      {"--irradiance-cache", "", "on|off", "pm: cache final-gathered irradiance at Lambertian points (default: on)"},
+      {"--gather-source", "", "photons|lightmap", "pm: final-gather ends on Lambertian surfaces read radiance photons or the lightmaps (default: photons)"},
+      {"--lightmap-texels-per-meter", "", "T", "lightmap, --gather-source lightmap, --lightmaps on: lightmap texel density per metre, > 0 (default: from --lightmap-texels)"},
+      {"--lightmap-texels", "", "N", "lightmaps: total texel budget of all lightmap atlases, 16..2^28 (default: 65536)"},
+      {"--lightmap-filter", "", "R", "lightmaps: box filter radius in texels within each chart, 0..8 (default: 1)"},
       {"--cache-accuracy", "", "A", "pm: irradiance cache accuracy, Ward's a: a record is used within a x its radius, in (0, 10] (default: 0.25; smaller = more records)"},
       {"--cache-min-pixels", "", "P", "pm: smallest record radius, in pixel footprints (world size of a pixel at the record), > 0 (default: 4)"},
       {"--cache-max-pixels", "", "P", "pm: largest record radius, in pixel footprints, >= min (default: 40)"},
-      {"--shadow-map", "", "on|off", "pm: skip shadow rays where the shadow map's photons agree (Jensen's approximation) (default: off)"},
       {"--quiet", "-q", "", "no progress bar"},
       {"--help", "-h", "", "print this help"},
   };
-}
-
-bool parse_on_off(const cli::Args& args, const std::string& flag, bool fallback) {
-  auto v = args.get(flag);
-  if (!v) return fallback;
-  if (*v == "on") return true;
-  if (*v == "off") return false;
-  throw UsageError(flag + ": expected on or off, got '" + *v + "'");
+  // The maps and passes of photon mapping, each auto|on|off (docs/analysis.md).
+  for (FlagSpec f : map_mode_flags()) flags.insert(flags.end() - 2, f);
+  return flags;
 }
 
 Filter parse_filter_name(const std::string& name) {
@@ -109,13 +109,15 @@ PhotonMappingOptions parse_pm_options(const cli::Args& args) {
   pm.max_radius = static_cast<float>(args.real("--max-radius", 0, 1e-6, 1e9));
   pm.filter = parse_choice("--filter", args.text("--filter", "cone"), parse_filter_name);
   if (auto g = args.get("--gather-rays")) parse_gather_rays(*g, pm);
-  pm.irradiance_cache = parse_on_off(args, "--irradiance-cache", true);
+  pm.gather_source = parse_choice("--gather-source", args.text("--gather-source", "photons"), parse_gather_source);
+  pm.lightmap_texels_per_meter = static_cast<float>(args.real("--lightmap-texels-per-meter", 0, 1e-3, 1e6));
+  pm.lightmap_texels = static_cast<uint64_t>(args.integer("--lightmap-texels", 65536, 16, 1LL << 28));
+  pm.lightmap_filter = static_cast<int>(args.integer("--lightmap-filter", 1, 0, 8));
   pm.cache_accuracy = static_cast<float>(args.real("--cache-accuracy", 0.25, 1e-3, 10));
   pm.cache_min_pixels = static_cast<float>(args.real("--cache-min-pixels", 4, 1e-3, 1e6));
   pm.cache_max_pixels = static_cast<float>(args.real("--cache-max-pixels", 40, 1e-3, 1e6));
   if (pm.cache_max_pixels < pm.cache_min_pixels)
     throw UsageError("--cache-max-pixels must not be below --cache-min-pixels");
-  pm.shadow_map = parse_on_off(args, "--shadow-map", false);
   try {
     pm.validate();
   } catch (const std::invalid_argument& e) {
@@ -167,13 +169,27 @@ int cmd_render(const std::vector<std::string>& argv) {
   opt.time_budget = args.real("--time", 0, 1e-3, 1e7);
   opt.max_depth = static_cast<int>(args.integer("--max-depth", 1024, 1, 100000));
   opt.rr_depth = static_cast<int>(args.integer("--rr-depth", 3, 1, 100000));
+  opt.termination = parse_choice("--termination", args.text("--termination", "rr"), parse_termination);
+  opt.fractional_threshold = static_cast<float>(args.real("--fractional-threshold", 0.01, 1e-9, 1 - 1e-6));
+  opt.strategy = parse_choice("--strategy", args.text("--strategy", "mis"), parse_strategy);
+  if ((args.has("--termination") || args.has("--strategy") || args.has("--fractional-threshold")) &&
+      opt.method != Method::Path)
+    throw UsageError("--termination, --fractional-threshold and --strategy apply to --method path only");
+  if (args.has("--fractional-threshold") && opt.termination != Termination::Fractional)
+    throw UsageError("--fractional-threshold needs --termination fractional");
   opt.seed = args.unsigned_integer("--seed", 0);
   opt.quiet = args.flag("--quiet");
   if (auto aov = args.get("--aov")) opt.layers = parse_layers(*aov);
-  const bool photon_mapping = opt.method == Method::Pm || opt.method == Method::PmDirect;
+  const bool photon_mapping =
+      opt.method == Method::Pm || opt.method == Method::PmDirect || opt.method == Method::Lightmap;
   if (opt.layers.any_component() && !photon_mapping)
-    throw UsageError("--aov: direct, specular, caustic, indirect and cache need --method pm or pm-direct");
+    throw UsageError("--aov: direct, specular, caustic, indirect and cache need --method pm, pm-direct or lightmap");
   opt.pm = parse_pm_options(args);
+  if (args.has("--gather-source") && opt.method != Method::Pm)
+    throw UsageError("--gather-source applies to --method pm only");
+  const MapModes map_modes = parse_map_modes(args, opt.method);
+  if (map_modes.lightmaps == Mode::Off && opt.pm.gather_source == GatherSource::Lightmap)
+    throw UsageError("--lightmaps off: --gather-source lightmap reads the lightmaps");
   const long long threads = args.integer("--threads", 0, 0, 1024);
   args.integer("--width", 0, 1, 16384);  // validated before the (slow) scene load
   args.integer("--height", 0, 1, 16384);
@@ -198,7 +214,10 @@ int cmd_render(const std::vector<std::string>& argv) {
   tbb::global_control control(tbb::global_control::max_allowed_parallelism,
                               threads > 0 ? static_cast<size_t>(threads) : static_cast<size_t>(tbb::info::default_concurrency()));
   PerspectiveCamera camera(cam, width, height);
+  Stats plan_stats;
+  plan_maps(scene, camera, opt, map_modes, plan_stats);
   RenderResult result = render(scene, camera, opt);
+  result.stats.merge(plan_stats);
   result.stats.add_seconds("load", load_seconds);
   result.stats.add_text("scene", scene_path);
   result.stats.add("triangles", static_cast<double>(scene.triangles().size()), "triangles");

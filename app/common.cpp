@@ -55,4 +55,34 @@ ImageSize image_size(const cli::Args& args, const Camera& camera) {
   return {width, height};
 }
 
+std::vector<cli::FlagSpec> map_mode_flags() {
+  return {
+      {"--caustic-map", "", "auto|on|off", "pm: shoot the caustic map (L S+ D); auto: when the scene analysis finds caustics the camera sees (default: auto)"},
+      {"--global-map", "", "auto|on|off", "pm: shoot the global map and run the indirect pass; auto: when indirect light (L D D) reaches what the camera sees (default: auto)"},
+      {"--shadow-map", "", "auto|on|off", "pm: skip shadow rays where shadow photons agree (Jensen); auto: when the cost model says it saves time (default: auto)"},
+      {"--irradiance-cache", "", "auto|on|off", "pm: cache final-gathered irradiance at Lambertian points; auto: when the indirect pass runs and the camera sees Lambertian surfaces (default: auto)"},
+      {"--lightmaps", "", "auto|on|off", "pm methods: bake lightmaps in the shooting pass; auto: when the method reads them (default: auto)"},
+  };
+}
+
+MapModes parse_map_modes(const cli::Args& args, Method method) {
+  const bool maps = method == Method::Pm || method == Method::PmDirect || method == Method::Lightmap;
+  MapModes m;
+  auto read = [&](const char* flag, Mode& mode, bool usable, const char* who) {
+    auto v = args.get(flag);
+    if (!v) return;
+    mode = parse_choice(flag, *v, parse_mode);
+    if (mode != Mode::Auto && !usable)
+      throw UsageError(std::string(flag) + " " + *v + ": method " + std::string(method_name(method)) + " uses no " + who);
+  };
+  read("--caustic-map", m.caustic_map, maps, "caustic map");
+  read("--global-map", m.global_map, maps, "global map");
+  read("--shadow-map", m.shadow_map, maps, "shadow map");
+  read("--irradiance-cache", m.irradiance_cache, method == Method::Pm, "irradiance cache (pm only)");
+  read("--lightmaps", m.lightmaps, maps, "lightmaps");
+  if (m.lightmaps == Mode::Off && method == Method::Lightmap)
+    throw UsageError("--lightmaps off: method lightmap reads the lightmaps");
+  return m;
+}
+
 }  // namespace caustic::app

@@ -8,6 +8,8 @@
 
 #include "app/cli.h"
 #include "core/scene_data.h"
+#include "passes/pass.h"
+#include "passes/plan.h"
 
 namespace caustic::app {
 
@@ -36,8 +38,18 @@ auto parse_choice(const std::string& flag, const std::string& value, Parse parse
   }
 }
 
+/// The `auto|on|off` map flags (--caustic-map, --global-map, --shadow-map,
+/// --irradiance-cache, --lightmaps), validated: an explicit on/off for a method that cannot
+/// use that map is a usage error.
+MapModes parse_map_modes(const cli::Args& args, Method method);
+/// The flag specs of parse_map_modes, for help texts.
+std::vector<cli::FlagSpec> map_mode_flags();
+
 // Subcommands: each takes the arguments after its name and returns the exit status.
 int cmd_render(const std::vector<std::string>& argv);
 int cmd_maps(const std::vector<std::string>& argv);
+int cmd_bake(const std::vector<std::string>& argv);
+int cmd_study(const std::vector<std::string>& argv);
+int cmd_inspect(const std::vector<std::string>& argv);
 
 }  // namespace caustic::app

@@ -20,6 +20,9 @@ const char* kTopHelp =
     "commands:\n"
     "  render [SCENE]   render a scene to an OpenEXR image (see caustic render --help)\n"
     "  maps [SCENE]     shoot the photon maps and write pictures of them (see caustic maps --help)\n"
+    "  bake [SCENE]     bake lightmaps and write the scene with them attached (see caustic bake --help)\n"
+    "  study [SCENE]    bias, variance and efficiency of methods on a scene (see caustic study --help)\n"
+    "  inspect [SCENE]  the scene's inventory, its light path classes and the maps they need\n"
     "\n"
     "SCENE is a .gltf or .glb file; without it, the shipped default scene\n"
     "(scenes/cornell-box) is used. caustic --help prints this text.\n";
@@ -34,6 +37,9 @@ int run(int argc, char** argv) {
   args.erase(args.begin());
   if (command == "render") return cmd_render(args);
   if (command == "maps") return cmd_maps(args);
+  if (command == "bake") return cmd_bake(args);
+  if (command == "study") return cmd_study(args);
+  if (command == "inspect") return cmd_inspect(args);
   throw UsageError("unknown command '" + command + "' (expected: render or maps; see caustic --help)");
 }
 

@@ -67,4 +67,13 @@ struct Fresnel {
 };
 Fresnel fresnel_dielectric(float cos_i, float eta);
 
+/// A direction pair is geometrically consistent when reflection stays on one side of the
+/// true surface (normal ng) and transmission crosses it (shading normals can claim
+/// otherwise). The side is wo's, whichever way ng points: glass is shaded without turning
+/// ng, so a reflection inside it has both cosines negative.
+inline bool geometric_ok(Vec3 wo, Vec3 wi, Vec3 ng, bool transmission) {
+  float a = dot(wo, ng), b = dot(wi, ng);
+  return transmission ? a * b < 0 : a * b > 0;
+}
+
 }  // namespace caustic

@@ -18,6 +18,11 @@ double Progress::elapsed_seconds() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
+void Progress::set_label(std::string label) {
+  std::lock_guard lock(mutex_);
+  label_ = std::move(label);
+}
+
 void Progress::add(double units) {
   double prev = done_.load();
   while (!done_.compare_exchange_weak(prev, prev + units)) {

@@ -18,6 +18,8 @@ class Progress {
   void set_fraction(double fraction);
   void finish();
   double elapsed_seconds() const;
+  /// Replaces the label (e.g. a count of finished jobs), shown from the next redraw on.
+  void set_label(std::string label);
 
  private:
   void draw(double fraction, bool final);

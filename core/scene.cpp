@@ -149,6 +149,7 @@ std::optional<SurfaceHit> Scene::intersect(const Ray& ray) const {
   h.ng = t.ng;
   h.t = rh.ray.tfar;
   h.prim = prim;
+  h.bary = {b1, b2};
   h.material = t.material;
   h.ns = t.ng;
   if (t.has_normals) {

@@ -19,6 +19,7 @@ struct SurfaceHit {
   Vec3 ng;         // geometric normal, counter-clockwise winding, unit
   Vec3 ns;         // shading normal, unit, on the same side as ng
   Vec2 uv;
+  Vec2 bary;       // barycentrics (b1, b2) of p on triangle prim: p = (1-b1-b2) v0 + b1 v1 + b2 v2
   float t = 0;
   uint32_t prim = 0;
   uint32_t material = 0;

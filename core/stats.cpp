@@ -32,6 +32,11 @@ double Stats::seconds(const std::string& pass) const {
   return 0;
 }
 
+void Stats::merge(const Stats& other) {
+  entries_.insert(entries_.end(), other.entries_.begin(), other.entries_.end());
+  for (const auto& [name, s] : other.passes_) add_seconds(name, s);
+}
+
 nlohmann::json Stats::to_json() const {
   nlohmann::json j = nlohmann::json::object();
   for (const Entry& e : entries_) {

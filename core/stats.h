@@ -17,6 +17,8 @@ class Stats {
   /// Seconds spent in a named pass (accumulates).
   void add_seconds(const std::string& pass, double seconds);
   double seconds(const std::string& pass) const;
+  /// Appends another run's figures and pass times (pass times of the same name add up).
+  void merge(const Stats& other);
 
   nlohmann::json to_json() const;
   void print(std::FILE* out) const;

@@ -11,12 +11,30 @@
 #include "core/scene.h"
 #include "core/stats.h"
 #include "photon/density.h"
+#include "photon/shoot.h"
 
 namespace caustic {
 
-enum class Method { Raycast, Whitted, Path, Light, Pm, PmDirect };
+enum class Method { Raycast, Whitted, Path, Light, Pm, PmDirect, Lightmap };
 Method parse_method(std::string_view name);  // throws std::invalid_argument
 std::string_view method_name(Method m);
+
+/// How `path` samples direct light at non-ideal vertices: light sampling and BSDF sampling
+/// combined by the power heuristic (Mis), light sampling only (Light: emitters reached by a
+/// BSDF-sampled ray are not counted there), or BSDF sampling only (Bsdf: no shadow rays;
+/// point, spot and directional lights are then never reached). All three are unbiased for
+/// area lights and the environment.
+enum class Strategy { Mis, Light, Bsdf };
+Strategy parse_strategy(std::string_view name);  // throws std::invalid_argument
+std::string_view strategy_name(Strategy s);
+Termination parse_termination(std::string_view name);  // "rr" | "fractional"; throws std::invalid_argument
+std::string_view termination_name(Termination t);
+
+/// Where `pm`'s final gather reads the light at a gather ray's Lambertian end: radiance
+/// photons (Photons), or the lightmaps' full irradiance there (Lightmap; docs/lightmaps.md).
+enum class GatherSource : uint8_t { Photons, Lightmap };
+GatherSource parse_gather_source(std::string_view name);  // "photons" | "lightmap"; throws std::invalid_argument
+std::string_view gather_source_name(GatherSource s);
 
 /// Photon mapping (`pm`, `pm-direct`; see docs/pm.md). Zero counts and radii mean "from the
 /// scene"; validate() throws std::invalid_argument for values out of range.
@@ -39,6 +57,22 @@ struct PhotonMappingOptions {
   int cache_coarsest_stride = 16;     // overture grids: pixel strides coarsest, /2, ..., finest
   int cache_finest_stride = 1;
   bool shadow_map = false;            // Jensen's shadow photons decide visibility where they agree
+  /// Lightmaps (docs/lightmaps.md): bake them in the shooting pass. Method lightmap and gather
+  /// source lightmap bake them whatever this says.
+  bool lightmaps = false;
+  GatherSource gather_source = GatherSource::Photons;
+  float lightmap_texels_per_meter = 0;  // texel density; 0 = from lightmap_texels
+  uint64_t lightmap_texels = 65536;     // total texel budget of all atlases (with texels_per_meter 0)
+  int lightmap_filter = 1;              // LightmapOptions::filter_radius, texels
+  /// Which maps and passes run; the app sets them from `auto|on|off` and the scene analysis
+  /// (scenes/analysis.h). No caustic map: caustic_photons are not shot. No global map: no
+  /// global photons, radiance photons, final gathering or irradiance cache; the indirect
+  /// term is zero (the analysis turns it off only where no L D D path can reach the eye).
+  bool caustic_map = true;
+  bool global_map = true;
+  /// Eye paths continue through S (and near-S glossy) surfaces; off only where the analysis
+  /// saw no such surface from the camera (an S hit then ends the eye path).
+  bool specular_recursion = true;
   /// GGX surfaces with roughness below this are followed like ideal specular ones (one BSDF
   /// sample, next-event estimation with MIS); rougher ones are gathered (BSDF-sampled, uncached).
   float glossy_roughness = 0.2f;
@@ -51,6 +85,12 @@ struct RenderOptions {
   double time_budget = 0;      // seconds; > 0 renders progressively until spent
   int max_depth = 1024;        // maximum scattering events per path; Russian roulette ends paths
   int rr_depth = 3;            // bounces before Russian roulette starts
+  /// `path` only (pm keeps Russian roulette): RussianRoulette is unbiased; Fractional ends a
+  /// path, from rr_depth on, once its throughput's largest channel falls below
+  /// fractional_threshold, losing the rest of its energy (biased, for the study suite).
+  Termination termination = Termination::RussianRoulette;
+  float fractional_threshold = 0.01f;  // in (0, 1)
+  Strategy strategy = Strategy::Mis;   // `path` only: direct-light sampling strategy
   SamplerKind sampler = SamplerKind::Sobol;
   uint64_t seed = 0;
   FilmLayers layers;

@@ -21,6 +21,8 @@
 #include "core/progress.h"
 #include "core/rng.h"
 #include "passes/irradiance_cache.h"
+#include "passes/lightmap.h"
+#include "photon/shadow_vote.h"
 #include "passes/shading.h"
 #include "photon/density.h"
 #include "photon/photon_map.h"
@@ -49,6 +51,8 @@ void PhotonMappingOptions::validate() const {
   if (cache_finest_stride < 1 || cache_coarsest_stride < cache_finest_stride || cache_coarsest_stride > 4096)
     fail("cache strides must satisfy 1 <= finest <= coarsest <= 4096");
   if (!(glossy_roughness >= 0 && glossy_roughness <= 1)) fail("glossy roughness threshold must be in [0, 1]");
+  if (gather_source != GatherSource::Photons && gather_source != GatherSource::Lightmap) fail("unknown gather source");
+  lightmap_options(*this).validate();
 }
 
 namespace {
@@ -60,37 +64,6 @@ PhotonQuery& thread_query() {
   static thread_local PhotonQuery q;
   return q;
 }
-
-/// The k nearest shadow-map photons within max2 whose surface faces n and that arrived from
-/// n's side; counts how many of them are lit and how many shadow photons.
-class ShadowCollector final : public PhotonCollector {
- public:
-  ShadowCollector(const PhotonMap& map, Vec3 n, size_t k, float max2) : map_(map), n_(n), need_(k) {
-    worst2 = std::nextafter(max2, kInf);
-  }
-  void add(uint32_t i, float d2) override {
-    const Photon& p = map_[i];
-    Vec3 wi = p.direction.decode_unnormalized();
-    if (!(dot(wi, n_) > 0)) return;
-    Vec3 np = p.surface_normal();
-    if (dot(np, wi) < 0) np = -np;
-    if (!(dot(np, n_) >= 0.9f)) return;
-    Neighbor nb{i, d2};
-    size_t j = count < need_ ? count++ : need_ - 1;
-    for (; j > 0 && (nb.dist2 < buf_[j - 1].dist2 || (nb.dist2 == buf_[j - 1].dist2 && nb.index < buf_[j - 1].index));
-         --j)
-      buf_[j] = buf_[j - 1];
-    buf_[j] = nb;
-    if (count == need_) worst2 = buf_[need_ - 1].dist2;
-  }
-  size_t count = 0;
-  Neighbor buf_[64];
-
- private:
-  const PhotonMap& map_;
-  Vec3 n_;
-  size_t need_;
-};
 
 /// The nearest photon whose stored normal faces n (dot >= threshold) and whose disc (squared
 /// radius `radius2[index]`) contains the query point.
@@ -183,6 +156,8 @@ struct PhotonMapping::Impl {
   RadianceMap radiance;
   EstimateOptions global_est, caustic_est, radiance_est;
   std::optional<IrradianceCache> cache;
+  std::optional<Lightmaps> lightmaps;  // baked when wants_lightmaps() (docs/lightmaps.md)
+  bool lightmap_method = false;        // --method lightmap: indirect light from the lightmaps
   float pixel_angle = 0;    // world size of a pixel per metre of distance from the camera
   float glossy_alpha = 0;   // GGX alpha below which a glossy surface is followed like S
   float max_radius = 0;
@@ -194,19 +169,11 @@ struct PhotonMapping::Impl {
 
   // ---- visibility --------------------------------------------------------------------------
   Visibility shadow_verdict(Vec3 p, Vec3 n) const {
-    if (shadow.empty()) return Visibility::Trace;
-    ShadowCollector c(shadow, n, po.shadow_k, max_radius * max_radius);
-    PhotonQuery::search(shadow, p, c);
-    if (c.count == 0) return Visibility::Trace;
-    bool lit = false, dark = false;
-    for (size_t i = 0; i < c.count; ++i) {
-      uint8_t f = shadow[c.buf_[i].index].flags;
-      lit = lit || (f & photon_flags::kLit);
-      dark = dark || (f & photon_flags::kShadow);
+    switch (shadow_vote(shadow, p, n, po.shadow_k, max_radius)) {
+      case ShadowVote::Lit: return Visibility::Lit;
+      case ShadowVote::Shadowed: return Visibility::Shadowed;
+      default: return Visibility::Trace;
     }
-    if (lit && !dark) return Visibility::Lit;
-    if (dark && !lit) return Visibility::Shadowed;
-    return Visibility::Trace;
   }
 
   /// Next-event estimation (passes/shading.h) with the shadow map's verdict replacing the
@@ -250,6 +217,7 @@ struct PhotonMapping::Impl {
     PhotonQuery& q = thread_query();
     if (sh.bsdf.kind == MaterialKind::Lambertian) {
       if (is_black(sh.bsdf.color)) return {};
+      if (po.gather_source == GatherSource::Lightmap && lightmaps) return *lightmap_gather(*lightmaps, hit, sh, wo);
       // No radiance photon whose estimate covers y: no photon arrives near y at the local
       // density's scale (behind a wall, in a closed-off room): zero, not a wider search.
       std::optional<Color> e = radiance.lookup(hit.p, sh.frame.n, radiance_est.normal_threshold, max_radius);
@@ -414,7 +382,12 @@ struct PhotonMapping::Impl {
         add(beta * nee(*hit, sh, wo, sampler, dim, !lambert, po.shadow_map, rays), out.direct);
         if (!lambert) add(beta * bsdf_emission(*hit, sh, wo, sampler, dim, rays), out.direct);
         add(beta * caustic_radiance(*hit, sh, wo), out.caustic);
-        if (direct_only) {
+        if (!po.global_map) {
+          // No indirect pass: the analysis found no L D D path to the eye (docs/analysis.md).
+        } else if (lightmap_method) {  // Lambertian: the lightmap; glossy: pm-direct's estimate
+          std::optional<Color> l = lightmap_indirect(*lightmaps, *hit, sh, wo);
+          add(beta * (l ? *l : global_indirect_only(*hit, sh, wo)), out.indirect);
+        } else if (direct_only) {
           add(beta * global_indirect_only(*hit, sh, wo), out.indirect);
         } else if (lambert) {
           if (!is_black(sh.bsdf.color)) {
@@ -436,6 +409,7 @@ struct PhotonMapping::Impl {
       }
 
       // Ideal specular, or glossy below the roughness threshold: continue like path tracing.
+      if (!po.specular_recursion) break;
       if (!sh.bsdf.is_delta()) add(beta * nee(*hit, sh, wo, sampler, dim, true, false, rays), out.direct);
       auto next = continue_path(sh, wo, sampler, dim, depth, options.rr_depth, beta);
       if (!next) break;
@@ -552,6 +526,8 @@ PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera
   const PhotonMappingOptions& po = m.po;
   po.validate();
   m.direct_only = options.method == Method::PmDirect;
+  m.lightmap_method = options.method == Method::Lightmap;
+  if (m.lightmap_method) m.direct_only = true;  // as pm-direct: no radiance photons, no cache
   m.glossy_alpha = po.glossy_roughness * po.glossy_roughness;
   m.pixel_angle = 2 * std::tan(0.5f * camera.camera().yfov) / static_cast<float>(camera.height());
   const float diagonal = length(scene.bounds().extent());
@@ -570,7 +546,7 @@ PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera
   m.radiance_est.filter = Filter::Box;
   m.global_est.validate();
   m.caustic_est.validate();
-  const bool use_cache = po.irradiance_cache && !m.direct_only;
+  const bool use_cache = po.irradiance_cache && po.global_map && !m.direct_only;
   if (use_cache) {
     CacheOptions co;
     co.accuracy = po.cache_accuracy;
@@ -579,14 +555,17 @@ PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera
     co.validate();
   }
 
+  const bool bake = wants_lightmaps(options.method, po);
+  if (bake) m.lightmaps = prepare_lightmaps(scene.data(), po, stats, options.quiet);  // texel areas first
   ShootOptions so;
-  so.global_photons = po.global_photons;
-  so.caustic_photons = po.caustic_photons;
+  so.global_photons = po.global_map ? po.global_photons : 0;
+  so.caustic_photons = po.caustic_map ? po.caustic_photons : 0;
   so.shadow_photons = po.shadow_map ? po.shadow_photons : 0;
   so.max_depth = options.max_depth;
   so.sampler = options.sampler;
   so.seed = options.seed;
   so.quiet = options.quiet;
+  so.record_hits = bake;
   Timer shoot_timer;
   ShootResult shot = shoot_photons(scene, so);
   stats.add_seconds("pm: photon shooting", shoot_timer.seconds());
@@ -599,10 +578,11 @@ PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera
       if (!options.quiet) std::fprintf(stderr, "caustic: note: %s\n", set.note.c_str());
     }
   };
-  map_stats("global", shot.global);
-  map_stats("caustic", shot.caustic);
+  if (po.global_map) map_stats("global", shot.global);
+  if (po.caustic_map) map_stats("caustic", shot.caustic);
   if (po.shadow_map) map_stats("shadow", shot.shadow);
 
+  if (m.lightmaps) bake_lightmaps(*m.lightmaps, shot.global, stats);
   Timer tree_timer;
   {
     Progress progress("kd-trees", 3, options.quiet);
@@ -616,7 +596,7 @@ PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera
   stats.add_seconds("pm: kd-tree build", tree_timer.seconds());
   stats.add("pm.max_radius", m.max_radius, "m", "photon search radius limit");
 
-  if (!m.direct_only) {
+  if (!m.direct_only && po.global_map && po.gather_source != GatherSource::Lightmap) {  // the lightmap replaces them
     Timer rp_timer;
     Progress progress("radiance photons", 1, options.quiet);
     m.radiance = RadianceMap::build(m.global, po.radiance_photon_fraction, m.radiance_est);

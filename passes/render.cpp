@@ -22,8 +22,9 @@ Method parse_method(std::string_view name) {
   if (name == "light") return Method::Light;
   if (name == "pm") return Method::Pm;
   if (name == "pm-direct") return Method::PmDirect;
+  if (name == "lightmap") return Method::Lightmap;
   throw std::invalid_argument("unknown method '" + std::string(name) +
-                              "' (expected raycast, whitted, path, light, pm or pm-direct)");
+                              "' (expected raycast, whitted, path, light, pm, pm-direct or lightmap)");
 }
 
 std::string_view method_name(Method m) {
@@ -34,8 +35,35 @@ std::string_view method_name(Method m) {
     case Method::Light: return "light";
     case Method::Pm: return "pm";
     case Method::PmDirect: return "pm-direct";
+    case Method::Lightmap: return "lightmap";
   }
   return "?";
+}
+
+Strategy parse_strategy(std::string_view name) {
+  if (name == "mis") return Strategy::Mis;
+  if (name == "light") return Strategy::Light;
+  if (name == "bsdf") return Strategy::Bsdf;
+  throw std::invalid_argument("unknown strategy '" + std::string(name) + "' (expected mis, light or bsdf)");
+}
+
+std::string_view strategy_name(Strategy s) {
+  switch (s) {
+    case Strategy::Mis: return "mis";
+    case Strategy::Light: return "light";
+    case Strategy::Bsdf: return "bsdf";
+  }
+  return "?";
+}
+
+Termination parse_termination(std::string_view name) {
+  if (name == "rr") return Termination::RussianRoulette;
+  if (name == "fractional") return Termination::Fractional;
+  throw std::invalid_argument("unknown termination '" + std::string(name) + "' (expected rr or fractional)");
+}
+
+std::string_view termination_name(Termination t) {
+  return t == Termination::Fractional ? "fractional" : "rr";
 }
 
 namespace {
@@ -62,7 +90,8 @@ Estimator estimator_for(Method m) {
     case Method::Path: return path_li;
     case Method::Light:
     case Method::Pm:
-    case Method::PmDirect: return nullptr;
+    case Method::PmDirect:
+    case Method::Lightmap: return nullptr;
   }
   return nullptr;
 }
@@ -195,10 +224,14 @@ class Driver {
 
 RenderResult render(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options) {
   if (options.spp == 0 && options.time_budget <= 0) throw std::invalid_argument("spp must be at least 1");
+  if (options.termination == Termination::Fractional &&
+      !(options.fractional_threshold > 0 && options.fractional_threshold < 1))
+    throw std::invalid_argument("fractional_threshold must lie in (0, 1)");
   RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}};
   Timer timer;
   std::string label(method_name(options.method));
-  const bool photon_mapping = options.method == Method::Pm || options.method == Method::PmDirect;
+  const bool photon_mapping =
+      options.method == Method::Pm || options.method == Method::PmDirect || options.method == Method::Lightmap;
   if (photon_mapping) result.stats.add_text("method", label);  // first, as for every method
   std::unique_ptr<PhotonMapping> pm;
   if (photon_mapping) pm = std::make_unique<PhotonMapping>(scene, camera, options, result.stats, &result.film);
@@ -236,6 +269,12 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera, const R
     pm->add_image_stats(st, result.rays, driver.pm_counters());
   } else {
     st.add_text("method", label);
+    if (options.method == Method::Path) {
+      st.add_text("strategy", std::string(strategy_name(options.strategy)), "direct-light strategy");
+      st.add_text("termination", std::string(termination_name(options.termination)));
+      if (options.termination == Termination::Fractional)
+        st.add("fractional_threshold", options.fractional_threshold, "of the camera path's throughput");
+    }
   }
   st.add("width", camera.width(), "px");
   st.add("height", camera.height(), "px");

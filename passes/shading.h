@@ -24,14 +24,6 @@ inline Shading shade(const Scene& scene, const SurfaceHit& hit, Vec3 wo) {
   return {Frame(ns), ng, b};
 }
 
-/// A direction pair is geometrically consistent when reflection stays on one side of the
-/// true surface and transmission crosses it (shading normals can claim otherwise). Either
-/// side: glass is shaded without turning ng, so reflection inside it has both below ng.
-inline bool geometric_ok(Vec3 wo, Vec3 wi, Vec3 ng, bool transmission) {
-  float a = dot(wo, ng), b = dot(wi, ng);
-  return transmission ? a * b < 0 : a * b > 0;
-}
-
 inline float power_heuristic(float pdf_a, float pdf_b) {
   float a = pdf_a * pdf_a, b = pdf_b * pdf_b;
   if (!(a > 0)) return 0;
@@ -87,10 +79,14 @@ struct Continuation {
 };
 
 /// Samples the BSDF (dimensions of bounce `depth`), checks geometric consistency, updates the
-/// throughput, and plays Russian roulette from `rr_depth` on with survival
-/// min(0.95, max channel of the throughput). nullopt when the path ends.
+/// throughput, and from `rr_depth` on either plays Russian roulette with survival
+/// min(0.95, max channel of the throughput) or, with Termination::Fractional, ends the path
+/// once that channel falls below `fractional_threshold` (no compensation: biased). nullopt
+/// when the path ends.
 inline std::optional<Continuation> continue_path(const Shading& sh, Vec3 wo, Sampler& sampler, uint32_t dim,
-                                                 int depth, int rr_depth, Color beta) {
+                                                 int depth, int rr_depth, Color beta,
+                                                 Termination termination = Termination::RussianRoulette,
+                                                 float fractional_threshold = 0.01f) {
   sampler.seek(dim + dims::kBsdfLobe);
   float u_lobe = sampler.next_1d();
   Vec2 u = sampler.next_2d();
@@ -99,7 +95,9 @@ inline std::optional<Continuation> continue_path(const Shading& sh, Vec3 wo, Sam
   Vec3 wi = sh.frame.to_world(bs->wi);
   if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) return std::nullopt;
   beta *= bs->weight;
-  if (depth + 1 >= rr_depth) {
+  if (termination == Termination::Fractional) {
+    if (depth + 1 >= rr_depth && !(max_component(beta) >= fractional_threshold)) return std::nullopt;
+  } else if (depth + 1 >= rr_depth) {
     float q = std::min(max_component(beta), 0.95f);
     sampler.seek(dim + dims::kRoulette);
     if (!(q > 0) || sampler.next_1d() >= q) return std::nullopt;

@@ -78,25 +78,19 @@ float shading_correction(Vec3 wo, Vec3 wi, Vec3 ng, Vec3 ns) {
   return den > 0 ? num / den : 0.0f;
 }
 
-/// Reflection stays on one side of the true surface and transmission crosses it (shading
-/// normals can claim otherwise). The side is wo's, whichever way ng points: glass keeps its
-/// outward normal, so a reflection inside it has both cosines negative.
-bool geometric_ok(Vec3 wo, Vec3 wi, Vec3 ng, bool transmission) {
-  float a = dot(wo, ng), b = dot(wi, ng);
-  return transmission ? a * b < 0 : a * b > 0;
-}
-
 /// What one batch of photon paths produced. Powers are path fluxes, not yet divided by the
 /// number of emitted paths; ends[j] is the photon count after path j of the batch.
 struct BatchOut {
   std::vector<Photon> photons;
+  std::vector<PhotonHit> hits;  // parallel to photons when hit records are on
   std::vector<uint64_t> ends;
   uint64_t rays = 0, nonfinite = 0;
 };
 
 class PathTracer {
  public:
-  PathTracer(const Scene& scene, const ShootOptions& o, MapKind kind) : scene_(scene), o_(o), kind_(kind) {}
+  PathTracer(const Scene& scene, const ShootOptions& o, MapKind kind)
+      : scene_(scene), o_(o), kind_(kind), record_hits_(o.record_hits && kind == MapKind::Global) {}
 
   void trace(Sampler& s, uint64_t index, BatchOut& out) const {
     s.start(0, 0, index);
@@ -121,7 +115,7 @@ class PathTracer {
 
  private:
   /// Appends a photon; false (and counted) if its power is not a finite non-negative colour.
-  static bool store(const SurfaceHit& hit, Vec3 wo, Color power, uint8_t flags, uint32_t specular, BatchOut& out) {
+  bool store(const SurfaceHit& hit, Vec3 wo, Color power, uint8_t flags, uint32_t specular, BatchOut& out) const {
     if (!is_finite(power) || min_component(power) < 0) {
       ++out.nonfinite;
       return false;
@@ -134,6 +128,7 @@ class PathTracer {
     ph.flags = flags;
     ph.specular_bounces = static_cast<uint8_t>(std::min<uint32_t>(specular, 255));
     out.photons.push_back(ph);
+    if (record_hits_) out.hits.push_back({hit.prim, hit.bary.x, hit.bary.y});
     return true;
   }
 
@@ -222,6 +217,7 @@ class PathTracer {
   const Scene& scene_;
   const ShootOptions& o_;
   MapKind kind_;
+  bool record_hits_;
 };
 
 void record_stats(Stats& st, MapKind kind, const PhotonSet& set, uint64_t target, uint64_t rays, uint64_t nonfinite) {
@@ -294,6 +290,8 @@ PhotonSet shoot_map(const Scene& scene, const ShootOptions& o, MapKind kind, uin
         reached = true;
       }
       set.photons.insert(set.photons.end(), out.photons.begin(), out.photons.begin() + static_cast<ptrdiff_t>(take));
+      if (!out.hits.empty())
+        set.hits.insert(set.hits.end(), out.hits.begin(), out.hits.begin() + static_cast<ptrdiff_t>(take));
       emitted = (first + b) * kPhotonBatch + paths;
       progress.add(static_cast<double>(take));
     }

@@ -39,12 +39,23 @@ struct ShootOptions {
   SamplerKind sampler = SamplerKind::Sobol;
   uint64_t seed = 0;
   bool quiet = false;  // progress bar on stderr unless quiet
+  /// Also record, for every stored global-map photon, the triangle and barycentrics it hit
+  /// (PhotonSet::hits, parallel to photons): what lightmap baking needs. Costs 12 bytes per
+  /// photon; the photons themselves are unchanged.
+  bool record_hits = false;
+};
+
+/// Where a stored photon landed: triangle index and barycentrics (b1, b2) on it.
+struct PhotonHit {
+  uint32_t prim = 0;
+  float b1 = 0, b2 = 0;
 };
 
 /// One map's photons. Photons are in emission order (path by path, hits in path order), and
 /// each carries power = path flux / `emitted`, so the stored flux is an unbiased estimate.
 struct PhotonSet {
   std::vector<Photon> photons;
+  std::vector<PhotonHit> hits;  // parallel to photons with ShootOptions::record_hits (global map), else empty
   uint64_t emitted = 0;  // photon paths emitted for this map (the power's denominator)
   double seconds = 0;    // wall-clock time spent shooting this map
   std::string note;      // empty, or one line on why the map is empty, short or stopped early

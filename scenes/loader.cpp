@@ -489,6 +489,12 @@ const AccessorRule kTexcoordRule{
     {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
      TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT},
     true};
+const AccessorRule kTexcoord1Rule{
+    "TEXCOORD_1",
+    TINYGLTF_TYPE_VEC2,
+    {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+     TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT},
+    true};
 const AccessorRule kIndexRule{
     "indices",
     TINYGLTF_TYPE_SCALAR,
@@ -722,6 +728,7 @@ struct LocalPrimitive {
   std::vector<Vec3> positions;
   std::vector<Vec3> normals;  // empty: none
   std::vector<Vec2> uvs;      // empty: none
+  std::vector<Vec2> uv1s;     // TEXCOORD_1 (lightmap atlas); empty: none
   std::vector<std::array<uint32_t, 3>> triangles;
   int material = -1;  // glTF material index, -1: none
 };
@@ -778,14 +785,15 @@ std::vector<Vec3> read_normals(const tinygltf::Model& model, Report& report,
 }
 
 std::vector<Vec2> read_uvs(const tinygltf::Model& model, const Report& report,
-                           const std::string& element, int index, size_t vertices) {
-  AccessorValues v = read_accessor(model, report, element, index, kTexcoordRule);
-  check_count(report, element, "TEXCOORD_0", v.count, vertices);
+                           const std::string& element, int index, size_t vertices,
+                           const AccessorRule& rule = kTexcoordRule) {
+  AccessorValues v = read_accessor(model, report, element, index, rule);
+  check_count(report, element, rule.role, v.count, vertices);
   std::vector<Vec2> uvs(v.count);
   for (size_t i = 0; i < v.count; ++i) {
     uvs[i] = {float(v.at(i, 0)), float(v.at(i, 1))};
     if (!std::isfinite(uvs[i].x) || !std::isfinite(uvs[i].y))
-      report.error(element, "TEXCOORD_0 of vertex " + std::to_string(i) + " is not finite");
+      report.error(element, std::string(rule.role) + " of vertex " + std::to_string(i) + " is not finite");
   }
   return uvs;
 }
@@ -846,6 +854,8 @@ std::optional<LocalPrimitive> decode_primitive(const tinygltf::Model& model, Rep
     p.normals = read_normals(model, report, element, *normal, p.positions.size());
   if (auto uv = attribute(prim, "TEXCOORD_0"))
     p.uvs = read_uvs(model, report, element, *uv, p.positions.size());
+  if (auto uv1 = attribute(prim, "TEXCOORD_1"))
+    p.uv1s = read_uvs(model, report, element, *uv1, p.positions.size(), kTexcoord1Rule);
   p.triangles = read_triangles(model, report, element, prim.indices, p.positions.size());
   return p;
 }
@@ -1215,7 +1225,7 @@ class SceneBuilder {
     const tinygltf::Node& node = model_.nodes[size_t(index)];
     Mat4 world = parent * node_transform(node, report_, element);
     if (node.skin >= 0) report_.warn(element, "skinning is not supported; the bind pose is used");
-    if (node.mesh >= 0) add_mesh(node.mesh, world, element);
+    if (node.mesh >= 0) add_mesh(node.mesh, world, element, index);
     if (node.camera >= 0) add_camera(node, world, element);
     if (std::optional<int> light = node_light(node, report_, element))
       add_light(*light, world, element);
@@ -1235,10 +1245,17 @@ class SceneBuilder {
     return *slot;
   }
 
-  void add_mesh(int index, const Mat4& world, const std::string& node) {
+  void add_mesh(int index, const Mat4& world, const std::string& node, int node_index) {
     if (size_t(index) >= model_.meshes.size())
       report_.error(node, "mesh " + std::to_string(index) + " does not exist (the file has " +
                               std::to_string(model_.meshes.size()) + " meshes)");
+    MeshInstance instance;
+    instance.node = node_index;
+    instance.gltf_mesh = index;
+    instance.name = !model_.nodes[size_t(node_index)].name.empty() ? model_.nodes[size_t(node_index)].name
+                    : !model_.meshes[size_t(index)].name.empty()   ? model_.meshes[size_t(index)].name
+                                                                   : "mesh " + std::to_string(index);
+    scene_.meshes.push_back(instance);
     for (const LocalPrimitive& p : mesh(index)) add_primitive(p, world, node);
   }
 
@@ -1303,6 +1320,10 @@ class SceneBuilder {
       scene_.normals.push_back(normals.empty() ? Vec3() : normals[i]);
       scene_.uvs.push_back(p.uvs.empty() ? Vec2() : p.uvs[i]);
     }
+    if (!p.uv1s.empty() || !scene_.uv1s.empty()) {  // once one primitive has TEXCOORD_1, all vertices do
+      scene_.uv1s.resize(base);
+      for (size_t i = 0; i < positions.size(); ++i) scene_.uv1s.push_back(p.uv1s.empty() ? Vec2() : p.uv1s[i]);
+    }
     bool flip = determinant3(world) < 0;
     double threshold = kDegenerateRelative * size_squared(positions);
     uint32_t material = material_slot(p.material);
@@ -1314,8 +1335,12 @@ class SceneBuilder {
         ++skipped;
         continue;
       }
-      scene_.triangles.push_back(
-          {{base + v[0], base + v[1], base + v[2]}, material, !normals.empty(), !p.uvs.empty()});
+      scene_.triangles.push_back({{base + v[0], base + v[1], base + v[2]},
+                                  material,
+                                  !normals.empty(),
+                                  !p.uvs.empty(),
+                                  !p.uv1s.empty(),
+                                  uint32_t(scene_.meshes.size() - 1)});
     }
     if (skipped > 0)
       report_.warn(element, std::to_string(skipped) + " zero-area triangle" +

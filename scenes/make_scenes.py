@@ -385,6 +385,50 @@ def _unit(v):
 
 
 # ------------------------------------------------------------------------------------------
+# Veach's MIS scene (Veach and Guibas 1995, fig. 9): glossy plates of four roughnesses
+# reflecting four spherical lights of equal power and very different sizes, nothing else (black
+# background, no point light), so that light sampling, BSDF sampling and MIS are all unbiased
+# and differ only in variance (the light-vs-bsdf study).
+
+VEACH_EYE, VEACH_TARGET = (0.0, 2.0, 6.5), (0.0, 0.8, 0.0)
+VEACH_LIGHT_ROW = (2.6, -2.0)  # height and depth of the lights' centres
+
+
+def veach_mis():
+    g = Gltf("veach-mis", "four metallic GGX plates (roughness 0.02-0.5) reflecting four spheres of "
+             "radius 0.04-0.6 and equal power; black background, no other light")
+    plate_pos = g.vec3s([(-.5, 0, .5), (.5, 0, .5), (.5, 0, -.5), (-.5, 0, -.5)])
+    plate_nrm = g.vec3s([(0, 1, 0)] * 4)
+    plate_idx = g.indices([(0, 1, 2), (0, 2, 3)])
+    ly, lz = VEACH_LIGHT_ROW
+    for k, roughness in enumerate((0.02, 0.08, 0.2, 0.5)):
+        y, z = 0.2 + 0.3 * k, 1.6 - 1.0 * k
+        to_eye = _unit((VEACH_EYE[1] - y, VEACH_EYE[2] - z))
+        to_light = _unit((ly - y, lz - z))
+        half = _unit((to_eye[0] + to_light[0], to_eye[1] + to_light[1]))
+        tilt = math.atan2(half[1], half[0])
+        m = g.material("plate %g" % roughness, (0.8, 0.8, 0.8), metallic=1.0,
+                       roughness=roughness)
+        prim = {"attributes": {"POSITION": plate_pos, "NORMAL": plate_nrm}, "mode": 4,
+                "indices": plate_idx, "material": m}
+        g.node("plate_%d" % k, translation=[0.0, y, z], rotation=x_rotation(tilt),
+               scale=[4.0, 1.0, 0.7], mesh=g.mesh("plate_%d" % k, [prim]))
+    # Equal power: emitted radiance ~ 1 / r^2 (area 4 pi r^2), white.
+    points, tris = uv_sphere(16, 8)
+    s_pos, s_nrm, s_idx = g.vec3s(points), g.vec3s(points), g.indices(tris)
+    for k, radius in enumerate((0.04, 0.12, 0.3, 0.6)):
+        m = g.material("light %g" % radius, (0.0, 0.0, 0.0), emissive=(1.0, 1.0, 1.0),
+                       strength=round(0.36 / radius ** 2, 4))
+        prim = {"attributes": {"POSITION": s_pos, "NORMAL": s_nrm}, "mode": 4,
+                "indices": s_idx, "material": m}
+        g.node("light_%d" % k, translation=[-1.8 + 1.2 * k, ly, lz], scale=[radius] * 3,
+               mesh=g.mesh("light_%d" % k, [prim]))
+    g.camera("camera", VEACH_EYE, math.radians(38), look_at_rotation(VEACH_EYE, VEACH_TARGET),
+             aspect=1.5)
+    g.write(os.path.join(ROOT, "scenes", "veach-mis"))
+
+
+# ------------------------------------------------------------------------------------------
 # Bad inputs for the loader and CLI tests: small self-contained files (data URIs).
 
 BAD = os.path.join(ROOT, "tests", "data", "bad")
@@ -484,6 +528,7 @@ def main():
     furnace(0.95)
     furnace_glass()
     glossy()
+    veach_mis()
     bad_inputs()
 
 

@@ -8,6 +8,7 @@ packages=(
   libopenimageio-dev openimageio-tools libopenexr-dev
   libtinygltf-dev nlohmann-json3-dev libstb-dev
   libtbb-dev libgtest-dev
+  chromium
 )
 
 missing=()

@@ -7,6 +7,9 @@ foreach(src ${TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE caustic_passes caustic_scenes GTest::gtest GTest::gtest_main)
+  if(name MATCHES "study")
+    target_link_libraries(${name} PRIVATE caustic_study)
+  endif()
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     CAUSTIC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

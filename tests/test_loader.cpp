@@ -595,6 +595,36 @@ TEST_F(LoaderTest, OtherModesAreSkippedWithAWarningNamingTheMesh) {
   EXPECT_NE(l.warnings.find("mode 1"), std::string::npos) << l.warnings;
 }
 
+TEST_F(LoaderTest, Texcoord1IsLoadedAndValidatedLikeTheOtherAttributes) {
+  auto make = [&](const std::vector<float>& uv1, size_t count, const std::string& name) {
+    MiniGltf g;
+    Json prims = triangle_primitive(g);
+    prims[0]["attributes"]["TEXCOORD_1"] = g.accessor(g.view(raw_bytes(uv1)), 5126, "VEC2", count);
+    Json second = triangle_primitive(g);  // a primitive without TEXCOORD_1
+    prims.push_back(second[0]);
+    g.node({{"mesh", g.mesh(prims)}, {"name", "floor"}});
+    g.camera_node();
+    return g.write(dir_, name);
+  };
+  SceneData s = load_capturing(make({0.25f, 0.5f, 1, 0, 0, 1}, 3, "uv1")).scene;
+  ASSERT_EQ(s.triangles.size(), 2u);
+  ASSERT_EQ(s.uv1s.size(), s.positions.size());
+  EXPECT_TRUE(s.triangles[0].has_uv1);
+  EXPECT_FALSE(s.triangles[1].has_uv1);
+  EXPECT_FLOAT_EQ(s.uv1s[s.triangles[0].v[0]].x, 0.25f);
+  EXPECT_FLOAT_EQ(s.uv1s[s.triangles[0].v[2]].y, 1.0f);
+  ASSERT_EQ(s.meshes.size(), 1u);
+  EXPECT_EQ(s.meshes[0].name, "floor");
+  EXPECT_EQ(s.triangles[1].mesh, 0u);
+
+  std::string count = error_of(make({0, 0, 1, 0}, 2, "uv1-count"));
+  EXPECT_NE(count.find("mesh 0 primitive 0"), std::string::npos) << count;
+  EXPECT_NE(count.find("TEXCOORD_1 has 2 elements but POSITION has 3"), std::string::npos) << count;
+  std::string nan = error_of(make({0, 0, std::nanf(""), 0, 0, 1}, 3, "uv1-nan"));
+  EXPECT_NE(nan.find("mesh 0 primitive 0"), std::string::npos) << nan;
+  EXPECT_NE(nan.find("TEXCOORD_1 of vertex 1 is not finite"), std::string::npos) << nan;
+}
+
 TEST_F(LoaderTest, BadNormalsFallBackToGeometricNormalsWithAWarning) {
   MiniGltf g;
   float nan = std::nanf("");

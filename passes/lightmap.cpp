@@ -1,0 +1,86 @@
+// The lightmap pass: which photons go into which layer, and the lookups (see
+// passes/lightmap.h and docs/lightmaps.md).
+#include "passes/lightmap.h"
+
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+#include "core/progress.h"
+
+namespace caustic {
+
+GatherSource parse_gather_source(std::string_view name) {
+  if (name == "photons") return GatherSource::Photons;
+  if (name == "lightmap") return GatherSource::Lightmap;
+  throw std::invalid_argument("unknown gather source '" + std::string(name) +
+                              "' (expected photons or lightmap)");
+}
+
+std::string_view gather_source_name(GatherSource s) {
+  return s == GatherSource::Lightmap ? "lightmap" : "photons";
+}
+
+bool wants_lightmaps(Method method, const PhotonMappingOptions& po) {
+  return po.lightmaps || method == Method::Lightmap ||
+         (method == Method::Pm && po.gather_source == GatherSource::Lightmap);
+}
+
+LightmapOptions lightmap_options(const PhotonMappingOptions& po) {
+  LightmapOptions o;
+  o.atlas.texels_per_meter = po.lightmap_texels_per_meter;
+  o.atlas.texel_budget = po.lightmap_texels;
+  o.filter_radius = po.lightmap_filter;
+  return o;
+}
+
+Lightmaps prepare_lightmaps(const SceneData& scene, const PhotonMappingOptions& po, Stats& stats,
+                            bool quiet) {
+  Timer timer;
+  Progress progress("lightmap atlas", 1, quiet);
+  Lightmaps maps(scene, lightmap_options(po));
+  progress.finish();
+  stats.add_seconds("lightmaps: atlas and texel areas", timer.seconds());
+  const LightmapAtlas& a = maps.atlas();
+  stats.add("lightmaps.meshes", static_cast<double>(a.meshes.size()), "meshes",
+            "lightmaps: meshes");
+  stats.add("lightmaps.texels", static_cast<double>(maps.texels()), "texels", "lightmaps: texels");
+  stats.add("lightmaps.texels_per_meter", a.texels_per_meter, "texels/m",
+            "lightmaps: texel density");
+  stats.add("lightmaps.bytes_per_texel", maps.bytes_per_texel(), "bytes",
+            "lightmaps: bytes per texel");
+  for (const MeshAtlas& m : a.meshes)
+    if (!m.note.empty()) {
+      stats.add_text("lightmaps.note", m.note, "lightmaps: note");
+      if (!quiet) std::fprintf(stderr, "caustic: note: lightmaps: %s\n", m.note.c_str());
+    }
+  return maps;
+}
+
+void bake_lightmaps(Lightmaps& maps, const PhotonSet& global, Stats& stats) {
+  BakeStats b = maps.bake(global.photons, global.hits);
+  stats.add_seconds("lightmaps: bake", b.seconds);
+  stats.add("lightmaps.photons", static_cast<double>(b.photons), "photons",
+            "lightmaps: photons baked");
+  if (b.dropped)
+    stats.add("lightmaps.dropped", static_cast<double>(b.dropped), "photons",
+              "lightmaps: photons dropped");
+}
+
+std::optional<Color> lightmap_indirect(const Lightmaps& maps, const SurfaceHit& hit,
+                                       const Shading& sh, Vec3 wo) {
+  if (sh.bsdf.kind != MaterialKind::Lambertian) return std::nullopt;
+  if (is_black(sh.bsdf.color)) return Color();
+  return sh.bsdf.color * kInvPi *
+         maps.irradiance(hit.prim, hit.bary.x, hit.bary.y, wo, LightmapLayer::Indirect);
+}
+
+std::optional<Color> lightmap_gather(const Lightmaps& maps, const SurfaceHit& hit,
+                                     const Shading& sh, Vec3 wo) {
+  if (sh.bsdf.kind != MaterialKind::Lambertian) return std::nullopt;
+  if (is_black(sh.bsdf.color)) return Color();
+  return sh.bsdf.color * kInvPi *
+         maps.irradiance(hit.prim, hit.bary.x, hit.bary.y, wo, LightmapLayer::Full);
+}
+
+}  // namespace caustic

@@ -1,0 +1,48 @@
+#include "passes/plan.h"
+
+#include <cstdio>
+#include <optional>
+#include <stdexcept>
+
+namespace caustic {
+
+Decisions plan_maps(const Scene& scene, const PerspectiveCamera& camera, RenderOptions& options, const MapModes& modes,
+                    Stats& stats) {
+  MethodNeeds needs;
+  needs.method = std::string(method_name(options.method));
+  needs.photon_maps =
+      options.method == Method::Pm || options.method == Method::PmDirect || options.method == Method::Lightmap;
+  needs.irradiance_cache = options.method == Method::Pm;
+  needs.lightmaps = options.method == Method::Lightmap ||
+                    (options.method == Method::Pm && options.pm.gather_source == GatherSource::Lightmap);
+  if (needs.lightmaps && modes.lightmaps == Mode::Off)
+    throw std::invalid_argument("lightmaps off, but method " + needs.method + " reads them");
+  std::optional<SceneAnalysis> analysis;
+  if (needs.photon_maps) {
+    AnalysisOptions ao;
+    ao.glossy_roughness = options.pm.glossy_roughness;
+    ao.max_depth = options.max_depth;
+    ao.seed = options.seed;
+    ao.shadow_map_photons = options.pm.shadow_photons;
+    ao.shadow_k = options.pm.shadow_k;
+    ao.max_radius = options.pm.max_radius;
+    analysis = analyse_scene(scene, camera, ao);
+    add_analysis_stats(stats, *analysis);
+  }
+  Decisions d = decide(analysis, modes, needs);
+  if (needs.photon_maps) {
+    PhotonMappingOptions& po = options.pm;
+    po.caustic_map = d.caustic_map.run;
+    po.global_map = d.global_map.run;
+    po.shadow_map = d.shadow_map.run;
+    po.irradiance_cache = d.irradiance_cache.run;
+    po.specular_recursion = d.specular_recursion.run;
+    po.lightmaps = d.lightmaps.run;
+    if (!options.quiet)
+      for (const Decision* x : d.all()) std::fprintf(stderr, "caustic: %s\n", x->line().c_str());
+  }
+  add_decision_stats(stats, d);
+  return d;
+}
+
+}  // namespace caustic

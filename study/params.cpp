@@ -1,0 +1,151 @@
+#include "study/params.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace caustic::study {
+
+namespace {
+
+using std::invalid_argument;
+
+bool is_pm(Method m) { return m == Method::Pm || m == Method::PmDirect; }
+
+/// "40000", "40k", "1.5M" into a count in [lo, hi].
+uint64_t parse_count(const std::string& name, const std::string& v, double lo, double hi) {
+  double scale = 1;
+  std::string digits = v;
+  if (!digits.empty() && (digits.back() == 'k' || digits.back() == 'K')) scale = 1e3, digits.pop_back();
+  else if (!digits.empty() && digits.back() == 'M') scale = 1e6, digits.pop_back();
+  char* end = nullptr;
+  double x = digits.empty() ? NAN : std::strtod(digits.c_str(), &end) * scale;
+  if (digits.empty() || *end != 0 || !std::isfinite(x) || x != std::floor(x) || x < lo || x > hi)
+    throw invalid_argument(name + ": expected a whole number in [" + std::to_string(static_cast<long long>(lo)) +
+                           ", " + std::to_string(static_cast<long long>(hi)) + "] (k and M suffixes allowed), got '" +
+                           v + "'");
+  return static_cast<uint64_t>(x);
+}
+
+double parse_real(const std::string& name, const std::string& v, double lo, double hi) {
+  char* end = nullptr;
+  double x = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end != 0 || !std::isfinite(x) || x < lo || x > hi)
+    throw invalid_argument(name + ": expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                           "], got '" + v + "'");
+  return x;
+}
+
+void need(bool ok, const std::string& name, const std::string& methods, Method m) {
+  if (!ok)
+    throw invalid_argument("parameter " + name + " applies to " + methods + " only, not to " +
+                           std::string(method_name(m)));
+}
+
+}  // namespace
+
+const std::vector<std::string>& param_names() {
+  static const std::vector<std::string> names = {
+      "photons", "caustic-photons", "k",           "gather-rays",          "cache-accuracy", "irradiance-cache",
+      "sampler", "termination",     "strategy",    "fractional-threshold", "rr-depth",       "max-depth"};
+  return names;
+}
+
+void apply_param(RenderOptions& o, const std::string& name, const std::string& value) {
+  const Method m = o.method;
+  PhotonMappingOptions& pm = o.pm;
+  if (name == "photons") {
+    need(is_pm(m), name, "pm and pm-direct", m);
+    pm.global_photons = parse_count(name, value, 1, double(kMaxPhotonTarget));
+  } else if (name == "caustic-photons") {
+    need(is_pm(m), name, "pm and pm-direct", m);
+    pm.caustic_photons = parse_count(name, value, 0, double(kMaxPhotonTarget));
+  } else if (name == "k") {
+    need(is_pm(m), name, "pm and pm-direct", m);
+    pm.k = static_cast<uint32_t>(parse_count(name, value, 1, 100000));
+  } else if (name == "gather-rays") {
+    need(m == Method::Pm, name, "pm", m);
+    const size_t x = value.find('x');
+    if (x == std::string::npos) {  // N rays: M x N/M with M the divisor nearest sqrt(N / pi)
+      const uint64_t total = parse_count(name, value, 1, 65536);
+      const double ideal = std::sqrt(total / 3.14159265358979);
+      uint64_t best = 1;
+      for (uint64_t d = 1; d <= total; ++d)
+        if (total % d == 0 && std::fabs(d - ideal) < std::fabs(best - ideal)) best = d;
+      pm.gather_theta = static_cast<uint32_t>(best);
+      pm.gather_phi = static_cast<uint32_t>(total / best);
+    } else {
+      pm.gather_theta = static_cast<uint32_t>(parse_count(name, value.substr(0, x), 1, 65536));
+      pm.gather_phi = static_cast<uint32_t>(parse_count(name, value.substr(x + 1), 1, 65536));
+      if (uint64_t(pm.gather_theta) * pm.gather_phi > 65536)
+        throw invalid_argument(name + ": M x N must be at most 65536, got '" + value + "'");
+    }
+  } else if (name == "cache-accuracy") {
+    need(m == Method::Pm, name, "pm", m);
+    pm.cache_accuracy = static_cast<float>(parse_real(name, value, 1e-3, 10));
+  } else if (name == "irradiance-cache") {
+    need(m == Method::Pm, name, "pm", m);
+    if (value != "on" && value != "off") throw invalid_argument(name + ": expected on or off, got '" + value + "'");
+    pm.irradiance_cache = value == "on";
+  } else if (name == "sampler") {
+    o.sampler = parse_sampler_kind(value);
+  } else if (name == "termination") {
+    need(m == Method::Path, name, "path", m);
+    o.termination = parse_termination(value);
+  } else if (name == "strategy") {
+    need(m == Method::Path, name, "path", m);
+    o.strategy = parse_strategy(value);
+  } else if (name == "fractional-threshold") {
+    need(m == Method::Path, name, "path", m);
+    o.termination = Termination::Fractional;
+    o.fractional_threshold = static_cast<float>(parse_real(name, value, 1e-9, 1 - 1e-6));
+  } else if (name == "rr-depth") {
+    o.rr_depth = static_cast<int>(parse_count(name, value, 1, 100000));
+  } else if (name == "max-depth") {
+    o.max_depth = static_cast<int>(parse_count(name, value, 1, 100000));
+  } else {
+    std::string names;
+    for (const std::string& n : param_names()) names += (names.empty() ? "" : ", ") + n;
+    throw invalid_argument("unknown parameter '" + name + "' (expected " + names + ")");
+  }
+  if (is_pm(m)) pm.validate();
+}
+
+std::vector<Variant> make_variants(const std::vector<Method>& methods, const RenderOptions& base,
+                                   const std::string& param, const std::vector<std::string>& values) {
+  if (methods.empty()) throw invalid_argument("no methods to study");
+  std::vector<Variant> out;
+  for (Method m : methods) {
+    RenderOptions o = base;
+    o.method = m;
+    const std::string method(method_name(m));
+    if (param.empty()) {
+      out.push_back({method, "", "", o});
+      continue;
+    }
+    for (const std::string& v : values) {
+      RenderOptions ov = o;
+      apply_param(ov, param, v);
+      out.push_back({method + " " + param + "=" + v, param, v, ov});
+    }
+  }
+  for (size_t i = 0; i < out.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (out[i].label == out[j].label) throw invalid_argument("'" + out[i].label + "' is listed twice");
+  return out;
+}
+
+std::vector<std::string> split_list(const std::string& list) {
+  std::vector<std::string> items;
+  size_t start = 0;
+  for (;;) {
+    size_t end = list.find(',', start);
+    std::string item = list.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    if (item.empty()) throw invalid_argument("empty item in list '" + list + "'");
+    items.push_back(item);
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  return items;
+}
+
+}  // namespace caustic::study

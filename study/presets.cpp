@@ -1,0 +1,101 @@
+#include "study/presets.h"
+
+#include <stdexcept>
+
+#include "study/params.h"
+
+namespace caustic::study {
+
+namespace {
+
+std::string scene_file(const std::string& dir, const std::string& name) { return dir + "/" + name + "/" + name + ".gltf"; }
+
+StudySpec sweep(const std::string& name, const std::string& title, const std::string& scene, Method method,
+                const std::string& param, const std::vector<std::string>& values, RenderOptions base = {}) {
+  StudySpec s;
+  s.preset = name;
+  s.title = title;
+  s.scene = scene;
+  s.variants = make_variants({method}, base, param, values);
+  return s;
+}
+
+}  // namespace
+
+const std::vector<PresetInfo>& presets() {
+  static const std::vector<PresetInfo> list = {
+      {"termination", "path on the a = 0.95 furnace (exact 20): Russian roulette vs fractional termination, equal time"},
+      {"samplers", "path on the Cornell box: independent, stratified, Halton, Hammersley, Sobol at equal samples"},
+      {"gather-vs-shoot", "path vs light tracing on the diffuse Cornell box, equal time"},
+      {"light-vs-bsdf", "path on scenes/veach-mis: light sampling vs BSDF sampling vs MIS, equal samples"},
+      {"photon-count", "pm on the diffuse Cornell box as the global map grows: bias falls"},
+      {"irradiance-cache", "pm on the diffuse Cornell box: irradiance-cache accuracy a vs error and time"},
+  };
+  return list;
+}
+
+StudySpec preset(const std::string& name, const std::string& dir) {
+  StudySpec s;
+  if (name == "termination") {
+    s = sweep(name, "Russian roulette versus fractional termination (path, furnace a = 0.95)",
+              scene_file(dir, "furnace-0.95"), Method::Path, "termination", {"rr", "fractional"});
+    s.width = s.height = 32;
+    s.budget_kind = BudgetKind::Seconds;
+    s.budgets = {0.25, 0.5, 1, 2};
+    s.repeats = 8;
+    s.reference.kind = ReferenceSpec::Kind::Analytic;
+    s.reference.value = 20;  // 1 / (1 - 0.95)
+  } else if (name == "samplers") {
+    s = sweep(name, "Samplers at equal samples (path, Cornell box)", scene_file(dir, "cornell-box"), Method::Path,
+              "sampler", {"independent", "stratified", "halton", "hammersley", "sobol"});
+    s.width = s.height = 48;
+    s.budget_kind = BudgetKind::Samples;
+    s.budgets = {1, 4, 16, 64};
+    s.repeats = 6;
+    s.reference.amount = 2048;
+  } else if (name == "gather-vs-shoot") {
+    StudySpec t;
+    t.preset = name;
+    t.title = "Gathering (path) versus shooting (light tracing), diffuse Cornell box, equal time";
+    t.scene = scene_file(dir, "cornell-diffuse");
+    t.variants = make_variants({Method::Path, Method::Light}, RenderOptions{}, "", {});
+    s = t;
+    s.width = s.height = 48;
+    s.budget_kind = BudgetKind::Seconds;
+    s.budgets = {0.25, 0.5, 1, 2};
+    s.repeats = 6;
+    s.reference.amount = 40;
+  } else if (name == "light-vs-bsdf") {
+    s = sweep(name, "Light sampling, BSDF sampling and MIS (path, Veach's plates)", scene_file(dir, "veach-mis"),
+              Method::Path, "strategy", {"light", "bsdf", "mis"});
+    s.width = 64;
+    s.height = 48;
+    s.budget_kind = BudgetKind::Samples;
+    s.budgets = {1, 4, 16, 64};
+    s.repeats = 6;
+    s.reference.amount = 2048;
+  } else if (name == "photon-count") {
+    s = sweep(name, "Photon count: pm's bias and variance as the global map grows (diffuse Cornell box)",
+              scene_file(dir, "cornell-diffuse"), Method::Pm, "photons", {"5k", "20k", "80k", "320k"});
+    s.width = s.height = 32;
+    s.budget_kind = BudgetKind::Samples;
+    s.budgets = {4};
+    s.repeats = 6;
+    s.reference.amount = 4096;
+  } else if (name == "irradiance-cache") {
+    s = sweep(name, "Irradiance-cache accuracy a: error versus time (pm, diffuse Cornell box)",
+              scene_file(dir, "cornell-diffuse"), Method::Pm, "cache-accuracy", {"0.1", "0.2", "0.4", "0.8"});
+    s.width = s.height = 32;
+    s.budget_kind = BudgetKind::Samples;
+    s.budgets = {4};
+    s.repeats = 6;
+    s.reference.amount = 4096;
+  } else {
+    std::string names;
+    for (const PresetInfo& p : presets()) names += (names.empty() ? "" : ", ") + p.name;
+    throw std::invalid_argument("unknown preset '" + name + "' (expected " + names + ")");
+  }
+  return s;
+}
+
+}  // namespace caustic::study

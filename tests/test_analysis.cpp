@@ -1,0 +1,303 @@
+// The scene analysis and the auto|on|off plan: which path classes a scene produces, what
+// `auto` skips, and that skipping loses no light (statistical comparisons against `on`).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "cli_util.h"
+#include "passes/plan.h"
+#include "render_util.h"
+#include "scene_builder.h"
+#include "stats.h"
+
+namespace caustic {
+namespace {
+
+constexpr double kAlpha = 0.01;  // significance of each statistical comparison (Sidak over channels)
+
+AnalysisOptions quick_options(uint64_t seed = 0) {
+  AnalysisOptions o;
+  o.seed = seed;
+  return o;
+}
+
+const PathClass& find_class(const SceneAnalysis& a, const std::string& notation) {
+  for (const PathClass& c : a.classes)
+    if (c.notation == notation) return c;
+  throw std::runtime_error("no class " + notation);
+}
+
+MethodNeeds pm_needs() {
+  MethodNeeds n;
+  n.method = "pm";
+  n.photon_maps = true;
+  n.irradiance_cache = true;
+  return n;
+}
+
+Material mirror() {
+  Material m;
+  m.kind = MaterialKind::Mirror;
+  m.base_color = Color(0.95f);
+  return m;
+}
+
+/// A closed 4 x 2 x 4 m room (x, z in [-2, 2], y in [0, 2]) with a 0.5 m ceiling light and an
+/// upward-facing 1 m mirror on the floor, both above/at x, z in [1, 2]: the mirror's caustic
+/// falls on the ceiling and the upper walls of that corner. `camera` looks into the room.
+SceneData mirror_room(const Camera& camera) {
+  SceneData s;
+  s.source = "mirror-room";
+  s.materials = {test::lambert(Color(0.6f)), test::lambert(Color(0), Color(40.0f)), mirror()};
+  using test::add_quad;
+  add_quad(s, {-2, 0, -2}, {0, 0, 4}, {4, 0, 0}, 0);   // floor, normal +y
+  add_quad(s, {-2, 2, -2}, {4, 0, 0}, {0, 0, 4}, 0);   // ceiling, normal -y
+  add_quad(s, {-2, 0, -2}, {4, 0, 0}, {0, 2, 0}, 0);   // back wall z = -2, normal +z
+  add_quad(s, {-2, 0, 2}, {0, 2, 0}, {4, 0, 0}, 0);    // front wall z = 2, normal -z
+  add_quad(s, {-2, 0, -2}, {0, 2, 0}, {0, 0, 4}, 0);   // left wall x = -2, normal +x
+  add_quad(s, {2, 0, -2}, {0, 0, 4}, {0, 2, 0}, 0);    // right wall x = 2, normal -x
+  add_quad(s, {1.25f, 1.99f, 1.25f}, {0.5f, 0, 0}, {0, 0, 0.5f}, 1);  // light, normal -y
+  add_quad(s, {1, 0.01f, 1}, {0, 0, 1}, {1, 0, 0}, 2);                // mirror, normal +y
+  s.cameras.push_back(camera);
+  return s;
+}
+
+TEST(Analysis, DefaultSceneKeepsTheCausticMap) {
+  SceneData data = load_gltf(test::scene_path("cornell-box"));
+  Camera cam = data.cameras.front();
+  Scene scene(std::move(data));
+  PerspectiveCamera camera(cam, 64, 64);
+  SceneAnalysis a = analyse_scene(scene, camera, quick_options());
+  EXPECT_TRUE(a.specular_surfaces);
+  EXPECT_TRUE(find_class(a, "L S+ D E").present);
+  EXPECT_TRUE(find_class(a, "L D S+ E").present);
+  EXPECT_TRUE(find_class(a, "L (S|D)* D D E").present);
+  Decisions d = decide(a, {}, pm_needs());
+  EXPECT_TRUE(d.caustic_map.run) << d.caustic_map.line();
+  EXPECT_TRUE(d.global_map.run);
+  EXPECT_TRUE(d.irradiance_cache.run);
+  EXPECT_TRUE(d.specular_recursion.run);
+}
+
+TEST(Analysis, IsDeterministic) {
+  SceneData data = load_gltf(test::scene_path("cornell-box"));
+  Camera cam = data.cameras.front();
+  Scene scene(std::move(data));
+  PerspectiveCamera camera(cam, 64, 64);
+  SceneAnalysis a = analyse_scene(scene, camera, quick_options(7)), b = analyse_scene(scene, camera, quick_options(7));
+  EXPECT_EQ(a.pilot.caustic_seen_any, b.pilot.caustic_seen_any);
+  EXPECT_EQ(a.pilot.indirect_seen_any, b.pilot.indirect_seen_any);
+  EXPECT_EQ(a.pilot.shadow_unanimous, b.pilot.shadow_unanimous);
+  EXPECT_EQ(decide(a, {}, pm_needs()).shadow_map.line(), decide(b, {}, pm_needs()).shadow_map.line());
+}
+
+// The camera sees neither the mirror nor its caustic: the caustic map is skipped. The same
+// room with the camera turned toward the caustic keeps it (so the rule can fail).
+TEST(Analysis, HiddenCausticIsSkippedVisibleOneKept) {
+  {
+    Scene scene(mirror_room(test::camera_at({-1.5f, 1.2f, -1.5f}, {-1.0f, 0.0f, -0.5f}, 0.5f)));
+    PerspectiveCamera camera(scene.data().cameras.front(), 48, 48);
+    SceneAnalysis a = analyse_scene(scene, camera, quick_options());
+    EXPECT_GT(a.pilot.caustic_stored, 1000u) << "the mirror must make caustic photons";
+    EXPECT_EQ(a.pilot.eye_specular_first, 0u);
+    EXPECT_FALSE(find_class(a, "L S+ D E").present);
+    Decisions d = decide(a, {}, pm_needs());
+    EXPECT_FALSE(d.caustic_map.run) << d.caustic_map.line();
+    EXPECT_FALSE(d.specular_recursion.run) << d.specular_recursion.line();
+    EXPECT_TRUE(d.global_map.run);
+  }
+  {
+    Scene scene(mirror_room(test::camera_at({-1.5f, 0.5f, -1.5f}, {1.5f, 2.0f, 1.5f}, 0.5f)));
+    PerspectiveCamera camera(scene.data().cameras.front(), 48, 48);
+    SceneAnalysis a = analyse_scene(scene, camera, quick_options());
+    EXPECT_TRUE(find_class(a, "L S+ D E").present) << find_class(a, "L S+ D E").evidence;
+    EXPECT_TRUE(decide(a, {}, pm_needs()).caustic_map.run);
+  }
+}
+
+// One lit plane, nothing to bounce light back: no L D D path, so no indirect pass.
+TEST(Analysis, LonePlaneHasNoIndirectPass) {
+  SceneData s;
+  s.source = "plane";
+  s.materials = {test::lambert(Color(0.7f))};
+  test::add_quad(s, {-1, 0, -1}, {0, 0, 2}, {2, 0, 0}, 0);
+  PunctualLight l;
+  l.kind = PunctualKind::Point;
+  l.position = {0, 1, 0};
+  l.intensity = Color(5.0f);
+  s.lights.push_back(l);
+  s.cameras.push_back(test::camera_at({0, 2, 2}, {0, 0, 0}));
+  Scene scene(std::move(s));
+  PerspectiveCamera camera(scene.data().cameras.front(), 32, 32);
+  SceneAnalysis a = analyse_scene(scene, camera, quick_options());
+  EXPECT_TRUE(find_class(a, "L D E").present);
+  EXPECT_FALSE(find_class(a, "L (S|D)* D D E").present);
+  Decisions d = decide(a, {}, pm_needs());
+  EXPECT_FALSE(d.global_map.run) << d.global_map.line();
+  EXPECT_FALSE(d.irradiance_cache.run) << d.irradiance_cache.line();
+  EXPECT_FALSE(d.caustic_map.run);
+}
+
+TEST(Analysis, BlackSurfacesAndNoLightsStayQuiet) {
+  SceneData s;
+  s.source = "black";
+  s.materials = {test::lambert(Color(0))};
+  test::add_quad(s, {-1, 0, -1}, {0, 0, 2}, {2, 0, 0}, 0);
+  s.cameras.push_back(test::camera_at({0, 2, 2}, {0, 0, 0}));
+  Scene scene(std::move(s));
+  PerspectiveCamera camera(scene.data().cameras.front(), 16, 16);
+  SceneAnalysis a = analyse_scene(scene, camera, quick_options());
+  EXPECT_FALSE(a.diffuse_surfaces);
+  Decisions d = decide(a, {}, pm_needs());
+  EXPECT_FALSE(d.global_map.run);
+  EXPECT_FALSE(d.caustic_map.run);
+  EXPECT_FALSE(d.shadow_map.run);
+  EXPECT_EQ(a.pilot.global_emitted, 0u);
+}
+
+TEST(Analysis, ExplicitModesWinAndOtherMethodsUseNoMaps) {
+  SceneData data = load_gltf(test::scene_path("cornell-diffuse"));
+  Camera cam = data.cameras.front();
+  Scene scene(std::move(data));
+  PerspectiveCamera camera(cam, 32, 32);
+  SceneAnalysis a = analyse_scene(scene, camera, quick_options());
+  MapModes modes;
+  modes.caustic_map = Mode::On;
+  modes.global_map = Mode::Off;
+  modes.shadow_map = Mode::On;
+  Decisions d = decide(a, modes, pm_needs());
+  EXPECT_TRUE(d.caustic_map.run);
+  EXPECT_FALSE(d.global_map.run);
+  EXPECT_TRUE(d.shadow_map.run);
+  EXPECT_FALSE(d.irradiance_cache.run) << "no indirect pass, no cache";
+  MethodNeeds path;
+  path.method = "path";
+  Decisions p = decide(std::nullopt, {}, path);
+  for (const Decision* x : p.all()) {
+    EXPECT_FALSE(x->run);
+    EXPECT_NE(x->reason.find("not used by method path"), std::string::npos) << x->line();
+  }
+}
+
+// The test: the diffuse-only Cornell box shoots no caustic photons under auto, and
+// its image agrees with `--caustic-map on` (Welch's t-test on the image mean over seeds).
+TEST(AnalysisRender, DiffuseCornellAutoMatchesCausticMapOn) {
+  SceneData data = load_gltf(test::scene_path("cornell-diffuse"));
+  Camera cam = data.cameras.front();
+  Scene scene(std::move(data));
+  PerspectiveCamera camera(cam, 24, 24);
+  std::vector<double> auto_means[3], on_means[3];
+  for (uint64_t seed = 1; seed <= 5; ++seed)
+    for (bool forced : {false, true}) {
+      RenderOptions opt;
+      opt.method = Method::Pm;
+      opt.spp = 2;
+      opt.seed = seed;
+      opt.quiet = true;
+      opt.pm.global_photons = 20000;
+      opt.pm.caustic_photons = 5000;
+      MapModes modes;
+      if (forced) modes.caustic_map = Mode::On;
+      Stats plan;
+      Decisions d = plan_maps(scene, camera, opt, modes, plan);
+      ASSERT_EQ(d.caustic_map.run, forced) << d.caustic_map.line();
+      RenderResult r = render(scene, camera, opt);
+      nlohmann::json j = r.stats.to_json();
+      if (forced) {
+        ASSERT_TRUE(j.contains("pm.caustic.emitted"));
+        EXPECT_GT(j["pm.caustic.emitted"]["value"].get<double>(), 0);
+        EXPECT_EQ(j["pm.caustic.stored"]["value"].get<double>(), 0);
+      } else {
+        EXPECT_FALSE(j.contains("pm.caustic.emitted")) << "auto must shoot no caustic photon";
+      }
+      for (int c = 0; c < 3; ++c) (forced ? on_means : auto_means)[c].push_back(test::image_mean(r.film, c));
+    }
+  for (int c = 0; c < 3; ++c)
+    EXPECT_GT(test::welch_t_test(auto_means[c], on_means[c]), test::sidak(kAlpha, 3)) << "channel " << c;
+}
+
+// Skipping the global map where no L D D path exists loses nothing: the lone plane's image
+// under auto agrees with the forced-on one.
+TEST(AnalysisRender, SkippedIndirectPassLosesNoLight) {
+  SceneData s;
+  s.source = "plane";
+  s.materials = {test::lambert(Color(0.7f)), test::lambert(Color(0), Color(20.0f))};
+  test::add_quad(s, {-1, 0, -1}, {0, 0, 2}, {2, 0, 0}, 0);
+  test::add_quad(s, {-0.2f, 1, -0.2f}, {0.4f, 0, 0}, {0, 0, 0.4f}, 1);  // light facing down
+  s.cameras.push_back(test::camera_at({0, 1.5f, 2.5f}, {0, 0, 0}));
+  Scene scene(std::move(s));
+  PerspectiveCamera camera(scene.data().cameras.front(), 24, 24);
+  std::vector<double> auto_means, on_means;
+  for (uint64_t seed = 1; seed <= 5; ++seed)
+    for (bool forced : {false, true}) {
+      RenderOptions opt;
+      opt.method = Method::Pm;
+      opt.spp = 2;
+      opt.seed = seed;
+      opt.quiet = true;
+      opt.pm.global_photons = 20000;
+      MapModes modes;
+      if (forced) modes.global_map = Mode::On;
+      Stats plan;
+      Decisions d = plan_maps(scene, camera, opt, modes, plan);
+      ASSERT_EQ(d.global_map.run, forced) << d.global_map.line();
+      RenderResult r = render(scene, camera, opt);
+      (forced ? on_means : auto_means).push_back(test::image_mean(r.film, 0));
+    }
+  EXPECT_GT(test::welch_t_test(auto_means, on_means), kAlpha);
+}
+
+// ---- the commands ----------------------------------------------------------------------
+
+class AnalysisCli : public ::testing::Test {
+ protected:
+  test::TempDir tmp_{"caustic-analysis"};
+};
+
+TEST_F(AnalysisCli, InspectReportsClassesAndDecisions) {
+  const auto json = tmp_.path() / "inspect.json";
+  auto run = test::run_caustic({"inspect", "scenes/cornell-diffuse/cornell-diffuse.gltf", "--json", json.string()},
+                               tmp_.path());
+  ASSERT_EQ(run.status, 0) << run.err;
+  std::string out = test::slurp(tmp_.path() / "stdout");
+  EXPECT_NE(out.find("L S+ D E         absent"), std::string::npos) << out;
+  EXPECT_NE(out.find("L (S|D)* D D E   present"), std::string::npos) << out;
+  EXPECT_NE(out.find("caustic map: skipped, scene has no ideal specular surface"), std::string::npos) << out;
+  EXPECT_NE(out.find("no glossy surfaces"), std::string::npos) << out;
+  nlohmann::json j = nlohmann::json::parse(test::slurp(json));
+  EXPECT_EQ(j["decision.caustic_map.run"]["value"].get<double>(), 0);
+  EXPECT_EQ(j["decision.global_map.run"]["value"].get<double>(), 1);
+}
+
+TEST_F(AnalysisCli, RenderSaysWhatItSkippedAndWhy) {
+  const auto exr = tmp_.path() / "out.exr", stats = tmp_.path() / "stats.json";
+  auto run = test::run_caustic({"render", "scenes/cornell-diffuse/cornell-diffuse.gltf", "--width", "16", "--spp", "1",
+                                "--photons", "5000", "-o", exr.string(), "--stats", stats.string()},
+                               tmp_.path());
+  ASSERT_EQ(run.status, 0) << run.err;
+  EXPECT_NE(run.err.find("caustic: caustic map: skipped, scene has no ideal specular surface"), std::string::npos)
+      << run.err;
+  nlohmann::json j = nlohmann::json::parse(test::slurp(stats));
+  EXPECT_EQ(j["decision.caustic_map"].get<std::string>(), "skipped, scene has no ideal specular surface");
+  EXPECT_TRUE(j["pass_seconds"].contains("analysis"));
+}
+
+TEST_F(AnalysisCli, BadModesAreUsageErrors) {
+  const auto exr = tmp_.path() / "out.exr";
+  for (std::vector<std::string> bad : {std::vector<std::string>{"--caustic-map", "maybe"},
+                                       {"--method", "path", "--shadow-map", "on"},
+                                       {"--method", "pm-direct", "--irradiance-cache", "on"}}) {
+    std::vector<std::string> args = {"render", "-o", exr.string()};
+    args.insert(args.end(), bad.begin(), bad.end());
+    auto run = test::run_caustic(args, tmp_.path());
+    EXPECT_EQ(run.status, 2) << bad[0] << " " << bad[1];
+    EXPECT_EQ(run.err_lines().size(), 1u) << run.err;
+    EXPECT_FALSE(test::fs::exists(exr));
+  }
+  auto run = test::run_caustic({"inspect", "--method", "path"}, tmp_.path());
+  EXPECT_EQ(run.status, 2) << run.err;
+}
+
+}  // namespace
+}  // namespace caustic
