@@ -48,19 +48,6 @@ std::vector<FlagSpec> maps_flags() {
   };
 }
 
-Filter parse_filter(const std::string& name) {
-  if (name == "box") return Filter::Box;
-  if (name == "cone") return Filter::Cone;
-  if (name == "gaussian") return Filter::Gaussian;
-  throw std::invalid_argument("unknown filter '" + name + "' (expected box, cone or gaussian)");
-}
-
-Termination parse_termination(const std::string& name) {
-  if (name == "rr") return Termination::RussianRoulette;
-  if (name == "fractional") return Termination::Fractional;
-  throw std::invalid_argument("unknown termination '" + name + "' (expected rr or fractional)");
-}
-
 struct Output {
   fs::path dir;
   bool quiet;

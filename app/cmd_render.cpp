@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 
 #include "app/common.h"
 #include "core/image_io.h"
@@ -63,41 +64,6 @@ std::vector<FlagSpec> render_flags() {
   return flags;
 }
 
-Filter parse_filter_name(const std::string& name) {
-  if (name == "box") return Filter::Box;
-  if (name == "cone") return Filter::Cone;
-  if (name == "gaussian") return Filter::Gaussian;
-  throw std::invalid_argument("unknown filter '" + name + "' (expected box, cone or gaussian)");
-}
-
-/// "N" or "MxN" into theta x phi strata; for a plain N, M is the divisor of N closest to
-/// sqrt(N / pi) (Ward's rule N = pi M), so that M x N = N rays exactly.
-void parse_gather_rays(const std::string& v, PhotonMappingOptions& pm) {
-  auto number = [&](const std::string& t) -> long long {
-    if (t.empty() || t.size() > 6 || t.find_first_not_of("0123456789") != std::string::npos)
-      throw UsageError("--gather-rays: expected N or MxN with positive integers, got '" + v + "'");
-    return std::stoll(t);
-  };
-  size_t x = v.find('x');
-  long long m, n;
-  if (x == std::string::npos) {
-    long long total = number(v);
-    if (total < 1 || total > 65536) throw UsageError("--gather-rays: expected 1..65536 rays, got '" + v + "'");
-    const double ideal = std::sqrt(total / 3.14159265358979);
-    m = 1;
-    for (long long d = 1; d <= total; ++d)
-      if (total % d == 0 && std::fabs(d - ideal) < std::fabs(m - ideal)) m = d;
-    n = total / m;
-  } else {
-    m = number(v.substr(0, x));
-    n = number(v.substr(x + 1));
-    if (m < 1 || n < 1 || m * n > 65536)
-      throw UsageError("--gather-rays: M and N must be >= 1 with M x N <= 65536, got '" + v + "'");
-  }
-  pm.gather_theta = static_cast<uint32_t>(m);
-  pm.gather_phi = static_cast<uint32_t>(n);
-}
-
 PhotonMappingOptions parse_pm_options(const cli::Args& args) {
   PhotonMappingOptions pm;
   constexpr long long kMaxPhotons = 1LL << 31;
@@ -107,8 +73,9 @@ PhotonMappingOptions parse_pm_options(const cli::Args& args) {
   pm.k = static_cast<uint32_t>(args.integer("--k", 100, 1, 100000));
   pm.caustic_k = static_cast<uint32_t>(args.integer("--caustic-k", 50, 1, 100000));
   pm.max_radius = static_cast<float>(args.real("--max-radius", 0, 1e-6, 1e9));
-  pm.filter = parse_choice("--filter", args.text("--filter", "cone"), parse_filter_name);
-  if (auto g = args.get("--gather-rays")) parse_gather_rays(*g, pm);
+  pm.filter = parse_choice("--filter", args.text("--filter", "cone"), parse_filter);
+  if (auto g = args.get("--gather-rays"))
+    std::tie(pm.gather_theta, pm.gather_phi) = parse_choice("--gather-rays", *g, parse_gather_rays);
   pm.gather_source = parse_choice("--gather-source", args.text("--gather-source", "photons"), parse_gather_source);
   pm.lightmap_texels_per_meter = static_cast<float>(args.real("--lightmap-texels-per-meter", 0, 1e-3, 1e6));
   pm.lightmap_texels = static_cast<uint64_t>(args.integer("--lightmap-texels", 65536, 16, 1LL << 28));

@@ -40,7 +40,7 @@ int run(int argc, char** argv) {
   if (command == "bake") return cmd_bake(args);
   if (command == "study") return cmd_study(args);
   if (command == "inspect") return cmd_inspect(args);
-  throw UsageError("unknown command '" + command + "' (expected: render or maps; see caustic --help)");
+  throw UsageError("unknown command '" + command + "' (expected: render, maps, inspect, bake or study; see caustic --help)");
 }
 
 }  // namespace

@@ -32,19 +32,6 @@ std::string scene_file(const char* name) {
   return std::string(CAUSTIC_SOURCE_DIR) + "/scenes/" + name + "/" + name + ".gltf";
 }
 
-double rel_mse(const Film& a, const Image& ref) {
-  double s = 0;
-  int n = 0;
-  for (int y = 0; y < ref.height; ++y)
-    for (int x = 0; x < ref.width; ++x) {
-      Color b = ref.rgb(x, y), v = a.value(x, y);
-      if (luminance(b) > 1.5f) continue;  // the light
-      ++n;
-      for (int c = 0; c < 3; ++c) s += (v[c] - b[c]) * (v[c] - b[c]) / (b[c] * b[c] + 0.01);
-    }
-  return s / (3.0 * std::max(n, 1));
-}
-
 /// A grid of n x n quads (2 n^2 triangles) as a wavy floor under the Cornell box's light.
 SceneData with_tessellated_floor(SceneData s, int n) {
   const uint32_t mat = s.triangles.front().material;
@@ -187,7 +174,7 @@ int main(int argc, char** argv) {
         RenderResult r = render(scene, camera, opt);
         if (pass == 0) continue;  // warm-up round
         secs[forced] = t.seconds();
-        err[forced] = rel_mse(r.film, ref);
+        err[forced] = relative_mse(r.film, ref);
         std::printf("   %-8s %.2f s, relMSE %.5f (caustic: %.2f s of shooting for %s photons)\n",
                     forced ? "all on" : "auto", secs[forced], err[forced],
                     r.stats.seconds("pm: photon shooting"), forced ? "0 stored" : "no");

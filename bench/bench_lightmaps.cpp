@@ -24,19 +24,6 @@ using namespace caustic;
 
 namespace {
 
-double rel_mse(const Film& a, const Film& ref) {
-  double s = 0;
-  int n = 0;
-  for (int y = 0; y < ref.height(); ++y)
-    for (int x = 0; x < ref.width(); ++x) {
-      Color b = ref.value(x, y), v = a.value(x, y);
-      if (luminance(b) > 1.5f) continue;
-      ++n;
-      for (int c = 0; c < 3; ++c) s += (v[c] - b[c]) * (v[c] - b[c]) / (b[c] * b[c] + 0.01);
-    }
-  return s / (3.0 * std::max(n, 1));
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -113,7 +100,7 @@ int main(int argc, char** argv) {
       double s = t.seconds();
       std::printf("%-28s %10llu %10.2f %10.5f\n", v.label,
                   static_cast<unsigned long long>(o.pm.global_photons), s,
-                  rel_mse(r.film, ref.film));
+                  relative_mse(r.film, ref.film));
     }
   return 0;
 }

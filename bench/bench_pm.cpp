@@ -26,19 +26,6 @@ using namespace caustic;
 
 namespace {
 
-double rel_mse(const Film& a, const Film& ref) {
-  double s = 0;
-  int n = 0;
-  for (int y = 0; y < ref.height(); ++y)
-    for (int x = 0; x < ref.width(); ++x) {
-      Color b = ref.value(x, y), v = a.value(x, y);
-      if (luminance(b) > 1.5f) continue;
-      ++n;
-      for (int c = 0; c < 3; ++c) s += (v[c] - b[c]) * (v[c] - b[c]) / (b[c] * b[c] + 0.01);
-    }
-  return s / (3.0 * std::max(n, 1));
-}
-
 struct Run {
   double seconds = 0, rel_mse = 0;
   RenderResult result;
@@ -52,7 +39,7 @@ Run run(const Scene& scene, const PerspectiveCamera& cam, const RenderOptions& o
   Timer t;
   Run r{0, 0, render(scene, cam, o)};
   r.seconds = t.seconds();
-  if (ref) r.rel_mse = rel_mse(r.result.film, *ref);
+  if (ref) r.rel_mse = relative_mse(r.result.film, *ref);
   return r;
 }
 

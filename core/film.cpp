@@ -1,5 +1,8 @@
 #include "core/film.h"
 
+#include <algorithm>
+#include <stdexcept>
+
 namespace caustic {
 
 Film::Film(int width, int height, FilmLayers layers)
@@ -89,6 +92,36 @@ Image Film::develop() const {
       if (layers_.cache) out[k++] = static_cast<float>(cache_records_[i]);
     }
   return img;
+}
+
+namespace {
+
+template <typename Reference>
+double relative_mse_of(const Film& image, int ref_width, int ref_height, const Reference& ref, float emitter) {
+  if (image.width() != ref_width || image.height() != ref_height)
+    throw std::invalid_argument("relative_mse: image and reference differ in size");
+  double s = 0;
+  long long n = 0;
+  for (int y = 0; y < ref_height; ++y)
+    for (int x = 0; x < ref_width; ++x) {
+      const Color b = ref(x, y), v = image.value(x, y);
+      if (luminance(b) > emitter) continue;
+      ++n;
+      for (int c = 0; c < 3; ++c) s += (v[c] - b[c]) * (v[c] - b[c]) / (b[c] * b[c] + 0.01);
+    }
+  return s / (3.0 * static_cast<double>(std::max(n, 1LL)));
+}
+
+}  // namespace
+
+double relative_mse(const Film& image, const Film& reference, float emitter_luminance) {
+  return relative_mse_of(image, reference.width(), reference.height(),
+                         [&](int x, int y) { return reference.value(x, y); }, emitter_luminance);
+}
+
+double relative_mse(const Film& image, const Image& reference, float emitter_luminance) {
+  return relative_mse_of(image, reference.width, reference.height,
+                         [&](int x, int y) { return reference.rgb(x, y); }, emitter_luminance);
 }
 
 }  // namespace caustic

@@ -99,4 +99,12 @@ class Film {
   double splat_paths_ = 0;
 };
 
+/// Relative MSE of `image` against `reference` (same size): the mean over pixels and
+/// channels of (x - r)^2 / (r^2 + 0.01), leaving out the pixels whose reference luminance
+/// exceeds `emitter_luminance` (those that see an emitter: equal in any two methods up to
+/// antialiasing noise, they would swamp the rest). Throws std::invalid_argument on a size
+/// mismatch.
+double relative_mse(const Film& image, const Film& reference, float emitter_luminance = 1.5f);
+double relative_mse(const Film& image, const Image& reference, float emitter_luminance = 1.5f);
+
 }  // namespace caustic

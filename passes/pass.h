@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "core/camera.h"
 #include "core/film.h"
@@ -78,6 +79,11 @@ struct PhotonMappingOptions {
   float glossy_roughness = 0.2f;
   void validate() const;
 };
+
+/// Final-gather rays "N" or "MxN" (theta x phi strata, M x N <= 65536) as (M, N); for a
+/// plain N, M is the divisor of N nearest sqrt(N / pi) (Ward's rule N = pi M), so that
+/// M x N = N exactly. Throws std::invalid_argument.
+std::pair<uint32_t, uint32_t> parse_gather_rays(std::string_view text);
 
 struct RenderOptions {
   Method method = Method::Path;

@@ -30,6 +30,30 @@
 
 namespace caustic {
 
+std::pair<uint32_t, uint32_t> parse_gather_rays(std::string_view text) {
+  const std::string v(text);
+  auto fail = [&] { throw std::invalid_argument("expected N or MxN with 1 <= M x N <= 65536, got '" + v + "'"); };
+  auto number = [&](const std::string& t) -> uint64_t {
+    if (t.empty() || t.size() > 6 || t.find_first_not_of("0123456789") != std::string::npos) fail();
+    return std::stoull(t);
+  };
+  const size_t x = v.find('x');
+  uint64_t m = 1, n = 1;
+  if (x == std::string::npos) {
+    const uint64_t total = number(v);
+    if (total < 1 || total > 65536) fail();
+    const double ideal = std::sqrt(total / kPi);
+    for (uint64_t d = 1; d <= total; ++d)
+      if (total % d == 0 && std::fabs(d - ideal) < std::fabs(m - ideal)) m = d;
+    n = total / m;
+  } else {
+    m = number(v.substr(0, x));
+    n = number(v.substr(x + 1));
+    if (m < 1 || n < 1 || m * n > 65536) fail();
+  }
+  return {static_cast<uint32_t>(m), static_cast<uint32_t>(n)};
+}
+
 void PhotonMappingOptions::validate() const {
   auto fail = [](const std::string& what) { throw std::invalid_argument(what); };
   if (global_photons < 1 || global_photons > kMaxPhotonTarget) fail("photons must be in 1..2^31");

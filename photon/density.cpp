@@ -9,6 +9,13 @@
 
 namespace caustic {
 
+Filter parse_filter(std::string_view name) {
+  if (name == "box") return Filter::Box;
+  if (name == "cone") return Filter::Cone;
+  if (name == "gaussian") return Filter::Gaussian;
+  throw std::invalid_argument("unknown filter '" + std::string(name) + "' (expected box, cone or gaussian)");
+}
+
 namespace {
 
 bool finite_vec(Vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }

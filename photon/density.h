@@ -14,6 +14,7 @@
 
 #include <optional>
 #include <span>
+#include <string_view>
 
 #include "core/bsdf.h"
 #include "core/math.h"
@@ -26,6 +27,8 @@ enum class Filter : uint8_t {
   Cone,      // Jensen: w = 1 - d / (k r), normalised by 1 / (1 - 2 / (3k))
   Gaussian,  // Jensen's shape (beta = 1.953), alpha normalised so that w integrates to 1
 };
+/// "box" | "cone" | "gaussian"; throws std::invalid_argument.
+Filter parse_filter(std::string_view name);
 
 /// The Gaussian filter's constants. Jensen's published alpha = 0.918 makes the filter
 /// integrate to 0.531 over the disc (a 47% underestimate); we use the alpha for which the

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <tuple>
 
 namespace caustic::study {
 
@@ -64,20 +65,10 @@ void apply_param(RenderOptions& o, const std::string& name, const std::string& v
     pm.k = static_cast<uint32_t>(parse_count(name, value, 1, 100000));
   } else if (name == "gather-rays") {
     need(m == Method::Pm, name, "pm", m);
-    const size_t x = value.find('x');
-    if (x == std::string::npos) {  // N rays: M x N/M with M the divisor nearest sqrt(N / pi)
-      const uint64_t total = parse_count(name, value, 1, 65536);
-      const double ideal = std::sqrt(total / 3.14159265358979);
-      uint64_t best = 1;
-      for (uint64_t d = 1; d <= total; ++d)
-        if (total % d == 0 && std::fabs(d - ideal) < std::fabs(best - ideal)) best = d;
-      pm.gather_theta = static_cast<uint32_t>(best);
-      pm.gather_phi = static_cast<uint32_t>(total / best);
-    } else {
-      pm.gather_theta = static_cast<uint32_t>(parse_count(name, value.substr(0, x), 1, 65536));
-      pm.gather_phi = static_cast<uint32_t>(parse_count(name, value.substr(x + 1), 1, 65536));
-      if (uint64_t(pm.gather_theta) * pm.gather_phi > 65536)
-        throw invalid_argument(name + ": M x N must be at most 65536, got '" + value + "'");
+    try {
+      std::tie(pm.gather_theta, pm.gather_phi) = parse_gather_rays(value);
+    } catch (const invalid_argument& e) {
+      throw invalid_argument(name + ": " + e.what());
     }
   } else if (name == "cache-accuracy") {
     need(m == Method::Pm, name, "pm", m);
@@ -119,13 +110,16 @@ std::vector<Variant> make_variants(const std::vector<Method>& methods, const Ren
     o.method = m;
     const std::string method(method_name(m));
     if (param.empty()) {
-      out.push_back({method, "", "", o});
+      out.push_back({method, "", "", o, {}});
       continue;
     }
     for (const std::string& v : values) {
       RenderOptions ov = o;
       apply_param(ov, param, v);
-      out.push_back({method + " " + param + "=" + v, param, v, ov});
+      Variant variant{method + " " + param + "=" + v, param, v, ov, {}};
+      // The plan decides the cache from its mode; the swept value is an explicit one.
+      if (param == "irradiance-cache") variant.maps.irradiance_cache = v == "on" ? Mode::On : Mode::Off;
+      out.push_back(variant);
     }
   }
   for (size_t i = 0; i < out.size(); ++i)

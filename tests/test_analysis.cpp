@@ -2,6 +2,7 @@
 // `auto` skips, and that skipping loses no light (statistical comparisons against `on`).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -36,20 +37,21 @@ MethodNeeds pm_needs() {
   return n;
 }
 
-Material mirror() {
+Material glass() {
   Material m;
-  m.kind = MaterialKind::Mirror;
-  m.base_color = Color(0.95f);
+  m.kind = MaterialKind::Dielectric;
+  m.base_color = Color(1.0f);
+  m.ior = 1.5f;
   return m;
 }
 
-/// A closed 4 x 2 x 4 m room (x, z in [-2, 2], y in [0, 2]) with a 0.5 m ceiling light and an
-/// upward-facing 1 m mirror on the floor, both above/at x, z in [1, 2]: the mirror's caustic
-/// falls on the ceiling and the upper walls of that corner. `camera` looks into the room.
-SceneData mirror_room(const Camera& camera) {
+/// A closed 4 x 2 x 4 m room (x, z in [-2, 2], y in [0, 2]) with a 0.5 m ceiling light above
+/// a 0.6 x 0.15 x 0.6 m glass slab on the floor, both in the corner x, z in [1, 2]: the
+/// slab's caustic falls on the floor around it. `camera` looks into the room.
+SceneData glass_room(const Camera& camera) {
   SceneData s;
-  s.source = "mirror-room";
-  s.materials = {test::lambert(Color(0.6f)), test::lambert(Color(0), Color(40.0f)), mirror()};
+  s.source = "glass-room";
+  s.materials = {test::lambert(Color(0.6f)), test::lambert(Color(0), Color(40.0f)), glass()};
   using test::add_quad;
   add_quad(s, {-2, 0, -2}, {0, 0, 4}, {4, 0, 0}, 0);   // floor, normal +y
   add_quad(s, {-2, 2, -2}, {4, 0, 0}, {0, 0, 4}, 0);   // ceiling, normal -y
@@ -58,7 +60,15 @@ SceneData mirror_room(const Camera& camera) {
   add_quad(s, {-2, 0, -2}, {0, 2, 0}, {0, 0, 4}, 0);   // left wall x = -2, normal +x
   add_quad(s, {2, 0, -2}, {0, 0, 4}, {0, 2, 0}, 0);    // right wall x = 2, normal -x
   add_quad(s, {1.25f, 1.99f, 1.25f}, {0.5f, 0, 0}, {0, 0, 0.5f}, 1);  // light, normal -y
-  add_quad(s, {1, 0.01f, 1}, {0, 0, 1}, {1, 0, 0}, 2);                // mirror, normal +y
+  // The slab, outward normals: [1.2, 1.8] x [0.01, 0.16] x [1.2, 1.8].
+  const Vec3 lo{1.2f, 0.01f, 1.2f};
+  const float w = 0.6f, h = 0.15f;
+  add_quad(s, lo + Vec3(0, h, 0), {0, 0, w}, {w, 0, 0}, 2);  // top, +y
+  add_quad(s, lo, {w, 0, 0}, {0, 0, w}, 2);                  // bottom, -y
+  add_quad(s, lo, {0, h, 0}, {w, 0, 0}, 2);                  // z = 1.2, -z
+  add_quad(s, lo + Vec3(0, 0, w), {w, 0, 0}, {0, h, 0}, 2);  // z = 1.8, +z
+  add_quad(s, lo, {0, 0, w}, {0, h, 0}, 2);                  // x = 1.2, -x
+  add_quad(s, lo + Vec3(w, 0, 0), {0, h, 0}, {0, 0, w}, 2);  // x = 1.8, +x
   s.cameras.push_back(camera);
   return s;
 }
@@ -92,26 +102,27 @@ TEST(Analysis, IsDeterministic) {
   EXPECT_EQ(decide(a, {}, pm_needs()).shadow_map.line(), decide(b, {}, pm_needs()).shadow_map.line());
 }
 
-// The camera sees neither the mirror nor its caustic: the caustic map is skipped. The same
-// room with the camera turned toward the caustic keeps it (so the rule can fail).
+// The camera sees neither the glass nor its caustic: the caustic map is skipped. The same
+// room with the camera turned toward the slab keeps it (so the rule can fail).
 TEST(Analysis, HiddenCausticIsSkippedVisibleOneKept) {
   {
-    Scene scene(mirror_room(test::camera_at({-1.5f, 1.2f, -1.5f}, {-1.0f, 0.0f, -0.5f}, 0.5f)));
+    Scene scene(glass_room(test::camera_at({-1.0f, 1.2f, -1.0f}, {-1.6f, 0.0f, -1.6f}, 0.5f)));
     PerspectiveCamera camera(scene.data().cameras.front(), 48, 48);
     SceneAnalysis a = analyse_scene(scene, camera, quick_options());
-    EXPECT_GT(a.pilot.caustic_stored, 1000u) << "the mirror must make caustic photons";
+    EXPECT_GT(a.pilot.caustic_stored, 1000u) << "the glass must make caustic photons";
     EXPECT_EQ(a.pilot.eye_specular_first, 0u);
-    EXPECT_FALSE(find_class(a, "L S+ D E").present);
+    EXPECT_FALSE(find_class(a, "L S+ D E").present) << find_class(a, "L S+ D E").evidence;
     Decisions d = decide(a, {}, pm_needs());
     EXPECT_FALSE(d.caustic_map.run) << d.caustic_map.line();
     EXPECT_FALSE(d.specular_recursion.run) << d.specular_recursion.line();
     EXPECT_TRUE(d.global_map.run);
   }
   {
-    Scene scene(mirror_room(test::camera_at({-1.5f, 0.5f, -1.5f}, {1.5f, 2.0f, 1.5f}, 0.5f)));
+    Scene scene(glass_room(test::camera_at({-1.0f, 1.2f, -1.0f}, {1.5f, 0.0f, 1.5f}, 0.5f)));
     PerspectiveCamera camera(scene.data().cameras.front(), 48, 48);
     SceneAnalysis a = analyse_scene(scene, camera, quick_options());
     EXPECT_TRUE(find_class(a, "L S+ D E").present) << find_class(a, "L S+ D E").evidence;
+    EXPECT_GT(a.pilot.eye_specular_first, 0u);
     EXPECT_TRUE(decide(a, {}, pm_needs()).caustic_map.run);
   }
 }
@@ -180,41 +191,52 @@ TEST(Analysis, ExplicitModesWinAndOtherMethodsUseNoMaps) {
   }
 }
 
+/// Renders pm at 24 x 24, 2 spp, seeds 1..5, planned with `modes`; per seed the image mean
+/// of each channel, after `check` has seen the decisions and the render.
+template <typename Check>
+std::array<std::vector<double>, 3> means_over_seeds(const Scene& scene, const MapModes& modes, Check check) {
+  PerspectiveCamera camera(scene.data().cameras.front(), 24, 24);
+  std::array<std::vector<double>, 3> means;
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    RenderOptions opt;
+    opt.method = Method::Pm;
+    opt.spp = 2;
+    opt.seed = seed;
+    opt.quiet = true;
+    opt.pm.global_photons = 20000;
+    opt.pm.caustic_photons = 5000;
+    Stats plan;
+    Decisions d = plan_maps(scene, camera, opt, modes, plan);
+    RenderResult r = render(scene, camera, opt);
+    check(d, r.stats.to_json());
+    for (int c = 0; c < 3; ++c) means[c].push_back(test::image_mean(r.film, c));
+  }
+  return means;
+}
+
+/// Welch's t-test per channel at kAlpha overall (Sidak).
+void expect_same_means(const std::array<std::vector<double>, 3>& a, const std::array<std::vector<double>, 3>& b) {
+  for (int c = 0; c < 3; ++c)
+    EXPECT_GT(test::welch_t_test(a[c], b[c]), test::sidak(kAlpha, 3)) << "channel " << c;
+}
+
 // The test: the diffuse-only Cornell box shoots no caustic photons under auto, and
 // its image agrees with `--caustic-map on` (Welch's t-test on the image mean over seeds).
 TEST(AnalysisRender, DiffuseCornellAutoMatchesCausticMapOn) {
-  SceneData data = load_gltf(test::scene_path("cornell-diffuse"));
-  Camera cam = data.cameras.front();
-  Scene scene(std::move(data));
-  PerspectiveCamera camera(cam, 24, 24);
-  std::vector<double> auto_means[3], on_means[3];
-  for (uint64_t seed = 1; seed <= 5; ++seed)
-    for (bool forced : {false, true}) {
-      RenderOptions opt;
-      opt.method = Method::Pm;
-      opt.spp = 2;
-      opt.seed = seed;
-      opt.quiet = true;
-      opt.pm.global_photons = 20000;
-      opt.pm.caustic_photons = 5000;
-      MapModes modes;
-      if (forced) modes.caustic_map = Mode::On;
-      Stats plan;
-      Decisions d = plan_maps(scene, camera, opt, modes, plan);
-      ASSERT_EQ(d.caustic_map.run, forced) << d.caustic_map.line();
-      RenderResult r = render(scene, camera, opt);
-      nlohmann::json j = r.stats.to_json();
-      if (forced) {
-        ASSERT_TRUE(j.contains("pm.caustic.emitted"));
-        EXPECT_GT(j["pm.caustic.emitted"]["value"].get<double>(), 0);
-        EXPECT_EQ(j["pm.caustic.stored"]["value"].get<double>(), 0);
-      } else {
-        EXPECT_FALSE(j.contains("pm.caustic.emitted")) << "auto must shoot no caustic photon";
-      }
-      for (int c = 0; c < 3; ++c) (forced ? on_means : auto_means)[c].push_back(test::image_mean(r.film, c));
-    }
-  for (int c = 0; c < 3; ++c)
-    EXPECT_GT(test::welch_t_test(auto_means[c], on_means[c]), test::sidak(kAlpha, 3)) << "channel " << c;
+  Scene scene(load_gltf(test::scene_path("cornell-diffuse")));
+  auto automatic = means_over_seeds(scene, {}, [](const Decisions& d, const nlohmann::json& j) {
+    EXPECT_FALSE(d.caustic_map.run) << d.caustic_map.line();
+    EXPECT_FALSE(j.contains("pm.caustic.emitted")) << "auto must shoot no caustic photon";
+  });
+  MapModes on;
+  on.caustic_map = Mode::On;
+  auto forced = means_over_seeds(scene, on, [](const Decisions& d, const nlohmann::json& j) {
+    EXPECT_TRUE(d.caustic_map.run);
+    ASSERT_TRUE(j.contains("pm.caustic.emitted"));
+    EXPECT_GT(j["pm.caustic.emitted"]["value"].get<double>(), 0);
+    EXPECT_EQ(j["pm.caustic.stored"]["value"].get<double>(), 0);
+  });
+  expect_same_means(automatic, forced);
 }
 
 // Skipping the global map where no L D D path exists loses nothing: the lone plane's image
@@ -227,25 +249,15 @@ TEST(AnalysisRender, SkippedIndirectPassLosesNoLight) {
   test::add_quad(s, {-0.2f, 1, -0.2f}, {0.4f, 0, 0}, {0, 0, 0.4f}, 1);  // light facing down
   s.cameras.push_back(test::camera_at({0, 1.5f, 2.5f}, {0, 0, 0}));
   Scene scene(std::move(s));
-  PerspectiveCamera camera(scene.data().cameras.front(), 24, 24);
-  std::vector<double> auto_means, on_means;
-  for (uint64_t seed = 1; seed <= 5; ++seed)
-    for (bool forced : {false, true}) {
-      RenderOptions opt;
-      opt.method = Method::Pm;
-      opt.spp = 2;
-      opt.seed = seed;
-      opt.quiet = true;
-      opt.pm.global_photons = 20000;
-      MapModes modes;
-      if (forced) modes.global_map = Mode::On;
-      Stats plan;
-      Decisions d = plan_maps(scene, camera, opt, modes, plan);
-      ASSERT_EQ(d.global_map.run, forced) << d.global_map.line();
-      RenderResult r = render(scene, camera, opt);
-      (forced ? on_means : auto_means).push_back(test::image_mean(r.film, 0));
-    }
-  EXPECT_GT(test::welch_t_test(auto_means, on_means), kAlpha);
+  auto automatic = means_over_seeds(scene, {}, [](const Decisions& d, const nlohmann::json&) {
+    EXPECT_FALSE(d.global_map.run) << d.global_map.line();
+  });
+  MapModes on;
+  on.global_map = Mode::On;
+  auto forced = means_over_seeds(scene, on, [](const Decisions& d, const nlohmann::json&) {
+    EXPECT_TRUE(d.global_map.run);
+  });
+  expect_same_means(automatic, forced);
 }
 
 // ---- the commands ----------------------------------------------------------------------

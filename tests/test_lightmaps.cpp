@@ -442,19 +442,6 @@ TEST(Lightmaps, BakeIsIdenticalAtOneAndTwoThreads) {
     ASSERT_TRUE(runs[0][i] == runs[1][i]) << "texel " << i;
 }
 
-double rel_mse(const Film& a, const Film& ref) {
-  double s = 0;
-  int n = 0;
-  for (int y = 0; y < ref.height(); ++y)
-    for (int x = 0; x < ref.width(); ++x) {
-      Color b = ref.value(x, y), v = a.value(x, y);
-      if (luminance(b) > 1.5f) continue;
-      ++n;
-      for (int c = 0; c < 3; ++c) s += (v[c] - b[c]) * (v[c] - b[c]) / (b[c] * b[c] + 0.01);
-    }
-  return s / (3.0 * std::max(n, 1));
-}
-
 // The lightmap method and pm's lightmap gather source against a 1024-spp path render of the
 // diffuse Cornell box (32x32, 16 spp): the lightmap method's relMSE falls as photons grow and
 // ends below 0.004; the gather source's stays below 0.003 (the path reference's own relMSE
@@ -477,7 +464,7 @@ TEST(LightmapRender, LightmapMethodAndGatherSourceApproachPath) {
     o.pm.caustic_photons = 1000;
     o.pm.lightmap_texels = 16384;
     RenderResult r = test::render_scene(scene, cam, 32, 32, o);
-    errors.push_back(rel_mse(r.film, ref.film));
+    errors.push_back(relative_mse(r.film, ref.film));
     std::printf("lightmap, %llu photons: relMSE %.5f\n", static_cast<unsigned long long>(photons),
                 errors.back());
   }
@@ -493,7 +480,7 @@ TEST(LightmapRender, LightmapMethodAndGatherSourceApproachPath) {
   g.pm.gather_source = GatherSource::Lightmap;
   g.pm.lightmap_texels = 16384;
   RenderResult r = test::render_scene(scene, cam, 32, 32, g);
-  const double e = rel_mse(r.film, ref.film);
+  const double e = relative_mse(r.film, ref.film);
   std::printf("pm --gather-source lightmap: relMSE %.5f\n", e);
   EXPECT_LT(e, 0.003);
 }

@@ -59,22 +59,6 @@ double stat(const RenderResult& r, const std::string& key) {
   return j.contains(key) ? j[key]["value"].get<double>() : -1.0;
 }
 
-/// Relative MSE, mean over pixels and channels of (a - b)^2 / (b^2 + 0.01), leaving out
-/// the pixels that see the emitter (reference luminance > 1.5: equal in both methods up to
-/// antialiasing noise, and they would swamp the rest).
-double rel_mse(const Film& a, const Film& ref) {
-  double s = 0;
-  int n = 0;
-  for (int y = 0; y < ref.height(); ++y)
-    for (int x = 0; x < ref.width(); ++x) {
-      Color b = ref.value(x, y), v = a.value(x, y);
-      if (luminance(b) > 1.5f) continue;
-      ++n;
-      for (int c = 0; c < 3; ++c) s += (v[c] - b[c]) * (v[c] - b[c]) / (b[c] * b[c] + 0.01);
-    }
-  return s / (3.0 * std::max(n, 1));
-}
-
 void expect_finite(const RenderResult& r, const std::string& what) {
   for (int y = 0; y < r.film.height(); ++y)
     for (int x = 0; x < r.film.width(); ++x) {
@@ -158,7 +142,7 @@ void check_ladder(const std::string& name, double final_threshold) {
     RenderOptions o = pm_options(l.photons, l.theta, l.phi, 64, 3);
     RenderResult r = render_scene(*s.scene, s.cam, kW, kW, o);
     expect_finite(r, name);
-    double e = rel_mse(r.film, ref.film);
+    double e = relative_mse(r.film, ref.film);
     std::printf("%s: %6llu photons, %ux%u gather: relMSE %.5f, mean %.4f (path %.4f)\n", name.c_str(),
                 static_cast<unsigned long long>(l.photons), l.theta, l.phi, e, film_mean(r.film), ref_mean);
     EXPECT_LT(e, prev) << name << ": relMSE did not decrease at " << l.photons << " photons";
@@ -189,7 +173,7 @@ TEST(PmCache, CloseToBruteForceWithFarFewerGathers) {
   RenderResult on = render_scene(*s.scene, s.cam, kW, kW, o);
   const double rays_off = stat(off, "gather_rays");
   const double rays_on = stat(on, "gather_rays") + stat(on, "pm.cache.overture_gather_rays");
-  const double diff = rel_mse(on.film, off.film), fraction = stat(on, "pm.cache.interpolated_fraction");
+  const double diff = relative_mse(on.film, off.film), fraction = stat(on, "pm.cache.interpolated_fraction");
   std::printf("cache: %.0f records, %.1f%% of first hits interpolated, gather rays %.0f vs %.0f (%.1f%%), relMSE "
               "on vs off %.5f, means %.4f vs %.4f\n",
               stat(on, "pm.cache.records"), 100 * fraction, rays_on, rays_off, 100 * rays_on / rays_off, diff,
@@ -460,7 +444,7 @@ TEST(PmShadowMap, SkipsMostShadowRays) {
   o.pm.shadow_map = true;
   RenderResult on = render_scene(*s.scene, s.cam, 32, 32, o);
   const double skipped = stat(on, "shadow_rays_skipped"), traced = stat(on, "shadow_rays");
-  const double diff = rel_mse(on.film, off.film);
+  const double diff = relative_mse(on.film, off.film);
   std::printf("shadow map: %.1f%% of shadow rays skipped, relMSE vs shadow rays %.5f, means %.4f vs %.4f\n",
               100 * skipped / (skipped + traced), diff, film_mean(on.film), film_mean(off.film));
   EXPECT_GT(skipped, 0.6 * (skipped + traced));
