@@ -11,6 +11,7 @@
 #include "core/image_io.h"
 #include "lightmaps/lightmap.h"
 #include "photon/shoot.h"
+#include "passes/lightmap.h"
 #include "scenes/bake_writer.h"
 #include "scenes/loader.h"
 
@@ -23,17 +24,11 @@ namespace fs = std::filesystem;
 namespace {
 
 std::vector<FlagSpec> bake_flags() {
-  return {
+  std::vector<FlagSpec> flags = {
       {"--output", "-o", "OUT.gltf",
        "the baked scene; lightmap images are written beside it (default: baked.gltf)"},
       {"--photons", "", "N",
        "photons stored in the global map and baked, 1..2^31 (default: 1000000)"},
-      {"--lightmap-texels-per-meter", "", "T",
-       "texel density per metre of surface, > 0 (default: from --lightmap-texels)"},
-      {"--lightmap-texels", "", "N",
-       "total texel budget of all lightmap atlases, 16..2^28 (default: 65536)"},
-      {"--lightmap-filter", "", "R",
-       "box filter radius in texels within each chart, 0..8 (default: 1)"},
       {"--max-depth", "", "D", "surface hits per photon path, 1..100000 (default: 1024)"},
       {"--sampler", "", "NAME",
        "photon emission sequence: independent | stratified | halton | hammersley | sobol (default: "
@@ -44,6 +39,8 @@ std::vector<FlagSpec> bake_flags() {
       {"--quiet", "-q", "", "no progress bars"},
       {"--help", "-h", "", "print this help"},
   };
+  for (FlagSpec f : lightmap_flags(default_render_lightmap().filter_radius)) flags.insert(flags.end() - 3, f);
+  return flags;
 }
 
 /// R G B of the front full irradiance divided by pi and by `scale`: the PNG engines read.
@@ -86,17 +83,7 @@ int cmd_bake(const std::vector<std::string>& argv) {
   shoot.seed = args.unsigned_integer("--seed", 0);
   shoot.quiet = args.flag("--quiet");
   shoot.record_hits = true;
-  LightmapOptions lo;
-  lo.atlas.texels_per_meter =
-      static_cast<float>(args.real("--lightmap-texels-per-meter", 0, 1e-3, 1e6));
-  lo.atlas.texel_budget =
-      static_cast<uint64_t>(args.integer("--lightmap-texels", 65536, 16, 1LL << 28));
-  lo.filter_radius = static_cast<int>(args.integer("--lightmap-filter", 1, 0, 8));
-  try {
-    lo.validate();
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(std::string("lightmaps: ") + e.what());
-  }
+  const LightmapOptions lo = parse_lightmap_options(args, default_render_lightmap().filter_radius);
   const long long threads = args.integer("--threads", 0, 0, 1024);
   const std::string output = args.text("--output", "baked.gltf");
   check_writable_destination("--output", output, ".gltf");
@@ -118,17 +105,11 @@ int cmd_bake(const std::vector<std::string>& argv) {
                               threads > 0 ? static_cast<size_t>(threads)
                                           : static_cast<size_t>(tbb::info::default_concurrency()));
 
-  Timer atlas_timer;
-  Lightmaps maps(scene.data(), lo);  // texel areas are known before any photon is traced
-  stats.add_seconds("lightmaps: atlas and texel areas", atlas_timer.seconds());
-  for (const MeshAtlas& m : maps.atlas().meshes)
-    if (!m.note.empty()) std::fprintf(stderr, "caustic: note: lightmaps: %s\n", m.note.c_str());
+  Lightmaps maps = prepare_lightmaps(scene.data(), lo, stats, shoot.quiet);  // texel areas before tracing
   ShootResult shot = shoot_photons(scene, shoot);
-  if (!shot.global.note.empty())
-    std::fprintf(stderr, "caustic: note: %s\n", shot.global.note.c_str());
-  BakeStats baked = maps.bake(shot.global.photons, shot.global.hits);
+  if (!shot.global.note.empty()) std::fprintf(stderr, "caustic: note: %s\n", shot.global.note.c_str());
   stats.add_seconds("photons: global", shot.global.seconds);
-  stats.add_seconds("lightmaps: bake", baked.seconds);
+  bake_lightmaps(maps, shot.global, stats);
 
   Timer write_timer;
   const fs::path dir = fs::path(output).parent_path();
@@ -158,11 +139,6 @@ int cmd_bake(const std::vector<std::string>& argv) {
   stats.add_text("output", output);
   stats.add("photons.global.emitted", static_cast<double>(shot.global.emitted), "photons",
             "photons emitted");
-  stats.add("lightmaps.photons", static_cast<double>(baked.photons), "photons", "photons baked");
-  stats.add("lightmaps.meshes", static_cast<double>(atlas.meshes.size()), "meshes", "lightmaps");
-  stats.add("lightmaps.texels", static_cast<double>(maps.texels()), "texels", "texels");
-  stats.add("lightmaps.texels_per_meter", atlas.texels_per_meter, "texels/m", "texel density");
-  stats.add("lightmaps.bytes_per_texel", maps.bytes_per_texel(), "bytes", "bytes per texel");
   stats.print(stderr);
   if (stats_path) stats.write_json(*stats_path);
   return 0;

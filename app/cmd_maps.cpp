@@ -23,16 +23,13 @@ namespace fs = std::filesystem;
 namespace {
 
 std::vector<FlagSpec> maps_flags() {
-  return {
+  std::vector<FlagSpec> flags = {
       {"--out", "", "DIR", "output folder (created if missing; its parent must exist); required"},
       {"--photons", "", "N", "photons stored in the global map, 0..2^31 (default: 200000)"},
       {"--caustic-photons", "", "N", "photons stored in the caustic map (default: 100000)"},
       {"--shadow-photons", "", "N", "photons stored in the shadow map (default: 100000)"},
       {"--max-emitted", "", "N", "cap on photons emitted per map (default: 64 x the map's target)"},
       {"--termination", "", "NAME", "rr (Russian roulette, unbiased) | fractional (biased) (default: rr)"},
-      {"--lightmap-texels-per-meter", "", "T", "lightmap texel density per metre of surface, > 0 (default: from --lightmap-texels)"},
-      {"--lightmap-texels", "", "N", "total texel budget of the lightmaps (one per mesh), 16..2^28 (default: 65536)"},
-      {"--lightmap-filter", "", "R", "lightmap box filter radius in texels within each chart, 0..8 (default: 0)"},
       {"--k", "", "K", "photons per density estimate, 1..100000 (default: 50)"},
       {"--max-radius", "", "METRES", "largest search radius in metres (default: 5% of the scene's diagonal)"},
       {"--filter", "", "NAME", "box | cone | gaussian density-estimation filter (default: cone)"},
@@ -46,6 +43,8 @@ std::vector<FlagSpec> maps_flags() {
       {"--quiet", "-q", "", "no progress bars"},
       {"--help", "-h", "", "print this help"},
   };
+  for (FlagSpec f : lightmap_flags(0)) flags.insert(flags.end() - 2, f);  // radiance views: unfiltered
+  return flags;
 }
 
 struct Output {
@@ -113,10 +112,7 @@ int cmd_maps(const std::vector<std::string>& argv) {
   ViewOptions view;
   view.spp = static_cast<int>(args.integer("--spp", 4, 1, 4096));
   view.seed = shoot.seed;
-  LightmapOptions lightmap_opts;
-  lightmap_opts.atlas.texels_per_meter = static_cast<float>(args.real("--lightmap-texels-per-meter", 0, 1e-3, 1e6));
-  lightmap_opts.atlas.texel_budget = static_cast<uint64_t>(args.integer("--lightmap-texels", 65536, 16, 1LL << 28));
-  lightmap_opts.filter_radius = static_cast<int>(args.integer("--lightmap-filter", 0, 0, 8));
+  const LightmapOptions lightmap_opts = parse_lightmap_options(args, 0);
   const long long threads = args.integer("--threads", 0, 0, 1024);
   args.integer("--width", 0, 1, 16384);
   args.integer("--height", 0, 1, 16384);

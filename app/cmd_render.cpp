@@ -50,9 +50,6 @@ std::vector<FlagSpec> render_flags() {
       {"--filter", "", "NAME", "pm: density-estimation filter box | cone | gaussian (default: cone)"},
       {"--gather-rays", "", "N|MxN", "pm: final-gather rays per point, N or M x N (theta x phi) strata, 1..65536 (default: 64 = 4x16)"},
       {"--gather-source", "", "photons|lightmap", "pm: final-gather ends on Lambertian surfaces read radiance photons or the lightmaps (default: photons)"},
-      {"--lightmap-texels-per-meter", "", "T", "lightmap, --gather-source lightmap, --lightmaps on: lightmap texel density per metre, > 0 (default: from --lightmap-texels)"},
-      {"--lightmap-texels", "", "N", "lightmaps: total texel budget of all lightmap atlases, 16..2^28 (default: 65536)"},
-      {"--lightmap-filter", "", "R", "lightmaps: box filter radius in texels within each chart, 0..8 (default: 1)"},
       {"--cache-accuracy", "", "A", "pm: irradiance cache accuracy, Ward's a: a record is used within a x its radius, in (0, 10] (default: 0.25; smaller = more records)"},
       {"--cache-min-pixels", "", "P", "pm: smallest record radius, in pixel footprints (world size of a pixel at the record), > 0 (default: 4)"},
       {"--cache-max-pixels", "", "P", "pm: largest record radius, in pixel footprints, >= min (default: 40)"},
@@ -61,6 +58,7 @@ std::vector<FlagSpec> render_flags() {
   };
   // The maps and passes of photon mapping, each auto|on|off (docs/analysis.md).
   for (FlagSpec f : map_mode_flags()) flags.insert(flags.end() - 2, f);
+  for (FlagSpec f : lightmap_flags(default_render_lightmap().filter_radius)) flags.insert(flags.end() - 2, f);
   return flags;
 }
 
@@ -77,9 +75,7 @@ PhotonMappingOptions parse_pm_options(const cli::Args& args) {
   if (auto g = args.get("--gather-rays"))
     std::tie(pm.gather_theta, pm.gather_phi) = parse_choice("--gather-rays", *g, parse_gather_rays);
   pm.gather_source = parse_choice("--gather-source", args.text("--gather-source", "photons"), parse_gather_source);
-  pm.lightmap_texels_per_meter = static_cast<float>(args.real("--lightmap-texels-per-meter", 0, 1e-3, 1e6));
-  pm.lightmap_texels = static_cast<uint64_t>(args.integer("--lightmap-texels", 65536, 16, 1LL << 28));
-  pm.lightmap_filter = static_cast<int>(args.integer("--lightmap-filter", 1, 0, 8));
+  pm.lightmap = parse_lightmap_options(args, default_render_lightmap().filter_radius);
   pm.cache_accuracy = static_cast<float>(args.real("--cache-accuracy", 0.25, 1e-3, 10));
   pm.cache_min_pixels = static_cast<float>(args.real("--cache-min-pixels", 4, 1e-3, 1e6));
   pm.cache_max_pixels = static_cast<float>(args.real("--cache-max-pixels", 40, 1e-3, 1e6));

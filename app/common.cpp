@@ -55,6 +55,28 @@ ImageSize image_size(const cli::Args& args, const Camera& camera) {
   return {width, height};
 }
 
+std::vector<cli::FlagSpec> lightmap_flags(int filter) {
+  return {
+      {"--lightmap-texels-per-meter", "", "T", "lightmap texel density per metre of surface, > 0 (default: from --lightmap-texels)"},
+      {"--lightmap-texels", "", "N", "total texel budget of all lightmap atlases (one per mesh), 16..2^28 (default: 65536)"},
+      {"--lightmap-filter", "", "R",
+       "lightmap box filter radius in texels within each chart, 0..8 (default: " + std::to_string(filter) + ")"},
+  };
+}
+
+LightmapOptions parse_lightmap_options(const cli::Args& args, int filter) {
+  LightmapOptions o;
+  o.atlas.texels_per_meter = static_cast<float>(args.real("--lightmap-texels-per-meter", 0, 1e-3, 1e6));
+  o.atlas.texel_budget = static_cast<uint64_t>(args.integer("--lightmap-texels", 65536, 16, 1LL << 28));
+  o.filter_radius = static_cast<int>(args.integer("--lightmap-filter", filter, 0, 8));
+  try {
+    o.validate();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("lightmaps: ") + e.what());
+  }
+  return o;
+}
+
 std::vector<cli::FlagSpec> map_mode_flags() {
   return {
       {"--caustic-map", "", "auto|on|off", "pm: shoot the caustic map (L S+ D); auto: when the scene analysis finds caustics the camera sees (default: auto)"},

@@ -38,6 +38,11 @@ auto parse_choice(const std::string& flag, const std::string& value, Parse parse
   }
 }
 
+/// The lightmap flags (--lightmap-texels-per-meter, --lightmap-texels, --lightmap-filter),
+/// with `filter` as the default filter radius; and their parsing into validated options.
+std::vector<cli::FlagSpec> lightmap_flags(int filter);
+LightmapOptions parse_lightmap_options(const cli::Args& args, int filter);
+
 /// The `auto|on|off` map flags (--caustic-map, --global-map, --shadow-map,
 /// --irradiance-cache, --lightmaps), validated: an explicit on/off for a method that cannot
 /// use that map is a usage error.

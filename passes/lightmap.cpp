@@ -26,19 +26,10 @@ bool wants_lightmaps(Method method, const PhotonMappingOptions& po) {
          (method == Method::Pm && po.gather_source == GatherSource::Lightmap);
 }
 
-LightmapOptions lightmap_options(const PhotonMappingOptions& po) {
-  LightmapOptions o;
-  o.atlas.texels_per_meter = po.lightmap_texels_per_meter;
-  o.atlas.texel_budget = po.lightmap_texels;
-  o.filter_radius = po.lightmap_filter;
-  return o;
-}
-
-Lightmaps prepare_lightmaps(const SceneData& scene, const PhotonMappingOptions& po, Stats& stats,
-                            bool quiet) {
+Lightmaps prepare_lightmaps(const SceneData& scene, const LightmapOptions& options, Stats& stats, bool quiet) {
   Timer timer;
   Progress progress("lightmap atlas", 1, quiet);
-  Lightmaps maps(scene, lightmap_options(po));
+  Lightmaps maps(scene, options);
   progress.finish();
   stats.add_seconds("lightmaps: atlas and texel areas", timer.seconds());
   const LightmapAtlas& a = maps.atlas();
@@ -67,20 +58,11 @@ void bake_lightmaps(Lightmaps& maps, const PhotonSet& global, Stats& stats) {
               "lightmaps: photons dropped");
 }
 
-std::optional<Color> lightmap_indirect(const Lightmaps& maps, const SurfaceHit& hit,
-                                       const Shading& sh, Vec3 wo) {
+std::optional<Color> lightmap_radiance(const Lightmaps& maps, const SurfaceHit& hit, const Shading& sh, Vec3 wo,
+                                       LightmapLayer layer) {
   if (sh.bsdf.kind != MaterialKind::Lambertian) return std::nullopt;
   if (is_black(sh.bsdf.color)) return Color();
-  return sh.bsdf.color * kInvPi *
-         maps.irradiance(hit.prim, hit.bary.x, hit.bary.y, wo, LightmapLayer::Indirect);
-}
-
-std::optional<Color> lightmap_gather(const Lightmaps& maps, const SurfaceHit& hit,
-                                     const Shading& sh, Vec3 wo) {
-  if (sh.bsdf.kind != MaterialKind::Lambertian) return std::nullopt;
-  if (is_black(sh.bsdf.color)) return Color();
-  return sh.bsdf.color * kInvPi *
-         maps.irradiance(hit.prim, hit.bary.x, hit.bary.y, wo, LightmapLayer::Full);
+  return sh.bsdf.color * kInvPi * maps.irradiance(hit.prim, hit.bary.x, hit.bary.y, wo, layer);
 }
 
 }  // namespace caustic

@@ -18,25 +18,18 @@ namespace caustic {
 /// Whether the options and method bake lightmaps in the shooting pass.
 bool wants_lightmaps(Method method, const PhotonMappingOptions& po);
 
-/// The lightmaps' options from the photon-mapping options.
-LightmapOptions lightmap_options(const PhotonMappingOptions& po);
-
-/// Builds the atlases and texel areas (before shooting); adds lightmaps.* figures to stats.
-Lightmaps prepare_lightmaps(const SceneData& scene, const PhotonMappingOptions& po, Stats& stats,
-                            bool quiet);
+/// Builds the atlases and texel areas (before shooting); adds lightmaps.* figures to stats and
+/// prints the atlases' notes unless quiet. Shared by the passes, `caustic maps` and `bake`.
+Lightmaps prepare_lightmaps(const SceneData& scene, const LightmapOptions& options, Stats& stats, bool quiet);
 
 /// Bakes the global map's photons (with hit records) into `maps`; adds figures to stats.
 void bake_lightmaps(Lightmaps& maps, const PhotonSet& global, Stats& stats);
 
-/// Indirect radiance toward wo at a Lambertian first hit: albedo / pi x the lightmap's
-/// indirect irradiance on wo's side. nullopt for other materials (the caller falls back to a
-/// photon estimate).
-std::optional<Color> lightmap_indirect(const Lightmaps& maps, const SurfaceHit& hit,
-                                       const Shading& sh, Vec3 wo);
-
-/// Reflected radiance at a gather ray's Lambertian end y toward wo: albedo / pi x the full
-/// irradiance (direct included, as radiance photons give). nullopt for other materials.
-std::optional<Color> lightmap_gather(const Lightmaps& maps, const SurfaceHit& hit,
-                                     const Shading& sh, Vec3 wo);
+/// Reflected radiance toward wo at a Lambertian hit: albedo / pi x the lightmap's irradiance
+/// on wo's side, from `layer`: Indirect at the lightmap method's first hits (next-event
+/// estimation and the caustic map have the rest), Full at final-gather ends (everything, as
+/// radiance photons give). nullopt for other materials (the caller falls back to photons).
+std::optional<Color> lightmap_radiance(const Lightmaps& maps, const SurfaceHit& hit, const Shading& sh, Vec3 wo,
+                                       LightmapLayer layer);
 
 }  // namespace caustic

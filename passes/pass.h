@@ -12,6 +12,7 @@
 #include "core/scene.h"
 #include "core/stats.h"
 #include "photon/density.h"
+#include "lightmaps/lightmap.h"
 #include "photon/shoot.h"
 
 namespace caustic {
@@ -36,6 +37,13 @@ std::string_view termination_name(Termination t);
 enum class GatherSource : uint8_t { Photons, Lightmap };
 GatherSource parse_gather_source(std::string_view name);  // "photons" | "lightmap"; throws std::invalid_argument
 std::string_view gather_source_name(GatherSource s);
+
+/// Lightmaps as rendering reads them: LightmapOptions with a 1-texel box filter.
+inline LightmapOptions default_render_lightmap() {
+  LightmapOptions o;
+  o.filter_radius = 1;
+  return o;
+}
 
 /// Photon mapping (`pm`, `pm-direct`; see docs/pm.md). Zero counts and radii mean "from the
 /// scene"; validate() throws std::invalid_argument for values out of range.
@@ -62,9 +70,7 @@ struct PhotonMappingOptions {
   /// source lightmap bake them whatever this says.
   bool lightmaps = false;
   GatherSource gather_source = GatherSource::Photons;
-  float lightmap_texels_per_meter = 0;  // texel density; 0 = from lightmap_texels
-  uint64_t lightmap_texels = 65536;     // total texel budget of all atlases (with texels_per_meter 0)
-  int lightmap_filter = 1;              // LightmapOptions::filter_radius, texels
+  LightmapOptions lightmap = default_render_lightmap();  // atlas density or budget, filter
   /// Which maps and passes run; the app sets them from `auto|on|off` and the scene analysis
   /// (scenes/analysis.h). No caustic map: caustic_photons are not shot. No global map: no
   /// global photons, radiance photons, final gathering or irradiance cache; the indirect

@@ -76,7 +76,7 @@ void PhotonMappingOptions::validate() const {
     fail("cache strides must satisfy 1 <= finest <= coarsest <= 4096");
   if (!(glossy_roughness >= 0 && glossy_roughness <= 1)) fail("glossy roughness threshold must be in [0, 1]");
   if (gather_source != GatherSource::Photons && gather_source != GatherSource::Lightmap) fail("unknown gather source");
-  lightmap_options(*this).validate();
+  lightmap.validate();
 }
 
 namespace {
@@ -241,7 +241,8 @@ struct PhotonMapping::Impl {
     PhotonQuery& q = thread_query();
     if (sh.bsdf.kind == MaterialKind::Lambertian) {
       if (is_black(sh.bsdf.color)) return {};
-      if (po.gather_source == GatherSource::Lightmap && lightmaps) return *lightmap_gather(*lightmaps, hit, sh, wo);
+      if (po.gather_source == GatherSource::Lightmap && lightmaps)
+        return lightmap_radiance(*lightmaps, hit, sh, wo, LightmapLayer::Full).value_or(Color());
       // No radiance photon whose estimate covers y: no photon arrives near y at the local
       // density's scale (behind a wall, in a closed-off room): zero, not a wider search.
       std::optional<Color> e = radiance.lookup(hit.p, sh.frame.n, radiance_est.normal_threshold, max_radius);
@@ -409,7 +410,7 @@ struct PhotonMapping::Impl {
         if (!po.global_map) {
           // No indirect pass: the analysis found no L D D path to the eye (docs/analysis.md).
         } else if (lightmap_method) {  // Lambertian: the lightmap; glossy: pm-direct's estimate
-          std::optional<Color> l = lightmap_indirect(*lightmaps, *hit, sh, wo);
+          std::optional<Color> l = lightmap_radiance(*lightmaps, *hit, sh, wo, LightmapLayer::Indirect);
           add(beta * (l ? *l : global_indirect_only(*hit, sh, wo)), out.indirect);
         } else if (direct_only) {
           add(beta * global_indirect_only(*hit, sh, wo), out.indirect);
@@ -580,7 +581,7 @@ PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera
   }
 
   const bool bake = wants_lightmaps(options.method, po);
-  if (bake) m.lightmaps = prepare_lightmaps(scene.data(), po, stats, options.quiet);  // texel areas first
+  if (bake) m.lightmaps = prepare_lightmaps(scene.data(), po.lightmap, stats, options.quiet);  // texel areas first
   ShootOptions so;
   so.global_photons = po.global_map ? po.global_photons : 0;
   so.caustic_photons = po.caustic_map ? po.caustic_photons : 0;

@@ -462,7 +462,7 @@ TEST(LightmapRender, LightmapMethodAndGatherSourceApproachPath) {
     o.seed = 3;
     o.pm.global_photons = photons;
     o.pm.caustic_photons = 1000;
-    o.pm.lightmap_texels = 16384;
+    o.pm.lightmap.atlas.texel_budget = 16384;
     RenderResult r = test::render_scene(scene, cam, 32, 32, o);
     errors.push_back(relative_mse(r.film, ref.film));
     std::printf("lightmap, %llu photons: relMSE %.5f\n", static_cast<unsigned long long>(photons),
@@ -478,7 +478,7 @@ TEST(LightmapRender, LightmapMethodAndGatherSourceApproachPath) {
   g.pm.global_photons = 200000;
   g.pm.caustic_photons = 1000;
   g.pm.gather_source = GatherSource::Lightmap;
-  g.pm.lightmap_texels = 16384;
+  g.pm.lightmap.atlas.texel_budget = 16384;
   RenderResult r = test::render_scene(scene, cam, 32, 32, g);
   const double e = relative_mse(r.film, ref.film);
   std::printf("pm --gather-source lightmap: relMSE %.5f\n", e);
@@ -499,7 +499,7 @@ TEST(LightmapRender, ShippedScenesAndFurnaces) {
     o.spp = 2;
     o.pm.global_photons = 20000;
     o.pm.caustic_photons = 5000;
-    o.pm.lightmap_texels = 8192;
+    o.pm.lightmap.atlas.texel_budget = 8192;
     RenderResult r = test::render_scene(scene, scene.data().cameras[0], 16, 16, o);
     double sum = 0;
     for (int y = 0; y < 16; ++y)
