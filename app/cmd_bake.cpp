@@ -118,16 +118,17 @@ int cmd_bake(const std::vector<std::string>& argv) {
   out.tri_uv1.resize(atlas.tri_texel.size());
   for (size_t i = 0; i < atlas.tri_texel.size(); ++i) {
     const MeshAtlas& m = atlas.meshes[atlas.tri_mesh[i]];
+    if (atlas.tri_chart[i] == kNoChart || m.width == 0) continue;  // no texels: no TEXCOORD_1
     for (int k = 0; k < 3; ++k)
       out.tri_uv1[i][size_t(k)] = {atlas.tri_texel[i][size_t(k)].x / float(m.width),
                                    atlas.tri_texel[i][size_t(k)].y / float(m.height)};
   }
   for (size_t m = 0; m < atlas.meshes.size(); ++m) {
-    BakedLightmap lm;
-    const std::string stem = lightmap_file_stem(m, atlas.meshes[m].name);
-    lm.png = stem + ".png";
-    lm.exr = stem + ".exr";
+    BakedLightmap lm;  // empty for a mesh with no texels (all mirror or glass)
     if (atlas.meshes[m].width > 0) {
+      const std::string stem = lightmap_file_stem(m, atlas.meshes[m].name);
+      lm.png = stem + ".png";
+      lm.exr = stem + ".exr";
       write_exr((dir / lm.exr).string(), maps.image(m));
       write_png((dir / lm.png).string(), png_image(maps, m, lm.scale));
     }

@@ -215,11 +215,15 @@ LightmapAtlas build_atlas(const SceneData& s, const AtlasOptions& o) {
   double total_area = 0;
   for (size_t i = 0; i < nt; ++i) {
     MeshAtlas& m = atlas.meshes[s.triangles[i].mesh];
+    atlas.tri_mesh[i] = s.triangles[i].mesh;
+    if (s.materials[s.triangles[i].material].is_specular()) {  // no photon is ever stored there
+      atlas.tri_chart[i] = kNoChart;
+      continue;
+    }
     m.triangles.push_back(uint32_t(i));
     double a = world_area(s, s.triangles[i]);
     m.area += a;
     total_area += a;
-    atlas.tri_mesh[i] = s.triangles[i].mesh;
   }
 
   std::vector<double> uv_totals(mesh_count, 0);

@@ -1,4 +1,5 @@
-// Lightmap atlases: one texel grid per mesh instance, with every triangle placed in it. A mesh
+// Lightmap atlases: one texel grid per mesh instance, with every non-specular triangle placed
+// in it (ideal mirrors and glass store no photons, so they get no texels). A mesh
 // with a usable TEXCOORD_1 keeps it; otherwise its triangles are grouped into charts
 // (connected, coplanar regions), each projected onto its plane at the chosen texel density and
 // packed into the grid with a ring of padding texels. See docs/lightmaps.md.
@@ -26,6 +27,8 @@ struct AtlasOptions {
 };
 
 inline constexpr uint64_t kMaxTexelBudget = uint64_t(1) << 28;
+/// LightmapAtlas::tri_chart of a triangle that has no texels (an ideal specular one).
+inline constexpr uint32_t kNoChart = UINT32_MAX;
 
 /// One mesh instance's grid.
 struct MeshAtlas {
@@ -33,15 +36,16 @@ struct MeshAtlas {
   int width = 0, height = 0;
   bool from_uv1 = false;            // the file's TEXCOORD_1, else automatic charts
   uint32_t charts = 0;              // charts in this atlas
-  double area = 0;                  // surface area of the mesh's triangles, m^2
-  std::vector<uint32_t> triangles;  // scene triangle indices, ascending
+  double area = 0;                  // surface area of the mesh's non-specular triangles, m^2
+  std::vector<uint32_t> triangles;  // its non-specular scene triangle indices, ascending
   std::string note;                 // why TEXCOORD_1 was not used, when it was present
 };
 
 struct LightmapAtlas {
   std::vector<MeshAtlas> meshes;
-  /// Per scene triangle: its mesh, its chart (global index), and its corners in texel units of
-  /// its mesh's grid ((0, 0) = the top-left corner of texel (0, 0); x right, y down).
+  /// Per scene triangle: its mesh, its chart (global index; kNoChart for ideal specular ones),
+  /// and its corners in texel units of its mesh's grid ((0, 0) = the top-left corner of texel
+  /// (0, 0); x right, y down).
   std::vector<uint32_t> tri_mesh, tri_chart;
   std::vector<std::array<Vec2, 3>> tri_texel;
   float texels_per_meter = 0;  // automatic charts' density (TEXCOORD_1 meshes: their own)

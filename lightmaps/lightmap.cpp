@@ -247,7 +247,7 @@ BakeStats Lightmaps::bake(std::span<const Photon> photons, std::span<const Photo
     }
     const uint32_t m = atlas_.tri_mesh[h.prim];
     const LightmapGrid& g = grids_[m];
-    if (g.area.empty()) {
+    if (g.area.empty() || atlas_.tri_chart[h.prim] == kNoChart) {
       ++st.dropped;
       continue;
     }
@@ -378,6 +378,7 @@ Color Lightmaps::irradiance(uint32_t prim, float b1, float b2, Vec3 toward,
   if (prim >= atlas_.tri_mesh.size()) return {};
   const LightmapGrid& g = grids_[atlas_.tri_mesh[prim]];
   if (g.area.empty()) return {};
+  if (atlas_.tri_chart[prim] == kNoChart) return {};
   const int32_t chart = int32_t(atlas_.tri_chart[prim]);
   const int side = dot(toward, tri_ng_[prim]) >= 0 ? 0 : 1;
   const std::vector<Color>& v = g.value[side * 2 + int(layer)];

@@ -137,9 +137,13 @@ void write_baked_gltf(const std::string& source, const SceneData& scene, const B
     }
     tinygltf::Mesh mesh;
     mesh.name = m < scene.meshes.size() ? scene.meshes[m].name : "mesh";
+    const BakedLightmap& lm = bake.meshes[m];
+    const bool lit = !lm.png.empty();  // the mesh has a lightmap (not all mirror or glass)
     for (const auto& key : order) {
       const auto& tris = groups[key];
       std::vector<float> pos, nrm, uv0, uv1;
+      // Ideal specular materials store no photons and have no texels.
+      const bool with_uv1 = lit && !scene.materials[std::get<0>(key)].is_specular();
       for (uint32_t ti : tris) {
         const Triangle& t = scene.triangles[ti];
         for (int k = 0; k < 3; ++k) {
@@ -150,7 +154,7 @@ void write_baked_gltf(const std::string& source, const SceneData& scene, const B
             nrm.insert(nrm.end(), {n.x, n.y, n.z});
           }
           if (t.has_uvs) uv0.insert(uv0.end(), {scene.uvs[t.v[k]].x, scene.uvs[t.v[k]].y});
-          uv1.insert(uv1.end(), {bake.tri_uv1[ti][k].x, bake.tri_uv1[ti][k].y});
+          if (with_uv1) uv1.insert(uv1.end(), {bake.tri_uv1[ti][k].x, bake.tri_uv1[ti][k].y});
         }
       }
       tinygltf::Primitive prim;
@@ -162,13 +166,19 @@ void write_baked_gltf(const std::string& source, const SceneData& scene, const B
       if (!uv0.empty())
         prim.attributes["TEXCOORD_0"] =
             add_accessor(model, buffer, uv0, TINYGLTF_TYPE_VEC2, 2, false);
-      prim.attributes["TEXCOORD_1"] =
-          add_accessor(model, buffer, uv1, TINYGLTF_TYPE_VEC2, 2, false);
+      if (with_uv1)
+        prim.attributes["TEXCOORD_1"] = add_accessor(model, buffer, uv1, TINYGLTF_TYPE_VEC2, 2, false);
       mesh.primitives.push_back(prim);
     }
     model.meshes.push_back(mesh);
-
-    const BakedLightmap& lm = bake.meshes[m];
+    tinygltf::Node node;
+    node.name = mesh.name;
+    node.mesh = int(model.meshes.size() - 1);
+    if (!lit) {
+      model.nodes.push_back(node);
+      model.scenes[scene_index].nodes.push_back(int(model.nodes.size() - 1));
+      continue;
+    }
     tinygltf::Image image;
     image.uri = lm.png;
     image.mimeType = "image/png";
@@ -194,9 +204,6 @@ void write_baked_gltf(const std::string& source, const SceneData& scene, const B
     if (!lm.exr_back.empty()) info["hdr_back"] = text(lm.exr_back);
     tinygltf::Value::Object extras;
     extras["caustic_lightmap"] = tinygltf::Value(info);
-    tinygltf::Node node;
-    node.name = mesh.name;
-    node.mesh = int(model.meshes.size() - 1);
     node.extras = tinygltf::Value(extras);
     model.nodes.push_back(node);
     model.scenes[scene_index].nodes.push_back(int(model.nodes.size() - 1));

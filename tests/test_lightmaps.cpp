@@ -586,6 +586,46 @@ TEST_F(LightmapCli, BakeWritesASceneThatLoadsWithTexcoord1) {
     EXPECT_TRUE(m.from_uv1) << m.name << ": " << m.note;
 }
 
+// Ideal mirrors and glass store no photons: their triangles get no texels (the budget goes to
+// the diffuse meshes), and the baked scene gives them no TEXCOORD_1 and no lightmap.
+TEST_F(LightmapCli, SpecularMeshesGetNoTexels) {
+  const std::string scene = test::scene_path("cornell-box");
+  SceneData original = load_gltf(scene);
+  LightmapOptions o;
+  o.atlas.texel_budget = 4096;
+  Lightmaps maps(original, o);
+  size_t lit_meshes = 0;
+  for (size_t m = 0; m < maps.atlas().meshes.size(); ++m) {
+    bool any_diffuse = false;
+    for (const Triangle& t : original.triangles)
+      if (t.mesh == m && !original.materials[t.material].is_specular()) any_diffuse = true;
+    EXPECT_EQ(maps.atlas().meshes[m].width > 0, any_diffuse) << maps.atlas().meshes[m].name;
+    lit_meshes += any_diffuse;
+  }
+  ASSERT_GT(lit_meshes, 0u);
+  ASSERT_LT(lit_meshes, maps.atlas().meshes.size()) << "the default scene has mirror and glass meshes";
+  EXPECT_LE(maps.texels(), 4096u);
+  EXPECT_GT(maps.texels(), 4096u / 2) << "the budget goes to the diffuse meshes";
+
+  const std::string gltf = (out_.path() / "baked.gltf").string();
+  test::CommandResult r = test::run_caustic(
+      {"bake", scene, "-o", gltf, "--photons", "20000", "--lightmap-texels", "4096", "-q"}, cap_.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  testing::internal::CaptureStderr();
+  SceneData baked = load_gltf(gltf);
+  testing::internal::GetCapturedStderr();
+  ASSERT_EQ(baked.triangles.size(), original.triangles.size());
+  for (const Triangle& t : baked.triangles)
+    EXPECT_EQ(t.has_uv1, !baked.materials[t.material].is_specular());
+  nlohmann::json doc = nlohmann::json::parse(test::slurp(gltf));
+  size_t lightmaps = 0;
+  for (const auto& node : doc["nodes"])
+    if (node.contains("extras") && node["extras"].contains("caustic_lightmap")) ++lightmaps;
+  EXPECT_EQ(lightmaps, lit_meshes);
+  for (const auto& image : doc["images"])
+    EXPECT_TRUE(fs::exists(out_.path() / image["uri"].get<std::string>())) << image["uri"];
+}
+
 TEST_F(LightmapCli, MapsWritesOneLightmapPerMesh) {
   test::CommandResult r = test::run_caustic(
       {"maps", test::scene_path("cornell-diffuse"), "--out", (out_.path() / "m").string(),
