@@ -7,6 +7,7 @@
 // usage: bench_rays [SCENE.gltf] [--width W] [--spp N]   (target ratio: >= 0.7)
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <cstring>
@@ -87,7 +88,7 @@ double trace_raw(const Scene& scene, const RawRays& rays) {
   run(rays.bounce, false);
   run(rays.shadow, true);
   double s = t.seconds();
-  std::fprintf(stderr, "  raw: %llu hits\n", static_cast<unsigned long long>(hits.load()));
+  if (hits.load() == 0) std::fprintf(stderr, "bench_rays: warning: no raw ray hit anything\n");
   return (rays.camera.size() + rays.bounce.size() + rays.shadow.size()) / s;
 }
 
@@ -114,19 +115,33 @@ int main(int argc, char** argv) {
   opt.spp = spp;
   opt.quiet = true;
   render(scene, cam, opt);  // warm-up: page in the BVH and the code
-  Timer t;
   RenderResult res = render(scene, cam, opt);
-  double path_seconds = t.seconds();
-  double path_rate = res.rays.total() / path_seconds;
   RawRays raw = make_rays(scene, cam, res.rays, res.rays.total());
   trace_raw(scene, raw);  // warm-up
-  double raw_rate = trace_raw(scene, raw);
+  // The machine's speed drifts (shared cores, hypervisor steal): alternate the two, and take
+  // each one's fastest of `rounds` runs (the run least disturbed) and the median ratio.
+  const int rounds = 7;
+  std::vector<double> path_rates, raw_rates, ratios;
+  for (int r = 0; r < rounds; ++r) {
+    Timer t;
+    RenderResult rr = render(scene, cam, opt);
+    path_rates.push_back(rr.rays.total() / t.seconds());
+    raw_rates.push_back(trace_raw(scene, raw));
+    ratios.push_back(path_rates.back() / raw_rates.back());
+  }
+  auto best = [](std::vector<double> v) { return *std::max_element(v.begin(), v.end()); };
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
   std::printf("scene: %s\n", path.c_str());
-  std::printf("path tracer: %.3f Mrays/s (%llu rays: %llu camera, %llu bounce, %llu shadow, in %.2f s)\n",
-              path_rate * 1e-6, static_cast<unsigned long long>(res.rays.total()),
+  std::printf("path tracer: %.3f Mrays/s best of %d (%llu rays: %llu camera, %llu bounce, %llu shadow)\n",
+              best(path_rates) * 1e-6, rounds, static_cast<unsigned long long>(res.rays.total()),
               static_cast<unsigned long long>(res.rays.camera), static_cast<unsigned long long>(res.rays.bounce),
-              static_cast<unsigned long long>(res.rays.shadow), path_seconds);
-  std::printf("raw embree:  %.3f Mrays/s (same mix)\n", raw_rate * 1e-6);
-  std::printf("ratio path/raw: %.3f (target >= 0.7)\n", path_rate / raw_rate);
+              static_cast<unsigned long long>(res.rays.shadow));
+  std::printf("raw embree:  %.3f Mrays/s best of %d (same mix)\n", best(raw_rates) * 1e-6, rounds);
+  std::printf("ratio path/raw: %.3f best/best, %.3f median of %d alternating pairs (range %.3f..%.3f) (target >= 0.7)\n",
+              best(path_rates) / best(raw_rates), median(ratios), rounds,
+              *std::min_element(ratios.begin(), ratios.end()), best(ratios));
   return 0;
 }
