@@ -248,6 +248,9 @@ def open_box(g, material):
     return g.mesh("box", [g.primitive(positions, tris, material, normals)])
 
 
+FLOOR_EYE, FLOOR_TARGET = (0.0, 0.9, 2.2), (0.0, 0.45, 0.0)
+
+
 def cornell_diffuse():
     g = Gltf("cornell-diffuse", "Cornell box, all Lambertian, two boxes, 0.5 m square light")
     mats = cornell_room(g)
@@ -259,6 +262,9 @@ def cornell_diffuse():
     g.node("tall_box", translation=[-0.35, 0.6, -0.3], rotation=y_rotation(angle),
            scale=[0.6, 1.2, 0.6], mesh=box)
     cornell_light_and_camera(g, mats)
+    # A second view of the floor, the boxes and the walls, with the light out of the frame (the
+    # bias-and-variance presets for photon mapping: no emitter edges to swamp the error).
+    g.camera("floor", FLOOR_EYE, math.radians(40), look_at_rotation(FLOOR_EYE, FLOOR_TARGET))
     g.write(os.path.join(ROOT, "scenes", "cornell-diffuse"))
 
 

@@ -75,16 +75,18 @@ StudySpec preset(const std::string& name, const std::string& dir) {
     s.repeats = 6;
     s.reference.amount = 2048;
   } else if (name == "photon-count") {
-    s = sweep(name, "Photon count: pm's bias and variance as the global map grows (diffuse Cornell box)",
+    s = sweep(name, "Photon count: pm's bias and variance as the global map grows (diffuse Cornell box, floor view)",
               scene_file(dir, "cornell-diffuse"), Method::Pm, "photons", {"5k", "20k", "80k", "320k"});
+    s.camera = "floor";  // the light out of view: its edge pixels would swamp the photon maps' error
     s.width = s.height = 32;
     s.budget_kind = BudgetKind::Samples;
     s.budgets = {4};
     s.repeats = 6;
     s.reference.amount = 4096;
   } else if (name == "irradiance-cache") {
-    s = sweep(name, "Irradiance-cache accuracy a: error versus time (pm, diffuse Cornell box)",
+    s = sweep(name, "Irradiance-cache accuracy a: error versus time (pm, diffuse Cornell box, floor view)",
               scene_file(dir, "cornell-diffuse"), Method::Pm, "cache-accuracy", {"0.1", "0.2", "0.4", "0.8"});
+    s.camera = "floor";
     s.width = s.height = 32;
     s.budget_kind = BudgetKind::Samples;
     s.budgets = {4};

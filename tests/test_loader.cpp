@@ -310,7 +310,10 @@ TEST(ShippedScenes, CornellDiffuseMatchesTheReferenceScene) {
     expect_near(ours.materials[i].base_color, ref.materials[i].base_color, 0);
     expect_near(ours.materials[i].emission, ref.materials[i].emission, 0);
   }
-  ASSERT_EQ(ours.cameras.size(), 1u);
+  // Ours adds a second camera, "floor" (light out of view, for the study presets), after the
+  // reference's one: the default (first) camera is the reference's.
+  ASSERT_EQ(ours.cameras.size(), 2u);
+  EXPECT_EQ(ours.cameras[1].name, "floor");
   ASSERT_EQ(ref.cameras.size(), 1u);
   expect_near(ours.cameras[0].position, ref.cameras[0].position, 0);
   expect_near(ours.cameras[0].forward, ref.cameras[0].forward, 0);
