@@ -31,7 +31,7 @@ std::vector<FlagSpec> study_flags() {
   for (const auto& p : study::presets()) presets += (presets.empty() ? "" : " | ") + p.name;
   return {
       {"--preset", "", "NAME", presets + ": a built-in study on a shipped scene (docs/study.md); other flags below override its settings"},
-      {"--methods", "", "LIST", "methods to compare, comma separated: raycast, whitted, path, light, pm, pm-direct (default: path)"},
+      {"--methods", "", "LIST", "methods to compare, comma separated: raycast, whitted, path, light, pm, pm-direct, lightmap (default: path)"},
       {"--budgets", "", "LIST", "equal time: wall-clock seconds per render, comma separated, each in [0.001, 1e6] (default: 0.5,1,2,4)"},
       {"--spp-budgets", "", "LIST", "equal samples instead: samples per pixel per render, comma separated whole numbers in [1, 1e7]"},
       {"--repeats", "", "R", "independent renders per method and budget, repeat r with seed S + r, 2..10000 (default: 4)"},

@@ -10,7 +10,7 @@ namespace {
 
 using std::invalid_argument;
 
-bool is_pm(Method m) { return m == Method::Pm || m == Method::PmDirect; }
+bool is_pm(Method m) { return m == Method::Pm || m == Method::PmDirect || m == Method::Lightmap; }
 
 /// "40000", "40k", "1.5M" into a count in [lo, hi].
 uint64_t parse_count(const std::string& name, const std::string& v, double lo, double hi) {
@@ -55,13 +55,13 @@ void apply_param(RenderOptions& o, const std::string& name, const std::string& v
   const Method m = o.method;
   PhotonMappingOptions& pm = o.pm;
   if (name == "photons") {
-    need(is_pm(m), name, "pm and pm-direct", m);
+    need(is_pm(m), name, "pm, pm-direct and lightmap", m);
     pm.global_photons = parse_count(name, value, 1, double(kMaxPhotonTarget));
   } else if (name == "caustic-photons") {
-    need(is_pm(m), name, "pm and pm-direct", m);
+    need(is_pm(m), name, "pm, pm-direct and lightmap", m);
     pm.caustic_photons = parse_count(name, value, 0, double(kMaxPhotonTarget));
   } else if (name == "k") {
-    need(is_pm(m), name, "pm and pm-direct", m);
+    need(is_pm(m), name, "pm, pm-direct and lightmap", m);
     pm.k = static_cast<uint32_t>(parse_count(name, value, 1, 100000));
   } else if (name == "gather-rays") {
     need(m == Method::Pm, name, "pm", m);
