@@ -52,11 +52,10 @@ int cmd_inspect(const std::vector<std::string>& argv) {
                           std::string(method_name(opt.method)) + "'");
   opt.seed = args.unsigned_integer("--seed", 0);
   const MapModes modes = parse_map_modes(args, opt.method);
-  AnalysisOptions ao;
+  AnalysisOptions ao = analysis_options(opt);
   ao.eye_rays = static_cast<uint32_t>(args.integer("--eye-rays", 4096, 1, 1 << 24));
   ao.global_photons = static_cast<uint32_t>(args.integer("--pilot-photons", 8192, 0, 1 << 24));
   ao.caustic_photons = ao.global_photons / 4;
-  ao.seed = opt.seed;
   const long long threads = args.integer("--threads", 0, 0, 1024);
   args.integer("--width", 0, 1, 16384);
   args.integer("--height", 0, 1, 16384);
@@ -73,11 +72,7 @@ int cmd_inspect(const std::vector<std::string>& argv) {
   PerspectiveCamera camera(cam, width, height);
 
   const SceneAnalysis analysis = analyse_scene(scene, camera, ao);
-  MethodNeeds needs;
-  needs.method = std::string(method_name(opt.method));
-  needs.photon_maps = true;
-  needs.irradiance_cache = opt.method == Method::Pm;
-  needs.lightmaps = opt.method == Method::Lightmap;
+  const MethodNeeds needs = method_needs(opt);
   const Decisions decisions = decide(analysis, modes, needs);
 
   std::string report = format_inventory(analysis.inventory, scene_path);

@@ -6,8 +6,7 @@
 
 namespace caustic {
 
-Decisions plan_maps(const Scene& scene, const PerspectiveCamera& camera, RenderOptions& options, const MapModes& modes,
-                    Stats& stats) {
+MethodNeeds method_needs(const RenderOptions& options) {
   MethodNeeds needs;
   needs.method = std::string(method_name(options.method));
   needs.photon_maps =
@@ -15,18 +14,28 @@ Decisions plan_maps(const Scene& scene, const PerspectiveCamera& camera, RenderO
   needs.irradiance_cache = options.method == Method::Pm;
   needs.lightmaps = options.method == Method::Lightmap ||
                     (options.method == Method::Pm && options.pm.gather_source == GatherSource::Lightmap);
+  return needs;
+}
+
+AnalysisOptions analysis_options(const RenderOptions& options) {
+  AnalysisOptions ao;
+  ao.glossy_roughness = options.pm.glossy_roughness;
+  ao.max_depth = options.max_depth;
+  ao.seed = options.seed;
+  ao.shadow_map_photons = options.pm.shadow_photons;
+  ao.shadow_k = options.pm.shadow_k;
+  ao.max_radius = options.pm.max_radius;
+  return ao;
+}
+
+Decisions plan_maps(const Scene& scene, const PerspectiveCamera& camera, RenderOptions& options, const MapModes& modes,
+                    Stats& stats) {
+  const MethodNeeds needs = method_needs(options);
   if (needs.lightmaps && modes.lightmaps == Mode::Off)
     throw std::invalid_argument("lightmaps off, but method " + needs.method + " reads them");
   std::optional<SceneAnalysis> analysis;
   if (needs.photon_maps) {
-    AnalysisOptions ao;
-    ao.glossy_roughness = options.pm.glossy_roughness;
-    ao.max_depth = options.max_depth;
-    ao.seed = options.seed;
-    ao.shadow_map_photons = options.pm.shadow_photons;
-    ao.shadow_k = options.pm.shadow_k;
-    ao.max_radius = options.pm.max_radius;
-    analysis = analyse_scene(scene, camera, ao);
+    analysis = analyse_scene(scene, camera, analysis_options(options));
     add_analysis_stats(stats, *analysis);
   }
   Decisions d = decide(analysis, modes, needs);

@@ -11,6 +11,12 @@
 
 namespace caustic {
 
+/// What options.method can use: photon maps, the irradiance cache, lightmaps.
+MethodNeeds method_needs(const RenderOptions& options);
+/// The analysis settings that follow the render's (near-specular roughness, depth, seed, the
+/// shadow map's size and k, the search radius).
+AnalysisOptions analysis_options(const RenderOptions& options);
+
 /// Runs the analysis when options.method uses photon maps, decides every map and pass from
 /// `modes`, writes the decisions into options.pm, prints one line per decision on stderr
 /// unless options.quiet, and adds the analysis and the decisions to `stats`.
