@@ -6,6 +6,7 @@
 //
 // usage: bench_rays [SCENE.gltf] [--width W] [--spp N]   (target ratio: >= 0.7)
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
@@ -69,27 +70,105 @@ RawRays make_rays(const Scene& scene, const PerspectiveCamera& cam, const RayCou
   return r;
 }
 
-double trace_raw(const Scene& scene, const RawRays& rays) {
+RTCRayHit to_rayhit(const Ray& r) {
+  RTCRayHit rh;
+  rh.ray.org_x = r.o.x;
+  rh.ray.org_y = r.o.y;
+  rh.ray.org_z = r.o.z;
+  rh.ray.dir_x = r.d.x;
+  rh.ray.dir_y = r.d.y;
+  rh.ray.dir_z = r.d.z;
+  rh.ray.tnear = 0;
+  rh.ray.tfar = r.tmax;
+  rh.ray.mask = ~0u;
+  rh.ray.flags = 0;
+  rh.ray.time = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  return rh;
+}
+
+/// How the raw rays are traced: bare Embree calls on ready-made RTCRayHit / RTCRay structs
+/// (the baseline), or through Scene::intersect / Scene::occluded, which add the hit
+/// reconstruction (point, error bound, normals, uv) every integrator needs.
+enum class RawMode { Bare, Scene };
+
+struct RawTimes {
+  double camera = 0, bounce = 0, shadow = 0;
+  double total() const { return camera + bounce + shadow; }
+};
+
+RawTimes trace_raw(const Scene& scene, const RawRays& rays, RawMode mode) {
   std::atomic<uint64_t> hits{0};
-  Timer t;
+  RTCScene rtc = scene.embree_scene();
   auto run = [&](const std::vector<Ray>& v, bool shadow) {
+    Timer t;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, v.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
       uint64_t h = 0;
+      RTCIntersectContext ctx;
+      rtcInitIntersectContext(&ctx);
       for (size_t i = r.begin(); i != r.end(); ++i) {
-        if (shadow)
-          h += scene.occluded(v[i]);
-        else
-          h += scene.intersect(v[i]).has_value();
+        if (mode == RawMode::Scene) {
+          h += shadow ? scene.occluded(v[i]) : scene.intersect(v[i]).has_value();
+        } else if (shadow) {
+          RTCRay ray = to_rayhit(v[i]).ray;
+          rtcOccluded1(rtc, &ctx, &ray);
+          h += ray.tfar < 0;
+        } else {
+          RTCRayHit rh = to_rayhit(v[i]);
+          rtcIntersect1(rtc, &ctx, &rh);
+          h += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        }
       }
       hits += h;
     });
+    return t.seconds();
   };
-  run(rays.camera, false);
-  run(rays.bounce, false);
-  run(rays.shadow, true);
-  double s = t.seconds();
+  RawTimes times;
+  times.camera = run(rays.camera, false);
+  times.bounce = run(rays.bounce, false);
+  times.shadow = run(rays.shadow, true);
   if (hits.load() == 0) std::fprintf(stderr, "bench_rays: warning: no raw ray hit anything\n");
-  return (rays.camera.size() + rays.bounce.size() + rays.shadow.size()) / s;
+  return times;
+}
+
+/// Seconds to trace the camera rays as packets of 8 consecutive rays (rtcIntersect8 with the
+/// coherent flag): what the path tracer's primary rays could cost traced as packets.
+double trace_camera_packets(const Scene& scene, const std::vector<Ray>& v) {
+  RTCScene rtc = scene.embree_scene();
+  std::atomic<uint64_t> hits{0};
+  Timer t;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, v.size() / 8, 512), [&](const tbb::blocked_range<size_t>& r) {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    uint64_t h = 0;
+    alignas(32) int valid[8];
+    for (int k = 0; k < 8; ++k) valid[k] = -1;
+    for (size_t p = r.begin(); p != r.end(); ++p) {
+      RTCRayHit8 rh;
+      for (int k = 0; k < 8; ++k) {
+        const Ray& ray = v[8 * p + k];
+        rh.ray.org_x[k] = ray.o.x;
+        rh.ray.org_y[k] = ray.o.y;
+        rh.ray.org_z[k] = ray.o.z;
+        rh.ray.dir_x[k] = ray.d.x;
+        rh.ray.dir_y[k] = ray.d.y;
+        rh.ray.dir_z[k] = ray.d.z;
+        rh.ray.tnear[k] = 0;
+        rh.ray.tfar[k] = ray.tmax;
+        rh.ray.mask[k] = ~0u;
+        rh.ray.flags[k] = 0;
+        rh.ray.time[k] = 0;
+        rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+      }
+      rtcIntersect8(valid, rtc, &ctx, &rh);
+      for (int k = 0; k < 8; ++k) h += rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+    }
+    hits += h;
+  });
+  return t.seconds();
 }
 
 }  // namespace
@@ -117,31 +196,50 @@ int main(int argc, char** argv) {
   render(scene, cam, opt);  // warm-up: page in the BVH and the code
   RenderResult res = render(scene, cam, opt);
   RawRays raw = make_rays(scene, cam, res.rays, res.rays.total());
-  trace_raw(scene, raw);  // warm-up
-  // The machine's speed drifts (shared cores, hypervisor steal): alternate the two, and take
+  const double raw_count = static_cast<double>(raw.camera.size() + raw.bounce.size() + raw.shadow.size());
+  trace_raw(scene, raw, RawMode::Bare);  // warm-up
+  // The machine's speed drifts (shared cores, hypervisor steal): alternate the three, and take
   // each one's fastest of `rounds` runs (the run least disturbed) and the median ratio.
   const int rounds = 7;
-  std::vector<double> path_rates, raw_rates, ratios;
+  std::vector<double> path_rates, raw_rates, scene_rates, ratios;
+  RawTimes best_bare;
+  best_bare.camera = best_bare.bounce = best_bare.shadow = kInf;
   for (int r = 0; r < rounds; ++r) {
     Timer t;
     RenderResult rr = render(scene, cam, opt);
     path_rates.push_back(rr.rays.total() / t.seconds());
-    raw_rates.push_back(trace_raw(scene, raw));
+    RawTimes bare = trace_raw(scene, raw, RawMode::Bare);
+    raw_rates.push_back(raw_count / bare.total());
+    scene_rates.push_back(raw_count / trace_raw(scene, raw, RawMode::Scene).total());
     ratios.push_back(path_rates.back() / raw_rates.back());
+    best_bare.camera = std::min(best_bare.camera, bare.camera);
+    best_bare.bounce = std::min(best_bare.bounce, bare.bounce);
+    best_bare.shadow = std::min(best_bare.shadow, bare.shadow);
   }
+  double best_packets = kInf;
+  for (int r = 0; r < rounds; ++r) best_packets = std::min(best_packets, trace_camera_packets(scene, raw.camera));
   auto best = [](std::vector<double> v) { return *std::max_element(v.begin(), v.end()); };
   auto median = [](std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v[v.size() / 2];
   };
-  std::printf("scene: %s\n", path.c_str());
+  auto mrays = [](double n, double s) { return n / s * 1e-6; };
+  std::printf("scene: %s, %dx%d, %u spp, %d threads\n", path.c_str(), width, width, spp,
+              tbb::this_task_arena::max_concurrency());
   std::printf("path tracer: %.3f Mrays/s best of %d (%llu rays: %llu camera, %llu bounce, %llu shadow)\n",
               best(path_rates) * 1e-6, rounds, static_cast<unsigned long long>(res.rays.total()),
               static_cast<unsigned long long>(res.rays.camera), static_cast<unsigned long long>(res.rays.bounce),
               static_cast<unsigned long long>(res.rays.shadow));
-  std::printf("raw embree:  %.3f Mrays/s best of %d (same mix)\n", best(raw_rates) * 1e-6, rounds);
+  std::printf("raw embree:  %.3f Mrays/s best of %d (same mix; camera %.2f, bounce %.2f, shadow %.2f Mrays/s)\n",
+              best(raw_rates) * 1e-6, rounds, mrays(raw.camera.size(), best_bare.camera),
+              mrays(raw.bounce.size(), best_bare.bounce), mrays(raw.shadow.size(), best_bare.shadow));
+  std::printf("raw embree camera rays as coherent 8-ray packets: %.2f Mrays/s best of %d\n",
+              mrays(raw.camera.size() / 8 * 8, best_packets), rounds);
+  std::printf("embree + hit reconstruction (Scene::intersect/occluded): %.3f Mrays/s best of %d\n",
+              best(scene_rates) * 1e-6, rounds);
   std::printf("ratio path/raw: %.3f best/best, %.3f median of %d alternating pairs (range %.3f..%.3f) (target >= 0.7)\n",
               best(path_rates) / best(raw_rates), median(ratios), rounds,
               *std::min_element(ratios.begin(), ratios.end()), best(ratios));
+  std::printf("ratio path/(embree + hit reconstruction): %.3f best/best\n", best(path_rates) / best(scene_rates));
   return 0;
 }
