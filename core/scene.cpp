@@ -117,29 +117,73 @@ Scene::~Scene() {
   if (rtc_scene_) rtcReleaseScene(rtc_scene_);
 }
 
+namespace {
+
+void set_ray(RTCRay& r, const Ray& ray) {
+  r.org_x = ray.o.x;
+  r.org_y = ray.o.y;
+  r.org_z = ray.o.z;
+  r.dir_x = ray.d.x;
+  r.dir_y = ray.d.y;
+  r.dir_z = ray.d.z;
+  r.tnear = 0;
+  r.tfar = ray.tmax;
+  r.mask = ~0u;
+  r.flags = 0;
+  r.time = 0;
+}
+
+}  // namespace
+
 std::optional<SurfaceHit> Scene::intersect(const Ray& ray) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRayHit rh;
-  rh.ray.org_x = ray.o.x;
-  rh.ray.org_y = ray.o.y;
-  rh.ray.org_z = ray.o.z;
-  rh.ray.dir_x = ray.d.x;
-  rh.ray.dir_y = ray.d.y;
-  rh.ray.dir_z = ray.d.z;
-  rh.ray.tnear = 0;
-  rh.ray.tfar = ray.tmax;
-  rh.ray.mask = ~0u;
-  rh.ray.flags = 0;
-  rh.ray.time = 0;
+  set_ray(rh.ray, ray);
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(rtc_scene_, &ctx, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+  return make_hit(rh.hit.primID, rh.hit.u, rh.hit.v, rh.ray.tfar);
+}
 
-  const uint32_t prim = rh.hit.primID;
+void Scene::intersect_packet(std::span<const Ray> rays, std::span<std::optional<SurfaceHit>> hits) const {
+  if (rays.size() > kPacketSize || hits.size() < rays.size())
+    throw std::invalid_argument("Scene::intersect_packet: at most 8 rays, and a hit slot for each");
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(32) int valid[kPacketSize];
+  RTCRayHit8 rh;  // RTC_ALIGN(32) in Embree's header
+  for (size_t k = 0; k < kPacketSize; ++k) {
+    valid[k] = k < rays.size() ? -1 : 0;
+    const Ray& ray = rays[k < rays.size() ? k : 0];
+    rh.ray.org_x[k] = ray.o.x;
+    rh.ray.org_y[k] = ray.o.y;
+    rh.ray.org_z[k] = ray.o.z;
+    rh.ray.dir_x[k] = ray.d.x;
+    rh.ray.dir_y[k] = ray.d.y;
+    rh.ray.dir_z[k] = ray.d.z;
+    rh.ray.tnear[k] = 0;
+    rh.ray.tfar[k] = ray.tmax;
+    rh.ray.mask[k] = ~0u;
+    rh.ray.flags[k] = 0;
+    rh.ray.time[k] = 0;
+    rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  }
+  rtcIntersect8(valid, rtc_scene_, &ctx, &rh);
+  for (size_t k = 0; k < rays.size(); ++k) {
+    if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID)
+      hits[k] = std::nullopt;
+    else
+      hits[k] = make_hit(rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k], rh.ray.tfar[k]);
+  }
+}
+
+SurfaceHit Scene::make_hit(uint32_t prim, float b1, float b2, float t_hit) const {
   const TriangleData& t = tris_[prim];
-  const float b1 = rh.hit.u, b2 = rh.hit.v, b0 = 1 - b1 - b2;
+  const float b0 = 1 - b1 - b2;
   const Vec3 p0 = t.p0, p1 = data_.positions[t.v[1]], p2 = data_.positions[t.v[2]];
   SurfaceHit h;
   h.p = p0 * b0 + p1 * b1 + p2 * b2;
@@ -147,7 +191,7 @@ std::optional<SurfaceHit> Scene::intersect(const Ray& ray) const {
   // zero, where a ray starting exactly on the plane would hit it again at t = 0.
   h.p_error = Vec3(max_component(vabs(p0 * b0) + vabs(p1 * b1) + vabs(p2 * b2)) * gamma_bound(7));
   h.ng = t.ng;
-  h.t = rh.ray.tfar;
+  h.t = t_hit;
   h.prim = prim;
   h.bary = {b1, b2};
   h.material = t.material;
@@ -171,17 +215,7 @@ bool Scene::occluded(const Ray& ray) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRay r;
-  r.org_x = ray.o.x;
-  r.org_y = ray.o.y;
-  r.org_z = ray.o.z;
-  r.dir_x = ray.d.x;
-  r.dir_y = ray.d.y;
-  r.dir_z = ray.d.z;
-  r.tnear = 0;
-  r.tfar = ray.tmax;
-  r.mask = ~0u;
-  r.flags = 0;
-  r.time = 0;
+  set_ray(r, ray);
   rtcOccluded1(rtc_scene_, &ctx, &r);
   return r.tfar < 0;  // Embree sets tfar to -inf on a hit
 }

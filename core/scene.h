@@ -5,6 +5,7 @@
 
 #include <memory>
 #include <optional>
+#include <span>
 
 #include "core/bsdf.h"
 #include "core/lights.h"
@@ -48,6 +49,12 @@ class Scene {
   Scene& operator=(const Scene&) = delete;
 
   std::optional<SurfaceHit> intersect(const Ray& ray) const;
+  /// Closest hits of up to kPacketSize rays traced together as one coherent packet
+  /// (rtcIntersect8): for camera rays of neighbouring samples, ~3x cheaper per ray than
+  /// intersect(). hits[i] receives ray i's hit: the one intersect(rays[i]) finds, up to the
+  /// last bits of t and the barycentrics (Embree's packet kernel is not its single-ray one).
+  static constexpr size_t kPacketSize = 8;
+  void intersect_packet(std::span<const Ray> rays, std::span<std::optional<SurfaceHit>> hits) const;
   /// True when anything blocks the open segment of `ray` in (0, ray.tmax).
   bool occluded(const Ray& ray) const;
   /// Ray from a surface point in direction w.
@@ -74,6 +81,8 @@ class Scene {
   static RTCDevice device();
 
  private:
+  SurfaceHit make_hit(uint32_t prim, float b1, float b2, float t) const;
+
   SceneData data_;
   std::vector<TriangleData> tris_;
   std::unique_ptr<LightSet> lights_;

@@ -18,12 +18,19 @@ struct EstimatorContext {
   const PhotonMapping* pm = nullptr;  // the maps and cache of pm / pm-direct (passes/pm.h)
 };
 
+// Each estimator takes the camera ray together with its closest hit (nullopt: it left the
+// scene), which the render driver traces for several samples at once as a coherent packet
+// (Scene::intersect_packet).
+
 /// L D E: emission seen directly plus direct light at the first hit.
-Color raycast_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCounts& rays);
+Color raycast_li(const EstimatorContext& ctx, Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler,
+                 RayCounts& rays);
 /// L [D] S* E: emission and direct light at diffuse hits, recursion through ideal specular.
-Color whitted_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCounts& rays);
+Color whitted_li(const EstimatorContext& ctx, Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler,
+                 RayCounts& rays);
 /// L (S|D)* E: unidirectional path tracing, light sampling + BSDF sampling with MIS.
-Color path_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCounts& rays);
+Color path_li(const EstimatorContext& ctx, Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler,
+              RayCounts& rays);
 
 /// pm / pm-direct: the per-sample estimator lives in passes/pm.h (pm_li), because it also
 /// reports components for the film layers and counters.

@@ -7,7 +7,8 @@
 
 namespace caustic {
 
-Color path_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCounts& rays) {
+Color path_li(const EstimatorContext& ctx, Ray ray, const std::optional<SurfaceHit>& camera_hit, Sampler& sampler,
+              RayCounts& rays) {
   const Scene& scene = ctx.scene;
   const LightSet& lights = scene.lights();
   const Strategy strategy = ctx.options.strategy;
@@ -22,7 +23,7 @@ Color path_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCounts&
   float prev_pdf = 0;
   Vec3 prev_p;
   for (int depth = 0;; ++depth) {
-    auto hit = scene.intersect(ray);
+    auto hit = depth == 0 ? camera_hit : scene.intersect(ray);
     if (!hit) {
       Color bg = scene.background();
       if (!is_black(bg)) {

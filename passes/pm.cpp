@@ -372,7 +372,8 @@ struct PhotonMapping::Impl {
   }
 
   // ---- the estimator -----------------------------------------------------------------------
-  Color li(Ray ray, Sampler& sampler, RayCounts& rays, SampleId id, PmSample& out) const {
+  Color li(Ray ray, const std::optional<SurfaceHit>& camera_hit, Sampler& sampler, RayCounts& rays, SampleId id,
+           PmSample& out) const {
     const LightSet& lights = scene.lights();
     Color total, beta(1.0f);
     bool prev_delta = true, via_specular = false;
@@ -383,7 +384,7 @@ struct PhotonMapping::Impl {
       (via_specular ? out.specular : component) += c;
     };
     for (int depth = 0;; ++depth) {
-      auto hit = scene.intersect(ray);
+      auto hit = depth == 0 ? camera_hit : scene.intersect(ray);
       if (!hit) {
         Color bg = scene.background();
         if (!is_black(bg)) {
@@ -643,8 +644,9 @@ PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera
 
 PhotonMapping::~PhotonMapping() = default;
 
-Color PhotonMapping::li(Ray ray, Sampler& sampler, RayCounts& rays, SampleId id, PmSample& out) const {
-  return impl_->li(ray, sampler, rays, id, out);
+Color PhotonMapping::li(Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler, RayCounts& rays, SampleId id,
+                        PmSample& out) const {
+  return impl_->li(ray, hit, sampler, rays, id, out);
 }
 
 size_t PhotonMapping::cache_records() const { return impl_->cache ? impl_->cache->size() : 0; }

@@ -51,8 +51,10 @@ class PhotonMapping {
   PhotonMapping(const PhotonMapping&) = delete;
   PhotonMapping& operator=(const PhotonMapping&) = delete;
 
-  /// Radiance along a camera ray; `out` receives the components. Thread-safe.
-  Color li(Ray ray, Sampler& sampler, RayCounts& rays, SampleId id, PmSample& out) const;
+  /// Radiance along a camera ray whose closest hit is `hit`; `out` receives the components.
+  /// Thread-safe.
+  Color li(Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler, RayCounts& rays, SampleId id,
+           PmSample& out) const;
 
   /// Adds the image pass's figures (gather rays, skipped shadow rays, cache use) to stats.
   void add_image_stats(Stats& stats, const RayCounts& rays, const PmCounters& counters) const;

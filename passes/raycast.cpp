@@ -4,9 +4,9 @@
 
 namespace caustic {
 
-Color raycast_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCounts& rays) {
+Color raycast_li(const EstimatorContext& ctx, Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler,
+                 RayCounts& rays) {
   const Scene& scene = ctx.scene;
-  auto hit = scene.intersect(ray);
   if (!hit) return scene.background();
   Vec3 wo = -ray.d;
   Color l = scene.emitted(*hit, wo);

@@ -4,6 +4,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <stdexcept>
@@ -81,7 +82,7 @@ std::vector<Tile> make_tiles(int w, int h) {
   return tiles;
 }
 
-using Estimator = Color (*)(const EstimatorContext&, Ray, Sampler&, RayCounts&);
+using Estimator = Color (*)(const EstimatorContext&, Ray, const std::optional<SurfaceHit>&, Sampler&, RayCounts&);
 
 Estimator estimator_for(Method m) {
   switch (m) {
@@ -138,6 +139,51 @@ class Driver {
             RayCounts rays;
             PmCounters pm_counts;
             uint64_t bad = 0;
+            // Camera rays go out in packets of consecutive (pixel, sample) pairs of the tile,
+            // traced together (coherent, ~3x cheaper per ray); each sample's path then runs
+            // alone. The sampler is restarted for each: its values depend only on (pixel,
+            // index, dimension), so the result is that of tracing one sample at a time.
+            struct Job {
+              int x, y;
+              uint64_t index;
+            };
+            std::array<Job, Scene::kPacketSize> jobs;
+            std::array<Ray, Scene::kPacketSize> cam_rays;
+            std::array<std::optional<SurfaceHit>, Scene::kPacketSize> hits;
+            size_t queued = 0;
+            auto flush = [&] {
+              if (queued == 0) return;
+              scene_.intersect_packet(std::span(cam_rays.data(), queued), hits);
+              for (size_t k = 0; k < queued; ++k) {
+                const auto [x, y, index] = jobs[k];
+                sampler.start(static_cast<uint32_t>(x), static_cast<uint32_t>(y), index);
+                PmSample ps;
+                Color l = pm ? pm->li(cam_rays[k], hits[k], sampler, rays,
+                                      {static_cast<uint32_t>(x), static_cast<uint32_t>(y), index}, ps)
+                             : li(ctx_, cam_rays[k], hits[k], sampler, rays);
+                if (!is_finite(l) || min_component(l) < 0) {
+                  ++bad;
+                  l = Color();
+                  ps = PmSample();
+                }
+                film.add(x, y, l);
+                if (pm) {
+                  pm_counts.interpolated += ps.interpolated;
+                  pm_counts.computed += ps.computed;
+                  if (film.layers().any_component()) {
+                    film.add_component(x, y, FilmComponent::Direct, ps.direct);
+                    film.add_component(x, y, FilmComponent::Specular, ps.specular);
+                    film.add_component(x, y, FilmComponent::Caustic, ps.caustic);
+                    film.add_component(x, y, FilmComponent::Indirect, ps.indirect);
+                    film.add_component(x, y, FilmComponent::Cache,
+                                       Color(static_cast<float>(ps.interpolated), static_cast<float>(ps.computed), 0));
+                  }
+                }
+                if (film.layers().albedo || film.layers().normal || film.layers().depth)
+                  add_aux(scene_, cam_rays[k], film, x, y);
+              }
+              queued = 0;
+            };
             for (int y = t.y0; y < t.y1; ++y)
               for (int x = t.x0; x < t.x1; ++x)
                 for (uint32_t s = 0; s < r.count; ++s) {
@@ -148,33 +194,12 @@ class Driver {
                   }
                   sampler.seek(dims::kPixel);
                   Vec2 j = sampler.next_2d();
-                  Ray ray = camera_.generate({x + j.x, y + j.y});
+                  jobs[queued] = {x, y, r.first + s};
+                  cam_rays[queued] = camera_.generate({x + j.x, y + j.y});
                   ++rays.camera;
-                  PmSample ps;
-                  Color l = pm ? pm->li(ray, sampler, rays,
-                                        {static_cast<uint32_t>(x), static_cast<uint32_t>(y), r.first + s}, ps)
-                               : li(ctx_, ray, sampler, rays);
-                  if (!is_finite(l) || min_component(l) < 0) {
-                    ++bad;
-                    l = Color();
-                    ps = PmSample();
-                  }
-                  film.add(x, y, l);
-                  if (pm) {
-                    pm_counts.interpolated += ps.interpolated;
-                    pm_counts.computed += ps.computed;
-                    if (film.layers().any_component()) {
-                      film.add_component(x, y, FilmComponent::Direct, ps.direct);
-                      film.add_component(x, y, FilmComponent::Specular, ps.specular);
-                      film.add_component(x, y, FilmComponent::Caustic, ps.caustic);
-                      film.add_component(x, y, FilmComponent::Indirect, ps.indirect);
-                      film.add_component(x, y, FilmComponent::Cache,
-                                         Color(static_cast<float>(ps.interpolated), static_cast<float>(ps.computed), 0));
-                    }
-                  }
-                  if (film.layers().albedo || film.layers().normal || film.layers().depth)
-                    add_aux(scene_, ray, film, x, y);
+                  if (++queued == Scene::kPacketSize) flush();
                 }
+            flush();
             add_counts(rays, bad, pm_counts);
             if (options_.time_budget <= 0) progress.add(r.count);
           }

@@ -12,10 +12,9 @@ namespace {
 constexpr int kMaxWhittedDepth = 12;
 constexpr float kMinThroughput = 1e-3f;
 
-Color trace(const EstimatorContext& ctx, const Ray& ray, Sampler& sampler, RayCounts& rays, int depth,
-            Color throughput) {
+Color trace(const EstimatorContext& ctx, const Ray& ray, const std::optional<SurfaceHit>& hit, Sampler& sampler,
+            RayCounts& rays, int depth, Color throughput) {
   const Scene& scene = ctx.scene;
-  auto hit = scene.intersect(ray);
   if (!hit) return scene.background();
   Vec3 wo = -ray.d;
   Color l = scene.emitted(*hit, wo);
@@ -38,15 +37,17 @@ Color trace(const EstimatorContext& ctx, const Ray& ray, Sampler& sampler, RayCo
     Vec3 wi = sh.frame.to_world(s->wi);
     if (!geometric_ok(wo, wi, sh.ng, s->transmission)) continue;
     ++rays.bounce;
-    l += w * trace(ctx, Scene::spawn(*hit, wi), sampler, rays, depth + 1, t);
+    Ray next = Scene::spawn(*hit, wi);
+    l += w * trace(ctx, next, scene.intersect(next), sampler, rays, depth + 1, t);
   }
   return l;
 }
 
 }  // namespace
 
-Color whitted_li(const EstimatorContext& ctx, Ray ray, Sampler& sampler, RayCounts& rays) {
-  return trace(ctx, ray, sampler, rays, 0, Color(1.0f));
+Color whitted_li(const EstimatorContext& ctx, Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler,
+                 RayCounts& rays) {
+  return trace(ctx, ray, hit, sampler, rays, 0, Color(1.0f));
 }
 
 }  // namespace caustic
