@@ -13,6 +13,7 @@
 
 #include "core/material.h"
 #include "core/math.h"
+#include "core/sampler.h"
 
 namespace caustic {
 
@@ -46,6 +47,28 @@ struct Bsdf {
   /// u_lobe picks a component, u the direction. nullopt when no direction can be sampled.
   std::optional<BsdfSample> sample(Vec3 wo, float u_lobe, Vec2 u,
                                    Transport mode = Transport::Radiance) const;
+  /// Which of sample()'s numbers this BSDF reads: the component choice (glossy: diffuse or
+  /// specular lobe; dielectric: reflect or refract) and the direction (Lambertian, glossy).
+  /// A mirror reads neither.
+  bool uses_lobe_choice() const { return kind == MaterialKind::Glossy || kind == MaterialKind::Dielectric; }
+  bool uses_direction() const { return kind == MaterialKind::Lambertian || kind == MaterialKind::Glossy; }
+  /// sample() with its numbers drawn from the BSDF dimensions of bounce `dim` (dims::kBsdfLobe,
+  /// dims::kBsdfDir): only those this BSDF reads are drawn, which leaves every value as it
+  /// would be if all were (the sampler's dimensions are positional) and saves the others.
+  std::optional<BsdfSample> sample(Vec3 wo, Sampler& sampler, uint32_t dim,
+                                   Transport mode = Transport::Radiance) const {
+    float u_lobe = 0.5f;
+    Vec2 u(0.5f, 0.5f);
+    if (uses_lobe_choice()) {
+      sampler.seek(dim + dims::kBsdfLobe);
+      u_lobe = sampler.next_1d();
+    }
+    if (uses_direction()) {
+      sampler.seek(dim + dims::kBsdfDir);
+      u = sampler.next_2d();
+    }
+    return sample(wo, u_lobe, u, mode);
+  }
   /// Rough reflectance at wo, used for Russian roulette and photon survival (in [0, 1]).
   Color albedo_hint(Vec3 wo) const;
 };

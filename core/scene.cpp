@@ -1,6 +1,5 @@
 #include "core/scene.h"
 
-#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -30,41 +29,6 @@ RTCDevice Scene::device() {
   return dev;
 }
 
-namespace {
-
-/// One ulp toward +infinity / -infinity (cheaper than std::nextafter, which goes through
-/// the PLT and handles cases that cannot occur here).
-inline float next_float_up(float v) {
-  if (std::isinf(v) && v > 0) return v;
-  if (v == -0.0f) v = 0.0f;
-  uint32_t u = std::bit_cast<uint32_t>(v);
-  u = v >= 0 ? u + 1 : u - 1;
-  return std::bit_cast<float>(u);
-}
-inline float next_float_down(float v) {
-  if (std::isinf(v) && v < 0) return v;
-  if (v == 0.0f) v = -0.0f;
-  uint32_t u = std::bit_cast<uint32_t>(v);
-  u = v > 0 ? u - 1 : u + 1;
-  return std::bit_cast<float>(u);
-}
-
-}  // namespace
-
-Vec3 offset_ray_origin(Vec3 p, Vec3 p_error, Vec3 ng, Vec3 w) {
-  float d = dot(vabs(ng), p_error);
-  Vec3 offset = ng * d;
-  if (dot(w, ng) < 0) offset = -offset;
-  Vec3 po = p + offset;
-  for (int i = 0; i < 3; ++i) {
-    if (offset[i] > 0)
-      po[i] = next_float_up(po[i]);
-    else if (offset[i] < 0)
-      po[i] = next_float_down(po[i]);
-  }
-  return po;
-}
-
 Scene::Scene(SceneData data) : data_(std::move(data)) {
   tris_.reserve(data_.triangles.size());
   for (const Triangle& t : data_.triangles) {
@@ -86,6 +50,8 @@ Scene::Scene(SceneData data) : data_(std::move(data)) {
     for (uint32_t v : t.v) bounds_.expand(data_.positions[v]);
   }
   for (const PunctualLight& l : data_.lights) bounds_.expand(l.position);
+  for (const Material& m : data_.materials)
+    shading_.push_back({Bsdf::from_material(m), m.is_emissive() ? m.emission : Color(), m.base_color_texture});
 
   RTCDevice dev = device();
   rtc_scene_ = rtcNewScene(dev);
@@ -220,31 +186,16 @@ bool Scene::occluded(const Ray& ray) const {
   return r.tfar < 0;  // Embree sets tfar to -inf on a hit
 }
 
-Ray Scene::spawn(const SurfaceHit& hit, Vec3 w) {
-  return {offset_ray_origin(hit.p, hit.p_error, hit.ng, w), w, kInf};
-}
-
-Ray Scene::spawn_to(const SurfaceHit& hit, Vec3 target, Vec3 target_n, float target_error) {
-  Vec3 o = offset_ray_origin(hit.p, hit.p_error, hit.ng, target - hit.p);
-  if (target_error > 0) target = offset_ray_origin(target, Vec3(target_error), target_n, o - target);
-  Vec3 d = target - o;
-  float len = length(d);
-  if (!(len > 0)) return {o, hit.ng, 0};
-  return {o, d / len, len * (1 - 1e-4f)};
-}
-
 Bsdf Scene::bsdf(const SurfaceHit& hit) const {
-  const Material& m = data_.materials[hit.material];
-  Color tex(1.0f);
-  if (m.base_color_texture >= 0 && tris_[hit.prim].has_uvs)
-    tex = data_.textures[m.base_color_texture].lookup(hit.uv);
-  return Bsdf::from_material(m, tex);
+  const ShadingMaterial& sm = shading_[hit.material];
+  if (sm.texture < 0 || !tris_[hit.prim].has_uvs) return sm.bsdf;
+  return Bsdf::from_material(data_.materials[hit.material], data_.textures[sm.texture].lookup(hit.uv));
 }
 
 Color Scene::emitted(const SurfaceHit& hit, Vec3 wo) const {
-  const Material& m = data_.materials[hit.material];
-  if (!m.is_emissive() || dot(wo, hit.ng) <= 0) return {};
-  return m.emission;
+  const Color& le = shading_[hit.material].emission;
+  if (is_black(le) || dot(wo, hit.ng) <= 0) return {};
+  return le;
 }
 
 }  // namespace caustic

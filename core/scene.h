@@ -3,6 +3,8 @@
 
 #include <embree3/rtcore.h>
 
+#include <bit>
+#include <cmath>
 #include <memory>
 #include <optional>
 #include <span>
@@ -39,7 +41,7 @@ struct TriangleData {
 /// Spawns rays off surfaces without self-intersection or leaks at any scene scale: the
 /// origin moves along the geometric normal by the hit point's floating-point error bound
 /// (to the side of `w`), then one ulp further away from the surface.
-Vec3 offset_ray_origin(Vec3 p, Vec3 p_error, Vec3 ng, Vec3 w);
+inline Vec3 offset_ray_origin(Vec3 p, Vec3 p_error, Vec3 ng, Vec3 w);
 
 class Scene {
  public:
@@ -83,11 +85,68 @@ class Scene {
  private:
   SurfaceHit make_hit(uint32_t prim, float b1, float b2, float t) const;
 
+  /// What shading reads of a material, resolved once: its BSDF without texture, its
+  /// emission (zero when it emits nothing) and its base-colour texture (-1: none).
+  struct ShadingMaterial {
+    Bsdf bsdf;
+    Color emission;
+    int texture = -1;
+  };
+
   SceneData data_;
   std::vector<TriangleData> tris_;
+  std::vector<ShadingMaterial> shading_;
   std::unique_ptr<LightSet> lights_;
   Bounds bounds_;
   RTCScene rtc_scene_ = nullptr;
 };
+
+// ---- inline definitions (on every path vertex) ---------------------------------------
+
+namespace detail {
+/// One ulp toward +infinity / -infinity (cheaper than std::nextafter, which goes through
+/// the PLT and handles cases that cannot occur here).
+inline float next_float_up(float v) {
+  if (std::isinf(v) && v > 0) return v;
+  if (v == -0.0f) v = 0.0f;
+  uint32_t u = std::bit_cast<uint32_t>(v);
+  u = v >= 0 ? u + 1 : u - 1;
+  return std::bit_cast<float>(u);
+}
+inline float next_float_down(float v) {
+  if (std::isinf(v) && v < 0) return v;
+  if (v == 0.0f) v = -0.0f;
+  uint32_t u = std::bit_cast<uint32_t>(v);
+  u = v > 0 ? u - 1 : u + 1;
+  return std::bit_cast<float>(u);
+}
+}  // namespace detail
+
+inline Vec3 offset_ray_origin(Vec3 p, Vec3 p_error, Vec3 ng, Vec3 w) {
+  float d = dot(vabs(ng), p_error);
+  Vec3 offset = ng * d;
+  if (dot(w, ng) < 0) offset = -offset;
+  Vec3 po = p + offset;
+  for (int i = 0; i < 3; ++i) {
+    if (offset[i] > 0)
+      po[i] = detail::next_float_up(po[i]);
+    else if (offset[i] < 0)
+      po[i] = detail::next_float_down(po[i]);
+  }
+  return po;
+}
+
+inline Ray Scene::spawn(const SurfaceHit& hit, Vec3 w) {
+  return {offset_ray_origin(hit.p, hit.p_error, hit.ng, w), w, kInf};
+}
+
+inline Ray Scene::spawn_to(const SurfaceHit& hit, Vec3 target, Vec3 target_n, float target_error) {
+  Vec3 o = offset_ray_origin(hit.p, hit.p_error, hit.ng, target - hit.p);
+  if (target_error > 0) target = offset_ray_origin(target, Vec3(target_error), target_n, o - target);
+  Vec3 d = target - o;
+  float len = length(d);
+  if (!(len > 0)) return {o, hit.ng, 0};
+  return {o, d / len, len * (1 - 1e-4f)};
+}
 
 }  // namespace caustic

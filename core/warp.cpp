@@ -11,18 +11,37 @@ constexpr float kOneMinusEps = 0x1.fffffep-1f;
 float unit(float v) { return clamp(v, 0.0f, kOneMinusEps); }
 }  // namespace
 
+namespace {
+
+/// cos and sin of x in [-pi/4, pi/4] from their Taylor polynomials to x^10 and x^11. Both
+/// series end on a negative term, so the polynomials never exceed the true values (the points
+/// stay inside the disc) and fall short by at most (pi/4)^12 / 12! = 1.2e-10, far below a
+/// float ulp; the rest is the rounding of the Horner steps. About a third of sincosf's time.
+struct CosSin {
+  float c, s;
+};
+inline CosSin cos_sin_quarter(float x) {
+  const float x2 = x * x;
+  const float c =
+      1 + x2 * (-1.0f / 2 + x2 * (1.0f / 24 + x2 * (-1.0f / 720 + x2 * (1.0f / 40320 + x2 * (-1.0f / 3628800)))));
+  const float s =
+      x * (1 + x2 * (-1.0f / 6 +
+                     x2 * (1.0f / 120 + x2 * (-1.0f / 5040 + x2 * (1.0f / 362880 + x2 * (-1.0f / 39916800))))));
+  return {c, s};
+}
+
+}  // namespace
+
 Vec2 concentric_disc(Vec2 u) {
   float a = 2 * u.x - 1, b = 2 * u.y - 1;
   if (a == 0 && b == 0) return {0, 0};
-  float r, phi;
-  if (std::fabs(a) > std::fabs(b)) {
-    r = a;
-    phi = kPiOver4 * (b / a);
-  } else {
-    r = b;
-    phi = kPiOver2 - kPiOver4 * (a / b);
+  if (std::fabs(a) > std::fabs(b)) {  // phi = pi/4 * b/a
+    const CosSin cs = cos_sin_quarter(kPiOver4 * (b / a));
+    return {a * cs.c, a * cs.s};
   }
-  return {r * std::cos(phi), r * std::sin(phi)};
+  // phi = pi/2 - theta with theta = pi/4 * a/b: cos phi = sin theta, sin phi = cos theta.
+  const CosSin cs = cos_sin_quarter(kPiOver4 * (a / b));
+  return {b * cs.s, b * cs.c};
 }
 float concentric_disc_pdf(Vec2 p) { return (p.x * p.x + p.y * p.y) <= 1.0f ? kInvPi : 0.0f; }
 Vec2 concentric_disc_inverse(Vec2 p) {

@@ -78,10 +78,7 @@ void light_trace(const EstimatorContext& ctx, const PerspectiveCamera& camera, S
     if (depth >= ctx.options.max_depth) break;
 
     dim = dims::bounce(static_cast<uint32_t>(depth));
-    sampler.seek(dim + dims::kBsdfLobe);
-    float u_lobe = sampler.next_1d();
-    Vec2 u = sampler.next_2d();
-    auto bs = sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Importance);
+    auto bs = sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Importance);
     if (!bs || is_black(bs->weight)) break;
     Vec3 wi = sh.frame.to_world(bs->wi);
     if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) break;

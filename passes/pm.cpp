@@ -213,10 +213,7 @@ struct PhotonMapping::Impl {
   /// (the bounce's BSDF dimensions); emission it hits directly, power-heuristic weighted.
   Color bsdf_emission(const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler, uint32_t dim,
                       RayCounts& rays) const {
-    sampler.seek(dim + dims::kBsdfLobe);
-    float u_lobe = sampler.next_1d();
-    Vec2 u = sampler.next_2d();
-    auto bs = sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Radiance);
+    auto bs = sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Radiance);
     if (!bs || is_black(bs->weight) || bs->delta) return {};
     Vec3 wi = sh.frame.to_world(bs->wi);
     if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) return {};

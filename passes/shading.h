@@ -87,10 +87,7 @@ inline std::optional<Continuation> continue_path(const Shading& sh, Vec3 wo, Sam
                                                  int depth, int rr_depth, Color beta,
                                                  Termination termination = Termination::RussianRoulette,
                                                  float fractional_threshold = 0.01f) {
-  sampler.seek(dim + dims::kBsdfLobe);
-  float u_lobe = sampler.next_1d();
-  Vec2 u = sampler.next_2d();
-  auto bs = sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Radiance);
+  auto bs = sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Radiance);
   if (!bs || is_black(bs->weight)) return std::nullopt;
   Vec3 wi = sh.frame.to_world(bs->wi);
   if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) return std::nullopt;

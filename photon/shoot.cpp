@@ -167,10 +167,7 @@ class PathTracer {
       }
       const Frame frame(ns);
       const uint32_t dim = dims::bounce(static_cast<uint32_t>(depth));
-      s.seek(dim + dims::kBsdfLobe);
-      float u_lobe = s.next_1d();
-      Vec2 u = s.next_2d();
-      auto bs = b.sample(frame.to_local(wo), u_lobe, u, Transport::Importance);
+      auto bs = b.sample(frame.to_local(wo), s, dim, Transport::Importance);
       if (!bs || is_black(bs->weight)) return;
       const Vec3 wi = frame.to_world(bs->wi);
       if (!geometric_ok(wo, wi, ng, bs->transmission)) return;
