@@ -36,4 +36,46 @@ Distribution1D::Pick Distribution1D::sample(float u) const {
   return {static_cast<uint32_t>(i), pmf_[i], std::min(std::max(r, 0.0f), 0x1.fffffep-1f)};
 }
 
+AliasTable::AliasTable(std::span<const double> weights) {
+  const size_t n = weights.size();
+  double total = 0;
+  for (double w : weights)
+    if (std::isfinite(w) && w > 0) total += w;
+  if (!(total > 0) || n == 0) return;
+  bins_.resize(n);
+  // Vose: scaled probabilities p_i n; bins below 1 are filled up by items above 1.
+  std::vector<double> scaled(n);
+  std::vector<uint32_t> small, large;
+  for (size_t i = 0; i < n; ++i) {
+    const double w = (std::isfinite(weights[i]) && weights[i] > 0) ? weights[i] : 0.0;
+    bins_[i].pmf = static_cast<float>(w / total);
+    scaled[i] = w / total * static_cast<double>(n);
+    (scaled[i] < 1 ? small : large).push_back(static_cast<uint32_t>(i));
+  }
+  while (!small.empty() && !large.empty()) {
+    const uint32_t s = small.back(), l = large.back();
+    small.pop_back();
+    bins_[s].q = scaled[s];
+    bins_[s].alias = l;
+    scaled[l] -= 1 - scaled[s];
+    if (scaled[l] < 1) {
+      large.pop_back();
+      small.push_back(l);
+    }
+  }
+  // What is left is 1 up to rounding: those bins keep their item. A zero-weight item left
+  // here by rounding must still never be picked: it gives its bin to any positive item.
+  for (uint32_t i : large) bins_[i].q = 1;
+  uint32_t positive = 0;
+  while (bins_[positive].pmf == 0) ++positive;
+  for (uint32_t i : small) {
+    bins_[i].q = bins_[i].pmf > 0 ? 1 : 0;
+    bins_[i].alias = positive;
+  }
+  for (Bin& b : bins_) {
+    if (b.q >= 1) b.alias = static_cast<uint32_t>(&b - bins_.data());
+    b.alias_pmf = bins_[b.alias].pmf;
+  }
+}
+
 }  // namespace caustic

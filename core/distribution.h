@@ -1,4 +1,6 @@
-// Discrete distribution over n items with weights, sampled by inverting the CDF.
+// Discrete distributions over n items with weights: Distribution1D inverts the CDF (binary
+// search, monotone in u: keeps a sampler's stratification), AliasTable picks in constant
+// time (Walker's alias method, Vose's construction), for light choice on every path vertex.
 #pragma once
 
 #include <algorithm>
@@ -31,6 +33,39 @@ class Distribution1D {
   std::vector<float> cdf_;  // cdf_[i] = P(index <= i); last entry is 1
   std::vector<float> pmf_;
   double total_ = 0;
+};
+
+/// Walker's alias method: n bins of probability 1/n each; bin i keeps item i with
+/// probability q[i] and otherwise gives its alias. One multiply, one compare, no search.
+class AliasTable {
+ public:
+  AliasTable() = default;
+  /// Negative or non-finite weights count as zero; zero-weight items are never picked.
+  explicit AliasTable(std::span<const double> weights);
+
+  bool empty() const { return bins_.empty(); }
+  size_t size() const { return bins_.size(); }
+
+  struct Pick {
+    uint32_t index;
+    float pmf;  // the item's probability (its weight over the total)
+  };
+  /// u in [0, 1). Requires !empty(). The bin is floor(u n); the rest of u decides within
+  /// it, so with n items about 24 - log2(n) bits of u remain for that decision.
+  Pick sample(float u) const {
+    const double x = static_cast<double>(u) * bins_.size();
+    const size_t i = std::min(static_cast<size_t>(x), bins_.size() - 1);
+    const Bin& b = bins_[i];
+    return x - static_cast<double>(i) < b.q ? Pick{static_cast<uint32_t>(i), b.pmf} : Pick{b.alias, b.alias_pmf};
+  }
+
+ private:
+  struct Bin {
+    double q = 1;        // probability of keeping item i in bin i
+    uint32_t alias = 0;  // the item the rest of the bin gives
+    float pmf = 0, alias_pmf = 0;
+  };
+  std::vector<Bin> bins_;
 };
 
 }  // namespace caustic

@@ -40,6 +40,8 @@ LightSet::LightSet(const SceneData& data, const std::vector<TriangleData>& tris,
     l.triangle = i;
     l.radiance = m.emission;
     l.power = m.emission * (kPi * tris[i].area);
+    const TriangleData& t = tris[i];
+    l.p_error = max_component(vabs(t.p0) + vabs(t.e1) + vabs(t.e2)) * (8 * std::numeric_limits<float>::epsilon());
     area_of_triangle_[i] = static_cast<int>(lights_.size());
     lights_.push_back(l);
   }
@@ -79,6 +81,7 @@ LightSet::LightSet(const SceneData& data, const std::vector<TriangleData>& tris,
     total_power_ += l.power;
   }
   choice_ = Distribution1D(w);
+  pick_ = AliasTable(w);
 }
 
 int LightSet::area_light_of(uint32_t triangle) const {
@@ -86,8 +89,8 @@ int LightSet::area_light_of(uint32_t triangle) const {
 }
 
 std::optional<LightSample> LightSet::sample_li(Vec3 p, float u_choice, Vec2 u) const {
-  if (choice_.empty()) return std::nullopt;
-  auto pick = choice_.sample(u_choice);
+  if (pick_.empty()) return std::nullopt;
+  const AliasTable::Pick pick = pick_.sample(u_choice);
   const Light& l = lights_[pick.index];
   LightSample s;
   switch (l.kind) {
@@ -106,7 +109,7 @@ std::optional<LightSample> LightSet::sample_li(Vec3 p, float u_choice, Vec2 u) c
       s.dist = dist;
       s.p_light = pl;
       s.n_light = t.ng;
-      s.p_light_error = max_component(vabs(t.p0) + vabs(t.e1) + vabs(t.e2)) * (8 * std::numeric_limits<float>::epsilon());
+      s.p_light_error = l.p_error;
       s.li = l.radiance;
       s.pdf = pick.pmf * d2 / (cos_l * t.area);
       return s;
@@ -173,7 +176,7 @@ std::optional<EmissionSample> LightSet::sample_le(float u_choice, Vec2 u_pos, Ve
       Vec3 local = warp::cosine_hemisphere(u_dir);
       if (local.z <= 0) return std::nullopt;
       Vec3 w = Frame(t.ng).to_world(local);
-      Vec3 err(max_component(vabs(t.p0) + vabs(t.e1) + vabs(t.e2)) * (8 * std::numeric_limits<float>::epsilon()));
+      Vec3 err(l.p_error);
 
       e.ray = {offset_ray_origin(pl, err, t.ng, w), w, kInf};
       e.n = t.ng;

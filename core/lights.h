@@ -24,6 +24,7 @@ struct Light {
   Color intensity;         // Point/Spot: W/sr; Directional: irradiance W/m^2
   float cos_inner = 1, cos_outer = 0;  // Spot
   Color power;             // total emitted power, W
+  float p_error = 0;       // Area: floating-point error bound of points sampled on it
 };
 
 /// Light arriving at a reference point from a sampled point on a light.
@@ -78,7 +79,8 @@ class LightSet {
  private:
   std::vector<Light> lights_;
   std::vector<int> area_of_triangle_;
-  Distribution1D choice_;
+  Distribution1D choice_;   // by power: pmf() and emission (photons keep the CDF's order)
+  AliasTable pick_;         // the same probabilities, O(1): next-event estimation
   Color total_power_;
   const std::vector<TriangleData>* tris_;
   Vec3 center_;

@@ -167,5 +167,66 @@ TEST(Lights, ZeroPowerSceneHasNoLights) {
   EXPECT_FALSE(scene.lights().sample_le(0.5f, {0.5f, 0.5f}, {0.5f, 0.5f}).has_value());
 }
 
+// ---- AliasTable (light choice in next-event estimation) --------------------------------
+
+std::vector<double> awkward_weights() {
+  // Zeros (also first and last), a NaN and a negative (both count as zero), a tiny weight,
+  // a dominant one, and many alike.
+  std::vector<double> w = {0, 3, 1e-6, 0, std::nan(""), 250, -4, 1, 1, 1, 1, 1, 0.5, 7, 0};
+  for (int i = 0; i < 40; ++i) w.push_back(0.1 * (i % 7 + 1));
+  w.push_back(0);
+  return w;
+}
+
+TEST(AliasTable, PicksEachItemWithItsProbabilityExactly) {
+  // Deterministic: u on a fine regular grid hits each bin's two parts in proportion to their
+  // lengths, so the frequencies equal the probabilities up to the grid's resolution (one
+  // grid step per part, 2 n / M in all).
+  const std::vector<double> w = awkward_weights();
+  AliasTable table(w);
+  Distribution1D cdf(w);
+  ASSERT_EQ(table.size(), w.size());
+  const uint32_t m = 1u << 22;
+  std::vector<double> count(w.size(), 0.0);
+  for (uint32_t k = 0; k < m; ++k) {
+    auto pick = table.sample((k + 0.5f) / m);
+    ASSERT_LT(pick.index, w.size());
+    EXPECT_EQ(pick.pmf, cdf.pmf(pick.index)) << pick.index;
+    count[pick.index] += 1;
+  }
+  for (size_t i = 0; i < w.size(); ++i) {
+    if (cdf.pmf(i) == 0) {
+      EXPECT_EQ(count[i], 0) << "zero-weight item " << i << " picked";
+      continue;
+    }
+    EXPECT_NEAR(count[i] / m, cdf.pmf(i), 2.0 * w.size() / m) << "item " << i;
+  }
+}
+
+TEST(AliasTable, RandomPicksFitTheWeights) {
+  // Chi-square goodness of fit at alpha = 1e-3 (pooling expected counts below 5), 1M
+  // independent uniforms, fixed seed.
+  const std::vector<double> w = awkward_weights();
+  AliasTable table(w);
+  Distribution1D cdf(w);
+  Pcg32 rng(17);
+  const int n = 1000000;
+  std::vector<double> observed(w.size(), 0.0), expected(w.size());
+  for (int k = 0; k < n; ++k) observed[table.sample(rng.next_float()).index] += 1;
+  for (size_t i = 0; i < w.size(); ++i) expected[i] = cdf.pmf(i) * static_cast<double>(n);
+  auto r = test::chi_square(observed, expected);
+  EXPECT_GT(r.p_value, kAlpha) << r.message << " chi2 " << r.statistic << " dof " << r.dof;
+}
+
+TEST(AliasTable, DegenerateWeights) {
+  EXPECT_TRUE(AliasTable(std::vector<double>{}).empty());
+  EXPECT_TRUE(AliasTable(std::vector<double>{0, 0, -1}).empty());
+  AliasTable one(std::vector<double>{0, 0, 5, 0});
+  for (float u : {0.0f, 0.3f, 0.6f, 0x1.fffffep-1f}) {
+    EXPECT_EQ(one.sample(u).index, 2u) << u;
+    EXPECT_EQ(one.sample(u).pmf, 1.0f) << u;
+  }
+}
+
 }  // namespace
 }  // namespace caustic
