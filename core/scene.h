@@ -3,7 +3,6 @@
 
 #include <embree3/rtcore.h>
 
-#include <bit>
 #include <cmath>
 #include <memory>
 #include <optional>
@@ -39,8 +38,8 @@ struct TriangleData {
 };
 
 /// Spawns rays off surfaces without self-intersection or leaks at any scene scale: the
-/// origin moves along the geometric normal by the hit point's floating-point error bound
-/// (to the side of `w`), then one ulp further away from the surface.
+/// origin moves along the geometric normal (to the side of `w`) by the hit point's
+/// floating-point error bound, widened by the rounding of that move itself.
 inline Vec3 offset_ray_origin(Vec3 p, Vec3 p_error, Vec3 ng, Vec3 w);
 
 class Scene {
@@ -103,37 +102,16 @@ class Scene {
 
 // ---- inline definitions (on every path vertex) ---------------------------------------
 
-namespace detail {
-/// One ulp toward +infinity / -infinity (cheaper than std::nextafter, which goes through
-/// the PLT and handles cases that cannot occur here).
-inline float next_float_up(float v) {
-  if (std::isinf(v) && v > 0) return v;
-  if (v == -0.0f) v = 0.0f;
-  uint32_t u = std::bit_cast<uint32_t>(v);
-  u = v >= 0 ? u + 1 : u - 1;
-  return std::bit_cast<float>(u);
-}
-inline float next_float_down(float v) {
-  if (std::isinf(v) && v < 0) return v;
-  if (v == 0.0f) v = -0.0f;
-  uint32_t u = std::bit_cast<uint32_t>(v);
-  u = v > 0 ? u - 1 : u + 1;
-  return std::bit_cast<float>(u);
-}
-}  // namespace detail
-
 inline Vec3 offset_ray_origin(Vec3 p, Vec3 p_error, Vec3 ng, Vec3 w) {
-  float d = dot(vabs(ng), p_error);
-  Vec3 offset = ng * d;
-  if (dot(w, ng) < 0) offset = -offset;
-  Vec3 po = p + offset;
-  for (int i = 0; i < 3; ++i) {
-    if (offset[i] > 0)
-      po[i] = detail::next_float_up(po[i]);
-    else if (offset[i] < 0)
-      po[i] = detail::next_float_down(po[i]);
-  }
-  return po;
+  // Rounding p + offset moves coordinate i by at most half an ulp, 2^-24 (|p_i| + |offset_i|),
+  // so at most 2^-24 (dot(|ng|, |p|) + 1.8 d) along ng. Widening the offset by twice that
+  // (2^-23 dot(|ng|, |p|), and 2^-21 of itself, which also covers the rounding of these
+  // products) leaves the rounded origin more than the error bound p_error away from the
+  // surface on w's side, without stepping each coordinate by an ulp.
+  const Vec3 an = vabs(ng);
+  float d = (dot(an, p_error) + dot(an, vabs(p)) * 0x1p-23f) * (1 + 0x1p-21f);
+  if (dot(w, ng) < 0) d = -d;
+  return p + ng * d;
 }
 
 inline Ray Scene::spawn(const SurfaceHit& hit, Vec3 w) {
