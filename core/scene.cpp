@@ -44,7 +44,10 @@ Scene::Scene(SceneData data) : data_(std::move(data)) {
     d.v[0] = t.v[0];
     d.v[1] = t.v[1];
     d.v[2] = t.v[2];
-    d.has_normals = t.has_normals;
+    // Vertex normals that all equal the face normal interpolate to it: shade such
+    // triangles (the walls of most scenes) as flat and skip the interpolation.
+    d.has_normals = t.has_normals && !(len > 0 && data_.normals[t.v[0]] == d.ng && data_.normals[t.v[1]] == d.ng &&
+                                       data_.normals[t.v[2]] == d.ng);
     d.has_uvs = t.has_uvs;
     tris_.push_back(d);
     for (uint32_t v : t.v) bounds_.expand(data_.positions[v]);

@@ -34,7 +34,8 @@ struct TriangleData {
   float area = 0;
   uint32_t material = 0;
   uint32_t v[3];
-  bool has_normals = false, has_uvs = false;
+  bool has_normals = false;  // vertex normals to interpolate (false when all three equal ng)
+  bool has_uvs = false;
 };
 
 /// Spawns rays off surfaces without self-intersection or leaks at any scene scale: the

@@ -1,5 +1,6 @@
 #include "core/warp.h"
 
+#include <bit>
 #include <cmath>
 
 namespace caustic::warp {
@@ -33,15 +34,19 @@ inline CosSin cos_sin_quarter(float x) {
 }  // namespace
 
 Vec2 concentric_disc(Vec2 u) {
-  float a = 2 * u.x - 1, b = 2 * u.y - 1;
+  const float a = 2 * u.x - 1, b = 2 * u.y - 1;
   if (a == 0 && b == 0) return {0, 0};
-  if (std::fabs(a) > std::fabs(b)) {  // phi = pi/4 * b/a
-    const CosSin cs = cos_sin_quarter(kPiOver4 * (b / a));
-    return {a * cs.c, a * cs.s};
-  }
-  // phi = pi/2 - theta with theta = pi/4 * a/b: cos phi = sin theta, sin phi = cos theta.
-  const CosSin cs = cos_sin_quarter(kPiOver4 * (a / b));
-  return {b * cs.s, b * cs.c};
+  // Right/left wedges (|a| > |b|): r = a, phi = pi/4 * b/a. Top/bottom: r = b,
+  // phi = pi/2 - pi/4 * a/b, so cos phi = sin theta, sin phi = cos theta with
+  // theta = pi/4 * a/b. Written as selects: which wedge is a coin flip per sample, and a
+  // branch on it would be mispredicted half the time.
+  const bool side = std::fabs(a) > std::fabs(b);
+  const float r = side ? a : b, other = side ? b : a;
+  const CosSin cs = cos_sin_quarter(kPiOver4 * (other / r));
+  // The swap of cos and sin by bit masks (g++ turns a ternary here back into a branch).
+  const uint32_t keep = 0u - static_cast<uint32_t>(side);
+  const uint32_t c = std::bit_cast<uint32_t>(cs.c), sn = std::bit_cast<uint32_t>(cs.s);
+  return {r * std::bit_cast<float>((c & keep) | (sn & ~keep)), r * std::bit_cast<float>((sn & keep) | (c & ~keep))};
 }
 float concentric_disc_pdf(Vec2 p) { return (p.x * p.x + p.y * p.y) <= 1.0f ? kInvPi : 0.0f; }
 Vec2 concentric_disc_inverse(Vec2 p) {
