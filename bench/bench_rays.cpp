@@ -132,16 +132,17 @@ RawTimes trace_raw(const Scene& scene, const RawRays& rays, RawMode mode) {
   return times;
 }
 
-/// Seconds to trace the camera rays as packets of 8 consecutive rays (rtcIntersect8 with the
-/// coherent flag): what the path tracer's primary rays could cost traced as packets.
-double trace_camera_packets(const Scene& scene, const std::vector<Ray>& v) {
+/// Seconds to trace rays as packets of 8 consecutive rays (rtcIntersect8 with the coherent or
+/// the incoherent flag): camera rays as the path tracer traces them, and bounce rays to show
+/// what packets would do for incoherent rays.
+double trace_packets(const Scene& scene, const std::vector<Ray>& v, bool coherent) {
   RTCScene rtc = scene.embree_scene();
   std::atomic<uint64_t> hits{0};
   Timer t;
   tbb::parallel_for(tbb::blocked_range<size_t>(0, v.size() / 8, 512), [&](const tbb::blocked_range<size_t>& r) {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
     uint64_t h = 0;
     alignas(32) int valid[8];
     for (int k = 0; k < 8; ++k) valid[k] = -1;
@@ -216,8 +217,11 @@ int main(int argc, char** argv) {
     best_bare.bounce = std::min(best_bare.bounce, bare.bounce);
     best_bare.shadow = std::min(best_bare.shadow, bare.shadow);
   }
-  double best_packets = kInf;
-  for (int r = 0; r < rounds; ++r) best_packets = std::min(best_packets, trace_camera_packets(scene, raw.camera));
+  double best_packets = kInf, best_bounce_packets = kInf;
+  for (int r = 0; r < rounds; ++r) {
+    best_packets = std::min(best_packets, trace_packets(scene, raw.camera, true));
+    best_bounce_packets = std::min(best_bounce_packets, trace_packets(scene, raw.bounce, false));
+  }
   auto best = [](std::vector<double> v) { return *std::max_element(v.begin(), v.end()); };
   auto median = [](std::vector<double> v) {
     std::sort(v.begin(), v.end());
@@ -235,6 +239,8 @@ int main(int argc, char** argv) {
               mrays(raw.bounce.size(), best_bare.bounce), mrays(raw.shadow.size(), best_bare.shadow));
   std::printf("raw embree camera rays as coherent 8-ray packets: %.2f Mrays/s best of %d\n",
               mrays(raw.camera.size() / 8 * 8, best_packets), rounds);
+  std::printf("raw embree bounce rays as 8-ray packets: %.2f Mrays/s best of %d\n",
+              mrays(raw.bounce.size() / 8 * 8, best_bounce_packets), rounds);
   std::printf("embree + hit reconstruction (Scene::intersect/occluded): %.3f Mrays/s best of %d\n",
               best(scene_rates) * 1e-6, rounds);
   std::printf("ratio path/raw: %.3f best/best, %.3f median of %d alternating pairs (range %.3f..%.3f) (target >= 0.7)\n",
