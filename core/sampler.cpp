@@ -2,9 +2,10 @@
 // its points; the comments here concentrate on why the bit tricks are correct.
 //
 // Every value is computed from (seed, pixel, sample index, dimension) by integer hashing: no
-// tables beyond the primes, no allocation, no virtual calls besides the Sampler interface
-// itself (every class is final). The quasi-random samplers' values are pure functions of those
-// four; the independent sampler's stream restarts at each seek.
+// tables beyond the primes (and the 16-entry nibble tables of the SSSE3 bit reversal), no
+// allocation, no virtual calls besides the Sampler interface itself (every class is final).
+// Every sampler's values are pure functions of those four. The Sobol and independent samplers
+// memoise what depends on the pixel only, which saves work but never changes a value.
 #include "core/sampler.h"
 
 #include <algorithm>
@@ -14,6 +15,10 @@
 #include <string>
 
 #include "core/rng.h"
+
+#if defined(__SSSE3__)
+#include <tmmintrin.h>
+#endif
 
 namespace caustic {
 namespace {
@@ -49,31 +54,91 @@ inline uint32_t reverse_bits(uint32_t x) {
   return x;
 }
 
+/// The 24-bit floats of bit-reversed words: unit_float(reverse_bits(a)), and for two words
+/// {unit_float(reverse_bits(a)), unit_float(reverse_bits(b))}. The last step of every request.
+#if defined(__SSSE3__)
+// With SSSE3 (every x86-64-v2 CPU) the words are reversed in a vector register, where the
+// result is needed anyway for the conversion to float: one pshufb reverses the bytes of each
+// 32-bit lane, and two more, used as 16-entry tables indexed by each byte's low and high
+// nibble, put the reversed low nibble in the high half of the byte and vice versa. That is
+// about half the instructions of the shift-and-mask reversal.
+inline __m128 unit_floats_reversed(__m128i v) {
+  const __m128i byte_order = _mm_setr_epi8(3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12);
+  const __m128i nibble = _mm_set1_epi8(0x0f);
+  // Entry n is n with its four bits reversed, placed in the high / the low nibble (the high
+  // table's entries from 0x80 up are written as the negative chars they are).
+  const __m128i high_of = _mm_setr_epi8(0x00, -0x80, 0x40, -0x40, 0x20, -0x60, 0x60, -0x20, 0x10,
+                                        -0x70, 0x50, -0x30, 0x30, -0x50, 0x70, -0x10);
+  const __m128i low_of =
+      _mm_setr_epi8(0x0, 0x8, 0x4, 0xc, 0x2, 0xa, 0x6, 0xe, 0x1, 0x9, 0x5, 0xd, 0x3, 0xb, 0x7, 0xf);
+  v = _mm_shuffle_epi8(v, byte_order);
+  const __m128i low = _mm_and_si128(v, nibble), high = _mm_and_si128(_mm_srli_epi16(v, 4), nibble);
+  const __m128i reversed =
+      _mm_or_si128(_mm_shuffle_epi8(high_of, low), _mm_shuffle_epi8(low_of, high));
+  // unit_float: the top 24 bits, exact in float, times 2^-24.
+  return _mm_mul_ps(_mm_cvtepi32_ps(_mm_srli_epi32(reversed, 8)), _mm_set1_ps(0x1p-24f));
+}
+inline float unit_float_reversed(uint32_t a) {
+  return _mm_cvtss_f32(unit_floats_reversed(_mm_cvtsi32_si128(static_cast<int>(a))));
+}
+inline Vec2 unit_floats_reversed(uint32_t a, uint32_t b) {
+  const __m128 f = unit_floats_reversed(
+      _mm_cvtsi64_si128(static_cast<int64_t>(static_cast<uint64_t>(b) << 32 | a)));
+  alignas(16) float out[4];
+  _mm_store_ps(out, f);
+  return {out[0], out[1]};
+}
+#else
+inline float unit_float_reversed(uint32_t a) { return unit_float(reverse_bits(a)); }
+// One 64-bit reversal does both words: it reverses each half and swaps the halves.
+inline Vec2 unit_floats_reversed(uint32_t a, uint32_t b) {
+  uint64_t x = static_cast<uint64_t>(a) << 32 | b;
+  x = __builtin_bswap64(x);
+  x = ((x & 0x0f0f0f0f0f0f0f0fULL) << 4) | ((x >> 4) & 0x0f0f0f0f0f0f0f0fULL);
+  x = ((x & 0x3333333333333333ULL) << 2) | ((x >> 2) & 0x3333333333333333ULL);
+  x = ((x & 0x5555555555555555ULL) << 1) | ((x >> 1) & 0x5555555555555555ULL);
+  return {unit_float(static_cast<uint32_t>(x)), unit_float(static_cast<uint32_t>(x >> 32))};
+}
+#endif
+
+/// The key of an owen_hash (64 bits: the addend and odd multiplier of the first round; the
+/// second round's are hashed from it).
+struct OwenKey {
+  uint64_t bits;
+};
+inline OwenKey owen_key(uint64_t key) { return {key}; }
+
 /// A keyed bijection of 32-bit words in which bit k of the result is bit k of the input
 /// XOR a pseudo-random function of the input's bits below k (Laine & Karras 2011). Read in
-/// bit-reversed order (bit 31 = first binary digit) this is a nested uniform (Owen) scramble:
-/// one random flip per node of the binary digit tree. Only additions, odd multiplications and
-/// x ^= x * even are used, since those move information from low bits to high bits only; two
-/// rounds with independent key words keep the flips of neighbouring tree nodes uncorrelated.
-inline uint32_t owen_hash(uint32_t x, uint64_t key) {
-  uint32_t k0 = static_cast<uint32_t>(key), k1 = static_cast<uint32_t>(key >> 32);
-  x += k0;
+/// bit-reversed order (bit 31 = first binary digit) this is a nested (Owen) scramble: one
+/// pseudo-random flip per node of the binary digit tree. Only additions, odd multiplications
+/// and x ^= x * even are used, since those move information from low bits to high bits only
+/// (bit k of x * c depends on bits <= k of x, and with c even on bits < k), and each is a
+/// bijection that keeps bit k's own value in the XOR.
+///
+/// Two rounds with independent key words. One round in Vegdahl's order (x ^= x * c; add; odd
+/// multiply; x ^= x * c') was tried: for some keys the scrambles of two dimensions come out
+/// related, and a whole photon map, which draws every photon under one key per dimension, then
+/// carries a bias that no photon count removes (the a = 0.5 furnace stayed 1.9 % high from 2k
+/// to 512k photons at one seed; Sampler.OnePixelsDimensionsStayUncorrelatedOverManyIndices
+/// fails for it). Two rounds leave estimator variances about 5 % above a true nested uniform
+/// scramble's at 16 points (docs/sampling.md).
+inline uint32_t owen_hash(uint32_t x, OwenKey key) {
+  x += static_cast<uint32_t>(key.bits);
   x ^= x * 0x6c8e9cf4u;
-  x *= k1 | 1u;
+  x *= static_cast<uint32_t>(key.bits >> 32) | 1u;
   x ^= x * 0xa2d1b96cu;
-  const uint64_t key2 = key * 0x9e3779b97f4a7c15ULL;
-  k0 = static_cast<uint32_t>(key2 >> 32);
-  k1 = static_cast<uint32_t>(key2);
-  x += k0;
+  const uint64_t key2 = key.bits * 0x9e3779b97f4a7c15ULL;
+  x += static_cast<uint32_t>(key2 >> 32);
   x ^= x * 0x3b4f3f52u;
-  x *= k1 | 1u;
+  x *= static_cast<uint32_t>(key2) | 1u;
   x ^= x * 0x1d9a7e34u;
   return x;
 }
 
 /// Owen scramble of a base-2 fraction stored in the top bits of `x` (bit 31 = 1/2): each digit
 /// is flipped according to the digits before it.
-inline uint32_t nested_scramble(uint32_t x, uint64_t key) {
+inline uint32_t nested_scramble(uint32_t x, OwenKey key) {
   return reverse_bits(owen_hash(reverse_bits(x), key));
 }
 
@@ -182,7 +247,7 @@ float scrambled_digits(Index index, uint32_t p, uint64_t key) {
 float owen_radical_inverse(uint64_t index, uint32_t p, uint64_t key) {
   if (p == 2) {
     const uint64_t block_key = index >> 32 ? derive(key, index >> 32) : key;
-    return unit_float(reverse_bits(owen_hash(static_cast<uint32_t>(index), block_key)));
+    return unit_float(reverse_bits(owen_hash(static_cast<uint32_t>(index), owen_key(block_key))));
   }
   if (index <= UINT32_MAX) return scrambled_digits(static_cast<uint32_t>(index), p, key);
   return scrambled_digits(index, p, key);
@@ -192,26 +257,41 @@ float owen_radical_inverse(uint64_t index, uint32_t p, uint64_t key) {
 // Samplers
 // ---------------------------------------------------------------------------------------
 
-/// PCG32 reseeded by hashing (seed, pixel, index, dimension) at every seek; the dimensions
-/// after a seek are the stream's successive outputs.
+/// Counter-based: dimension d of a sample is a hash of (sample key, d), i.e. output d + 1 of
+/// the SplitMix64 generator (derive is its step and finaliser) seeded with the sample's key.
+/// So values are pure functions of (seed, pixel, index, dimension), seek is free, and the
+/// draws of one request do not wait on one another. The pixel key (two mixes) is kept while
+/// start is called for the same pixel, as the render driver does for all of a pixel's samples.
 class IndependentSampler final : public Sampler {
  public:
   explicit IndependentSampler(uint64_t seed) : seed_(seed) {}
   void start(uint32_t px, uint32_t py, uint64_t index) override {
-    sample_key_ = derive(pixel_key(seed_, px, py), index);
-    seek(0);
+    if (!pixel_valid_ || px != px_ || py != py_) {
+      pixel_key_ = pixel_key(seed_, px, py);
+      px_ = px;
+      py_ = py;
+      pixel_valid_ = true;
+    }
+    sample_key_ = derive(pixel_key_, index);
+    dim_ = 0;
   }
-  void seek(uint32_t dim) override { rng_.set_seed(derive(sample_key_, dim), sample_key_); }
-  float next_1d() override { return rng_.next_float(); }
-  Vec2 next_2d() override { return rng_.next_2d(); }
+  void seek(uint32_t dim) override { dim_ = dim; }
+  float next_1d() override { return unit_float(derive(sample_key_, dim_++)); }
+  Vec2 next_2d() override {
+    const float x = unit_float(derive(sample_key_, dim_));
+    const float y = unit_float(derive(sample_key_, dim_ + 1));
+    dim_ += 2;
+    return {x, y};
+  }
   std::unique_ptr<Sampler> clone() const override {
     return std::make_unique<IndependentSampler>(*this);
   }
 
  private:
   uint64_t seed_;
-  uint64_t sample_key_ = 0;
-  Pcg32 rng_;
+  uint64_t pixel_key_ = 0, sample_key_ = 0;
+  uint32_t px_ = 0, py_ = 0, dim_ = 0;
+  bool pixel_valid_ = false;
 };
 
 /// Jittered strata over the spp samples of a round: 1D requests use spp strata, 2D requests a
@@ -357,37 +437,97 @@ inline uint32_t sobol1_reversed(uint32_t i) {
 /// scrambles each coordinate, all keyed by (pixel, dimension): the first 2^m samples of every
 /// pair are a (0,m,2)-net. 1D requests use van der Corput with their own shuffle and scramble.
 /// Indices past 2^32 start a new, independently scrambled sequence.
+///
+/// The keys of a request depend on (seed, pixel, index >> 32, dimension, 1D or 2D) but not on
+/// the index itself, and the render driver starts all of a pixel's samples in a row: the keys
+/// of the first kCachedDims dimensions are memoised, filled on first use and forgotten when
+/// start moves to another pixel or block of 2^32 indices. The memo holds only values that are
+/// pure functions of the block key, so it changes no output; a clone copies it with the rest.
 class SobolSampler final : public Sampler {
  public:
   explicit SobolSampler(uint64_t seed) : seed_(seed) {}
   void start(uint32_t px, uint32_t py, uint64_t index) override {
-    block_key_ = hash_combine(pixel_key(seed_, px, py), index >> 32);
+    const uint64_t block = index >> 32;
+    if (stamp_ == 0 || px != px_ || py != py_ || block != block_) {
+      block_key_ = hash_combine(pixel_key(seed_, px, py), block);
+      px_ = px;
+      py_ = py;
+      block_ = block;
+      forget_keys();
+    }
     index_reversed_ = reverse_bits(static_cast<uint32_t>(index));
     dim_ = 0;
   }
   void seek(uint32_t dim) override { dim_ = dim; }
   float next_1d() override {
-    const uint64_t key = derive(block_key_, dim_++);
-    const uint32_t i = shuffled_index(key);
-    return unit_float(reverse_bits(owen_hash(i, mix64(key ^ kSaltX))));
+    const Keys& k = keys(dim_++, false);
+    return unit_float_reversed(owen_hash(shuffled_index(k.shuffle), k.x));
   }
   Vec2 next_2d() override {
-    const uint64_t key = derive(block_key_, dim_ | kSalt2d);
+    const Keys& k = keys(dim_, true);
     dim_ += 2;
-    const uint32_t i = shuffled_index(key);
-    // nested_scramble(van der Corput(i)) = reverse(owen_hash(i)), and likewise for dim 1.
-    return {unit_float(reverse_bits(owen_hash(i, mix64(key ^ kSaltX)))),
-            unit_float(reverse_bits(owen_hash(sobol1_reversed(i), mix64(key ^ kSaltY))))};
+    const uint32_t i = shuffled_index(k.shuffle);
+    // nested_scramble(van der Corput(i)) = reverse(owen_hash(i)), and likewise for dim 1; both
+    // reversals are done at once.
+    return unit_floats_reversed(owen_hash(i, k.x), owen_hash(sobol1_reversed(i), k.y));
   }
   std::unique_ptr<Sampler> clone() const override { return std::make_unique<SobolSampler>(*this); }
 
  private:
-  /// nested_scramble(index, key) with the index's bit reversal done once per sample.
-  uint32_t shuffled_index(uint64_t key) const { return reverse_bits(owen_hash(index_reversed_, key)); }
+  /// Memoised dimensions: 16 bounces' worth but for bounce 15's last two (dims::bounce(16)
+  /// is 130); deeper requests derive their keys each time.
+  static constexpr uint32_t kCachedDims = 128;
+
+  /// The index shuffle's key and the scramble keys of a request's coordinates (y: 2D only);
+  /// the entry is valid while `stamp` equals the sampler's stamp_.
+  struct Keys {
+    OwenKey shuffle, x, y;
+    uint32_t stamp;
+    uint32_t unused;  // 32 bytes, so that an entry's address is a shift away
+  };
+
+  /// A 1D and a 2D request at one dimension have different keys, so different entries: a
+  /// dimension d below kCachedDims has entry 2d for 1D and 2d + 1 for 2D.
+  const Keys& keys(uint32_t d, bool two_d) {
+    if (d < kCachedDims) {
+      const Keys& k = cache_[2 * d + (two_d ? 1 : 0)];
+      if (k.stamp == stamp_) return k;
+    }
+    return fill(d, two_d);
+  }
+
+  /// The keys as hashes of the block key (kept out of line: the render driver misses once per
+  /// pixel and dimension).
+  [[gnu::noinline]] const Keys& fill(uint32_t d, bool two_d) {
+    const uint64_t key = derive(block_key_, two_d ? d | kSalt2d : d);
+    Keys& k = d < kCachedDims ? cache_[2 * d + (two_d ? 1 : 0)] : uncached_;
+    k = {owen_key(key), owen_key(mix64(key ^ kSaltX)),
+         two_d ? owen_key(mix64(key ^ kSaltY)) : OwenKey{}, stamp_, 0};
+    return k;
+  }
+
+  /// Invalidates every entry by moving to a stamp no entry holds (0 never is, after a start).
+  void forget_keys() {
+    if (++stamp_ == 0) {
+      for (Keys& k : cache_) k.stamp = 0;
+      stamp_ = 1;
+    }
+  }
+
+  /// nested_scramble(index, key), with the index's bit reversal done once per sample (in
+  /// start). Its result goes on to integer multiplies, so its reversal stays scalar
+  /// (through SSE and back measured slower).
+  uint32_t shuffled_index(OwenKey key) const {
+    return reverse_bits(owen_hash(index_reversed_, key));
+  }
 
   uint64_t seed_;
-  uint64_t block_key_ = 0;
+  uint64_t block_key_ = 0, block_ = 0;
+  uint32_t px_ = 0, py_ = 0;
   uint32_t index_reversed_ = 0, dim_ = 0;
+  uint32_t stamp_ = 0;  // 0 until the first start
+  std::array<Keys, 2 * kCachedDims> cache_{};
+  Keys uncached_{};
 };
 
 constexpr std::array<std::pair<SamplerKind, std::string_view>, 5> kKindNames = {{

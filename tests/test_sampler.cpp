@@ -8,8 +8,10 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include "core/rng.h"
 #include "core/sampler.h"
 #include "stats.h"
 
@@ -268,6 +270,62 @@ TEST(Sampler, QuasiRandomDimensionsDependOnlyOnTheirPosition) {
   }
 }
 
+TEST(Sampler, ValuesArePureFunctionsWhateverTheOrderOfRequests) {
+  // Every request (pixel, index, dimension, 1D or 2D) is answered once by a fresh sampler, the
+  // reference; then one sampler answers all of them pixel by pixel, consecutive indices in a
+  // row (as the render driver asks), and again in a shuffled order that keeps moving between
+  // pixels, between blocks of 2^32 indices and between 1D and 2D requests at one dimension, on
+  // both sides of the dimensions the Sobol sampler memoises; a clone taken midway answers the
+  // rest. Each answer must be bit-identical to the reference: what a sampler keeps between
+  // requests (per-pixel keys) may save work but never change a value.
+  struct Request {
+    uint32_t px, py;
+    uint64_t index;
+    uint32_t dim;
+    bool two_d;
+  };
+  std::vector<Request> requests;
+  const uint64_t indices[] = {
+      0, 1, 2, 5, 31, (1ULL << 32) - 1, 1ULL << 32, (1ULL << 32) + 5, 3ULL << 32 | 1};
+  for (auto [px, py] : {std::pair{0u, 0u}, {1u, 0u}, {0u, 1u}, {77u, 3u}}) {
+    for (uint64_t index : indices) {
+      for (uint32_t dim : {0u, 1u, 2u, 7u, 10u, 126u, 127u, 128u, 129u, 255u, 256u, 300u}) {
+        for (bool two_d : {false, true}) requests.push_back({px, py, index, dim, two_d});
+      }
+    }
+  }
+  auto answer = [](Sampler& s, const Request& r) {
+    s.start(r.px, r.py, r.index);
+    s.seek(r.dim);
+    if (!r.two_d) return std::vector<float>{s.next_1d()};
+    const Vec2 p = s.next_2d();
+    return std::vector<float>{p.x, p.y};
+  };
+  for (SamplerKind kind : kKinds) {
+    SCOPED_TRACE(name(kind));
+    std::vector<std::vector<float>> reference;
+    for (const Request& r : requests) reference.push_back(answer(*make_sampler(kind, 42, 8), r));
+    auto s = make_sampler(kind, 42, 8);
+    size_t mismatches = 0;
+    for (size_t i = 0; i < requests.size(); ++i)
+      mismatches += !same_bits(answer(*s, requests[i]), reference[i]);
+    EXPECT_EQ(mismatches, 0u) << "in driver order";
+    std::vector<size_t> order(requests.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    Pcg32 rng(7);
+    for (size_t i = order.size() - 1; i > 0; --i)
+      std::swap(order[i], order[rng.bounded(static_cast<uint32_t>(i + 1))]);
+    mismatches = 0;
+    std::unique_ptr<Sampler> clone;
+    for (size_t i = 0; i < order.size(); ++i) {
+      if (i == order.size() / 2) clone = s->clone();
+      Sampler& t = clone ? *clone : *s;
+      mismatches += !same_bits(answer(t, requests[order[i]]), reference[order[i]]);
+    }
+    EXPECT_EQ(mismatches, 0u) << "in shuffled order";
+  }
+}
+
 TEST(Sampler, DifferentSeedsAndPixelsGiveDifferentSequences) {
   // 16 samples x 18 dimensions; two independent uniform 24-bit values coincide with
   // probability 2^-24, so more than two coincidences out of 288 means the sequences are shared.
@@ -462,6 +520,48 @@ TEST(Sampler, QuasiRandomSamplersIntegrateASmoothFunctionFarBetterThanIndependen
   }
 }
 
+TEST(Sampler, OnePixelsDimensionsStayUncorrelatedOverManyIndices) {
+  // The photon passes draw every photon from one "pixel": each dimension under one key, over
+  // hundreds of thousands of indices. Any dependence between two dimensions under that key
+  // is then a bias that no photon count removes (a one-round Owen hash tried for speed left
+  // the a = 0.5 furnace 1.9% high at 512k photons for one seed). Correlation of every pair of
+  // the first 26 dimensions (1D and 2D requests as the integrators make them) over 2^19
+  // indices, 8 seeds: as for independent uniforms, r sqrt(n) would be standard normal, and
+  // |z| > 5.5 has probability 1e-4 over all 8 x 325 pairs.
+  const int n = 1 << 19, kDims = 26;
+  for (uint64_t seed = 1; seed <= 8; ++seed) {
+    auto s = make_sampler(SamplerKind::Sobol, seed * 0x9e3779b97f4a7c15ULL, 16);
+    std::vector<double> products(kDims * kDims, 0.0);
+    float v[kDims];
+    for (int i = 0; i < n; ++i) {
+      s->start(0, 0, static_cast<uint64_t>(i));
+      v[0] = s->next_1d();
+      Vec2 p = s->next_2d();
+      v[1] = p.x;
+      v[2] = p.y;
+      v[3] = s->next_1d();
+      p = s->next_2d();
+      v[4] = p.x;
+      v[5] = p.y;
+      v[6] = s->next_1d();
+      v[7] = s->next_1d();
+      for (int d = 8; d < kDims; d += 2) {
+        s->seek(static_cast<uint32_t>(d));
+        p = s->next_2d();
+        v[d] = p.x;
+        v[d + 1] = p.y;
+      }
+      for (int a = 0; a < kDims; ++a)
+        for (int b = a + 1; b < kDims; ++b) products[a * kDims + b] += (v[a] - 0.5) * (v[b] - 0.5);
+    }
+    for (int a = 0; a < kDims; ++a)
+      for (int b = a + 1; b < kDims; ++b) {
+        const double r = products[a * kDims + b] / n * 12;  // Var(u) = 1/12
+        EXPECT_LT(std::fabs(r) * std::sqrt(double(n)), 5.5) << "seed " << seed << " dims " << a << "," << b << ": r = " << r;
+      }
+  }
+}
+
 TEST(Sampler, DimensionsOfOneSampleAreUncorrelated) {
   // For dimension pairs (d, d+1) and (d, d+8) of a 3-bounce path, the correlation coefficient
   // r = 12 mean((x - 1/2)(y - 1/2)) (uniform marginals have mean 1/2, variance 1/12) over 4096
@@ -473,7 +573,7 @@ TEST(Sampler, DimensionsOfOneSampleAreUncorrelated) {
   // (variance 1/16): a dimension that is a function of another within each pixel (say, one
   // unshuffled sample index behind two dimensions) cancels out over pixels but gives a variance
   // ratio near 9. The bound 2.5 leaves room for Sobol's Owen-scrambled index shuffle, which
-  // pairs samples and so inherently doubles the variance of the coarsest digit (measured: 1.6).
+  // pairs samples and so inherently doubles the variance of the coarsest digit (measured: 1.6-1.7).
   const uint32_t bounces = 3, samples = 16, side = 64;
   const uint32_t n_dims = dims::bounce(bounces);
   std::vector<std::pair<uint32_t, uint32_t>> pairs;
@@ -500,6 +600,70 @@ TEST(Sampler, DimensionsOfOneSampleAreUncorrelated) {
                                 std::to_string(pairs[k].second);
       EXPECT_GT(test::z_two_sided_p(z), alpha) << where << ": r = " << mv.mean << ", z = " << z;
       EXPECT_LT(mv.var * samples, 2.5) << where << ": per-pixel r spreads like a dependence";
+    }
+  }
+}
+
+/// The variance of the mean of f at one independent uniform point in each of n equal strata of
+/// [0, 1): the sum over strata of each stratum's variance of f, over n^2 (Simpson's rule).
+double stratified_variance(double (*f)(double), uint32_t n) {
+  const int steps = 2000;  // even
+  double sum = 0;
+  for (uint32_t j = 0; j < n; ++j) {
+    const double a = static_cast<double>(j) / n, h = 1.0 / n / steps;
+    auto mean_over_stratum = [&](auto g) {
+      double acc = g(a) + g(a + 1.0 / n);
+      for (int i = 1; i < steps; ++i) acc += (i % 2 ? 4 : 2) * g(a + i * h);
+      return acc * h / 3 * n;
+    };
+    const double mean = mean_over_stratum(f);
+    sum += mean_over_stratum([&](double x) { return (f(x) - mean) * (f(x) - mean); });
+  }
+  return sum / (static_cast<double>(n) * n);
+}
+
+TEST(SobolSampler, EstimatesHaveNearlyTheVarianceOfStratifiedSampling) {
+  // A nested uniform (Owen) scramble of a (0,m,1)-net puts one point in each of the 2^m strata,
+  // uniform within it and independent of the others (the points' digits past m lie in disjoint
+  // subtrees of the digit tree, each with its own flips): the estimate of a 1D integral has
+  // exactly the variance of stratified sampling. The same holds for each coordinate of a 2D
+  // request, and with independent scrambles the x and y parts of an additive integrand
+  // f(x) + g(y) are uncorrelated, so their variances add. The two-round hash correlates the
+  // flips of related nodes a little (about +5% at 16 samples, measured): the variance must be
+  // within 10% of stratified sampling's, 9 standard errors of the chi-square ratio over 16384
+  // pixels (sqrt(2 / 16384) = 1.1%).
+  auto f = [](double x) { return x * std::exp(x); };  // integral 1
+  auto g = [](double y) { return std::sin(3 * y); };  // integral (1 - cos 3) / 3
+  const double integral_f = 1, integral_g = (1 - std::cos(3.0)) / 3;
+  const uint32_t side = 128, pixels = side * side;
+  const int ms[] = {2, 4, 6};
+  const uint32_t dims_[] = {0, 10, 200};  // 200: past the memoised dimensions
+  auto s = make_sampler(SamplerKind::Sobol, 5, 1);
+  for (int m : ms) {
+    const uint32_t n = 1u << m;
+    const double var_1d = stratified_variance(f, n), var_2d = var_1d + stratified_variance(g, n);
+    for (uint32_t dim : dims_) {
+      double ss_1d = 0, ss_2d = 0;
+      for (uint32_t pixel = 0; pixel < pixels; ++pixel) {
+        double sum_1d = 0, sum_2d = 0;
+        for (uint32_t i = 0; i < n; ++i) {
+          s->start(pixel % side, pixel / side, i);
+          s->seek(dim);
+          sum_1d += f(s->next_1d());
+          s->seek(dim);
+          const Vec2 p = s->next_2d();
+          sum_2d += f(p.x) + g(p.y);
+        }
+        ss_1d += (sum_1d / n - integral_f) * (sum_1d / n - integral_f);
+        ss_2d += (sum_2d / n - integral_f - integral_g) * (sum_2d / n - integral_f - integral_g);
+      }
+      for (auto [what, ss, var] :
+           {std::tuple{"1D", ss_1d, var_1d}, {"2D f(x) + g(y)", ss_2d, var_2d}}) {
+        const double ratio = ss / pixels / var;
+        EXPECT_LT(std::fabs(ratio - 1), 0.10)
+            << what << " m " << m << " dim " << dim << ": variance " << ss / pixels << " vs stratified " << var
+            << " (ratio " << ratio << ")";
+      }
     }
   }
 }
