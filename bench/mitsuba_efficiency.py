@@ -404,7 +404,7 @@ def mse(img, ref):
 class Caustic:
     def __init__(self, binary, threads, width, height):
         os.makedirs(WORK, exist_ok=True)
-        # A private copy: others may rebuild build-lead while we measure. A binary caught
+        # A private copy: the build directory may be rebuilt while we measure. A binary caught
         # mid-link (empty, not executable, or too fresh) is waited for and copied again.
         self.binary = os.path.join(WORK, "caustic-bench")
         for attempt in range(20):
@@ -536,7 +536,9 @@ def main():
     ap.add_argument("--spp", default="16,64,256", help="comma-separated list (default 16,64,256)")
     ap.add_argument("--repeats", type=int, default=3, help="timed renders (distinct seeds) per renderer and spp")
     ap.add_argument("--threads", type=int, default=0, help="threads for both renderers; 0 = all cores")
-    ap.add_argument("--caustic", default=None, help="caustic binary (default build-lead/caustic, else build build-mibench)")
+    ap.add_argument("--caustic", default=None,
+                    help="caustic binary (default: built from this tree in build-mibench/build, so that it matches "
+                         "the commit recorded)")
     ap.add_argument("--reference", default=None, help="reference EXR (default: the one shipped beside the scene)")
     ap.add_argument("--reference-noise", type=float, default=None, help="RMSE of the reference itself")
     ap.add_argument("--reference-spp", type=int, default=4096, help="spp of a Caustic reference when none ships")
@@ -571,8 +573,7 @@ def main():
 
     binary = args.caustic
     if binary is None:
-        lead = os.path.join(REPO, "build-lead", "caustic")
-        binary = lead if os.path.exists(lead) else build_caustic(os.path.join(REPO, "build-mibench", "build"))
+        binary = build_caustic(os.path.join(REPO, "build-mibench", "build"))
     caustic = Caustic(binary, args.threads, W, H)
 
     # --- the scene, converted
