@@ -116,12 +116,18 @@ std::optional<SurfaceHit> Scene::intersect(const Ray& ray) const {
   return make_hit(rh.hit.primID, rh.hit.u, rh.hit.v, rh.ray.tfar);
 }
 
-void Scene::intersect_packet(std::span<const Ray> rays, std::span<std::optional<SurfaceHit>> hits) const {
+void Scene::intersect_packet(std::span<const Ray> rays, std::span<std::optional<SurfaceHit>> hits,
+                             bool coherent) const {
   if (rays.size() > kPacketSize || hits.size() < rays.size())
     throw std::invalid_argument("Scene::intersect_packet: at most 8 rays, and a hit slot for each");
+  if (rays.empty()) return;
+  if (rays.size() == 1) {
+    hits[0] = intersect(rays[0]);
+    return;
+  }
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   alignas(32) int valid[kPacketSize];
   RTCRayHit8 rh;  // RTC_ALIGN(32) in Embree's header
   for (size_t k = 0; k < kPacketSize; ++k) {
@@ -148,6 +154,37 @@ void Scene::intersect_packet(std::span<const Ray> rays, std::span<std::optional<
     else
       hits[k] = make_hit(rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k], rh.ray.tfar[k]);
   }
+}
+
+uint32_t Scene::occluded_packet(std::span<const Ray> rays) const {
+  if (rays.size() > kPacketSize) throw std::invalid_argument("Scene::occluded_packet: at most 8 rays");
+  if (rays.empty()) return 0;
+  if (rays.size() == 1) return occluded(rays[0]) ? 1u : 0u;
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  alignas(32) int valid[kPacketSize];
+  RTCRay8 r;  // RTC_ALIGN(32) in Embree's header
+  for (size_t k = 0; k < kPacketSize; ++k) {
+    valid[k] = k < rays.size() ? -1 : 0;
+    const Ray& ray = rays[k < rays.size() ? k : 0];
+    r.org_x[k] = ray.o.x;
+    r.org_y[k] = ray.o.y;
+    r.org_z[k] = ray.o.z;
+    r.dir_x[k] = ray.d.x;
+    r.dir_y[k] = ray.d.y;
+    r.dir_z[k] = ray.d.z;
+    r.tnear[k] = 0;
+    r.tfar[k] = ray.tmax;
+    r.mask[k] = ~0u;
+    r.flags[k] = 0;
+    r.time[k] = 0;
+  }
+  rtcOccluded8(valid, rtc_scene_, &ctx, &r);
+  uint32_t blocked = 0;
+  for (size_t k = 0; k < rays.size(); ++k)
+    if (r.tfar[k] < 0) blocked |= 1u << k;  // Embree sets tfar to -inf on a hit
+  return blocked;
 }
 
 SurfaceHit Scene::make_hit(uint32_t prim, float b1, float b2, float t_hit) const {

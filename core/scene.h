@@ -51,12 +51,18 @@ class Scene {
   Scene& operator=(const Scene&) = delete;
 
   std::optional<SurfaceHit> intersect(const Ray& ray) const;
-  /// Closest hits of up to kPacketSize rays traced together as one coherent packet
-  /// (rtcIntersect8): for camera rays of neighbouring samples, ~3x cheaper per ray than
-  /// intersect(). hits[i] receives ray i's hit: the one intersect(rays[i]) finds, up to the
-  /// last bits of t and the barycentrics (Embree's packet kernel is not its single-ray one).
+  /// Closest hits of up to kPacketSize rays traced together as one packet (rtcIntersect8):
+  /// for camera rays of neighbouring samples (coherent) about 3.4x cheaper per ray than
+  /// intersect(), for bounce rays of different paths (incoherent) about 1.25x. hits[i]
+  /// receives ray i's hit: the one intersect(rays[i]) finds, up to the last bits of t and the
+  /// barycentrics (Embree's packet kernel is not its single-ray one). One ray goes through
+  /// intersect().
   static constexpr size_t kPacketSize = 8;
-  void intersect_packet(std::span<const Ray> rays, std::span<std::optional<SurfaceHit>> hits) const;
+  void intersect_packet(std::span<const Ray> rays, std::span<std::optional<SurfaceHit>> hits,
+                        bool coherent = true) const;
+  /// occluded() for up to kPacketSize rays traced as one packet (rtcOccluded8, incoherent):
+  /// bit i of the result is set when ray i is blocked.
+  uint32_t occluded_packet(std::span<const Ray> rays) const;
   /// True when anything blocks the open segment of `ray` in (0, ray.tmax).
   bool occluded(const Ray& ray) const;
   /// Ray from a surface point in direction w.

@@ -2,6 +2,7 @@
 // tracer, which drives its own loop because it splats.
 #pragma once
 
+#include <span>
 #include <vector>
 
 #include "core/sampler.h"
@@ -28,9 +29,22 @@ Color raycast_li(const EstimatorContext& ctx, Ray ray, const std::optional<Surfa
 /// L [D] S* E: emission and direct light at diffuse hits, recursion through ideal specular.
 Color whitted_li(const EstimatorContext& ctx, Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler,
                  RayCounts& rays);
-/// L (S|D)* E: unidirectional path tracing, light sampling + BSDF sampling with MIS.
-Color path_li(const EstimatorContext& ctx, Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler,
-              RayCounts& rays);
+
+/// One camera sample for a packet estimator: the sampler sample it is, its camera ray and
+/// that ray's hit; `radiance` receives the estimate.
+struct CameraSample {
+  uint32_t x = 0, y = 0;
+  uint64_t index = 0;
+  Ray ray;
+  std::optional<SurfaceHit> hit;
+  Color radiance;
+};
+
+/// L (S|D)* E: unidirectional path tracing, light sampling + BSDF sampling with MIS, for up to
+/// Scene::kPacketSize camera samples at once. Their paths advance in lockstep, one bounce per
+/// step, so that each step's shadow rays and bounce rays are traced as packets; every path's
+/// value is what it would be alone (its random numbers are its own sampler sample's).
+void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler, RayCounts& rays);
 
 /// pm / pm-direct: the per-sample estimator lives in passes/pm.h (pm_li), because it also
 /// reports components for the film layers and counters.

@@ -88,7 +88,7 @@ Estimator estimator_for(Method m) {
   switch (m) {
     case Method::Raycast: return raycast_li;
     case Method::Whitted: return whitted_li;
-    case Method::Path: return path_li;
+    case Method::Path:  // a packet estimator: see run_round
     case Method::Light:
     case Method::Pm:
     case Method::PmDirect:
@@ -128,7 +128,8 @@ class Driver {
   void run_round(Round r, Film& film, Progress& progress) {
     Estimator li = estimator_for(options_.method);
     const PhotonMapping* pm = ctx_.pm;
-    const bool light = !li && !pm;
+    const bool packet = options_.method == Method::Path;
+    const bool light = !li && !pm && !packet;
     std::vector<std::vector<Splat>> splats(light ? tiles_.size() : 0);
     tbb::parallel_for(
         tbb::blocked_range<size_t>(0, tiles_.size(), 1),
@@ -140,14 +141,11 @@ class Driver {
             PmCounters pm_counts;
             uint64_t bad = 0;
             // Camera rays go out in packets of consecutive (pixel, sample) pairs of the tile,
-            // traced together (coherent, ~3x cheaper per ray); each sample's path then runs
-            // alone. The sampler is restarted for each: its values depend only on (pixel,
-            // index, dimension), so the result is that of tracing one sample at a time.
-            struct Job {
-              int x, y;
-              uint64_t index;
-            };
-            std::array<Job, Scene::kPacketSize> jobs;
+            // traced together (coherent, ~3x cheaper per ray); then `path` advances the packet's
+            // paths together, the others run each sample alone. The sampler is restarted for
+            // each sample: its values depend only on (pixel, index, dimension), so the result
+            // is that of tracing one sample at a time.
+            std::array<CameraSample, Scene::kPacketSize> batch;
             std::array<Ray, Scene::kPacketSize> cam_rays;
             std::array<std::optional<SurfaceHit>, Scene::kPacketSize> hits;
             size_t queued = 0;
@@ -155,12 +153,24 @@ class Driver {
               if (queued == 0) return;
               scene_.intersect_packet(std::span(cam_rays.data(), queued), hits);
               for (size_t k = 0; k < queued; ++k) {
-                const auto [x, y, index] = jobs[k];
-                sampler.start(static_cast<uint32_t>(x), static_cast<uint32_t>(y), index);
-                PmSample ps;
-                Color l = pm ? pm->li(cam_rays[k], hits[k], sampler, rays,
-                                      {static_cast<uint32_t>(x), static_cast<uint32_t>(y), index}, ps)
-                             : li(ctx_, cam_rays[k], hits[k], sampler, rays);
+                batch[k].ray = cam_rays[k];
+                batch[k].hit = hits[k];
+              }
+              std::array<PmSample, Scene::kPacketSize> parts;
+              if (packet) {
+                path_li(ctx_, std::span(batch.data(), queued), sampler, rays);
+              } else {
+                for (size_t k = 0; k < queued; ++k) {
+                  CameraSample& c = batch[k];
+                  sampler.start(c.x, c.y, c.index);
+                  c.radiance = pm ? pm->li(c.ray, c.hit, sampler, rays, {c.x, c.y, c.index}, parts[k])
+                                  : li(ctx_, c.ray, c.hit, sampler, rays);
+                }
+              }
+              for (size_t k = 0; k < queued; ++k) {
+                const int x = static_cast<int>(batch[k].x), y = static_cast<int>(batch[k].y);
+                Color l = batch[k].radiance;
+                PmSample& ps = parts[k];
                 if (!is_finite(l) || min_component(l) < 0) {
                   ++bad;
                   l = Color();
@@ -194,7 +204,9 @@ class Driver {
                   }
                   sampler.seek(dims::kPixel);
                   Vec2 j = sampler.next_2d();
-                  jobs[queued] = {x, y, r.first + s};
+                  batch[queued].x = static_cast<uint32_t>(x);
+                  batch[queued].y = static_cast<uint32_t>(y);
+                  batch[queued].index = r.first + s;
                   cam_rays[queued] = camera_.generate({x + j.x, y + j.y});
                   ++rays.camera;
                   if (++queued == Scene::kPacketSize) flush();

@@ -34,35 +34,51 @@ inline float power_heuristic(float pdf_a, float pdf_b) {
 /// What a shadow ray would answer, when something already knows it (the shadow map).
 enum class Visibility { Trace, Lit, Shadowed };
 
-/// Next-event estimation at a non-delta hit: one light sample, shadow ray, optional MIS
-/// against BSDF sampling. Draws the light dimensions of the current bounce. `verdict()` is
-/// asked only for light samples that would contribute; Lit / Shadowed replace the shadow ray
-/// (counted in rays.shadow_skipped).
-template <typename Verdict>
-Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler,
-                   uint32_t bounce_dim, bool mis, RayCounts& rays, Verdict verdict) {
+/// A light sample that contributes if nothing blocks `shadow`.
+struct LightContribution {
+  Ray shadow;
+  Color value;  // f * Li * MIS weight / pdf
+};
+
+/// The sampling half of next-event estimation at a non-delta hit: one light sample (the light
+/// dimensions of the current bounce), the BSDF toward it, optional MIS against BSDF sampling,
+/// and the shadow ray that decides it. nullopt when the sample cannot contribute.
+inline std::optional<LightContribution> sample_direct_light(const Scene& scene, const SurfaceHit& hit,
+                                                            const Shading& sh, Vec3 wo, Sampler& sampler,
+                                                            uint32_t bounce_dim, bool mis) {
   sampler.seek(bounce_dim + dims::kLightChoice);
   float u_choice = sampler.next_1d();
   Vec2 u = sampler.next_2d();
   auto ls = scene.lights().sample_li(hit.p, u_choice, u);
-  if (!ls || is_black(ls->li) || !(ls->pdf > 0)) return {};
+  if (!ls || is_black(ls->li) || !(ls->pdf > 0)) return std::nullopt;
   bool transmission = dot(ls->wi, sh.ng) * dot(wo, sh.ng) < 0;
-  if (transmission && !sh.bsdf.has_transmission()) return {};
+  if (transmission && !sh.bsdf.has_transmission()) return std::nullopt;
   Vec3 wo_l = sh.frame.to_local(wo), wi_l = sh.frame.to_local(ls->wi);
   Color f = sh.bsdf.eval(wo_l, wi_l);
-  if (is_black(f)) return {};
+  if (is_black(f)) return std::nullopt;
+  float w = (mis && !ls->delta) ? power_heuristic(ls->pdf, sh.bsdf.pdf(wo_l, wi_l)) : 1.0f;
+  Ray shadow = std::isinf(ls->dist) ? Scene::spawn(hit, ls->wi)
+                                    : Scene::spawn_to(hit, ls->p_light, ls->n_light, ls->p_light_error);
+  return LightContribution{shadow, f * ls->li * (w / ls->pdf)};
+}
+
+/// Next-event estimation at a non-delta hit: sample_direct_light and its shadow ray.
+/// `verdict()` is asked only for light samples that would contribute; Lit / Shadowed replace
+/// the shadow ray (counted in rays.shadow_skipped).
+template <typename Verdict>
+Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler,
+                   uint32_t bounce_dim, bool mis, RayCounts& rays, Verdict verdict) {
+  auto c = sample_direct_light(scene, hit, sh, wo, sampler, bounce_dim, mis);
+  if (!c) return {};
   const Visibility v = verdict();
   if (v == Visibility::Trace) {
-    Ray shadow = std::isinf(ls->dist) ? Scene::spawn(hit, ls->wi)
-                                      : Scene::spawn_to(hit, ls->p_light, ls->n_light, ls->p_light_error);
     ++rays.shadow;
-    if (scene.occluded(shadow)) return {};
+    if (scene.occluded(c->shadow)) return {};
   } else {
     ++rays.shadow_skipped;
     if (v == Visibility::Shadowed) return {};
   }
-  float w = (mis && !ls->delta) ? power_heuristic(ls->pdf, sh.bsdf.pdf(wo_l, wi_l)) : 1.0f;
-  return f * ls->li * (w / ls->pdf);
+  return c->value;
 }
 
 inline Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler,
