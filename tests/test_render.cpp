@@ -7,8 +7,11 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <array>
 #include <cmath>
 
+#include "core/sampler.h"
+#include "passes/estimators.h"
 #include "render_util.h"
 #include "stats.h"
 
@@ -197,6 +200,62 @@ TEST(Determinism, SameSeedSameImageAcrossThreadCounts) {
     for (int i = 0; i < 24 * 24 && !differs; ++i) differs = !(other.film.value(i % 24, i / 24) == one[i]);
     EXPECT_TRUE(differs) << "a different seed must give a different image";
   }
+}
+
+TEST(PathPackets, EachPathOfAPacketIsWhatItWouldBeAlone) {
+  // path_li advances up to 8 paths in lockstep and traces their rays as packets; a path of a
+  // packet must come out as it does alone (a packet of one goes through the single-ray
+  // calls). Only Embree's packet kernels may round the last bits of t and the barycentrics
+  // differently, which can move a rare path onto another branch: per sample the two values
+  // must agree to 1e-4 relative for at least 99% of the samples, and the mean over all to
+  // 1e-3. Mixing samples up (a light sample added to another path, a lost throughput update)
+  // breaks both by far. Cornell box with glass and mirror: delta and MIS vertices.
+  SceneData data = load_gltf(test::scene_path("cornell-box"));
+  Camera cam = data.cameras.front();
+  Scene scene(std::move(data));
+  PerspectiveCamera camera(cam, 32, 32);
+  RenderOptions opt;
+  opt.method = Method::Path;
+  EstimatorContext ctx{scene, opt, nullptr};
+  auto sampler = make_sampler(SamplerKind::Sobol, 7, 8);
+  RayCounts rays_packed, rays_alone;
+  int agree = 0, total = 0;
+  double sum_packed = 0, sum_alone = 0;
+  for (uint32_t y = 0; y < 32; ++y)
+    for (uint32_t x = 0; x < 32; ++x) {
+      std::array<CameraSample, Scene::kPacketSize> packet;
+      for (uint32_t i = 0; i < Scene::kPacketSize; ++i) {
+        sampler->start(x, y, i);
+        sampler->seek(dims::kPixel);
+        Vec2 j = sampler->next_2d();
+        packet[i].x = x;
+        packet[i].y = y;
+        packet[i].index = i;
+        packet[i].ray = camera.generate({x + j.x, y + j.y});
+        packet[i].hit = scene.intersect(packet[i].ray);
+      }
+      std::array<CameraSample, Scene::kPacketSize> alone = packet;
+      // The sampler is left at unrelated samples: path_li must start each path's own.
+      sampler->start(31 - x, y, 1000);
+      path_li(ctx, packet, *sampler, rays_packed);
+      for (CameraSample& c : alone) {
+        sampler->start(x, 31 - y, 2000 + c.index);
+        path_li(ctx, std::span(&c, 1), *sampler, rays_alone);
+      }
+      for (size_t i = 0; i < Scene::kPacketSize; ++i) {
+        const double a = average(packet[i].radiance), b = average(alone[i].radiance);
+        sum_packed += a;
+        sum_alone += b;
+        ++total;
+        if (std::fabs(a - b) <= 1e-4 * std::max(std::fabs(b), 1e-3)) ++agree;
+      }
+    }
+  EXPECT_GE(agree, 0.99 * total) << agree << " of " << total << " samples agree";
+  EXPECT_NEAR(sum_packed / total, sum_alone / total, 1e-3 * sum_alone / total);
+  EXPECT_GT(sum_alone, 0);
+  EXPECT_GT(rays_packed.shadow + rays_packed.bounce, 0u);
+  EXPECT_NEAR(static_cast<double>(rays_packed.bounce), static_cast<double>(rays_alone.bounce),
+              0.01 * static_cast<double>(rays_alone.bounce));
 }
 
 TEST(AllMethods, FiniteOnEveryShippedScene) {
