@@ -145,22 +145,10 @@ double trace_packets(const Scene& scene, const std::vector<Ray>& v, bool coheren
     ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
     uint64_t h = 0;
     alignas(32) int valid[8];
-    for (int k = 0; k < 8; ++k) valid[k] = -1;
     for (size_t p = r.begin(); p != r.end(); ++p) {
       RTCRayHit8 rh;
+      fill_ray8(rh.ray, valid, std::span(v).subspan(8 * p, 8));
       for (int k = 0; k < 8; ++k) {
-        const Ray& ray = v[8 * p + k];
-        rh.ray.org_x[k] = ray.o.x;
-        rh.ray.org_y[k] = ray.o.y;
-        rh.ray.org_z[k] = ray.o.z;
-        rh.ray.dir_x[k] = ray.d.x;
-        rh.ray.dir_y[k] = ray.d.y;
-        rh.ray.dir_z[k] = ray.d.z;
-        rh.ray.tnear[k] = 0;
-        rh.ray.tfar[k] = ray.tmax;
-        rh.ray.mask[k] = ~0u;
-        rh.ray.flags[k] = 0;
-        rh.ray.time[k] = 0;
         rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
         rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
       }

@@ -104,6 +104,24 @@ void set_ray(RTCRay& r, const Ray& ray) {
 
 }  // namespace
 
+void fill_ray8(RTCRay8& packet, int valid[8], std::span<const Ray> rays) {
+  for (size_t k = 0; k < 8; ++k) {
+    valid[k] = k < rays.size() ? -1 : 0;
+    const Ray& ray = rays[k < rays.size() ? k : 0];
+    packet.org_x[k] = ray.o.x;
+    packet.org_y[k] = ray.o.y;
+    packet.org_z[k] = ray.o.z;
+    packet.dir_x[k] = ray.d.x;
+    packet.dir_y[k] = ray.d.y;
+    packet.dir_z[k] = ray.d.z;
+    packet.tnear[k] = 0;
+    packet.tfar[k] = ray.tmax;
+    packet.mask[k] = ~0u;
+    packet.flags[k] = 0;
+    packet.time[k] = 0;
+  }
+}
+
 std::optional<SurfaceHit> Scene::intersect(const Ray& ray) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
@@ -130,20 +148,8 @@ void Scene::intersect_packet(std::span<const Ray> rays, std::span<std::optional<
   ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   alignas(32) int valid[kPacketSize];
   RTCRayHit8 rh;  // RTC_ALIGN(32) in Embree's header
+  fill_ray8(rh.ray, valid, rays);
   for (size_t k = 0; k < kPacketSize; ++k) {
-    valid[k] = k < rays.size() ? -1 : 0;
-    const Ray& ray = rays[k < rays.size() ? k : 0];
-    rh.ray.org_x[k] = ray.o.x;
-    rh.ray.org_y[k] = ray.o.y;
-    rh.ray.org_z[k] = ray.o.z;
-    rh.ray.dir_x[k] = ray.d.x;
-    rh.ray.dir_y[k] = ray.d.y;
-    rh.ray.dir_z[k] = ray.d.z;
-    rh.ray.tnear[k] = 0;
-    rh.ray.tfar[k] = ray.tmax;
-    rh.ray.mask[k] = ~0u;
-    rh.ray.flags[k] = 0;
-    rh.ray.time[k] = 0;
     rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
   }
@@ -165,21 +171,7 @@ uint32_t Scene::occluded_packet(std::span<const Ray> rays) const {
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   alignas(32) int valid[kPacketSize];
   RTCRay8 r;  // RTC_ALIGN(32) in Embree's header
-  for (size_t k = 0; k < kPacketSize; ++k) {
-    valid[k] = k < rays.size() ? -1 : 0;
-    const Ray& ray = rays[k < rays.size() ? k : 0];
-    r.org_x[k] = ray.o.x;
-    r.org_y[k] = ray.o.y;
-    r.org_z[k] = ray.o.z;
-    r.dir_x[k] = ray.d.x;
-    r.dir_y[k] = ray.d.y;
-    r.dir_z[k] = ray.d.z;
-    r.tnear[k] = 0;
-    r.tfar[k] = ray.tmax;
-    r.mask[k] = ~0u;
-    r.flags[k] = 0;
-    r.time[k] = 0;
-  }
+  fill_ray8(r, valid, rays);
   rtcOccluded8(valid, rtc_scene_, &ctx, &r);
   uint32_t blocked = 0;
   for (size_t k = 0; k < rays.size(); ++k)
