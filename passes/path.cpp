@@ -9,6 +9,7 @@
 // random numbers are those of tracing it alone (the sampler is restarted at its sample before
 // each of its vertices; its values depend only on the sample and the dimension).
 #include <array>
+#include <stdexcept>
 
 #include "passes/estimators.h"
 #include "passes/shading.h"
