@@ -3,6 +3,7 @@
 #pragma once
 
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "core/sampler.h"
@@ -19,19 +20,10 @@ struct EstimatorContext {
   const PhotonMapping* pm = nullptr;  // the maps and cache of pm / pm-direct (passes/pm.h)
 };
 
-// Each estimator takes the camera ray together with its closest hit (nullopt: it left the
-// scene), which the render driver traces for several samples at once as a coherent packet
-// (Scene::intersect_packet).
-
-/// L D E: emission seen directly plus direct light at the first hit.
-Color raycast_li(const EstimatorContext& ctx, Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler,
-                 RayCounts& rays);
-/// L [D] S* E: emission and direct light at diffuse hits, recursion through ideal specular.
-Color whitted_li(const EstimatorContext& ctx, Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler,
-                 RayCounts& rays);
-
-/// One camera sample for a packet estimator: the sampler sample it is, its camera ray and
-/// that ray's hit; `radiance` receives the estimate.
+/// One camera sample: the sampler sample it is, its camera ray and that ray's closest hit
+/// (nullopt: it left the scene); `radiance` receives the estimate. The render driver traces
+/// the camera rays of up to Scene::kPacketSize consecutive samples as one coherent packet
+/// (Scene::intersect_packet) and hands the estimator the packet.
 struct CameraSample {
   uint32_t x = 0, y = 0;
   uint64_t index = 0;
@@ -40,10 +32,29 @@ struct CameraSample {
   Color radiance;
 };
 
-/// L (S|D)* E: unidirectional path tracing, light sampling + BSDF sampling with MIS, for up to
-/// Scene::kPacketSize camera samples at once. Their paths advance in lockstep, one bounce per
-/// step, so that each step's shadow rays and bounce rays are traced as packets; every path's
-/// value is what it would be alone (its random numbers are its own sampler sample's).
+/// Every gathering estimator has this form: the radiance of each sample of a packet (at most
+/// Scene::kPacketSize). Each sample's value is what it would be alone: it draws its own
+/// sampler sample's numbers (the estimator starts the sampler at each sample).
+using PacketEstimator = void (*)(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler,
+                                 RayCounts& rays);
+
+/// A packet estimator made of a one-sample one: sets each sample's radiance to `one(sample)`,
+/// in turn, with the sampler started at that sample.
+template <typename One>
+void each_sample(std::span<CameraSample> samples, Sampler& sampler, One one) {
+  for (CameraSample& c : samples) {
+    sampler.start(c.x, c.y, c.index);
+    c.radiance = one(std::as_const(c));
+  }
+}
+
+/// L D E: emission seen directly plus direct light at the first hit.
+void raycast_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler, RayCounts& rays);
+/// L [D] S* E: emission and direct light at diffuse hits, recursion through ideal specular.
+void whitted_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler, RayCounts& rays);
+/// L (S|D)* E: unidirectional path tracing, light sampling + BSDF sampling with MIS. The
+/// packet's paths advance in lockstep, one bounce per step, so that each step's shadow rays
+/// and bounce rays are traced as packets too.
 void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler, RayCounts& rays);
 
 /// pm / pm-direct: the per-sample estimator lives in passes/pm.h (pm_li), because it also

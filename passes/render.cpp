@@ -82,13 +82,11 @@ std::vector<Tile> make_tiles(int w, int h) {
   return tiles;
 }
 
-using Estimator = Color (*)(const EstimatorContext&, Ray, const std::optional<SurfaceHit>&, Sampler&, RayCounts&);
-
-Estimator estimator_for(Method m) {
+PacketEstimator estimator_for(Method m) {
   switch (m) {
     case Method::Raycast: return raycast_li;
     case Method::Whitted: return whitted_li;
-    case Method::Path:  // a packet estimator: see run_round
+    case Method::Path: return path_li;
     case Method::Light:
     case Method::Pm:
     case Method::PmDirect:
@@ -126,10 +124,9 @@ class Driver {
         samplers_([this] { return proto_->clone(); }) {}
 
   void run_round(Round r, Film& film, Progress& progress) {
-    Estimator li = estimator_for(options_.method);
+    PacketEstimator li = estimator_for(options_.method);
     const PhotonMapping* pm = ctx_.pm;
-    const bool packet = options_.method == Method::Path;
-    const bool light = !li && !pm && !packet;
+    const bool light = !li && !pm;
     std::vector<std::vector<Splat>> splats(light ? tiles_.size() : 0);
     tbb::parallel_for(
         tbb::blocked_range<size_t>(0, tiles_.size(), 1),
@@ -141,10 +138,9 @@ class Driver {
             PmCounters pm_counts;
             uint64_t bad = 0;
             // Camera rays go out in packets of consecutive (pixel, sample) pairs of the tile,
-            // traced together (coherent, ~3x cheaper per ray); then `path` advances the packet's
-            // paths together, the others run each sample alone. The sampler is restarted for
-            // each sample: its values depend only on (pixel, index, dimension), so the result
-            // is that of tracing one sample at a time.
+            // traced together (coherent, ~3x cheaper per ray), and the estimator gets the
+            // packet. It restarts the sampler at each sample: the sampler's values depend only
+            // on (pixel, index, dimension), so the result is that of one sample at a time.
             std::array<CameraSample, Scene::kPacketSize> batch;
             std::array<Ray, Scene::kPacketSize> cam_rays;
             std::array<std::optional<SurfaceHit>, Scene::kPacketSize> hits;
@@ -156,16 +152,14 @@ class Driver {
                 batch[k].ray = cam_rays[k];
                 batch[k].hit = hits[k];
               }
+              const std::span<CameraSample> packet(batch.data(), queued);
               std::array<PmSample, Scene::kPacketSize> parts;
-              if (packet) {
-                path_li(ctx_, std::span(batch.data(), queued), sampler, rays);
+              if (pm) {
+                each_sample(packet, sampler, [&](const CameraSample& c) {
+                  return pm->li(c.ray, c.hit, sampler, rays, {c.x, c.y, c.index}, parts[&c - batch.data()]);
+                });
               } else {
-                for (size_t k = 0; k < queued; ++k) {
-                  CameraSample& c = batch[k];
-                  sampler.start(c.x, c.y, c.index);
-                  c.radiance = pm ? pm->li(c.ray, c.hit, sampler, rays, {c.x, c.y, c.index}, parts[k])
-                                  : li(ctx_, c.ray, c.hit, sampler, rays);
-                }
+                li(ctx_, packet, sampler, rays);
               }
               for (size_t k = 0; k < queued; ++k) {
                 const int x = static_cast<int>(batch[k].x), y = static_cast<int>(batch[k].y);

@@ -45,9 +45,10 @@ Color trace(const EstimatorContext& ctx, const Ray& ray, const std::optional<Sur
 
 }  // namespace
 
-Color whitted_li(const EstimatorContext& ctx, Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler,
-                 RayCounts& rays) {
-  return trace(ctx, ray, hit, sampler, rays, 0, Color(1.0f));
+void whitted_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler, RayCounts& rays) {
+  each_sample(samples, sampler, [&](const CameraSample& c) {
+    return trace(ctx, c.ray, c.hit, sampler, rays, 0, Color(1.0f));
+  });
 }
 
 }  // namespace caustic
