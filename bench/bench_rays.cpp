@@ -72,17 +72,7 @@ RawRays make_rays(const Scene& scene, const PerspectiveCamera& cam, const RayCou
 
 RTCRayHit to_rayhit(const Ray& r) {
   RTCRayHit rh;
-  rh.ray.org_x = r.o.x;
-  rh.ray.org_y = r.o.y;
-  rh.ray.org_z = r.o.z;
-  rh.ray.dir_x = r.d.x;
-  rh.ray.dir_y = r.d.y;
-  rh.ray.dir_z = r.d.z;
-  rh.ray.tnear = 0;
-  rh.ray.tfar = r.tmax;
-  rh.ray.mask = ~0u;
-  rh.ray.flags = 0;
-  rh.ray.time = 0;
+  fill_ray(rh.ray, r);
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   return rh;

@@ -86,9 +86,7 @@ Scene::~Scene() {
   if (rtc_scene_) rtcReleaseScene(rtc_scene_);
 }
 
-namespace {
-
-void set_ray(RTCRay& r, const Ray& ray) {
+void fill_ray(RTCRay& r, const Ray& ray) {
   r.org_x = ray.o.x;
   r.org_y = ray.o.y;
   r.org_z = ray.o.z;
@@ -101,8 +99,6 @@ void set_ray(RTCRay& r, const Ray& ray) {
   r.flags = 0;
   r.time = 0;
 }
-
-}  // namespace
 
 void fill_ray8(RTCRay8& packet, int valid[8], std::span<const Ray> rays) {
   for (size_t k = 0; k < 8; ++k) {
@@ -126,7 +122,7 @@ std::optional<SurfaceHit> Scene::intersect(const Ray& ray) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRayHit rh;
-  set_ray(rh.ray, ray);
+  fill_ray(rh.ray, ray);
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(rtc_scene_, &ctx, &rh);
@@ -213,7 +209,7 @@ bool Scene::occluded(const Ray& ray) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRay r;
-  set_ray(r, ray);
+  fill_ray(r, ray);
   rtcOccluded1(rtc_scene_, &ctx, &r);
   return r.tfar < 0;  // Embree sets tfar to -inf on a hit
 }
