@@ -6,7 +6,7 @@
 //
 //   1d      ns per next_1d: start, then 32 next_1d from dimension 0 (start amortised over 32)
 //   2d      ns per next_2d: start, then 16 next_2d from dimension 0
-//   vertex  ns per path vertex: start + the requests of one bounce as passes/shading.h makes
+//   vertex  ns per path vertex: start + the requests of one glossy bounce as passes/shading.h makes
 //           them (seek, 1D light choice, 2D light point, seek, 1D lobe, 2D direction, seek,
 //           1D roulette)
 //   path    ns per path of 4 bounces: start, 2D pixel position, then the requests of bounces
@@ -39,7 +39,8 @@ inline uint32_t bits(float v) {
 }
 inline uint32_t bits(Vec2 v) { return bits(v.x) ^ (bits(v.y) * 3u); }
 
-/// The draws of bounce k as passes/shading.h (direct_light, continue_path) makes them.
+/// The draws of bounce k at a glossy vertex (which reads the lobe choice too), as
+/// passes/shading.h (sample_direct_light, continue_path) makes them.
 inline uint32_t bounce_draws(Sampler& s, uint32_t k) {
   const uint32_t b = dims::bounce(k);
   uint32_t h = 0;

@@ -631,7 +631,7 @@ TEST(SobolSampler, EstimatesHaveNearlyTheVarianceOfStratifiedSampling) {
   // f(x) + g(y) are uncorrelated, so their variances add. The two-round hash correlates the
   // flips of related nodes a little (about +5% at 16 samples, measured): the variance must be
   // within 10% of stratified sampling's, 9 standard errors of the chi-square ratio over 16384
-  // pixels (sqrt(2 / 16384) = 1.1%).
+  // pixels (sqrt(2 / 16384) = 1.1%); measured: 0.995-1.06, the largest at 16 samples.
   auto f = [](double x) { return x * std::exp(x); };  // integral 1
   auto g = [](double y) { return std::sin(3 * y); };  // integral (1 - cos 3) / 3
   const double integral_f = 1, integral_g = (1 - std::cos(3.0)) / 3;
