@@ -78,13 +78,12 @@ void light_trace(const EstimatorContext& ctx, const PerspectiveCamera& camera, S
     if (depth >= ctx.options.max_depth) break;
 
     dim = dims::bounce(static_cast<uint32_t>(depth));
-    auto bs = sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Importance);
-    if (!bs || is_black(bs->weight)) break;
-    Vec3 wi = sh.frame.to_world(bs->wi);
-    if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) break;
-    beta *= bs->weight * shading_correction(wo, wi, sh.ng, sh.frame.n);
+    auto ws = usable_sample(sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Importance));
+    if (!ws) break;
+    const Vec3 wi = ws->wi;
+    beta *= ws->s.weight * shading_correction(wo, wi, sh.ng, sh.frame.n);
     if (depth >= ctx.options.rr_depth) {
-      float q = std::min(max_component(bs->weight), 0.95f);
+      float q = std::min(max_component(ws->s.weight), 0.95f);
       sampler.seek(dim + dims::kRoulette);
       if (!(q > 0) || sampler.next_1d() >= q) break;
       beta /= q;

@@ -213,21 +213,21 @@ struct PhotonMapping::Impl {
   /// (the bounce's BSDF dimensions); emission it hits directly, power-heuristic weighted.
   Color bsdf_emission(const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler, uint32_t dim,
                       RayCounts& rays) const {
-    auto bs = sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Radiance);
-    if (!bs || is_black(bs->weight) || bs->delta) return {};
-    Vec3 wi = sh.frame.to_world(bs->wi);
-    if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) return {};
+    auto ws = usable_sample(sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Radiance));
+    if (!ws || ws->s.delta) return {};
+    const Vec3 wi = ws->wi;
+    const BsdfSample& bs = ws->s;
     ++rays.bounce;
     auto h = scene.intersect(Scene::spawn(hit, wi));
     const LightSet& lights = scene.lights();
     if (!h) {
       Color bg = scene.background();
       if (is_black(bg)) return {};
-      return bs->weight * bg * power_heuristic(bs->pdf, lights.pdf_li_environment());
+      return bs.weight * bg * power_heuristic(bs.pdf, lights.pdf_li_environment());
     }
     Color le = scene.emitted(*h, -wi);
     if (is_black(le)) return {};
-    return bs->weight * le * power_heuristic(bs->pdf, lights.pdf_li_area(hit.p, h->prim, h->p, h->ng));
+    return bs.weight * le * power_heuristic(bs.pdf, lights.pdf_li_area(hit.p, h->prim, h->p, h->ng));
   }
 
   // ---- photon-map lookups ------------------------------------------------------------------
@@ -304,11 +304,10 @@ struct PhotonMapping::Impl {
       if (depth + 1 >= limit) return out;
       float u_lobe = rng.next_float();
       Vec2 u = rng.next_2d();
-      auto bs = sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Radiance);
-      if (!bs || is_black(bs->weight)) return out;
-      Vec3 d = sh.frame.to_world(bs->wi);
-      if (!geometric_ok(wo, d, sh.ng, bs->transmission)) return out;
-      beta *= bs->weight;
+      auto ws = usable_sample(sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Radiance));
+      if (!ws) return out;
+      const Vec3 d = ws->wi;
+      beta *= ws->s.weight;
       if (depth + 1 >= options.rr_depth) {
         float q = std::min(max_component(beta), 0.95f);
         if (!(q > 0) || rng.next_float() >= q) return out;
@@ -359,11 +358,9 @@ struct PhotonMapping::Impl {
         float u_lobe = rng.next_float();
         Vec2 r = rng.next_2d();
         Vec2 u{(j + r.x) / m, (k + r.y) / n};
-        auto bs = sh.bsdf.sample(wo_l, u_lobe, u, Transport::Radiance);
-        if (!bs || is_black(bs->weight)) continue;
-        Vec3 wi = sh.frame.to_world(bs->wi);
-        if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) continue;
-        sum += bs->weight * trace_gather(hit, wi, rng, rays).radiance;
+        auto ws = usable_sample(sh, wo, sh.bsdf.sample(wo_l, u_lobe, u, Transport::Radiance));
+        if (!ws) continue;
+        sum += ws->s.weight * trace_gather(hit, ws->wi, rng, rays).radiance;
       }
     return sum / static_cast<float>(m * n);
   }
@@ -484,11 +481,9 @@ struct PhotonMapping::Impl {
       }
       float u_lobe = rng.next_float();
       Vec2 u = rng.next_2d();
-      auto bs = sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Radiance);
-      if (!bs || is_black(bs->weight)) return c;
-      Vec3 wi = sh.frame.to_world(bs->wi);
-      if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) return c;
-      ray = Scene::spawn(*hit, wi);
+      auto ws = usable_sample(sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Radiance));
+      if (!ws) return c;
+      ray = Scene::spawn(*hit, ws->wi);
       ++rays.bounce;
     }
     return c;

@@ -86,6 +86,23 @@ inline Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shadi
   return direct_light(scene, hit, sh, wo, sampler, bounce_dim, mis, rays, [] { return Visibility::Trace; });
 }
 
+/// A BSDF sample with its direction in world space.
+struct WorldSample {
+  Vec3 wi;
+  BsdfSample s;
+};
+
+/// A BSDF sample (drawn in sh's local frame, toward wo) as a world direction, when it can
+/// carry light: a sample was drawn, its weight is not zero, and it is geometrically
+/// consistent with the true surface (geometric_ok). Every sampled continuation goes through
+/// here.
+inline std::optional<WorldSample> usable_sample(const Shading& sh, Vec3 wo, const std::optional<BsdfSample>& bs) {
+  if (!bs || is_black(bs->weight)) return std::nullopt;
+  const Vec3 wi = sh.frame.to_world(bs->wi);
+  if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) return std::nullopt;
+  return WorldSample{wi, *bs};
+}
+
 /// A radiance path's next segment after BSDF sampling at bounce `depth`.
 struct Continuation {
   Vec3 wi;      // world-space direction of the next ray
@@ -103,11 +120,9 @@ inline std::optional<Continuation> continue_path(const Shading& sh, Vec3 wo, Sam
                                                  int depth, int rr_depth, Color beta,
                                                  Termination termination = Termination::RussianRoulette,
                                                  float fractional_threshold = 0.01f) {
-  auto bs = sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Radiance);
-  if (!bs || is_black(bs->weight)) return std::nullopt;
-  Vec3 wi = sh.frame.to_world(bs->wi);
-  if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) return std::nullopt;
-  beta *= bs->weight;
+  auto ws = usable_sample(sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Radiance));
+  if (!ws) return std::nullopt;
+  beta *= ws->s.weight;
   if (termination == Termination::Fractional) {
     if (depth + 1 >= rr_depth && !(max_component(beta) >= fractional_threshold)) return std::nullopt;
   } else if (depth + 1 >= rr_depth) {
@@ -116,7 +131,7 @@ inline std::optional<Continuation> continue_path(const Shading& sh, Vec3 wo, Sam
     if (!(q > 0) || sampler.next_1d() >= q) return std::nullopt;
     beta /= q;
   }
-  return Continuation{wi, beta, bs->pdf, bs->delta};
+  return Continuation{ws->wi, beta, ws->s.pdf, ws->s.delta};
 }
 
 }  // namespace caustic
