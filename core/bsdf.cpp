@@ -388,13 +388,6 @@ std::optional<BsdfSample> sample_dielectric(const Bsdf& b, Vec3 wo, float u_lobe
 
 // ---- Reflection models with a density -----------------------------------------------------
 
-std::optional<BsdfSample> sample_lambertian(const Bsdf& b, Vec3 wo, Vec2 u) {
-  Vec3 wi = warp::cosine_hemisphere(u);
-  float pdf = warp::cosine_hemisphere_pdf(wi);
-  if (!(pdf > 0)) return std::nullopt;
-  return BsdfSample{to_side_of(wi, wo), b.color, pdf, false, false};
-}
-
 std::optional<BsdfSample> sample_glossy(const Bsdf& b, Vec3 wo, float u_lobe, Vec2 u) {
   Vec3 wo_up = upper(wo);
   GlossyAtWo glossy(b, wo_up.z);
@@ -420,12 +413,12 @@ Bsdf Bsdf::from_material(const Material& m, Color texture) {
   return b;
 }
 
-Color Bsdf::eval(Vec3 wo, Vec3 wi) const {
+Color Bsdf::eval_other(Vec3 wo, Vec3 wi) const {
   UpperPair p = to_upper(wo, wi);
   if (!p.reflects()) return Color(0.0f);
   switch (kind) {
-    case MaterialKind::Lambertian:
-      return color * (kInvPi * p.wi.z);
+    case MaterialKind::Lambertian:  // inline in bsdf.h
+      return eval(wo, wi);
     case MaterialKind::Glossy:
       return GlossyAtWo(*this, p.wo.z).eval(p.wo, p.wi);
     case MaterialKind::Mirror:
@@ -435,12 +428,12 @@ Color Bsdf::eval(Vec3 wo, Vec3 wi) const {
   return Color(0.0f);
 }
 
-float Bsdf::pdf(Vec3 wo, Vec3 wi) const {
+float Bsdf::pdf_other(Vec3 wo, Vec3 wi) const {
   UpperPair p = to_upper(wo, wi);
   if (!p.reflects()) return 0;
   switch (kind) {
-    case MaterialKind::Lambertian:
-      return warp::cosine_hemisphere_pdf(p.wi);
+    case MaterialKind::Lambertian:  // inline in bsdf.h
+      return pdf(wo, wi);
     case MaterialKind::Glossy:
       return GlossyAtWo(*this, p.wo.z).pdf(p.wo, p.wi);
     case MaterialKind::Mirror:
@@ -450,10 +443,10 @@ float Bsdf::pdf(Vec3 wo, Vec3 wi) const {
   return 0;
 }
 
-std::optional<BsdfSample> Bsdf::sample(Vec3 wo, float u_lobe, Vec2 u, Transport mode) const {
+std::optional<BsdfSample> Bsdf::sample_other(Vec3 wo, float u_lobe, Vec2 u, Transport mode) const {
   switch (kind) {
-    case MaterialKind::Lambertian:
-      return sample_lambertian(*this, wo, u);
+    case MaterialKind::Lambertian:  // inline in bsdf.h
+      return sample(wo, u_lobe, u, mode);
     case MaterialKind::Glossy:
       return sample_glossy(*this, wo, u_lobe, u);
     case MaterialKind::Mirror:

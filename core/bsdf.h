@@ -14,6 +14,7 @@
 #include "core/material.h"
 #include "core/math.h"
 #include "core/sampler.h"
+#include "core/warp.h"
 
 namespace caustic {
 
@@ -42,11 +43,26 @@ struct Bsdf {
   bool is_delta() const { return kind == MaterialKind::Mirror || kind == MaterialKind::Dielectric; }
   bool has_transmission() const { return kind == MaterialKind::Dielectric; }
 
-  Color eval(Vec3 wo, Vec3 wi) const;
-  float pdf(Vec3 wo, Vec3 wi) const;
+  // The Lambertian cases are inline (the most common vertex, where a call's result read back
+  // from memory costs more than the arithmetic); the other models are in bsdf.cpp.
+  Color eval(Vec3 wo, Vec3 wi) const {
+    if (kind != MaterialKind::Lambertian) return eval_other(wo, wi);
+    const float c = upper_cos(wo, wi);
+    return c > 0 ? color * (kInvPi * c) : Color(0.0f);
+  }
+  float pdf(Vec3 wo, Vec3 wi) const {
+    if (kind != MaterialKind::Lambertian) return pdf_other(wo, wi);
+    return warp::cosine_hemisphere_pdf({0, 0, upper_cos(wo, wi)});
+  }
   /// u_lobe picks a component, u the direction. nullopt when no direction can be sampled.
   std::optional<BsdfSample> sample(Vec3 wo, float u_lobe, Vec2 u,
-                                   Transport mode = Transport::Radiance) const;
+                                   Transport mode = Transport::Radiance) const {
+    if (kind != MaterialKind::Lambertian) return sample_other(wo, u_lobe, u, mode);
+    const Vec3 wi = warp::cosine_hemisphere(u);
+    const float pdf = warp::cosine_hemisphere_pdf(wi);
+    if (!(pdf > 0)) return std::nullopt;
+    return BsdfSample{wo.z < 0 ? Vec3(wi.x, wi.y, -wi.z) : wi, color, pdf, false, false};
+  }
   /// Which of sample()'s numbers this BSDF reads: the component choice (glossy: diffuse or
   /// specular lobe; dielectric: reflect or refract) and the direction (Lambertian, glossy).
   /// A mirror reads neither.
@@ -71,6 +87,14 @@ struct Bsdf {
   }
   /// Rough reflectance at wo, used for Russian roulette and photon survival (in [0, 1]).
   Color albedo_hint(Vec3 wo) const;
+
+ private:
+  /// wi.z with the pair mirrored to wo.z >= 0 (two-sided models): positive when wi is on
+  /// wo's side.
+  static float upper_cos(Vec3 wo, Vec3 wi) { return wo.z < 0 ? -wi.z : wi.z; }
+  Color eval_other(Vec3 wo, Vec3 wi) const;
+  float pdf_other(Vec3 wo, Vec3 wi) const;
+  std::optional<BsdfSample> sample_other(Vec3 wo, float u_lobe, Vec2 u, Transport mode) const;
 };
 
 /// Directional albedo E(cos_o) of the Glossy BSDF's dielectric specular lobe (Schlick Fresnel

@@ -41,6 +41,11 @@ LightSet::LightSet(const SceneData& data, const std::vector<TriangleData>& tris,
     l.radiance = m.emission;
     l.power = m.emission * (kPi * tris[i].area);
     const TriangleData& t = tris[i];
+    l.p0 = t.p0;
+    l.e1 = t.e1;
+    l.e2 = t.e2;
+    l.ng = t.ng;
+    l.area = t.area;
     l.p_error = max_component(vabs(t.p0) + vabs(t.e1) + vabs(t.e2)) * (8 * std::numeric_limits<float>::epsilon());
     area_of_triangle_[i] = static_cast<int>(lights_.size());
     lights_.push_back(l);
@@ -88,32 +93,11 @@ int LightSet::area_light_of(uint32_t triangle) const {
   return triangle < area_of_triangle_.size() ? area_of_triangle_[triangle] : -1;
 }
 
-std::optional<LightSample> LightSet::sample_li(Vec3 p, float u_choice, Vec2 u) const {
-  if (pick_.empty()) return std::nullopt;
-  const AliasTable::Pick pick = pick_.sample(u_choice);
-  const Light& l = lights_[pick.index];
+std::optional<LightSample> LightSet::sample_li_other(const Light& l, float pmf, Vec3 p, Vec2 u) const {
   LightSample s;
   switch (l.kind) {
-    case LightKind::Area: {
-      const TriangleData& t = (*tris_)[l.triangle];
-      Vec2 b = warp::uniform_triangle(u);
-      Vec3 pl = t.p0 + t.e1 * b.y + t.e2 * (1 - b.x - b.y);
-      Vec3 d = pl - p;
-      float d2 = length_squared(d);
-      if (!(d2 > 0)) return std::nullopt;
-      float dist = std::sqrt(d2);
-      Vec3 wi = d / dist;
-      float cos_l = -dot(t.ng, wi);
-      if (cos_l <= 0) return std::nullopt;  // back face: area lights emit from the front only
-      s.wi = wi;
-      s.dist = dist;
-      s.p_light = pl;
-      s.n_light = t.ng;
-      s.p_light_error = l.p_error;
-      s.li = l.radiance;
-      s.pdf = pick.pmf * d2 / (cos_l * t.area);
-      return s;
-    }
+    case LightKind::Area:  // inline in lights.h
+      break;
     case LightKind::Point:
     case LightKind::Spot: {
       Vec3 d = l.position - p;
@@ -126,7 +110,7 @@ std::optional<LightSample> LightSet::sample_li(Vec3 p, float u_choice, Vec2 u) c
       float f = l.kind == LightKind::Spot ? spot_falloff(l, dot(-s.wi, l.direction)) : 1.0f;
       if (f <= 0) return std::nullopt;
       s.li = l.intensity * (f / d2);
-      s.pdf = pick.pmf;
+      s.pdf = pmf;
       s.delta = true;
       return s;
     }
@@ -134,14 +118,14 @@ std::optional<LightSample> LightSet::sample_li(Vec3 p, float u_choice, Vec2 u) c
       s.wi = -l.direction;
       s.dist = kInf;
       s.li = l.intensity;
-      s.pdf = pick.pmf;
+      s.pdf = pmf;
       s.delta = true;
       return s;
     case LightKind::Environment:
       s.wi = warp::uniform_sphere(u);
       s.dist = kInf;
       s.li = l.radiance;
-      s.pdf = pick.pmf * warp::uniform_sphere_pdf(s.wi);
+      s.pdf = pmf * warp::uniform_sphere_pdf(s.wi);
       return s;
   }
   return std::nullopt;

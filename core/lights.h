@@ -8,6 +8,7 @@
 
 #include "core/distribution.h"
 #include "core/scene_data.h"
+#include "core/warp.h"
 
 namespace caustic {
 
@@ -25,6 +26,10 @@ struct Light {
   float cos_inner = 1, cos_outer = 0;  // Spot
   Color power;             // total emitted power, W
   float p_error = 0;       // Area: floating-point error bound of points sampled on it
+  // Area: the triangle (p1 = p0 + e1, p2 = p0 + e2), its unit normal and its area, copied
+  // from the scene's TriangleData so that light sampling reads one record.
+  Vec3 p0, e1, e2, ng;
+  float area = 0;
 };
 
 /// Light arriving at a reference point from a sampled point on a light.
@@ -62,7 +67,32 @@ class LightSet {
   /// Index of the area light of a triangle, or -1.
   int area_light_of(uint32_t triangle) const;
 
-  std::optional<LightSample> sample_li(Vec3 p, float u_choice, Vec2 u) const;
+  /// A light (chosen by u_choice) and a point or direction on it (u) seen from p. Inline for
+  /// area lights (every path vertex of most scenes samples one).
+  std::optional<LightSample> sample_li(Vec3 p, float u_choice, Vec2 u) const {
+    if (pick_.empty()) return std::nullopt;
+    const AliasTable::Pick pick = pick_.sample(u_choice);
+    const Light& l = lights_[pick.index];
+    if (l.kind != LightKind::Area) return sample_li_other(l, pick.pmf, p, u);
+    const Vec2 b = warp::uniform_triangle(u);
+    const Vec3 pl = l.p0 + l.e1 * b.y + l.e2 * (1 - b.x - b.y);
+    const Vec3 d = pl - p;
+    const float d2 = length_squared(d);
+    if (!(d2 > 0)) return std::nullopt;
+    const float dist = std::sqrt(d2);
+    const Vec3 wi = d / dist;
+    const float cos_l = -dot(l.ng, wi);
+    if (cos_l <= 0) return std::nullopt;  // back face: area lights emit from the front only
+    LightSample s;
+    s.wi = wi;
+    s.dist = dist;
+    s.p_light = pl;
+    s.n_light = l.ng;
+    s.p_light_error = l.p_error;
+    s.li = l.radiance;
+    s.pdf = pick.pmf * d2 / (cos_l * l.area);
+    return s;
+  }
   /// Density (solid angle, incl. choice) with which sample_li picks the point `p_light` on
   /// the area light of `triangle` (normal n_light) from reference point p.
   float pdf_li_area(Vec3 p, uint32_t triangle, Vec3 p_light, Vec3 n_light) const;
@@ -77,6 +107,9 @@ class LightSet {
   float scene_radius() const { return radius_; }
 
  private:
+  /// sample_li for the other kinds of light, with choice probability pmf.
+  std::optional<LightSample> sample_li_other(const Light& l, float pmf, Vec3 p, Vec2 u) const;
+
   std::vector<Light> lights_;
   std::vector<int> area_of_triangle_;
   Distribution1D choice_;   // by power: pmf() and emission (photons keep the CDF's order)
