@@ -9,6 +9,8 @@
 //   vertex  ns per path vertex: start + the requests of one glossy bounce as passes/shading.h makes
 //           them (seek, 1D light choice, 2D light point, seek, 1D lobe, 2D direction, seek,
 //           1D roulette)
+//   batch8  ns per path vertex when the draws of one bounce are made for 8 samples of a pixel
+//           at once (batch_bounce, as passes/path.cpp makes them for a packet of paths)
 //   path    ns per path of 4 bounces: start, 2D pixel position, then the requests of bounces
 //           0..3 (one start for five vertices' worth of draws)
 //
@@ -16,6 +18,7 @@
 // bits) keeps the compiler from dropping the work and changes whenever the values change.
 //
 // usage: bench_sampler [--spp N] [--repeats R]
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -102,7 +105,8 @@ int main(int argc, char** argv) {
   }
   std::printf("bench_sampler: %ux%u pixels x %u spp, best of %d, one thread (ns)\n", kTile, kTile,
               spp, repeats);
-  std::printf("%-12s %8s %8s %8s %8s   %s\n", "sampler", "1d", "2d", "vertex", "path4", "checksum");
+  std::printf("%-12s %8s %8s %8s %8s %8s   %s\n", "sampler", "1d", "2d", "vertex", "batch8", "path4",
+              "checksum");
   const SamplerKind kinds[] = {SamplerKind::Independent, SamplerKind::Stratified,
                                SamplerKind::Halton, SamplerKind::Hammersley, SamplerKind::Sobol};
   for (SamplerKind kind : kinds) {
@@ -126,6 +130,19 @@ int main(int argc, char** argv) {
           s.start(px, py, i);
           return bounce_draws(s, 0);
         });
+    const Result rb =
+        measure(*s, spp, repeats, 1, [](Sampler& s, uint32_t px, uint32_t py, uint64_t i) {
+          if (i % 8 != 0) return 0u;  // sample i does the draws of samples i .. i + 7
+          std::array<SampleId, 8> ids;
+          for (uint32_t l = 0; l < 8; ++l) ids[l] = {px, py, i + l};
+          std::array<BounceNumbers, 8> n;
+          s.batch_bounce(ids, dims::bounce(0), n);
+          uint32_t h = 0;
+          for (int l = 0; l < 8; ++l)
+            h ^= (bits(n[l].light_choice) ^ bits(n[l].light_point) ^ bits(n[l].lobe) * 5u ^ bits(n[l].dir) * 7u ^
+                  bits(n[l].roulette) * 9u) * (2u * l + 1u);
+          return h;
+        });
     const Result rp =
         measure(*s, spp, repeats, 1, [](Sampler& s, uint32_t px, uint32_t py, uint64_t i) {
           s.start(px, py, i);
@@ -136,8 +153,8 @@ int main(int argc, char** argv) {
         });
     const uint32_t checksum =
         r1.checksum ^ (r2.checksum * 3u) ^ (rv.checksum * 5u) ^ (rp.checksum * 7u);
-    std::printf("%-12s %8.2f %8.2f %8.2f %8.2f   %08x\n",
-                std::string(sampler_kind_name(kind)).c_str(), r1.ns, r2.ns, rv.ns, rp.ns, checksum);
+    std::printf("%-12s %8.2f %8.2f %8.2f %8.2f %8.2f   %08x\n",
+                std::string(sampler_kind_name(kind)).c_str(), r1.ns, r2.ns, rv.ns, rb.ns, rp.ns, checksum);
   }
   return 0;
 }

@@ -62,7 +62,7 @@ inline uint32_t reverse_bits(uint32_t x) {
 // 32-bit lane, and two more, used as 16-entry tables indexed by each byte's low and high
 // nibble, put the reversed low nibble in the high half of the byte and vice versa. That is
 // about half the instructions of the shift-and-mask reversal.
-inline __m128 unit_floats_reversed(__m128i v) {
+inline __m128i reverse_bits(__m128i v) {
   const __m128i byte_order = _mm_setr_epi8(3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12);
   const __m128i nibble = _mm_set1_epi8(0x0f);
   // Entry n is n with its four bits reversed, placed in the high / the low nibble (the high
@@ -73,10 +73,11 @@ inline __m128 unit_floats_reversed(__m128i v) {
       _mm_setr_epi8(0x0, 0x8, 0x4, 0xc, 0x2, 0xa, 0x6, 0xe, 0x1, 0x9, 0x5, 0xd, 0x3, 0xb, 0x7, 0xf);
   v = _mm_shuffle_epi8(v, byte_order);
   const __m128i low = _mm_and_si128(v, nibble), high = _mm_and_si128(_mm_srli_epi16(v, 4), nibble);
-  const __m128i reversed =
-      _mm_or_si128(_mm_shuffle_epi8(high_of, low), _mm_shuffle_epi8(low_of, high));
+  return _mm_or_si128(_mm_shuffle_epi8(high_of, low), _mm_shuffle_epi8(low_of, high));
+}
+inline __m128 unit_floats_reversed(__m128i v) {
   // unit_float: the top 24 bits, exact in float, times 2^-24.
-  return _mm_mul_ps(_mm_cvtepi32_ps(_mm_srli_epi32(reversed, 8)), _mm_set1_ps(0x1p-24f));
+  return _mm_mul_ps(_mm_cvtepi32_ps(_mm_srli_epi32(reverse_bits(v), 8)), _mm_set1_ps(0x1p-24f));
 }
 inline float unit_float_reversed(uint32_t a) {
   return _mm_cvtss_f32(unit_floats_reversed(_mm_cvtsi32_si128(static_cast<int>(a))));
@@ -101,6 +102,30 @@ inline Vec2 unit_floats_reversed(uint32_t a, uint32_t b) {
 }
 #endif
 
+/// Four words at once (a GCC vector: one SSE register on x86-64). The Sobol sampler's batch
+/// requests hash four samples of a pixel together, with the very operations of one word.
+using U32x4 = uint32_t __attribute__((vector_size(16)));
+
+inline U32x4 reverse_bits(U32x4 v) {
+#if defined(__SSSE3__)
+  return reinterpret_cast<U32x4>(reverse_bits(reinterpret_cast<__m128i>(v)));
+#else
+  return U32x4{reverse_bits(v[0]), reverse_bits(v[1]), reverse_bits(v[2]), reverse_bits(v[3])};
+#endif
+}
+
+/// unit_float(reverse_bits(v[l])) for each lane l.
+inline std::array<float, 4> unit_floats_reversed(U32x4 v) {
+#if defined(__SSSE3__)
+  alignas(16) std::array<float, 4> out;
+  _mm_store_ps(out.data(), unit_floats_reversed(reinterpret_cast<__m128i>(v)));
+  return out;
+#else
+  return {unit_float_reversed(v[0]), unit_float_reversed(v[1]), unit_float_reversed(v[2]),
+          unit_float_reversed(v[3])};
+#endif
+}
+
 /// The key of an owen_hash (64 bits: the addend and odd multiplier of the first round; the
 /// second round's are hashed from it).
 struct OwenKey {
@@ -123,7 +148,10 @@ inline OwenKey owen_key(uint64_t key) { return {key}; }
 /// to 512k photons at one seed; Sampler.OnePixelsDimensionsStayUncorrelatedOverManyIndices
 /// fails for it). Two rounds leave estimator variances about 5 % above a true nested uniform
 /// scramble's at 16 points (docs/sampling.md).
-inline uint32_t owen_hash(uint32_t x, OwenKey key) {
+///
+/// A template so that it runs on one word or on a vector of words (U32x4) alike.
+template <typename U>
+inline U owen_hash(U x, OwenKey key) {
   x += static_cast<uint32_t>(key.bits);
   x ^= x * 0x6c8e9cf4u;
   x *= static_cast<uint32_t>(key.bits >> 32) | 1u;
@@ -422,7 +450,8 @@ class HammersleySampler final : public Sampler {
 /// Bit-reversed Sobol dimension 1: bit k of the result is the XOR of the index bits j whose
 /// position j contains k as a bit subset (Lucas: C(j, k) is odd), since the generator matrix of
 /// that dimension is Pascal's triangle mod 2. Five steps of a subset-sum transform.
-inline uint32_t sobol1_reversed(uint32_t i) {
+template <typename U>
+inline U sobol1_reversed(U i) {
   i ^= (i >> 1) & 0x55555555u;
   i ^= (i >> 2) & 0x33333333u;
   i ^= (i >> 4) & 0x0f0f0f0fu;
@@ -471,9 +500,49 @@ class SobolSampler final : public Sampler {
     // reversals are done at once.
     return unit_floats_reversed(owen_hash(i, k.x), owen_hash(sobol1_reversed(i), k.y));
   }
+  void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out) override {
+    for (size_t first = 0; first < ids.size();) {
+      const SampleId& a = ids[first];
+      size_t end = first + 1;
+      while (end < ids.size() && ids[end].x == a.x && ids[end].y == a.y && ids[end].index >> 32 == a.index >> 32)
+        ++end;
+      start(a.x, a.y, a.index);
+      for (size_t i = first; i < end; i += 4) {
+        const size_t lanes = std::min<size_t>(4, end - i);
+        U32x4 index_reversed{};
+        for (size_t l = 0; l < lanes; ++l) index_reversed[l] = reverse_bits(static_cast<uint32_t>(ids[i + l].index));
+        bounce4(index_reversed, bounce_dim, out.subspan(i, lanes));
+      }
+      first = end;
+    }
+  }
   std::unique_ptr<Sampler> clone() const override { return std::make_unique<SobolSampler>(*this); }
 
  private:
+  /// The bounce's five requests (1D, 2D, 1D, 2D, 1D from bounce_dim) for four samples of the
+  /// current pixel, with the arithmetic of next_1d / next_2d word by word. The requests' hash
+  /// chains are independent and advanced side by side: one chain alone is a series of
+  /// dependent multiplies, so that is where the time goes.
+  void bounce4(U32x4 index_reversed, uint32_t bounce_dim, std::span<BounceNumbers> out) {
+    constexpr int kRequests = 5;
+    constexpr std::array<uint32_t, kRequests> kOffset = {dims::kLightChoice, dims::kLightPoint, dims::kBsdfLobe,
+                                                         dims::kBsdfDir, dims::kRoulette};
+    constexpr std::array<bool, kRequests> kTwoD = {false, true, false, true, false};
+    std::array<Keys, kRequests> k;  // copies: requests past kCachedDims share one entry
+    for (int r = 0; r < kRequests; ++r) k[r] = keys(bounce_dim + kOffset[r], kTwoD[r]);
+    std::array<U32x4, kRequests> shuffled, x;
+    for (int r = 0; r < kRequests; ++r) shuffled[r] = reverse_bits(owen_hash(index_reversed, k[r].shuffle));
+    for (int r = 0; r < kRequests; ++r) x[r] = owen_hash(shuffled[r], k[r].x);
+    const U32x4 y_point = owen_hash(sobol1_reversed(shuffled[1]), k[1].y);
+    const U32x4 y_dir = owen_hash(sobol1_reversed(shuffled[3]), k[3].y);
+    const std::array<float, 4> choice = unit_floats_reversed(x[0]), px = unit_floats_reversed(x[1]),
+                               py = unit_floats_reversed(y_point), lobe = unit_floats_reversed(x[2]),
+                               dx = unit_floats_reversed(x[3]), dy = unit_floats_reversed(y_dir),
+                               roulette = unit_floats_reversed(x[4]);
+    for (size_t l = 0; l < out.size(); ++l)
+      out[l] = {choice[l], {px[l], py[l]}, lobe[l], {dx[l], dy[l]}, roulette[l]};
+  }
+
   /// Memoised dimensions: 16 bounces' worth but for bounce 15's last two (dims::bounce(16)
   /// is 130); deeper requests derive their keys each time.
   static constexpr uint32_t kCachedDims = 128;
@@ -539,6 +608,19 @@ constexpr std::array<std::pair<SamplerKind, std::string_view>, 5> kKindNames = {
 }};
 
 }  // namespace
+
+void Sampler::batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out) {
+  for (size_t i = 0; i < ids.size(); ++i) {
+    start(ids[i].x, ids[i].y, ids[i].index);
+    BounceNumbers& n = out[i];
+    seek(bounce_dim + dims::kLightChoice);
+    n.light_choice = next_1d();
+    n.light_point = next_2d();
+    n.lobe = next_1d();
+    n.dir = next_2d();
+    n.roulette = next_1d();
+  }
+}
 
 SamplerKind parse_sampler_kind(std::string_view name) {
   for (const auto& [kind, kind_name] : kKindNames) {

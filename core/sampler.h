@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -37,6 +38,22 @@ inline constexpr uint32_t kSpare = 7;          // 1D: free for the integrator
 constexpr uint32_t bounce(uint32_t k) { return kFirstBounce + k * kPerBounce; }
 }  // namespace dims
 
+/// The numbers of one bounce's dimensions (all but kSpare), as Sampler::batch_bounce draws
+/// them.
+struct BounceNumbers {
+  float light_choice = 0;  // kLightChoice
+  Vec2 light_point;        // kLightPoint, kLightPoint + 1
+  float lobe = 0;          // kBsdfLobe
+  Vec2 dir;                // kBsdfDir, kBsdfDir + 1
+  float roulette = 0;      // kRoulette
+};
+
+/// One sample of a pixel's sequence: what Sampler::start takes.
+struct SampleId {
+  uint32_t x = 0, y = 0;
+  uint64_t index = 0;
+};
+
 class Sampler {
  public:
   virtual ~Sampler() = default;
@@ -48,6 +65,13 @@ class Sampler {
   virtual void seek(uint32_t dim) = 0;
   virtual float next_1d() = 0;
   virtual Vec2 next_2d() = 0;
+  /// The numbers of the bounce whose dimensions start at `bounce_dim` (dims::bounce(k)) for
+  /// several samples at once: out[i] holds what start(ids[i]) and then seek and next_1d /
+  /// next_2d at each of the bounce's dimensions would give. Afterwards the current sample is
+  /// unspecified: start again before next_*. The base version does just that; the Sobol
+  /// sampler computes the samples of a pixel and their dimensions together, in vector
+  /// registers. out.size() >= ids.size().
+  virtual void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out);
   /// An independent copy with the same configuration (one per thread).
   virtual std::unique_ptr<Sampler> clone() const = 0;
 };

@@ -16,13 +16,6 @@
 
 namespace caustic {
 
-/// One pixel sample as the driver seeds it; the final gathers draw their random numbers
-/// from a generator seeded by it (so images do not depend on threads or tile order).
-struct SampleId {
-  uint32_t x = 0, y = 0;
-  uint64_t index = 0;
-};
-
 /// What one sample contributed, by component (they add up to the returned radiance), and
 /// how its indirect light at a Lambertian first hit was obtained.
 struct PmSample {

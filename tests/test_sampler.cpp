@@ -326,6 +326,56 @@ TEST(Sampler, ValuesArePureFunctionsWhateverTheOrderOfRequests) {
   }
 }
 
+TEST(Sampler, BatchBounceGivesWhatOneSampleAtATimeGives) {
+  // batch_bounce on batches of 1 to 8 samples: runs of one pixel (as a packet of paths is),
+  // pixels changing inside a batch, indices on both sides of 2^32, and bounces on both sides
+  // of the dimensions the Sobol sampler memoises. Every number must be bit-identical to
+  // start, seek, next_1d / next_2d at its dimension.
+  std::vector<SampleId> pool;
+  for (uint64_t index : {0ULL, 1ULL, 2ULL, 3ULL, 4ULL, 5ULL, 6ULL, 7ULL, 8ULL, 13ULL, (1ULL << 32) - 1, 1ULL << 32})
+    pool.push_back({5, 9, index});
+  for (uint64_t index : {0ULL, 3ULL, 1ULL << 33}) pool.push_back({6, 9, index});
+  pool.push_back({5, 9, 2});  // back to the first pixel
+  auto bits = [](float v) {
+    uint32_t b;
+    std::memcpy(&b, &v, sizeof b);
+    return b;
+  };
+  for (SamplerKind kind : kKinds) {
+    SCOPED_TRACE(name(kind));
+    auto s = make_sampler(kind, 42, 8), reference = make_sampler(kind, 42, 8);
+    size_t mismatches = 0, numbers = 0;
+    for (uint32_t bounce : {0u, 1u, 15u, 16u, 40u}) {
+      const uint32_t dim = dims::bounce(bounce);
+      for (size_t first = 0; first < pool.size(); ++first)
+        for (size_t n = 1; n <= 8 && first + n <= pool.size(); n += 3) {
+          std::array<BounceNumbers, 8> out;
+          s->batch_bounce(std::span(pool).subspan(first, n), dim, out);
+          for (size_t i = 0; i < n; ++i) {
+            const SampleId& id = pool[first + i];
+            reference->start(id.x, id.y, id.index);
+            reference->seek(dim + dims::kLightChoice);
+            const float choice = reference->next_1d();
+            const Vec2 point = reference->next_2d();
+            reference->seek(dim + dims::kBsdfLobe);
+            const float lobe = reference->next_1d();
+            const Vec2 dir = reference->next_2d();
+            reference->seek(dim + dims::kRoulette);
+            const float roulette = reference->next_1d();
+            const BounceNumbers& b = out[i];
+            const float got[] = {b.light_choice, b.light_point.x, b.light_point.y, b.lobe, b.dir.x, b.dir.y, b.roulette};
+            const float want[] = {choice, point.x, point.y, lobe, dir.x, dir.y, roulette};
+            for (int k = 0; k < 7; ++k) {
+              mismatches += bits(got[k]) != bits(want[k]);
+              ++numbers;
+            }
+          }
+        }
+    }
+    EXPECT_EQ(mismatches, 0u) << "of " << numbers << " numbers";
+  }
+}
+
 TEST(Sampler, DifferentSeedsAndPixelsGiveDifferentSequences) {
   // 16 samples x 18 dimensions; two independent uniform 24-bit values coincide with
   // probability 2^-24, so more than two coincidences out of 288 means the sequences are shared.
