@@ -25,8 +25,7 @@ struct EstimatorContext {
 /// the camera rays of up to Scene::kPacketSize consecutive samples as one coherent packet
 /// (Scene::intersect_packet) and hands the estimator the packet.
 struct CameraSample {
-  uint32_t x = 0, y = 0;
-  uint64_t index = 0;
+  SampleId id;
   Ray ray;
   std::optional<SurfaceHit> hit;
   Color radiance;
@@ -43,7 +42,7 @@ using PacketEstimator = void (*)(const EstimatorContext& ctx, std::span<CameraSa
 template <typename One>
 void each_sample(std::span<CameraSample> samples, Sampler& sampler, One one) {
   for (CameraSample& c : samples) {
-    sampler.start(c.x, c.y, c.index);
+    sampler.start(c.id.x, c.id.y, c.id.index);
     c.radiance = one(std::as_const(c));
   }
 }

@@ -9,6 +9,7 @@
 // random numbers are those of tracing it alone (the sampler is restarted at its sample before
 // each of its vertices; its values depend only on the sample and the dimension).
 #include <array>
+#include <new>
 #include <stdexcept>
 
 #include "passes/estimators.h"
@@ -49,8 +50,16 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
   std::array<size_t, kMax> shadow_of, next_of;  // which path each queued ray belongs to
   std::array<std::optional<SurfaceHit>, kMax> next_hits;
 
+  // One step's work, by active path (a live path with a hit below max_depth): its lane, its
+  // shading, and the numbers its bounce draws, each dimension drawn for all at once.
+  std::array<size_t, kMax> lane;
+  std::array<Shading, kMax> sh;
+  std::array<SampleId, kMax> ids;
+  std::array<BounceNumbers, kMax> u;
+
   for (int depth = 0;; ++depth) {
-    size_t shadows = 0, nexts = 0;
+    // Emission found by the last step's rays, and the shading of each active path.
+    size_t active = 0;
     for (size_t k = 0; k < samples.size(); ++k) {
       Path& p = paths[k];
       if (!p.alive) continue;
@@ -76,18 +85,33 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
         p.alive = false;
         continue;
       }
+      ::new (&sh[active]) Shading(shade(scene, hit, wo));  // in place (see shade)
+      ids[active] = samples[k].id;
+      lane[active++] = k;
+    }
+    if (active == 0) break;
 
-      sampler.start(samples[k].x, samples[k].y, samples[k].index);
-      Shading sh = shade(scene, hit, wo);
-      const uint32_t dim = dims::bounce(static_cast<uint32_t>(depth));
-      if (!sh.bsdf.is_delta() && strategy != Strategy::Bsdf) {
-        if (auto c = sample_direct_light(scene, hit, sh, wo, sampler, dim, strategy == Strategy::Mis)) {
-          shadow_rays[shadows] = c->shadow;
-          shadow_values[shadows] = p.beta * c->value;
-          shadow_of[shadows++] = k;
-        }
+    // The step's random numbers, drawn for all active paths at once.
+    sampler.batch_bounce(std::span(ids.data(), active), dims::bounce(static_cast<uint32_t>(depth)), u);
+
+    // Light samples, then continuations.
+    size_t shadows = 0, nexts = 0;
+    for (size_t a = 0; a < active; ++a) {
+      const Path& p = paths[lane[a]];
+      if (sh[a].bsdf.is_delta() || strategy == Strategy::Bsdf) continue;
+      if (auto c = sample_direct_light(scene, *p.hit, sh[a], -p.ray.d, u[a].light_choice, u[a].light_point,
+                                       strategy == Strategy::Mis)) {
+        shadow_rays[shadows] = c->shadow;
+        shadow_values[shadows] = p.beta * c->value;
+        shadow_of[shadows++] = lane[a];
       }
-      auto next = continue_path(sh, wo, sampler, dim, depth, o.rr_depth, p.beta, o.termination, o.fractional_threshold);
+    }
+    for (size_t a = 0; a < active; ++a) {
+      Path& p = paths[lane[a]];
+      const Vec3 wo = -p.ray.d;
+      const auto bs = sh[a].bsdf.sample(sh[a].frame.to_local(wo), u[a].lobe, u[a].dir, Transport::Radiance);
+      auto next = continue_path(sh[a], wo, bs, u[a].roulette, depth, o.rr_depth, p.beta, o.termination,
+                                o.fractional_threshold);
       if (!next) {
         p.alive = false;
         continue;
@@ -95,9 +119,9 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       p.beta = next->beta;
       p.prev_delta = next->delta;
       p.prev_pdf = next->pdf;
-      p.prev_p = hit.p;
-      next_rays[nexts] = Scene::spawn(hit, next->wi);
-      next_of[nexts++] = k;
+      p.prev_p = p.hit->p;
+      next_rays[nexts] = Scene::spawn(*p.hit, next->wi);
+      next_of[nexts++] = lane[a];
     }
     if (shadows > 0) {
       rays.shadow += shadows;

@@ -156,13 +156,13 @@ class Driver {
               std::array<PmSample, Scene::kPacketSize> parts;
               if (pm) {
                 each_sample(packet, sampler, [&](const CameraSample& c) {
-                  return pm->li(c.ray, c.hit, sampler, rays, {c.x, c.y, c.index}, parts[&c - batch.data()]);
+                  return pm->li(c.ray, c.hit, sampler, rays, c.id, parts[&c - batch.data()]);
                 });
               } else {
                 li(ctx_, packet, sampler, rays);
               }
               for (size_t k = 0; k < queued; ++k) {
-                const int x = static_cast<int>(batch[k].x), y = static_cast<int>(batch[k].y);
+                const int x = static_cast<int>(batch[k].id.x), y = static_cast<int>(batch[k].id.y);
                 Color l = batch[k].radiance;
                 PmSample& ps = parts[k];
                 if (!is_finite(l) || min_component(l) < 0) {
@@ -198,9 +198,7 @@ class Driver {
                   }
                   sampler.seek(dims::kPixel);
                   Vec2 j = sampler.next_2d();
-                  batch[queued].x = static_cast<uint32_t>(x);
-                  batch[queued].y = static_cast<uint32_t>(y);
-                  batch[queued].index = r.first + s;
+                  batch[queued].id = {static_cast<uint32_t>(x), static_cast<uint32_t>(y), r.first + s};
                   cam_rays[queued] = camera_.generate({x + j.x, y + j.y});
                   ++rays.camera;
                   if (++queued == Scene::kPacketSize) flush();

@@ -14,14 +14,17 @@ struct Shading {
   Bsdf bsdf;
 };
 
+/// (The BSDF is built in place and the result is named, so that no copy of it is made: a
+/// copy read back at once, in wider pieces than it was written, stalls store forwarding.)
 inline Shading shade(const Scene& scene, const SurfaceHit& hit, Vec3 wo) {
-  Bsdf b = scene.bsdf(hit);
-  Vec3 ng = hit.ng, ns = hit.ns;
-  if (!b.has_transmission() && dot(wo, ng) < 0) {
-    ng = -ng;
+  Shading s{Frame(), hit.ng, scene.bsdf(hit)};
+  Vec3 ns = hit.ns;
+  if (!s.bsdf.has_transmission() && dot(wo, s.ng) < 0) {
+    s.ng = -s.ng;
     ns = -ns;
   }
-  return {Frame(ns), ng, b};
+  s.frame = Frame(ns);
+  return s;
 }
 
 inline float power_heuristic(float pdf_a, float pdf_b) {
@@ -40,15 +43,12 @@ struct LightContribution {
   Color value;  // f * Li * MIS weight / pdf
 };
 
-/// The sampling half of next-event estimation at a non-delta hit: one light sample (the light
-/// dimensions of the current bounce), the BSDF toward it, optional MIS against BSDF sampling,
-/// and the shadow ray that decides it. nullopt when the sample cannot contribute.
+/// The sampling half of next-event estimation at a non-delta hit: one light sample (light
+/// choice u_choice, point u), the BSDF toward it, optional MIS against BSDF sampling, and the
+/// shadow ray that decides it. nullopt when the sample cannot contribute.
 inline std::optional<LightContribution> sample_direct_light(const Scene& scene, const SurfaceHit& hit,
-                                                            const Shading& sh, Vec3 wo, Sampler& sampler,
-                                                            uint32_t bounce_dim, bool mis) {
-  sampler.seek(bounce_dim + dims::kLightChoice);
-  float u_choice = sampler.next_1d();
-  Vec2 u = sampler.next_2d();
+                                                            const Shading& sh, Vec3 wo, float u_choice, Vec2 u,
+                                                            bool mis) {
   auto ls = scene.lights().sample_li(hit.p, u_choice, u);
   if (!ls || is_black(ls->li) || !(ls->pdf > 0)) return std::nullopt;
   bool transmission = dot(ls->wi, sh.ng) * dot(wo, sh.ng) < 0;
@@ -60,6 +60,16 @@ inline std::optional<LightContribution> sample_direct_light(const Scene& scene, 
   Ray shadow = std::isinf(ls->dist) ? Scene::spawn(hit, ls->wi)
                                     : Scene::spawn_to(hit, ls->p_light, ls->n_light, ls->p_light_error);
   return LightContribution{shadow, f * ls->li * (w / ls->pdf)};
+}
+
+/// sample_direct_light with the light dimensions of the bounce starting at `bounce_dim`.
+inline std::optional<LightContribution> sample_direct_light(const Scene& scene, const SurfaceHit& hit,
+                                                            const Shading& sh, Vec3 wo, Sampler& sampler,
+                                                            uint32_t bounce_dim, bool mis) {
+  sampler.seek(bounce_dim + dims::kLightChoice);
+  const float u_choice = sampler.next_1d();
+  const Vec2 u = sampler.next_2d();
+  return sample_direct_light(scene, hit, sh, wo, u_choice, u, mis);
 }
 
 /// Next-event estimation at a non-delta hit: sample_direct_light and its shadow ray.
@@ -111,27 +121,46 @@ struct Continuation {
   bool delta;
 };
 
-/// Samples the BSDF (dimensions of bounce `depth`), checks geometric consistency, updates the
-/// throughput, and from `rr_depth` on either plays Russian roulette with survival
-/// min(0.95, max channel of the throughput) or, with Termination::Fractional, ends the path
-/// once that channel falls below `fractional_threshold` (no compensation: biased). nullopt
-/// when the path ends.
-inline std::optional<Continuation> continue_path(const Shading& sh, Vec3 wo, Sampler& sampler, uint32_t dim,
-                                                 int depth, int rr_depth, Color beta,
+/// Continues a path with `bs`, a sample of sh.bsdf toward wo: checks geometric consistency,
+/// updates the throughput, and from `rr_depth` on either plays Russian roulette (number
+/// u_roulette) with survival min(0.95, max channel of the throughput) or, with
+/// Termination::Fractional, ends the path once that channel falls below
+/// `fractional_threshold` (no compensation: biased). nullopt when the path ends.
+inline std::optional<Continuation> continue_path(const Shading& sh, Vec3 wo, const std::optional<BsdfSample>& bs,
+                                                 float u_roulette, int depth, int rr_depth, Color beta,
                                                  Termination termination = Termination::RussianRoulette,
                                                  float fractional_threshold = 0.01f) {
-  auto ws = usable_sample(sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Radiance));
+  auto ws = usable_sample(sh, wo, bs);
   if (!ws) return std::nullopt;
   beta *= ws->s.weight;
   if (termination == Termination::Fractional) {
     if (depth + 1 >= rr_depth && !(max_component(beta) >= fractional_threshold)) return std::nullopt;
   } else if (depth + 1 >= rr_depth) {
     float q = std::min(max_component(beta), 0.95f);
-    sampler.seek(dim + dims::kRoulette);
-    if (!(q > 0) || sampler.next_1d() >= q) return std::nullopt;
+    if (!(q > 0) || u_roulette >= q) return std::nullopt;
     beta /= q;
   }
   return Continuation{ws->wi, beta, ws->s.pdf, ws->s.delta};
+}
+
+/// Whether continue_path at bounce `depth` reads its Russian-roulette number.
+inline bool plays_roulette(int depth, int rr_depth, Termination termination) {
+  return termination == Termination::RussianRoulette && depth + 1 >= rr_depth;
+}
+
+/// continue_path with the BSDF and roulette dimensions of the bounce starting at `dim` (only
+/// those the BSDF and the termination read are drawn).
+inline std::optional<Continuation> continue_path(const Shading& sh, Vec3 wo, Sampler& sampler, uint32_t dim,
+                                                 int depth, int rr_depth, Color beta,
+                                                 Termination termination = Termination::RussianRoulette,
+                                                 float fractional_threshold = 0.01f) {
+  const auto bs = sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Radiance);
+  float u_roulette = 0;
+  if (bs && plays_roulette(depth, rr_depth, termination)) {
+    sampler.seek(dim + dims::kRoulette);
+    u_roulette = sampler.next_1d();
+  }
+  return continue_path(sh, wo, bs, u_roulette, depth, rr_depth, beta, termination, fractional_threshold);
 }
 
 }  // namespace caustic

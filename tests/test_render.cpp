@@ -228,9 +228,7 @@ TEST(PathPackets, EachPathOfAPacketIsWhatItWouldBeAlone) {
         sampler->start(x, y, i);
         sampler->seek(dims::kPixel);
         Vec2 j = sampler->next_2d();
-        packet[i].x = x;
-        packet[i].y = y;
-        packet[i].index = i;
+        packet[i].id = {x, y, i};
         packet[i].ray = camera.generate({x + j.x, y + j.y});
         packet[i].hit = scene.intersect(packet[i].ray);
       }
@@ -239,7 +237,7 @@ TEST(PathPackets, EachPathOfAPacketIsWhatItWouldBeAlone) {
       sampler->start(31 - x, y, 1000);
       path_li(ctx, packet, *sampler, rays_packed);
       for (CameraSample& c : alone) {
-        sampler->start(x, 31 - y, 2000 + c.index);
+        sampler->start(x, 31 - y, 2000 + c.id.index);
         path_li(ctx, std::span(&c, 1), *sampler, rays_alone);
       }
       for (size_t i = 0; i < Scene::kPacketSize; ++i) {
