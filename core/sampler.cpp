@@ -500,7 +500,8 @@ class SobolSampler final : public Sampler {
     // reversals are done at once.
     return unit_floats_reversed(owen_hash(i, k.x), owen_hash(sobol1_reversed(i), k.y));
   }
-  void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out) override {
+  void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out,
+                    uint32_t want) override {
     for (size_t first = 0; first < ids.size();) {
       const SampleId& a = ids[first];
       size_t end = first + 1;
@@ -509,9 +510,7 @@ class SobolSampler final : public Sampler {
       start(a.x, a.y, a.index);
       for (size_t i = first; i < end; i += 4) {
         const size_t lanes = std::min<size_t>(4, end - i);
-        U32x4 index_reversed{};
-        for (size_t l = 0; l < lanes; ++l) index_reversed[l] = reverse_bits(static_cast<uint32_t>(ids[i + l].index));
-        bounce4(index_reversed, bounce_dim, out.subspan(i, lanes));
+        bounce4(ids.subspan(i, lanes), bounce_dim, want, out.subspan(i, lanes));
       }
       first = end;
     }
@@ -519,28 +518,40 @@ class SobolSampler final : public Sampler {
   std::unique_ptr<Sampler> clone() const override { return std::make_unique<SobolSampler>(*this); }
 
  private:
-  /// The bounce's five requests (1D, 2D, 1D, 2D, 1D from bounce_dim) for four samples of the
-  /// current pixel, with the arithmetic of next_1d / next_2d word by word. The requests' hash
-  /// chains are independent and advanced side by side: one chain alone is a series of
-  /// dependent multiplies, so that is where the time goes.
-  void bounce4(U32x4 index_reversed, uint32_t bounce_dim, std::span<BounceNumbers> out) {
+  /// The bounce's requests in `want` (of 1D, 2D, 1D, 2D, 1D from bounce_dim) for up to four
+  /// samples of the current pixel, with the arithmetic of next_1d / next_2d word by word. The
+  /// requests' hash chains are independent and advanced side by side: one chain alone is a
+  /// series of dependent multiplies, so that is where the time goes. (An AVX2 version with
+  /// eight samples per register measured no faster: the chains' latency is the cost.)
+  void bounce4(std::span<const SampleId> ids, uint32_t bounce_dim, uint32_t want, std::span<BounceNumbers> out) {
+    U32x4 index_reversed{};
+    for (size_t l = 0; l < ids.size(); ++l) index_reversed[l] = reverse_bits(static_cast<uint32_t>(ids[l].index));
     constexpr int kRequests = 5;
     constexpr std::array<uint32_t, kRequests> kOffset = {dims::kLightChoice, dims::kLightPoint, dims::kBsdfLobe,
                                                          dims::kBsdfDir, dims::kRoulette};
+    constexpr std::array<uint32_t, kRequests> kGroup = {BounceNumbers::kLight, BounceNumbers::kLight,
+                                                        BounceNumbers::kLobe, BounceNumbers::kDir,
+                                                        BounceNumbers::kRoulette};
     constexpr std::array<bool, kRequests> kTwoD = {false, true, false, true, false};
     std::array<Keys, kRequests> k;  // copies: requests past kCachedDims share one entry
-    for (int r = 0; r < kRequests; ++r) k[r] = keys(bounce_dim + kOffset[r], kTwoD[r]);
-    std::array<U32x4, kRequests> shuffled, x;
-    for (int r = 0; r < kRequests; ++r) shuffled[r] = reverse_bits(owen_hash(index_reversed, k[r].shuffle));
-    for (int r = 0; r < kRequests; ++r) x[r] = owen_hash(shuffled[r], k[r].x);
-    const U32x4 y_point = owen_hash(sobol1_reversed(shuffled[1]), k[1].y);
-    const U32x4 y_dir = owen_hash(sobol1_reversed(shuffled[3]), k[3].y);
-    const std::array<float, 4> choice = unit_floats_reversed(x[0]), px = unit_floats_reversed(x[1]),
-                               py = unit_floats_reversed(y_point), lobe = unit_floats_reversed(x[2]),
-                               dx = unit_floats_reversed(x[3]), dy = unit_floats_reversed(y_dir),
-                               roulette = unit_floats_reversed(x[4]);
+    std::array<U32x4, kRequests> shuffled{}, x{};
+    for (int r = 0; r < kRequests; ++r)
+      if (want & kGroup[r]) k[r] = keys(bounce_dim + kOffset[r], kTwoD[r]);
+    for (int r = 0; r < kRequests; ++r)
+      if (want & kGroup[r]) shuffled[r] = reverse_bits(owen_hash(index_reversed, k[r].shuffle));
+    for (int r = 0; r < kRequests; ++r)
+      if (want & kGroup[r]) x[r] = owen_hash(shuffled[r], k[r].x);
+    U32x4 y_point{}, y_dir{};
+    if (want & BounceNumbers::kLight) y_point = owen_hash(sobol1_reversed(shuffled[1]), k[1].y);
+    if (want & BounceNumbers::kDir) y_dir = owen_hash(sobol1_reversed(shuffled[3]), k[3].y);
+    std::array<std::array<float, 4>, kRequests> f{};
+    for (int r = 0; r < kRequests; ++r)
+      if (want & kGroup[r]) f[r] = unit_floats_reversed(x[r]);
+    std::array<float, 4> py{}, dy{};
+    if (want & BounceNumbers::kLight) py = unit_floats_reversed(y_point);
+    if (want & BounceNumbers::kDir) dy = unit_floats_reversed(y_dir);
     for (size_t l = 0; l < out.size(); ++l)
-      out[l] = {choice[l], {px[l], py[l]}, lobe[l], {dx[l], dy[l]}, roulette[l]};
+      out[l] = {f[0][l], {f[1][l], py[l]}, f[2][l], {f[3][l], dy[l]}, f[4][l]};
   }
 
   /// Memoised dimensions: 16 bounces' worth but for bounce 15's last two (dims::bounce(16)
@@ -609,16 +620,29 @@ constexpr std::array<std::pair<SamplerKind, std::string_view>, 5> kKindNames = {
 
 }  // namespace
 
-void Sampler::batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out) {
+void Sampler::batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out,
+                           uint32_t want) {
   for (size_t i = 0; i < ids.size(); ++i) {
     start(ids[i].x, ids[i].y, ids[i].index);
     BounceNumbers& n = out[i];
-    seek(bounce_dim + dims::kLightChoice);
-    n.light_choice = next_1d();
-    n.light_point = next_2d();
-    n.lobe = next_1d();
-    n.dir = next_2d();
-    n.roulette = next_1d();
+    n = BounceNumbers();
+    if (want & BounceNumbers::kLight) {
+      seek(bounce_dim + dims::kLightChoice);
+      n.light_choice = next_1d();
+      n.light_point = next_2d();
+    }
+    if (want & BounceNumbers::kLobe) {
+      seek(bounce_dim + dims::kBsdfLobe);
+      n.lobe = next_1d();
+    }
+    if (want & BounceNumbers::kDir) {
+      seek(bounce_dim + dims::kBsdfDir);
+      n.dir = next_2d();
+    }
+    if (want & BounceNumbers::kRoulette) {
+      seek(bounce_dim + dims::kRoulette);
+      n.roulette = next_1d();
+    }
   }
 }
 

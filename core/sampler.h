@@ -39,8 +39,14 @@ constexpr uint32_t bounce(uint32_t k) { return kFirstBounce + k * kPerBounce; }
 }  // namespace dims
 
 /// The numbers of one bounce's dimensions (all but kSpare), as Sampler::batch_bounce draws
-/// them.
+/// them. The masks name groups of them; a group not asked for is left at 0.
 struct BounceNumbers {
+  static constexpr uint32_t kLight = 1;     // light_choice, light_point
+  static constexpr uint32_t kLobe = 2;      // lobe
+  static constexpr uint32_t kDir = 4;       // dir
+  static constexpr uint32_t kRoulette = 8;  // roulette
+  static constexpr uint32_t kAll = 15;
+
   float light_choice = 0;  // kLightChoice
   Vec2 light_point;        // kLightPoint, kLightPoint + 1
   float lobe = 0;          // kBsdfLobe
@@ -66,12 +72,13 @@ class Sampler {
   virtual float next_1d() = 0;
   virtual Vec2 next_2d() = 0;
   /// The numbers of the bounce whose dimensions start at `bounce_dim` (dims::bounce(k)) for
-  /// several samples at once: out[i] holds what start(ids[i]) and then seek and next_1d /
-  /// next_2d at each of the bounce's dimensions would give. Afterwards the current sample is
-  /// unspecified: start again before next_*. The base version does just that; the Sobol
-  /// sampler computes the samples of a pixel and their dimensions together, in vector
-  /// registers. out.size() >= ids.size().
-  virtual void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out);
+  /// several samples at once: out[i] holds, for the groups in `want` (BounceNumbers::kLight
+  /// ...), what start(ids[i]) and then seek and next_1d / next_2d at those dimensions would
+  /// give, and 0 elsewhere. Afterwards the current sample is unspecified: start again before
+  /// next_*. The base version does just that; the Sobol sampler computes the samples of a
+  /// pixel and their dimensions together, in vector registers. out.size() >= ids.size().
+  virtual void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out,
+                            uint32_t want = BounceNumbers::kAll);
   /// An independent copy with the same configuration (one per thread).
   virtual std::unique_ptr<Sampler> clone() const = 0;
 };

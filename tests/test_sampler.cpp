@@ -328,9 +328,10 @@ TEST(Sampler, ValuesArePureFunctionsWhateverTheOrderOfRequests) {
 
 TEST(Sampler, BatchBounceGivesWhatOneSampleAtATimeGives) {
   // batch_bounce on batches of 1 to 8 samples: runs of one pixel (as a packet of paths is),
-  // pixels changing inside a batch, indices on both sides of 2^32, and bounces on both sides
-  // of the dimensions the Sobol sampler memoises. Every number must be bit-identical to
-  // start, seek, next_1d / next_2d at its dimension.
+  // pixels changing inside a batch, indices on both sides of 2^32, bounces on both sides of
+  // the dimensions the Sobol sampler memoises, and several masks of wanted groups. Every
+  // wanted number must be bit-identical to start, seek, next_1d / next_2d at its dimension;
+  // the others 0.
   std::vector<SampleId> pool;
   for (uint64_t index : {0ULL, 1ULL, 2ULL, 3ULL, 4ULL, 5ULL, 6ULL, 7ULL, 8ULL, 13ULL, (1ULL << 32) - 1, 1ULL << 32})
     pool.push_back({5, 9, index});
@@ -345,32 +346,38 @@ TEST(Sampler, BatchBounceGivesWhatOneSampleAtATimeGives) {
     SCOPED_TRACE(name(kind));
     auto s = make_sampler(kind, 42, 8), reference = make_sampler(kind, 42, 8);
     size_t mismatches = 0, numbers = 0;
-    for (uint32_t bounce : {0u, 1u, 15u, 16u, 40u}) {
-      const uint32_t dim = dims::bounce(bounce);
-      for (size_t first = 0; first < pool.size(); ++first)
-        for (size_t n = 1; n <= 8 && first + n <= pool.size(); n += 3) {
-          std::array<BounceNumbers, 8> out;
-          s->batch_bounce(std::span(pool).subspan(first, n), dim, out);
-          for (size_t i = 0; i < n; ++i) {
-            const SampleId& id = pool[first + i];
-            reference->start(id.x, id.y, id.index);
-            reference->seek(dim + dims::kLightChoice);
-            const float choice = reference->next_1d();
-            const Vec2 point = reference->next_2d();
-            reference->seek(dim + dims::kBsdfLobe);
-            const float lobe = reference->next_1d();
-            const Vec2 dir = reference->next_2d();
-            reference->seek(dim + dims::kRoulette);
-            const float roulette = reference->next_1d();
-            const BounceNumbers& b = out[i];
-            const float got[] = {b.light_choice, b.light_point.x, b.light_point.y, b.lobe, b.dir.x, b.dir.y, b.roulette};
-            const float want[] = {choice, point.x, point.y, lobe, dir.x, dir.y, roulette};
-            for (int k = 0; k < 7; ++k) {
-              mismatches += bits(got[k]) != bits(want[k]);
-              ++numbers;
+    using B = BounceNumbers;
+    for (uint32_t want : {B::kAll, B::kLight | B::kDir, B::kDir | B::kRoulette, B::kLobe}) {
+      for (uint32_t bounce : {0u, 1u, 15u, 16u, 40u}) {
+        const uint32_t dim = dims::bounce(bounce);
+        for (size_t first = 0; first < pool.size(); ++first)
+          for (size_t n = 1; n <= 8 && first + n <= pool.size(); n += 3) {
+            std::array<BounceNumbers, 8> out;
+            out.fill({0.5f, {0.5f, 0.5f}, 0.5f, {0.5f, 0.5f}, 0.5f});  // must be overwritten
+            s->batch_bounce(std::span(pool).subspan(first, n), dim, out, want);
+            for (size_t i = 0; i < n; ++i) {
+              const SampleId& id = pool[first + i];
+              reference->start(id.x, id.y, id.index);
+              reference->seek(dim + dims::kLightChoice);
+              const float choice = reference->next_1d();
+              const Vec2 point = reference->next_2d();
+              reference->seek(dim + dims::kBsdfLobe);
+              const float lobe = reference->next_1d();
+              const Vec2 dir = reference->next_2d();
+              reference->seek(dim + dims::kRoulette);
+              const float roulette = reference->next_1d();
+              const BounceNumbers& b = out[i];
+              const float got[] = {b.light_choice, b.light_point.x, b.light_point.y, b.lobe,
+                                   b.dir.x,        b.dir.y,         b.roulette};
+              const float expected[] = {choice, point.x, point.y, lobe, dir.x, dir.y, roulette};
+              const uint32_t group[] = {B::kLight, B::kLight, B::kLight, B::kLobe, B::kDir, B::kDir, B::kRoulette};
+              for (int k = 0; k < 7; ++k) {
+                mismatches += bits(got[k]) != bits(want & group[k] ? expected[k] : 0.0f);
+                ++numbers;
+              }
             }
           }
-        }
+      }
     }
     EXPECT_EQ(mismatches, 0u) << "of " << numbers << " numbers";
   }
