@@ -1,5 +1,6 @@
 #include "core/scene.h"
 
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -100,9 +101,9 @@ void fill_ray(RTCRay& r, const Ray& ray) {
   r.time = 0;
 }
 
-void fill_ray8(RTCRay8& packet, int valid[8], std::span<const Ray> rays) {
+void fill_ray8(RTCRay8& packet, int valid[8], std::span<const Ray> rays, uint32_t mask) {
   for (size_t k = 0; k < 8; ++k) {
-    valid[k] = k < rays.size() ? -1 : 0;
+    valid[k] = k < rays.size() && (mask >> k & 1u) ? -1 : 0;
     const Ray& ray = rays[k < rays.size() ? k : 0];
     packet.org_x[k] = ray.o.x;
     packet.org_y[k] = ray.o.y;
@@ -127,16 +128,20 @@ std::optional<SurfaceHit> Scene::intersect(const Ray& ray) const {
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(rtc_scene_, &ctx, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
-  return make_hit(rh.hit.primID, rh.hit.u, rh.hit.v, rh.ray.tfar);
+  std::optional<SurfaceHit> h(std::in_place);
+  fill_hit(*h, rh.hit.primID, rh.hit.u, rh.hit.v, rh.ray.tfar);
+  return h;
 }
 
 void Scene::intersect_packet(std::span<const Ray> rays, std::span<std::optional<SurfaceHit>> hits,
-                             bool coherent) const {
+                             bool coherent, uint32_t mask) const {
   if (rays.size() > kPacketSize || hits.size() < rays.size())
     throw std::invalid_argument("Scene::intersect_packet: at most 8 rays, and a hit slot for each");
-  if (rays.empty()) return;
-  if (rays.size() == 1) {
-    hits[0] = intersect(rays[0]);
+  mask &= (1u << rays.size()) - 1;
+  if (mask == 0) return;
+  if ((mask & (mask - 1)) == 0) {
+    const int k = std::countr_zero(mask);
+    hits[k] = intersect(rays[k]);
     return;
   }
   RTCIntersectContext ctx;
@@ -144,42 +149,46 @@ void Scene::intersect_packet(std::span<const Ray> rays, std::span<std::optional<
   ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   alignas(32) int valid[kPacketSize];
   RTCRayHit8 rh;  // RTC_ALIGN(32) in Embree's header
-  fill_ray8(rh.ray, valid, rays);
+  fill_ray8(rh.ray, valid, rays, mask);
   for (size_t k = 0; k < kPacketSize; ++k) {
     rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
   }
   rtcIntersect8(valid, rtc_scene_, &ctx, &rh);
   for (size_t k = 0; k < rays.size(); ++k) {
+    if (!(mask >> k & 1u)) continue;
     if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID)
-      hits[k] = std::nullopt;
+      hits[k].reset();
     else
-      hits[k] = make_hit(rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k], rh.ray.tfar[k]);
+      fill_hit(hits[k].emplace(), rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k], rh.ray.tfar[k]);
   }
 }
 
-uint32_t Scene::occluded_packet(std::span<const Ray> rays) const {
+uint32_t Scene::occluded_packet(std::span<const Ray> rays, uint32_t mask) const {
   if (rays.size() > kPacketSize) throw std::invalid_argument("Scene::occluded_packet: at most 8 rays");
-  if (rays.empty()) return 0;
-  if (rays.size() == 1) return occluded(rays[0]) ? 1u : 0u;
+  mask &= (1u << rays.size()) - 1;
+  if (mask == 0) return 0;
+  if ((mask & (mask - 1)) == 0) {
+    const int k = std::countr_zero(mask);
+    return occluded(rays[k]) ? mask : 0u;
+  }
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   alignas(32) int valid[kPacketSize];
   RTCRay8 r;  // RTC_ALIGN(32) in Embree's header
-  fill_ray8(r, valid, rays);
+  fill_ray8(r, valid, rays, mask);
   rtcOccluded8(valid, rtc_scene_, &ctx, &r);
   uint32_t blocked = 0;
   for (size_t k = 0; k < rays.size(); ++k)
-    if (r.tfar[k] < 0) blocked |= 1u << k;  // Embree sets tfar to -inf on a hit
+    if ((mask >> k & 1u) && r.tfar[k] < 0) blocked |= 1u << k;  // Embree sets tfar to -inf on a hit
   return blocked;
 }
 
-SurfaceHit Scene::make_hit(uint32_t prim, float b1, float b2, float t_hit) const {
+void Scene::fill_hit(SurfaceHit& h, uint32_t prim, float b1, float b2, float t_hit) const {
   const TriangleData& t = tris_[prim];
   const float b0 = 1 - b1 - b2;
   const Vec3 p0 = t.p0, p1 = data_.positions[t.v[1]], p2 = data_.positions[t.v[2]];
-  SurfaceHit h;
   h.p = p0 * b0 + p1 * b1 + p2 * b2;
   // pbrt's bound, made isotropic: per-axis bounds vanish on axis-aligned planes through
   // zero, where a ray starting exactly on the plane would hit it again at t = 0.
@@ -201,8 +210,9 @@ SurfaceHit Scene::make_hit(uint32_t prim, float b1, float b2, float t_hit) const
   if (t.has_uvs) {
     Vec2 a = data_.uvs[t.v[0]], b = data_.uvs[t.v[1]], c = data_.uvs[t.v[2]];
     h.uv = {a.x * b0 + b.x * b1 + c.x * b2, a.y * b0 + b.y * b1 + c.y * b2};
+  } else {
+    h.uv = {};
   }
-  return h;
 }
 
 bool Scene::occluded(const Ray& ray) const {

@@ -47,7 +47,7 @@ inline Vec3 offset_ray_origin(Vec3 p, Vec3 p_error, Vec3 ng, Vec3 w);
 void fill_ray(RTCRay& r, const Ray& ray);
 /// Fills an Embree 8-ray packet from up to 8 rays (tnear 0, tfar = tmax, all masks on) and its
 /// valid mask (-1 for each given ray, 0 for the lanes left over, which repeat ray 0).
-void fill_ray8(RTCRay8& packet, int valid[8], std::span<const Ray> rays);
+void fill_ray8(RTCRay8& packet, int valid[8], std::span<const Ray> rays, uint32_t mask = ~0u);
 
 class Scene {
  public:
@@ -62,13 +62,15 @@ class Scene {
   /// intersect(), for bounce rays of different paths (incoherent) about 1.25x. hits[i]
   /// receives ray i's hit: the one intersect(rays[i]) finds, up to the last bits of t and the
   /// barycentrics (Embree's packet kernel is not its single-ray one). One ray goes through
-  /// intersect().
+  /// intersect(). Only the rays whose bit is set in `mask` are traced; the other hits are left
+  /// as they are (so that a packet's lanes can stay where their paths are).
   static constexpr size_t kPacketSize = 8;
   void intersect_packet(std::span<const Ray> rays, std::span<std::optional<SurfaceHit>> hits,
-                        bool coherent = true) const;
+                        bool coherent = true, uint32_t mask = ~0u) const;
   /// occluded() for up to kPacketSize rays traced as one packet (rtcOccluded8, incoherent):
-  /// bit i of the result is set when ray i is blocked.
-  uint32_t occluded_packet(std::span<const Ray> rays) const;
+  /// bit i of the result is set when ray i is blocked; only rays whose bit is set in `mask`
+  /// are traced (the others' bits are 0).
+  uint32_t occluded_packet(std::span<const Ray> rays, uint32_t mask = ~0u) const;
   /// True when anything blocks the open segment of `ray` in (0, ray.tmax).
   bool occluded(const Ray& ray) const;
   /// Ray from a surface point in direction w.
@@ -95,7 +97,10 @@ class Scene {
   static RTCDevice device();
 
  private:
-  SurfaceHit make_hit(uint32_t prim, float b1, float b2, float t) const;
+  /// The hit record of a ray that hit triangle prim at barycentrics (b1, b2), distance t,
+  /// written where it is to be kept (a copy of a record just written, read back in wider
+  /// pieces than it was written in, stalls store forwarding).
+  void fill_hit(SurfaceHit& h, uint32_t prim, float b1, float b2, float t) const;
 
   /// What shading reads of a material, resolved once: its BSDF without texture, its
   /// emission (zero when it emits nothing) and its base-colour texture (-1: none).

@@ -9,6 +9,7 @@
 // random numbers are those of tracing it alone (the sampler is restarted at its sample before
 // each of its vertices; its values depend only on the sample and the dimension).
 #include <array>
+#include <bit>
 #include <new>
 #include <stdexcept>
 
@@ -31,27 +32,28 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
   constexpr size_t kMax = Scene::kPacketSize;
   if (samples.size() > kMax) throw std::invalid_argument("path_li: at most 8 samples at once");
 
+  // Path k lives in lane k of every array: its ray and hit, the shadow ray of its light sample
+  // and the bounce ray of its next segment, so that packets are traced in place (masks say
+  // which lanes take part) and nothing is copied between steps.
   struct Path {
     Color beta{1.0f};
     bool alive = true, prev_delta = true;
     float prev_pdf = 0;
     Vec3 prev_p;
-    Ray ray;
-    std::optional<SurfaceHit> hit;
   };
+  const size_t n = samples.size();
   std::array<Path, kMax> paths;
-  for (size_t k = 0; k < samples.size(); ++k) {
-    paths[k].ray = samples[k].ray;
-    paths[k].hit = samples[k].hit;
+  std::array<Ray, kMax> ray, shadow_ray;
+  std::array<std::optional<SurfaceHit>, kMax> hit;
+  std::array<Color, kMax> shadow_value;
+  for (size_t k = 0; k < n; ++k) {
+    ray[k] = samples[k].ray;
+    hit[k] = samples[k].hit;
     samples[k].radiance = Color();
   }
-  std::array<Ray, kMax> shadow_rays, next_rays;
-  std::array<Color, kMax> shadow_values;
-  std::array<size_t, kMax> shadow_of, next_of;  // which path each queued ray belongs to
-  std::array<std::optional<SurfaceHit>, kMax> next_hits;
 
   // One step's work, by active path (a live path with a hit below max_depth): its lane, its
-  // shading, and the numbers its bounce draws, each dimension drawn for all at once.
+  // shading, and the numbers its bounce draws, all drawn at once.
   std::array<size_t, kMax> lane;
   std::array<Shading, kMax> sh;
   std::array<SampleId, kMax> ids;
@@ -60,11 +62,12 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
   for (int depth = 0;; ++depth) {
     // Emission found by the last step's rays, and the shading of each active path.
     size_t active = 0;
-    for (size_t k = 0; k < samples.size(); ++k) {
+    uint32_t want = plays_roulette(depth, o.rr_depth, o.termination) ? BounceNumbers::kRoulette : 0u;
+    for (size_t k = 0; k < n; ++k) {
       Path& p = paths[k];
       if (!p.alive) continue;
       Color& l = samples[k].radiance;
-      if (!p.hit) {
+      if (!hit[k]) {
         Color bg = scene.background();
         if (!is_black(bg)) {
           float w = p.prev_delta ? 1.0f : bsdf_hit_weight(p.prev_pdf, lights.pdf_li_environment());
@@ -73,42 +76,48 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
         p.alive = false;
         continue;
       }
-      const SurfaceHit& hit = *p.hit;
-      Vec3 wo = -p.ray.d;
-      Color le = scene.emitted(hit, wo);
+      const SurfaceHit& h = *hit[k];
+      const Vec3 wo = -ray[k].d;
+      Color le = scene.emitted(h, wo);
       if (!is_black(le)) {
-        float w = p.prev_delta ? 1.0f
-                               : bsdf_hit_weight(p.prev_pdf, lights.pdf_li_area(p.prev_p, hit.prim, hit.p, hit.ng));
+        float w = p.prev_delta ? 1.0f : bsdf_hit_weight(p.prev_pdf, lights.pdf_li_area(p.prev_p, h.prim, h.p, h.ng));
         l += p.beta * le * w;
       }
       if (depth >= o.max_depth) {
         p.alive = false;
         continue;
       }
-      ::new (&sh[active]) Shading(shade(scene, hit, wo));  // in place (see shade)
+      ::new (&sh[active]) Shading(shade(scene, h, wo));  // in place (see shade)
+      const Bsdf& b = sh[active].bsdf;
+      if (!b.is_delta() && strategy != Strategy::Bsdf) want |= BounceNumbers::kLight;
+      if (b.uses_lobe_choice()) want |= BounceNumbers::kLobe;
+      if (b.uses_direction()) want |= BounceNumbers::kDir;
       ids[active] = samples[k].id;
       lane[active++] = k;
     }
     if (active == 0) break;
 
-    // The step's random numbers, drawn for all active paths at once.
-    sampler.batch_bounce(std::span(ids.data(), active), dims::bounce(static_cast<uint32_t>(depth)), u);
+    // The step's random numbers, drawn for all active paths at once: the groups some path reads
+    // (a value is a pure function of sample and dimension: drawing one a path ignores changes
+    // nothing).
+    sampler.batch_bounce(std::span(ids.data(), active), dims::bounce(static_cast<uint32_t>(depth)), u, want);
 
     // Light samples, then continuations.
-    size_t shadows = 0, nexts = 0;
+    uint32_t shadows = 0, nexts = 0;  // masks of the lanes with a shadow ray / a bounce ray
     for (size_t a = 0; a < active; ++a) {
-      const Path& p = paths[lane[a]];
+      const size_t k = lane[a];
       if (sh[a].bsdf.is_delta() || strategy == Strategy::Bsdf) continue;
-      if (auto c = sample_direct_light(scene, *p.hit, sh[a], -p.ray.d, u[a].light_choice, u[a].light_point,
+      if (auto c = sample_direct_light(scene, *hit[k], sh[a], -ray[k].d, u[a].light_choice, u[a].light_point,
                                        strategy == Strategy::Mis)) {
-        shadow_rays[shadows] = c->shadow;
-        shadow_values[shadows] = p.beta * c->value;
-        shadow_of[shadows++] = lane[a];
+        shadow_ray[k] = c->shadow;
+        shadow_value[k] = paths[k].beta * c->value;
+        shadows |= 1u << k;
       }
     }
     for (size_t a = 0; a < active; ++a) {
-      Path& p = paths[lane[a]];
-      const Vec3 wo = -p.ray.d;
+      const size_t k = lane[a];
+      Path& p = paths[k];
+      const Vec3 wo = -ray[k].d;
       const auto bs = sh[a].bsdf.sample(sh[a].frame.to_local(wo), u[a].lobe, u[a].dir, Transport::Radiance);
       auto next = continue_path(sh[a], wo, bs, u[a].roulette, depth, o.rr_depth, p.beta, o.termination,
                                 o.fractional_threshold);
@@ -119,23 +128,19 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       p.beta = next->beta;
       p.prev_delta = next->delta;
       p.prev_pdf = next->pdf;
-      p.prev_p = p.hit->p;
-      next_rays[nexts] = Scene::spawn(*p.hit, next->wi);
-      next_of[nexts++] = lane[a];
+      p.prev_p = hit[k]->p;
+      ray[k] = Scene::spawn(*hit[k], next->wi);
+      nexts |= 1u << k;
     }
-    if (shadows > 0) {
-      rays.shadow += shadows;
-      const uint32_t blocked = scene.occluded_packet(std::span(shadow_rays.data(), shadows));
-      for (size_t i = 0; i < shadows; ++i)
-        if (!(blocked >> i & 1u)) samples[shadow_of[i]].radiance += shadow_values[i];
+    if (shadows != 0) {
+      rays.shadow += static_cast<uint64_t>(std::popcount(shadows));
+      const uint32_t lit = shadows & ~scene.occluded_packet(std::span(shadow_ray.data(), n), shadows);
+      for (size_t k = 0; k < n; ++k)
+        if (lit >> k & 1u) samples[k].radiance += shadow_value[k];
     }
     if (nexts == 0) break;
-    rays.bounce += nexts;
-    scene.intersect_packet(std::span(next_rays.data(), nexts), next_hits, /*coherent=*/false);
-    for (size_t i = 0; i < nexts; ++i) {
-      paths[next_of[i]].ray = next_rays[i];
-      paths[next_of[i]].hit = next_hits[i];
-    }
+    rays.bounce += static_cast<uint64_t>(std::popcount(nexts));
+    scene.intersect_packet(std::span(ray.data(), n), hit, /*coherent=*/false, nexts);
   }
 }
 
