@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -122,6 +123,20 @@ RawTimes trace_raw(const Scene& scene, const RawRays& rays, RawMode mode) {
   return times;
 }
 
+/// Seconds to trace shadow rays as packets of 8 consecutive rays (rtcOccluded8, incoherent),
+/// as the path tracer traces them.
+double trace_shadow_packets(const Scene& scene, const std::vector<Ray>& v) {
+  std::atomic<uint64_t> blocked{0};
+  Timer t;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, v.size() / 8, 512), [&](const tbb::blocked_range<size_t>& r) {
+    uint64_t b = 0;
+    for (size_t p = r.begin(); p != r.end(); ++p)
+      b += static_cast<uint64_t>(std::popcount(scene.occluded_packet(std::span(v).subspan(8 * p, 8))));
+    blocked += b;
+  });
+  return t.seconds();
+}
+
 /// Seconds to trace rays as packets of 8 consecutive rays (rtcIntersect8 with the coherent or
 /// the incoherent flag): camera rays as the path tracer traces them, and bounce rays to show
 /// what packets would do for incoherent rays.
@@ -195,10 +210,11 @@ int main(int argc, char** argv) {
     best_bare.bounce = std::min(best_bare.bounce, bare.bounce);
     best_bare.shadow = std::min(best_bare.shadow, bare.shadow);
   }
-  double best_packets = kInf, best_bounce_packets = kInf;
+  double best_packets = kInf, best_bounce_packets = kInf, best_shadow_packets = kInf;
   for (int r = 0; r < rounds; ++r) {
     best_packets = std::min(best_packets, trace_packets(scene, raw.camera, true));
     best_bounce_packets = std::min(best_bounce_packets, trace_packets(scene, raw.bounce, false));
+    best_shadow_packets = std::min(best_shadow_packets, trace_shadow_packets(scene, raw.shadow));
   }
   auto best = [](std::vector<double> v) { return *std::max_element(v.begin(), v.end()); };
   auto median = [](std::vector<double> v) {
@@ -219,6 +235,8 @@ int main(int argc, char** argv) {
               mrays(raw.camera.size() / 8 * 8, best_packets), rounds);
   std::printf("raw embree bounce rays as 8-ray packets: %.2f Mrays/s best of %d\n",
               mrays(raw.bounce.size() / 8 * 8, best_bounce_packets), rounds);
+  std::printf("raw embree shadow rays as 8-ray packets (Scene::occluded_packet): %.2f Mrays/s best of %d\n",
+              mrays(raw.shadow.size() / 8 * 8, best_shadow_packets), rounds);
   std::printf("embree + hit reconstruction (Scene::intersect/occluded): %.3f Mrays/s best of %d\n",
               best(scene_rates) * 1e-6, rounds);
   std::printf("ratio path/raw: %.3f best/best, %.3f median of %d alternating pairs (range %.3f..%.3f) (target >= 0.7)\n",
