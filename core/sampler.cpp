@@ -126,12 +126,17 @@ inline std::array<float, 4> unit_floats_reversed(U32x4 v) {
 #endif
 }
 
-/// The key of an owen_hash (64 bits: the addend and odd multiplier of the first round; the
-/// second round's are hashed from it).
+/// The key of an owen_hash: the addend and odd multiplier of each of its two rounds, all four
+/// taken from one 64-bit key (the first round's are its halves, the second round's the halves
+/// of its product with the golden ratio), once per key rather than once per hash.
 struct OwenKey {
-  uint64_t bits;
+  uint32_t add0 = 0, mul0 = 1, add1 = 0, mul1 = 1;
 };
-inline OwenKey owen_key(uint64_t key) { return {key}; }
+inline OwenKey owen_key(uint64_t key) {
+  const uint64_t key2 = key * 0x9e3779b97f4a7c15ULL;
+  return {static_cast<uint32_t>(key), static_cast<uint32_t>(key >> 32) | 1u, static_cast<uint32_t>(key2 >> 32),
+          static_cast<uint32_t>(key2) | 1u};
+}
 
 /// A keyed bijection of 32-bit words in which bit k of the result is bit k of the input
 /// XOR a pseudo-random function of the input's bits below k (Laine & Karras 2011). Read in
@@ -152,14 +157,13 @@ inline OwenKey owen_key(uint64_t key) { return {key}; }
 /// A template so that it runs on one word or on a vector of words (U32x4) alike.
 template <typename U>
 inline U owen_hash(U x, OwenKey key) {
-  x += static_cast<uint32_t>(key.bits);
+  x += key.add0;
   x ^= x * 0x6c8e9cf4u;
-  x *= static_cast<uint32_t>(key.bits >> 32) | 1u;
+  x *= key.mul0;
   x ^= x * 0xa2d1b96cu;
-  const uint64_t key2 = key.bits * 0x9e3779b97f4a7c15ULL;
-  x += static_cast<uint32_t>(key2 >> 32);
+  x += key.add1;
   x ^= x * 0x3b4f3f52u;
-  x *= static_cast<uint32_t>(key2) | 1u;
+  x *= key.mul1;
   x ^= x * 0x1d9a7e34u;
   return x;
 }
@@ -563,7 +567,7 @@ class SobolSampler final : public Sampler {
   struct Keys {
     OwenKey shuffle, x, y;
     uint32_t stamp;
-    uint32_t unused;  // 32 bytes, so that an entry's address is a shift away
+    uint32_t unused[3];  // 64 bytes: one cache line, and an entry's address is a shift away
   };
 
   /// A 1D and a 2D request at one dimension have different keys, so different entries: a
@@ -582,7 +586,7 @@ class SobolSampler final : public Sampler {
     const uint64_t key = derive(block_key_, two_d ? d | kSalt2d : d);
     Keys& k = d < kCachedDims ? cache_[2 * d + (two_d ? 1 : 0)] : uncached_;
     k = {owen_key(key), owen_key(mix64(key ^ kSaltX)),
-         two_d ? owen_key(mix64(key ^ kSaltY)) : OwenKey{}, stamp_, 0};
+         two_d ? owen_key(mix64(key ^ kSaltY)) : OwenKey{}, stamp_, {}};
     return k;
   }
 
