@@ -24,7 +24,7 @@ Args::Args(const std::vector<FlagSpec>& specs, const std::vector<std::string>& a
       if (!spec) throw UsageError("unknown flag '" + name + "' (see --help)");
       if (spec->value_name.empty()) {
         if (has_inline) throw UsageError(spec->name + " takes no value");
-        values_[spec->name] = "1";
+        values_[spec->name] = std::string(1, '1');  // (not = "1": g++ 12 warns falsely, -Wrestrict)
         continue;
       }
       if (has_inline) {

@@ -19,8 +19,11 @@ namespace fs = std::filesystem;
 std::string temporary_name(const std::string& path) {
   static std::atomic<int> counter{0};
   fs::path p(path);
-  std::string name = "." + p.stem().string() + ".partial-" + std::to_string(getpid()) + "-" +
-                     std::to_string(counter++) + p.extension().string();
+  // (Built by appending: g++ 12 warns falsely (-Wrestrict) on "literal" + std::string&&.)
+  std::string name = ".";
+  name += p.stem().string();
+  name += ".partial-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+  name += p.extension().string();
   return (p.parent_path() / name).string();
 }
 

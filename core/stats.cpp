@@ -65,7 +65,11 @@ void Stats::print(std::FILE* out) const {
 void write_text_atomic(const std::string& path, const std::string& text) {
   namespace fs = std::filesystem;
   fs::path p(path);
-  fs::path tmp = p.parent_path() / ("." + p.filename().string() + ".partial-" + std::to_string(getpid()));
+  std::string name = ".";  // appended to: see temporary_name in core/image_io.cpp
+  name += p.filename().string();
+  name += ".partial-";
+  name += std::to_string(getpid());
+  fs::path tmp = p.parent_path() / name;
   {
     std::ofstream f(tmp, std::ios::binary);
     if (!f) throw std::runtime_error(path + ": cannot open for writing");
