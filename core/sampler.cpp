@@ -315,6 +315,24 @@ class IndependentSampler final : public Sampler {
     dim_ += 2;
     return {x, y};
   }
+  /// Each number is one hash of (sample key, dimension): no state to keep between them, so a
+  /// batch is a plain loop (no virtual call per request), the groups not wanted skipped.
+  void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out,
+                    uint32_t want) override {
+    auto at = [&](uint32_t offset) { return unit_float(derive(sample_key_, bounce_dim + offset)); };
+    for (size_t i = 0; i < ids.size(); ++i) {
+      start(ids[i].x, ids[i].y, ids[i].index);
+      BounceNumbers& n = out[i];
+      n = BounceNumbers();
+      if (want & BounceNumbers::kLight) {
+        n.light_choice = at(dims::kLightChoice);
+        n.light_point = {at(dims::kLightPoint), at(dims::kLightPoint + 1)};
+      }
+      if (want & BounceNumbers::kLobe) n.lobe = at(dims::kBsdfLobe);
+      if (want & BounceNumbers::kDir) n.dir = {at(dims::kBsdfDir), at(dims::kBsdfDir + 1)};
+      if (want & BounceNumbers::kRoulette) n.roulette = at(dims::kRoulette);
+    }
+  }
   std::unique_ptr<Sampler> clone() const override {
     return std::make_unique<IndependentSampler>(*this);
   }
