@@ -4,10 +4,11 @@
 // fractional termination (RenderOptions::termination, biased).
 //
 // Up to Scene::kPacketSize paths (camera samples) advance together, one vertex per step: each
-// live path shades its hit and picks its light sample and its next direction, then the step's
-// shadow rays go out as one packet and its bounce rays as another. A path's own arithmetic and
-// random numbers are those of tracing it alone (the sampler is restarted at its sample before
-// each of its vertices; its values depend only on the sample and the dimension).
+// live path shades its hit, the step's random numbers are drawn for all of them in one batch,
+// each path picks its light sample and its next direction, then the step's shadow rays go out
+// as one packet and its bounce rays as another. A path's own arithmetic and random numbers are
+// those of tracing it alone (a batch gives each sample what start, seek and next_* would: the
+// sampler's values depend only on the sample and the dimension).
 #include <array>
 #include <bit>
 #include <new>
