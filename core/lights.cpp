@@ -27,8 +27,7 @@ float LightSet::spot_falloff(const Light& l, float c) {
   return t * t;
 }
 
-LightSet::LightSet(const SceneData& data, const std::vector<TriangleData>& tris, Bounds bounds)
-    : tris_(&tris) {
+LightSet::LightSet(const SceneData& data, const std::vector<TriangleData>& tris, Bounds bounds) {
   center_ = bounds.empty() ? Vec3() : bounds.center();
   radius_ = bounds.empty() ? 1.0f : std::max(0.5f * length(bounds.extent()), 1e-6f);
   area_of_triangle_.assign(tris.size(), -1);
@@ -138,7 +137,7 @@ float LightSet::pdf_li_area(Vec3 p, uint32_t triangle, Vec3 p_light, Vec3 n_ligh
   float d2 = length_squared(d);
   float cos_l = -dot(n_light, d) / std::sqrt(d2);
   if (!(cos_l > 0)) return 0;
-  return choice_.pmf(li) * d2 / (cos_l * (*tris_)[triangle].area);
+  return choice_.pmf(li) * d2 / (cos_l * lights_[li].area);
 }
 
 float LightSet::pdf_li_environment() const {
@@ -154,20 +153,19 @@ std::optional<EmissionSample> LightSet::sample_le(float u_choice, Vec2 u_pos, Ve
   e.light = pick.index;
   switch (l.kind) {
     case LightKind::Area: {
-      const TriangleData& t = (*tris_)[l.triangle];
       Vec2 b = warp::uniform_triangle(u_pos);
-      Vec3 pl = t.p0 + t.e1 * b.y + t.e2 * (1 - b.x - b.y);
+      Vec3 pl = l.p0 + l.e1 * b.y + l.e2 * (1 - b.x - b.y);
       Vec3 local = warp::cosine_hemisphere(u_dir);
       if (local.z <= 0) return std::nullopt;
-      Vec3 w = Frame(t.ng).to_world(local);
+      Vec3 w = Frame(l.ng).to_world(local);
       Vec3 err(l.p_error);
 
-      e.ray = {offset_ray_origin(pl, err, t.ng, w), w, kInf};
-      e.n = t.ng;
-      e.pdf_pos = pick.pmf / t.area;
+      e.ray = {offset_ray_origin(pl, err, l.ng, w), w, kInf};
+      e.n = l.ng;
+      e.pdf_pos = pick.pmf / l.area;
       e.pdf_dir = warp::cosine_hemisphere_pdf(local);
       e.le = l.radiance;
-      e.weight = l.radiance * (kPi * t.area / pick.pmf);
+      e.weight = l.radiance * (kPi * l.area / pick.pmf);
       return e;
     }
     case LightKind::Point: {

@@ -27,7 +27,7 @@ struct Light {
   Color power;             // total emitted power, W
   float p_error = 0;       // Area: floating-point error bound of points sampled on it
   // Area: the triangle (p1 = p0 + e1, p2 = p0 + e2), its unit normal and its area, copied
-  // from the scene's TriangleData so that light sampling reads one record.
+  // from the scene's TriangleData so that light sampling and emission read one record.
   Vec3 p0, e1, e2, ng;
   float area = 0;
 };
@@ -115,7 +115,6 @@ class LightSet {
   Distribution1D choice_;   // by power: pmf() and emission (photons keep the CDF's order)
   AliasTable pick_;         // the same probabilities, O(1): next-event estimation
   Color total_power_;
-  const std::vector<TriangleData>* tris_;
   Vec3 center_;
   float radius_ = 1;
 };
