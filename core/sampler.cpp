@@ -126,6 +126,32 @@ inline std::array<float, 4> unit_floats_reversed(U32x4 v) {
 #endif
 }
 
+/// The requests of one bounce as Sampler::batch_bounce makes them: the dimension's offset in
+/// the bounce, 1D or 2D, and the group of BounceNumbers it fills.
+struct BounceRequest {
+  uint32_t offset;
+  bool two_d;
+  uint32_t group;
+};
+constexpr std::array<BounceRequest, 5> kBounceRequests = {{
+    {dims::kLightChoice, false, BounceNumbers::kLight},
+    {dims::kLightPoint, true, BounceNumbers::kLight},
+    {dims::kBsdfLobe, false, BounceNumbers::kLobe},
+    {dims::kBsdfDir, true, BounceNumbers::kDir},
+    {dims::kRoulette, false, BounceNumbers::kRoulette},
+}};
+
+/// Stores request r's numbers (y: 2D requests only) in n.
+inline void store(BounceNumbers& n, size_t r, float x, float y) {
+  switch (r) {
+    case 0: n.light_choice = x; break;
+    case 1: n.light_point = {x, y}; break;
+    case 2: n.lobe = x; break;
+    case 3: n.dir = {x, y}; break;
+    default: n.roulette = x; break;
+  }
+}
+
 /// The key of an owen_hash: the addend and odd multiplier of each of its two rounds, all four
 /// taken from one 64-bit key (the first round's are its halves, the second round's the halves
 /// of its product with the golden ratio), once per key rather than once per hash.
@@ -315,22 +341,19 @@ class IndependentSampler final : public Sampler {
     dim_ += 2;
     return {x, y};
   }
-  /// Each number is one hash of (sample key, dimension): no state to keep between them, so a
-  /// batch is a plain loop (no virtual call per request), the groups not wanted skipped.
+  /// Each number is one hash of (sample key, dimension), so a batch is a plain loop over
+  /// the requests (no virtual call per request).
   void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out,
                     uint32_t want) override {
-    auto at = [&](uint32_t offset) { return unit_float(derive(sample_key_, bounce_dim + offset)); };
     for (size_t i = 0; i < ids.size(); ++i) {
       start(ids[i].x, ids[i].y, ids[i].index);
-      BounceNumbers& n = out[i];
-      n = BounceNumbers();
-      if (want & BounceNumbers::kLight) {
-        n.light_choice = at(dims::kLightChoice);
-        n.light_point = {at(dims::kLightPoint), at(dims::kLightPoint + 1)};
+      out[i] = BounceNumbers();
+      for (size_t r = 0; r < kBounceRequests.size(); ++r) {
+        const BounceRequest& q = kBounceRequests[r];
+        if (!(want & q.group)) continue;
+        const uint32_t d = bounce_dim + q.offset;
+        store(out[i], r, unit_float(derive(sample_key_, d)), q.two_d ? unit_float(derive(sample_key_, d + 1)) : 0);
       }
-      if (want & BounceNumbers::kLobe) n.lobe = at(dims::kBsdfLobe);
-      if (want & BounceNumbers::kDir) n.dir = {at(dims::kBsdfDir), at(dims::kBsdfDir + 1)};
-      if (want & BounceNumbers::kRoulette) n.roulette = at(dims::kRoulette);
     }
   }
   std::unique_ptr<Sampler> clone() const override {
@@ -530,9 +553,12 @@ class SobolSampler final : public Sampler {
       while (end < ids.size() && ids[end].x == a.x && ids[end].y == a.y && ids[end].index >> 32 == a.index >> 32)
         ++end;
       start(a.x, a.y, a.index);
+      RequestKeys k;  // copies: requests past kCachedDims share one entry
+      for (size_t r = 0; r < kBounceRequests.size(); ++r)
+        if (want & kBounceRequests[r].group) k[r] = keys(bounce_dim + kBounceRequests[r].offset, kBounceRequests[r].two_d);
       for (size_t i = first; i < end; i += 4) {
         const size_t lanes = std::min<size_t>(4, end - i);
-        bounce4(ids.subspan(i, lanes), bounce_dim, want, out.subspan(i, lanes));
+        bounce4(ids.subspan(i, lanes), k, want, out.subspan(i, lanes));
       }
       first = end;
     }
@@ -540,40 +566,39 @@ class SobolSampler final : public Sampler {
   std::unique_ptr<Sampler> clone() const override { return std::make_unique<SobolSampler>(*this); }
 
  private:
-  /// The bounce's requests in `want` (of 1D, 2D, 1D, 2D, 1D from bounce_dim) for up to four
-  /// samples of the current pixel, with the arithmetic of next_1d / next_2d word by word. The
-  /// requests' hash chains are independent and advanced side by side: one chain alone is a
-  /// series of dependent multiplies, so that is where the time goes. (An AVX2 version with
-  /// eight samples per register measured no faster: the chains' latency is the cost.)
-  void bounce4(std::span<const SampleId> ids, uint32_t bounce_dim, uint32_t want, std::span<BounceNumbers> out) {
+  struct Keys;
+  using RequestKeys = std::array<Keys, kBounceRequests.size()>;
+
+  /// The bounce's requests in `want` for up to four samples of the current pixel (keys k),
+  /// with the arithmetic of next_1d / next_2d word by word. The requests' hash chains are
+  /// independent and advanced side by side: one chain alone is a series of dependent
+  /// multiplies, so that is where the time goes. (An AVX2 version with eight samples per
+  /// register measured no faster: the chains' latency is the cost.)
+  void bounce4(std::span<const SampleId> ids, const RequestKeys& k, uint32_t want, std::span<BounceNumbers> out) {
+    constexpr size_t kRequests = kBounceRequests.size();
     U32x4 index_reversed{};
     for (size_t l = 0; l < ids.size(); ++l) index_reversed[l] = reverse_bits(static_cast<uint32_t>(ids[l].index));
-    constexpr int kRequests = 5;
-    constexpr std::array<uint32_t, kRequests> kOffset = {dims::kLightChoice, dims::kLightPoint, dims::kBsdfLobe,
-                                                         dims::kBsdfDir, dims::kRoulette};
-    constexpr std::array<uint32_t, kRequests> kGroup = {BounceNumbers::kLight, BounceNumbers::kLight,
-                                                        BounceNumbers::kLobe, BounceNumbers::kDir,
-                                                        BounceNumbers::kRoulette};
-    constexpr std::array<bool, kRequests> kTwoD = {false, true, false, true, false};
-    std::array<Keys, kRequests> k;  // copies: requests past kCachedDims share one entry
-    std::array<U32x4, kRequests> shuffled{}, x{};
-    for (int r = 0; r < kRequests; ++r)
-      if (want & kGroup[r]) k[r] = keys(bounce_dim + kOffset[r], kTwoD[r]);
-    for (int r = 0; r < kRequests; ++r)
-      if (want & kGroup[r]) shuffled[r] = reverse_bits(owen_hash(index_reversed, k[r].shuffle));
-    for (int r = 0; r < kRequests; ++r)
-      if (want & kGroup[r]) x[r] = owen_hash(shuffled[r], k[r].x);
-    U32x4 y_point{}, y_dir{};
-    if (want & BounceNumbers::kLight) y_point = owen_hash(sobol1_reversed(shuffled[1]), k[1].y);
-    if (want & BounceNumbers::kDir) y_dir = owen_hash(sobol1_reversed(shuffled[3]), k[3].y);
-    std::array<std::array<float, 4>, kRequests> f{};
-    for (int r = 0; r < kRequests; ++r)
-      if (want & kGroup[r]) f[r] = unit_floats_reversed(x[r]);
-    std::array<float, 4> py{}, dy{};
-    if (want & BounceNumbers::kLight) py = unit_floats_reversed(y_point);
-    if (want & BounceNumbers::kDir) dy = unit_floats_reversed(y_dir);
-    for (size_t l = 0; l < out.size(); ++l)
-      out[l] = {f[0][l], {f[1][l], py[l]}, f[2][l], {f[3][l], dy[l]}, f[4][l]};
+    auto wanted = [want](size_t r) { return (want & kBounceRequests[r].group) != 0; };
+    std::array<U32x4, kRequests> shuffled{}, x{}, y{};
+    for (size_t r = 0; r < kRequests; ++r)
+      if (wanted(r)) shuffled[r] = reverse_bits(owen_hash(index_reversed, k[r].shuffle));
+    for (size_t r = 0; r < kRequests; ++r) {
+      if (!wanted(r)) continue;
+      x[r] = owen_hash(shuffled[r], k[r].x);
+      if (kBounceRequests[r].two_d) y[r] = owen_hash(sobol1_reversed(shuffled[r]), k[r].y);
+    }
+    std::array<std::array<float, 4>, kRequests> fx{}, fy{};
+    for (size_t r = 0; r < kRequests; ++r) {
+      if (!wanted(r)) continue;
+      fx[r] = unit_floats_reversed(x[r]);
+      if (kBounceRequests[r].two_d) fy[r] = unit_floats_reversed(y[r]);
+    }
+    for (size_t l = 0; l < out.size(); ++l) {
+      BounceNumbers& n = out[l];
+      n = BounceNumbers();
+      for (size_t r = 0; r < kRequests; ++r)
+        if (wanted(r)) store(n, r, fx[r][l], fy[r][l]);
+    }
   }
 
   /// Memoised dimensions: 16 bounces' worth but for bounce 15's last two (dims::bounce(16)
@@ -646,24 +671,17 @@ void Sampler::batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, s
                            uint32_t want) {
   for (size_t i = 0; i < ids.size(); ++i) {
     start(ids[i].x, ids[i].y, ids[i].index);
-    BounceNumbers& n = out[i];
-    n = BounceNumbers();
-    if (want & BounceNumbers::kLight) {
-      seek(bounce_dim + dims::kLightChoice);
-      n.light_choice = next_1d();
-      n.light_point = next_2d();
-    }
-    if (want & BounceNumbers::kLobe) {
-      seek(bounce_dim + dims::kBsdfLobe);
-      n.lobe = next_1d();
-    }
-    if (want & BounceNumbers::kDir) {
-      seek(bounce_dim + dims::kBsdfDir);
-      n.dir = next_2d();
-    }
-    if (want & BounceNumbers::kRoulette) {
-      seek(bounce_dim + dims::kRoulette);
-      n.roulette = next_1d();
+    out[i] = BounceNumbers();
+    for (size_t r = 0; r < kBounceRequests.size(); ++r) {
+      const BounceRequest& q = kBounceRequests[r];
+      if (!(want & q.group)) continue;
+      seek(bounce_dim + q.offset);
+      if (q.two_d) {
+        const Vec2 v = next_2d();
+        store(out[i], r, v.x, v.y);
+      } else {
+        store(out[i], r, next_1d(), 0);
+      }
     }
   }
 }
