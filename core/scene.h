@@ -46,7 +46,8 @@ inline Vec3 offset_ray_origin(Vec3 p, Vec3 p_error, Vec3 ng, Vec3 w);
 /// Fills an Embree ray from a ray (tnear 0, tfar = tmax, all masks on).
 void fill_ray(RTCRay& r, const Ray& ray);
 /// Fills an Embree 8-ray packet from up to 8 rays (tnear 0, tfar = tmax, all masks on) and its
-/// valid mask (-1 for each given ray, 0 for the lanes left over, which repeat ray 0).
+/// valid mask: -1 for each given ray whose bit is set in `mask`, 0 for the others and for the
+/// lanes left over (which repeat ray 0).
 void fill_ray8(RTCRay8& packet, int valid[8], std::span<const Ray> rays, uint32_t mask = ~0u);
 
 class Scene {

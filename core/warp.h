@@ -12,8 +12,8 @@
 namespace caustic::warp {
 
 // Cosine-weighted hemisphere around +z (Malley's method over the concentric disc).
-Vec3 cosine_hemisphere(Vec2 u);
-float cosine_hemisphere_pdf(Vec3 w);
+inline Vec3 cosine_hemisphere(Vec2 u);  // defined below
+inline float cosine_hemisphere_pdf(Vec3 w);  // defined below
 Vec2 cosine_hemisphere_inverse(Vec3 w);
 
 // Uniform hemisphere around +z.
@@ -32,13 +32,13 @@ float uniform_cone_pdf(Vec3 w, float cos_max);
 Vec2 uniform_cone_inverse(Vec3 w, float cos_max);
 
 // Concentric (Shirley-Chiu) map onto the unit disc; pdf is with respect to area.
-Vec2 concentric_disc(Vec2 u);
+inline Vec2 concentric_disc(Vec2 u);  // defined below
 float concentric_disc_pdf(Vec2 p);
 Vec2 concentric_disc_inverse(Vec2 p);
 
 // Uniform barycentrics (b0, b1) on a triangle (b2 = 1 - b0 - b1); pdf is 1 / area in
 // barycentric space, i.e. 2 (multiply by 1 / (2 * area) for world area).
-Vec2 uniform_triangle(Vec2 u);
+inline Vec2 uniform_triangle(Vec2 u);  // defined below
 float uniform_triangle_pdf(Vec2 b);
 Vec2 uniform_triangle_inverse(Vec2 b);
 

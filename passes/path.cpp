@@ -30,6 +30,8 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
     if (strategy == Strategy::Light) return 0.0f;
     return power_heuristic(pdf_bsdf, pdf_light);
   };
+  // Whether a path at a surface with BSDF b samples a light (next-event estimation).
+  auto samples_light = [strategy](const Bsdf& b) { return !b.is_delta() && strategy != Strategy::Bsdf; };
   constexpr size_t kMax = Scene::kPacketSize;
   if (samples.size() > kMax) throw std::invalid_argument("path_li: at most 8 samples at once");
 
@@ -90,7 +92,7 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       }
       ::new (&sh[active]) Shading(shade(scene, h, wo));  // in place (see shade)
       const Bsdf& b = sh[active].bsdf;
-      if (!b.is_delta() && strategy != Strategy::Bsdf) want |= BounceNumbers::kLight;
+      if (samples_light(b)) want |= BounceNumbers::kLight;
       if (b.uses_lobe_choice()) want |= BounceNumbers::kLobe;
       if (b.uses_direction()) want |= BounceNumbers::kDir;
       ids[active] = samples[k].id;
@@ -107,7 +109,7 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
     uint32_t shadows = 0, nexts = 0;  // masks of the lanes with a shadow ray / a bounce ray
     for (size_t a = 0; a < active; ++a) {
       const size_t k = lane[a];
-      if (sh[a].bsdf.is_delta() || strategy == Strategy::Bsdf) continue;
+      if (!samples_light(sh[a].bsdf)) continue;
       if (auto c = sample_direct_light(scene, *hit[k], sh[a], -ray[k].d, u[a].light_choice, u[a].light_point,
                                        strategy == Strategy::Mis)) {
         shadow_ray[k] = c->shadow;
