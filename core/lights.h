@@ -67,11 +67,18 @@ class LightSet {
   /// Index of the area light of a triangle, or -1.
   int area_light_of(uint32_t triangle) const;
 
+  /// The light sample_li(p, u_choice, u) samples, and its choice probability (nullopt: no
+  /// light to sample).
+  std::optional<AliasTable::Pick> pick(float u_choice) const {
+    if (pick_.empty()) return std::nullopt;
+    return pick_.sample(u_choice);
+  }
   /// A light (chosen by u_choice) and a point or direction on it (u) seen from p. Inline for
   /// area lights (every path vertex of most scenes samples one).
   std::optional<LightSample> sample_li(Vec3 p, float u_choice, Vec2 u) const {
-    if (pick_.empty()) return std::nullopt;
-    const AliasTable::Pick pick = pick_.sample(u_choice);
+    const auto chosen = pick(u_choice);
+    if (!chosen) return std::nullopt;
+    const AliasTable::Pick pick = *chosen;
     const Light& l = lights_[pick.index];
     if (l.kind != LightKind::Area) return sample_li_other(l, pick.pmf, p, u);
     const Vec2 b = warp::uniform_triangle(u);

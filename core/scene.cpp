@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "core/simd.h"
+
 namespace caustic {
 
 namespace {
@@ -32,6 +34,7 @@ RTCDevice Scene::device() {
 
 Scene::Scene(SceneData data) : data_(std::move(data)) {
   tris_.reserve(data_.triangles.size());
+  hit_tris_.reserve(data_.triangles.size());
   for (const Triangle& t : data_.triangles) {
     TriangleData d;
     d.p0 = data_.positions[t.v[0]];
@@ -51,6 +54,15 @@ Scene::Scene(SceneData data) : data_(std::move(data)) {
                                        data_.normals[t.v[2]] == d.ng);
     d.has_uvs = t.has_uvs;
     tris_.push_back(d);
+    HitTriangle& h = hit_tris_.emplace_back();
+    h.p0 = d.p0;
+    h.p1 = data_.positions[t.v[1]];
+    h.p2 = data_.positions[t.v[2]];
+    h.ng = d.ng;
+    for (int k = 0; k < 3; ++k) h.v[k] = t.v[k];
+    if (t.material & (HitTriangle::kHasNormals | HitTriangle::kHasUvs))
+      throw std::invalid_argument("scene: material index " + std::to_string(t.material) + " out of range");
+    h.material_flags = t.material | (d.has_normals ? HitTriangle::kHasNormals : 0u) | (d.has_uvs ? HitTriangle::kHasUvs : 0u);
     for (uint32_t v : t.v) bounds_.expand(data_.positions[v]);
   }
   for (const PunctualLight& l : data_.lights) bounds_.expand(l.position);
@@ -213,6 +225,168 @@ void Scene::fill_hit(SurfaceHit& h, uint32_t prim, float b1, float b2, float t_h
   } else {
     h.uv = {};
   }
+}
+
+void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h) const {
+  using namespace simd;
+  // The arithmetic of fill_hit, in the same order, four lanes at a time: the per-triangle
+  // data are gathered lane by lane (zeros for lanes without a hit), the rest is vector code.
+  for (size_t o = 0; o < kPacketSize; o += 4) {
+    const uint32_t m = mask >> o & 0xfu;
+    if (m == 0) continue;
+    // Each lane's triangle record (a zero record for lanes without a hit), read straight
+    // into vectors, so that no vector is loaded from narrower stores just made.
+    static const HitTriangle kNone{};
+    static const Vec3 kZero3{};
+    static const Vec2 kZero2{};
+    const HitTriangle* tri[4];
+    uint32_t hit = 0, normals = 0, uvs = 0;
+    for (size_t j = 0; j < 4; ++j) {
+      const size_t k = o + j;
+      tri[j] = &kNone;
+      if (!(m >> j & 1u) || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+      const uint32_t prim = rh.hit.primID[k];
+      const HitTriangle& t = hit_tris_[prim];
+      tri[j] = &t;
+      hit |= 1u << j;
+      if (t.material_flags & HitTriangle::kHasNormals) normals |= 1u << j;
+      if (t.material_flags & HitTriangle::kHasUvs) uvs |= 1u << j;
+      h.prim[k] = prim;
+      h.material[k] = t.material();
+      h.b1[k] = rh.hit.u[k];
+      h.b2[k] = rh.hit.v[k];
+      h.t[k] = rh.ray.tfar[k];
+    }
+    auto gather = [&](Vec3 HitTriangle::*f) {
+      return V3{F4{(tri[0]->*f).x, (tri[1]->*f).x, (tri[2]->*f).x, (tri[3]->*f).x},
+                F4{(tri[0]->*f).y, (tri[1]->*f).y, (tri[2]->*f).y, (tri[3]->*f).y},
+                F4{(tri[0]->*f).z, (tri[1]->*f).z, (tri[2]->*f).z, (tri[3]->*f).z}};
+    };
+    // Vertex attribute c of each lane's triangle, zero for lanes without the attribute.
+    auto attribute3 = [&](const std::vector<Vec3>& a, uint32_t lanes, int c) {
+      const Vec3* v[4];
+      for (size_t j = 0; j < 4; ++j) v[j] = lanes >> j & 1u ? &a[tri[j]->v[c]] : &kZero3;
+      return V3{F4{v[0]->x, v[1]->x, v[2]->x, v[3]->x}, F4{v[0]->y, v[1]->y, v[2]->y, v[3]->y},
+                F4{v[0]->z, v[1]->z, v[2]->z, v[3]->z}};
+    };
+    auto attribute2 = [&](const std::vector<Vec2>& a, uint32_t lanes, int c, bool y) {
+      const Vec2* v[4];
+      for (size_t j = 0; j < 4; ++j) v[j] = lanes >> j & 1u ? &a[tri[j]->v[c]] : &kZero2;
+      return y ? F4{v[0]->y, v[1]->y, v[2]->y, v[3]->y} : F4{v[0]->x, v[1]->x, v[2]->x, v[3]->x};
+    };
+    const I4 keep = mask_of(hit);
+    h.valid = (h.valid & ~(m << o)) | (hit << o);
+    if (hit == 0) continue;
+    const F4 b1 = load(rh.hit.u + o), b2 = load(rh.hit.v + o);
+    const F4 b0 = 1.0f - b1 - b2;
+    const V3 q0 = gather(&HitTriangle::p0) * b0, q1 = gather(&HitTriangle::p1) * b1,
+             q2 = gather(&HitTriangle::p2) * b2;
+    store(h.px + o, h.py + o, h.pz + o, q0 + q1 + q2, keep);
+    store(h.err + o, max_component(abs(q0) + abs(q1) + abs(q2)) * gamma_bound(7), keep);
+    const V3 g = gather(&HitTriangle::ng);
+    store(h.ngx + o, h.ngy + o, h.ngz + o, g, keep);
+    V3 ns = g;
+    if (normals != 0) {
+      const std::vector<Vec3>& a = data_.normals;
+      const V3 nn = attribute3(a, normals, 0) * b0 + attribute3(a, normals, 1) * b1 + attribute3(a, normals, 2) * b2;
+      const F4 len = sqrt(dot(nn, nn));
+      const V3 unit = div(nn, len);
+      const I4 use = mask_of(normals) & (len > 0) & is_finite(len);
+      ns = select(use, select(dot(unit, g) < 0, neg(unit), unit), g);
+    }
+    store(h.nsx + o, h.nsy + o, h.nsz + o, ns, keep);
+    if (uvs != 0) {
+      const std::vector<Vec2>& a = data_.uvs;
+      const I4 with = mask_of(uvs);
+      for (bool y : {false, true}) {
+        const F4 t = attribute2(a, uvs, 0, y) * b0 + attribute2(a, uvs, 1, y) * b1 + attribute2(a, uvs, 2, y) * b2;
+        store(y ? h.v + o : h.u + o, with ? t : splat(0.0f), keep);
+      }
+    } else {
+      store(h.u + o, splat(0.0f), keep);
+      store(h.v + o, splat(0.0f), keep);
+    }
+  }
+}
+
+void Scene::intersect_lanes(RTCRayHit8& rh, uint32_t mask, HitLanes& hits, bool coherent) const {
+  mask &= (1u << kPacketSize) - 1;
+  if (mask == 0) return;
+  for (size_t k = 0; k < kPacketSize; ++k) {
+    rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  }
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  if ((mask & (mask - 1)) == 0) {  // one ray: as intersect() traces it
+    const int k = std::countr_zero(mask);
+    RTCRayHit r;
+    r.ray = {rh.ray.org_x[k], rh.ray.org_y[k], rh.ray.org_z[k], rh.ray.tnear[k], rh.ray.dir_x[k], rh.ray.dir_y[k],
+             rh.ray.dir_z[k], rh.ray.time[k], rh.ray.tfar[k], rh.ray.mask[k], rh.ray.id[k], rh.ray.flags[k]};
+    r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(rtc_scene_, &ctx, &r);
+    rh.ray.tfar[k] = r.ray.tfar;
+    rh.hit.u[k] = r.hit.u;
+    rh.hit.v[k] = r.hit.v;
+    rh.hit.primID[k] = r.hit.primID;
+    rh.hit.geomID[k] = r.hit.geomID;
+  } else {
+    ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    alignas(32) int valid[kPacketSize];
+    for (size_t k = 0; k < kPacketSize; ++k) valid[k] = mask >> k & 1u ? -1 : 0;
+    rtcIntersect8(valid, rtc_scene_, &ctx, &rh);
+  }
+  fill_hits(rh, mask, hits);
+}
+
+uint32_t Scene::occluded_lanes(RTCRay8& r, uint32_t mask) const {
+  mask &= (1u << kPacketSize) - 1;
+  if (mask == 0) return 0;
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  if ((mask & (mask - 1)) == 0) {  // one ray: as occluded() traces it
+    const int k = std::countr_zero(mask);
+    RTCRay one{r.org_x[k], r.org_y[k], r.org_z[k], r.tnear[k], r.dir_x[k], r.dir_y[k],
+               r.dir_z[k], r.time[k], r.tfar[k], r.mask[k], r.id[k], r.flags[k]};
+    rtcOccluded1(rtc_scene_, &ctx, &one);
+    return one.tfar < 0 ? mask : 0u;
+  }
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  alignas(32) int valid[kPacketSize];
+  for (size_t k = 0; k < kPacketSize; ++k) valid[k] = mask >> k & 1u ? -1 : 0;
+  rtcOccluded8(valid, rtc_scene_, &ctx, &r);
+  uint32_t blocked = 0;
+  for (size_t k = 0; k < kPacketSize; ++k)
+    if ((mask >> k & 1u) && r.tfar[k] < 0) blocked |= 1u << k;  // Embree sets tfar to -inf on a hit
+  return blocked;
+}
+
+SurfaceHit HitLanes::get(size_t k) const {
+  SurfaceHit h;
+  h.p = {px[k], py[k], pz[k]};
+  h.p_error = Vec3(err[k]);
+  h.ng = {ngx[k], ngy[k], ngz[k]};
+  h.ns = {nsx[k], nsy[k], nsz[k]};
+  h.uv = {u[k], v[k]};
+  h.bary = {b1[k], b2[k]};
+  h.t = t[k];
+  h.prim = prim[k];
+  h.material = material[k];
+  return h;
+}
+
+void HitLanes::set(size_t k, const SurfaceHit& h) {
+  px[k] = h.p.x, py[k] = h.p.y, pz[k] = h.p.z;
+  err[k] = h.p_error.x;
+  ngx[k] = h.ng.x, ngy[k] = h.ng.y, ngz[k] = h.ng.z;
+  nsx[k] = h.ns.x, nsy[k] = h.ns.y, nsz[k] = h.ns.z;
+  u[k] = h.uv.x, v[k] = h.uv.y;
+  b1[k] = h.bary.x, b2[k] = h.bary.y;
+  t[k] = h.t;
+  prim[k] = h.prim;
+  material[k] = h.material;
+  valid |= 1u << k;
 }
 
 bool Scene::occluded(const Ray& ray) const {

@@ -27,6 +27,21 @@ struct SurfaceHit {
   uint32_t material = 0;
 };
 
+/// The hits of up to 8 rays as structure of arrays (lane k = ray k), as the path tracer keeps
+/// them: what SurfaceHit holds, with the isotropic error bound as one number.
+struct HitLanes {
+  static constexpr size_t kLanes = 8;
+  alignas(16) float px[kLanes], py[kLanes], pz[kLanes], err[kLanes];
+  alignas(16) float ngx[kLanes], ngy[kLanes], ngz[kLanes], nsx[kLanes], nsy[kLanes], nsz[kLanes];
+  alignas(16) float u[kLanes], v[kLanes], b1[kLanes], b2[kLanes], t[kLanes];
+  uint32_t prim[kLanes], material[kLanes];
+  uint32_t valid = 0;  // bit k: lane k holds a hit
+
+  SurfaceHit get(size_t k) const;
+  /// Lane k := h (whose error bound must be isotropic, as Scene's hits are).
+  void set(size_t k, const SurfaceHit& h);
+};
+
 /// Per-triangle data precomputed once, so that shading touches one cache line per hit.
 struct TriangleData {
   Vec3 p0, e1, e2;  // p1 = p0 + e1, p2 = p0 + e2
@@ -72,6 +87,14 @@ class Scene {
   /// bit i of the result is set when ray i is blocked; only rays whose bit is set in `mask`
   /// are traced (the others' bits are 0).
   uint32_t occluded_packet(std::span<const Ray> rays, uint32_t mask = ~0u) const;
+  /// intersect_packet on rays already in Embree's packet layout, for the lanes in `mask`
+  /// (their tnear, mask, flags and time set by the caller): traces them, one ray alone through
+  /// rtcIntersect1 as intersect() does, and writes their hits to those lanes of `hits` (the
+  /// other lanes are left as they are). Each hit is the one intersect_packet finds.
+  void intersect_lanes(RTCRayHit8& rays, uint32_t mask, HitLanes& hits, bool coherent = false) const;
+  /// occluded_packet on rays already in Embree's packet layout (lanes in `mask`; tnear, mask,
+  /// flags and time set by the caller). Bit k of the result: lane k is blocked.
+  uint32_t occluded_lanes(RTCRay8& rays, uint32_t mask) const;
   /// True when anything blocks the open segment of `ray` in (0, ray.tmax).
   bool occluded(const Ray& ray) const;
   /// Ray from a surface point in direction w.
@@ -86,6 +109,19 @@ class Scene {
 
   const Material& material(const SurfaceHit& hit) const { return data_.materials[hit.material]; }
   Bsdf bsdf(const SurfaceHit& hit) const;
+  /// What shading reads of a material, resolved once: its BSDF without texture, its
+  /// emission (zero when it emits nothing) and its base-colour texture (-1: none).
+  struct ShadingMaterial {
+    Bsdf bsdf;
+    Color emission;
+    int texture = -1;
+  };
+  const ShadingMaterial& shading_material(uint32_t material) const { return shading_[material]; }
+  /// Whether a hit on `prim` with material `material` needs bsdf() (a texture to look up);
+  /// when not, its BSDF is shading_material(material).bsdf.
+  bool textured(uint32_t material, uint32_t prim) const {
+    return shading_[material].texture >= 0 && tris_[prim].has_uvs;
+  }
   /// Emitted radiance leaving the hit point toward wo (front face only).
   Color emitted(const SurfaceHit& hit, Vec3 wo) const;
 
@@ -102,17 +138,25 @@ class Scene {
   /// written where it is to be kept (a copy of a record just written, read back in wider
   /// pieces than it was written in, stalls store forwarding).
   void fill_hit(SurfaceHit& h, uint32_t prim, float b1, float b2, float t) const;
+  /// fill_hit for the lanes of `mask` that hit something (Embree's hit records in rh), four
+  /// lanes at a time; lanes that missed lose their valid bit, lanes outside `mask` are kept.
+  void fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& hits) const;
 
-  /// What shading reads of a material, resolved once: its BSDF without texture, its
-  /// emission (zero when it emits nothing) and its base-colour texture (-1: none).
-  struct ShadingMaterial {
-    Bsdf bsdf;
-    Color emission;
-    int texture = -1;
+  /// What hit reconstruction reads of a triangle, in one 64-byte record (one cache line):
+  /// its three vertices, unit normal, vertex indices and material, with the two flags of
+  /// TriangleData in the material word's top bits.
+  struct alignas(64) HitTriangle {
+    Vec3 p0, p1, p2, ng;
+    uint32_t v[3] = {0, 0, 0};
+    uint32_t material_flags = 0;
+    static constexpr uint32_t kHasNormals = 1u << 31, kHasUvs = 1u << 30;
+    uint32_t material() const { return material_flags & ~(kHasNormals | kHasUvs); }
   };
+  static_assert(sizeof(HitTriangle) == 64);
 
   SceneData data_;
   std::vector<TriangleData> tris_;
+  std::vector<HitTriangle> hit_tris_;
   std::vector<ShadingMaterial> shading_;
   std::unique_ptr<LightSet> lights_;
   Bounds bounds_;

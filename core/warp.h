@@ -49,16 +49,19 @@ namespace detail {
 /// series end on a negative term, so the polynomials never exceed the true values (the points
 /// stay inside the disc) and fall short by at most (pi/4)^12 / 12! = 1.2e-10, far below a
 /// float ulp; the rest is the rounding of the Horner steps. About a third of sincosf's time.
+template <typename T>
 struct CosSin {
-  float c, s;
+  T c, s;
 };
-inline CosSin cos_sin_quarter(float x) {
-  const float x2 = x * x;
-  const float c =
-      1 + x2 * (-1.0f / 2 + x2 * (1.0f / 24 + x2 * (-1.0f / 720 + x2 * (1.0f / 40320 + x2 * (-1.0f / 3628800)))));
-  const float s =
-      x * (1 + x2 * (-1.0f / 6 +
-                     x2 * (1.0f / 120 + x2 * (-1.0f / 5040 + x2 * (1.0f / 362880 + x2 * (-1.0f / 39916800))))));
+/// (A template so that the four-lane code of the path tracer computes the same values.)
+template <typename T>
+inline CosSin<T> cos_sin_quarter(T x) {
+  const T x2 = x * x;
+  const T c =
+      1.0f + x2 * (-1.0f / 2 + x2 * (1.0f / 24 + x2 * (-1.0f / 720 + x2 * (1.0f / 40320 + x2 * (-1.0f / 3628800)))));
+  const T s =
+      x * (1.0f + x2 * (-1.0f / 6 +
+                        x2 * (1.0f / 120 + x2 * (-1.0f / 5040 + x2 * (1.0f / 362880 + x2 * (-1.0f / 39916800))))));
   return {c, s};
 }
 }  // namespace detail
@@ -72,7 +75,7 @@ inline Vec2 concentric_disc(Vec2 u) {
   // branch on it would be mispredicted half the time.
   const bool side = std::fabs(a) > std::fabs(b);
   const float r = side ? a : b, other = side ? b : a;
-  const detail::CosSin cs = detail::cos_sin_quarter((kPi / 4) * (other / r));
+  const detail::CosSin<float> cs = detail::cos_sin_quarter((kPi / 4) * (other / r));
   // The swap of cos and sin by bit masks (g++ turns a ternary here back into a branch).
   const uint32_t keep = 0u - static_cast<uint32_t>(side);
   const uint32_t c = std::bit_cast<uint32_t>(cs.c), sn = std::bit_cast<uint32_t>(cs.s);

@@ -3,27 +3,98 @@
 // with survival probability equal to the path throughput's largest channel (capped at 0.95), or
 // fractional termination (RenderOptions::termination, biased).
 //
-// Up to Scene::kPacketSize paths (camera samples) advance together, one vertex per step: each
-// live path shades its hit, the step's random numbers are drawn for all of them in one batch,
-// each path picks its light sample and its next direction, then the step's shadow rays go out
-// as one packet and its bounce rays as another. A path's own arithmetic and random numbers are
-// those of tracing it alone (a batch gives each sample what start, seek and next_* would: the
-// sampler's values depend only on the sample and the dimension).
+// Up to Scene::kPacketSize paths (camera samples) advance together, one vertex per step, path k
+// in lane k of structure-of-arrays state: its ray (in Embree's packet layout), its hit
+// (HitLanes), its throughput. Each step: every live path adds the emission it found and is
+// classified; the step's random numbers are drawn for all of them in one batch; paths at other
+// BSDFs (glass, mirror, glossy) and light samples of punctual lights are handled one path at a
+// time; then Lambertian vertices, the common case, are shaded, light-sampled and continued
+// four lanes at a time (core/simd.h); the step's shadow rays go out as one packet and its
+// bounce rays as another. A path's arithmetic and random numbers are those of tracing it alone
+// (the four-lane code rounds as the scalar code does; a batch gives each sample what start,
+// seek and next_* would), so a packet's result does not depend on its other paths.
 #include <array>
 #include <bit>
+#include <cstring>
 #include <new>
 #include <stdexcept>
 
+#include "core/simd.h"
 #include "passes/estimators.h"
 #include "passes/shading.h"
 
 namespace caustic {
+namespace {
+
+using simd::F4;
+using simd::I4;
+using simd::V3;
+
+constexpr size_t kLanes = Scene::kPacketSize;
+
+/// What a path carries from one vertex to the next, by lane.
+struct PathLanes {
+  alignas(16) float beta_x[kLanes], beta_y[kLanes], beta_z[kLanes];
+  alignas(16) float prev_pdf[kLanes], prev_px[kLanes], prev_py[kLanes], prev_pz[kLanes];
+  uint32_t prev_delta = 0;  // bit k: path k's last bounce was an ideal specular one
+  Color beta(size_t k) const { return {beta_x[k], beta_y[k], beta_z[k]}; }
+  void set_beta(size_t k, Color b) { beta_x[k] = b.x, beta_y[k] = b.y, beta_z[k] = b.z; }
+};
+
+/// One step's inputs to the four-lane code, by lane, as pointers to where they are (a record
+/// of zeros for lanes that do not read them): the numbers, the Lambertian colour, and the area
+/// light the light sample picked, with its choice probability. The vectors are built straight
+/// from these (not loaded from lane-by-lane stores just made, which stalls).
+struct StepLanes {
+  std::array<const BounceNumbers*, kLanes> u;
+  std::array<const Color*, kLanes> color;
+  std::array<const Light*, kLanes> light;
+  std::array<float, kLanes> pmf;
+  std::array<Color, kLanes> textured;  // colours of textured Lambertian hits
+};
+
+/// The value f(record of lane k) for lanes g..g+3.
+template <typename T, typename F>
+F4 lanes4(const std::array<const T*, kLanes>& r, size_t g, F f) {
+  return F4{f(*r[g]), f(*r[g + 1]), f(*r[g + 2]), f(*r[g + 3])};
+}
+template <typename T>
+V3 lanes4(const std::array<const T*, kLanes>& r, size_t g, Vec3 T::*field) {
+  return {lanes4(r, g, [&](const T& t) { return (t.*field).x; }), lanes4(r, g, [&](const T& t) { return (t.*field).y; }),
+          lanes4(r, g, [&](const T& t) { return (t.*field).z; })};
+}
+V3 lanes4(const std::array<const Color*, kLanes>& r, size_t g) {
+  return {lanes4(r, g, [](const Color& c) { return c.x; }), lanes4(r, g, [](const Color& c) { return c.y; }),
+          lanes4(r, g, [](const Color& c) { return c.z; })};
+}
+
+/// offset_ray_origin (core/scene.h) lane by lane; err is the isotropic error bound.
+V3 offset_origin(V3 p, F4 err, V3 ng, V3 w) {
+  const V3 an = simd::abs(ng);
+  F4 d = (simd::dot(an, V3{err, err, err}) + simd::dot(an, simd::abs(p)) * 0x1p-23f) * (1 + 0x1p-21f);
+  d = simd::dot(w, ng) < 0 ? simd::neg(d) : d;
+  return p + ng * d;
+}
+
+/// power_heuristic (passes/shading.h) lane by lane.
+F4 power_heuristic4(F4 pdf_a, F4 pdf_b) {
+  const F4 a = pdf_a * pdf_a, b = pdf_b * pdf_b;
+  return a > 0 ? (simd::is_finite(a) ? a / (a + b) : simd::splat(1.0f)) : simd::splat(0.0f);
+}
+
+void store_ray(float* ox, float* oy, float* oz, float* dx, float* dy, float* dz, size_t k, const Ray& r) {
+  ox[k] = r.o.x, oy[k] = r.o.y, oz[k] = r.o.z;
+  dx[k] = r.d.x, dy[k] = r.d.y, dz[k] = r.d.z;
+}
+
+}  // namespace
 
 void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler, RayCounts& rays) {
   const Scene& scene = ctx.scene;
   const LightSet& lights = scene.lights();
   const RenderOptions& o = ctx.options;
   const Strategy strategy = o.strategy;
+  const bool mis = strategy == Strategy::Mis;
   // Weight of emission found by a BSDF-sampled ray whose light-sampling density is pdf_light.
   auto bsdf_hit_weight = [strategy](float pdf_bsdf, float pdf_light) {
     if (strategy == Strategy::Bsdf) return 1.0f;
@@ -32,69 +103,104 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
   };
   // Whether a path at a surface with BSDF b samples a light (next-event estimation).
   auto samples_light = [strategy](const Bsdf& b) { return !b.is_delta() && strategy != Strategy::Bsdf; };
-  constexpr size_t kMax = Scene::kPacketSize;
-  if (samples.size() > kMax) throw std::invalid_argument("path_li: at most 8 samples at once");
-
-  // Path k lives in lane k of every array: its ray and hit, the shadow ray of its light sample
-  // and the bounce ray of its next segment, so that packets are traced in place (masks say
-  // which lanes take part) and nothing is copied between steps.
-  struct Path {
-    Color beta{1.0f};
-    bool alive = true, prev_delta = true;
-    float prev_pdf = 0;
-    Vec3 prev_p;
-  };
+  if (samples.size() > kLanes) throw std::invalid_argument("path_li: at most 8 samples at once");
   const size_t n = samples.size();
-  std::array<Path, kMax> paths;
-  std::array<Ray, kMax> ray, shadow_ray;
-  std::array<std::optional<SurfaceHit>, kMax> hit;
-  std::array<Color, kMax> shadow_value;
+
+  RTCRayHit8 rh;  // the paths' rays and, after tracing, their hits (Embree's packet layout)
+  RTCRay8 sr;     // the step's shadow rays
+  HitLanes hit;
+  PathLanes path;
+  StepLanes st;
+  alignas(16) float shadow_x[kLanes], shadow_y[kLanes], shadow_z[kLanes];  // the shadow rays' values
+  for (size_t k = 0; k < kLanes; ++k) {
+    for (RTCRay8* r : {&rh.ray, &sr}) {
+      r->org_x[k] = r->org_y[k] = r->org_z[k] = r->dir_x[k] = r->dir_y[k] = r->dir_z[k] = 0;
+      r->tnear[k] = r->time[k] = 0;
+      r->tfar[k] = kInf;
+      r->mask[k] = ~0u;
+      r->flags[k] = r->id[k] = 0;
+    }
+    path.set_beta(k, Color(1.0f));
+    path.prev_pdf[k] = path.prev_px[k] = path.prev_py[k] = path.prev_pz[k] = 0;
+  }
+  std::memset(static_cast<void*>(&hit), 0, sizeof hit);
+  static const BounceNumbers kNoNumbers;
+  static const Color kNoColor;
+  static const Light kNoLight;
+  st.u.fill(&kNoNumbers);
+  st.color.fill(&kNoColor);
+  st.light.fill(&kNoLight);
+  st.pmf.fill(0);
   for (size_t k = 0; k < n; ++k) {
-    ray[k] = samples[k].ray;
-    hit[k] = samples[k].hit;
+    const Ray& r = samples[k].ray;
+    store_ray(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z, rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z, k, r);
+    rh.ray.tfar[k] = r.tmax;
+    if (samples[k].hit) hit.set(k, *samples[k].hit);
     samples[k].radiance = Color();
   }
+  uint32_t alive = (1u << n) - 1;
+  path.prev_delta = alive;
 
-  // One step's work, by active path (a live path with a hit below max_depth): its lane, its
-  // shading, and the numbers its bounce draws, all drawn at once.
-  std::array<size_t, kMax> lane;
-  std::array<Shading, kMax> sh;
-  std::array<SampleId, kMax> ids;
-  std::array<BounceNumbers, kMax> u;
+  // The paths at other BSDFs (and at Lambertian ones whose light sample is not an area light)
+  // take the one-path-at-a-time code, with their hit and shading in these.
+  std::array<SurfaceHit, kLanes> one_hit;
+  std::array<Shading, kLanes> one_sh;
+  std::array<size_t, kLanes> lane;
+  std::array<SampleId, kLanes> ids;
+  std::array<BounceNumbers, kLanes> u;
 
   for (int depth = 0;; ++depth) {
-    // Emission found by the last step's rays, and the shading of each active path.
-    size_t active = 0;
+    // Emission found by the last step's rays; which paths go on, and by which code.
     uint32_t want = plays_roulette(depth, o.rr_depth, o.termination) ? BounceNumbers::kRoulette : 0u;
-    for (size_t k = 0; k < n; ++k) {
-      Path& p = paths[k];
-      if (!p.alive) continue;
+    uint32_t lambert = 0, other = 0;  // lanes at a Lambertian BSDF / at another one
+    size_t active = 0;
+    for (uint32_t live = alive; live != 0; live &= live - 1) {
+      const size_t k = static_cast<size_t>(std::countr_zero(live));
+      const uint32_t bit = 1u << k;
       Color& l = samples[k].radiance;
-      if (!hit[k]) {
+      const bool prev_delta = path.prev_delta & bit;
+      if (!(hit.valid & bit)) {
         Color bg = scene.background();
         if (!is_black(bg)) {
-          float w = p.prev_delta ? 1.0f : bsdf_hit_weight(p.prev_pdf, lights.pdf_li_environment());
-          l += p.beta * bg * w;
+          float w = prev_delta ? 1.0f : bsdf_hit_weight(path.prev_pdf[k], lights.pdf_li_environment());
+          l += path.beta(k) * bg * w;
         }
-        p.alive = false;
+        alive &= ~bit;
         continue;
       }
-      const SurfaceHit& h = *hit[k];
-      const Vec3 wo = -ray[k].d;
-      Color le = scene.emitted(h, wo);
-      if (!is_black(le)) {
-        float w = p.prev_delta ? 1.0f : bsdf_hit_weight(p.prev_pdf, lights.pdf_li_area(p.prev_p, h.prim, h.p, h.ng));
-        l += p.beta * le * w;
+      const Vec3 wo(-rh.ray.dir_x[k], -rh.ray.dir_y[k], -rh.ray.dir_z[k]);
+      const Vec3 ng(hit.ngx[k], hit.ngy[k], hit.ngz[k]);
+      const Scene::ShadingMaterial& sm = scene.shading_material(hit.material[k]);
+      if (!is_black(sm.emission) && !(dot(wo, ng) <= 0)) {  // Scene::emitted
+        const Vec3 p(hit.px[k], hit.py[k], hit.pz[k]);
+        const Vec3 prev_p(path.prev_px[k], path.prev_py[k], path.prev_pz[k]);
+        float w = prev_delta ? 1.0f : bsdf_hit_weight(path.prev_pdf[k], lights.pdf_li_area(prev_p, hit.prim[k], p, ng));
+        l += path.beta(k) * sm.emission * w;
       }
       if (depth >= o.max_depth) {
-        p.alive = false;
+        alive &= ~bit;
         continue;
       }
-      ::new (&sh[active]) Shading(shade(scene, h, wo));  // in place (see shade)
-      const Bsdf& b = sh[active].bsdf;
-      if (samples_light(b)) want |= BounceNumbers::kLight;
-      if (b.uses_lobe_choice()) want |= BounceNumbers::kLobe;
-      if (b.uses_direction()) want |= BounceNumbers::kDir;
+      const bool textured = scene.textured(hit.material[k], hit.prim[k]);
+      if (sm.bsdf.kind == MaterialKind::Lambertian) {
+        if (textured) {
+          st.textured[k] = scene.bsdf(hit.get(k)).color;
+          st.color[k] = &st.textured[k];
+        } else {
+          st.color[k] = &sm.bsdf.color;
+        }
+        lambert |= bit;
+        if (samples_light(sm.bsdf)) want |= BounceNumbers::kLight;
+        want |= BounceNumbers::kDir;
+      } else {
+        one_hit[k] = hit.get(k);
+        ::new (&one_sh[k]) Shading(shade(scene, one_hit[k], wo));  // in place (see shade)
+        const Bsdf& b = one_sh[k].bsdf;
+        if (samples_light(b)) want |= BounceNumbers::kLight;
+        if (b.uses_lobe_choice()) want |= BounceNumbers::kLobe;
+        if (b.uses_direction()) want |= BounceNumbers::kDir;
+        other |= bit;
+      }
       ids[active] = samples[k].id;
       lane[active++] = k;
     }
@@ -105,45 +211,175 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
     // nothing).
     sampler.batch_bounce(std::span(ids.data(), active), dims::bounce(static_cast<uint32_t>(depth)), u, want);
 
-    // Light samples, then continuations.
-    uint32_t shadows = 0, nexts = 0;  // masks of the lanes with a shadow ray / a bounce ray
+    // Light picks of the Lambertian paths: area lights go to the four-lane code, the others
+    // (punctual, environment) to the one-path code.
+    uint32_t area_nee = 0, one_nee = 0, shadows = 0, nexts = 0;
     for (size_t a = 0; a < active; ++a) {
       const size_t k = lane[a];
-      if (!samples_light(sh[a].bsdf)) continue;
-      if (auto c = sample_direct_light(scene, *hit[k], sh[a], -ray[k].d, u[a].light_choice, u[a].light_point,
-                                       strategy == Strategy::Mis)) {
-        shadow_ray[k] = c->shadow;
-        shadow_value[k] = paths[k].beta * c->value;
-        shadows |= 1u << k;
-      }
-    }
-    for (size_t a = 0; a < active; ++a) {
-      const size_t k = lane[a];
-      Path& p = paths[k];
-      const Vec3 wo = -ray[k].d;
-      const auto bs = sh[a].bsdf.sample(sh[a].frame.to_local(wo), u[a].lobe, u[a].dir, Transport::Radiance);
-      auto next = continue_path(sh[a], wo, bs, u[a].roulette, depth, o.rr_depth, p.beta, o.termination,
-                                o.fractional_threshold);
-      if (!next) {
-        p.alive = false;
+      const uint32_t bit = 1u << k;
+      st.u[k] = &u[a];
+      if (!(lambert & bit) || strategy == Strategy::Bsdf) continue;
+      const auto pick = lights.pick(u[a].light_choice);
+      if (!pick) continue;
+      const Light& li = lights.lights()[pick->index];
+      if (li.kind != LightKind::Area) {
+        one_hit[k] = hit.get(k);
+        const Vec3 wo(-rh.ray.dir_x[k], -rh.ray.dir_y[k], -rh.ray.dir_z[k]);
+        ::new (&one_sh[k]) Shading(shade(scene, one_hit[k], wo));
+        one_nee |= bit;
         continue;
       }
-      p.beta = next->beta;
-      p.prev_delta = next->delta;
-      p.prev_pdf = next->pdf;
-      p.prev_p = hit[k]->p;
-      ray[k] = Scene::spawn(*hit[k], next->wi);
-      nexts |= 1u << k;
+      st.light[k] = &li;
+      st.pmf[k] = pick->pmf;
+      area_nee |= bit;
     }
+
+    // One path at a time: light samples at other BSDFs and of other lights, continuations at
+    // other BSDFs. (Before the four-lane code, which overwrites the rays these read wo from.)
+    for (size_t a = 0; a < active; ++a) {
+      const size_t k = lane[a];
+      const uint32_t bit = 1u << k;
+      if (!((other | one_nee) & bit)) continue;
+      const Vec3 wo(-rh.ray.dir_x[k], -rh.ray.dir_y[k], -rh.ray.dir_z[k]);
+      const Color beta = path.beta(k);
+      if (samples_light(one_sh[k].bsdf)) {
+        if (auto c = sample_direct_light(scene, one_hit[k], one_sh[k], wo, u[a].light_choice, u[a].light_point, mis)) {
+          store_ray(sr.org_x, sr.org_y, sr.org_z, sr.dir_x, sr.dir_y, sr.dir_z, k, c->shadow);
+          sr.tfar[k] = c->shadow.tmax;
+          const Color v = beta * c->value;
+          shadow_x[k] = v.x, shadow_y[k] = v.y, shadow_z[k] = v.z;
+          shadows |= bit;
+        }
+      }
+      if (!(other & bit)) continue;
+      const auto bs = one_sh[k].bsdf.sample(one_sh[k].frame.to_local(wo), u[a].lobe, u[a].dir, Transport::Radiance);
+      auto next = continue_path(one_sh[k], wo, bs, u[a].roulette, depth, o.rr_depth, beta, o.termination,
+                                o.fractional_threshold);
+      if (!next) continue;
+      path.set_beta(k, next->beta);
+      path.prev_delta = next->delta ? path.prev_delta | bit : path.prev_delta & ~bit;
+      path.prev_pdf[k] = next->pdf;
+      path.prev_px[k] = one_hit[k].p.x, path.prev_py[k] = one_hit[k].p.y, path.prev_pz[k] = one_hit[k].p.z;
+      const Ray r = Scene::spawn(one_hit[k], next->wi);
+      store_ray(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z, rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z, k, r);
+      rh.ray.tfar[k] = r.tmax;
+      nexts |= bit;
+    }
+
+    // Lambertian vertices, four lanes at a time: shade (turn the normals toward wo), sample an
+    // area light (LightSet::sample_li, sample_direct_light), sample the cosine lobe and
+    // continue (continue_path). Each line mirrors the scalar code it stands for.
+    for (size_t g = 0; g < kLanes; g += 4) {
+      const uint32_t lam = lambert >> g & 0xfu;
+      if (lam == 0) continue;
+      const uint32_t nee = area_nee >> g & 0xfu;
+      const V3 p = simd::load(hit.px + g, hit.py + g, hit.pz + g);
+      const F4 err = simd::load(hit.err + g);
+      const V3 hng = simd::load(hit.ngx + g, hit.ngy + g, hit.ngz + g);
+      const V3 hns = simd::load(hit.nsx + g, hit.nsy + g, hit.nsz + g);
+      const V3 wo = simd::neg(simd::load(rh.ray.dir_x + g, rh.ray.dir_y + g, rh.ray.dir_z + g));
+      const I4 flip = simd::dot(wo, hng) < 0;  // shade()
+      const V3 ng = simd::select(flip, simd::neg(hng), hng);
+      const simd::Frame4 frame(simd::select(flip, simd::neg(hns), hns));
+      const V3 color = lanes4(st.color, g);
+      const V3 beta = simd::load(path.beta_x + g, path.beta_y + g, path.beta_z + g);
+      const V3 wo_l = frame.to_local(wo);
+      const I4 wo_below = wo_l.z < 0;
+
+      if (nee != 0) {
+        // LightSet::sample_li on an area light.
+        const F4 ux = lanes4(st.u, g, [](const BounceNumbers& n) { return n.light_point.x; });
+        const F4 uy = lanes4(st.u, g, [](const BounceNumbers& n) { return n.light_point.y; });
+        const I4 upper = uy > ux;  // warp::uniform_triangle
+        const F4 b0 = upper ? ux * 0.5f : ux - uy * 0.5f;
+        const F4 b1 = upper ? uy - ux * 0.5f : uy * 0.5f;
+        const V3 l0 = lanes4(st.light, g, &Light::p0), e1 = lanes4(st.light, g, &Light::e1);
+        const V3 e2 = lanes4(st.light, g, &Light::e2), ln = lanes4(st.light, g, &Light::ng);
+        const V3 radiance = lanes4(st.light, g, &Light::radiance);
+        const F4 l_err = lanes4(st.light, g, [](const Light& l) { return l.p_error; });
+        const F4 area = lanes4(st.light, g, [](const Light& l) { return l.area; });
+        const F4 pmf{st.pmf[g], st.pmf[g + 1], st.pmf[g + 2], st.pmf[g + 3]};
+        const V3 pl = l0 + e1 * b1 + e2 * (1.0f - b0 - b1);
+        const V3 d = pl - p;
+        const F4 d2 = simd::dot(d, d);
+        I4 ok = d2 > 0;
+        const F4 dist = simd::sqrt(d2);
+        const V3 wi = simd::div(d, dist);
+        const F4 cos_l = simd::neg(simd::dot(ln, wi));
+        ok &= ~(cos_l <= 0);
+        const F4 pdf = pmf * d2 / (cos_l * area);
+        // sample_direct_light at a Lambertian BSDF (no transmission).
+        ok &= ~simd::is_black(radiance) & (pdf > 0);
+        ok &= ~(simd::dot(wi, ng) * simd::dot(wo, ng) < 0);
+        const V3 wi_l = frame.to_local(wi);
+        const F4 c = wo_below ? simd::neg(wi_l.z) : wi_l.z;
+        const I4 front = c > 0;
+        const V3 f = simd::select(front, color * (kInvPi * c), V3{});
+        ok &= ~simd::is_black(f);
+        const F4 w = mis ? power_heuristic4(pdf, front ? c * kInvPi : simd::splat(0.0f)) : simd::splat(1.0f);
+        // Scene::spawn_to(hit, pl, ln, l_err).
+        const V3 origin = offset_origin(p, err, hng, pl - p);
+        const V3 target = simd::select(l_err > 0, offset_origin(pl, l_err, ln, origin - pl), pl);
+        const V3 to = target - origin;
+        const F4 len = simd::sqrt(simd::dot(to, to));
+        const I4 apart = len > 0;
+        const I4 m = simd::mask_of(nee) & ok;
+        simd::store(sr.org_x + g, sr.org_y + g, sr.org_z + g, origin, m);
+        simd::store(sr.dir_x + g, sr.dir_y + g, sr.dir_z + g, simd::select(apart, simd::div(to, len), hng), m);
+        simd::store(sr.tfar + g, apart ? len * (1 - 1e-4f) : simd::splat(0.0f), m);
+        simd::store(shadow_x + g, shadow_y + g, shadow_z + g, beta * (f * radiance * (w / pdf)), m);
+        shadows |= simd::bits_of(m) << g;
+      }
+
+      // Bsdf::sample (warp::cosine_hemisphere over warp::concentric_disc), then continue_path.
+      const F4 a = 2.0f * lanes4(st.u, g, [](const BounceNumbers& n) { return n.dir.x; }) - 1.0f;
+      const F4 b = 2.0f * lanes4(st.u, g, [](const BounceNumbers& n) { return n.dir.y; }) - 1.0f;
+      const I4 centre = (a == 0) & (b == 0);
+      const I4 side = simd::abs(a) > simd::abs(b);
+      const F4 r = side ? a : b, rest = side ? b : a;
+      const auto cs = warp::detail::cos_sin_quarter((kPi / 4) * (rest / r));
+      const F4 dx = centre ? simd::splat(0.0f) : r * (side ? cs.c : cs.s);
+      const F4 dy = centre ? simd::splat(0.0f) : r * (side ? cs.s : cs.c);
+      const F4 z = simd::sqrt(simd::max(1.0f - dx * dx - dy * dy, simd::splat(0.0f)));
+      const F4 pdf = z > 0 ? z * kInvPi : simd::splat(0.0f);
+      I4 ok = pdf > 0;
+      ok &= ~simd::is_black(color);
+      const V3 wi = frame.to_world(V3{dx, dy, wo_below ? simd::neg(z) : z});
+      ok &= simd::dot(wo, ng) * simd::dot(wi, ng) > 0;  // geometric_ok
+      V3 nb = beta * color;
+      if (depth + 1 >= o.rr_depth) {
+        if (o.termination == Termination::Fractional) {
+          ok &= simd::max_component(nb) >= o.fractional_threshold;
+        } else {
+          const F4 q = simd::min(simd::max_component(nb), simd::splat(0.95f));
+          ok &= (q > 0) & ~(lanes4(st.u, g, [](const BounceNumbers& n) { return n.roulette; }) >= q);
+          nb = simd::div(nb, q);
+        }
+      }
+      const I4 m = simd::mask_of(lam) & ok;
+      simd::store(path.beta_x + g, path.beta_y + g, path.beta_z + g, nb, m);
+      simd::store(path.prev_pdf + g, pdf, m);
+      simd::store(path.prev_px + g, path.prev_py + g, path.prev_pz + g, p, m);
+      simd::store(rh.ray.org_x + g, rh.ray.org_y + g, rh.ray.org_z + g, offset_origin(p, err, hng, wi), m);
+      simd::store(rh.ray.dir_x + g, rh.ray.dir_y + g, rh.ray.dir_z + g, wi, m);
+      simd::store(rh.ray.tfar + g, simd::splat(kInf), m);
+      const uint32_t go = simd::bits_of(m) << g;
+      path.prev_delta &= ~go;
+      nexts |= go;
+    }
+
     if (shadows != 0) {
       rays.shadow += static_cast<uint64_t>(std::popcount(shadows));
-      const uint32_t lit = shadows & ~scene.occluded_packet(std::span(shadow_ray.data(), n), shadows);
-      for (size_t k = 0; k < n; ++k)
-        if (lit >> k & 1u) samples[k].radiance += shadow_value[k];
+      const uint32_t lit = shadows & ~scene.occluded_lanes(sr, shadows);
+      for (uint32_t b = lit; b != 0; b &= b - 1) {
+        const size_t k = static_cast<size_t>(std::countr_zero(b));
+        samples[k].radiance += Color(shadow_x[k], shadow_y[k], shadow_z[k]);
+      }
     }
+    alive = nexts;
     if (nexts == 0) break;
     rays.bounce += static_cast<uint64_t>(std::popcount(nexts));
-    scene.intersect_packet(std::span(ray.data(), n), hit, /*coherent=*/false, nexts);
+    scene.intersect_lanes(rh, nexts, hit, /*coherent=*/false);
   }
 }
 

@@ -12,6 +12,8 @@
 
 #include "core/sampler.h"
 #include "passes/estimators.h"
+#include "passes/shading.h"
+#include "scenes/loader.h"
 #include "render_util.h"
 #include "stats.h"
 
@@ -254,6 +256,120 @@ TEST(PathPackets, EachPathOfAPacketIsWhatItWouldBeAlone) {
   EXPECT_GT(rays_packed.shadow + rays_packed.bounce, 0u);
   EXPECT_NEAR(static_cast<double>(rays_packed.bounce), static_cast<double>(rays_alone.bounce),
               0.01 * static_cast<double>(rays_alone.bounce));
+}
+
+/// One path traced with the one-path helpers of passes/shading.h and single rays: what
+/// path_li computes, written the plain way (the numbers drawn by seek / next_*).
+Color scalar_path(const Scene& scene, const RenderOptions& o, const CameraSample& c, Sampler& sampler) {
+  sampler.start(c.id.x, c.id.y, c.id.index);
+  const LightSet& lights = scene.lights();
+  auto hit_weight = [&](float pdf_bsdf, float pdf_light) {
+    if (o.strategy == Strategy::Bsdf) return 1.0f;
+    if (o.strategy == Strategy::Light) return 0.0f;
+    return power_heuristic(pdf_bsdf, pdf_light);
+  };
+  Color l, beta(1.0f);
+  bool prev_delta = true;
+  float prev_pdf = 0;
+  Vec3 prev_p;
+  Ray ray = c.ray;
+  std::optional<SurfaceHit> hit = c.hit;
+  for (int depth = 0;; ++depth) {
+    if (!hit) {
+      if (!is_black(scene.background()))
+        l += beta * scene.background() * (prev_delta ? 1.0f : hit_weight(prev_pdf, lights.pdf_li_environment()));
+      return l;
+    }
+    const Vec3 wo = -ray.d;
+    const Color le = scene.emitted(*hit, wo);
+    if (!is_black(le))
+      l += beta * le *
+           (prev_delta ? 1.0f : hit_weight(prev_pdf, lights.pdf_li_area(prev_p, hit->prim, hit->p, hit->ng)));
+    if (depth >= o.max_depth) return l;
+    const Shading sh = shade(scene, *hit, wo);
+    const uint32_t dim = dims::bounce(static_cast<uint32_t>(depth));
+    Color direct;
+    if (!sh.bsdf.is_delta() && o.strategy != Strategy::Bsdf)
+      if (auto d = sample_direct_light(scene, *hit, sh, wo, sampler, dim, o.strategy == Strategy::Mis))
+        if (!scene.occluded(d->shadow)) direct = beta * d->value;
+    const auto next = continue_path(sh, wo, sampler, dim, depth, o.rr_depth, beta, o.termination,
+                                    o.fractional_threshold);
+    if (!is_black(direct)) l += direct;
+    if (!next) return l;
+    beta = next->beta;
+    prev_delta = next->delta;
+    prev_pdf = next->pdf;
+    prev_p = hit->p;
+    ray = Scene::spawn(*hit, next->wi);
+    hit = scene.intersect(ray);
+  }
+}
+
+TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
+  // path_li shades, light-samples and continues Lambertian vertices four paths at a time and
+  // traces in packets. Alone (a packet of one: single-ray Embree calls, as here), every path
+  // must be bit for bit what scalar_path computes: the lane code rounds as the scalar code
+  // does. Scenes with glass, mirrors, glossy plates, point and spot lights (light picks that
+  // go to the one-path code) and a texture; every strategy and both terminations.
+  SceneData lit = load_gltf(test::scene_path("cornell-diffuse"));
+  lit.lights.push_back({"point", PunctualKind::Point, {0.2f, 1.2f, 0.3f}, {0, 0, -1}, Color(2.0f), 0, kPi / 4});
+  lit.lights.push_back({"spot", PunctualKind::Spot, {-0.3f, 1.5f, 0.2f}, {0, -1, 0}, Color(3.0f), 0.3f, 0.6f});
+  lit.textures.push_back({"checker", 2, 2, {Color(0.9f, 0.2f, 0.2f), Color(0.2f, 0.9f, 0.2f),
+                                            Color(0.2f, 0.2f, 0.9f), Color(0.9f, 0.9f, 0.9f)}});
+  for (Material& m : lit.materials) m.base_color_texture = 0;
+  for (size_t i = 0; i < lit.positions.size(); ++i)
+    lit.uvs[i] = {lit.positions[i].x * 3.1f, lit.positions[i].z * 2.3f + lit.positions[i].y};
+  for (Triangle& t : lit.triangles) t.has_uvs = true;
+  struct Case {
+    const char* what;
+    SceneData data;
+    RenderOptions opt;
+  };
+  std::vector<Case> cases;
+  auto add = [&](const char* what, SceneData d, auto tweak) {
+    RenderOptions opt;
+    opt.method = Method::Path;
+    tweak(opt);
+    cases.push_back({what, std::move(d), opt});
+  };
+  const auto none = [](RenderOptions&) {};
+  add("cornell-box", load_gltf(test::scene_path("cornell-box")), none);
+  add("cornell-box, light sampling only", load_gltf(test::scene_path("cornell-box")),
+      [](RenderOptions& o) { o.strategy = Strategy::Light; });
+  add("cornell-box, BSDF sampling only", load_gltf(test::scene_path("cornell-box")),
+      [](RenderOptions& o) { o.strategy = Strategy::Bsdf; });
+  add("cornell-box, fractional termination", load_gltf(test::scene_path("cornell-box")),
+      [](RenderOptions& o) { o.termination = Termination::Fractional; });
+  add("glossy", load_gltf(test::scene_path("glossy")), none);
+  add("veach-mis, max depth 2", load_gltf(test::scene_path("veach-mis")), [](RenderOptions& o) { o.max_depth = 2; });
+  add("cornell-diffuse with point and spot lights and a texture", std::move(lit), none);
+  for (Case& c : cases) {
+    Camera cam = c.data.cameras.front();
+    Scene scene(std::move(c.data));
+    PerspectiveCamera camera(cam, 16, 16);
+    EstimatorContext ctx{scene, c.opt, nullptr};
+    auto sampler = make_sampler(SamplerKind::Sobol, 3, 4);
+    RayCounts rays;
+    int differ = 0, total = 0, lit_samples = 0;
+    for (uint32_t y = 0; y < 16; ++y)
+      for (uint32_t x = 0; x < 16; ++x)
+        for (uint32_t i = 0; i < 4; ++i) {
+          CameraSample s;
+          sampler->start(x, y, i);
+          sampler->seek(dims::kPixel);
+          const Vec2 j = sampler->next_2d();
+          s.id = {x, y, i};
+          s.ray = camera.generate({x + j.x, y + j.y});
+          s.hit = scene.intersect(s.ray);
+          const Color want = scalar_path(scene, c.opt, s, *sampler);
+          path_li(ctx, std::span(&s, 1), *sampler, rays);
+          ++total;
+          if (!(s.radiance == want)) ++differ;
+          if (!is_black(want)) ++lit_samples;
+        }
+    EXPECT_EQ(differ, 0) << c.what << ": " << differ << " of " << total << " samples differ";
+    EXPECT_GT(lit_samples, 10) << c.what << ": all but " << lit_samples << " samples are black";
+  }
 }
 
 TEST(AllMethods, FiniteOnEveryShippedScene) {
