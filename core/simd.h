@@ -61,6 +61,11 @@ struct V3 {
   F4 x, y, z;
 };
 inline V3 load(const float* x, const float* y, const float* z) { return {load(x), load(y), load(z)}; }
+inline void store(float* x, float* y, float* z, V3 v) {
+  store(x, v.x);
+  store(y, v.y);
+  store(z, v.z);
+}
 inline void store(float* x, float* y, float* z, V3 v, I4 m) {
   store(x, v.x, m);
   store(y, v.y, m);

@@ -29,7 +29,14 @@ struct CameraSample {
   Ray ray;
   std::optional<SurfaceHit> hit;
   Color radiance;
+  /// False: `hit` is not filled in and the estimator traces `ray` itself (path_li does, into
+  /// its own hit layout; see traces_camera_rays).
+  bool traced = true;
 };
+
+/// Whether the estimator of `method` takes untraced camera samples (CameraSample::traced
+/// false) and traces their rays itself, as one coherent packet.
+bool traces_camera_rays(Method method);
 
 /// Every gathering estimator has this form: the radiance of each sample of a packet (at most
 /// Scene::kPacketSize). Each sample's value is what it would be alone: it draws its own

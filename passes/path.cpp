@@ -131,20 +131,43 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
   st.color.fill(&kNoColor);
   st.light.fill(&kNoLight);
   st.pmf.fill(0);
+  uint32_t untraced = 0;  // camera rays to trace here, as one coherent packet
   for (size_t k = 0; k < n; ++k) {
     const Ray& r = samples[k].ray;
     store_ray(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z, rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z, k, r);
     rh.ray.tfar[k] = r.tmax;
-    if (samples[k].hit) hit.set(k, *samples[k].hit);
+    if (!samples[k].traced)
+      untraced |= 1u << k;
+    else if (samples[k].hit)
+      hit.set(k, *samples[k].hit);
     samples[k].radiance = Color();
   }
+  scene.intersect_lanes(rh, untraced, hit, /*coherent=*/true);
   uint32_t alive = (1u << n) - 1;
   path.prev_delta = alive;
 
   // The paths at other BSDFs (and at Lambertian ones whose light sample is not an area light)
-  // take the one-path-at-a-time code, with their hit and shading in these.
-  std::array<SurfaceHit, kLanes> one_hit;
-  std::array<Shading, kLanes> one_sh;
+  // take the one-path-at-a-time code, with their hit, shading, wo and throughput here (built
+  // in place when needed: the four-lane code overwrites the lanes' rays and throughputs).
+  struct OnePath {
+    SurfaceHit hit;
+    Shading sh;
+    Vec3 wo;
+    Color beta;
+  };
+  union OneSlot {
+    OneSlot() {}
+    OnePath p;
+  };
+  std::array<OneSlot, kLanes> one_slot;
+  auto one_path = [&](size_t k, Vec3 wo) -> OnePath& {
+    OnePath& q = one_slot[k].p;
+    q.hit = hit.get(k);
+    ::new (&q.sh) Shading(shade(scene, q.hit, wo));  // in place (see shade)
+    q.wo = wo;
+    q.beta = path.beta(k);
+    return q;
+  };
   std::array<size_t, kLanes> lane;
   std::array<SampleId, kLanes> ids;
   std::array<BounceNumbers, kLanes> u;
@@ -193,9 +216,7 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
         if (samples_light(sm.bsdf)) want |= BounceNumbers::kLight;
         want |= BounceNumbers::kDir;
       } else {
-        one_hit[k] = hit.get(k);
-        ::new (&one_sh[k]) Shading(shade(scene, one_hit[k], wo));  // in place (see shade)
-        const Bsdf& b = one_sh[k].bsdf;
+        const Bsdf& b = one_path(k, wo).sh.bsdf;
         if (samples_light(b)) want |= BounceNumbers::kLight;
         if (b.uses_lobe_choice()) want |= BounceNumbers::kLobe;
         if (b.uses_direction()) want |= BounceNumbers::kDir;
@@ -223,9 +244,7 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       if (!pick) continue;
       const Light& li = lights.lights()[pick->index];
       if (li.kind != LightKind::Area) {
-        one_hit[k] = hit.get(k);
-        const Vec3 wo(-rh.ray.dir_x[k], -rh.ray.dir_y[k], -rh.ray.dir_z[k]);
-        ::new (&one_sh[k]) Shading(shade(scene, one_hit[k], wo));
+        one_path(k, Vec3(-rh.ray.dir_x[k], -rh.ray.dir_y[k], -rh.ray.dir_z[k]));
         one_nee |= bit;
         continue;
       }
@@ -234,41 +253,11 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       area_nee |= bit;
     }
 
-    // One path at a time: light samples at other BSDFs and of other lights, continuations at
-    // other BSDFs. (Before the four-lane code, which overwrites the rays these read wo from.)
-    for (size_t a = 0; a < active; ++a) {
-      const size_t k = lane[a];
-      const uint32_t bit = 1u << k;
-      if (!((other | one_nee) & bit)) continue;
-      const Vec3 wo(-rh.ray.dir_x[k], -rh.ray.dir_y[k], -rh.ray.dir_z[k]);
-      const Color beta = path.beta(k);
-      if (samples_light(one_sh[k].bsdf)) {
-        if (auto c = sample_direct_light(scene, one_hit[k], one_sh[k], wo, u[a].light_choice, u[a].light_point, mis)) {
-          store_ray(sr.org_x, sr.org_y, sr.org_z, sr.dir_x, sr.dir_y, sr.dir_z, k, c->shadow);
-          sr.tfar[k] = c->shadow.tmax;
-          const Color v = beta * c->value;
-          shadow_x[k] = v.x, shadow_y[k] = v.y, shadow_z[k] = v.z;
-          shadows |= bit;
-        }
-      }
-      if (!(other & bit)) continue;
-      const auto bs = one_sh[k].bsdf.sample(one_sh[k].frame.to_local(wo), u[a].lobe, u[a].dir, Transport::Radiance);
-      auto next = continue_path(one_sh[k], wo, bs, u[a].roulette, depth, o.rr_depth, beta, o.termination,
-                                o.fractional_threshold);
-      if (!next) continue;
-      path.set_beta(k, next->beta);
-      path.prev_delta = next->delta ? path.prev_delta | bit : path.prev_delta & ~bit;
-      path.prev_pdf[k] = next->pdf;
-      path.prev_px[k] = one_hit[k].p.x, path.prev_py[k] = one_hit[k].p.y, path.prev_pz[k] = one_hit[k].p.z;
-      const Ray r = Scene::spawn(one_hit[k], next->wi);
-      store_ray(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z, rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z, k, r);
-      rh.ray.tfar[k] = r.tmax;
-      nexts |= bit;
-    }
-
     // Lambertian vertices, four lanes at a time: shade (turn the normals toward wo), sample an
     // area light (LightSet::sample_li, sample_direct_light), sample the cosine lobe and
-    // continue (continue_path). Each line mirrors the scalar code it stands for.
+    // continue (continue_path). Each line mirrors the scalar code it stands for. Stores go to
+    // all four lanes: the other lanes' paths have ended, or the one-path code below replaces
+    // what they get.
     for (size_t g = 0; g < kLanes; g += 4) {
       const uint32_t lam = lambert >> g & 0xfu;
       if (lam == 0) continue;
@@ -324,10 +313,10 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
         const F4 len = simd::sqrt(simd::dot(to, to));
         const I4 apart = len > 0;
         const I4 m = simd::mask_of(nee) & ok;
-        simd::store(sr.org_x + g, sr.org_y + g, sr.org_z + g, origin, m);
-        simd::store(sr.dir_x + g, sr.dir_y + g, sr.dir_z + g, simd::select(apart, simd::div(to, len), hng), m);
-        simd::store(sr.tfar + g, apart ? len * (1 - 1e-4f) : simd::splat(0.0f), m);
-        simd::store(shadow_x + g, shadow_y + g, shadow_z + g, beta * (f * radiance * (w / pdf)), m);
+        simd::store(sr.org_x + g, sr.org_y + g, sr.org_z + g, origin);
+        simd::store(sr.dir_x + g, sr.dir_y + g, sr.dir_z + g, simd::select(apart, simd::div(to, len), hng));
+        simd::store(sr.tfar + g, apart ? len * (1 - 1e-4f) : simd::splat(0.0f));
+        simd::store(shadow_x + g, shadow_y + g, shadow_z + g, beta * (f * radiance * (w / pdf)));
         shadows |= simd::bits_of(m) << g;
       }
 
@@ -357,15 +346,48 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
         }
       }
       const I4 m = simd::mask_of(lam) & ok;
-      simd::store(path.beta_x + g, path.beta_y + g, path.beta_z + g, nb, m);
-      simd::store(path.prev_pdf + g, pdf, m);
-      simd::store(path.prev_px + g, path.prev_py + g, path.prev_pz + g, p, m);
-      simd::store(rh.ray.org_x + g, rh.ray.org_y + g, rh.ray.org_z + g, offset_origin(p, err, hng, wi), m);
-      simd::store(rh.ray.dir_x + g, rh.ray.dir_y + g, rh.ray.dir_z + g, wi, m);
-      simd::store(rh.ray.tfar + g, simd::splat(kInf), m);
+      simd::store(path.beta_x + g, path.beta_y + g, path.beta_z + g, nb);
+      simd::store(path.prev_pdf + g, pdf);
+      simd::store(path.prev_px + g, path.prev_py + g, path.prev_pz + g, p);
+      simd::store(rh.ray.org_x + g, rh.ray.org_y + g, rh.ray.org_z + g, offset_origin(p, err, hng, wi));
+      simd::store(rh.ray.dir_x + g, rh.ray.dir_y + g, rh.ray.dir_z + g, wi);
+      simd::store(rh.ray.tfar + g, simd::splat(kInf));
       const uint32_t go = simd::bits_of(m) << g;
       path.prev_delta &= ~go;
       nexts |= go;
+    }
+
+    // One path at a time: light samples at other BSDFs and of other lights, continuations at
+    // other BSDFs. (After the four-lane code, whose stores to these lanes they replace.)
+    for (size_t a = 0; a < active; ++a) {
+      const size_t k = lane[a];
+      const uint32_t bit = 1u << k;
+      if (!((other | one_nee) & bit)) continue;
+      const OnePath& q = one_slot[k].p;
+      const Vec3 wo = q.wo;
+      const Color beta = q.beta;
+      if (samples_light(q.sh.bsdf)) {
+        if (auto c = sample_direct_light(scene, q.hit, q.sh, wo, u[a].light_choice, u[a].light_point, mis)) {
+          store_ray(sr.org_x, sr.org_y, sr.org_z, sr.dir_x, sr.dir_y, sr.dir_z, k, c->shadow);
+          sr.tfar[k] = c->shadow.tmax;
+          const Color v = beta * c->value;
+          shadow_x[k] = v.x, shadow_y[k] = v.y, shadow_z[k] = v.z;
+          shadows |= bit;
+        }
+      }
+      if (!(other & bit)) continue;
+      const auto bs = q.sh.bsdf.sample(q.sh.frame.to_local(wo), u[a].lobe, u[a].dir, Transport::Radiance);
+      auto next = continue_path(q.sh, wo, bs, u[a].roulette, depth, o.rr_depth, beta, o.termination,
+                                o.fractional_threshold);
+      if (!next) continue;
+      path.set_beta(k, next->beta);
+      path.prev_delta = next->delta ? path.prev_delta | bit : path.prev_delta & ~bit;
+      path.prev_pdf[k] = next->pdf;
+      path.prev_px[k] = q.hit.p.x, path.prev_py[k] = q.hit.p.y, path.prev_pz[k] = q.hit.p.z;
+      const Ray r = Scene::spawn(q.hit, next->wi);
+      store_ray(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z, rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z, k, r);
+      rh.ray.tfar[k] = r.tmax;
+      nexts |= bit;
     }
 
     if (shadows != 0) {

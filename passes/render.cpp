@@ -82,6 +82,12 @@ std::vector<Tile> make_tiles(int w, int h) {
   return tiles;
 }
 
+}  // namespace
+
+bool traces_camera_rays(Method method) { return method == Method::Path; }
+
+namespace {
+
 PacketEstimator estimator_for(Method m) {
   switch (m) {
     case Method::Raycast: return raycast_li;
@@ -145,12 +151,14 @@ class Driver {
             std::array<Ray, Scene::kPacketSize> cam_rays;
             std::array<std::optional<SurfaceHit>, Scene::kPacketSize> hits;
             size_t queued = 0;
+            const bool self_traced = li && traces_camera_rays(options_.method);
             auto flush = [&] {
               if (queued == 0) return;
-              scene_.intersect_packet(std::span(cam_rays.data(), queued), hits);
+              if (!self_traced) scene_.intersect_packet(std::span(cam_rays.data(), queued), hits);
               for (size_t k = 0; k < queued; ++k) {
                 batch[k].ray = cam_rays[k];
-                batch[k].hit = hits[k];
+                batch[k].traced = !self_traced;
+                if (!self_traced) batch[k].hit = hits[k];
               }
               const std::span<CameraSample> packet(batch.data(), queued);
               std::array<PmSample, Scene::kPacketSize> parts;
