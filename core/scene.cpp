@@ -318,19 +318,21 @@ void Scene::intersect_lanes(RTCRayHit8& rh, uint32_t mask, HitLanes& hits, bool 
   }
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  if ((mask & (mask - 1)) == 0) {  // one ray: as intersect() traces it
-    const int k = std::countr_zero(mask);
-    RTCRayHit r;
-    r.ray = {rh.ray.org_x[k], rh.ray.org_y[k], rh.ray.org_z[k], rh.ray.tnear[k], rh.ray.dir_x[k], rh.ray.dir_y[k],
-             rh.ray.dir_z[k], rh.ray.time[k], rh.ray.tfar[k], rh.ray.mask[k], rh.ray.id[k], rh.ray.flags[k]};
-    r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(rtc_scene_, &ctx, &r);
-    rh.ray.tfar[k] = r.ray.tfar;
-    rh.hit.u[k] = r.hit.u;
-    rh.hit.v[k] = r.hit.v;
-    rh.hit.primID[k] = r.hit.primID;
-    rh.hit.geomID[k] = r.hit.geomID;
+  if ((mask & (mask - 1)) == 0 || single_ray_lanes_) {  // one ray: as intersect() traces it
+    for (uint32_t b = mask; b != 0; b &= b - 1) {
+      const int k = std::countr_zero(b);
+      RTCRayHit r;
+      r.ray = {rh.ray.org_x[k], rh.ray.org_y[k], rh.ray.org_z[k], rh.ray.tnear[k], rh.ray.dir_x[k], rh.ray.dir_y[k],
+               rh.ray.dir_z[k], rh.ray.time[k], rh.ray.tfar[k], rh.ray.mask[k], rh.ray.id[k], rh.ray.flags[k]};
+      r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect1(rtc_scene_, &ctx, &r);
+      rh.ray.tfar[k] = r.ray.tfar;
+      rh.hit.u[k] = r.hit.u;
+      rh.hit.v[k] = r.hit.v;
+      rh.hit.primID[k] = r.hit.primID;
+      rh.hit.geomID[k] = r.hit.geomID;
+    }
   } else {
     ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
     alignas(32) int valid[kPacketSize];
@@ -345,12 +347,16 @@ uint32_t Scene::occluded_lanes(RTCRay8& r, uint32_t mask) const {
   if (mask == 0) return 0;
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  if ((mask & (mask - 1)) == 0) {  // one ray: as occluded() traces it
-    const int k = std::countr_zero(mask);
-    RTCRay one{r.org_x[k], r.org_y[k], r.org_z[k], r.tnear[k], r.dir_x[k], r.dir_y[k],
-               r.dir_z[k], r.time[k], r.tfar[k], r.mask[k], r.id[k], r.flags[k]};
-    rtcOccluded1(rtc_scene_, &ctx, &one);
-    return one.tfar < 0 ? mask : 0u;
+  if ((mask & (mask - 1)) == 0 || single_ray_lanes_) {  // one ray: as occluded() traces it
+    uint32_t blocked = 0;
+    for (uint32_t b = mask; b != 0; b &= b - 1) {
+      const int k = std::countr_zero(b);
+      RTCRay one{r.org_x[k], r.org_y[k], r.org_z[k], r.tnear[k], r.dir_x[k], r.dir_y[k],
+                 r.dir_z[k], r.time[k], r.tfar[k], r.mask[k], r.id[k], r.flags[k]};
+      rtcOccluded1(rtc_scene_, &ctx, &one);
+      if (one.tfar < 0) blocked |= 1u << k;
+    }
+    return blocked;
   }
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   alignas(32) int valid[kPacketSize];

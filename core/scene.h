@@ -95,6 +95,9 @@ class Scene {
   /// occluded_packet on rays already in Embree's packet layout (lanes in `mask`; tnear, mask,
   /// flags and time set by the caller). Bit k of the result: lane k is blocked.
   uint32_t occluded_lanes(RTCRay8& rays, uint32_t mask) const;
+  /// For tests: intersect_lanes and occluded_lanes trace each ray alone (rtcIntersect1 /
+  /// rtcOccluded1), so that a packet's hits are exactly those of intersect() and occluded().
+  void set_single_ray_lanes(bool on) { single_ray_lanes_ = on; }
   /// True when anything blocks the open segment of `ray` in (0, ray.tmax).
   bool occluded(const Ray& ray) const;
   /// Ray from a surface point in direction w.
@@ -161,6 +164,7 @@ class Scene {
   std::unique_ptr<LightSet> lights_;
   Bounds bounds_;
   RTCScene rtc_scene_ = nullptr;
+  bool single_ray_lanes_ = false;
 };
 
 // ---- inline definitions (on every path vertex) ---------------------------------------

@@ -307,13 +307,17 @@ Color scalar_path(const Scene& scene, const RenderOptions& o, const CameraSample
 
 TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
   // path_li shades, light-samples and continues Lambertian vertices four paths at a time and
-  // traces in packets. Alone (a packet of one: single-ray Embree calls, as here), every path
-  // must be bit for bit what scalar_path computes: the lane code rounds as the scalar code
-  // does. Scenes with glass, mirrors, glossy plates, point and spot lights (light picks that
-  // go to the one-path code) and a texture; every strategy and both terminations.
+  // traces in packets. With its packets traced ray by ray (Scene::set_single_ray_lanes: the
+  // hits of single-ray calls, as scalar_path gets them), every path of a packet of 8, and every
+  // path alone, must be bit for bit what scalar_path computes: the lane code rounds as the
+  // scalar code does, and no lane's data reaches another. Scenes with glass, mirrors, glossy plates, point and spot lights (light picks that
+  // go to the one-path code), a directional light, an environment and a texture; every
+  // strategy and both terminations.
   SceneData lit = load_gltf(test::scene_path("cornell-diffuse"));
   lit.lights.push_back({"point", PunctualKind::Point, {0.2f, 1.2f, 0.3f}, {0, 0, -1}, Color(2.0f), 0, kPi / 4});
   lit.lights.push_back({"spot", PunctualKind::Spot, {-0.3f, 1.5f, 0.2f}, {0, -1, 0}, Color(3.0f), 0.3f, 0.6f});
+  lit.lights.push_back({"sun", PunctualKind::Directional, {}, normalize(Vec3(0.3f, -1, -0.2f)), Color(0.5f), 0, kPi / 4});
+  lit.background = Color(0.2f, 0.3f, 0.4f);  // an environment light, seen through the open front
   lit.textures.push_back({"checker", 2, 2, {Color(0.9f, 0.2f, 0.2f), Color(0.2f, 0.9f, 0.2f),
                                             Color(0.2f, 0.2f, 0.9f), Color(0.9f, 0.9f, 0.9f)}});
   for (Material& m : lit.materials) m.base_color_texture = 0;
@@ -342,32 +346,44 @@ TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
       [](RenderOptions& o) { o.termination = Termination::Fractional; });
   add("glossy", load_gltf(test::scene_path("glossy")), none);
   add("veach-mis, max depth 2", load_gltf(test::scene_path("veach-mis")), [](RenderOptions& o) { o.max_depth = 2; });
-  add("cornell-diffuse with point and spot lights and a texture", std::move(lit), none);
+  add("cornell-diffuse with point, spot, directional and environment light and a texture", std::move(lit), none);
   for (Case& c : cases) {
     Camera cam = c.data.cameras.front();
     Scene scene(std::move(c.data));
+    scene.set_single_ray_lanes(true);
     PerspectiveCamera camera(cam, 16, 16);
     EstimatorContext ctx{scene, c.opt, nullptr};
-    auto sampler = make_sampler(SamplerKind::Sobol, 3, 4);
+    auto sampler = make_sampler(SamplerKind::Sobol, 3, 8);
     RayCounts rays;
-    int differ = 0, total = 0, lit_samples = 0;
+    int differ_packed = 0, differ_alone = 0, total = 0, lit_samples = 0;
     for (uint32_t y = 0; y < 16; ++y)
-      for (uint32_t x = 0; x < 16; ++x)
-        for (uint32_t i = 0; i < 4; ++i) {
-          CameraSample s;
+      for (uint32_t x = 0; x < 16; ++x) {
+        std::array<CameraSample, Scene::kPacketSize> packet;
+        for (uint32_t i = 0; i < Scene::kPacketSize; ++i) {
+          CameraSample& s = packet[i];
           sampler->start(x, y, i);
           sampler->seek(dims::kPixel);
           const Vec2 j = sampler->next_2d();
           s.id = {x, y, i};
           s.ray = camera.generate({x + j.x, y + j.y});
-          s.hit = scene.intersect(s.ray);
+          s.traced = (x + y) % 2 == 0;  // half the packets trace their camera rays in path_li
+          if (s.traced) s.hit = scene.intersect(s.ray);
+        }
+        std::array<CameraSample, Scene::kPacketSize> alone = packet;
+        path_li(ctx, packet, *sampler, rays);
+        for (size_t i = 0; i < Scene::kPacketSize; ++i) {
+          path_li(ctx, std::span(&alone[i], 1), *sampler, rays);
+          CameraSample s = packet[i];
+          if (!s.traced) s.hit = scene.intersect(s.ray);
           const Color want = scalar_path(scene, c.opt, s, *sampler);
-          path_li(ctx, std::span(&s, 1), *sampler, rays);
           ++total;
-          if (!(s.radiance == want)) ++differ;
+          if (!(packet[i].radiance == want)) ++differ_packed;
+          if (!(alone[i].radiance == want)) ++differ_alone;
           if (!is_black(want)) ++lit_samples;
         }
-    EXPECT_EQ(differ, 0) << c.what << ": " << differ << " of " << total << " samples differ";
+      }
+    EXPECT_EQ(differ_packed, 0) << c.what << ": " << differ_packed << " of " << total << " samples of packets differ";
+    EXPECT_EQ(differ_alone, 0) << c.what << ": " << differ_alone << " of " << total << " samples alone differ";
     EXPECT_GT(lit_samples, 10) << c.what << ": all but " << lit_samples << " samples are black";
   }
 }
