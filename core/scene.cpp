@@ -227,7 +227,7 @@ void Scene::fill_hit(SurfaceHit& h, uint32_t prim, float b1, float b2, float t_h
   }
 }
 
-void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h) const {
+void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h, size_t first) const {
   using namespace simd;
   // The arithmetic of fill_hit, in the same order, four lanes at a time: the per-triangle
   // data are gathered lane by lane (zeros for lanes without a hit), the rest is vector code.
@@ -251,11 +251,11 @@ void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h) const {
       hit |= 1u << j;
       if (t.material_flags & HitTriangle::kHasNormals) normals |= 1u << j;
       if (t.material_flags & HitTriangle::kHasUvs) uvs |= 1u << j;
-      h.prim[k] = prim;
-      h.material[k] = t.material();
-      h.b1[k] = rh.hit.u[k];
-      h.b2[k] = rh.hit.v[k];
-      h.t[k] = rh.ray.tfar[k];
+      h.prim[first + k] = prim;
+      h.material[first + k] = t.material();
+      h.b1[first + k] = rh.hit.u[k];
+      h.b2[first + k] = rh.hit.v[k];
+      h.t[first + k] = rh.ray.tfar[k];
     }
     auto gather = [&](Vec3 HitTriangle::*f) {
       return V3{F4{(tri[0]->*f).x, (tri[1]->*f).x, (tri[2]->*f).x, (tri[3]->*f).x},
@@ -275,16 +275,16 @@ void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h) const {
       return y ? F4{v[0]->y, v[1]->y, v[2]->y, v[3]->y} : F4{v[0]->x, v[1]->x, v[2]->x, v[3]->x};
     };
     const I4 keep = mask_of(hit);
-    h.valid = (h.valid & ~(m << o)) | (hit << o);
+    h.valid = (h.valid & ~(m << (first + o))) | (hit << (first + o));
     if (hit == 0) continue;
     const F4 b1 = load(rh.hit.u + o), b2 = load(rh.hit.v + o);
     const F4 b0 = 1.0f - b1 - b2;
     const V3 q0 = gather(&HitTriangle::p0) * b0, q1 = gather(&HitTriangle::p1) * b1,
              q2 = gather(&HitTriangle::p2) * b2;
-    store(h.px + o, h.py + o, h.pz + o, q0 + q1 + q2, keep);
-    store(h.err + o, max_component(abs(q0) + abs(q1) + abs(q2)) * gamma_bound(7), keep);
+    store(h.px + first + o, h.py + first + o, h.pz + first + o, q0 + q1 + q2, keep);
+    store(h.err + first + o, max_component(abs(q0) + abs(q1) + abs(q2)) * gamma_bound(7), keep);
     const V3 g = gather(&HitTriangle::ng);
-    store(h.ngx + o, h.ngy + o, h.ngz + o, g, keep);
+    store(h.ngx + first + o, h.ngy + first + o, h.ngz + first + o, g, keep);
     V3 ns = g;
     if (normals != 0) {
       const std::vector<Vec3>& a = data_.normals;
@@ -294,22 +294,22 @@ void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h) const {
       const I4 use = mask_of(normals) & (len > 0) & is_finite(len);
       ns = select(use, select(dot(unit, g) < 0, neg(unit), unit), g);
     }
-    store(h.nsx + o, h.nsy + o, h.nsz + o, ns, keep);
+    store(h.nsx + first + o, h.nsy + first + o, h.nsz + first + o, ns, keep);
     if (uvs != 0) {
       const std::vector<Vec2>& a = data_.uvs;
       const I4 with = mask_of(uvs);
       for (bool y : {false, true}) {
         const F4 t = attribute2(a, uvs, 0, y) * b0 + attribute2(a, uvs, 1, y) * b1 + attribute2(a, uvs, 2, y) * b2;
-        store(y ? h.v + o : h.u + o, with ? t : splat(0.0f), keep);
+        store(y ? h.v + first + o : h.u + first + o, with ? t : splat(0.0f), keep);
       }
     } else {
-      store(h.u + o, splat(0.0f), keep);
-      store(h.v + o, splat(0.0f), keep);
+      store(h.u + first + o, splat(0.0f), keep);
+      store(h.v + first + o, splat(0.0f), keep);
     }
   }
 }
 
-void Scene::intersect_lanes(RTCRayHit8& rh, uint32_t mask, HitLanes& hits, bool coherent) const {
+void Scene::intersect_lanes(RTCRayHit8& rh, uint32_t mask, HitLanes& hits, bool coherent, size_t first) const {
   mask &= (1u << kPacketSize) - 1;
   if (mask == 0) return;
   for (size_t k = 0; k < kPacketSize; ++k) {
@@ -339,7 +339,7 @@ void Scene::intersect_lanes(RTCRayHit8& rh, uint32_t mask, HitLanes& hits, bool 
     for (size_t k = 0; k < kPacketSize; ++k) valid[k] = mask >> k & 1u ? -1 : 0;
     rtcIntersect8(valid, rtc_scene_, &ctx, &rh);
   }
-  fill_hits(rh, mask, hits);
+  fill_hits(rh, mask, hits, first);
 }
 
 uint32_t Scene::occluded_lanes(RTCRay8& r, uint32_t mask) const {

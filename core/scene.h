@@ -27,10 +27,10 @@ struct SurfaceHit {
   uint32_t material = 0;
 };
 
-/// The hits of up to 8 rays as structure of arrays (lane k = ray k), as the path tracer keeps
-/// them: what SurfaceHit holds, with the isotropic error bound as one number.
+/// The hits of up to 16 rays (two packets) as structure of arrays (lane k = ray k), as the
+/// path tracer keeps them: what SurfaceHit holds, with the isotropic error bound as one number.
 struct HitLanes {
-  static constexpr size_t kLanes = 8;
+  static constexpr size_t kLanes = 16;
   alignas(16) float px[kLanes], py[kLanes], pz[kLanes], err[kLanes];
   alignas(16) float ngx[kLanes], ngy[kLanes], ngz[kLanes], nsx[kLanes], nsy[kLanes], nsz[kLanes];
   alignas(16) float u[kLanes], v[kLanes], b1[kLanes], b2[kLanes], t[kLanes];
@@ -89,9 +89,10 @@ class Scene {
   uint32_t occluded_packet(std::span<const Ray> rays, uint32_t mask = ~0u) const;
   /// intersect_packet on rays already in Embree's packet layout, for the lanes in `mask`
   /// (their tnear, mask, flags and time set by the caller): traces them, one ray alone through
-  /// rtcIntersect1 as intersect() does, and writes their hits to those lanes of `hits` (the
-  /// other lanes are left as they are). Each hit is the one intersect_packet finds.
-  void intersect_lanes(RTCRayHit8& rays, uint32_t mask, HitLanes& hits, bool coherent = false) const;
+  /// rtcIntersect1 as intersect() does, and writes the hit of packet lane k to lane first + k
+  /// of `hits` (the lanes of rays not traced are left as they are). Each hit is the one
+  /// intersect_packet finds.
+  void intersect_lanes(RTCRayHit8& rays, uint32_t mask, HitLanes& hits, bool coherent, size_t first = 0) const;
   /// occluded_packet on rays already in Embree's packet layout (lanes in `mask`; tnear, mask,
   /// flags and time set by the caller). Bit k of the result: lane k is blocked.
   uint32_t occluded_lanes(RTCRay8& rays, uint32_t mask) const;
@@ -143,7 +144,7 @@ class Scene {
   void fill_hit(SurfaceHit& h, uint32_t prim, float b1, float b2, float t) const;
   /// fill_hit for the lanes of `mask` that hit something (Embree's hit records in rh), four
   /// lanes at a time; lanes that missed lose their valid bit, lanes outside `mask` are kept.
-  void fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& hits) const;
+  void fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& hits, size_t first) const;
 
   /// What hit reconstruction reads of a triangle, in one 64-byte record (one cache line):
   /// its three vertices, unit normal, vertex indices and material, with the two flags of

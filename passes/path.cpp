@@ -30,7 +30,10 @@ using simd::F4;
 using simd::I4;
 using simd::V3;
 
-constexpr size_t kLanes = Scene::kPacketSize;
+constexpr size_t kPacket = Scene::kPacketSize;
+/// Paths advanced together: two packets' worth, so that after each step the continuing paths
+/// can be packed into whole packets.
+constexpr size_t kLanes = 2 * kPacket;
 
 /// What a path carries from one vertex to the next, by lane.
 struct PathLanes {
@@ -103,25 +106,36 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
   };
   // Whether a path at a surface with BSDF b samples a light (next-event estimation).
   auto samples_light = [strategy](const Bsdf& b) { return !b.is_delta() && strategy != Strategy::Bsdf; };
-  if (samples.size() > kLanes) throw std::invalid_argument("path_li: at most 8 samples at once");
+  if (samples.size() > kLanes) throw std::invalid_argument("path_li: at most 16 samples at once");
   const size_t n = samples.size();
 
-  RTCRayHit8 rh;  // the paths' rays and, after tracing, their hits (Embree's packet layout)
-  RTCRay8 sr;     // the step's shadow rays
+  // Path k's ray is lane k % 8 of packet k / 8 (Embree's layout; after tracing it holds the
+  // hit). Shadow rays likewise, packed densely into `dense` before tracing.
+  std::array<RTCRayHit8, 2> rh;
+  std::array<RTCRay8, 2> sr, dense;
+  auto ray = [&](size_t k) -> RTCRay8& { return rh[k / kPacket].ray; };
+  auto ray_dir = [&](size_t k) {
+    const RTCRay8& r = ray(k);
+    const size_t l = k % kPacket;
+    return Vec3(r.dir_x[l], r.dir_y[l], r.dir_z[l]);
+  };
   HitLanes hit;
   PathLanes path;
   StepLanes st;
+  std::array<uint8_t, kLanes> sample_of;  // the sample path k traces (paths move as others end)
   alignas(16) float shadow_x[kLanes], shadow_y[kLanes], shadow_z[kLanes];  // the shadow rays' values
   for (size_t k = 0; k < kLanes; ++k) {
-    for (RTCRay8* r : {&rh.ray, &sr}) {
-      r->org_x[k] = r->org_y[k] = r->org_z[k] = r->dir_x[k] = r->dir_y[k] = r->dir_z[k] = 0;
-      r->tnear[k] = r->time[k] = 0;
-      r->tfar[k] = kInf;
-      r->mask[k] = ~0u;
-      r->flags[k] = r->id[k] = 0;
+    for (RTCRay8* r : {&ray(k), &sr[k / kPacket], &dense[k / kPacket]}) {
+      const size_t l = k % kPacket;
+      r->org_x[l] = r->org_y[l] = r->org_z[l] = r->dir_x[l] = r->dir_y[l] = r->dir_z[l] = 0;
+      r->tnear[l] = r->time[l] = 0;
+      r->tfar[l] = kInf;
+      r->mask[l] = ~0u;
+      r->flags[l] = r->id[l] = 0;
     }
     path.set_beta(k, Color(1.0f));
     path.prev_pdf[k] = path.prev_px[k] = path.prev_py[k] = path.prev_pz[k] = 0;
+    sample_of[k] = static_cast<uint8_t>(k);
   }
   std::memset(static_cast<void*>(&hit), 0, sizeof hit);
   static const BounceNumbers kNoNumbers;
@@ -131,18 +145,20 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
   st.color.fill(&kNoColor);
   st.light.fill(&kNoLight);
   st.pmf.fill(0);
-  uint32_t untraced = 0;  // camera rays to trace here, as one coherent packet
+  uint32_t untraced = 0;  // camera rays to trace here, as coherent packets of 8 samples
   for (size_t k = 0; k < n; ++k) {
     const Ray& r = samples[k].ray;
-    store_ray(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z, rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z, k, r);
-    rh.ray.tfar[k] = r.tmax;
+    RTCRay8& q = ray(k);
+    store_ray(q.org_x, q.org_y, q.org_z, q.dir_x, q.dir_y, q.dir_z, k % kPacket, r);
+    q.tfar[k % kPacket] = r.tmax;
     if (!samples[k].traced)
       untraced |= 1u << k;
     else if (samples[k].hit)
       hit.set(k, *samples[k].hit);
     samples[k].radiance = Color();
   }
-  scene.intersect_lanes(rh, untraced, hit, /*coherent=*/true);
+  for (size_t b = 0; b < 2; ++b)
+    scene.intersect_lanes(rh[b], untraced >> (kPacket * b) & 0xffu, hit, /*coherent=*/true, kPacket * b);
   uint32_t alive = (1u << n) - 1;
   path.prev_delta = alive;
 
@@ -180,7 +196,7 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
     for (uint32_t live = alive; live != 0; live &= live - 1) {
       const size_t k = static_cast<size_t>(std::countr_zero(live));
       const uint32_t bit = 1u << k;
-      Color& l = samples[k].radiance;
+      Color& l = samples[sample_of[k]].radiance;
       const bool prev_delta = path.prev_delta & bit;
       if (!(hit.valid & bit)) {
         Color bg = scene.background();
@@ -191,7 +207,7 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
         alive &= ~bit;
         continue;
       }
-      const Vec3 wo(-rh.ray.dir_x[k], -rh.ray.dir_y[k], -rh.ray.dir_z[k]);
+      const Vec3 wo = -ray_dir(k);
       const Vec3 ng(hit.ngx[k], hit.ngy[k], hit.ngz[k]);
       const Scene::ShadingMaterial& sm = scene.shading_material(hit.material[k]);
       if (!is_black(sm.emission) && !(dot(wo, ng) <= 0)) {  // Scene::emitted
@@ -222,7 +238,7 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
         if (b.uses_direction()) want |= BounceNumbers::kDir;
         other |= bit;
       }
-      ids[active] = samples[k].id;
+      ids[active] = samples[sample_of[k]].id;
       lane[active++] = k;
     }
     if (active == 0) break;
@@ -244,7 +260,7 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       if (!pick) continue;
       const Light& li = lights.lights()[pick->index];
       if (li.kind != LightKind::Area) {
-        one_path(k, Vec3(-rh.ray.dir_x[k], -rh.ray.dir_y[k], -rh.ray.dir_z[k]));
+        one_path(k, -ray_dir(k));
         one_nee |= bit;
         continue;
       }
@@ -266,7 +282,10 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       const F4 err = simd::load(hit.err + g);
       const V3 hng = simd::load(hit.ngx + g, hit.ngy + g, hit.ngz + g);
       const V3 hns = simd::load(hit.nsx + g, hit.nsy + g, hit.nsz + g);
-      const V3 wo = simd::neg(simd::load(rh.ray.dir_x + g, rh.ray.dir_y + g, rh.ray.dir_z + g));
+      RTCRay8& next = ray(g);  // lanes g..g+3 of one packet
+      RTCRay8& shadow = sr[g / kPacket];
+      const size_t l = g % kPacket;
+      const V3 wo = simd::neg(simd::load(next.dir_x + l, next.dir_y + l, next.dir_z + l));
       const I4 flip = simd::dot(wo, hng) < 0;  // shade()
       const V3 ng = simd::select(flip, simd::neg(hng), hng);
       const simd::Frame4 frame(simd::select(flip, simd::neg(hns), hns));
@@ -313,9 +332,9 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
         const F4 len = simd::sqrt(simd::dot(to, to));
         const I4 apart = len > 0;
         const I4 m = simd::mask_of(nee) & ok;
-        simd::store(sr.org_x + g, sr.org_y + g, sr.org_z + g, origin);
-        simd::store(sr.dir_x + g, sr.dir_y + g, sr.dir_z + g, simd::select(apart, simd::div(to, len), hng));
-        simd::store(sr.tfar + g, apart ? len * (1 - 1e-4f) : simd::splat(0.0f));
+        simd::store(shadow.org_x + l, shadow.org_y + l, shadow.org_z + l, origin);
+        simd::store(shadow.dir_x + l, shadow.dir_y + l, shadow.dir_z + l, simd::select(apart, simd::div(to, len), hng));
+        simd::store(shadow.tfar + l, apart ? len * (1 - 1e-4f) : simd::splat(0.0f));
         simd::store(shadow_x + g, shadow_y + g, shadow_z + g, beta * (f * radiance * (w / pdf)));
         shadows |= simd::bits_of(m) << g;
       }
@@ -349,9 +368,9 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       simd::store(path.beta_x + g, path.beta_y + g, path.beta_z + g, nb);
       simd::store(path.prev_pdf + g, pdf);
       simd::store(path.prev_px + g, path.prev_py + g, path.prev_pz + g, p);
-      simd::store(rh.ray.org_x + g, rh.ray.org_y + g, rh.ray.org_z + g, offset_origin(p, err, hng, wi));
-      simd::store(rh.ray.dir_x + g, rh.ray.dir_y + g, rh.ray.dir_z + g, wi);
-      simd::store(rh.ray.tfar + g, simd::splat(kInf));
+      simd::store(next.org_x + l, next.org_y + l, next.org_z + l, offset_origin(p, err, hng, wi));
+      simd::store(next.dir_x + l, next.dir_y + l, next.dir_z + l, wi);
+      simd::store(next.tfar + l, simd::splat(kInf));
       const uint32_t go = simd::bits_of(m) << g;
       path.prev_delta &= ~go;
       nexts |= go;
@@ -368,8 +387,9 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       const Color beta = q.beta;
       if (samples_light(q.sh.bsdf)) {
         if (auto c = sample_direct_light(scene, q.hit, q.sh, wo, u[a].light_choice, u[a].light_point, mis)) {
-          store_ray(sr.org_x, sr.org_y, sr.org_z, sr.dir_x, sr.dir_y, sr.dir_z, k, c->shadow);
-          sr.tfar[k] = c->shadow.tmax;
+          RTCRay8& s = sr[k / kPacket];
+          store_ray(s.org_x, s.org_y, s.org_z, s.dir_x, s.dir_y, s.dir_z, k % kPacket, c->shadow);
+          s.tfar[k % kPacket] = c->shadow.tmax;
           const Color v = beta * c->value;
           shadow_x[k] = v.x, shadow_y[k] = v.y, shadow_z[k] = v.z;
           shadows |= bit;
@@ -385,23 +405,61 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       path.prev_pdf[k] = next->pdf;
       path.prev_px[k] = q.hit.p.x, path.prev_py[k] = q.hit.p.y, path.prev_pz[k] = q.hit.p.z;
       const Ray r = Scene::spawn(q.hit, next->wi);
-      store_ray(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z, rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z, k, r);
-      rh.ray.tfar[k] = r.tmax;
+      RTCRay8& q8 = ray(k);
+      store_ray(q8.org_x, q8.org_y, q8.org_z, q8.dir_x, q8.dir_y, q8.dir_z, k % kPacket, r);
+      q8.tfar[k % kPacket] = r.tmax;
       nexts |= bit;
     }
 
+    // The shadow rays, packed into whole packets (dense lane j = the j-th path with one).
     if (shadows != 0) {
       rays.shadow += static_cast<uint64_t>(std::popcount(shadows));
-      const uint32_t lit = shadows & ~scene.occluded_lanes(sr, shadows);
-      for (uint32_t b = lit; b != 0; b &= b - 1) {
+      std::array<uint8_t, kLanes> from;
+      size_t m = 0;
+      for (uint32_t b = shadows; b != 0; b &= b - 1, ++m) {
         const size_t k = static_cast<size_t>(std::countr_zero(b));
-        samples[k].radiance += Color(shadow_x[k], shadow_y[k], shadow_z[k]);
+        const RTCRay8& a = sr[k / kPacket];
+        RTCRay8& d = dense[m / kPacket];
+        const size_t i = k % kPacket, j = m % kPacket;
+        d.org_x[j] = a.org_x[i], d.org_y[j] = a.org_y[i], d.org_z[j] = a.org_z[i];
+        d.dir_x[j] = a.dir_x[i], d.dir_y[j] = a.dir_y[i], d.dir_z[j] = a.dir_z[i];
+        d.tfar[j] = a.tfar[i];
+        from[m] = static_cast<uint8_t>(k);
+      }
+      const uint32_t all = (1u << m) - 1;
+      const uint32_t blocked = scene.occluded_lanes(dense[0], all & 0xffu) |
+                               scene.occluded_lanes(dense[1], all >> kPacket) << kPacket;
+      for (size_t j = 0; j < m; ++j) {
+        if (blocked >> j & 1u) continue;
+        const size_t k = from[j];
+        samples[sample_of[k]].radiance += Color(shadow_x[k], shadow_y[k], shadow_z[k]);
       }
     }
-    alive = nexts;
     if (nexts == 0) break;
     rays.bounce += static_cast<uint64_t>(std::popcount(nexts));
-    scene.intersect_lanes(rh, nexts, hit, /*coherent=*/false);
+    // The continuing paths move to the first lanes, in order, so that their rays fill whole
+    // packets: path k's ray, throughput and last vertex go to lane `live`.
+    size_t live = 0;
+    uint32_t prev_delta = 0;
+    for (uint32_t b = nexts; b != 0; b &= b - 1, ++live) {
+      const size_t k = static_cast<size_t>(std::countr_zero(b));
+      prev_delta |= (path.prev_delta >> k & 1u) << live;
+      if (k == live) continue;
+      const RTCRay8& a = ray(k);
+      RTCRay8& d = ray(live);
+      const size_t i = k % kPacket, j = live % kPacket;
+      d.org_x[j] = a.org_x[i], d.org_y[j] = a.org_y[i], d.org_z[j] = a.org_z[i];
+      d.dir_x[j] = a.dir_x[i], d.dir_y[j] = a.dir_y[i], d.dir_z[j] = a.dir_z[i];
+      d.tfar[j] = a.tfar[i];
+      path.set_beta(live, path.beta(k));
+      path.prev_pdf[live] = path.prev_pdf[k];
+      path.prev_px[live] = path.prev_px[k], path.prev_py[live] = path.prev_py[k], path.prev_pz[live] = path.prev_pz[k];
+      sample_of[live] = sample_of[k];
+    }
+    path.prev_delta = prev_delta;
+    alive = (1u << live) - 1;
+    for (size_t b = 0; b < 2; ++b)
+      scene.intersect_lanes(rh[b], alive >> (kPacket * b) & 0xffu, hit, /*coherent=*/false, kPacket * b);
   }
 }
 

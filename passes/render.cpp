@@ -70,6 +70,8 @@ std::string_view termination_name(Termination t) {
 namespace {
 
 constexpr int kTile = 16;
+/// Most camera samples handed to an estimator at once (path_li: two packets' worth).
+constexpr size_t kMaxBatch = 2 * Scene::kPacketSize;
 
 struct Tile {
   int x0, y0, x1, y1;
@@ -147,11 +149,14 @@ class Driver {
             // traced together (coherent, ~3x cheaper per ray), and the estimator gets the
             // packet. It restarts the sampler at each sample: the sampler's values depend only
             // on (pixel, index, dimension), so the result is that of one sample at a time.
-            std::array<CameraSample, Scene::kPacketSize> batch;
-            std::array<Ray, Scene::kPacketSize> cam_rays;
+            // (An estimator that traces its camera rays itself takes up to kMaxBatch samples
+            // at once, and traces them in packets of Scene::kPacketSize.)
+            const bool self_traced = li && traces_camera_rays(options_.method);
+            const size_t batch_size = self_traced ? kMaxBatch : Scene::kPacketSize;
+            std::array<CameraSample, kMaxBatch> batch;
+            std::array<Ray, kMaxBatch> cam_rays;
             std::array<std::optional<SurfaceHit>, Scene::kPacketSize> hits;
             size_t queued = 0;
-            const bool self_traced = li && traces_camera_rays(options_.method);
             auto flush = [&] {
               if (queued == 0) return;
               if (!self_traced) scene_.intersect_packet(std::span(cam_rays.data(), queued), hits);
@@ -161,7 +166,7 @@ class Driver {
                 if (!self_traced) batch[k].hit = hits[k];
               }
               const std::span<CameraSample> packet(batch.data(), queued);
-              std::array<PmSample, Scene::kPacketSize> parts;
+              std::array<PmSample, kMaxBatch> parts;
               if (pm) {
                 each_sample(packet, sampler, [&](const CameraSample& c) {
                   return pm->li(c.ray, c.hit, sampler, rays, c.id, parts[&c - batch.data()]);
@@ -209,7 +214,7 @@ class Driver {
                   batch[queued].id = {static_cast<uint32_t>(x), static_cast<uint32_t>(y), r.first + s};
                   cam_rays[queued] = camera_.generate({x + j.x, y + j.y});
                   ++rays.camera;
-                  if (++queued == Scene::kPacketSize) flush();
+                  if (++queued == batch_size) flush();
                 }
             flush();
             add_counts(rays, bad, pm_counts);

@@ -308,9 +308,10 @@ Color scalar_path(const Scene& scene, const RenderOptions& o, const CameraSample
 TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
   // path_li shades, light-samples and continues Lambertian vertices four paths at a time and
   // traces in packets. With its packets traced ray by ray (Scene::set_single_ray_lanes: the
-  // hits of single-ray calls, as scalar_path gets them), every path of a packet of 8, and every
-  // path alone, must be bit for bit what scalar_path computes: the lane code rounds as the
-  // scalar code does, and no lane's data reaches another. Scenes with glass, mirrors, glossy plates, point and spot lights (light picks that
+  // hits of single-ray calls, as scalar_path gets them), every path of a batch of 16 (the most
+  // path_li takes: paths move to the first lanes as others end), and every path alone, must be
+  // bit for bit what scalar_path computes: the lane code rounds as the scalar code does, and no
+  // lane's data reaches another. Scenes with glass, mirrors, glossy plates, point and spot lights (light picks that
   // go to the one-path code), a directional light, an environment and a texture; every
   // strategy and both terminations.
   SceneData lit = load_gltf(test::scene_path("cornell-diffuse"));
@@ -353,13 +354,13 @@ TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
     scene.set_single_ray_lanes(true);
     PerspectiveCamera camera(cam, 16, 16);
     EstimatorContext ctx{scene, c.opt, nullptr};
-    auto sampler = make_sampler(SamplerKind::Sobol, 3, 8);
+    auto sampler = make_sampler(SamplerKind::Sobol, 3, 16);
     RayCounts rays;
     int differ_packed = 0, differ_alone = 0, total = 0, lit_samples = 0;
     for (uint32_t y = 0; y < 16; ++y)
       for (uint32_t x = 0; x < 16; ++x) {
-        std::array<CameraSample, Scene::kPacketSize> packet;
-        for (uint32_t i = 0; i < Scene::kPacketSize; ++i) {
+        std::array<CameraSample, 2 * Scene::kPacketSize> packet;
+        for (uint32_t i = 0; i < packet.size(); ++i) {
           CameraSample& s = packet[i];
           sampler->start(x, y, i);
           sampler->seek(dims::kPixel);
@@ -369,9 +370,9 @@ TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
           s.traced = (x + y) % 2 == 0;  // half the packets trace their camera rays in path_li
           if (s.traced) s.hit = scene.intersect(s.ray);
         }
-        std::array<CameraSample, Scene::kPacketSize> alone = packet;
+        auto alone = packet;
         path_li(ctx, packet, *sampler, rays);
-        for (size_t i = 0; i < Scene::kPacketSize; ++i) {
+        for (size_t i = 0; i < packet.size(); ++i) {
           path_li(ctx, std::span(&alone[i], 1), *sampler, rays);
           CameraSample s = packet[i];
           if (!s.traced) s.hit = scene.intersect(s.ray);
