@@ -61,7 +61,7 @@ void cost_model_row(const char* what, const Scene& scene, const PerspectiveCamer
     Ray r = camera.generate({rng.next_float() * camera.width(), rng.next_float() * camera.height()});
     auto hit = scene.intersect(r);
     if (!hit) continue;
-    auto ls = scene.lights().sample_li(hit->p, rng.next_float(), rng.next_2d());
+    auto ls = scene.lights().sample_li(hit->p, rng.next_2d());
     if (!ls || ls->delta) continue;
     rays.push_back(Scene::spawn_to(*hit, ls->p_light, ls->n_light, ls->p_light_error));
   }

@@ -61,7 +61,7 @@ RawRays make_rays(const Scene& scene, const PerspectiveCamera& cam, const RayCou
   for (size_t i = 0; i < ns; ++i) {
     Vec3 p, n, err;
     surface_point(p, n, err);
-    auto ls = scene.lights().sample_li(p, rng.next_float(), rng.next_2d());
+    auto ls = scene.lights().sample_li(p, rng.next_2d());
     Vec3 target = ls ? ls->p_light : p + n;
     Vec3 o = offset_ray_origin(p, err, n, target - p);
     Vec3 d = target - o;

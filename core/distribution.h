@@ -52,6 +52,21 @@ class AliasTable {
   };
   /// u in [0, 1). Requires !empty(). The bin is floor(u n); the rest of u decides within
   /// it, so with n items about 24 - log2(n) bits of u remain for that decision.
+  /// sample(u), and u's remainder within the pick as a fresh uniform number in [0, 1): the
+  /// pick uses up only part of u's precision, and a stratified u stays stratified within each
+  /// item (sample reuse, as Mitsuba's DiscreteDistribution::sample_reuse).
+  struct Reused {
+    Pick pick;
+    float u;
+  };
+  Reused sample_reuse(float u) const {
+    const double x = static_cast<double>(u) * bins_.size();
+    const size_t i = std::min(static_cast<size_t>(x), bins_.size() - 1);
+    const Bin& b = bins_[i];
+    const double f = x - static_cast<double>(i);
+    if (f < b.q) return {{static_cast<uint32_t>(i), b.pmf}, below_one(f / b.q)};
+    return {{b.alias, b.alias_pmf}, below_one((f - b.q) / (1 - b.q))};
+  }
   Pick sample(float u) const {
     const double x = static_cast<double>(u) * bins_.size();
     const size_t i = std::min(static_cast<size_t>(x), bins_.size() - 1);
@@ -60,6 +75,7 @@ class AliasTable {
   }
 
  private:
+  static float below_one(double v) { return std::min(static_cast<float>(v), 0x1.fffffep-1f); }
   struct Bin {
     double q = 1;        // probability of keeping item i in bin i
     uint32_t alias = 0;  // the item the rest of the bin gives

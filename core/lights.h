@@ -67,18 +67,26 @@ class LightSet {
   /// Index of the area light of a triangle, or -1.
   int area_light_of(uint32_t triangle) const;
 
-  /// The light sample_li(p, u_choice, u) samples, and its choice probability (nullopt: no
-  /// light to sample).
-  std::optional<AliasTable::Pick> pick(float u_choice) const {
+  /// The light sample_li(p, u) samples, its choice probability, and the u the point on it is
+  /// drawn with: u.x picks the light and is reused, rescaled to [0, 1) within the pick (so a
+  /// stratified u stays stratified over each light, as a whole mesh light is in Mitsuba).
+  /// nullopt: no light to sample.
+  struct Choice {
+    AliasTable::Pick pick;
+    Vec2 u;
+  };
+  std::optional<Choice> choose(Vec2 u) const {
     if (pick_.empty()) return std::nullopt;
-    return pick_.sample(u_choice);
+    const AliasTable::Reused r = pick_.sample_reuse(u.x);
+    return Choice{r.pick, {r.u, u.y}};
   }
-  /// A light (chosen by u_choice) and a point or direction on it (u) seen from p. Inline for
+  /// A light and a point or direction on it seen from p, both from u (see choose). Inline for
   /// area lights (every path vertex of most scenes samples one).
-  std::optional<LightSample> sample_li(Vec3 p, float u_choice, Vec2 u) const {
-    const auto chosen = pick(u_choice);
+  std::optional<LightSample> sample_li(Vec3 p, Vec2 u_light) const {
+    const auto chosen = choose(u_light);
     if (!chosen) return std::nullopt;
-    const AliasTable::Pick pick = *chosen;
+    const AliasTable::Pick pick = chosen->pick;
+    const Vec2 u = chosen->u;
     const Light& l = lights_[pick.index];
     if (l.kind != LightKind::Area) return sample_li_other(l, pick.pmf, p, u);
     const Vec2 b = warp::uniform_triangle(u);

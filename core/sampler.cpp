@@ -134,7 +134,7 @@ struct BounceRequest {
   uint32_t group;
 };
 constexpr std::array<BounceRequest, 5> kBounceRequests = {{
-    {dims::kLightChoice, false, BounceNumbers::kLight},
+    {dims::kLightChoice, false, BounceNumbers::kLightChoice},
     {dims::kLightPoint, true, BounceNumbers::kLight},
     {dims::kBsdfLobe, false, BounceNumbers::kLobe},
     {dims::kBsdfDir, true, BounceNumbers::kDir},

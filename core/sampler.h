@@ -41,11 +41,12 @@ constexpr uint32_t bounce(uint32_t k) { return kFirstBounce + k * kPerBounce; }
 /// The numbers of one bounce's dimensions (all but kSpare), as Sampler::batch_bounce draws
 /// them. The masks name groups of them; a group not asked for is left at 0.
 struct BounceNumbers {
-  static constexpr uint32_t kLight = 1;     // light_choice, light_point
-  static constexpr uint32_t kLobe = 2;      // lobe
-  static constexpr uint32_t kDir = 4;       // dir
-  static constexpr uint32_t kRoulette = 8;  // roulette
-  static constexpr uint32_t kAll = 15;
+  static constexpr uint32_t kLight = 1;         // light_point (next-event estimation)
+  static constexpr uint32_t kLobe = 2;          // lobe
+  static constexpr uint32_t kDir = 4;           // dir
+  static constexpr uint32_t kRoulette = 8;      // roulette
+  static constexpr uint32_t kLightChoice = 16;  // light_choice (emission; NEE reuses light_point.x)
+  static constexpr uint32_t kAll = 31;
 
   float light_choice = 0;  // kLightChoice
   Vec2 light_point;        // kLightPoint, kLightPoint + 1

@@ -53,6 +53,7 @@ struct StepLanes {
   std::array<const Color*, kLanes> color;
   std::array<const Light*, kLanes> light;
   std::array<float, kLanes> pmf;
+  std::array<Vec2, kLanes> light_u;  // the point's numbers after the light choice (LightSet::choose)
   std::array<Color, kLanes> textured;  // colours of textured Lambertian hits
 };
 
@@ -145,6 +146,7 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
   st.color.fill(&kNoColor);
   st.light.fill(&kNoLight);
   st.pmf.fill(0);
+  st.light_u.fill(Vec2());
   uint32_t untraced = 0;  // camera rays to trace here, as coherent packets of 8 samples
   for (size_t k = 0; k < n; ++k) {
     const Ray& r = samples[k].ray;
@@ -256,16 +258,17 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       const uint32_t bit = 1u << k;
       st.u[k] = &u[a];
       if (!(lambert & bit) || strategy == Strategy::Bsdf) continue;
-      const auto pick = lights.pick(u[a].light_choice);
+      const auto pick = lights.choose(u[a].light_point);
       if (!pick) continue;
-      const Light& li = lights.lights()[pick->index];
+      const Light& li = lights.lights()[pick->pick.index];
       if (li.kind != LightKind::Area) {
         one_path(k, -ray_dir(k));
         one_nee |= bit;
         continue;
       }
       st.light[k] = &li;
-      st.pmf[k] = pick->pmf;
+      st.pmf[k] = pick->pick.pmf;
+      st.light_u[k] = pick->u;
       area_nee |= bit;
     }
 
@@ -296,8 +299,8 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
 
       if (nee != 0) {
         // LightSet::sample_li on an area light.
-        const F4 ux = lanes4(st.u, g, [](const BounceNumbers& n) { return n.light_point.x; });
-        const F4 uy = lanes4(st.u, g, [](const BounceNumbers& n) { return n.light_point.y; });
+        const F4 ux{st.light_u[g].x, st.light_u[g + 1].x, st.light_u[g + 2].x, st.light_u[g + 3].x};
+        const F4 uy{st.light_u[g].y, st.light_u[g + 1].y, st.light_u[g + 2].y, st.light_u[g + 3].y};
         const I4 upper = uy > ux;  // warp::uniform_triangle
         const F4 b0 = upper ? ux * 0.5f : ux - uy * 0.5f;
         const F4 b1 = upper ? uy - ux * 0.5f : uy * 0.5f;
@@ -386,7 +389,7 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       const Vec3 wo = q.wo;
       const Color beta = q.beta;
       if (samples_light(q.sh.bsdf)) {
-        if (auto c = sample_direct_light(scene, q.hit, q.sh, wo, u[a].light_choice, u[a].light_point, mis)) {
+        if (auto c = sample_direct_light(scene, q.hit, q.sh, wo, u[a].light_point, mis)) {
           RTCRay8& s = sr[k / kPacket];
           store_ray(s.org_x, s.org_y, s.org_z, s.dir_x, s.dir_y, s.dir_z, k % kPacket, c->shadow);
           s.tfar[k % kPacket] = c->shadow.tmax;

@@ -44,12 +44,11 @@ struct LightContribution {
 };
 
 /// The sampling half of next-event estimation at a non-delta hit: one light sample (light
-/// choice u_choice, point u), the BSDF toward it, optional MIS against BSDF sampling, and the
-/// shadow ray that decides it. nullopt when the sample cannot contribute.
+/// and point from u, LightSet::choose), the BSDF toward it, optional MIS against BSDF
+/// sampling, and the shadow ray that decides it. nullopt when the sample cannot contribute.
 inline std::optional<LightContribution> sample_direct_light(const Scene& scene, const SurfaceHit& hit,
-                                                            const Shading& sh, Vec3 wo, float u_choice, Vec2 u,
-                                                            bool mis) {
-  auto ls = scene.lights().sample_li(hit.p, u_choice, u);
+                                                            const Shading& sh, Vec3 wo, Vec2 u, bool mis) {
+  auto ls = scene.lights().sample_li(hit.p, u);
   if (!ls || is_black(ls->li) || !(ls->pdf > 0)) return std::nullopt;
   bool transmission = dot(ls->wi, sh.ng) * dot(wo, sh.ng) < 0;
   if (transmission && !sh.bsdf.has_transmission()) return std::nullopt;
@@ -66,10 +65,8 @@ inline std::optional<LightContribution> sample_direct_light(const Scene& scene, 
 inline std::optional<LightContribution> sample_direct_light(const Scene& scene, const SurfaceHit& hit,
                                                             const Shading& sh, Vec3 wo, Sampler& sampler,
                                                             uint32_t bounce_dim, bool mis) {
-  sampler.seek(bounce_dim + dims::kLightChoice);
-  const float u_choice = sampler.next_1d();
-  const Vec2 u = sampler.next_2d();
-  return sample_direct_light(scene, hit, sh, wo, u_choice, u, mis);
+  sampler.seek(bounce_dim + dims::kLightPoint);
+  return sample_direct_light(scene, hit, sh, wo, sampler.next_2d(), mis);
 }
 
 /// Next-event estimation at a non-delta hit: sample_direct_light and its shadow ray.

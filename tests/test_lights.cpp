@@ -90,7 +90,7 @@ IrradiancePair irradiance_both_ways(const Scene& scene, Vec3 p, Vec3 n, float r,
   IrradiancePair out;
   Pcg32 rng(1234);
   for (int i = 0; i < n_nee; ++i) {
-    auto ls = scene.lights().sample_li(p, rng.next_float(), rng.next_2d());
+    auto ls = scene.lights().sample_li(p, rng.next_2d());
     double v = 0;
     if (ls && ls->pdf > 0) v = ls->li.x * std::max(0.0f, dot(ls->wi, n)) / ls->pdf;
     out.nee.push_back(v);
@@ -163,7 +163,7 @@ TEST(Lights, ZeroPowerSceneHasNoLights) {
   SceneData s = base_scene();
   Scene scene(s);
   EXPECT_TRUE(scene.lights().empty());
-  EXPECT_FALSE(scene.lights().sample_li({0, 0, 0}, 0.5f, {0.5f, 0.5f}).has_value());
+  EXPECT_FALSE(scene.lights().sample_li({0, 0, 0}, {0.5f, 0.5f}).has_value());
   EXPECT_FALSE(scene.lights().sample_le(0.5f, {0.5f, 0.5f}, {0.5f, 0.5f}).has_value());
 }
 

@@ -370,7 +370,7 @@ TEST(Sampler, BatchBounceGivesWhatOneSampleAtATimeGives) {
               const float got[] = {b.light_choice, b.light_point.x, b.light_point.y, b.lobe,
                                    b.dir.x,        b.dir.y,         b.roulette};
               const float expected[] = {choice, point.x, point.y, lobe, dir.x, dir.y, roulette};
-              const uint32_t group[] = {B::kLight, B::kLight, B::kLight, B::kLobe, B::kDir, B::kDir, B::kRoulette};
+              const uint32_t group[] = {B::kLightChoice, B::kLight, B::kLight, B::kLobe, B::kDir, B::kDir, B::kRoulette};
               for (int k = 0; k < 7; ++k) {
                 mismatches += bits(got[k]) != bits(want & group[k] ? expected[k] : 0.0f);
                 ++numbers;
