@@ -17,16 +17,18 @@ What it does:
   2. takes the reference: the EXR shipped beside the scene (shared/refs/<name>/<name>.exr,
      its own noise read from shared/refs/README.md), else a long render by Caustic's own
      path tracer (two halves with different seeds; noise = RMSE(half1 - half2) / 2);
-  3. renders with Mitsuba (llvm_ad_rgb, path, max_depth -1, independent sampler, box filter;
-     mi.render calls of at most 64 spp, averaged, which is faster than one huge call) and
-     Caustic (path, independent and sobol samplers) at each spp, several seeds each;
+  3. renders with Mitsuba (llvm_ad_rgb, path, max_depth -1, box filter; its independent
+     sampler, and by default its multijitter and ldsampler ones too; mi.render calls of at
+     most 64 spp, averaged, which is faster than one huge call) and Caustic (path,
+     independent and sobol samplers) at each spp, several seeds each;
   4. MSE_true = MSE_measured - noise^2 (the reference's own error adds its variance to every
      measured MSE); efficiency = 1 / (MSE_true x seconds), seconds the fastest of the
      repeats, the renderers interleaved repeat by repeat, each timed render started only
      once the cores are >= 90 % idle (waiting 30 s at most; the machine may be shared);
   5. checks the conversion (Mitsuba's mean RGB against the reference's, and that its MSE
      falls as 1/spp, which a mirrored camera or a wrong light side would break), prints a
-     table and the Caustic/Mitsuba efficiency ratio per spp, writes
+     table, the efficiency ratio of each row over Mitsuba-independent per spp and that of the
+     best Caustic row over the best Mitsuba row, writes
      bench/results/mitsuba_efficiency.json.
 
 Mitsuba timing: every spp gets one untimed warm-up render first (it JIT-compiles the
@@ -315,7 +317,7 @@ class GltfScene:
             self.visit(c, world)
 
 
-def to_mitsuba(scene, width, height, spp, seed=0):
+def to_mitsuba(scene, width, height, spp, seed=0, sampler="independent"):
     """The Mitsuba scene dict of a GltfScene (call after mi.set_variant)."""
     import mitsuba as mi
     import drjit as dr
@@ -338,7 +340,7 @@ def to_mitsuba(scene, width, height, spp, seed=0):
             "fov": math.degrees(c["yfov"]),
             "near_clip": float(c["znear"]),
             "to_world": mi.ScalarTransform4f(to_world.tolist()),
-            "sampler": {"type": "independent", "sample_count": spp, "seed": seed},
+            "sampler": {"type": sampler, "sample_count": spp, "seed": seed},
             "film": {"type": "hdrfilm", "width": width, "height": height, "pixel_format": "rgb",
                      "rfilter": {"type": "box"}},
         },
@@ -544,6 +546,8 @@ def main():
     ap.add_argument("--reference-spp", type=int, default=4096, help="spp of a Caustic reference when none ships")
     ap.add_argument("--mean-tolerance", type=float, default=0.01, help="relative tolerance of Mitsuba's mean RGB vs the reference")
     ap.add_argument("--samplers", default="independent,sobol")
+    ap.add_argument("--mitsuba-samplers", default="independent,multijitter,ldsampler",
+                    help="Mitsuba samplers to measure (the independent one always is)")
     ap.add_argument("--mitsuba-spp-per-pass", type=int, default=64,
                     help="Mitsuba renders in mi.render calls of at most this many spp (0: one call)")
     ap.add_argument("--idle-threshold", type=float, default=0.9,
@@ -581,6 +585,11 @@ def main():
     t0 = time.perf_counter()
     scene_dict = to_mitsuba(gs, W, H, spps[0])
     mscene = mi.load_dict(scene_dict)
+    # Mitsuba's other samplers (its low-discrepancy ones), rendered as further rows named
+    # mitsuba-<sampler>: the "mitsuba" row is always the independent sampler.
+    mitsuba_samplers = [m for m in args.mitsuba_samplers.split(",") if m and m != "independent"]
+    mscenes = {"mitsuba": mscene,
+               **{f"mitsuba-{m}": mi.load_dict(to_mitsuba(gs, W, H, spps[0], sampler=m)) for m in mitsuba_samplers}}
     mitsuba_load = time.perf_counter() - t0
     n_tris = sum(len(p["faces"]) for p in gs.primitives)
     log(f"mitsuba_efficiency: {scene_path}: {len(gs.primitives)} primitives, {n_tris} triangles, "
@@ -632,19 +641,19 @@ def main():
     # interleaved repeat by repeat, so that load from other users of the machine falls on
     # both alike; the efficiency uses the fastest of the repeats (see summarize).
     samplers = args.samplers.split(",")
-    runs = {"mitsuba": {}, **{f"caustic-{s}": {} for s in samplers}}
+    runs = {"mitsuba": {}, **{f"caustic-{s}": {} for s in samplers}, **{m: {} for m in mscenes if m != "mitsuba"}}
     first_render = {}
     load_before = os.getloadavg()
 
     per_pass = args.mitsuba_spp_per_pass or max(spps)
 
-    def mitsuba_render(spp, seed):
+    def mitsuba_render(spp, seed, name="mitsuba"):
         """mi.render in passes of at most per_pass spp (distinct seeds), averaged. One call
         with all 256 spp at 256x256 (16.7M lanes at once) is ~1.5x slower than 4 x 64 here."""
         acc, done, i = 0.0, 0, 0
         while done < spp:
             n = min(per_pass, spp - done)
-            out = mi.render(mscene, spp=n, seed=seed * 1000 + i)
+            out = mi.render(mscenes[name], spp=n, seed=seed * 1000 + i)
             acc = acc + np.array(out, dtype=np.float64) * n  # np.array forces the evaluation
             done, i = done + n, i + 1
         return acc / spp
@@ -667,6 +676,9 @@ def main():
         t0 = time.perf_counter()
         img = mitsuba_render(spp, 999)
         first_render[spp] = time.perf_counter() - t0
+        for name in mscenes:
+            if name != "mitsuba":
+                mitsuba_render(spp, 999, name)  # its warm-up too
         for name in runs:
             runs[name][spp] = []
         for k in range(args.repeats):
@@ -679,6 +691,13 @@ def main():
                 idle = quiet()
                 img, secs, cpu = caustic.render(scene_path, spp, sampler, seed, f"caustic-{sampler}-{spp}")
                 runs[f"caustic-{sampler}"][spp].append(row(seed, img, secs, cpu, idle))
+            for name in mscenes:
+                if name == "mitsuba":
+                    continue
+                idle = quiet()
+                t0, c0 = time.perf_counter(), time.process_time()
+                mimg = mitsuba_render(spp, seed, name)
+                runs[name][spp].append(row(seed, mimg, time.perf_counter() - t0, time.process_time() - c0, idle))
         if spp == spps[-1]:
             write_exr(os.path.join(WORK, f"mitsuba-{spp}.exr"), img)
         log(f"  {spp} spp: mitsuba first (warm-up) render {first_render[spp]:.2f} s")
@@ -726,7 +745,7 @@ def main():
             print(f"{name:20s} {spp:5d} {s['seconds']:8.3f} {s['seconds_median']:8.3f} {s['cpu_seconds_min']:7.2f} "
                   f"{s['mse_true']:10.4g} {se} {s['mse_true'] * spp:10.4g} {eff:>11s} {s['runs_started_quiet']:>3d}/{s['runs']}")
     ratios = {}
-    print(f"\n{'efficiency ratio Caustic/Mitsuba':34s}" + "".join(f"{spp:>9d}" for spp in spps))
+    print(f"\n{'efficiency ratio over mitsuba (indep.)':34s}" + "".join(f"{spp:>9d}" for spp in spps))
     for name in names[1:]:
         ratios[name] = {}
         line = f"{name:34s}"
@@ -736,6 +755,19 @@ def main():
             ratios[name][spp] = r
             line += f"{r:9.3f}" if r else f"{'n/a':>9s}"
         print(line)
+    # Each renderer at its best: Caustic's most efficient sampler against Mitsuba's.
+    best = {}
+    if len(mscenes) > 1:
+        print(f"\n{'best Caustic / best Mitsuba':34s}" + "".join(f"{spp:>9d}" for spp in spps))
+        line = f"{'':34s}"
+        for spp in spps:
+            c = max((n for n in names if n.startswith("caustic-")), key=lambda n: summary[n][spp]["efficiency"] or 0)
+            m = max((n for n in names if n.startswith("mitsuba")), key=lambda n: summary[n][spp]["efficiency"] or 0)
+            a, b = summary[c][spp]["efficiency"], summary[m][spp]["efficiency"]
+            best[spp] = {"caustic": c, "mitsuba": m, "ratio": a / b if a and b else None}
+            line += f"{best[spp]['ratio']:9.3f}" if best[spp]["ratio"] else f"{'n/a':>9s}"
+        print(line)
+        print("  (" + "; ".join(f"{spp}: {best[spp]['caustic']} vs {best[spp]['mitsuba']}" for spp in spps) + ")")
     print(f"load average before/after: {[round(v, 2) for v in load_before]} / {[round(v, 2) for v in load_after]}; "
           f"waited {waited[0]:.0f} s in all for idle cores (>= {args.idle_threshold:.0%}) before timed renders")
     print("\nMitsuba first render per spp (JIT compile or kernel-cache load, excluded): " +
@@ -763,7 +795,8 @@ def main():
                       "waited_seconds": waited[0]},
         "machine": {"cpus": ncores, "threads_both": threads, "cpu": cpu_model(), "python": platform.python_version()},
         "mitsuba": {"version": mi.__version__, "drjit": dr.__version__, "variant": mi.variant(),
-                    "integrator": "path max_depth -1 (rr_depth 5)", "sampler": "independent",
+                    "integrator": "path max_depth -1 (rr_depth 5)",
+                    "sampler": "independent (row mitsuba); mitsuba-<name> rows: that sampler",
                     "spp_per_mi_render_call": per_pass, "one_call_render_at_top_spp": one_call,
                     "libllvm": os.environ.get("DRJIT_LIBLLVM_PATH"), "scene_load_seconds": mitsuba_load},
         "caustic": {"binary": os.path.relpath(caustic.source, REPO), "method": "path (max-depth 1024, rr-depth 3)",
@@ -772,6 +805,7 @@ def main():
         "checks": checks,
         "summary": {n: {str(k): v for k, v in per.items()} for n, per in summary.items()},
         "ratio_caustic_over_mitsuba": {n: {str(k): v for k, v in per.items()} for n, per in ratios.items()},
+        "best_caustic_over_best_mitsuba": {str(k): v for k, v in best.items()},
         "runs": {n: {str(k): v for k, v in per.items()} for n, per in runs.items()},
     }
     os.makedirs(os.path.dirname(os.path.abspath(args.output)), exist_ok=True)
