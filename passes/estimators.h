@@ -21,9 +21,10 @@ struct EstimatorContext {
 };
 
 /// One camera sample: the sampler sample it is, its camera ray and that ray's closest hit
-/// (nullopt: it left the scene); `radiance` receives the estimate. The render driver traces
-/// the camera rays of up to Scene::kPacketSize consecutive samples as one coherent packet
-/// (Scene::intersect_packet) and hands the estimator the packet.
+/// (nullopt: it left the scene); `radiance` receives the estimate. The render driver hands an
+/// estimator up to Scene::kPacketSize consecutive samples with their camera rays traced as one
+/// coherent packet (Scene::intersect_packet), or, to an estimator that traces them itself
+/// (traces_camera_rays), up to 2 * Scene::kPacketSize untraced ones.
 struct CameraSample {
   SampleId id;
   Ray ray;
@@ -35,11 +36,11 @@ struct CameraSample {
 };
 
 /// Whether the estimator of `method` takes untraced camera samples (CameraSample::traced
-/// false) and traces their rays itself, as one coherent packet.
+/// false) and traces their rays itself, in coherent packets of Scene::kPacketSize.
 bool traces_camera_rays(Method method);
 
 /// Every gathering estimator has this form: the radiance of each sample of a packet (at most
-/// Scene::kPacketSize). Each sample's value is what it would be alone: it draws its own
+/// Scene::kPacketSize, or twice that for path_li). Each sample's value is what it would be alone: it draws its own
 /// sampler sample's numbers (the estimator starts the sampler at each sample).
 using PacketEstimator = void (*)(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler,
                                  RayCounts& rays);

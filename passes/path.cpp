@@ -3,14 +3,15 @@
 // with survival probability equal to the path throughput's largest channel (capped at 0.95), or
 // fractional termination (RenderOptions::termination, biased).
 //
-// Up to Scene::kPacketSize paths (camera samples) advance together, one vertex per step, path k
-// in lane k of structure-of-arrays state: its ray (in Embree's packet layout), its hit
+// Up to 16 paths (camera samples, two packets' worth) advance together, one vertex per step,
+// path k in lane k of structure-of-arrays state: its ray (in Embree's packet layout), its hit
 // (HitLanes), its throughput. Each step: every live path adds the emission it found and is
-// classified; the step's random numbers are drawn for all of them in one batch; paths at other
-// BSDFs (glass, mirror, glossy) and light samples of punctual lights are handled one path at a
-// time; then Lambertian vertices, the common case, are shaded, light-sampled and continued
-// four lanes at a time (core/simd.h); the step's shadow rays go out as one packet and its
-// bounce rays as another. A path's arithmetic and random numbers are those of tracing it alone
+// classified; the step's random numbers are drawn for all of them in one batch; Lambertian
+// vertices, the common case, are shaded, light-sampled and continued four lanes at a time
+// (core/simd.h); paths at other BSDFs (glass, mirror, glossy) and light samples of punctual
+// or environment lights are handled one path at a time; the step's shadow rays are packed
+// into whole packets and traced; the continuing paths move to the first lanes, so that their
+// bounce rays fill whole packets too. A path's arithmetic and random numbers are those of tracing it alone
 // (the four-lane code rounds as the scalar code does; a batch gives each sample what start,
 // seek and next_* would), so a packet's result does not depend on its other paths.
 #include <array>

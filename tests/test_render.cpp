@@ -205,7 +205,7 @@ TEST(Determinism, SameSeedSameImageAcrossThreadCounts) {
 }
 
 TEST(PathPackets, EachPathOfAPacketIsWhatItWouldBeAlone) {
-  // path_li advances up to 8 paths in lockstep and traces their rays as packets; a path of a
+  // path_li advances up to 16 paths in lockstep and traces their rays as packets; a path of a
   // packet must come out as it does alone (a packet of one goes through the single-ray
   // calls). Only Embree's packet kernels may round the last bits of t and the barycentrics
   // differently, which can move a rare path onto another branch: per sample the two values
