@@ -67,12 +67,8 @@ class AliasTable {
     if (f < b.q) return {{static_cast<uint32_t>(i), b.pmf}, below_one(f / b.q)};
     return {{b.alias, b.alias_pmf}, below_one((f - b.q) / (1 - b.q))};
   }
-  Pick sample(float u) const {
-    const double x = static_cast<double>(u) * bins_.size();
-    const size_t i = std::min(static_cast<size_t>(x), bins_.size() - 1);
-    const Bin& b = bins_[i];
-    return x - static_cast<double>(i) < b.q ? Pick{static_cast<uint32_t>(i), b.pmf} : Pick{b.alias, b.alias_pmf};
-  }
+  Pick sample(float u) const { return sample_reuse(u).pick; }
+
 
  private:
   static float below_one(double v) { return std::min(static_cast<float>(v), 0x1.fffffep-1f); }

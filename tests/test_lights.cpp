@@ -3,6 +3,8 @@
 // give the same irradiance. z-tests at alpha = 1e-3 each, fixed seeds.
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include "core/rng.h"
 #include "core/scene.h"
 #include "core/warp.h"
@@ -200,6 +202,35 @@ TEST(AliasTable, PicksEachItemWithItsProbabilityExactly) {
       continue;
     }
     EXPECT_NEAR(count[i] / m, cdf.pmf(i), 2.0 * w.size() / m) << "item " << i;
+  }
+}
+
+TEST(AliasTable, ReusedNumberIsUniformWithinEachPick) {
+  // sample_reuse picks what sample picks, and the rest of u is uniform on [0, 1) given the
+  // pick. Deterministic: u on a fine regular grid; each item is made of whole bin parts,
+  // each of which maps its share of the grid onto [0, 1) evenly, so each item's histogram of
+  // reused numbers (16 bins) is flat up to a few grid steps per part. A remainder not
+  // rescaled (left in [0, q)) or rescaled by the wrong part empties bins by far.
+  const std::vector<double> w = awkward_weights();
+  AliasTable table(w);
+  const uint32_t m = 1u << 22;
+  constexpr int kBins = 16;
+  std::vector<std::array<double, kBins>> hist(w.size());
+  for (auto& h : hist) h.fill(0);
+  for (uint32_t k = 0; k < m; ++k) {
+    const float u = (k + 0.5f) / m;
+    const AliasTable::Reused r = table.sample_reuse(u);
+    ASSERT_EQ(r.pick.index, table.sample(u).index);
+    ASSERT_GE(r.u, 0.0f);
+    ASSERT_LT(r.u, 1.0f);
+    hist[r.pick.index][static_cast<int>(r.u * kBins)] += 1;
+  }
+  for (size_t i = 0; i < w.size(); ++i) {
+    double total = 0;
+    for (double c : hist[i]) total += c;
+    if (total < 1000 * kBins) continue;  // too few grid points for a flat histogram
+    for (int b = 0; b < kBins; ++b)
+      EXPECT_NEAR(hist[i][b], total / kBins, 0.01 * total / kBins + 2.0 * w.size()) << "item " << i << " bin " << b;
   }
 }
 
