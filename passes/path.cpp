@@ -113,33 +113,44 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
 
   // Path k's ray is lane k % 8 of packet k / 8 (Embree's layout; after tracing it holds the
   // hit). Shadow rays likewise, packed densely into `dense` before tracing.
-  std::array<RTCRayHit8, 2> rh;
-  std::array<RTCRay8, 2> sr, dense;
+  // The lanes' state lives in one record per thread, set up once: Embree's fields that never
+  // change (tnear, mask, flags, time) and finite values in every lane, so that the four-lane
+  // code never reads uninitialised memory in lanes without a path.
+  struct Lanes {
+    std::array<RTCRayHit8, 2> rh;
+    std::array<RTCRay8, 2> sr, dense;
+    HitLanes hit;
+    PathLanes path;
+    Lanes() {
+      std::memset(static_cast<void*>(this), 0, sizeof *this);
+      for (RTCRay8* r : {&rh[0].ray, &rh[1].ray, &sr[0], &sr[1], &dense[0], &dense[1]})
+        for (size_t l = 0; l < kPacket; ++l) {
+          r->tfar[l] = kInf;
+          r->mask[l] = ~0u;
+        }
+    }
+  };
+  thread_local Lanes lanes;
+  auto& rh = lanes.rh;
+  auto& sr = lanes.sr;
+  auto& dense = lanes.dense;
+  HitLanes& hit = lanes.hit;
+  PathLanes& path = lanes.path;
   auto ray = [&](size_t k) -> RTCRay8& { return rh[k / kPacket].ray; };
   auto ray_dir = [&](size_t k) {
     const RTCRay8& r = ray(k);
     const size_t l = k % kPacket;
     return Vec3(r.dir_x[l], r.dir_y[l], r.dir_z[l]);
   };
-  HitLanes hit;
-  PathLanes path;
   StepLanes st;
   std::array<uint8_t, kLanes> sample_of;  // the sample path k traces (paths move as others end)
   alignas(16) float shadow_x[kLanes], shadow_y[kLanes], shadow_z[kLanes];  // the shadow rays' values
-  for (size_t k = 0; k < kLanes; ++k) {
-    for (RTCRay8* r : {&ray(k), &sr[k / kPacket], &dense[k / kPacket]}) {
-      const size_t l = k % kPacket;
-      r->org_x[l] = r->org_y[l] = r->org_z[l] = r->dir_x[l] = r->dir_y[l] = r->dir_z[l] = 0;
-      r->tnear[l] = r->time[l] = 0;
-      r->tfar[l] = kInf;
-      r->mask[l] = ~0u;
-      r->flags[l] = r->id[l] = 0;
-    }
+  for (size_t k = 0; k < n; ++k) {
     path.set_beta(k, Color(1.0f));
     path.prev_pdf[k] = path.prev_px[k] = path.prev_py[k] = path.prev_pz[k] = 0;
     sample_of[k] = static_cast<uint8_t>(k);
   }
-  std::memset(static_cast<void*>(&hit), 0, sizeof hit);
+  hit.valid = 0;
   static const BounceNumbers kNoNumbers;
   static const Color kNoColor;
   static const Light kNoLight;
