@@ -27,11 +27,6 @@ inline F4 load(const float* p) {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-inline I4 load_mask(const int32_t* p) {
-  I4 v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
 inline void store(float* p, F4 v) { std::memcpy(p, &v, sizeof v); }
 /// Stores only the lanes where m is true.
 inline void store(float* p, F4 v, I4 m) { store(p, m ? v : load(p)); }
