@@ -112,10 +112,10 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
   const size_t n = samples.size();
 
   // Path k's ray is lane k % 8 of packet k / 8 (Embree's layout; after tracing it holds the
-  // hit). Shadow rays likewise, packed densely into `dense` before tracing.
-  // The lanes' state lives in one record per thread, set up once: Embree's fields that never
-  // change (tnear, mask, flags, time) and finite values in every lane, so that the four-lane
-  // code never reads uninitialised memory in lanes without a path.
+  // hit); shadow rays likewise, packed densely into `dense` before tracing. This state lives in
+  // one record per thread, set up once: Embree's fields that never change (tnear, mask, flags,
+  // time), and finite values in every lane, so that the four-lane code never reads
+  // uninitialised memory in lanes without a path.
   struct Lanes {
     std::array<RTCRayHit8, 2> rh;
     std::array<RTCRay8, 2> sr, dense;
