@@ -113,9 +113,9 @@ void fill_ray(RTCRay& r, const Ray& ray) {
   r.time = 0;
 }
 
-void fill_ray8(RTCRay8& packet, int valid[8], std::span<const Ray> rays, uint32_t mask) {
+void fill_ray8(RTCRay8& packet, int valid[8], std::span<const Ray> rays) {
   for (size_t k = 0; k < 8; ++k) {
-    valid[k] = k < rays.size() && (mask >> k & 1u) ? -1 : 0;
+    valid[k] = k < rays.size() ? -1 : 0;
     const Ray& ray = rays[k < rays.size() ? k : 0];
     packet.org_x[k] = ray.o.x;
     packet.org_y[k] = ray.o.y;
@@ -146,29 +146,15 @@ std::optional<SurfaceHit> Scene::intersect(const Ray& ray) const {
 }
 
 void Scene::intersect_packet(std::span<const Ray> rays, std::span<std::optional<SurfaceHit>> hits,
-                             bool coherent, uint32_t mask) const {
+                             bool coherent) const {
   if (rays.size() > kPacketSize || hits.size() < rays.size())
     throw std::invalid_argument("Scene::intersect_packet: at most 8 rays, and a hit slot for each");
-  mask &= (1u << rays.size()) - 1;
-  if (mask == 0) return;
-  if ((mask & (mask - 1)) == 0) {
-    const int k = std::countr_zero(mask);
-    hits[k] = intersect(rays[k]);
-    return;
-  }
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  if (rays.empty()) return;
   alignas(32) int valid[kPacketSize];
   RTCRayHit8 rh;  // RTC_ALIGN(32) in Embree's header
-  fill_ray8(rh.ray, valid, rays, mask);
-  for (size_t k = 0; k < kPacketSize; ++k) {
-    rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
-  }
-  rtcIntersect8(valid, rtc_scene_, &ctx, &rh);
+  fill_ray8(rh.ray, valid, rays);
+  trace_lanes(rh, (1u << rays.size()) - 1, coherent);
   for (size_t k = 0; k < rays.size(); ++k) {
-    if (!(mask >> k & 1u)) continue;
     if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID)
       hits[k].reset();
     else
@@ -176,25 +162,12 @@ void Scene::intersect_packet(std::span<const Ray> rays, std::span<std::optional<
   }
 }
 
-uint32_t Scene::occluded_packet(std::span<const Ray> rays, uint32_t mask) const {
+uint32_t Scene::occluded_packet(std::span<const Ray> rays) const {
   if (rays.size() > kPacketSize) throw std::invalid_argument("Scene::occluded_packet: at most 8 rays");
-  mask &= (1u << rays.size()) - 1;
-  if (mask == 0) return 0;
-  if ((mask & (mask - 1)) == 0) {
-    const int k = std::countr_zero(mask);
-    return occluded(rays[k]) ? mask : 0u;
-  }
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   alignas(32) int valid[kPacketSize];
   RTCRay8 r;  // RTC_ALIGN(32) in Embree's header
-  fill_ray8(r, valid, rays, mask);
-  rtcOccluded8(valid, rtc_scene_, &ctx, &r);
-  uint32_t blocked = 0;
-  for (size_t k = 0; k < rays.size(); ++k)
-    if ((mask >> k & 1u) && r.tfar[k] < 0) blocked |= 1u << k;  // Embree sets tfar to -inf on a hit
-  return blocked;
+  fill_ray8(r, valid, rays);
+  return occluded_lanes(r, (1u << rays.size()) - 1);
 }
 
 void Scene::fill_hit(SurfaceHit& h, uint32_t prim, float b1, float b2, float t_hit) const {
@@ -309,9 +282,7 @@ void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h, size_t f
   }
 }
 
-void Scene::intersect_lanes(RTCRayHit8& rh, uint32_t mask, HitLanes& hits, bool coherent, size_t first) const {
-  mask &= (1u << kPacketSize) - 1;
-  if (mask == 0) return;
+void Scene::trace_lanes(RTCRayHit8& rh, uint32_t mask, bool coherent) const {
   for (size_t k = 0; k < kPacketSize; ++k) {
     rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
@@ -333,12 +304,18 @@ void Scene::intersect_lanes(RTCRayHit8& rh, uint32_t mask, HitLanes& hits, bool 
       rh.hit.primID[k] = r.hit.primID;
       rh.hit.geomID[k] = r.hit.geomID;
     }
-  } else {
-    ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-    alignas(32) int valid[kPacketSize];
-    for (size_t k = 0; k < kPacketSize; ++k) valid[k] = mask >> k & 1u ? -1 : 0;
-    rtcIntersect8(valid, rtc_scene_, &ctx, &rh);
+    return;
   }
+  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  alignas(32) int valid[kPacketSize];
+  for (size_t k = 0; k < kPacketSize; ++k) valid[k] = mask >> k & 1u ? -1 : 0;
+  rtcIntersect8(valid, rtc_scene_, &ctx, &rh);
+}
+
+void Scene::intersect_lanes(RTCRayHit8& rh, uint32_t mask, HitLanes& hits, bool coherent, size_t first) const {
+  mask &= (1u << kPacketSize) - 1;
+  if (mask == 0) return;
+  trace_lanes(rh, mask, coherent);
   fill_hits(rh, mask, hits, first);
 }
 

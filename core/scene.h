@@ -61,9 +61,8 @@ inline Vec3 offset_ray_origin(Vec3 p, Vec3 p_error, Vec3 ng, Vec3 w);
 /// Fills an Embree ray from a ray (tnear 0, tfar = tmax, all masks on).
 void fill_ray(RTCRay& r, const Ray& ray);
 /// Fills an Embree 8-ray packet from up to 8 rays (tnear 0, tfar = tmax, all masks on) and its
-/// valid mask: -1 for each given ray whose bit is set in `mask`, 0 for the others and for the
-/// lanes left over (which repeat ray 0).
-void fill_ray8(RTCRay8& packet, int valid[8], std::span<const Ray> rays, uint32_t mask = ~0u);
+/// valid mask (-1 for each given ray, 0 for the lanes left over, which repeat ray 0).
+void fill_ray8(RTCRay8& packet, int valid[8], std::span<const Ray> rays);
 
 class Scene {
  public:
@@ -78,26 +77,22 @@ class Scene {
   /// intersect(), for bounce rays of different paths (incoherent) about 1.25x. hits[i]
   /// receives ray i's hit: the one intersect(rays[i]) finds, up to the last bits of t and the
   /// barycentrics (Embree's packet kernel is not its single-ray one). One ray goes through
-  /// intersect(). Only the rays whose bit is set in `mask` are traced; the other hits are left
-  /// as they are (so that a packet's lanes can stay where their paths are).
+  /// intersect().
   static constexpr size_t kPacketSize = 8;
   void intersect_packet(std::span<const Ray> rays, std::span<std::optional<SurfaceHit>> hits,
-                        bool coherent = true, uint32_t mask = ~0u) const;
+                        bool coherent = true) const;
   /// occluded() for up to kPacketSize rays traced as one packet (rtcOccluded8, incoherent):
-  /// bit i of the result is set when ray i is blocked; only rays whose bit is set in `mask`
-  /// are traced (the others' bits are 0).
-  uint32_t occluded_packet(std::span<const Ray> rays, uint32_t mask = ~0u) const;
+  /// bit i of the result is set when ray i is blocked.
+  uint32_t occluded_packet(std::span<const Ray> rays) const;
   /// intersect_packet on rays already in Embree's packet layout, for the lanes in `mask`
-  /// (their tnear, mask, flags and time set by the caller): traces them, one ray alone through
-  /// rtcIntersect1 as intersect() does, and writes the hit of packet lane k to lane first + k
-  /// of `hits` (the lanes of rays not traced are left as they are). Each hit is the one
-  /// intersect_packet finds.
+  /// (their tnear, mask, flags and time set by the caller), writing the hit of packet lane k to
+  /// lane first + k of `hits` (the lanes of rays not traced are left as they are).
   void intersect_lanes(RTCRayHit8& rays, uint32_t mask, HitLanes& hits, bool coherent, size_t first = 0) const;
   /// occluded_packet on rays already in Embree's packet layout (lanes in `mask`; tnear, mask,
   /// flags and time set by the caller). Bit k of the result: lane k is blocked.
   uint32_t occluded_lanes(RTCRay8& rays, uint32_t mask) const;
-  /// For tests: intersect_lanes and occluded_lanes trace each ray alone (rtcIntersect1 /
-  /// rtcOccluded1), so that a packet's hits are exactly those of intersect() and occluded().
+  /// For tests: packets are traced ray by ray (rtcIntersect1 / rtcOccluded1), so that a
+  /// packet's hits are exactly those of intersect() and occluded().
   void set_single_ray_lanes(bool on) { single_ray_lanes_ = on; }
   /// True when anything blocks the open segment of `ray` in (0, ray.tmax).
   bool occluded(const Ray& ray) const;
@@ -142,6 +137,9 @@ class Scene {
   /// written where it is to be kept (a copy of a record just written, read back in wider
   /// pieces than it was written in, stalls store forwarding).
   void fill_hit(SurfaceHit& h, uint32_t prim, float b1, float b2, float t) const;
+  /// The one way packets are traced: the lanes in `mask` of rh (hit records reset first), a
+  /// lone ray through rtcIntersect1 as intersect() does, else rtcIntersect8.
+  void trace_lanes(RTCRayHit8& rh, uint32_t mask, bool coherent) const;
   /// fill_hit for the lanes of `mask` that hit something (Embree's hit records in rh), four
   /// lanes at a time; lanes that missed lose their valid bit, lanes outside `mask` are kept.
   void fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& hits, size_t first) const;
