@@ -387,10 +387,4 @@ Bsdf Scene::bsdf(const SurfaceHit& hit) const {
   return Bsdf::from_material(data_.materials[hit.material], data_.textures[sm.texture].lookup(hit.uv));
 }
 
-Color Scene::emitted(const SurfaceHit& hit, Vec3 wo) const {
-  const Color& le = shading_[hit.material].emission;
-  if (is_black(le) || dot(wo, hit.ng) <= 0) return {};
-  return le;
-}
-
 }  // namespace caustic

@@ -122,7 +122,13 @@ class Scene {
     return shading_[material].texture >= 0 && tris_[prim].has_uvs;
   }
   /// Emitted radiance leaving the hit point toward wo (front face only).
-  Color emitted(const SurfaceHit& hit, Vec3 wo) const;
+  Color emitted(const SurfaceHit& hit, Vec3 wo) const { return emitted(hit.material, hit.ng, wo); }
+  /// The same from a hit's material and geometric normal.
+  Color emitted(uint32_t material, Vec3 ng, Vec3 wo) const {
+    const Color& le = shading_[material].emission;
+    if (is_black(le) || dot(wo, ng) <= 0) return {};
+    return le;
+  }
 
   const SceneData& data() const { return data_; }
   const std::vector<TriangleData>& triangles() const { return tris_; }

@@ -224,11 +224,11 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       const Vec3 wo = -ray_dir(k);
       const Vec3 ng(hit.ngx[k], hit.ngy[k], hit.ngz[k]);
       const Scene::ShadingMaterial& sm = scene.shading_material(hit.material[k]);
-      if (!is_black(sm.emission) && !(dot(wo, ng) <= 0)) {  // Scene::emitted
+      if (const Color le = scene.emitted(hit.material[k], ng, wo); !is_black(le)) {
         const Vec3 p(hit.px[k], hit.py[k], hit.pz[k]);
         const Vec3 prev_p(path.prev_px[k], path.prev_py[k], path.prev_pz[k]);
         float w = prev_delta ? 1.0f : bsdf_hit_weight(path.prev_pdf[k], lights.pdf_li_area(prev_p, hit.prim[k], p, ng));
-        l += path.beta(k) * sm.emission * w;
+        l += path.beta(k) * le * w;
       }
       if (depth >= o.max_depth) {
         alive &= ~bit;
