@@ -152,6 +152,23 @@ inline void store(BounceNumbers& n, size_t r, float x, float y) {
   }
 }
 
+/// A bounce's batch one sample at a time: for sample i, start(ids[i]) and, for each request in
+/// `want`, draw(dimension, two_d) (a Vec2; y ignored for 1D requests).
+template <typename Start, typename Draw>
+void batch_by_request(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out,
+                      uint32_t want, Start start, Draw draw) {
+  for (size_t i = 0; i < ids.size(); ++i) {
+    start(ids[i]);
+    out[i] = BounceNumbers();
+    for (size_t r = 0; r < kBounceRequests.size(); ++r) {
+      const BounceRequest& q = kBounceRequests[r];
+      if (!(want & q.group)) continue;
+      const Vec2 v = draw(bounce_dim + q.offset, q.two_d);
+      store(out[i], r, v.x, q.two_d ? v.y : 0);
+    }
+  }
+}
+
 /// The key of an owen_hash: the addend and odd multiplier of each of its two rounds, all four
 /// taken from one 64-bit key (the first round's are its halves, the second round's the halves
 /// of its product with the golden ratio), once per key rather than once per hash.
@@ -345,16 +362,11 @@ class IndependentSampler final : public Sampler {
   /// the requests (no virtual call per request).
   void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out,
                     uint32_t want) override {
-    for (size_t i = 0; i < ids.size(); ++i) {
-      start(ids[i].x, ids[i].y, ids[i].index);
-      out[i] = BounceNumbers();
-      for (size_t r = 0; r < kBounceRequests.size(); ++r) {
-        const BounceRequest& q = kBounceRequests[r];
-        if (!(want & q.group)) continue;
-        const uint32_t d = bounce_dim + q.offset;
-        store(out[i], r, unit_float(derive(sample_key_, d)), q.two_d ? unit_float(derive(sample_key_, d + 1)) : 0);
-      }
-    }
+    batch_by_request(
+        ids, bounce_dim, out, want, [this](const SampleId& id) { start(id.x, id.y, id.index); },
+        [this](uint32_t d, bool two_d) {
+          return Vec2{unit_float(derive(sample_key_, d)), two_d ? unit_float(derive(sample_key_, d + 1)) : 0.0f};
+        });
   }
   std::unique_ptr<Sampler> clone() const override {
     return std::make_unique<IndependentSampler>(*this);
@@ -669,21 +681,12 @@ constexpr std::array<std::pair<SamplerKind, std::string_view>, 5> kKindNames = {
 
 void Sampler::batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out,
                            uint32_t want) {
-  for (size_t i = 0; i < ids.size(); ++i) {
-    start(ids[i].x, ids[i].y, ids[i].index);
-    out[i] = BounceNumbers();
-    for (size_t r = 0; r < kBounceRequests.size(); ++r) {
-      const BounceRequest& q = kBounceRequests[r];
-      if (!(want & q.group)) continue;
-      seek(bounce_dim + q.offset);
-      if (q.two_d) {
-        const Vec2 v = next_2d();
-        store(out[i], r, v.x, v.y);
-      } else {
-        store(out[i], r, next_1d(), 0);
-      }
-    }
-  }
+  batch_by_request(
+      ids, bounce_dim, out, want, [this](const SampleId& id) { start(id.x, id.y, id.index); },
+      [this](uint32_t d, bool two_d) {
+        seek(d);
+        return two_d ? next_2d() : Vec2{next_1d(), 0.0f};
+      });
 }
 
 SamplerKind parse_sampler_kind(std::string_view name) {
