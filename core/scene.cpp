@@ -230,17 +230,12 @@ void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h, size_t f
       h.b2[first + k] = rh.hit.v[k];
       h.t[first + k] = rh.ray.tfar[k];
     }
-    auto gather = [&](Vec3 HitTriangle::*f) {
-      return V3{F4{(tri[0]->*f).x, (tri[1]->*f).x, (tri[2]->*f).x, (tri[3]->*f).x},
-                F4{(tri[0]->*f).y, (tri[1]->*f).y, (tri[2]->*f).y, (tri[3]->*f).y},
-                F4{(tri[0]->*f).z, (tri[1]->*f).z, (tri[2]->*f).z, (tri[3]->*f).z}};
-    };
+    auto field = [&](Vec3 HitTriangle::*f) { return gather(tri[0]->*f, tri[1]->*f, tri[2]->*f, tri[3]->*f); };
     // Vertex attribute c of each lane's triangle, zero for lanes without the attribute.
     auto attribute3 = [&](const std::vector<Vec3>& a, uint32_t lanes, int c) {
       const Vec3* v[4];
       for (size_t j = 0; j < 4; ++j) v[j] = lanes >> j & 1u ? &a[tri[j]->v[c]] : &kZero3;
-      return V3{F4{v[0]->x, v[1]->x, v[2]->x, v[3]->x}, F4{v[0]->y, v[1]->y, v[2]->y, v[3]->y},
-                F4{v[0]->z, v[1]->z, v[2]->z, v[3]->z}};
+      return gather(*v[0], *v[1], *v[2], *v[3]);
     };
     auto attribute2 = [&](const std::vector<Vec2>& a, uint32_t lanes, int c, bool y) {
       const Vec2* v[4];
@@ -252,11 +247,10 @@ void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h, size_t f
     if (hit == 0) continue;
     const F4 b1 = load(rh.hit.u + o), b2 = load(rh.hit.v + o);
     const F4 b0 = 1.0f - b1 - b2;
-    const V3 q0 = gather(&HitTriangle::p0) * b0, q1 = gather(&HitTriangle::p1) * b1,
-             q2 = gather(&HitTriangle::p2) * b2;
+    const V3 q0 = field(&HitTriangle::p0) * b0, q1 = field(&HitTriangle::p1) * b1, q2 = field(&HitTriangle::p2) * b2;
     store(h.px + first + o, h.py + first + o, h.pz + first + o, q0 + q1 + q2, keep);
     store(h.err + first + o, max_component(abs(q0) + abs(q1) + abs(q2)) * gamma_bound(7), keep);
-    const V3 g = gather(&HitTriangle::ng);
+    const V3 g = field(&HitTriangle::ng);
     store(h.ngx + first + o, h.ngy + first + o, h.ngz + first + o, g, keep);
     V3 ns = g;
     if (normals != 0) {

@@ -66,6 +66,11 @@ inline void store(float* x, float* y, float* z, V3 v, I4 m) {
   store(y, v.y, m);
   store(z, v.z, m);
 }
+/// Four Vec3s, one per lane, read straight into vectors (not through lane-by-lane stores,
+/// which a vector load just after them would wait for).
+inline V3 gather(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+  return {F4{a.x, b.x, c.x, d.x}, F4{a.y, b.y, c.y, d.y}, F4{a.z, b.z, c.z, d.z}};
+}
 inline V3 operator+(V3 a, V3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
 inline V3 operator-(V3 a, V3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
 inline V3 operator*(V3 a, V3 b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }

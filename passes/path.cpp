@@ -65,12 +65,10 @@ F4 lanes4(const std::array<const T*, kLanes>& r, size_t g, F f) {
 }
 template <typename T>
 V3 lanes4(const std::array<const T*, kLanes>& r, size_t g, Vec3 T::*field) {
-  return {lanes4(r, g, [&](const T& t) { return (t.*field).x; }), lanes4(r, g, [&](const T& t) { return (t.*field).y; }),
-          lanes4(r, g, [&](const T& t) { return (t.*field).z; })};
+  return simd::gather(r[g]->*field, r[g + 1]->*field, r[g + 2]->*field, r[g + 3]->*field);
 }
 V3 lanes4(const std::array<const Color*, kLanes>& r, size_t g) {
-  return {lanes4(r, g, [](const Color& c) { return c.x; }), lanes4(r, g, [](const Color& c) { return c.y; }),
-          lanes4(r, g, [](const Color& c) { return c.z; })};
+  return simd::gather(*r[g], *r[g + 1], *r[g + 2], *r[g + 3]);
 }
 
 /// offset_ray_origin (core/scene.h) lane by lane; err is the isotropic error bound.
