@@ -34,6 +34,7 @@ std::vector<FlagSpec> render_flags() {
       {"--sampler", "", "NAME", "independent | stratified | halton | hammersley | sobol (default: sobol)"},
       {"--seed", "", "S", "random seed, a non-negative integer (default: 0)"},
       {"--threads", "", "T", "worker threads, 0 = one per core (default: 0)"},
+      {"--traversal", "", "robust|fast", "Embree ray traversal: robust (watertight at shared edges) or fast (Embree's default mode, about 20% cheaper rays, a few rays slip through edges; see docs/architecture.md) (default: robust)"},
       {"--camera", "", "NAME", "camera node name (default: the first camera, depth first)"},
       {"--preview", "", "OUT.png", "also write an 8-bit sRGB PNG preview (clamped, not for measuring)"},
       {"--stats", "", "OUT.json", "also write the run's statistics as JSON"},
@@ -154,6 +155,7 @@ int cmd_render(const std::vector<std::string>& argv) {
   if (map_modes.lightmaps == Mode::Off && opt.pm.gather_source == GatherSource::Lightmap)
     throw UsageError("--lightmaps off: --gather-source lightmap reads the lightmaps");
   const long long threads = args.integer("--threads", 0, 0, 1024);
+  const Traversal traversal = parse_choice("--traversal", args.text("--traversal", "robust"), parse_traversal);
   args.integer("--width", 0, 1, 16384);  // validated before the (slow) scene load
   args.integer("--height", 0, 1, 16384);
   const std::string output = args.text("--output", "render.exr");
@@ -168,7 +170,7 @@ int cmd_render(const std::vector<std::string>& argv) {
   SceneData data = load_gltf(scene_path);
   const Camera cam = choose_camera(data, args.get("--camera"));
   const auto [width, height] = image_size(args, cam);
-  Scene scene(std::move(data));
+  Scene scene(std::move(data), traversal);
   const double load_seconds = load_timer.seconds();
   if (scene.lights().empty())
     std::fprintf(stderr, "caustic: warning: %s: the scene has no light of non-zero power; the image will be black\n",
@@ -183,6 +185,7 @@ int cmd_render(const std::vector<std::string>& argv) {
   result.stats.merge(plan_stats);
   result.stats.add_seconds("load", load_seconds);
   result.stats.add_text("scene", scene_path);
+  result.stats.add_text("traversal", std::string(traversal_name(traversal)));
   result.stats.add("triangles", static_cast<double>(scene.triangles().size()), "triangles");
   result.stats.add("lights", static_cast<double>(scene.lights().lights().size()), "lights");
 

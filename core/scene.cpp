@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <string>
 
 #include "core/simd.h"
 
@@ -32,7 +33,15 @@ RTCDevice Scene::device() {
   return dev;
 }
 
-Scene::Scene(SceneData data) : data_(std::move(data)) {
+Traversal parse_traversal(std::string_view name) {
+  if (name == "robust") return Traversal::Robust;
+  if (name == "fast") return Traversal::Fast;
+  throw std::invalid_argument("unknown traversal '" + std::string(name) + "' (expected robust or fast)");
+}
+
+std::string_view traversal_name(Traversal t) { return t == Traversal::Fast ? "fast" : "robust"; }
+
+Scene::Scene(SceneData data, Traversal traversal) : data_(std::move(data)), traversal_(traversal) {
   tris_.reserve(data_.triangles.size());
   hit_tris_.reserve(data_.triangles.size());
   for (const Triangle& t : data_.triangles) {
@@ -71,7 +80,7 @@ Scene::Scene(SceneData data) : data_(std::move(data)) {
 
   RTCDevice dev = device();
   rtc_scene_ = rtcNewScene(dev);
-  rtcSetSceneFlags(rtc_scene_, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneFlags(rtc_scene_, traversal == Traversal::Robust ? RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_NONE);
   rtcSetSceneBuildQuality(rtc_scene_, RTC_BUILD_QUALITY_HIGH);
   if (!tris_.empty()) {
     RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);

@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <string_view>
 
 #include "core/bsdf.h"
 #include "core/lights.h"
@@ -64,9 +65,19 @@ void fill_ray(RTCRay& r, const Ray& ray);
 /// valid mask (-1 for each given ray, 0 for the lanes left over, which repeat ray 0).
 void fill_ray8(RTCRay8& packet, int valid[8], std::span<const Ray> rays);
 
+/// How Embree traverses the BVH and intersects triangles.
+///  - Robust (the default): RTC_SCENE_FLAG_ROBUST, conservative box tests and a watertight
+///    triangle test; a ray through an edge two triangles share hits one of them.
+///  - Fast: Embree's default mode, as Mitsuba 3 configures it. Rays cost about 20 % less
+///    (bench_rays), but some rays through a shared edge pass between its two triangles. See
+///    docs/architecture.md for measured leak rates.
+enum class Traversal { Robust, Fast };
+Traversal parse_traversal(std::string_view name);  // "robust" | "fast"; throws std::invalid_argument
+std::string_view traversal_name(Traversal t);
+
 class Scene {
  public:
-  explicit Scene(SceneData data);
+  explicit Scene(SceneData data, Traversal traversal = Traversal::Robust);
   ~Scene();
   Scene(const Scene&) = delete;
   Scene& operator=(const Scene&) = delete;
@@ -94,6 +105,7 @@ class Scene {
   /// For tests: packets are traced ray by ray (rtcIntersect1 / rtcOccluded1), so that a
   /// packet's hits are exactly those of intersect() and occluded().
   void set_single_ray_lanes(bool on) { single_ray_lanes_ = on; }
+  Traversal traversal() const { return traversal_; }
   /// True when anything blocks the open segment of `ray` in (0, ray.tmax).
   bool occluded(const Ray& ray) const;
   /// Ray from a surface point in direction w.
@@ -169,6 +181,7 @@ class Scene {
   std::unique_ptr<LightSet> lights_;
   Bounds bounds_;
   RTCScene rtc_scene_ = nullptr;
+  Traversal traversal_ = Traversal::Robust;
   bool single_ray_lanes_ = false;
 };
 

@@ -136,6 +136,10 @@ const char* kGoodScene = "scenes/cornell-box/cornell-box.gltf";
 
 TEST_F(CliTest, UnknownFlag) { expect_usage_error(render(kGoodScene, {"--bogus"}), {"--bogus"}); }
 
+TEST_F(CliTest, UnknownTraversal) {
+  expect_usage_error(render(kGoodScene, {"--traversal", "watertight"}), {"--traversal", "watertight", "robust or fast"});
+}
+
 TEST_F(CliTest, ZeroSamplesPerPixel) {
   std::vector<std::string> args = {"render", kGoodScene, "-o", output(), "--width",
                                    "16",     "--height", "16", "--spp",  "0"};

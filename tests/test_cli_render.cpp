@@ -75,12 +75,21 @@ TEST_F(CliRender, ThreadsAndSeedGiveIdenticalImages) {
   EXPECT_TRUE(a.pixels == b.pixels);
 }
 
+TEST_F(CliRender, TraversalIsChosenAndRecorded) {
+  for (const char* mode : {"robust", "fast"}) {
+    auto r = run({"render", "-o", path("t.exr"), "--method", "path", "--width", "16", "--height", "16", "--spp", "1",
+                  "--traversal", mode, "--stats", path("t.json"), "-q"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(nlohmann::json::parse(test::slurp(path("t.json")))["traversal"], mode);
+  }
+}
+
 TEST_F(CliRender, HelpDocumentsEveryFlag) {
   auto r = run({"render", "--help"});
   EXPECT_EQ(r.status, 0);
   std::string out = test::slurp(dir_ / "stdout");
   for (const char* flag : {"--output", "--method", "--width", "--height", "--spp", "--time", "--max-depth",
-                           "--sampler", "--seed", "--threads", "--camera", "--preview", "--stats", "--aov"})
+                           "--sampler", "--seed", "--threads", "--traversal", "--camera", "--preview", "--stats", "--aov"})
     EXPECT_NE(out.find(flag), std::string::npos) << flag;
   EXPECT_NE(out.find("default"), std::string::npos);
   auto top = run({"--help"});

@@ -90,6 +90,42 @@ TEST_P(RobustOrigins, NoSelfHitsNoLeaks) {
 
 INSTANTIATE_TEST_SUITE_P(Scales, RobustOrigins, ::testing::Values(1e-4f, 1e-2f, 1.0f, 1e2f, 1e4f));
 
+/// Rays from inside a closed icosphere aimed exactly at points on its shared edges, with each
+/// traversal mode: how many escape between the two triangles of an edge.
+int edge_misses(Traversal traversal, int rays) {
+  const float r = 1.0f;
+  Scene scene(icosphere(Vec3(0.3f, -0.2f, 0.1f), r, 3), traversal);
+  const auto& tris = scene.triangles();
+  Pcg32 rng(7);
+  int misses = 0;
+  for (int i = 0; i < rays; ++i) {
+    const TriangleData& t = tris[rng.next_u32() % tris.size()];
+    const Vec3 corner[3] = {t.p0, t.p0 + t.e1, t.p0 + t.e2};
+    const uint32_t e = rng.next_u32() % 3;
+    const Vec3 a = corner[e], b = corner[(e + 1) % 3];
+    const Vec3 target = a + (b - a) * rng.next_float();
+    const Vec3 o = Vec3(0.3f, -0.2f, 0.1f) + warp::uniform_sphere(rng.next_2d()) * (0.9f * r * rng.next_float());
+    misses += !scene.intersect(Ray{o, normalize(target - o), kInf}).has_value();
+  }
+  return misses;
+}
+
+// Robust traversal is watertight: no ray aimed at a shared edge slips through. Fast traversal
+// (Embree's default) is not, which is what the flag trades for speed; it lost 3-7 % of such
+// rays when measured (Embree 3.13, AVX-512). The second assertion keeps the first meaningful:
+// if fast mode ever stopped leaking here, this test could no longer tell the modes apart.
+TEST(Scene, RobustTraversalIsWatertightAtSharedEdges) {
+  constexpr int kRays = 20000;
+  EXPECT_EQ(edge_misses(Traversal::Robust, kRays), 0);
+  const int fast = edge_misses(Traversal::Fast, kRays);
+  EXPECT_GT(fast, kRays / 1000) << fast << " of " << kRays << " rays missed with fast traversal";
+}
+
+TEST(Scene, TraversalNamesRoundTrip) {
+  for (Traversal t : {Traversal::Robust, Traversal::Fast}) EXPECT_EQ(parse_traversal(traversal_name(t)), t);
+  EXPECT_THROW(parse_traversal("watertight"), std::invalid_argument);
+}
+
 TEST(Scene, HitPointNormalAndOcclusion) {
   SceneData s;
   s.source = "quad";
