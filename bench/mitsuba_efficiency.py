@@ -20,7 +20,8 @@ What it does:
   3. renders with Mitsuba (llvm_ad_rgb, path, max_depth -1, box filter; its independent
      sampler, and by default its multijitter and ldsampler ones too; mi.render calls of at
      most 64 spp, averaged, which is faster than one huge call) and Caustic (path,
-     independent and sobol samplers) at each spp, several seeds each;
+     independent and sobol samplers, and sobol with --traversal fast; any sampler with extra
+     render flags by --samplers) at each spp, several seeds each;
   4. MSE_true = MSE_measured - noise^2 (the reference's own error adds its variance to every
      measured MSE); efficiency = 1 / (MSE_true x seconds), seconds the fastest of the
      repeats, the renderers interleaved repeat by repeat, each timed render started only
@@ -422,11 +423,24 @@ class Caustic:
         self.source = binary
         self.threads, self.width, self.height = threads, width, height
 
-    def render(self, scene, spp, sampler, seed, tag):
+    @staticmethod
+    def variant_flags(variant):
+        """A --samplers entry: a sampler name, optionally followed by +flag=value items that
+        become extra render flags, e.g. sobol+traversal=fast+rr-depth=5."""
+        sampler, *extra = variant.split("+")
+        flags = ["--sampler", sampler]
+        for item in extra:
+            key, eq, value = item.partition("=")
+            if not key or not eq:
+                die(f"--samplers: '{item}' in '{variant}' is not flag=value")
+            flags += ["--" + key, value]
+        return flags
+
+    def render(self, scene, spp, variant, seed, tag):
         out = os.path.join(WORK, f"{tag}.exr")
         stats = os.path.join(WORK, f"{tag}.json")
         cmd = [self.binary, "render", scene, "-o", out, "--width", str(self.width), "--height", str(self.height),
-               "--spp", str(spp), "--method", "path", "--sampler", sampler, "--seed", str(seed),
+               "--spp", str(spp), "--method", "path", *self.variant_flags(variant), "--seed", str(seed),
                "--threads", str(self.threads), "--stats", stats, "-q"]
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         r = subprocess.run(cmd, capture_output=True, text=True)
@@ -545,7 +559,9 @@ def main():
     ap.add_argument("--reference-noise", type=float, default=None, help="RMSE of the reference itself")
     ap.add_argument("--reference-spp", type=int, default=4096, help="spp of a Caustic reference when none ships")
     ap.add_argument("--mean-tolerance", type=float, default=0.01, help="relative tolerance of Mitsuba's mean RGB vs the reference")
-    ap.add_argument("--samplers", default="independent,sobol")
+    ap.add_argument("--samplers", default="independent,sobol,sobol+traversal=fast",
+                    help="Caustic rows: comma-separated sampler names, each optionally with +flag=value render "
+                         "flags (default independent,sobol,sobol+traversal=fast)")
     ap.add_argument("--mitsuba-samplers", default="independent,multijitter,ldsampler",
                     help="Mitsuba samplers to measure (the independent one always is)")
     ap.add_argument("--mitsuba-spp-per-pass", type=int, default=64,
@@ -799,7 +815,7 @@ def main():
                     "sampler": "independent (row mitsuba); mitsuba-<name> rows: that sampler",
                     "spp_per_mi_render_call": per_pass, "one_call_render_at_top_spp": one_call,
                     "libllvm": os.environ.get("DRJIT_LIBLLVM_PATH"), "scene_load_seconds": mitsuba_load},
-        "caustic": {"binary": os.path.relpath(caustic.source, REPO), "method": "path (max-depth 1024, rr-depth 3)",
+        "caustic": {"binary": os.path.relpath(caustic.source, REPO), "method": "path (max-depth 1024, rr-depth 3; a row's +flag=value items add to or override these)",
                     **git_state()},
         "reference": ref_info,
         "checks": checks,
