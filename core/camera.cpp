@@ -8,14 +8,9 @@ PerspectiveCamera::PerspectiveCamera(const Camera& camera, int width, int height
     : cam_(camera), width_(width), height_(height) {
   tan_y_ = std::tan(0.5f * cam_.yfov);
   tan_x_ = tan_y_ * static_cast<float>(width) / static_cast<float>(height);
-  pixel_area_ = (2 * tan_x_ / width_) * (2 * tan_y_ / height_);
-}
-
-Ray PerspectiveCamera::generate(Vec2 raster) const {
-  float x = (2 * raster.x / width_ - 1) * tan_x_;
-  float y = (1 - 2 * raster.y / height_) * tan_y_;
-  Vec3 d = normalize(cam_.right * x + cam_.up * y + cam_.forward);
-  return {cam_.position, d, kInf};
+  x_scale_ = 2 * tan_x_ / static_cast<float>(width_);
+  y_scale_ = 2 * tan_y_ / static_cast<float>(height_);
+  pixel_area_ = x_scale_ * y_scale_;
 }
 
 std::optional<CameraConnection> PerspectiveCamera::connect(Vec3 p) const {

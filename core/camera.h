@@ -29,7 +29,11 @@ class PerspectiveCamera {
   const Camera& camera() const { return cam_; }
 
   /// Primary ray through continuous raster position (x right, y down), unit direction.
-  Ray generate(Vec2 raster) const;
+  Ray generate(Vec2 raster) const {
+    const float x = raster.x * x_scale_ - tan_x_;
+    const float y = tan_y_ - raster.y * y_scale_;
+    return {cam_.position, normalize(cam_.right * x + cam_.up * y + cam_.forward), kInf};
+  }
   /// Projects a point into the image; nullopt when it lies behind or outside the image.
   std::optional<CameraConnection> connect(Vec3 p) const;
 
@@ -37,6 +41,7 @@ class PerspectiveCamera {
   Camera cam_;
   int width_, height_;
   float tan_x_, tan_y_;
+  float x_scale_, y_scale_;  // image-plane units per pixel (2 tan / resolution)
   float pixel_area_;  // on the plane at distance 1
 };
 

@@ -75,6 +75,8 @@ AliasTable::AliasTable(std::span<const double> weights) {
   for (Bin& b : bins_) {
     if (b.q >= 1) b.alias = static_cast<uint32_t>(&b - bins_.data());
     b.alias_pmf = bins_[b.alias].pmf;
+    b.inv_q = b.q > 0 ? 1 / b.q : 0;
+    b.inv_rest = b.q < 1 ? 1 / (1 - b.q) : 0;
   }
 }
 

@@ -64,8 +64,8 @@ class AliasTable {
     const size_t i = std::min(static_cast<size_t>(x), bins_.size() - 1);
     const Bin& b = bins_[i];
     const double f = x - static_cast<double>(i);
-    if (f < b.q) return {{static_cast<uint32_t>(i), b.pmf}, below_one(f / b.q)};
-    return {{b.alias, b.alias_pmf}, below_one((f - b.q) / (1 - b.q))};
+    if (f < b.q) return {{static_cast<uint32_t>(i), b.pmf}, below_one(f * b.inv_q)};
+    return {{b.alias, b.alias_pmf}, below_one((f - b.q) * b.inv_rest)};
   }
   Pick sample(float u) const { return sample_reuse(u).pick; }
 
@@ -74,6 +74,7 @@ class AliasTable {
   static float below_one(double v) { return std::min(static_cast<float>(v), 0x1.fffffep-1f); }
   struct Bin {
     double q = 1;        // probability of keeping item i in bin i
+    double inv_q = 1, inv_rest = 0;  // 1 / q and 1 / (1 - q) (0 where q is 0 or 1 and the branch never runs)
     uint32_t alias = 0;  // the item the rest of the bin gives
     float pmf = 0, alias_pmf = 0;
   };

@@ -76,7 +76,12 @@ class LightSet {
     Vec2 u;
   };
   std::optional<Choice> choose(Vec2 u) const {
-    if (pick_.empty()) return std::nullopt;
+    if (empty()) return std::nullopt;
+    return choose_nonempty(u);
+  }
+  /// choose() for a caller that has checked !empty() (no optional: the path tracer's hot loop,
+  /// where the optional's round trip through the stack stalled store forwarding).
+  Choice choose_nonempty(Vec2 u) const {
     const AliasTable::Reused r = pick_.sample_reuse(u.x);
     return Choice{r.pick, {r.u, u.y}};
   }

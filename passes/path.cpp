@@ -119,6 +119,8 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
     std::array<RTCRay8, 2> sr, dense;
     HitLanes hit;
     PathLanes path;
+    StepLanes st;                             // (kept here, not zeroed again on every call)
+    std::array<BounceNumbers, kLanes> u;      // the step's numbers, by active path
     Lanes() {
       std::memset(static_cast<void*>(this), 0, sizeof *this);
       for (RTCRay8* r : {&rh[0].ray, &rh[1].ray, &sr[0], &sr[1], &dense[0], &dense[1]})
@@ -140,7 +142,7 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
     const size_t l = k % kPacket;
     return Vec3(r.dir_x[l], r.dir_y[l], r.dir_z[l]);
   };
-  StepLanes st;
+  StepLanes& st = lanes.st;
   std::array<uint8_t, kLanes> sample_of;  // the sample path k traces (paths move as others end)
   alignas(16) float shadow_x[kLanes], shadow_y[kLanes], shadow_z[kLanes];  // the shadow rays' values
   for (size_t k = 0; k < n; ++k) {
@@ -198,7 +200,7 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
   };
   std::array<size_t, kLanes> lane;
   std::array<SampleId, kLanes> ids;
-  std::array<BounceNumbers, kLanes> u;
+  auto& u = lanes.u;
 
   for (int depth = 0;; ++depth) {
     // Emission found by the last step's rays; which paths go on, and by which code.
@@ -267,18 +269,17 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       const size_t k = lane[a];
       const uint32_t bit = 1u << k;
       st.u[k] = &u[a];
-      if (!(lambert & bit) || strategy == Strategy::Bsdf) continue;
-      const auto pick = lights.choose(u[a].light_point);
-      if (!pick) continue;
-      const Light& li = lights.lights()[pick->pick.index];
+      if (!(lambert & bit) || strategy == Strategy::Bsdf || lights.empty()) continue;
+      const LightSet::Choice pick = lights.choose_nonempty(u[a].light_point);
+      const Light& li = lights.lights()[pick.pick.index];
       if (li.kind != LightKind::Area) {
         one_path(k, -ray_dir(k));
         one_nee |= bit;
         continue;
       }
       st.light[k] = &li;
-      st.pmf[k] = pick->pick.pmf;
-      st.light_u[k] = pick->u;
+      st.pmf[k] = pick.pick.pmf;
+      st.light_u[k] = pick.u;
       area_nee |= bit;
     }
 
