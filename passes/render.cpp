@@ -156,6 +156,7 @@ class Driver {
             std::array<CameraSample, kMaxBatch> batch;
             std::array<Ray, kMaxBatch> cam_rays;
             std::array<std::optional<SurfaceHit>, Scene::kPacketSize> hits;
+            std::array<PmSample, kMaxBatch> parts;  // pm's components, reset per sample (not per packet: path never reads them)
             size_t queued = 0;
             auto flush = [&] {
               if (queued == 0) return;
@@ -166,10 +167,11 @@ class Driver {
                 if (!self_traced) batch[k].hit = hits[k];
               }
               const std::span<CameraSample> packet(batch.data(), queued);
-              std::array<PmSample, kMaxBatch> parts;
               if (pm) {
                 each_sample(packet, sampler, [&](const CameraSample& c) {
-                  return pm->li(c.ray, c.hit, sampler, rays, c.id, parts[&c - batch.data()]);
+                  PmSample& part = parts[&c - batch.data()];
+                  part = PmSample();
+                  return pm->li(c.ray, c.hit, sampler, rays, c.id, part);
                 });
               } else {
                 li(ctx_, packet, sampler, rays);
