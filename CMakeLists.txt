@@ -28,12 +28,11 @@ find_package(TBB REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(nlohmann_json REQUIRED)
-find_package(OpenImageIO CONFIG REQUIRED)
-# Debian's OpenImageIO target lists a non-existent include/opencv4 folder, which
-# fails CMake's generate step: drop it.
-get_target_property(_oiio_inc OpenImageIO::OpenImageIO INTERFACE_INCLUDE_DIRECTORIES)
-list(FILTER _oiio_inc EXCLUDE REGEX "opencv4")
-set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_oiio_inc}")
+# stb (Debian's libstb: compiled stb_image and stb_image_write) for PNG and other 8-bit files.
+# Not OpenImageIO: its library pulls in about 260 shared libraries, whose loading and symbol
+# binding took 0.25 s of every caustic run (70 % of a small render's process time).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
 # One static library per folder; a folder with no sources yet is an interface library.
 function(caustic_library name folder)
@@ -48,7 +47,7 @@ function(caustic_library name folder)
 endfunction()
 
 # core/: math, sampling, BSDFs, lights, camera, film, image I/O, Embree, threading, stats.
-caustic_library(caustic_core core embree TBB::tbb OpenImageIO::OpenImageIO OpenEXR::OpenEXR
+caustic_library(caustic_core core embree TBB::tbb OpenEXR::OpenEXR PkgConfig::STB
                 nlohmann_json::nlohmann_json)
 target_include_directories(caustic_core PUBLIC ${CMAKE_SOURCE_DIR})
 # photon/: the shooting pass and the photon maps (depends on core only).

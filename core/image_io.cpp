@@ -1,12 +1,21 @@
 #include "core/image_io.h"
 
-#include <OpenImageIO/imageio.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfTestFile.h>
+#include <stb_image.h>
+#include <stb_image_write.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <stdexcept>
 
 namespace caustic {
@@ -15,7 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// Temporary name beside `path` that keeps its extension (OpenImageIO picks the format by it).
+/// Temporary name beside `path` that keeps its extension.
 std::string temporary_name(const std::string& path) {
   static std::atomic<int> counter{0};
   fs::path p(path);
@@ -27,20 +36,16 @@ std::string temporary_name(const std::string& path) {
   return (p.parent_path() / name).string();
 }
 
-void write_atomic(const std::string& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc type, const void* data) {
-  std::string tmp = temporary_name(path);
-  auto out = OIIO::ImageOutput::create(path);
-  if (!out) throw std::runtime_error(path + ": cannot write this image format (" + OIIO::geterror() + ")");
-  if (!out->open(tmp, spec)) {
-    std::string err = out->geterror();
-    throw std::runtime_error(path + ": cannot open for writing: " + err);
-  }
-  bool ok = out->write_image(type, data);
-  std::string err = out->geterror();
-  ok = out->close() && ok;
-  if (!ok) {
+/// Runs write(tmp) on a temporary file beside `path`, then renames it over `path`; on any
+/// failure the temporary file is removed and the error names `path`.
+template <typename Write>
+void write_atomic(const std::string& path, Write write) {
+  const std::string tmp = temporary_name(path);
+  try {
+    write(tmp);
+  } catch (const std::exception& e) {
     std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": write failed: " + err);
+    throw std::runtime_error(path + ": write failed: " + e.what());
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
@@ -48,6 +53,82 @@ void write_atomic(const std::string& path, const OIIO::ImageSpec& spec, OIIO::Ty
     std::remove(tmp.c_str());
     throw std::runtime_error(path + ": cannot move the finished image into place: " + ec.message());
   }
+}
+
+std::string lower_extension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext;
+}
+
+/// Channel order of a read image: R G B A first, then each layer ("albedo.R", ...) in name
+/// order with its R G B A first, so that Image::rgb reads channels 0..2.
+bool channel_before(const std::string& a, const std::string& b) {
+  auto split = [](const std::string& s) {
+    const size_t dot = s.rfind('.');
+    return dot == std::string::npos ? std::pair<std::string, std::string>{"", s}
+                                    : std::pair<std::string, std::string>{s.substr(0, dot), s.substr(dot + 1)};
+  };
+  auto rank = [](const std::string& c) {
+    static const char* kOrder[] = {"R", "G", "B", "A"};
+    for (int i = 0; i < 4; ++i)
+      if (c == kOrder[i]) return i;
+    return 4;
+  };
+  const auto [la, ca] = split(a);
+  const auto [lb, cb] = split(b);
+  if (la != lb) return la < lb;
+  if (rank(ca) != rank(cb)) return rank(ca) < rank(cb);
+  return ca < cb;
+}
+
+Image read_exr(const std::string& path) {
+  Imf::InputFile file(path.c_str());
+  const Imath::Box2i dw = file.header().dataWindow();
+  Image img;
+  img.width = dw.max.x - dw.min.x + 1;
+  img.height = dw.max.y - dw.min.y + 1;
+  for (auto it = file.header().channels().begin(); it != file.header().channels().end(); ++it)
+    img.channels.push_back(it.name());
+  std::stable_sort(img.channels.begin(), img.channels.end(), channel_before);
+  const size_t n = img.channels.size();
+  img.pixels.assign(static_cast<size_t>(img.width) * img.height * n, 0.0f);
+  Imf::FrameBuffer fb;
+  const size_t xs = sizeof(float) * n, ys = xs * static_cast<size_t>(img.width);
+  for (size_t c = 0; c < n; ++c) {
+    // The slice's base is where pixel (0, 0) would be: the data window may start elsewhere.
+    char* base = reinterpret_cast<char*>(img.pixels.data() + c) - static_cast<ptrdiff_t>(dw.min.x) * xs -
+                 static_cast<ptrdiff_t>(dw.min.y) * ys;
+    fb.insert(img.channels[c], Imf::Slice(Imf::FLOAT, base, xs, ys));
+  }
+  file.setFrameBuffer(fb);
+  file.readPixels(dw.min.y, dw.max.y);
+  return img;
+}
+
+/// PNG, JPEG, HDR, ... through stb_image: 8- and 16-bit values scaled to [0, 1] (no transfer
+/// curve undone), HDR as stored.
+Image read_stb(const std::string& path) {
+  int w = 0, h = 0, n = 0;
+  Image img;
+  auto fill = [&](auto* data, float full) {  // full: the value that reads as 1
+    img.width = w;
+    img.height = h;
+    img.pixels.resize(static_cast<size_t>(w) * h * n);
+    for (size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = static_cast<float>(data[i]) / full;
+    stbi_image_free(data);
+  };
+  if (stbi_is_hdr(path.c_str())) {
+    if (float* d = stbi_loadf(path.c_str(), &w, &h, &n, 0)) fill(d, 1.0f);
+  } else if (stbi_is_16_bit(path.c_str())) {
+    if (stbi_us* d = stbi_load_16(path.c_str(), &w, &h, &n, 0)) fill(d, 65535.0f);
+  } else if (stbi_uc* d = stbi_load(path.c_str(), &w, &h, &n, 0)) {
+    fill(d, 255.0f);
+  }
+  if (img.pixels.empty()) throw std::runtime_error(path + ": cannot read image: " + stbi_failure_reason());
+  static const std::vector<std::string> kNames[] = {{"Y"}, {"Y", "A"}, {"R", "G", "B"}, {"R", "G", "B", "A"}};
+  img.channels = kNames[n - 1];
+  return img;
 }
 
 }  // namespace
@@ -58,15 +139,30 @@ float linear_to_srgb(float v) {
 }
 
 void write_exr(const std::string& path, const Image& image) {
-  OIIO::ImageSpec spec(image.width, image.height, static_cast<int>(image.channels.size()), OIIO::TypeDesc::FLOAT);
-  spec.channelnames = image.channels;
-  spec.attribute("compression", "zip");
-  write_atomic(path, spec, OIIO::TypeDesc::FLOAT, image.pixels.data());
+  if (lower_extension(path) != ".exr") throw std::runtime_error(path + ": an OpenEXR image must be named .exr");
+  const size_t n = image.channels.size();
+  if (image.width <= 0 || image.height <= 0 || n == 0 ||
+      image.pixels.size() != static_cast<size_t>(image.width) * image.height * n)
+    throw std::runtime_error(path + ": image has no pixels or a pixel count that does not match its size");
+  write_atomic(path, [&](const std::string& tmp) {
+    Imf::Header header(image.width, image.height);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    Imf::FrameBuffer fb;
+    const size_t xs = sizeof(float) * n, ys = xs * static_cast<size_t>(image.width);
+    for (size_t c = 0; c < n; ++c) {
+      header.channels().insert(image.channels[c], Imf::Channel(Imf::FLOAT));
+      // OpenEXR's slices take a non-const base but only read it when writing.
+      char* base = const_cast<char*>(reinterpret_cast<const char*>(image.pixels.data() + c));
+      fb.insert(image.channels[c], Imf::Slice(Imf::FLOAT, base, xs, ys));
+    }
+    Imf::OutputFile file(tmp.c_str(), header);
+    file.setFrameBuffer(fb);
+    file.writePixels(image.height);
+  });
 }
 
 void write_png(const std::string& path, const Image& image) {
-  OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::UINT8);
-  spec.attribute("png:compressionLevel", 3);
+  if (lower_extension(path) != ".png") throw std::runtime_error(path + ": a PNG image must be named .png");
   std::vector<uint8_t> rgb(static_cast<size_t>(image.width) * image.height * 3);
   for (int y = 0; y < image.height; ++y)
     for (int x = 0; x < image.width; ++x)
@@ -76,22 +172,22 @@ void write_png(const std::string& path, const Image& image) {
         rgb[(static_cast<size_t>(y) * image.width + x) * 3 + c] =
             static_cast<uint8_t>(std::lround(linear_to_srgb(v) * 255.0f));
       }
-  write_atomic(path, spec, OIIO::TypeDesc::UINT8, rgb.data());
+  write_atomic(path, [&](const std::string& tmp) {
+    if (!stbi_write_png(tmp.c_str(), image.width, image.height, 3, rgb.data(), image.width * 3))
+      throw std::runtime_error("stb_image_write could not write the PNG");
+  });
 }
 
 Image read_image(const std::string& path) {
-  auto in = OIIO::ImageInput::open(path);
-  if (!in) throw std::runtime_error(path + ": cannot read image: " + OIIO::geterror());
-  const OIIO::ImageSpec& spec = in->spec();
-  Image img;
-  img.width = spec.width;
-  img.height = spec.height;
-  img.channels = spec.channelnames;
-  img.pixels.resize(static_cast<size_t>(spec.width) * spec.height * spec.nchannels);
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data()))
-    throw std::runtime_error(path + ": cannot read image: " + in->geterror());
-  in->close();
-  return img;
+  if (!fs::is_regular_file(path)) throw std::runtime_error(path + ": cannot read image: no such file");
+  if (Imf::isOpenExrFile(path.c_str())) {
+    try {
+      return read_exr(path);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(path + ": cannot read image: " + e.what());
+    }
+  }
+  return read_stb(path);
 }
 
 }  // namespace caustic

@@ -1,5 +1,6 @@
-// Image files through OpenImageIO. Writes are atomic: a temporary file in the same folder,
-// renamed over the destination only when complete, so no partial output is ever left.
+// Image files: OpenEXR through the OpenEXR library, PNG (and reading JPEG, HDR, ...) through
+// stb_image. Writes are atomic: a temporary file in the same folder, renamed over the
+// destination only when complete, so no partial output is ever left.
 #pragma once
 
 #include <string>
@@ -12,7 +13,8 @@ namespace caustic {
 void write_exr(const std::string& path, const Image& image);
 /// 8-bit sRGB preview of R G B (clamped), for looking at, never for measuring.
 void write_png(const std::string& path, const Image& image);
-/// Reads an image (all channels as float). Throws std::runtime_error.
+/// Reads an image (all channels as float; R G B A first, then each layer's channels, so that
+/// Image::rgb is channels 0..2; 8/16-bit files scaled to [0, 1]). Throws std::runtime_error.
 Image read_image(const std::string& path);
 /// sRGB transfer curve of a linear value in [0, 1].
 float linear_to_srgb(float v);

@@ -5,7 +5,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libembree-dev libflann-dev liblz4-dev
-  libopenimageio-dev openimageio-tools libopenexr-dev
+  libopenexr-dev
   libtinygltf-dev nlohmann-json3-dev libstb-dev
   libtbb-dev libgtest-dev
   chromium
