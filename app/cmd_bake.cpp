@@ -35,6 +35,7 @@ std::vector<FlagSpec> bake_flags() {
        "sobol)"},
       {"--seed", "", "S", "random seed (default: 0)"},
       {"--threads", "", "T", "worker threads, 0 = one per core (default: 0)"},
+      traversal_flag(),
       {"--stats", "", "OUT.json", "also write the run's statistics as JSON"},
       {"--quiet", "-q", "", "no progress bars"},
       {"--help", "-h", "", "print this help"},
@@ -85,6 +86,7 @@ int cmd_bake(const std::vector<std::string>& argv) {
   shoot.record_hits = true;
   const LightmapOptions lo = parse_lightmap_options(args, default_render_lightmap().filter_radius);
   const long long threads = args.integer("--threads", 0, 0, 1024);
+  const Traversal traversal = parse_traversal_flag(args);
   const std::string output = args.text("--output", "baked.gltf");
   check_writable_destination("--output", output, ".gltf");
   auto stats_path = args.get("--stats");
@@ -94,7 +96,7 @@ int cmd_bake(const std::vector<std::string>& argv) {
       args.positionals().empty() ? default_scene() : args.positionals()[0];
   Stats stats;
   Timer load_timer;
-  Scene scene(load_gltf(scene_path));
+  Scene scene(load_gltf(scene_path), traversal);
   stats.add_seconds("load", load_timer.seconds());
   if (scene.lights().empty())
     std::fprintf(stderr,
@@ -137,6 +139,7 @@ int cmd_bake(const std::vector<std::string>& argv) {
   write_baked_gltf(scene_path, scene.data(), out, output);
   stats.add_seconds("write", write_timer.seconds());
   stats.add_text("scene", scene_path);
+  stats.add_text("traversal", std::string(traversal_name(traversal)));
   stats.add_text("output", output);
   stats.add("photons.global.emitted", static_cast<double>(shot.global.emitted), "photons",
             "photons emitted");

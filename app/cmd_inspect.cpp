@@ -24,6 +24,7 @@ std::vector<FlagSpec> inspect_flags() {
       {"--pilot-photons", "", "N", "pilot photons stored like the global map's, 0..16777216 (default: 8192; the caustic pilot stores a quarter)"},
       {"--seed", "", "S", "random seed of the pilot, a non-negative integer (default: 0)"},
       {"--threads", "", "T", "worker threads, 0 = one per core (default: 0)"},
+      traversal_flag(),
       {"--json", "", "OUT.json", "also write the inventory, classes and decisions as JSON"},
       {"--help", "-h", "", "print this help"},
   };
@@ -57,6 +58,7 @@ int cmd_inspect(const std::vector<std::string>& argv) {
   ao.global_photons = static_cast<uint32_t>(args.integer("--pilot-photons", 8192, 0, 1 << 24));
   ao.caustic_photons = ao.global_photons / 4;
   const long long threads = args.integer("--threads", 0, 0, 1024);
+  const Traversal traversal = parse_traversal_flag(args);
   args.integer("--width", 0, 1, 16384);
   args.integer("--height", 0, 1, 16384);
   auto json_path = args.get("--json");
@@ -66,7 +68,7 @@ int cmd_inspect(const std::vector<std::string>& argv) {
   SceneData data = load_gltf(scene_path);
   const Camera cam = choose_camera(data, args.get("--camera"));
   const auto [width, height] = image_size(args, cam);
-  Scene scene(std::move(data));
+  Scene scene(std::move(data), traversal);
   tbb::global_control control(tbb::global_control::max_allowed_parallelism,
                               threads > 0 ? static_cast<size_t>(threads) : static_cast<size_t>(tbb::info::default_concurrency()));
   PerspectiveCamera camera(cam, width, height);
@@ -85,6 +87,7 @@ int cmd_inspect(const std::vector<std::string>& argv) {
   if (json_path) {
     Stats stats;
     stats.add_text("scene", scene_path);
+    stats.add_text("traversal", std::string(traversal_name(traversal)));
     stats.add("triangles", static_cast<double>(analysis.inventory.triangles), "triangles");
     stats.add("lights.power", average(analysis.inventory.total_power), "W", "total light power");
     add_analysis_stats(stats, analysis);

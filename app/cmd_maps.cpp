@@ -40,6 +40,7 @@ std::vector<FlagSpec> maps_flags() {
       {"--sampler", "", "NAME", "photon emission sequence: independent | stratified | halton | hammersley | sobol (default: sobol)"},
       {"--seed", "", "S", "random seed (default: 0)"},
       {"--threads", "", "T", "worker threads, 0 = one per core (default: 0)"},
+      traversal_flag(),
       {"--quiet", "-q", "", "no progress bars"},
       {"--help", "-h", "", "print this help"},
   };
@@ -114,6 +115,7 @@ int cmd_maps(const std::vector<std::string>& argv) {
   view.seed = shoot.seed;
   const LightmapOptions lightmap_opts = parse_lightmap_options(args, 0);
   const long long threads = args.integer("--threads", 0, 0, 1024);
+  const Traversal traversal = parse_traversal_flag(args);
   args.integer("--width", 0, 1, 16384);
   args.integer("--height", 0, 1, 16384);
 
@@ -121,7 +123,7 @@ int cmd_maps(const std::vector<std::string>& argv) {
   SceneData data = load_gltf(scene_path);
   const Camera cam = choose_camera(data, args.get("--camera"));
   const auto [width, height] = image_size(args, cam);
-  Scene scene(std::move(data));
+  Scene scene(std::move(data), traversal);
   est.max_radius = max_radius_flag > 0 ? static_cast<float>(max_radius_flag)
                                        : std::max(0.05f * length(scene.bounds().extent()), 1e-6f);
   view.estimate = est;
@@ -201,6 +203,7 @@ int cmd_maps(const std::vector<std::string>& argv) {
                     {"channels", "R G B = front irradiance W/m^2; indirect.*, back.*, back_indirect.*, area (m^2), valid"}};
   j["views_seconds"] = views.seconds();
   j["shooting_stats"] = shot.stats.to_json();
+  j["traversal"] = std::string(traversal_name(traversal));
   write_text_atomic((out_dir / "maps.json").string(), j.dump(2) + "\n");
   std::fprintf(stderr, "maps: global %zu, caustic %zu, shadow %zu photons stored; pictures in %s\n", global.size(),
                caustic.size(), shadow.size(), out_dir.string().c_str());

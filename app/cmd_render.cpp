@@ -34,7 +34,7 @@ std::vector<FlagSpec> render_flags() {
       {"--sampler", "", "NAME", "independent | stratified | halton | hammersley | sobol (default: sobol)"},
       {"--seed", "", "S", "random seed, a non-negative integer (default: 0)"},
       {"--threads", "", "T", "worker threads, 0 = one per core (default: 0)"},
-      {"--traversal", "", "robust|fast", "Embree ray traversal: robust (watertight at shared edges) or fast (Embree's default mode, about 20% cheaper rays, a few rays slip through edges; see docs/architecture.md) (default: robust)"},
+      traversal_flag(),
       {"--camera", "", "NAME", "camera node name (default: the first camera, depth first)"},
       {"--preview", "", "OUT.png", "also write an 8-bit sRGB PNG preview (clamped, not for measuring)"},
       {"--stats", "", "OUT.json", "also write the run's statistics as JSON"},
@@ -155,7 +155,7 @@ int cmd_render(const std::vector<std::string>& argv) {
   if (map_modes.lightmaps == Mode::Off && opt.pm.gather_source == GatherSource::Lightmap)
     throw UsageError("--lightmaps off: --gather-source lightmap reads the lightmaps");
   const long long threads = args.integer("--threads", 0, 0, 1024);
-  const Traversal traversal = parse_choice("--traversal", args.text("--traversal", "robust"), parse_traversal);
+  const Traversal traversal = parse_traversal_flag(args);
   args.integer("--width", 0, 1, 16384);  // validated before the (slow) scene load
   args.integer("--height", 0, 1, 16384);
   const std::string output = args.text("--output", "render.exr");

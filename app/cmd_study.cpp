@@ -46,6 +46,7 @@ std::vector<FlagSpec> study_flags() {
       {"--sampler", "", "NAME", "independent | stratified | halton | hammersley | sobol, for every method (default: sobol)"},
       {"--seed", "", "S", "base random seed, a non-negative integer (default: 0)"},
       {"--threads", "", "T", "worker threads per render, 0 = one per core (default: 0)"},
+      traversal_flag(),
       {"--camera", "", "NAME", "camera node name (default: the first camera, depth first)"},
       {"--quiet", "-q", "", "no progress bar and no table on stderr"},
       {"--help", "-h", "", "print this help"},
@@ -182,6 +183,7 @@ int cmd_study(const std::vector<std::string>& argv) {
     throw UsageError("--reference-time / --reference-spp: preset '" + *preset_name + "' has an analytic reference");
   }
   const long long threads = args.integer("--threads", 0, 0, 1024);
+  spec.traversal = parse_traversal_flag(args);
   const std::string out = args.text("--out", "study");
   {
     fs::path parent = fs::path(out).parent_path();

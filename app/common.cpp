@@ -55,6 +55,16 @@ ImageSize image_size(const cli::Args& args, const Camera& camera) {
   return {width, height};
 }
 
+cli::FlagSpec traversal_flag() {
+  return {"--traversal", "", "robust|fast",
+          "Embree ray traversal: robust (watertight at shared edges) or fast (Embree's default mode, about 20% cheaper "
+          "rays, a few rays slip through edges; see docs/architecture.md) (default: robust)"};
+}
+
+Traversal parse_traversal_flag(const cli::Args& args) {
+  return parse_choice("--traversal", args.text("--traversal", "robust"), parse_traversal);
+}
+
 std::vector<cli::FlagSpec> lightmap_flags(int filter) {
   return {
       {"--lightmap-texels-per-meter", "", "T", "lightmap texel density per metre of surface, > 0 (default: from --lightmap-texels)"},

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "app/cli.h"
+#include "core/scene.h"
 #include "core/scene_data.h"
 #include "passes/pass.h"
 #include "passes/plan.h"
@@ -37,6 +38,11 @@ auto parse_choice(const std::string& flag, const std::string& value, Parse parse
     throw cli::UsageError(flag + ": " + e.what());
   }
 }
+
+/// --traversal robust|fast (Embree's traversal mode, core/scene.h) for every subcommand that
+/// builds a scene, and its value.
+cli::FlagSpec traversal_flag();
+Traversal parse_traversal_flag(const cli::Args& args);
 
 /// The lightmap flags (--lightmap-texels-per-meter, --lightmap-texels, --lightmap-filter),
 /// with `filter` as the default filter radius; and their parsing into validated options.

@@ -157,6 +157,7 @@ nlohmann::json to_json(const StudyResult& r) {
   j["budgets"] = sp.budgets;
   j["repeats"] = sp.repeats;
   j["seeds"] = "repeat r uses seed " + std::to_string(sp.seed) + " + r";
+  j["traversal"] = std::string(traversal_name(sp.traversal));
   const ReferenceInfo& ri = r.reference_info;
   j["reference"] = {{"kind", ri.kind},           {"description", ri.description}, {"seconds", ri.seconds},
                     {"spp", ri.spp},             {"noise", ri.noise},             {"noise_rmse", std::sqrt(ri.noise)},
@@ -219,7 +220,8 @@ std::string to_html(const StudyResult& r) {
     << "</code>, " << r.width << "&times;" << r.height << " pixels, "
     << (sp.budget_kind == BudgetKind::Seconds ? "equal time" : "equal samples") << " budgets (" << u << "):";
   for (double b : sp.budgets) h << " " << num(b);
-  h << "; " << sp.repeats << " repeats per method and budget (repeat r: seed " << sp.seed << " + r). Study time "
+  h << "; " << sp.repeats << " repeats per method and budget (repeat r: seed " << sp.seed << " + r); "
+    << traversal_name(sp.traversal) << " ray traversal. Study time "
     << num(r.total_seconds) << " s.</p>\n<p>Reference: " << escape(r.reference_info.description)
     << ". Its own noise (mean variance of its pixels): " << num(r.reference_info.noise) << " " << kRadiance2
     << " (RMSE " << num(std::sqrt(r.reference_info.noise)) << " W m^-2 sr^-1)"

@@ -143,7 +143,7 @@ StudyResult run_study(const StudySpec& spec) {
   int width = spec.width, height = spec.height;
   if (!height) height = std::max(1, static_cast<int>(std::lround(width / aspect)));
   if (!width) width = std::max(1, static_cast<int>(std::lround(height * aspect)));
-  Scene scene(std::move(data));
+  Scene scene(std::move(data), spec.traversal);
   PerspectiveCamera camera(camera_data, width, height);
 
   StudyResult result;

@@ -49,6 +49,7 @@ struct StudySpec {
   uint64_t seed = 0;
   ReferenceSpec reference;
   bool quiet = false;
+  Traversal traversal = Traversal::Robust;  // Embree's traversal mode for every render
   /// Throws std::invalid_argument for an unusable spec.
   void validate() const;
 };

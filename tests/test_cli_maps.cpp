@@ -44,6 +44,7 @@ TEST_F(CliMaps, WritesEveryPictureCloudAndJson) {
     EXPECT_EQ(img.width, 32);
   }
   auto j = nlohmann::json::parse(test::slurp(m / "maps.json"));
+  EXPECT_EQ(j["traversal"], "robust");  // the default
   for (const char* map : {"global", "caustic", "shadow"}) {
     const auto& e = j["maps"][map];
     EXPECT_GT(e["stored"].get<long>(), 0) << map;
@@ -62,9 +63,10 @@ TEST_F(CliMaps, WritesEveryPictureCloudAndJson) {
 }
 
 TEST_F(CliMaps, DiffuseSceneHasAnEmptyCausticMapAndSaysWhy) {
-  auto r = maps("scenes/cornell-diffuse/cornell-diffuse.gltf", "d", {"--max-emitted", "20000"});
+  auto r = maps("scenes/cornell-diffuse/cornell-diffuse.gltf", "d", {"--max-emitted", "20000", "--traversal", "fast"});
   ASSERT_EQ(r.status, 0) << r.err;
   auto j = nlohmann::json::parse(test::slurp(dir_ / "d" / "maps.json"));
+  EXPECT_EQ(j["traversal"], "fast");
   EXPECT_EQ(j["maps"]["caustic"]["stored"].get<long>(), 0);
   EXPECT_FALSE(j["maps"]["caustic"]["note"].get<std::string>().empty());
   EXPECT_NE(r.err.find("caustic"), std::string::npos) << "the note reaches stderr";
