@@ -6,6 +6,7 @@
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfTestFile.h>
+#include <OpenEXR/ImfThreading.h>
 #include <stb_image.h>
 #include <stb_image_write.h>
 #include <unistd.h>
@@ -17,6 +18,7 @@
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
+#include <thread>
 
 namespace caustic {
 
@@ -144,6 +146,9 @@ void write_exr(const std::string& path, const Image& image) {
   if (image.width <= 0 || image.height <= 0 || n == 0 ||
       image.pixels.size() != static_cast<size_t>(image.width) * image.height * n)
     throw std::runtime_error(path + ": image has no pixels or a pixel count that does not match its size");
+  // OpenEXR compresses blocks of scanlines on its own thread pool: one thread per core.
+  static const bool threads = (Imf::setGlobalThreadCount(static_cast<int>(std::thread::hardware_concurrency())), true);
+  (void)threads;
   write_atomic(path, [&](const std::string& tmp) {
     Imf::Header header(image.width, image.height);
     header.compression() = Imf::ZIP_COMPRESSION;
