@@ -383,7 +383,7 @@ std::optional<BsdfSample> sample_dielectric(const Bsdf& b, Vec3 wo, float u_lobe
   }
   float eta = wo.z > 0 ? b.ior : 1 / b.ior;
   Color weight = mode == Transport::Radiance ? b.color / (eta * eta) : b.color;
-  return BsdfSample{refract_local(wo, eta, fr.cos_t), weight, 1 - fr.reflectance, true, true};
+  return BsdfSample{refract_local(wo, eta, fr.cos_t), weight, 1 - fr.reflectance, true, true, eta};
 }
 
 // ---- Reflection models with a density -----------------------------------------------------

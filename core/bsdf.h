@@ -28,6 +28,8 @@ struct BsdfSample {
   float pdf = 0;  // solid-angle density; for delta components the discrete probability
   bool delta = false;
   bool transmission = false;
+  /// eta_t / eta_i of a refraction (a radiance weight then carries 1 / eta^2), else 1.
+  float eta = 1;
 };
 
 /// A material resolved at one surface point (texture applied).

@@ -40,6 +40,7 @@ constexpr size_t kLanes = 2 * kPacket;
 struct PathLanes {
   alignas(16) float beta_x[kLanes], beta_y[kLanes], beta_z[kLanes];
   alignas(16) float prev_pdf[kLanes], prev_px[kLanes], prev_py[kLanes], prev_pz[kLanes];
+  alignas(16) float eta_scale[kLanes];  // continue_path's eta_scale (Russian roulette inside glass)
   uint32_t prev_delta = 0;  // bit k: path k's last bounce was an ideal specular one
   Color beta(size_t k) const { return {beta_x[k], beta_y[k], beta_z[k]}; }
   void set_beta(size_t k, Color b) { beta_x[k] = b.x, beta_y[k] = b.y, beta_z[k] = b.z; }
@@ -147,6 +148,7 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
   alignas(16) float shadow_x[kLanes], shadow_y[kLanes], shadow_z[kLanes];  // the shadow rays' values
   for (size_t k = 0; k < n; ++k) {
     path.set_beta(k, Color(1.0f));
+    path.eta_scale[k] = 1;
     path.prev_pdf[k] = path.prev_px[k] = path.prev_py[k] = path.prev_pz[k] = 0;
     sample_of[k] = static_cast<uint8_t>(k);
   }
@@ -370,10 +372,11 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       ok &= simd::dot(wo, ng) * simd::dot(wi, ng) > 0;  // geometric_ok
       V3 nb = beta * color;
       if (depth + 1 >= o.rr_depth) {
+        const F4 eta_scale = simd::load(path.eta_scale + g);  // (a Lambertian bounce keeps it)
         if (o.termination == Termination::Fractional) {
-          ok &= simd::max_component(nb) >= o.fractional_threshold;
+          ok &= simd::max_component(nb) * eta_scale >= o.fractional_threshold;
         } else {
-          const F4 q = simd::min(simd::max_component(nb), simd::splat(0.95f));
+          const F4 q = simd::min(simd::max_component(nb) * eta_scale, simd::splat(0.95f));
           ok &= (q > 0) & ~(lanes4(st.u, g, [](const BounceNumbers& n) { return n.roulette; }) >= q);
           nb = simd::div(nb, q);
         }
@@ -411,10 +414,11 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       }
       if (!(other & bit)) continue;
       const auto bs = q.sh.bsdf.sample(q.sh.frame.to_local(wo), u[a].lobe, u[a].dir, Transport::Radiance);
-      auto next = continue_path(q.sh, wo, bs, u[a].roulette, depth, o.rr_depth, beta, o.termination,
+      auto next = continue_path(q.sh, wo, bs, u[a].roulette, depth, o.rr_depth, beta, path.eta_scale[k], o.termination,
                                 o.fractional_threshold);
       if (!next) continue;
       path.set_beta(k, next->beta);
+      path.eta_scale[k] = next->eta_scale;
       path.prev_delta = next->delta ? path.prev_delta | bit : path.prev_delta & ~bit;
       path.prev_pdf[k] = next->pdf;
       path.prev_px[k] = q.hit.p.x, path.prev_py[k] = q.hit.p.y, path.prev_pz[k] = q.hit.p.z;
@@ -466,6 +470,7 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       d.dir_x[j] = a.dir_x[i], d.dir_y[j] = a.dir_y[i], d.dir_z[j] = a.dir_z[i];
       d.tfar[j] = a.tfar[i];
       path.set_beta(live, path.beta(k));
+      path.eta_scale[live] = path.eta_scale[k];
       path.prev_pdf[live] = path.prev_pdf[k];
       path.prev_px[live] = path.prev_px[k], path.prev_py[live] = path.prev_py[k], path.prev_pz[live] = path.prev_pz[k];
       sample_of[live] = sample_of[k];

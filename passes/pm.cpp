@@ -370,6 +370,7 @@ struct PhotonMapping::Impl {
            PmSample& out) const {
     const LightSet& lights = scene.lights();
     Color total, beta(1.0f);
+    float eta_scale = 1;  // for Russian roulette (continue_path)
     bool prev_delta = true, via_specular = false;
     float prev_pdf = 0;
     Vec3 prev_p;
@@ -431,9 +432,10 @@ struct PhotonMapping::Impl {
       // Ideal specular, or glossy below the roughness threshold: continue like path tracing.
       if (!po.specular_recursion) break;
       if (!sh.bsdf.is_delta()) add(beta * nee(*hit, sh, wo, sampler, dim, true, false, rays), out.direct);
-      auto next = continue_path(sh, wo, sampler, dim, depth, options.rr_depth, beta);
+      auto next = continue_path(sh, wo, sampler, dim, depth, options.rr_depth, beta, eta_scale);
       if (!next) break;
       beta = next->beta;
+      eta_scale = next->eta_scale;
       prev_delta = next->delta;
       prev_pdf = next->pdf;
       prev_p = hit->p;

@@ -116,28 +116,36 @@ struct Continuation {
   Color beta;   // path throughput after the bounce (and Russian roulette)
   float pdf;    // the BSDF sample's density (discrete probability for delta lobes)
   bool delta;
+  float eta_scale;  // the path's eta_scale after the bounce (see continue_path)
 };
 
 /// Continues a path with `bs`, a sample of sh.bsdf toward wo: checks geometric consistency,
 /// updates the throughput, and from `rr_depth` on either plays Russian roulette (number
-/// u_roulette) with survival min(0.95, max channel of the throughput) or, with
+/// u_roulette) with survival min(0.95, max channel of beta x eta_scale) or, with
 /// Termination::Fractional, ends the path once that channel falls below
 /// `fractional_threshold` (no compensation: biased). nullopt when the path ends.
+///
+/// eta_scale is the product of eta^2 over the path's refractions so far (1 at the camera): it
+/// undoes the 1 / eta^2 that radiance picks up on entering a denser medium and that it loses
+/// again on leaving, so that a path inside glass is not killed for a factor that the exit
+/// gives back (as pbrt's etaScale and Mitsuba's eta^2 in their roulette).
 inline std::optional<Continuation> continue_path(const Shading& sh, Vec3 wo, const std::optional<BsdfSample>& bs,
                                                  float u_roulette, int depth, int rr_depth, Color beta,
+                                                 float eta_scale,
                                                  Termination termination = Termination::RussianRoulette,
                                                  float fractional_threshold = 0.01f) {
   auto ws = usable_sample(sh, wo, bs);
   if (!ws) return std::nullopt;
   beta *= ws->s.weight;
+  if (ws->s.transmission) eta_scale *= ws->s.eta * ws->s.eta;
   if (termination == Termination::Fractional) {
-    if (depth + 1 >= rr_depth && !(max_component(beta) >= fractional_threshold)) return std::nullopt;
+    if (depth + 1 >= rr_depth && !(max_component(beta) * eta_scale >= fractional_threshold)) return std::nullopt;
   } else if (depth + 1 >= rr_depth) {
-    float q = std::min(max_component(beta), 0.95f);
+    float q = std::min(max_component(beta) * eta_scale, 0.95f);
     if (!(q > 0) || u_roulette >= q) return std::nullopt;
     beta /= q;
   }
-  return Continuation{ws->wi, beta, ws->s.pdf, ws->s.delta};
+  return Continuation{ws->wi, beta, ws->s.pdf, ws->s.delta, eta_scale};
 }
 
 /// Whether continue_path at bounce `depth` reads its Russian-roulette number.
@@ -148,7 +156,7 @@ inline bool plays_roulette(int depth, int rr_depth, Termination termination) {
 /// continue_path with the BSDF and roulette dimensions of the bounce starting at `dim` (only
 /// those the BSDF and the termination read are drawn).
 inline std::optional<Continuation> continue_path(const Shading& sh, Vec3 wo, Sampler& sampler, uint32_t dim,
-                                                 int depth, int rr_depth, Color beta,
+                                                 int depth, int rr_depth, Color beta, float eta_scale,
                                                  Termination termination = Termination::RussianRoulette,
                                                  float fractional_threshold = 0.01f) {
   const auto bs = sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Radiance);
@@ -157,7 +165,7 @@ inline std::optional<Continuation> continue_path(const Shading& sh, Vec3 wo, Sam
     sampler.seek(dim + dims::kRoulette);
     u_roulette = sampler.next_1d();
   }
-  return continue_path(sh, wo, bs, u_roulette, depth, rr_depth, beta, termination, fractional_threshold);
+  return continue_path(sh, wo, bs, u_roulette, depth, rr_depth, beta, eta_scale, termination, fractional_threshold);
 }
 
 }  // namespace caustic

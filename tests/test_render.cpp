@@ -269,6 +269,7 @@ Color scalar_path(const Scene& scene, const RenderOptions& o, const CameraSample
     return power_heuristic(pdf_bsdf, pdf_light);
   };
   Color l, beta(1.0f);
+  float eta_scale = 1;
   bool prev_delta = true;
   float prev_pdf = 0;
   Vec3 prev_p;
@@ -292,17 +293,59 @@ Color scalar_path(const Scene& scene, const RenderOptions& o, const CameraSample
     if (!sh.bsdf.is_delta() && o.strategy != Strategy::Bsdf)
       if (auto d = sample_direct_light(scene, *hit, sh, wo, sampler, dim, o.strategy == Strategy::Mis))
         if (!scene.occluded(d->shadow)) direct = beta * d->value;
-    const auto next = continue_path(sh, wo, sampler, dim, depth, o.rr_depth, beta, o.termination,
+    const auto next = continue_path(sh, wo, sampler, dim, depth, o.rr_depth, beta, eta_scale, o.termination,
                                     o.fractional_threshold);
     if (!is_black(direct)) l += direct;
     if (!next) return l;
     beta = next->beta;
+    eta_scale = next->eta_scale;
     prev_delta = next->delta;
     prev_pdf = next->pdf;
     prev_p = hit->p;
     ray = Scene::spawn(*hit, next->wi);
     hit = scene.intersect(ray);
   }
+}
+
+// Russian roulette inside glass: a refraction into glass (eta 1.5) weights radiance by
+// 1 / 2.25, which leaving gives back. The roulette judges the path by beta x eta_scale, so the
+// entering path survives with 0.95 (not 0.44) and leaves with beta and eta_scale back at 1.
+TEST(RussianRoulette, RefractionDoesNotLowerSurvival) {
+  Material m;
+  m.kind = MaterialKind::Dielectric;
+  m.base_color = Color(1.0f);
+  m.ior = 1.5f;
+  Shading sh{Frame(Vec3(0, 0, 1)), Vec3(0, 0, 1), Bsdf::from_material(m)};
+  const Vec3 wo = normalize(Vec3(0.3f, 0.1f, 1.0f));  // outside, above the surface
+  const float u_lobe = 0.999f;  // past the Fresnel reflectance: refract
+  const auto in = sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, Vec2(0.5f, 0.5f), Transport::Radiance);
+  ASSERT_TRUE(in && in->transmission);
+  EXPECT_FLOAT_EQ(in->eta, 1.5f);
+  const float weight = in->weight.x;  // (1 - F) / (1 - F) / 2.25
+  EXPECT_NEAR(weight, 1 / 2.25f, 1e-6f);
+  // u = 0.9: kept at survival 0.95; a roulette on beta alone (0.44) would have ended the path.
+  const auto kept = continue_path(sh, wo, in, 0.9f, 5, 3, Color(1.0f), 1.0f);
+  ASSERT_TRUE(kept.has_value());
+  EXPECT_FLOAT_EQ(kept->eta_scale, 2.25f);
+  EXPECT_NEAR(kept->beta.x, weight / 0.95f, 1e-6f);
+  EXPECT_FALSE(continue_path(sh, wo, in, 0.96f, 5, 3, Color(1.0f), 1.0f).has_value());
+  // Leaving: from inside (the frame's other side), eta 1 / 1.5.
+  const Vec3 wo_in = normalize(Vec3(0.1f, 0.05f, -1.0f));
+  const auto out = sh.bsdf.sample(sh.frame.to_local(wo_in), u_lobe, Vec2(0.5f, 0.5f), Transport::Radiance);
+  ASSERT_TRUE(out && out->transmission);
+  const auto left = continue_path(sh, wo_in, out, 0.5f, 5, 3, kept->beta, kept->eta_scale);
+  ASSERT_TRUE(left.has_value());
+  EXPECT_NEAR(left->eta_scale, 1.0f, 1e-6f);
+  // A reflection keeps eta_scale.
+  const auto refl = sh.bsdf.sample(sh.frame.to_local(wo), 0.0f, Vec2(0.5f, 0.5f), Transport::Radiance);
+  ASSERT_TRUE(refl && !refl->transmission);
+  const auto reflected = continue_path(sh, wo, refl, 0.5f, 5, 3, Color(1.0f), 2.25f);
+  ASSERT_TRUE(reflected.has_value());
+  EXPECT_EQ(reflected->eta_scale, 2.25f);
+  // Fractional termination reads beta x eta_scale too: 0.006 / 2.25 = 0.0027 is below the
+  // threshold 0.005, but the path's 0.006 is not.
+  EXPECT_TRUE(continue_path(sh, wo, in, 0.5f, 5, 3, Color(0.006f), 1.0f, Termination::Fractional, 0.005f));
+  EXPECT_FALSE(continue_path(sh, wo, in, 0.5f, 5, 3, Color(0.004f), 1.0f, Termination::Fractional, 0.005f));
 }
 
 TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
