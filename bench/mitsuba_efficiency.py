@@ -12,7 +12,8 @@ inside it. Caustic never links or imports it.
 
 What it does:
   1. converts the Caustic glTF scene into a Mitsuba scene dict (see GltfScene / to_mitsuba:
-     only all-Lambertian scenes with emissive triangles are supported, anything else is an
+     only Lambertian, ideal-mirror and smooth-dielectric materials and emissive triangles are
+     supported (so the default cornell-box scene converts too), anything else is an
      error);
   2. takes the reference: the EXR shipped beside the scene (shared/refs/<name>/<name>.exr,
      its own noise read from shared/refs/README.md), else a long render by Caustic's own
@@ -146,6 +147,12 @@ SUPPORTED = """Supported by the converter (anything else is an error, not a sile
   - materials that Caustic renders as Lambertian: metallicFactor 0, roughnessFactor 1, no
     transmission, no baseColorTexture -> Mitsuba 'twosided' 'diffuse' with baseColorFactor
     (Caustic reflects from both sides); no material -> albedo 0.8;
+  - ideal mirrors (metallicFactor 1, roughnessFactor 0, no transmission) -> 'twosided'
+    'conductor' with material 'none' (reflectance 1 at every angle) and
+    specular_reflectance = baseColorFactor;
+  - smooth dielectrics (transmissionFactor > 0, roughnessFactor 0) -> 'dielectric' with
+    int_ior = KHR_materials_ior.ior (default 1.5), ext_ior 1 and specular_transmittance =
+    baseColorFactor (Caustic tints each transmission by it); no textures on either;
   - emission: emissiveFactor x KHR_materials_emissive_strength on such a material ->
     'area' emitter on that primitive, front (counter-clockwise) face only; emissive meshes
     are given to Mitsuba without vertex normals so it emits on the geometric normal's side,
@@ -173,7 +180,7 @@ def node_matrix(node):
 
 
 class GltfScene:
-    """World-space primitives, materials and camera of a .gltf/.glb, Lambertian-only."""
+    """World-space primitives, materials and camera of a .gltf/.glb (see SUPPORTED)."""
 
     COMPONENTS = {5120: ("b", 1), 5121: ("B", 1), 5122: ("h", 2), 5123: ("H", 2), 5125: ("I", 4), 5126: ("f", 4)}
     WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
@@ -235,15 +242,24 @@ class GltfScene:
         metallic = pbr.get("metallicFactor", 1.0)
         roughness = pbr.get("roughnessFactor", 1.0)
         transmission = ext.get("KHR_materials_transmission", {}).get("transmissionFactor", 0.0)
-        if not (metallic == 0 and roughness == 1 and transmission == 0):
+        # The classification of scene-conventions.md, in its order.
+        if transmission > 0 and roughness == 0:
+            kind = "dielectric"
+        elif metallic == 1 and roughness == 0:
+            kind = "mirror"
+        elif metallic == 0 and roughness == 1 and transmission == 0:
+            kind = "diffuse"
+        else:
             die(f"{self.path}: material '{name}' (metallic {metallic}, roughness {roughness}, "
-                f"transmission {transmission}) is not Lambertian\n" + SUPPORTED)
+                f"transmission {transmission}) is glossy (GGX), which the converter does not support\n" + SUPPORTED)
         if "baseColorTexture" in pbr or "emissiveTexture" in m:
             die(f"{self.path}: material '{name}' has a texture\n" + SUPPORTED)
         strength = ext.get("KHR_materials_emissive_strength", {}).get("emissiveStrength", 1.0)
         emission = [float(v) * strength for v in m.get("emissiveFactor", [0, 0, 0])]
-        return {"name": name, "albedo": [float(v) for v in pbr.get("baseColorFactor", [1, 1, 1, 1])[:3]],
-                "emission": emission}
+        if kind != "diffuse" and any(v > 0 for v in emission):
+            die(f"{self.path}: material '{name}' is an emissive {kind}, which the converter does not support\n" + SUPPORTED)
+        return {"name": name, "kind": kind, "albedo": [float(v) for v in pbr.get("baseColorFactor", [1, 1, 1, 1])[:3]],
+                "ior": float(ext.get("KHR_materials_ior", {}).get("ior", 1.5)), "emission": emission}
 
     def accessor(self, index):
         np = self.np
@@ -323,7 +339,7 @@ def to_mitsuba(scene, width, height, spp, seed=0, sampler="independent"):
     import mitsuba as mi
     import drjit as dr
     np = scene.np
-    default = {"name": "default", "albedo": [0.8, 0.8, 0.8], "emission": [0, 0, 0]}
+    default = {"name": "default", "kind": "diffuse", "albedo": [0.8, 0.8, 0.8], "emission": [0, 0, 0]}
     c = scene.camera
     # Mitsuba's camera looks down local +Z with +Y up and +X to the image's LEFT
     # (look_at builds columns left, up, dir); glTF/Caustic's looks down -Z with +X right.
@@ -353,8 +369,14 @@ def to_mitsuba(scene, width, height, spp, seed=0, sampler="independent"):
         m = default if p["material"] is None else scene.materials[p["material"]]
         emissive = any(v > 0 for v in m["emission"])
         props = mi.Properties()
-        props["bsdf"] = mi.load_dict({"type": "twosided", "bsdf": {
-            "type": "diffuse", "reflectance": {"type": "rgb", "value": m["albedo"]}}})
+        colour = {"type": "rgb", "value": m["albedo"]}
+        if m["kind"] == "dielectric":
+            bsdf = {"type": "dielectric", "int_ior": m["ior"], "ext_ior": 1.0, "specular_transmittance": colour}
+        elif m["kind"] == "mirror":
+            bsdf = {"type": "twosided", "bsdf": {"type": "conductor", "material": "none", "specular_reflectance": colour}}
+        else:
+            bsdf = {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": colour}}
+        props["bsdf"] = mi.load_dict(bsdf)
         if emissive:
             props["emitter"] = mi.load_dict({"type": "area", "radiance": {"type": "rgb", "value": m["emission"]}})
             emitters += 1
