@@ -133,7 +133,8 @@ def ensure_environment():
         die(f"no libLLVM >= {MIN_LLVM} shared library found (Dr.Jit refuses LLVM 14 and fails on "
             f"LLVM 15); install Debian's {APT_LLVM} or set DRJIT_LIBLLVM_PATH")
     env = dict(os.environ, DRJIT_LIBLLVM_PATH=llvm)
-    os.execve(venv_python(), [venv_python(), os.path.abspath(__file__)] + sys.argv[1:], env)
+    # (sys.argv[0]: the script that was run, which may be another one importing this module.)
+    os.execve(venv_python(), [venv_python(), os.path.abspath(sys.argv[0])] + sys.argv[1:], env)
 
 
 # ---------------------------------------------------------------------------------------
