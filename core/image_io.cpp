@@ -16,8 +16,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <memory>
 #include <stdexcept>
+#include <mutex>
 #include <thread>
 
 namespace caustic {
@@ -127,7 +127,10 @@ Image read_stb(const std::string& path) {
   } else if (stbi_uc* d = stbi_load(path.c_str(), &w, &h, &n, 0)) {
     fill(d, 255.0f);
   }
-  if (img.pixels.empty()) throw std::runtime_error(path + ": cannot read image: " + stbi_failure_reason());
+  if (img.pixels.empty()) {
+    const char* why = stbi_failure_reason();
+    throw std::runtime_error(path + ": cannot read image: " + (why ? why : "unknown format"));
+  }
   static const std::vector<std::string> kNames[] = {{"Y"}, {"Y", "A"}, {"R", "G", "B"}, {"R", "G", "B", "A"}};
   img.channels = kNames[n - 1];
   return img;
@@ -146,9 +149,10 @@ void write_exr(const std::string& path, const Image& image) {
   if (image.width <= 0 || image.height <= 0 || n == 0 ||
       image.pixels.size() != static_cast<size_t>(image.width) * image.height * n)
     throw std::runtime_error(path + ": image has no pixels or a pixel count that does not match its size");
-  // OpenEXR compresses blocks of scanlines on its own thread pool: one thread per core.
-  static const bool threads = (Imf::setGlobalThreadCount(static_cast<int>(std::thread::hardware_concurrency())), true);
-  (void)threads;
+  // OpenEXR compresses blocks of scanlines on its own thread pool: one thread per core, set
+  // up by the first write.
+  static std::once_flag pool;
+  std::call_once(pool, [] { Imf::setGlobalThreadCount(static_cast<int>(std::thread::hardware_concurrency())); });
   write_atomic(path, [&](const std::string& tmp) {
     Imf::Header header(image.width, image.height);
     header.compression() = Imf::ZIP_COMPRESSION;

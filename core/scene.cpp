@@ -41,7 +41,7 @@ Traversal parse_traversal(std::string_view name) {
 
 std::string_view traversal_name(Traversal t) { return t == Traversal::Fast ? "fast" : "robust"; }
 
-Scene::Scene(SceneData data, Traversal traversal) : data_(std::move(data)), traversal_(traversal) {
+Scene::Scene(SceneData data, Traversal traversal) : data_(std::move(data)) {
   tris_.reserve(data_.triangles.size());
   hit_tris_.reserve(data_.triangles.size());
   for (const Triangle& t : data_.triangles) {

@@ -105,7 +105,6 @@ class Scene {
   /// For tests: packets are traced ray by ray (rtcIntersect1 / rtcOccluded1), so that a
   /// packet's hits are exactly those of intersect() and occluded().
   void set_single_ray_lanes(bool on) { single_ray_lanes_ = on; }
-  Traversal traversal() const { return traversal_; }
   /// True when anything blocks the open segment of `ray` in (0, ray.tmax).
   bool occluded(const Ray& ray) const;
   /// Ray from a surface point in direction w.
@@ -181,7 +180,6 @@ class Scene {
   std::unique_ptr<LightSet> lights_;
   Bounds bounds_;
   RTCScene rtc_scene_ = nullptr;
-  Traversal traversal_ = Traversal::Robust;
   bool single_ray_lanes_ = false;
 };
 
