@@ -165,50 +165,6 @@ double trace_packets(const Scene& scene, const std::vector<Ray>& v, bool coheren
   return t.seconds();
 }
 
-/// Seconds to trace rays as packets of 16 (rtcIntersect16, or rtcOccluded16 for shadow rays,
-/// with the incoherent flag): what one call per 16 paths would cost.
-double trace_packets16(const Scene& scene, const std::vector<Ray>& v, bool shadow) {
-  RTCScene rtc = scene.embree_scene();
-  std::atomic<uint64_t> hits{0};
-  Timer t;
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, v.size() / 16, 256), [&](const tbb::blocked_range<size_t>& r) {
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-    uint64_t h = 0;
-    alignas(64) int valid[16];
-    for (size_t p = r.begin(); p != r.end(); ++p) {
-      RTCRayHit16 rh;
-      for (int k = 0; k < 16; ++k) {
-        const Ray& ray = v[16 * p + k];
-        valid[k] = -1;
-        rh.ray.org_x[k] = ray.o.x;
-        rh.ray.org_y[k] = ray.o.y;
-        rh.ray.org_z[k] = ray.o.z;
-        rh.ray.dir_x[k] = ray.d.x;
-        rh.ray.dir_y[k] = ray.d.y;
-        rh.ray.dir_z[k] = ray.d.z;
-        rh.ray.tnear[k] = 0;
-        rh.ray.tfar[k] = ray.tmax;
-        rh.ray.mask[k] = ~0u;
-        rh.ray.flags[k] = 0;
-        rh.ray.time[k] = 0;
-        rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-        rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
-      }
-      if (shadow) {
-        rtcOccluded16(valid, rtc, &ctx, &rh.ray);
-        for (int k = 0; k < 16; ++k) h += rh.ray.tfar[k] < 0;
-      } else {
-        rtcIntersect16(valid, rtc, &ctx, &rh);
-        for (int k = 0; k < 16; ++k) h += rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-      }
-    }
-    hits += h;
-  });
-  return t.seconds();
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -258,13 +214,10 @@ int main(int argc, char** argv) {
     best_bare.shadow = std::min(best_bare.shadow, bare.shadow);
   }
   double best_packets = kInf, best_bounce_packets = kInf, best_shadow_packets = kInf;
-  double best_bounce16 = kInf, best_shadow16 = kInf;
   for (int r = 0; r < rounds; ++r) {
     best_packets = std::min(best_packets, trace_packets(scene, raw.camera, true));
     best_bounce_packets = std::min(best_bounce_packets, trace_packets(scene, raw.bounce, false));
     best_shadow_packets = std::min(best_shadow_packets, trace_shadow_packets(scene, raw.shadow));
-    best_bounce16 = std::min(best_bounce16, trace_packets16(scene, raw.bounce, false));
-    best_shadow16 = std::min(best_shadow16, trace_packets16(scene, raw.shadow, true));
   }
   auto best = [](std::vector<double> v) { return *std::max_element(v.begin(), v.end()); };
   auto median = [](std::vector<double> v) {
@@ -287,9 +240,6 @@ int main(int argc, char** argv) {
               mrays(raw.bounce.size() / 8 * 8, best_bounce_packets), rounds);
   std::printf("raw embree shadow rays as 8-ray packets (Scene::occluded_packet): %.2f Mrays/s best of %d\n",
               mrays(raw.shadow.size() / 8 * 8, best_shadow_packets), rounds);
-  std::printf("raw embree bounce and shadow rays as 16-ray packets: %.2f and %.2f Mrays/s best of %d\n",
-              mrays(raw.bounce.size() / 16 * 16, best_bounce16), mrays(raw.shadow.size() / 16 * 16, best_shadow16),
-              rounds);
   std::printf("embree + hit reconstruction (Scene::intersect/occluded): %.3f Mrays/s best of %d\n",
               best(scene_rates) * 1e-6, rounds);
   std::printf("ratio path/raw: %.3f best/best, %.3f median of %d alternating pairs (range %.3f..%.3f) (target >= 0.7)\n",
