@@ -12,8 +12,6 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(CAUSTIC_NATIVE "Build for this CPU (-march=native); the default is portable x86-64-v2" OFF)
 option(CAUSTIC_BUILD_TESTS "Build the test suite" ON)
 option(CAUSTIC_BUILD_BENCH "Build the benchmarks" ON)
-set(CAUSTIC_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
-    "The shared folder beside the repository (reference renders)")
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-unused-parameter)
 if(CAUSTIC_NATIVE)

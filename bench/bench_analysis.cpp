@@ -151,8 +151,8 @@ int main(int argc, char** argv) {
 
   // 3. auto against everything on, on the diffuse-only box, at equal settings.
   {
-    const std::string ref_path = std::string(CAUSTIC_SOURCE_DIR) + "/../shared/refs/cornell-diffuse/cornell-diffuse.exr";
-    SceneData data = load_gltf(std::string(CAUSTIC_SOURCE_DIR) + "/../shared/refs/cornell-diffuse/cornell-diffuse.gltf");
+    const std::string ref_path = std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/cornell-diffuse/cornell-diffuse.exr";
+    SceneData data = load_gltf(std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/cornell-diffuse/cornell-diffuse.gltf");
     Image ref = read_image(ref_path);
     Camera cam = data.cameras.front();
     Scene scene(std::move(data));

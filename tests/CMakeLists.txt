@@ -13,7 +13,6 @@ foreach(src ${TEST_SOURCES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     CAUSTIC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    CAUSTIC_SHARED_DIR="${CAUSTIC_SHARED_DIR}"
     CAUSTIC_BINARY="$<TARGET_FILE:caustic>")
   add_dependencies(${name} caustic)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

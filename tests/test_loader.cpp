@@ -290,7 +290,7 @@ TEST(ShippedScenes, CornellBoxRoomSpheresLightAndCamera) {
 TEST(ShippedScenes, CornellDiffuseMatchesTheReferenceScene) {
   SceneData ours = load_capturing(source_path("scenes/cornell-diffuse/cornell-diffuse.gltf")).scene;
   SceneData ref =
-      load_capturing(std::string(CAUSTIC_SHARED_DIR) + "/refs/cornell-diffuse/cornell-diffuse.gltf")
+      load_capturing(source_path("tests/data/refs/cornell-diffuse/cornell-diffuse.gltf"))
           .scene;
   ASSERT_EQ(ours.positions.size(), ref.positions.size());
   ASSERT_EQ(ours.triangles.size(), ref.triangles.size());

@@ -1,8 +1,9 @@
 // The unbiased reference tracers against exact answers and against each other:
 // - furnace scenes: `path` and `light` agree with 1/(1-a) (one-sample t-tests over seeds);
 // - diffuse Cornell box: `path` and `light` agree per block (Welch t-tests, Sidak-corrected);
-// - diffuse Cornell box against Mitsuba 3 (../shared/refs): mean RGB by z-test and the
-//   image MSE against the error budget sigma^2/n + noise^2 that an unbiased renderer has.
+// - diffuse Cornell box and the default scene against Mitsuba 3 (tests/data/refs): block
+//   means by chi-square and largest-|z| tests, with the reference's own noise in the errors;
+// - Russian roulette through glass judged by beta x eta_scale.
 // Each test states its significance and fails for a factor-of-two (or far smaller) error.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -201,7 +202,7 @@ TEST(CornellDiffuse, PathMatchesMitsubaReference) {
   // 1-5 and 77 the chi-square p-values were 0.14-0.79 (red), 0.70-1 (green), 1 (blue: the
   // one noise figure of the reference overstates its blue noise, so blue is tested leniently)
   // and the largest-|z| p-values 0.33-0.96.
-  const std::string dir = std::string(CAUSTIC_SHARED_DIR) + "/refs/cornell-diffuse/";
+  const std::string dir = std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/cornell-diffuse/";
   const Image ref = read_image(dir + "cornell-diffuse.exr");
   ASSERT_GE(ref.channels.size(), 3u);
   expect_agreement(path_against(load_gltf(dir + "cornell-diffuse.gltf"), ref, 0.0030, 32, 77, 16), 0.025);
