@@ -7,10 +7,12 @@
 
 namespace caustic::cli {
 
-Args::Args(const std::vector<FlagSpec>& specs, const std::vector<std::string>& argv, size_t max_positionals) {
+Args::Args(const std::vector<FlagSpec>& specs, const std::vector<std::string>& argv,
+           size_t max_positionals) {
   for (size_t i = 0; i < argv.size(); ++i) {
     const std::string& a = argv[i];
-    if (a.size() > 1 && a[0] == '-' && !(a.size() > 1 && (std::isdigit(static_cast<unsigned char>(a[1])) || a[1] == '.'))) {
+    if (a.size() > 1 && a[0] == '-' &&
+        !(a.size() > 1 && (std::isdigit(static_cast<unsigned char>(a[1])) || a[1] == '.'))) {
       std::string name = a, inline_value;
       bool has_inline = false;
       if (auto eq = a.find('='); eq != std::string::npos && a.rfind("--", 0) == 0) {
@@ -30,7 +32,8 @@ Args::Args(const std::vector<FlagSpec>& specs, const std::vector<std::string>& a
       if (has_inline) {
         values_[spec->name] = inline_value;
       } else {
-        if (i + 1 >= argv.size()) throw UsageError(spec->name + " needs a value (" + spec->value_name + ")");
+        if (i + 1 >= argv.size())
+          throw UsageError(spec->name + " needs a value (" + spec->value_name + ")");
         values_[spec->name] = argv[++i];
       }
       continue;
@@ -47,26 +50,30 @@ std::optional<std::string> Args::get(const std::string& flag) const {
   return it->second;
 }
 
-long long Args::integer(const std::string& flag, long long fallback, long long lo, long long hi) const {
+long long Args::integer(const std::string& flag, long long fallback, long long lo,
+                        long long hi) const {
   auto v = get(flag);
   if (!v) return fallback;
   errno = 0;
   char* end = nullptr;
   long long x = std::strtoll(v->c_str(), &end, 10);
   if (v->empty() || *end != 0 || errno == ERANGE || x < lo || x > hi)
-    throw UsageError(flag + ": expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                     "], got '" + *v + "'");
+    throw UsageError(flag + ": expected an integer in [" + std::to_string(lo) + ", " +
+                     std::to_string(hi) + "], got '" + *v + "'");
   return x;
 }
 
-unsigned long long Args::unsigned_integer(const std::string& flag, unsigned long long fallback) const {
+unsigned long long Args::unsigned_integer(const std::string& flag,
+                                          unsigned long long fallback) const {
   auto v = get(flag);
   if (!v) return fallback;
   errno = 0;
   char* end = nullptr;
-  if (v->empty() || (*v)[0] == '-') throw UsageError(flag + ": expected a non-negative integer, got '" + *v + "'");
+  if (v->empty() || (*v)[0] == '-')
+    throw UsageError(flag + ": expected a non-negative integer, got '" + *v + "'");
   unsigned long long x = std::strtoull(v->c_str(), &end, 10);
-  if (*end != 0 || errno == ERANGE) throw UsageError(flag + ": expected a non-negative integer, got '" + *v + "'");
+  if (*end != 0 || errno == ERANGE)
+    throw UsageError(flag + ": expected a non-negative integer, got '" + *v + "'");
   return x;
 }
 
@@ -90,7 +97,8 @@ std::string Args::text(const std::string& flag, const std::string& fallback) con
   return *v;
 }
 
-std::string format_help(const std::string& usage, const std::string& summary, const std::vector<FlagSpec>& specs) {
+std::string format_help(const std::string& usage, const std::string& summary,
+                        const std::vector<FlagSpec>& specs) {
   std::ostringstream s;
   s << "usage: " << usage << "\n\n" << summary << "\n\noptions:\n";
   for (const FlagSpec& f : specs) {

@@ -15,16 +15,17 @@ struct UsageError : std::runtime_error {
 };
 
 struct FlagSpec {
-  std::string name;         // "--spp"
-  std::string short_name;   // "-o" or empty
-  std::string value_name;   // "N"; empty for boolean switches
-  std::string help;         // includes default and unit
+  std::string name;        // "--spp"
+  std::string short_name;  // "-o" or empty
+  std::string value_name;  // "N"; empty for boolean switches
+  std::string help;        // includes default and unit
 };
 
 /// Parsed arguments of one subcommand: flags by long name, and positionals.
 class Args {
  public:
-  Args(const std::vector<FlagSpec>& specs, const std::vector<std::string>& argv, size_t max_positionals);
+  Args(const std::vector<FlagSpec>& specs, const std::vector<std::string>& argv,
+       size_t max_positionals);
   bool has(const std::string& flag) const { return values_.count(flag) > 0; }
   std::optional<std::string> get(const std::string& flag) const;
   const std::vector<std::string>& positionals() const { return positionals_; }
@@ -41,6 +42,7 @@ class Args {
   std::vector<std::string> positionals_;
 };
 
-std::string format_help(const std::string& usage, const std::string& summary, const std::vector<FlagSpec>& specs);
+std::string format_help(const std::string& usage, const std::string& summary,
+                        const std::vector<FlagSpec>& specs);
 
 }  // namespace caustic::cli

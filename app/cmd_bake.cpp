@@ -10,8 +10,8 @@
 #include "app/common.h"
 #include "core/image_io.h"
 #include "lightmaps/lightmap.h"
-#include "photon/shoot.h"
 #include "passes/lightmap.h"
+#include "photon/shoot.h"
 #include "scenes/bake_writer.h"
 #include "scenes/loader.h"
 
@@ -40,7 +40,8 @@ std::vector<FlagSpec> bake_flags() {
       {"--quiet", "-q", "", "no progress bars"},
       {"--help", "-h", "", "print this help"},
   };
-  for (FlagSpec f : lightmap_flags(default_render_lightmap().filter_radius)) flags.insert(flags.end() - 3, f);
+  for (FlagSpec f : lightmap_flags(default_render_lightmap().filter_radius))
+    flags.insert(flags.end() - 3, f);
   return flags;
 }
 
@@ -107,9 +108,11 @@ int cmd_bake(const std::vector<std::string>& argv) {
                               threads > 0 ? static_cast<size_t>(threads)
                                           : static_cast<size_t>(tbb::info::default_concurrency()));
 
-  Lightmaps maps = prepare_lightmaps(scene.data(), lo, stats, shoot.quiet);  // texel areas before tracing
+  Lightmaps maps =
+      prepare_lightmaps(scene.data(), lo, stats, shoot.quiet);  // texel areas before tracing
   ShootResult shot = shoot_photons(scene, shoot);
-  if (!shot.global.note.empty()) std::fprintf(stderr, "caustic: note: %s\n", shot.global.note.c_str());
+  if (!shot.global.note.empty())
+    std::fprintf(stderr, "caustic: note: %s\n", shot.global.note.c_str());
   stats.add_seconds("photons: global", shot.global.seconds);
   bake_lightmaps(maps, shot.global, stats);
 

@@ -17,11 +17,17 @@ namespace {
 std::vector<FlagSpec> inspect_flags() {
   return {
       {"--camera", "", "NAME", "camera node name (default: the first camera, depth first)"},
-      {"--width", "", "W", "image width the decisions are for, in pixels (default: 512, or from --height and the aspect)"},
-      {"--height", "", "H", "image height in pixels (default: width / camera aspectRatio, else square)"},
-      {"--method", "", "NAME", "method whose maps and passes are decided: pm | pm-direct | lightmap (default: pm)"},
+      {"--width", "", "W",
+       "image width the decisions are for, in pixels (default: 512, or from --height and the "
+       "aspect)"},
+      {"--height", "", "H",
+       "image height in pixels (default: width / camera aspectRatio, else square)"},
+      {"--method", "", "NAME",
+       "method whose maps and passes are decided: pm | pm-direct | lightmap (default: pm)"},
       {"--eye-rays", "", "N", "pilot camera rays, 1..16777216 (default: 4096)"},
-      {"--pilot-photons", "", "N", "pilot photons stored like the global map's, 0..16777216 (default: 8192; the caustic pilot stores a quarter)"},
+      {"--pilot-photons", "", "N",
+       "pilot photons stored like the global map's, 0..16777216 (default: 8192; the caustic pilot "
+       "stores a quarter)"},
       {"--seed", "", "S", "random seed of the pilot, a non-negative integer (default: 0)"},
       {"--threads", "", "T", "worker threads, 0 = one per core (default: 0)"},
       traversal_flag(),
@@ -37,13 +43,15 @@ int cmd_inspect(const std::vector<std::string>& argv) {
   for (FlagSpec f : map_mode_flags()) specs.insert(specs.end() - 1, f);
   cli::Args args(specs, argv, 1);
   if (args.flag("--help")) {
-    std::fputs(cli::format_help("caustic inspect [SCENE] [options]",
-                                "Prints SCENE's inventory, which of Heckbert's light path classes it produces and the\n"
-                                "camera sees (from its materials and a short pilot of photons and eye rays), and what\n"
-                                "`auto` decides for each map and pass of photon mapping.",
-                                specs)
-                   .c_str(),
-               stdout);
+    std::fputs(
+        cli::format_help(
+            "caustic inspect [SCENE] [options]",
+            "Prints SCENE's inventory, which of Heckbert's light path classes it produces and the\n"
+            "camera sees (from its materials and a short pilot of photons and eye rays), and what\n"
+            "`auto` decides for each map and pass of photon mapping.",
+            specs)
+            .c_str(),
+        stdout);
     return 0;
   }
   RenderOptions opt;
@@ -64,13 +72,15 @@ int cmd_inspect(const std::vector<std::string>& argv) {
   auto json_path = args.get("--json");
   if (json_path) check_writable_destination("--json", *json_path, ".json");
 
-  const std::string scene_path = args.positionals().empty() ? default_scene() : args.positionals()[0];
+  const std::string scene_path =
+      args.positionals().empty() ? default_scene() : args.positionals()[0];
   SceneData data = load_gltf(scene_path);
   const Camera cam = choose_camera(data, args.get("--camera"));
   const auto [width, height] = image_size(args, cam);
   Scene scene(std::move(data), traversal);
   tbb::global_control control(tbb::global_control::max_allowed_parallelism,
-                              threads > 0 ? static_cast<size_t>(threads) : static_cast<size_t>(tbb::info::default_concurrency()));
+                              threads > 0 ? static_cast<size_t>(threads)
+                                          : static_cast<size_t>(tbb::info::default_concurrency()));
   PerspectiveCamera camera(cam, width, height);
 
   const SceneAnalysis analysis = analyse_scene(scene, camera, ao);
@@ -78,7 +88,8 @@ int cmd_inspect(const std::vector<std::string>& argv) {
   const Decisions decisions = decide(analysis, modes, needs);
 
   std::string report = format_inventory(analysis.inventory, scene_path);
-  report += "  camera: " + cam.name + ", " + std::to_string(width) + " x " + std::to_string(height) + " pixels\n";
+  report += "  camera: " + cam.name + ", " + std::to_string(width) + " x " +
+            std::to_string(height) + " pixels\n";
   report += format_analysis(analysis);
   report += "decisions for --method " + needs.method + ":\n";
   for (const Decision* d : decisions.all()) report += "  " + d->line() + "\n";

@@ -29,22 +29,29 @@ std::vector<FlagSpec> maps_flags() {
       {"--caustic-photons", "", "N", "photons stored in the caustic map (default: 100000)"},
       {"--shadow-photons", "", "N", "photons stored in the shadow map (default: 100000)"},
       {"--max-emitted", "", "N", "cap on photons emitted per map (default: 64 x the map's target)"},
-      {"--termination", "", "NAME", "rr (Russian roulette, unbiased) | fractional (biased) (default: rr)"},
+      {"--termination", "", "NAME",
+       "rr (Russian roulette, unbiased) | fractional (biased) (default: rr)"},
       {"--k", "", "K", "photons per density estimate, 1..100000 (default: 50)"},
-      {"--max-radius", "", "METRES", "largest search radius in metres (default: 5% of the scene's diagonal)"},
+      {"--max-radius", "", "METRES",
+       "largest search radius in metres (default: 5% of the scene's diagonal)"},
       {"--filter", "", "NAME", "box | cone | gaussian density-estimation filter (default: cone)"},
-      {"--width", "", "W", "picture width in pixels (default: 512, or from --height and the aspect)"},
-      {"--height", "", "H", "picture height in pixels (default: width / camera aspectRatio, else square)"},
+      {"--width", "", "W",
+       "picture width in pixels (default: 512, or from --height and the aspect)"},
+      {"--height", "", "H",
+       "picture height in pixels (default: width / camera aspectRatio, else square)"},
       {"--spp", "", "N", "camera samples per pixel for the radiance views, 1..4096 (default: 4)"},
       {"--camera", "", "NAME", "camera node name (default: the first camera, depth first)"},
-      {"--sampler", "", "NAME", "photon emission sequence: independent | stratified | halton | hammersley | sobol (default: sobol)"},
+      {"--sampler", "", "NAME",
+       "photon emission sequence: independent | stratified | halton | hammersley | sobol (default: "
+       "sobol)"},
       {"--seed", "", "S", "random seed (default: 0)"},
       {"--threads", "", "T", "worker threads, 0 = one per core (default: 0)"},
       traversal_flag(),
       {"--quiet", "-q", "", "no progress bars"},
       {"--help", "-h", "", "print this help"},
   };
-  for (FlagSpec f : lightmap_flags(0)) flags.insert(flags.end() - 2, f);  // radiance views: unfiltered
+  for (FlagSpec f : lightmap_flags(0))
+    flags.insert(flags.end() - 2, f);  // radiance views: unfiltered
   return flags;
 }
 
@@ -53,7 +60,8 @@ struct Output {
   bool quiet;
   void image(const std::string& name, const Image& img, bool normalize_preview) const {
     write_exr((dir / (name + ".exr")).string(), img);
-    write_png((dir / (name + ".png")).string(), normalize_preview ? normalized_for_display(img) : img);
+    write_png((dir / (name + ".png")).string(),
+              normalize_preview ? normalized_for_display(img) : img);
     if (!quiet) std::fprintf(stderr, "wrote %s.exr and .png\n", (dir / name).string().c_str());
   }
 };
@@ -67,13 +75,15 @@ PhotonMap caustic_by_bounces(const PhotonMap& caustic, int bounces) {
 }
 
 nlohmann::json map_json(const PhotonSet& set, const PhotonMap& map, double build_seconds) {
-  return {{"emitted", set.emitted},
-          {"stored", map.size()},
-          {"bytes", {{"photons", map.size() * sizeof(Photon)}, {"index", map.index_bytes()}}},
-          {"bytes_per_photon", map.empty() ? 0.0 : (map.size() * sizeof(Photon) + map.index_bytes()) / double(map.size())},
-          {"shooting_seconds", set.seconds},
-          {"kdtree_build_seconds", build_seconds},
-          {"note", set.note}};
+  return {
+      {"emitted", set.emitted},
+      {"stored", map.size()},
+      {"bytes", {{"photons", map.size() * sizeof(Photon)}, {"index", map.index_bytes()}}},
+      {"bytes_per_photon",
+       map.empty() ? 0.0 : (map.size() * sizeof(Photon) + map.index_bytes()) / double(map.size())},
+      {"shooting_seconds", set.seconds},
+      {"kdtree_build_seconds", build_seconds},
+      {"note", set.note}};
 }
 
 }  // namespace
@@ -82,12 +92,14 @@ int cmd_maps(const std::vector<std::string>& argv) {
   const auto specs = maps_flags();
   cli::Args args(specs, argv, 1);
   if (args.flag("--help")) {
-    std::fputs(cli::format_help("caustic maps [SCENE] --out DIR [options]",
-                                "Shoots the photon maps of SCENE and writes, into DIR, pictures of each map seen\n"
-                                "from the camera (EXR + PNG), PLY point clouds, and maps.json.",
-                                specs)
-                   .c_str(),
-               stdout);
+    std::fputs(
+        cli::format_help(
+            "caustic maps [SCENE] --out DIR [options]",
+            "Shoots the photon maps of SCENE and writes, into DIR, pictures of each map seen\n"
+            "from the camera (EXR + PNG), PLY point clouds, and maps.json.",
+            specs)
+            .c_str(),
+        stdout);
     return 0;
   }
   if (!args.has("--out")) throw UsageError("--out DIR is required");
@@ -102,7 +114,8 @@ int cmd_maps(const std::vector<std::string>& argv) {
   shoot.caustic_photons = args.integer("--caustic-photons", 100000, 0, 1LL << 31);
   shoot.shadow_photons = args.integer("--shadow-photons", 100000, 0, 1LL << 31);
   shoot.max_emitted = args.integer("--max-emitted", 0, 0, 1LL << 42);
-  shoot.termination = parse_choice("--termination", args.text("--termination", "rr"), parse_termination);
+  shoot.termination =
+      parse_choice("--termination", args.text("--termination", "rr"), parse_termination);
   shoot.sampler = parse_choice("--sampler", args.text("--sampler", "sobol"), parse_sampler_kind);
   shoot.seed = args.unsigned_integer("--seed", 0);
   shoot.quiet = args.flag("--quiet");
@@ -119,7 +132,8 @@ int cmd_maps(const std::vector<std::string>& argv) {
   args.integer("--width", 0, 1, 16384);
   args.integer("--height", 0, 1, 16384);
 
-  const std::string scene_path = args.positionals().empty() ? default_scene() : args.positionals()[0];
+  const std::string scene_path =
+      args.positionals().empty() ? default_scene() : args.positionals()[0];
   SceneData data = load_gltf(scene_path);
   const Camera cam = choose_camera(data, args.get("--camera"));
   const auto [width, height] = image_size(args, cam);
@@ -189,24 +203,27 @@ int cmd_maps(const std::vector<std::string>& argv) {
   nlohmann::json j;
   j["scene"] = scene_path;
   j["bytes_per_photon_record"] = sizeof(Photon);
-  j["estimate"] = {{"k", est.k}, {"max_radius_m", est.max_radius}, {"filter", args.text("--filter", "cone")}};
+  j["estimate"] = {
+      {"k", est.k}, {"max_radius_m", est.max_radius}, {"filter", args.text("--filter", "cone")}};
   j["maps"] = {{"global", map_json(shot.global, global, global_build)},
                {"caustic", map_json(shot.caustic, caustic, caustic_build)},
                {"shadow", map_json(shot.shadow, shadow, shadow_build)}};
-  j["lightmaps"] = {{"meshes", lightmap_files},
-                    {"texels", lightmaps.texels()},
-                    {"texels_per_meter", lightmaps.atlas().texels_per_meter},
-                    {"bytes_per_texel", lightmaps.bytes_per_texel()},
-                    {"photons_baked", baked.photons},
-                    {"atlas_seconds", atlas_seconds},
-                    {"bake_seconds", baked.seconds},
-                    {"channels", "R G B = front irradiance W/m^2; indirect.*, back.*, back_indirect.*, area (m^2), valid"}};
+  j["lightmaps"] = {
+      {"meshes", lightmap_files},
+      {"texels", lightmaps.texels()},
+      {"texels_per_meter", lightmaps.atlas().texels_per_meter},
+      {"bytes_per_texel", lightmaps.bytes_per_texel()},
+      {"photons_baked", baked.photons},
+      {"atlas_seconds", atlas_seconds},
+      {"bake_seconds", baked.seconds},
+      {"channels",
+       "R G B = front irradiance W/m^2; indirect.*, back.*, back_indirect.*, area (m^2), valid"}};
   j["views_seconds"] = views.seconds();
   j["shooting_stats"] = shot.stats.to_json();
   j["traversal"] = std::string(traversal_name(traversal));
   write_text_atomic((out_dir / "maps.json").string(), j.dump(2) + "\n");
-  std::fprintf(stderr, "maps: global %zu, caustic %zu, shadow %zu photons stored; pictures in %s\n", global.size(),
-               caustic.size(), shadow.size(), out_dir.string().c_str());
+  std::fprintf(stderr, "maps: global %zu, caustic %zu, shadow %zu photons stored; pictures in %s\n",
+               global.size(), caustic.size(), shadow.size(), out_dir.string().c_str());
   return 0;
 }
 

@@ -30,20 +30,42 @@ std::vector<FlagSpec> study_flags() {
   std::string presets;
   for (const auto& p : study::presets()) presets += (presets.empty() ? "" : " | ") + p.name;
   return {
-      {"--preset", "", "NAME", presets + ": a built-in study on a shipped scene (docs/study.md); other flags below override its settings"},
-      {"--methods", "", "LIST", "methods to compare, comma separated: raycast, whitted, path, light, pm, pm-direct, lightmap (default: path)"},
-      {"--budgets", "", "LIST", "equal time: wall-clock seconds per render, comma separated, each in [0.001, 1e6] (default: 0.5,1,2,4)"},
-      {"--spp-budgets", "", "LIST", "equal samples instead: samples per pixel per render, comma separated whole numbers in [1, 1e7]"},
-      {"--repeats", "", "R", "independent renders per method and budget, repeat r with seed S + r, 2..10000 (default: 4)"},
-      {"--reference", "", "REF.exr", "reference image of the study's size (linear EXR; a variance.R/G/B layer, as caustic render --aov variance writes, gives its noise)"},
-      {"--analytic", "", "V", "exact radiance of every pixel in W m^-2 sr^-1, >= 0 (e.g. 20 for scenes/furnace-0.95)"},
-      {"--reference-time", "", "SECONDS", "without --reference/--analytic: render the reference with path for this long, in seconds (default: 20 x the largest budget)"},
-      {"--reference-spp", "", "N", "with --spp-budgets: the rendered reference's samples per pixel, 1..1e8 (default: 20 x the largest budget)"},
-      {"--param", "", "NAME=V1,V2,...", "sweep one method parameter: " + joined(study::param_names()) + " (default: none)"},
-      {"--out", "", "DIR", "output folder for study.csv, study.json, report.html and images/ (created; its parent must exist) (default: study)"},
+      {"--preset", "", "NAME",
+       presets + ": a built-in study on a shipped scene (docs/study.md); other flags below "
+                 "override its settings"},
+      {"--methods", "", "LIST",
+       "methods to compare, comma separated: raycast, whitted, path, light, pm, pm-direct, "
+       "lightmap (default: path)"},
+      {"--budgets", "", "LIST",
+       "equal time: wall-clock seconds per render, comma separated, each in [0.001, 1e6] (default: "
+       "0.5,1,2,4)"},
+      {"--spp-budgets", "", "LIST",
+       "equal samples instead: samples per pixel per render, comma separated whole numbers in [1, "
+       "1e7]"},
+      {"--repeats", "", "R",
+       "independent renders per method and budget, repeat r with seed S + r, 2..10000 (default: "
+       "4)"},
+      {"--reference", "", "REF.exr",
+       "reference image of the study's size (linear EXR; a variance.R/G/B layer, as caustic render "
+       "--aov variance writes, gives its noise)"},
+      {"--analytic", "", "V",
+       "exact radiance of every pixel in W m^-2 sr^-1, >= 0 (e.g. 20 for scenes/furnace-0.95)"},
+      {"--reference-time", "", "SECONDS",
+       "without --reference/--analytic: render the reference with path for this long, in seconds "
+       "(default: 20 x the largest budget)"},
+      {"--reference-spp", "", "N",
+       "with --spp-budgets: the rendered reference's samples per pixel, 1..1e8 (default: 20 x the "
+       "largest budget)"},
+      {"--param", "", "NAME=V1,V2,...",
+       "sweep one method parameter: " + joined(study::param_names()) + " (default: none)"},
+      {"--out", "", "DIR",
+       "output folder for study.csv, study.json, report.html and images/ (created; its parent must "
+       "exist) (default: study)"},
       {"--width", "", "W", "image width in pixels, 1..16384 (default: 64, or the preset's)"},
-      {"--height", "", "H", "image height in pixels, 1..16384 (default: width / camera aspectRatio, or the preset's)"},
-      {"--sampler", "", "NAME", "independent | stratified | halton | hammersley | sobol, for every method (default: sobol)"},
+      {"--height", "", "H",
+       "image height in pixels, 1..16384 (default: width / camera aspectRatio, or the preset's)"},
+      {"--sampler", "", "NAME",
+       "independent | stratified | halton | hammersley | sobol, for every method (default: sobol)"},
       {"--seed", "", "S", "base random seed, a non-negative integer (default: 0)"},
       {"--threads", "", "T", "worker threads per render, 0 = one per core (default: 0)"},
       traversal_flag(),
@@ -66,8 +88,10 @@ std::vector<double> parse_budgets(const std::string& flag, const std::string& li
     double x = std::strtod(item.c_str(), &end);
     const double lo = whole ? 1 : 1e-3, hi = whole ? 1e7 : 1e6;
     if (*end != 0 || !std::isfinite(x) || x < lo || x > hi || (whole && x != std::floor(x)))
-      throw UsageError(flag + ": expected " + (whole ? "whole numbers of samples in [1, 10000000]" : "seconds in [0.001, 1000000]") +
-                       ", got '" + item + "'");
+      throw UsageError(
+          flag + ": expected " +
+          (whole ? "whole numbers of samples in [1, 10000000]" : "seconds in [0.001, 1000000]") +
+          ", got '" + item + "'");
     out.push_back(x);
   }
   return out;
@@ -93,14 +117,20 @@ int cmd_study(const std::vector<std::string>& argv) {
   if (args.flag("--help")) {
     std::string text = cli::format_help(
         "caustic study [SCENE] [options]   |   caustic study --preset NAME [options]",
-        "Renders each method R times per budget and measures, against a reference, MSE, bias^2 and variance\n"
-        "(MSE = bias^2 + variance is computed from its parts and checked), efficiency 1/(MSE x time) and the\n"
-        "time per pass. Writes study.csv, study.json and report.html (plots, images, error maps) to --out.\n"
-        "Radiance is in W m^-2 sr^-1, squared errors in (W m^-2 sr^-1)^2. SCENE defaults to the shipped\n"
+        "Renders each method R times per budget and measures, against a reference, MSE, bias^2 and "
+        "variance\n"
+        "(MSE = bias^2 + variance is computed from its parts and checked), efficiency 1/(MSE x "
+        "time) and the\n"
+        "time per pass. Writes study.csv, study.json and report.html (plots, images, error maps) "
+        "to --out.\n"
+        "Radiance is in W m^-2 sr^-1, squared errors in (W m^-2 sr^-1)^2. SCENE defaults to the "
+        "shipped\n"
         "Cornell box. See docs/study.md.",
         specs);
     text += "\npresets:\n";
-    for (const auto& p : study::presets()) text += "  " + p.name + std::string(20 - std::min<size_t>(18, p.name.size()), ' ') + p.summary + "\n";
+    for (const auto& p : study::presets())
+      text += "  " + p.name + std::string(20 - std::min<size_t>(18, p.name.size()), ' ') +
+              p.summary + "\n";
     std::fputs(text.c_str(), stdout);
     return 0;
   }
@@ -109,9 +139,13 @@ int cmd_study(const std::vector<std::string>& argv) {
   auto preset_name = args.get("--preset");
   if (preset_name) {
     for (const char* f : {"--methods", "--param"})
-      if (args.has(f)) throw UsageError(std::string(f) + " cannot be combined with --preset (the preset fixes it)");
-    if (!args.positionals().empty()) throw UsageError("a SCENE cannot be combined with --preset (the preset fixes it)");
-    spec = parse_choice("--preset", *preset_name, [](const std::string& n) { return study::preset(n, scenes_dir()); });
+      if (args.has(f))
+        throw UsageError(std::string(f) +
+                         " cannot be combined with --preset (the preset fixes it)");
+    if (!args.positionals().empty())
+      throw UsageError("a SCENE cannot be combined with --preset (the preset fixes it)");
+    spec = parse_choice("--preset", *preset_name,
+                        [](const std::string& n) { return study::preset(n, scenes_dir()); });
   } else {
     spec.scene = args.positionals().empty() ? default_scene() : args.positionals()[0];
     spec.title = "caustic study";
@@ -123,7 +157,8 @@ int cmd_study(const std::vector<std::string>& argv) {
     if (auto p = args.get("--param")) {
       size_t eq = p->find('=');
       if (eq == std::string::npos || eq == 0 || eq + 1 == p->size())
-        throw UsageError("--param: expected NAME=V1,V2,... (e.g. photons=10k,40k,160k), got '" + *p + "'");
+        throw UsageError("--param: expected NAME=V1,V2,... (e.g. photons=10k,40k,160k), got '" +
+                         *p + "'");
       param = p->substr(0, eq);
       try {
         values = study::split_list(p->substr(eq + 1));
@@ -138,8 +173,10 @@ int cmd_study(const std::vector<std::string>& argv) {
   }
   if (preset_name && args.has("--sampler"))
     for (study::Variant& v : spec.variants)
-      v.options.sampler = parse_choice("--sampler", args.text("--sampler", "sobol"), parse_sampler_kind);
-  if (args.has("--budgets") && args.has("--spp-budgets")) throw UsageError("--budgets and --spp-budgets exclude each other");
+      v.options.sampler =
+          parse_choice("--sampler", args.text("--sampler", "sobol"), parse_sampler_kind);
+  if (args.has("--budgets") && args.has("--spp-budgets"))
+    throw UsageError("--budgets and --spp-budgets exclude each other");
   if (auto b = args.get("--budgets")) {
     spec.budget_kind = study::BudgetKind::Seconds;
     spec.budgets = parse_budgets("--budgets", *b, false);
@@ -148,7 +185,8 @@ int cmd_study(const std::vector<std::string>& argv) {
     spec.budget_kind = study::BudgetKind::Samples;
     spec.budgets = parse_budgets("--spp-budgets", *b, true);
   }
-  spec.repeats = static_cast<int>(args.integer("--repeats", preset_name ? spec.repeats : 4, 2, 10000));
+  spec.repeats =
+      static_cast<int>(args.integer("--repeats", preset_name ? spec.repeats : 4, 2, 10000));
   spec.seed = args.unsigned_integer("--seed", spec.seed);
   spec.quiet = args.flag("--quiet");
   if (args.has("--width") || args.has("--height")) {
@@ -161,34 +199,45 @@ int cmd_study(const std::vector<std::string>& argv) {
   int reference_flags = args.has("--reference") + args.has("--analytic");
   if (reference_flags > 1) throw UsageError("--reference and --analytic exclude each other");
   if (reference_flags && (args.has("--reference-time") || args.has("--reference-spp")))
-    throw UsageError("--reference-time and --reference-spp are for a rendered reference; drop them with --reference or --analytic");
+    throw UsageError(
+        "--reference-time and --reference-spp are for a rendered reference; drop them with "
+        "--reference or --analytic");
   const bool seconds_mode = spec.budget_kind == study::BudgetKind::Seconds;
   if (args.has("--reference-time") && !seconds_mode)
-    throw UsageError("--reference-time is for --budgets (seconds); with --spp-budgets use --reference-spp");
+    throw UsageError(
+        "--reference-time is for --budgets (seconds); with --spp-budgets use --reference-spp");
   if (args.has("--reference-spp") && seconds_mode)
-    throw UsageError("--reference-spp is for --spp-budgets; with --budgets (seconds) use --reference-time");
+    throw UsageError(
+        "--reference-spp is for --spp-budgets; with --budgets (seconds) use --reference-time");
   if (auto ref = args.get("--reference")) {
-    check_writable_destination("--reference", *ref, ".exr");  // the extension and folder checks apply to inputs too
+    check_writable_destination("--reference", *ref,
+                               ".exr");  // the extension and folder checks apply to inputs too
     if (!fs::is_regular_file(*ref)) throw UsageError("--reference: '" + *ref + "' does not exist");
     spec.reference = {study::ReferenceSpec::Kind::File, *ref, 0, 0};
   } else if (args.has("--analytic")) {
-    spec.reference = {study::ReferenceSpec::Kind::Analytic, "", args.real("--analytic", 0, 0, 1e30), 0};
-  } else if (spec.reference.kind == study::ReferenceSpec::Kind::Render) {  // a preset's analytic answer stays
-    if (args.has("--reference-time")) spec.reference.amount = args.real("--reference-time", 0, 1e-3, 1e7);
+    spec.reference = {study::ReferenceSpec::Kind::Analytic, "", args.real("--analytic", 0, 0, 1e30),
+                      0};
+  } else if (spec.reference.kind ==
+             study::ReferenceSpec::Kind::Render) {  // a preset's analytic answer stays
+    if (args.has("--reference-time"))
+      spec.reference.amount = args.real("--reference-time", 0, 1e-3, 1e7);
     else if (args.has("--reference-spp"))
       spec.reference.amount = static_cast<double>(args.integer("--reference-spp", 0, 1, 100000000));
     else if (args.has("--budgets") || args.has("--spp-budgets"))
       spec.reference.amount = 0;  // 20 x the largest of the new budgets
   } else if (args.has("--reference-time") || args.has("--reference-spp")) {
-    throw UsageError("--reference-time / --reference-spp: preset '" + *preset_name + "' has an analytic reference");
+    throw UsageError("--reference-time / --reference-spp: preset '" + *preset_name +
+                     "' has an analytic reference");
   }
   const long long threads = args.integer("--threads", 0, 0, 1024);
   spec.traversal = parse_traversal_flag(args);
   const std::string out = args.text("--out", "study");
   {
     fs::path parent = fs::path(out).parent_path();
-    if (!parent.empty() && !fs::is_directory(parent)) throw UsageError("--out: folder '" + parent.string() + "' does not exist");
-    if (fs::exists(out) && !fs::is_directory(out)) throw UsageError("--out: '" + out + "' exists and is not a folder");
+    if (!parent.empty() && !fs::is_directory(parent))
+      throw UsageError("--out: folder '" + parent.string() + "' does not exist");
+    if (fs::exists(out) && !fs::is_directory(out))
+      throw UsageError("--out: '" + out + "' exists and is not a folder");
   }
   try {
     spec.validate();
@@ -197,7 +246,8 @@ int cmd_study(const std::vector<std::string>& argv) {
   }
 
   tbb::global_control control(tbb::global_control::max_allowed_parallelism,
-                              threads > 0 ? static_cast<size_t>(threads) : static_cast<size_t>(tbb::info::default_concurrency()));
+                              threads > 0 ? static_cast<size_t>(threads)
+                                          : static_cast<size_t>(tbb::info::default_concurrency()));
   study::StudyResult result;
   try {
     result = study::run_study(spec);
@@ -207,11 +257,12 @@ int cmd_study(const std::vector<std::string>& argv) {
   study::write_report(out, result);
   if (!spec.quiet) {
     std::fprintf(stderr, "%s", study::summary_table(result).c_str());
-    std::fprintf(stderr, "reference: %s; its noise %.4g (W m^-2 sr^-1)^2\n", result.reference_info.description.c_str(),
-                 result.reference_info.noise);
+    std::fprintf(stderr, "reference: %s; its noise %.4g (W m^-2 sr^-1)^2\n",
+                 result.reference_info.description.c_str(), result.reference_info.noise);
   }
-  std::fprintf(stderr, "study: %zu renders in %.1f s; wrote %s/study.csv, study.json, report.html\n",
-               result.rows.size() * static_cast<size_t>(spec.repeats), result.total_seconds, out.c_str());
+  std::fprintf(
+      stderr, "study: %zu renders in %.1f s; wrote %s/study.csv, study.json, report.html\n",
+      result.rows.size() * static_cast<size_t>(spec.repeats), result.total_seconds, out.c_str());
   return 0;
 }
 

@@ -18,7 +18,8 @@ inline constexpr int kExitUsage = 2;  // bad flags or bad input files
 inline constexpr int kExitFailure = 1;
 
 /// Usage error unless `path` ends in `ext` and its folder exists.
-void check_writable_destination(const std::string& flag, const std::string& path, const std::string& ext);
+void check_writable_destination(const std::string& flag, const std::string& path,
+                                const std::string& ext);
 /// The shipped default scene (scenes/cornell-box).
 std::string default_scene();
 /// The camera named by --camera, else the first one.

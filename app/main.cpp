@@ -19,9 +19,12 @@ const char* kTopHelp =
     "\n"
     "commands:\n"
     "  render [SCENE]   render a scene to an OpenEXR image (see caustic render --help)\n"
-    "  maps [SCENE]     shoot the photon maps and write pictures of them (see caustic maps --help)\n"
-    "  bake [SCENE]     bake lightmaps and write the scene with them attached (see caustic bake --help)\n"
-    "  study [SCENE]    bias, variance and efficiency of methods on a scene (see caustic study --help)\n"
+    "  maps [SCENE]     shoot the photon maps and write pictures of them (see caustic maps "
+    "--help)\n"
+    "  bake [SCENE]     bake lightmaps and write the scene with them attached (see caustic bake "
+    "--help)\n"
+    "  study [SCENE]    bias, variance and efficiency of methods on a scene (see caustic study "
+    "--help)\n"
     "  inspect [SCENE]  the scene's inventory, its light path classes and the maps they need\n"
     "\n"
     "SCENE is a .gltf or .glb file; without it, the shipped default scene\n"
@@ -40,7 +43,8 @@ int run(int argc, char** argv) {
   if (command == "bake") return cmd_bake(args);
   if (command == "study") return cmd_study(args);
   if (command == "inspect") return cmd_inspect(args);
-  throw UsageError("unknown command '" + command + "' (expected: render, maps, inspect, bake or study; see caustic --help)");
+  throw UsageError("unknown command '" + command +
+                   "' (expected: render, maps, inspect, bake or study; see caustic --help)");
 }
 
 }  // namespace

@@ -58,7 +58,8 @@ void cost_model_row(const char* what, const Scene& scene, const PerspectiveCamer
   Pcg32 rng(7);
   std::vector<Ray> rays;
   for (int i = 0; rays.size() < 200000 && i < 2000000; ++i) {
-    Ray r = camera.generate({rng.next_float() * camera.width(), rng.next_float() * camera.height()});
+    Ray r =
+        camera.generate({rng.next_float() * camera.width(), rng.next_float() * camera.height()});
     auto hit = scene.intersect(r);
     if (!hit) continue;
     auto ls = scene.lights().sample_li(hit->p, rng.next_2d());
@@ -71,8 +72,8 @@ void cost_model_row(const char* what, const Scene& scene, const PerspectiveCamer
   const double ray_us = 1e6 * t.seconds() / std::max<size_t>(1, rays.size());
   AnalysisOptions ao;
   SceneAnalysis a = analyse_scene(scene, camera, ao);
-  std::printf("  %-34s %8zu tris: occlusion ray %.3f us measured, %.3f us model (%zu%% blocked)\n", what,
-              scene.triangles().size(), ray_us, a.pilot.shadow_ray_cost_us,
+  std::printf("  %-34s %8zu tris: occlusion ray %.3f us measured, %.3f us model (%zu%% blocked)\n",
+              what, scene.triangles().size(), ray_us, a.pilot.shadow_ray_cost_us,
               rays.empty() ? size_t(0) : 100 * blocked / rays.size());
 }
 
@@ -97,8 +98,11 @@ int main(int argc, char** argv) {
     const double analysis = plan.seconds("analysis");
     render(scene, camera, opt);
     const double seconds = total.seconds();
-    std::printf("1. analysis share of the default render (pm %dx%d, 16 spp, default scene, all threads):\n", size, size);
-    std::printf("   analysis %.3f s of %.2f s = %.2f%% (target < 5%%)\n", analysis, seconds, 100 * analysis / seconds);
+    std::printf(
+        "1. analysis share of the default render (pm %dx%d, 16 spp, default scene, all threads):\n",
+        size, size);
+    std::printf("   analysis %.3f s of %.2f s = %.2f%% (target < 5%%)\n", analysis, seconds,
+                100 * analysis / seconds);
   }
 
   // 2. The shadow-map cost model, one thread.
@@ -117,7 +121,8 @@ int main(int argc, char** argv) {
       Camera cam = data.cameras.front();
       Scene scene(std::move(data));
       PerspectiveCamera camera(cam, 256, 256);
-      cost_model_row(("cornell-diffuse + " + std::to_string(2 * n * n) + "-triangle floor").c_str(), scene, camera);
+      cost_model_row(("cornell-diffuse + " + std::to_string(2 * n * n) + "-triangle floor").c_str(),
+                     scene, camera);
     }
     SceneData data = load_gltf(scene_file("cornell-box"));
     Camera cam = data.cameras.front();
@@ -133,32 +138,40 @@ int main(int argc, char** argv) {
       Pcg32 rng(3);
       std::vector<std::pair<Vec3, Vec3>> points;
       while (points.size() < 100000) {
-        auto hit = scene.intersect(camera.generate({rng.next_float() * 256, rng.next_float() * 256}));
+        auto hit =
+            scene.intersect(camera.generate({rng.next_float() * 256, rng.next_float() * 256}));
         if (hit) points.push_back({hit->p, hit->ns});
       }
       const float radius = 0.05f * length(scene.bounds().extent());
       Timer t;
       size_t unanimous = 0;
-      for (auto [p, n] : points) unanimous += shadow_vote(map, p, n, 16, radius) != ShadowVote::Undecided;
+      for (auto [p, n] : points)
+        unanimous += shadow_vote(map, p, n, 16, radius) != ShadowVote::Undecided;
       const double vote_us = 1e6 * t.seconds() / points.size();
       AnalysisOptions ao;
       ao.shadow_map_photons = stored;
       SceneAnalysis a = analyse_scene(scene, camera, ao);
-      std::printf("  shadow vote, k = 16, %8zu photons: %.3f us measured, %.3f us model (%zu%% unanimous)\n", stored,
-                  vote_us, a.pilot.shadow_vote_cost_us, 100 * unanimous / points.size());
+      std::printf(
+          "  shadow vote, k = 16, %8zu photons: %.3f us measured, %.3f us model (%zu%% "
+          "unanimous)\n",
+          stored, vote_us, a.pilot.shadow_vote_cost_us, 100 * unanimous / points.size());
     }
   }
 
   // 3. auto against everything on, on the diffuse-only box, at equal settings.
   {
-    const std::string ref_path = std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/cornell-diffuse/cornell-diffuse.exr";
-    SceneData data = load_gltf(std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/cornell-diffuse/cornell-diffuse.gltf");
+    const std::string ref_path =
+        std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/cornell-diffuse/cornell-diffuse.exr";
+    SceneData data = load_gltf(std::string(CAUSTIC_SOURCE_DIR) +
+                               "/tests/data/refs/cornell-diffuse/cornell-diffuse.gltf");
     Image ref = read_image(ref_path);
     Camera cam = data.cameras.front();
     Scene scene(std::move(data));
     PerspectiveCamera camera(cam, ref.width, ref.height);
-    std::printf("3. auto vs all on, cornell-diffuse %dx%d, pm, 16 spp, 200k global photons (all threads):\n", ref.width,
-                ref.height);
+    std::printf(
+        "3. auto vs all on, cornell-diffuse %dx%d, pm, 16 spp, 200k global photons (all "
+        "threads):\n",
+        ref.width, ref.height);
     double secs[2] = {0, 0}, err[2] = {0, 0};
     for (int pass = 0; pass < 2; ++pass)
       for (int forced = 0; forced < 2; ++forced) {
@@ -167,7 +180,9 @@ int main(int argc, char** argv) {
         opt.quiet = true;
         opt.seed = 11;
         MapModes modes;
-        if (forced) modes.caustic_map = modes.global_map = modes.shadow_map = modes.irradiance_cache = Mode::On;
+        if (forced)
+          modes.caustic_map = modes.global_map = modes.shadow_map = modes.irradiance_cache =
+              Mode::On;
         Timer t;
         Stats plan;
         plan_maps(scene, camera, opt, modes, plan);

@@ -52,7 +52,8 @@ std::vector<CacheRecord> make_records(size_t count, float accuracy, Pcg32& rng) 
     for (int i = 0; i < side * side && out.size() < count; ++i) {
       if (static_cast<size_t>(i) >= per_face) break;
       CacheRecord r;
-      float u = (i % side + rng.next_float()) * spacing, v = (i / side + rng.next_float()) * spacing;
+      float u = (i % side + rng.next_float()) * spacing,
+            v = (i / side + rng.next_float()) * spacing;
       face_point(f, u, v, r.p, r.n);
       r.r = 1.5f * spacing / accuracy * std::pow(2.0f, rng.next_float() - 0.5f);  // x [0.7, 1.4]
       r.e = Color(1 + rng.next_float(), 1 + rng.next_float(), 1 + rng.next_float());
@@ -65,7 +66,8 @@ std::vector<CacheRecord> make_records(size_t count, float accuracy, Pcg32& rng) 
   }
   // Shuffle (deterministically) so that insertion order is not spatially coherent, as in a
   // renderer that inserts batches from tiles all over the image.
-  for (size_t i = out.size(); i > 1; --i) std::swap(out[i - 1], out[rng.bounded(static_cast<uint32_t>(i))]);
+  for (size_t i = out.size(); i > 1; --i)
+    std::swap(out[i - 1], out[rng.bounded(static_cast<uint32_t>(i))]);
   return out;
 }
 
@@ -100,17 +102,20 @@ int main(int argc, char** argv) {
     } else if (a == "--seed") {
       seed = std::strtoull(value().c_str(), nullptr, 10);
     } else {
-      std::fprintf(stderr, "usage: bench_irradiance_cache [--records N[,N...]] [--queries Q] [--accuracy A] [--seed S]\n");
+      std::fprintf(stderr,
+                   "usage: bench_irradiance_cache [--records N[,N...]] [--queries Q] [--accuracy "
+                   "A] [--seed S]\n");
       return 2;
     }
   }
   Bounds bounds;
   bounds.expand(Vec3(0.0f));
   bounds.expand(Vec3(1.0f));
-  std::printf("irradiance cache, records on the faces of the unit cube, accuracy %.3g, %zu queries\n", accuracy,
-              queries);
-  std::printf("%9s %10s %10s %8s %9s %13s %13s %13s %7s %8s\n", "records", "insert s", "no-clamp s", "shrunk", "covered",
-              "octree /s", "scan /s", "octree MT /s", "ratio", "agree");
+  std::printf(
+      "irradiance cache, records on the faces of the unit cube, accuracy %.3g, %zu queries\n",
+      accuracy, queries);
+  std::printf("%9s %10s %10s %8s %9s %13s %13s %13s %7s %8s\n", "records", "insert s", "no-clamp s",
+              "shrunk", "covered", "octree /s", "scan /s", "octree MT /s", "ratio", "agree");
   for (size_t count : counts) {
     Pcg32 rng(seed, count);
     auto recs = make_records(count, accuracy, rng);
@@ -134,7 +139,9 @@ int main(int argc, char** argv) {
     for (size_t i = 0; i < recs.size(); ++i) shrunk += cache.records()[i].r < recs[i].r;
 
     std::vector<Vec3> qp(queries), qn(queries);
-    for (size_t q = 0; q < queries; ++q) face_point(static_cast<int>(rng.bounded(6)), rng.next_float(), rng.next_float(), qp[q], qn[q]);
+    for (size_t q = 0; q < queries; ++q)
+      face_point(static_cast<int>(rng.bounded(6)), rng.next_float(), rng.next_float(), qp[q],
+                 qn[q]);
 
     // Octree, one thread.
     std::vector<std::optional<Color>> tree(queries);
@@ -146,10 +153,12 @@ int main(int argc, char** argv) {
     // Octree, all threads.
     std::vector<std::optional<Color>> mt(queries);
     t0 = now();
-    tbb::parallel_for(size_t(0), queries, [&](size_t q) { mt[q] = cache.interpolate(qp[q], qn[q]); });
+    tbb::parallel_for(size_t(0), queries,
+                      [&](size_t q) { mt[q] = cache.interpolate(qp[q], qn[q]); });
     double mt_s = now() - t0;
     // Scan: a prefix of the same queries, sized to about 2e8 record tests.
-    size_t scan_queries = std::max<size_t>(200, std::min(queries, static_cast<size_t>(2e8 / count)));
+    size_t scan_queries =
+        std::max<size_t>(200, std::min(queries, static_cast<size_t>(2e8 / count)));
     size_t agree = 0;
     t0 = now();
     std::vector<std::optional<Color>> scan(scan_queries);
@@ -160,9 +169,11 @@ int main(int argc, char** argv) {
       if (same && scan[q]) same = length(*scan[q] - *tree[q]) <= 1e-5f * length(*scan[q]);
       agree += same;
     }
-    double tree_rate = queries / tree_s, scan_rate = scan_queries / scan_s, mt_rate = queries / mt_s;
-    std::printf("%9zu %10.3f %10.3f %7.1f%% %8.1f%% %13.4g %13.4g %13.4g %7.0f %7zu/%zu\n", count, insert_s, plain_s,
-                100.0 * shrunk / count, 100.0 * covered / queries, tree_rate, scan_rate, mt_rate, tree_rate / scan_rate, agree, scan_queries);
+    double tree_rate = queries / tree_s, scan_rate = scan_queries / scan_s,
+           mt_rate = queries / mt_s;
+    std::printf("%9zu %10.3f %10.3f %7.1f%% %8.1f%% %13.4g %13.4g %13.4g %7.0f %7zu/%zu\n", count,
+                insert_s, plain_s, 100.0 * shrunk / count, 100.0 * covered / queries, tree_rate,
+                scan_rate, mt_rate, tree_rate / scan_rate, agree, scan_queries);
   }
   return 0;
 }

@@ -22,9 +22,7 @@
 
 using namespace caustic;
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 int main(int argc, char** argv) {
   int size = 128;

@@ -138,27 +138,34 @@ double best_seconds(F f) {
 
 std::atomic<uint64_t> g_sink{0};
 
-double our_knn_qps(const PhotonMap& map, const std::vector<SurfacePoint>& qs, int threads, size_t k, int reps = 3) {
-  return qps(threads, qs.size(), [&](const tbb::blocked_range<size_t>& r) {
-    PhotonQuery q;
-    uint64_t s = 0;
-    for (size_t i = r.begin(); i != r.end(); ++i) s += q.knn(map, qs[i].p, k, 0.1f).size();
-    g_sink += s;
-  }, reps);
+double our_knn_qps(const PhotonMap& map, const std::vector<SurfacePoint>& qs, int threads, size_t k,
+                   int reps = 3) {
+  return qps(
+      threads, qs.size(),
+      [&](const tbb::blocked_range<size_t>& r) {
+        PhotonQuery q;
+        uint64_t s = 0;
+        for (size_t i = r.begin(); i != r.end(); ++i) s += q.knn(map, qs[i].p, k, 0.1f).size();
+        g_sink += s;
+      },
+      reps);
 }
 
-double estimate_qps(const PhotonMap& map, const std::vector<SurfacePoint>& qs, int threads, const EstimateOptions& o,
-                    int reps = 3) {
+double estimate_qps(const PhotonMap& map, const std::vector<SurfacePoint>& qs, int threads,
+                    const EstimateOptions& o, int reps = 3) {
   Bsdf bsdf;
-  return qps(threads, qs.size(), [&](const tbb::blocked_range<size_t>& r) {
-    PhotonQuery q;
-    float s = 0;
-    for (size_t i = r.begin(); i != r.end(); ++i) {
-      Frame f(qs[i].n);
-      s += radiance_estimate(map, q, qs[i].p, qs[i].n, qs[i].n, bsdf, f, o).x;
-    }
-    g_sink += static_cast<uint64_t>(s);
-  }, reps);
+  return qps(
+      threads, qs.size(),
+      [&](const tbb::blocked_range<size_t>& r) {
+        PhotonQuery q;
+        float s = 0;
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+          Frame f(qs[i].n);
+          s += radiance_estimate(map, q, qs[i].p, qs[i].n, qs[i].n, bsdf, f, o).x;
+        }
+        g_sink += static_cast<uint64_t>(s);
+      },
+      reps);
 }
 
 /// FLANN's own API: flann::Index over the same points (in place, 32-byte stride), batched
@@ -170,7 +177,8 @@ struct RawFlann {
     auto ph = map.photons();
     flann::Matrix<float> pts(const_cast<float*>(&ph[0].position.x), ph.size(), 3, sizeof(Photon));
     Timer t;
-    index = std::make_unique<flann::Index<flann::L2_3D<float>>>(pts, flann::KDTreeSingleIndexParams(leaf));
+    index = std::make_unique<flann::Index<flann::L2_3D<float>>>(
+        pts, flann::KDTreeSingleIndexParams(leaf));
     index->buildIndex();
     build_s = t.seconds();
   }
@@ -221,8 +229,10 @@ int main(int argc, char** argv) {
   configs.push_back({"single leaf 48 +copy, unsorted", {K::SingleTree, 48, true, false, false}});
   configs.push_back({"single leaf 48, unsorted", {K::SingleTree, 48, false, false, false}});
   configs.push_back({"KDTreeIndex (1 tree)", {K::RandomTree, 1, false, true, false}});
-  std::printf("Index comparison: %zu box photons, %zu queries, 1 thread (CPU time), best of 5 "
-              "interleaved rounds\n", big, q_small.size());
+  std::printf(
+      "Index comparison: %zu box photons, %zu queries, 1 thread (CPU time), best of 5 "
+      "interleaved rounds\n",
+      big, q_small.size());
   std::vector<PhotonMap> maps(configs.size());
   std::vector<double> build(configs.size()), knn(configs.size(), 0), estq(configs.size(), 0);
   for (size_t c = 0; c < configs.size(); ++c)
@@ -232,19 +242,22 @@ int main(int argc, char** argv) {
       knn[c] = std::max(knn[c], our_knn_qps(maps[c], q_small, 1, 50, 1));
       estq[c] = std::max(estq[c], estimate_qps(maps[c], q_small, 1, est, 1));
     }
-  std::printf("%-32s %9s %12s %12s %10s\n", "index", "build s", "kNN50 q/s", "estimate q/s", "B/photon");
+  std::printf("%-32s %9s %12s %12s %10s\n", "index", "build s", "kNN50 q/s", "estimate q/s",
+              "B/photon");
   for (size_t c = 0; c < configs.size(); ++c)
-    std::printf("%-32s %9.3f %12.0f %12.0f %10.1f\n", configs[c].name.c_str(), build[c], knn[c], estq[c],
-                sizeof(Photon) + double(maps[c].index_bytes()) / maps[c].size());
+    std::printf("%-32s %9.3f %12.0f %12.0f %10.1f\n", configs[c].name.c_str(), build[c], knn[c],
+                estq[c], sizeof(Photon) + double(maps[c].index_bytes()) / maps[c].size());
   maps.clear();
 
   // ---- build time, throughput against raw FLANN, memory (the default options)
   PhotonMapOptions def;
-  std::printf("\nDefault map (single tree, leaf %d, copy %d, Morton %d, leaf order %d) against raw FLANN "
-              "(flann::Index, KDTreeSingleIndex, same leaf, its default position copy, batched knnSearch)\n",
-              def.leaf_size, def.reorder, def.morton_sort, def.leaf_order);
-  std::printf("%-10s %8s %7s %8s %8s %3s %11s %11s %11s %8s\n", "set", "photons", "build s", "flann s",
-              "B/photon", "thr", "raw q/s", "our kNN q/s", "est q/s", "est/raw");
+  std::printf(
+      "\nDefault map (single tree, leaf %d, copy %d, Morton %d, leaf order %d) against raw FLANN "
+      "(flann::Index, KDTreeSingleIndex, same leaf, its default position copy, batched "
+      "knnSearch)\n",
+      def.leaf_size, def.reorder, def.morton_sort, def.leaf_order);
+  std::printf("%-10s %8s %7s %8s %8s %3s %11s %11s %11s %8s\n", "set", "photons", "build s",
+              "flann s", "B/photon", "thr", "raw q/s", "our kNN q/s", "est q/s", "est/raw");
   for (size_t n : quick ? std::vector<size_t>{100000} : std::vector<size_t>{100000, 1000000}) {
     for (bool cl : {false, true}) {
       std::vector<Photon> v = make_set(n, cl, 2);
@@ -256,8 +269,8 @@ int main(int argc, char** argv) {
         double r = raw.qps_knn(queries, th, 50);
         double k = our_knn_qps(map, queries, th, 50);
         double e = estimate_qps(map, queries, th, est);
-        std::printf("%-10s %8zu %7.3f %8.3f %8.1f %3d %11.0f %11.0f %11.0f %8.2f\n", cl ? "clustered" : "box", n,
-                    build, raw.build_s, bpp, th, r, k, e, e / r);
+        std::printf("%-10s %8zu %7.3f %8.3f %8.1f %3d %11.0f %11.0f %11.0f %8.2f\n",
+                    cl ? "clustered" : "box", n, build, raw.build_s, bpp, th, r, k, e, e / r);
         std::fflush(stdout);
       }
     }
@@ -271,13 +284,16 @@ int main(int argc, char** argv) {
     Timer t;
     rp = RadiancePhotons::build(global, 0.25f, est);
     double build_s = t.seconds();
-    std::printf("\nRadiance photons from %zu box photons (fraction 0.25, k = %zu): %zu built in %.3f s "
-                "(%d threads)\n", big, est.k, rp.size(), build_s, all);
+    std::printf(
+        "\nRadiance photons from %zu box photons (fraction 0.25, k = %zu): %zu built in %.3f s "
+        "(%d threads)\n",
+        big, est.k, rp.size(), build_s, all);
     for (int th : {1, all}) {
       double l = qps(th, queries.size(), [&](const tbb::blocked_range<size_t>& r) {
         PhotonQuery q;
         float s = 0;
-        for (size_t i = r.begin(); i != r.end(); ++i) s += rp.lookup(q, queries[i].p, queries[i].n).x;
+        for (size_t i = r.begin(); i != r.end(); ++i)
+          s += rp.lookup(q, queries[i].p, queries[i].n).x;
         g_sink += static_cast<uint64_t>(s);
       });
       std::printf("  lookup, %d thread(s): %.0f q/s\n", th, l);

@@ -53,15 +53,17 @@ int main(int argc, char** argv) {
     else if (!a.empty() && a[0] != '-')
       path = a;
     else {
-      std::fprintf(stderr, "usage: bench_photons [SCENE.gltf] [--global N] [--caustic N] [--shadow N] [--seed S]\n");
+      std::fprintf(
+          stderr,
+          "usage: bench_photons [SCENE.gltf] [--global N] [--caustic N] [--shadow N] [--seed S]\n");
       return 2;
     }
   }
   Scene scene(load_gltf(path));
-  std::printf("photon shooting on %s (%zu triangles, %zu lights)\n", path.c_str(), scene.triangles().size(),
-              scene.lights().lights().size());
-  std::printf("%-8s %10s %10s %8s %12s %12s %10s %10s\n", "map", "emitted", "stored", "seconds", "emitted/s",
-              "stored/s", "rays/path", "map MiB");
+  std::printf("photon shooting on %s (%zu triangles, %zu lights)\n", path.c_str(),
+              scene.triangles().size(), scene.lights().lights().size());
+  std::printf("%-8s %10s %10s %8s %12s %12s %10s %10s\n", "map", "emitted", "stored", "seconds",
+              "emitted/s", "stored/s", "rays/path", "map MiB");
   for (const MapRun& run : runs) {
     if (run.photons == 0) continue;
     ShootOptions o;
@@ -70,11 +72,12 @@ int main(int argc, char** argv) {
     o.quiet = true;
     ShootResult r = shoot_photons(scene, o);
     const PhotonSet& s = r.*run.set;
-    double rays = r.stats.to_json()[std::string("photons.") + run.name + ".rays"]["value"].get<double>();
+    double rays =
+        r.stats.to_json()[std::string("photons.") + run.name + ".rays"]["value"].get<double>();
     double secs = std::max(s.seconds, 1e-9);
     std::printf("%-8s %10llu %10zu %8.3f %12.4g %12.4g %10.3f %10.2f\n", run.name,
-                static_cast<unsigned long long>(s.emitted), s.photons.size(), s.seconds, s.emitted / secs,
-                s.photons.size() / secs, s.emitted ? rays / s.emitted : 0.0,
+                static_cast<unsigned long long>(s.emitted), s.photons.size(), s.seconds,
+                s.emitted / secs, s.photons.size() / secs, s.emitted ? rays / s.emitted : 0.0,
                 s.photons.size() * sizeof(Photon) / (1024.0 * 1024.0));
     if (!s.note.empty()) std::printf("  note: %s\n", s.note.c_str());
   }

@@ -31,7 +31,8 @@ struct Run {
   RenderResult result;
   /// The final-gathering stages alone: the cache's overture plus the image pass.
   double gathering() const {
-    return result.stats.seconds("pm: cache overture") + result.stats.seconds("pm: gathering (image pass)");
+    return result.stats.seconds("pm: cache overture") +
+           result.stats.seconds("pm: gathering (image pass)");
   }
 };
 
@@ -68,7 +69,8 @@ RenderOptions pm_rung(int i) {
 }
 
 void bench_scene(const std::string& name, int size, uint32_t ref_spp) {
-  const std::string file = std::string(CAUSTIC_SOURCE_DIR) + "/scenes/" + name + "/" + name + ".gltf";
+  const std::string file =
+      std::string(CAUSTIC_SOURCE_DIR) + "/scenes/" + name + "/" + name + ".gltf";
   SceneData data = load_gltf(file);
   Camera c = data.cameras.front();
   Scene scene(std::move(data));
@@ -80,7 +82,8 @@ void bench_scene(const std::string& name, int size, uint32_t ref_spp) {
   ro.seed = 12345;
   ro.quiet = true;
   Run ref = run(scene, cam, ro, nullptr);
-  std::printf("\n%s, %dx%d: reference path %u spp in %.1f s\n", name.c_str(), size, size, ref_spp, ref.seconds);
+  std::printf("\n%s, %dx%d: reference path %u spp in %.1f s\n", name.c_str(), size, size, ref_spp,
+              ref.seconds);
   const Film& rf = ref.result.film;
 
   std::vector<Point> path_pts, pm_pts;
@@ -92,25 +95,30 @@ void bench_scene(const std::string& name, int size, uint32_t ref_spp) {
     o.quiet = true;
     Run r = run(scene, cam, o, &rf);
     path_pts.push_back({"path " + std::to_string(spp) + " spp", r.seconds, r.rel_mse});
-    std::printf("  path %5u spp:                          %7.2f s  relMSE %.5f\n", spp, r.seconds, r.rel_mse);
+    std::printf("  path %5u spp:                          %7.2f s  relMSE %.5f\n", spp, r.seconds,
+                r.rel_mse);
     if (r.rel_mse < 0.002) break;
   }
   for (int i = 0; i < 5; ++i) {
     RenderOptions o = pm_rung(i);
     Run r = run(scene, cam, o, &rf);
-    pm_pts.push_back({"pm " + std::to_string(o.pm.global_photons / 1000) + "k photons " + std::to_string(o.spp) + " spp",
+    pm_pts.push_back({"pm " + std::to_string(o.pm.global_photons / 1000) + "k photons " +
+                          std::to_string(o.spp) + " spp",
                       r.seconds, r.rel_mse});
     std::printf("  pm %4lluk photons %4u spp, 4x16 gather: %7.2f s  relMSE %.5f\n",
-                static_cast<unsigned long long>(o.pm.global_photons / 1000), o.spp, r.seconds, r.rel_mse);
+                static_cast<unsigned long long>(o.pm.global_photons / 1000), o.spp, r.seconds,
+                r.rel_mse);
   }
   for (double target : {0.02, 0.01, 0.005}) {
     const Point* a = first_below(path_pts, target);
     const Point* b = first_below(pm_pts, target);
     if (a && b)
-      std::printf("  relMSE target %.3f: path %.2f s (%s), pm %.2f s (%s): path / pm = %.2f\n", target, a->seconds,
-                  a->what.c_str(), b->seconds, b->what.c_str(), a->seconds / b->seconds);
+      std::printf("  relMSE target %.3f: path %.2f s (%s), pm %.2f s (%s): path / pm = %.2f\n",
+                  target, a->seconds, a->what.c_str(), b->seconds, b->what.c_str(),
+                  a->seconds / b->seconds);
     else
-      std::printf("  relMSE target %.3f: %s does not reach it on this ladder\n", target, a ? "pm" : "path");
+      std::printf("  relMSE target %.3f: %s does not reach it on this ladder\n", target,
+                  a ? "pm" : "path");
   }
 
   // Irradiance cache against brute force at equal error: 200k photons, 4 and 16 spp.
@@ -119,11 +127,13 @@ void bench_scene(const std::string& name, int size, uint32_t ref_spp) {
     oc.spp = spp;
     Run cached = run(scene, cam, oc, &rf);
     auto js = cached.result.stats.to_json();
-    std::printf("  cache, %2u spp, 4x16 gather: %.0f records, %.1f%% of Lambertian first hits interpolated: %.2f s, "
-                "relMSE %.5f (gathering %.2f s)\n",
-                spp, js["pm.cache.records"]["value"].get<double>(),
-                100 * js["pm.cache.interpolated_fraction"]["value"].get<double>(), cached.seconds, cached.rel_mse,
-                cached.gathering());
+    std::printf(
+        "  cache, %2u spp, 4x16 gather: %.0f records, %.1f%% of Lambertian first hits "
+        "interpolated: %.2f s, "
+        "relMSE %.5f (gathering %.2f s)\n",
+        spp, js["pm.cache.records"]["value"].get<double>(),
+        100 * js["pm.cache.interpolated_fraction"]["value"].get<double>(), cached.seconds,
+        cached.rel_mse, cached.gathering());
     std::vector<Point> bf;
     for (uint32_t rays : {4u, 8u, 16u, 32u, 64u, 128u, 256u}) {
       RenderOptions o = oc;
@@ -131,19 +141,26 @@ void bench_scene(const std::string& name, int size, uint32_t ref_spp) {
       o.pm.gather_theta = rays >= 16 ? rays / 16 : 1;  // 1x4, 1x8, 1x16, 2x16, 4x16, ...
       o.pm.gather_phi = rays / o.pm.gather_theta;
       Run r = run(scene, cam, o, &rf);
-      bf.push_back({"brute force " + std::to_string(rays) + " rays", r.seconds, r.rel_mse, r.gathering()});
-      std::printf("    brute force, %3u gather rays/sample: %7.2f s  relMSE %.5f  (gathering %.2f s)\n", rays,
-                  r.seconds, r.rel_mse, r.gathering());
+      bf.push_back(
+          {"brute force " + std::to_string(rays) + " rays", r.seconds, r.rel_mse, r.gathering()});
+      std::printf(
+          "    brute force, %3u gather rays/sample: %7.2f s  relMSE %.5f  (gathering %.2f s)\n",
+          rays, r.seconds, r.rel_mse, r.gathering());
       if (r.rel_mse <= cached.rel_mse) break;
     }
     const Point* equal = first_below(bf, cached.rel_mse);
     if (equal)
-      std::printf("    irradiance cache speed-up at equal error (%s), %u spp: whole render %.2f, final gathering %.2f\n",
-                  equal->what.c_str(), spp, equal->seconds / cached.seconds, equal->gathering / cached.gathering());
+      std::printf(
+          "    irradiance cache speed-up at equal error (%s), %u spp: whole render %.2f, final "
+          "gathering %.2f\n",
+          equal->what.c_str(), spp, equal->seconds / cached.seconds,
+          equal->gathering / cached.gathering());
     else
-      std::printf("    irradiance cache, %u spp: brute force up to 256 rays/sample stays above the cached error; "
-                  "speed-up > %.2f (whole render), > %.2f (final gathering)\n",
-                  spp, bf.back().seconds / cached.seconds, bf.back().gathering / cached.gathering());
+      std::printf(
+          "    irradiance cache, %u spp: brute force up to 256 rays/sample stays above the cached "
+          "error; "
+          "speed-up > %.2f (whole render), > %.2f (final gathering)\n",
+          spp, bf.back().seconds / cached.seconds, bf.back().gathering / cached.gathering());
   }
 }
 

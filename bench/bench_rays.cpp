@@ -29,7 +29,8 @@ struct RawRays {
   std::vector<Ray> camera, bounce, shadow;
 };
 
-RawRays make_rays(const Scene& scene, const PerspectiveCamera& cam, const RayCounts& mix, uint64_t total) {
+RawRays make_rays(const Scene& scene, const PerspectiveCamera& cam, const RayCounts& mix,
+                  uint64_t total) {
   RawRays r;
   Pcg32 rng(99);
   double scale = static_cast<double>(total) / std::max<uint64_t>(mix.total(), 1);
@@ -37,7 +38,8 @@ RawRays make_rays(const Scene& scene, const PerspectiveCamera& cam, const RayCou
          ns = static_cast<size_t>(mix.shadow * scale);
   for (size_t i = 0; i < nc; ++i) {
     size_t px = i % (cam.width() * cam.height());
-    r.camera.push_back(cam.generate({px % cam.width() + rng.next_float(), px / cam.width() + rng.next_float()}));
+    r.camera.push_back(
+        cam.generate({px % cam.width() + rng.next_float(), px / cam.width() + rng.next_float()}));
   }
   const auto& tris = scene.triangles();
   std::vector<double> areas;
@@ -94,25 +96,26 @@ RawTimes trace_raw(const Scene& scene, const RawRays& rays, RawMode mode) {
   RTCScene rtc = scene.embree_scene();
   auto run = [&](const std::vector<Ray>& v, bool shadow) {
     Timer t;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, v.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
-      uint64_t h = 0;
-      RTCIntersectContext ctx;
-      rtcInitIntersectContext(&ctx);
-      for (size_t i = r.begin(); i != r.end(); ++i) {
-        if (mode == RawMode::Scene) {
-          h += shadow ? scene.occluded(v[i]) : scene.intersect(v[i]).has_value();
-        } else if (shadow) {
-          RTCRay ray = to_rayhit(v[i]).ray;
-          rtcOccluded1(rtc, &ctx, &ray);
-          h += ray.tfar < 0;
-        } else {
-          RTCRayHit rh = to_rayhit(v[i]);
-          rtcIntersect1(rtc, &ctx, &rh);
-          h += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-        }
-      }
-      hits += h;
-    });
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, v.size(), 4096),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        uint64_t h = 0;
+                        RTCIntersectContext ctx;
+                        rtcInitIntersectContext(&ctx);
+                        for (size_t i = r.begin(); i != r.end(); ++i) {
+                          if (mode == RawMode::Scene) {
+                            h += shadow ? scene.occluded(v[i]) : scene.intersect(v[i]).has_value();
+                          } else if (shadow) {
+                            RTCRay ray = to_rayhit(v[i]).ray;
+                            rtcOccluded1(rtc, &ctx, &ray);
+                            h += ray.tfar < 0;
+                          } else {
+                            RTCRayHit rh = to_rayhit(v[i]);
+                            rtcIntersect1(rtc, &ctx, &rh);
+                            h += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+                          }
+                        }
+                        hits += h;
+                      });
     return t.seconds();
   };
   RawTimes times;
@@ -128,12 +131,14 @@ RawTimes trace_raw(const Scene& scene, const RawRays& rays, RawMode mode) {
 double trace_shadow_packets(const Scene& scene, const std::vector<Ray>& v) {
   std::atomic<uint64_t> blocked{0};
   Timer t;
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, v.size() / 8, 512), [&](const tbb::blocked_range<size_t>& r) {
-    uint64_t b = 0;
-    for (size_t p = r.begin(); p != r.end(); ++p)
-      b += static_cast<uint64_t>(std::popcount(scene.occluded_packet(std::span(v).subspan(8 * p, 8))));
-    blocked += b;
-  });
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, v.size() / 8, 512),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      uint64_t b = 0;
+                      for (size_t p = r.begin(); p != r.end(); ++p)
+                        b += static_cast<uint64_t>(
+                            std::popcount(scene.occluded_packet(std::span(v).subspan(8 * p, 8))));
+                      blocked += b;
+                    });
   return t.seconds();
 }
 
@@ -144,24 +149,26 @@ double trace_packets(const Scene& scene, const std::vector<Ray>& v, bool coheren
   RTCScene rtc = scene.embree_scene();
   std::atomic<uint64_t> hits{0};
   Timer t;
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, v.size() / 8, 512), [&](const tbb::blocked_range<size_t>& r) {
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-    uint64_t h = 0;
-    alignas(32) int valid[8];
-    for (size_t p = r.begin(); p != r.end(); ++p) {
-      RTCRayHit8 rh;
-      fill_ray8(rh.ray, valid, std::span(v).subspan(8 * p, 8));
-      for (int k = 0; k < 8; ++k) {
-        rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-        rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
-      }
-      rtcIntersect8(valid, rtc, &ctx, &rh);
-      for (int k = 0; k < 8; ++k) h += rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-    }
-    hits += h;
-  });
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, v.size() / 8, 512), [&](const tbb::blocked_range<size_t>& r) {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        ctx.flags =
+            coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+        uint64_t h = 0;
+        alignas(32) int valid[8];
+        for (size_t p = r.begin(); p != r.end(); ++p) {
+          RTCRayHit8 rh;
+          fill_ray8(rh.ray, valid, std::span(v).subspan(8 * p, 8));
+          for (int k = 0; k < 8; ++k) {
+            rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+            rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+          }
+          rtcIntersect8(valid, rtc, &ctx, &rh);
+          for (int k = 0; k < 8; ++k) h += rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+        }
+        hits += h;
+      });
   return t.seconds();
 }
 
@@ -193,7 +200,8 @@ int main(int argc, char** argv) {
   render(scene, cam, opt);  // warm-up: page in the BVH and the code
   RenderResult res = render(scene, cam, opt);
   RawRays raw = make_rays(scene, cam, res.rays, res.rays.total());
-  const double raw_count = static_cast<double>(raw.camera.size() + raw.bounce.size() + raw.shadow.size());
+  const double raw_count =
+      static_cast<double>(raw.camera.size() + raw.bounce.size() + raw.shadow.size());
   trace_raw(scene, raw, RawMode::Bare);  // warm-up
   // The machine's speed drifts (shared cores, hypervisor steal): alternate the three, and take
   // each one's fastest of `rounds` runs (the run least disturbed) and the median ratio.
@@ -225,26 +233,35 @@ int main(int argc, char** argv) {
     return v[v.size() / 2];
   };
   auto mrays = [](double n, double s) { return n / s * 1e-6; };
-  std::printf("scene: %s, %dx%d, %u spp, %d threads, %s traversal\n", path.c_str(), width, width, spp,
-              tbb::this_task_arena::max_concurrency(), std::string(traversal_name(traversal)).c_str());
-  std::printf("path tracer: %.3f Mrays/s best of %d (%llu rays: %llu camera, %llu bounce, %llu shadow)\n",
-              best(path_rates) * 1e-6, rounds, static_cast<unsigned long long>(res.rays.total()),
-              static_cast<unsigned long long>(res.rays.camera), static_cast<unsigned long long>(res.rays.bounce),
-              static_cast<unsigned long long>(res.rays.shadow));
-  std::printf("raw embree:  %.3f Mrays/s best of %d (same mix; camera %.2f, bounce %.2f, shadow %.2f Mrays/s)\n",
-              best(raw_rates) * 1e-6, rounds, mrays(raw.camera.size(), best_bare.camera),
-              mrays(raw.bounce.size(), best_bare.bounce), mrays(raw.shadow.size(), best_bare.shadow));
+  std::printf("scene: %s, %dx%d, %u spp, %d threads, %s traversal\n", path.c_str(), width, width,
+              spp, tbb::this_task_arena::max_concurrency(),
+              std::string(traversal_name(traversal)).c_str());
+  std::printf(
+      "path tracer: %.3f Mrays/s best of %d (%llu rays: %llu camera, %llu bounce, %llu shadow)\n",
+      best(path_rates) * 1e-6, rounds, static_cast<unsigned long long>(res.rays.total()),
+      static_cast<unsigned long long>(res.rays.camera),
+      static_cast<unsigned long long>(res.rays.bounce),
+      static_cast<unsigned long long>(res.rays.shadow));
+  std::printf(
+      "raw embree:  %.3f Mrays/s best of %d (same mix; camera %.2f, bounce %.2f, shadow %.2f "
+      "Mrays/s)\n",
+      best(raw_rates) * 1e-6, rounds, mrays(raw.camera.size(), best_bare.camera),
+      mrays(raw.bounce.size(), best_bare.bounce), mrays(raw.shadow.size(), best_bare.shadow));
   std::printf("raw embree camera rays as coherent 8-ray packets: %.2f Mrays/s best of %d\n",
               mrays(raw.camera.size() / 8 * 8, best_packets), rounds);
   std::printf("raw embree bounce rays as 8-ray packets: %.2f Mrays/s best of %d\n",
               mrays(raw.bounce.size() / 8 * 8, best_bounce_packets), rounds);
-  std::printf("raw embree shadow rays as 8-ray packets (Scene::occluded_packet): %.2f Mrays/s best of %d\n",
-              mrays(raw.shadow.size() / 8 * 8, best_shadow_packets), rounds);
+  std::printf(
+      "raw embree shadow rays as 8-ray packets (Scene::occluded_packet): %.2f Mrays/s best of %d\n",
+      mrays(raw.shadow.size() / 8 * 8, best_shadow_packets), rounds);
   std::printf("embree + hit reconstruction (Scene::intersect/occluded): %.3f Mrays/s best of %d\n",
               best(scene_rates) * 1e-6, rounds);
-  std::printf("ratio path/raw: %.3f best/best, %.3f median of %d alternating pairs (range %.3f..%.3f) (target >= 0.7)\n",
-              best(path_rates) / best(raw_rates), median(ratios), rounds,
-              *std::min_element(ratios.begin(), ratios.end()), best(ratios));
-  std::printf("ratio path/(embree + hit reconstruction): %.3f best/best\n", best(path_rates) / best(scene_rates));
+  std::printf(
+      "ratio path/raw: %.3f best/best, %.3f median of %d alternating pairs (range %.3f..%.3f) "
+      "(target >= 0.7)\n",
+      best(path_rates) / best(raw_rates), median(ratios), rounds,
+      *std::min_element(ratios.begin(), ratios.end()), best(ratios));
+  std::printf("ratio path/(embree + hit reconstruction): %.3f best/best\n",
+              best(path_rates) / best(scene_rates));
   return 0;
 }

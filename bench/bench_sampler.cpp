@@ -105,8 +105,8 @@ int main(int argc, char** argv) {
   }
   std::printf("bench_sampler: %ux%u pixels x %u spp, best of %d, one thread (ns)\n", kTile, kTile,
               spp, repeats);
-  std::printf("%-12s %8s %8s %8s %8s %8s   %s\n", "sampler", "1d", "2d", "vertex", "batch8", "path4",
-              "checksum");
+  std::printf("%-12s %8s %8s %8s %8s %8s   %s\n", "sampler", "1d", "2d", "vertex", "batch8",
+              "path4", "checksum");
   const SamplerKind kinds[] = {SamplerKind::Independent, SamplerKind::Stratified,
                                SamplerKind::Halton, SamplerKind::Hammersley, SamplerKind::Sobol};
   for (SamplerKind kind : kinds) {
@@ -139,8 +139,9 @@ int main(int argc, char** argv) {
           s.batch_bounce(ids, dims::bounce(0), n);
           uint32_t h = 0;
           for (int l = 0; l < 8; ++l)
-            h ^= (bits(n[l].light_choice) ^ bits(n[l].light_point) ^ bits(n[l].lobe) * 5u ^ bits(n[l].dir) * 7u ^
-                  bits(n[l].roulette) * 9u) * (2u * l + 1u);
+            h ^= (bits(n[l].light_choice) ^ bits(n[l].light_point) ^ bits(n[l].lobe) * 5u ^
+                  bits(n[l].dir) * 7u ^ bits(n[l].roulette) * 9u) *
+                 (2u * l + 1u);
           return h;
         });
     const Result rp =
@@ -154,7 +155,8 @@ int main(int argc, char** argv) {
     const uint32_t checksum =
         r1.checksum ^ (r2.checksum * 3u) ^ (rv.checksum * 5u) ^ (rp.checksum * 7u);
     std::printf("%-12s %8.2f %8.2f %8.2f %8.2f %8.2f   %08x\n",
-                std::string(sampler_kind_name(kind)).c_str(), r1.ns, r2.ns, rv.ns, rb.ns, rp.ns, checksum);
+                std::string(sampler_kind_name(kind)).c_str(), r1.ns, r2.ns, rv.ns, rb.ns, rp.ns,
+                checksum);
   }
   return 0;
 }

@@ -68,8 +68,12 @@ struct Bsdf {
   /// Which of sample()'s numbers this BSDF reads: the component choice (glossy: diffuse or
   /// specular lobe; dielectric: reflect or refract) and the direction (Lambertian, glossy).
   /// A mirror reads neither.
-  bool uses_lobe_choice() const { return kind == MaterialKind::Glossy || kind == MaterialKind::Dielectric; }
-  bool uses_direction() const { return kind == MaterialKind::Lambertian || kind == MaterialKind::Glossy; }
+  bool uses_lobe_choice() const {
+    return kind == MaterialKind::Glossy || kind == MaterialKind::Dielectric;
+  }
+  bool uses_direction() const {
+    return kind == MaterialKind::Lambertian || kind == MaterialKind::Glossy;
+  }
   /// sample() with its numbers drawn from the BSDF dimensions of bounce `dim` (dims::kBsdfLobe,
   /// dims::kBsdfDir): only those this BSDF reads are drawn, which leaves every value as it
   /// would be if all were (the sampler's dimensions are positional) and saves the others.

@@ -23,7 +23,8 @@ std::optional<CameraConnection> PerspectiveCamera::connect(Vec3 p) const {
   if (cz <= 1e-7f) return std::nullopt;
   float x = dot(to_p, cam_.right) / cz, y = dot(to_p, cam_.up) / cz;
   Vec2 raster{(x / tan_x_ + 1) * 0.5f * width_, (1 - y / tan_y_) * 0.5f * height_};
-  if (!(raster.x >= 0 && raster.x < width_ && raster.y >= 0 && raster.y < height_)) return std::nullopt;
+  if (!(raster.x >= 0 && raster.x < width_ && raster.y >= 0 && raster.y < height_))
+    return std::nullopt;
   CameraConnection c;
   c.raster = raster;
   c.wi = d / dist;

@@ -11,8 +11,8 @@ namespace caustic {
 
 /// A connection from a scene point to the camera, for light tracing.
 struct CameraConnection {
-  Vec2 raster;      // continuous pixel coordinates
-  Vec3 wi;          // unit direction from the scene point toward the camera
+  Vec2 raster;  // continuous pixel coordinates
+  Vec3 wi;      // unit direction from the scene point toward the camera
   float dist = 0;
   /// Importance factor: a light path's flux times f * |cos| at the point, times this factor,
   /// is its contribution to the pixel (before division by the number of light paths).
@@ -42,7 +42,7 @@ class PerspectiveCamera {
   int width_, height_;
   float tan_x_, tan_y_;
   float x_scale_, y_scale_;  // image-plane units per pixel (2 tan / resolution)
-  float pixel_area_;  // on the plane at distance 1
+  float pixel_area_;         // on the plane at distance 1
 };
 
 }  // namespace caustic

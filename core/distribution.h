@@ -69,13 +69,13 @@ class AliasTable {
   }
   Pick sample(float u) const { return sample_reuse(u).pick; }
 
-
  private:
   static float below_one(double v) { return std::min(static_cast<float>(v), 0x1.fffffep-1f); }
   struct Bin {
-    double q = 1;        // probability of keeping item i in bin i
-    double inv_q = 1, inv_rest = 0;  // 1 / q and 1 / (1 - q) (0 where q is 0 or 1 and the branch never runs)
-    uint32_t alias = 0;  // the item the rest of the bin gives
+    double q = 1;  // probability of keeping item i in bin i
+    double inv_q = 1,
+           inv_rest = 0;  // 1 / q and 1 / (1 - q) (0 where q is 0 or 1 and the branch never runs)
+    uint32_t alias = 0;   // the item the rest of the bin gives
     float pmf = 0, alias_pmf = 0;
   };
   std::vector<Bin> bins_;

@@ -6,10 +6,13 @@
 namespace caustic {
 
 Film::Film(int width, int height, FilmLayers layers)
-    : width_(width), height_(height), layers_(layers), pixels_(static_cast<size_t>(width) * height) {
+    : width_(width),
+      height_(height),
+      layers_(layers),
+      pixels_(static_cast<size_t>(width) * height) {
   if (layers_.albedo || layers_.normal || layers_.depth) aux_.resize(pixels_.size());
-  const bool want[kFilmComponents] = {layers_.direct, layers_.specular, layers_.caustic, layers_.indirect,
-                                      layers_.cache};
+  const bool want[kFilmComponents] = {layers_.direct, layers_.specular, layers_.caustic,
+                                      layers_.indirect, layers_.cache};
   for (int i = 0; i < kFilmComponents; ++i)
     if (want[i]) components_[i].resize(pixels_.size());
   if (layers_.cache) cache_records_.resize(pixels_.size());
@@ -57,12 +60,17 @@ Image Film::develop() const {
   if (layers_.albedo) img.channels.insert(img.channels.end(), {"albedo.R", "albedo.G", "albedo.B"});
   if (layers_.normal) img.channels.insert(img.channels.end(), {"normal.X", "normal.Y", "normal.Z"});
   if (layers_.depth) img.channels.push_back("depth.Z");
-  if (layers_.variance) img.channels.insert(img.channels.end(), {"variance.R", "variance.G", "variance.B"});
-  static const char* const kComponentNames[kFilmComponents] = {"direct", "specular", "caustic", "indirect", ""};
+  if (layers_.variance)
+    img.channels.insert(img.channels.end(), {"variance.R", "variance.G", "variance.B"});
+  static const char* const kComponentNames[kFilmComponents] = {"direct", "specular", "caustic",
+                                                               "indirect", ""};
   for (int i = 0; i + 1 < kFilmComponents; ++i)
     if (!components_[i].empty())
-      for (const char* c : {".R", ".G", ".B"}) img.channels.push_back(std::string(kComponentNames[i]) + c);
-  if (layers_.cache) img.channels.insert(img.channels.end(), {"cache.interpolated", "cache.computed", "cache.records"});
+      for (const char* c : {".R", ".G", ".B"})
+        img.channels.push_back(std::string(kComponentNames[i]) + c);
+  if (layers_.cache)
+    img.channels.insert(img.channels.end(),
+                        {"cache.interpolated", "cache.computed", "cache.records"});
   const size_t nc = img.channels.size();
   img.pixels.assign(static_cast<size_t>(width_) * height_ * nc, 0.0f);
   for (int y = 0; y < height_; ++y)
@@ -87,7 +95,8 @@ Image Film::develop() const {
       for (int l = 0; l < kFilmComponents; ++l) {
         if (components_[l].empty()) continue;
         const int channels = l + 1 < kFilmComponents ? 3 : 2;  // cache: two averaged fractions
-        for (int c = 0; c < channels; ++c) out[k++] = n ? static_cast<float>(components_[l][i].v[c] / n) : 0.0f;
+        for (int c = 0; c < channels; ++c)
+          out[k++] = n ? static_cast<float>(components_[l][i].v[c] / n) : 0.0f;
       }
       if (layers_.cache) out[k++] = static_cast<float>(cache_records_[i]);
     }
@@ -97,7 +106,8 @@ Image Film::develop() const {
 namespace {
 
 template <typename Reference>
-double relative_mse_of(const Film& image, int ref_width, int ref_height, const Reference& ref, float emitter) {
+double relative_mse_of(const Film& image, int ref_width, int ref_height, const Reference& ref,
+                       float emitter) {
   if (image.width() != ref_width || image.height() != ref_height)
     throw std::invalid_argument("relative_mse: image and reference differ in size");
   double s = 0;
@@ -115,13 +125,15 @@ double relative_mse_of(const Film& image, int ref_width, int ref_height, const R
 }  // namespace
 
 double relative_mse(const Film& image, const Film& reference, float emitter_luminance) {
-  return relative_mse_of(image, reference.width(), reference.height(),
-                         [&](int x, int y) { return reference.value(x, y); }, emitter_luminance);
+  return relative_mse_of(
+      image, reference.width(), reference.height(),
+      [&](int x, int y) { return reference.value(x, y); }, emitter_luminance);
 }
 
 double relative_mse(const Film& image, const Image& reference, float emitter_luminance) {
-  return relative_mse_of(image, reference.width, reference.height,
-                         [&](int x, int y) { return reference.rgb(x, y); }, emitter_luminance);
+  return relative_mse_of(
+      image, reference.width, reference.height, [&](int x, int y) { return reference.rgb(x, y); },
+      emitter_luminance);
 }
 
 }  // namespace caustic

@@ -27,7 +27,9 @@ struct Image {
   int width = 0, height = 0;
   std::vector<std::string> channels;  // e.g. R G B albedo.R ...
   std::vector<float> pixels;          // width * height * channels.size()
-  float at(int x, int y, int c) const { return pixels[(static_cast<size_t>(y) * width + x) * channels.size() + c]; }
+  float at(int x, int y, int c) const {
+    return pixels[(static_cast<size_t>(y) * width + x) * channels.size() + c];
+  }
   Color rgb(int x, int y) const { return {at(x, y, 0), at(x, y, 1), at(x, y, 2)}; }
 };
 
@@ -71,7 +73,9 @@ class Film {
   /// Splats count as the sum over `light_paths` paths: pixel = splat_sum / light_paths.
   void set_splat_scale(double light_paths) { splat_paths_ = light_paths; }
   /// Samples per pixel taken by light tracing, for the variance layer of splat-only films.
-  uint64_t samples(int x, int y) const { return pixels_[static_cast<size_t>(y) * width_ + x].count; }
+  uint64_t samples(int x, int y) const {
+    return pixels_[static_cast<size_t>(y) * width_ + x].count;
+  }
 
   Color value(int x, int y) const;
   /// Variance of the pixel's mean (sample variance / count), per channel.

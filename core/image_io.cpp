@@ -16,8 +16,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <stdexcept>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 namespace caustic {
@@ -59,7 +59,8 @@ void write_atomic(const std::string& path, Write write) {
 
 std::string lower_extension(const std::string& path) {
   std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   return ext;
 }
 
@@ -68,8 +69,9 @@ std::string lower_extension(const std::string& path) {
 bool channel_before(const std::string& a, const std::string& b) {
   auto split = [](const std::string& s) {
     const size_t dot = s.rfind('.');
-    return dot == std::string::npos ? std::pair<std::string, std::string>{"", s}
-                                    : std::pair<std::string, std::string>{s.substr(0, dot), s.substr(dot + 1)};
+    return dot == std::string::npos
+               ? std::pair<std::string, std::string>{"", s}
+               : std::pair<std::string, std::string>{s.substr(0, dot), s.substr(dot + 1)};
   };
   auto rank = [](const std::string& c) {
     static const char* kOrder[] = {"R", "G", "B", "A"};
@@ -99,8 +101,8 @@ Image read_exr(const std::string& path) {
   const size_t xs = sizeof(float) * n, ys = xs * static_cast<size_t>(img.width);
   for (size_t c = 0; c < n; ++c) {
     // The slice's base is where pixel (0, 0) would be: the data window may start elsewhere.
-    char* base = reinterpret_cast<char*>(img.pixels.data() + c) - static_cast<ptrdiff_t>(dw.min.x) * xs -
-                 static_cast<ptrdiff_t>(dw.min.y) * ys;
+    char* base = reinterpret_cast<char*>(img.pixels.data() + c) -
+                 static_cast<ptrdiff_t>(dw.min.x) * xs - static_cast<ptrdiff_t>(dw.min.y) * ys;
     fb.insert(img.channels[c], Imf::Slice(Imf::FLOAT, base, xs, ys));
   }
   file.setFrameBuffer(fb);
@@ -117,7 +119,8 @@ Image read_stb(const std::string& path) {
     img.width = w;
     img.height = h;
     img.pixels.resize(static_cast<size_t>(w) * h * n);
-    for (size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = static_cast<float>(data[i]) / full;
+    for (size_t i = 0; i < img.pixels.size(); ++i)
+      img.pixels[i] = static_cast<float>(data[i]) / full;
     stbi_image_free(data);
   };
   if (stbi_is_hdr(path.c_str())) {
@@ -131,7 +134,8 @@ Image read_stb(const std::string& path) {
     const char* why = stbi_failure_reason();
     throw std::runtime_error(path + ": cannot read image: " + (why ? why : "unknown format"));
   }
-  static const std::vector<std::string> kNames[] = {{"Y"}, {"Y", "A"}, {"R", "G", "B"}, {"R", "G", "B", "A"}};
+  static const std::vector<std::string> kNames[] = {
+      {"Y"}, {"Y", "A"}, {"R", "G", "B"}, {"R", "G", "B", "A"}};
   img.channels = kNames[n - 1];
   return img;
 }
@@ -144,15 +148,19 @@ float linear_to_srgb(float v) {
 }
 
 void write_exr(const std::string& path, const Image& image) {
-  if (lower_extension(path) != ".exr") throw std::runtime_error(path + ": an OpenEXR image must be named .exr");
+  if (lower_extension(path) != ".exr")
+    throw std::runtime_error(path + ": an OpenEXR image must be named .exr");
   const size_t n = image.channels.size();
   if (image.width <= 0 || image.height <= 0 || n == 0 ||
       image.pixels.size() != static_cast<size_t>(image.width) * image.height * n)
-    throw std::runtime_error(path + ": image has no pixels or a pixel count that does not match its size");
+    throw std::runtime_error(path +
+                             ": image has no pixels or a pixel count that does not match its size");
   // OpenEXR compresses blocks of scanlines on its own thread pool: one thread per core, set
   // up by the first write.
   static std::once_flag pool;
-  std::call_once(pool, [] { Imf::setGlobalThreadCount(static_cast<int>(std::thread::hardware_concurrency())); });
+  std::call_once(pool, [] {
+    Imf::setGlobalThreadCount(static_cast<int>(std::thread::hardware_concurrency()));
+  });
   write_atomic(path, [&](const std::string& tmp) {
     Imf::Header header(image.width, image.height);
     header.compression() = Imf::ZIP_COMPRESSION;
@@ -171,7 +179,8 @@ void write_exr(const std::string& path, const Image& image) {
 }
 
 void write_png(const std::string& path, const Image& image) {
-  if (lower_extension(path) != ".png") throw std::runtime_error(path + ": a PNG image must be named .png");
+  if (lower_extension(path) != ".png")
+    throw std::runtime_error(path + ": a PNG image must be named .png");
   std::vector<uint8_t> rgb(static_cast<size_t>(image.width) * image.height * 3);
   for (int y = 0; y < image.height; ++y)
     for (int x = 0; x < image.width; ++x)
@@ -188,7 +197,8 @@ void write_png(const std::string& path, const Image& image) {
 }
 
 Image read_image(const std::string& path) {
-  if (!fs::is_regular_file(path)) throw std::runtime_error(path + ": cannot read image: no such file");
+  if (!fs::is_regular_file(path))
+    throw std::runtime_error(path + ": cannot read image: no such file");
   if (Imf::isOpenExrFile(path.c_str())) {
     try {
       return read_exr(path);

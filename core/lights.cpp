@@ -45,7 +45,8 @@ LightSet::LightSet(const SceneData& data, const std::vector<TriangleData>& tris,
     l.e2 = t.e2;
     l.ng = t.ng;
     l.area = t.area;
-    l.p_error = max_component(vabs(t.p0) + vabs(t.e1) + vabs(t.e2)) * (8 * std::numeric_limits<float>::epsilon());
+    l.p_error = max_component(vabs(t.p0) + vabs(t.e1) + vabs(t.e2)) *
+                (8 * std::numeric_limits<float>::epsilon());
     area_of_triangle_[i] = static_cast<int>(lights_.size());
     lights_.push_back(l);
   }
@@ -92,7 +93,8 @@ int LightSet::area_light_of(uint32_t triangle) const {
   return triangle < area_of_triangle_.size() ? area_of_triangle_[triangle] : -1;
 }
 
-std::optional<LightSample> LightSet::sample_li_other(const Light& l, float pmf, Vec3 p, Vec2 u) const {
+std::optional<LightSample> LightSet::sample_li_other(const Light& l, float pmf, Vec3 p,
+                                                     Vec2 u) const {
   LightSample s;
   switch (l.kind) {
     case LightKind::Area:  // inline in lights.h

@@ -18,14 +18,14 @@ enum class LightKind : uint8_t { Area, Point, Spot, Directional, Environment };
 
 struct Light {
   LightKind kind = LightKind::Point;
-  uint32_t triangle = 0;   // Area: index into the scene's triangles
-  Vec3 position;           // Point/Spot
-  Vec3 direction;          // Spot/Directional: the direction light travels
-  Color radiance;          // Area: Le; Environment: L
-  Color intensity;         // Point/Spot: W/sr; Directional: irradiance W/m^2
+  uint32_t triangle = 0;               // Area: index into the scene's triangles
+  Vec3 position;                       // Point/Spot
+  Vec3 direction;                      // Spot/Directional: the direction light travels
+  Color radiance;                      // Area: Le; Environment: L
+  Color intensity;                     // Point/Spot: W/sr; Directional: irradiance W/m^2
   float cos_inner = 1, cos_outer = 0;  // Spot
-  Color power;             // total emitted power, W
-  float p_error = 0;       // Area: floating-point error bound of points sampled on it
+  Color power;                         // total emitted power, W
+  float p_error = 0;                   // Area: floating-point error bound of points sampled on it
   // Area: the triangle (p1 = p0 + e1, p2 = p0 + e2), its unit normal and its area, copied
   // from the scene's TriangleData so that light sampling and emission read one record.
   Vec3 p0, e1, e2, ng;
@@ -34,13 +34,13 @@ struct Light {
 
 /// Light arriving at a reference point from a sampled point on a light.
 struct LightSample {
-  Vec3 wi;         // unit direction from the reference point toward the light
-  float dist = 0;  // distance to the light point (infinite for directional/environment)
-  Vec3 p_light;    // the point on the light (for shadow rays); meaningless at infinity
-  Vec3 n_light;    // area lights: the light's normal at p_light (zero for others)
+  Vec3 wi;                  // unit direction from the reference point toward the light
+  float dist = 0;           // distance to the light point (infinite for directional/environment)
+  Vec3 p_light;             // the point on the light (for shadow rays); meaningless at infinity
+  Vec3 n_light;             // area lights: the light's normal at p_light (zero for others)
   float p_light_error = 0;  // area lights: floating-point error bound of p_light
-  Color li;        // radiance (area, env) or irradiance-like term (punctual) arriving
-  float pdf = 0;   // solid-angle density incl. the light choice; discrete for delta lights
+  Color li;                 // radiance (area, env) or irradiance-like term (punctual) arriving
+  float pdf = 0;            // solid-angle density incl. the light choice; discrete for delta lights
   bool delta = false;
 };
 
@@ -132,8 +132,8 @@ class LightSet {
 
   std::vector<Light> lights_;
   std::vector<int> area_of_triangle_;
-  Distribution1D choice_;   // by power: pmf() and emission (photons keep the CDF's order)
-  AliasTable pick_;         // the same probabilities, O(1): next-event estimation
+  Distribution1D choice_;  // by power: pmf() and emission (photons keep the CDF's order)
+  AliasTable pick_;        // the same probabilities, O(1): next-event estimation
   Color total_power_;
   Vec3 center_;
   float radius_ = 1;

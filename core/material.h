@@ -23,7 +23,9 @@ struct Material {
   Color emission{0, 0, 0};  // emitted radiance, W sr^-1 m^-2, front face only
 
   /// Heckbert's S: an ideal (delta) reflector or refractor.
-  bool is_specular() const { return kind == MaterialKind::Mirror || kind == MaterialKind::Dielectric; }
+  bool is_specular() const {
+    return kind == MaterialKind::Mirror || kind == MaterialKind::Dielectric;
+  }
   bool is_emissive() const { return !is_black(emission); }
 };
 

@@ -20,10 +20,30 @@ struct Vec3 {
   constexpr float operator[](int i) const { return i == 0 ? x : (i == 1 ? y : z); }
   float& operator[](int i) { return i == 0 ? x : (i == 1 ? y : z); }
   constexpr Vec3 operator-() const { return {-x, -y, -z}; }
-  Vec3& operator+=(Vec3 b) { x += b.x; y += b.y; z += b.z; return *this; }
-  Vec3& operator-=(Vec3 b) { x -= b.x; y -= b.y; z -= b.z; return *this; }
-  Vec3& operator*=(Vec3 b) { x *= b.x; y *= b.y; z *= b.z; return *this; }
-  Vec3& operator*=(float s) { x *= s; y *= s; z *= s; return *this; }
+  Vec3& operator+=(Vec3 b) {
+    x += b.x;
+    y += b.y;
+    z += b.z;
+    return *this;
+  }
+  Vec3& operator-=(Vec3 b) {
+    x -= b.x;
+    y -= b.y;
+    z -= b.z;
+    return *this;
+  }
+  Vec3& operator*=(Vec3 b) {
+    x *= b.x;
+    y *= b.y;
+    z *= b.z;
+    return *this;
+  }
+  Vec3& operator*=(float s) {
+    x *= s;
+    y *= s;
+    z *= s;
+    return *this;
+  }
   Vec3& operator/=(float s) { return *this *= 1.0f / s; }
 };
 struct Vec2 {
@@ -49,15 +69,21 @@ constexpr Vec3 cross(Vec3 a, Vec3 b) {
 inline float length(Vec3 a) { return std::sqrt(dot(a, a)); }
 inline float length_squared(Vec3 a) { return dot(a, a); }
 inline Vec3 normalize(Vec3 a) { return a / length(a); }
-inline Vec3 vmin(Vec3 a, Vec3 b) { return {std::min(a.x, b.x), std::min(a.y, b.y), std::min(a.z, b.z)}; }
-inline Vec3 vmax(Vec3 a, Vec3 b) { return {std::max(a.x, b.x), std::max(a.y, b.y), std::max(a.z, b.z)}; }
+inline Vec3 vmin(Vec3 a, Vec3 b) {
+  return {std::min(a.x, b.x), std::min(a.y, b.y), std::min(a.z, b.z)};
+}
+inline Vec3 vmax(Vec3 a, Vec3 b) {
+  return {std::max(a.x, b.x), std::max(a.y, b.y), std::max(a.z, b.z)};
+}
 inline Vec3 vabs(Vec3 a) { return {std::fabs(a.x), std::fabs(a.y), std::fabs(a.z)}; }
 inline float max_component(Vec3 a) { return std::max(a.x, std::max(a.y, a.z)); }
 inline float min_component(Vec3 a) { return std::min(a.x, std::min(a.y, a.z)); }
 inline float average(Vec3 a) { return (a.x + a.y + a.z) * (1.0f / 3.0f); }
 /// Rec. 709 luminance of a linear RGB colour.
 inline float luminance(Color c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
-inline bool is_finite(Vec3 a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
+inline bool is_finite(Vec3 a) {
+  return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z);
+}
 inline bool is_black(Color c) { return c.x <= 0 && c.y <= 0 && c.z <= 0; }
 inline Vec3 lerp(Vec3 a, Vec3 b, float t) { return a * (1 - t) + b * t; }
 inline float clamp(float v, float lo, float hi) { return std::min(std::max(v, lo), hi); }
@@ -90,7 +116,10 @@ struct Ray {
 /// Axis-aligned bounding box.
 struct Bounds {
   Vec3 lo{kInf, kInf, kInf}, hi{-kInf, -kInf, -kInf};
-  void expand(Vec3 p) { lo = vmin(lo, p); hi = vmax(hi, p); }
+  void expand(Vec3 p) {
+    lo = vmin(lo, p);
+    hi = vmax(hi, p);
+  }
   bool empty() const { return lo.x > hi.x; }
   Vec3 center() const { return (lo + hi) * 0.5f; }
   Vec3 extent() const { return hi - lo; }

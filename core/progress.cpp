@@ -63,7 +63,8 @@ void Progress::draw(double fraction, bool final) {
     last_decile_ = decile;
   }
   std::fprintf(stderr, "%s%-14s [%s] %5.1f%%  %.1f s elapsed, %.1f s left%s", tty ? "\r" : "",
-               label_.c_str(), bar, 100 * fraction, elapsed, final ? 0.0 : left, (final || !tty) ? "\n" : "");
+               label_.c_str(), bar, 100 * fraction, elapsed, final ? 0.0 : left,
+               (final || !tty) ? "\n" : "");
   std::fflush(stderr);
 }
 

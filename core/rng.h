@@ -72,6 +72,8 @@ inline uint64_t mix64(uint64_t x) {
   x ^= x >> 31;
   return x;
 }
-inline uint64_t hash_combine(uint64_t a, uint64_t b) { return mix64(a ^ (mix64(b) + 0x9e3779b97f4a7c15ULL)); }
+inline uint64_t hash_combine(uint64_t a, uint64_t b) {
+  return mix64(a ^ (mix64(b) + 0x9e3779b97f4a7c15ULL));
+}
 
 }  // namespace caustic

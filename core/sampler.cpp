@@ -144,19 +144,29 @@ constexpr std::array<BounceRequest, 5> kBounceRequests = {{
 /// Stores request r's numbers (y: 2D requests only) in n.
 inline void store(BounceNumbers& n, size_t r, float x, float y) {
   switch (r) {
-    case 0: n.light_choice = x; break;
-    case 1: n.light_point = {x, y}; break;
-    case 2: n.lobe = x; break;
-    case 3: n.dir = {x, y}; break;
-    default: n.roulette = x; break;
+    case 0:
+      n.light_choice = x;
+      break;
+    case 1:
+      n.light_point = {x, y};
+      break;
+    case 2:
+      n.lobe = x;
+      break;
+    case 3:
+      n.dir = {x, y};
+      break;
+    default:
+      n.roulette = x;
+      break;
   }
 }
 
 /// A bounce's batch one sample at a time: for sample i, start(ids[i]) and, for each request in
 /// `want`, draw(dimension, two_d) (a Vec2; y ignored for 1D requests).
 template <typename Start, typename Draw>
-void batch_by_request(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out,
-                      uint32_t want, Start start, Draw draw) {
+void batch_by_request(std::span<const SampleId> ids, uint32_t bounce_dim,
+                      std::span<BounceNumbers> out, uint32_t want, Start start, Draw draw) {
   for (size_t i = 0; i < ids.size(); ++i) {
     start(ids[i]);
     out[i] = BounceNumbers();
@@ -177,8 +187,8 @@ struct OwenKey {
 };
 inline OwenKey owen_key(uint64_t key) {
   const uint64_t key2 = key * 0x9e3779b97f4a7c15ULL;
-  return {static_cast<uint32_t>(key), static_cast<uint32_t>(key >> 32) | 1u, static_cast<uint32_t>(key2 >> 32),
-          static_cast<uint32_t>(key2) | 1u};
+  return {static_cast<uint32_t>(key), static_cast<uint32_t>(key >> 32) | 1u,
+          static_cast<uint32_t>(key2 >> 32), static_cast<uint32_t>(key2) | 1u};
 }
 
 /// A keyed bijection of 32-bit words in which bit k of the result is bit k of the input
@@ -360,12 +370,13 @@ class IndependentSampler final : public Sampler {
   }
   /// Each number is one hash of (sample key, dimension), so a batch is a plain loop over
   /// the requests (no virtual call per request).
-  void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out,
-                    uint32_t want) override {
+  void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim,
+                    std::span<BounceNumbers> out, uint32_t want) override {
     batch_by_request(
         ids, bounce_dim, out, want, [this](const SampleId& id) { start(id.x, id.y, id.index); },
         [this](uint32_t d, bool two_d) {
-          return Vec2{unit_float(derive(sample_key_, d)), two_d ? unit_float(derive(sample_key_, d + 1)) : 0.0f};
+          return Vec2{unit_float(derive(sample_key_, d)),
+                      two_d ? unit_float(derive(sample_key_, d + 1)) : 0.0f};
         });
   }
   std::unique_ptr<Sampler> clone() const override {
@@ -557,17 +568,19 @@ class SobolSampler final : public Sampler {
     // reversals are done at once.
     return unit_floats_reversed(owen_hash(i, k.x), owen_hash(sobol1_reversed(i), k.y));
   }
-  void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out,
-                    uint32_t want) override {
+  void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim,
+                    std::span<BounceNumbers> out, uint32_t want) override {
     for (size_t first = 0; first < ids.size();) {
       const SampleId& a = ids[first];
       size_t end = first + 1;
-      while (end < ids.size() && ids[end].x == a.x && ids[end].y == a.y && ids[end].index >> 32 == a.index >> 32)
+      while (end < ids.size() && ids[end].x == a.x && ids[end].y == a.y &&
+             ids[end].index >> 32 == a.index >> 32)
         ++end;
       start(a.x, a.y, a.index);
       RequestKeys k;  // copies: requests past kCachedDims share one entry
       for (size_t r = 0; r < kBounceRequests.size(); ++r)
-        if (want & kBounceRequests[r].group) k[r] = keys(bounce_dim + kBounceRequests[r].offset, kBounceRequests[r].two_d);
+        if (want & kBounceRequests[r].group)
+          k[r] = keys(bounce_dim + kBounceRequests[r].offset, kBounceRequests[r].two_d);
       for (size_t i = first; i < end; i += 4) {
         const size_t lanes = std::min<size_t>(4, end - i);
         bounce4(ids.subspan(i, lanes), k, want, out.subspan(i, lanes));
@@ -586,10 +599,12 @@ class SobolSampler final : public Sampler {
   /// independent and advanced side by side: one chain alone is a series of dependent
   /// multiplies, so that is where the time goes. (An AVX2 version with eight samples per
   /// register measured no faster: the chains' latency is the cost.)
-  void bounce4(std::span<const SampleId> ids, const RequestKeys& k, uint32_t want, std::span<BounceNumbers> out) {
+  void bounce4(std::span<const SampleId> ids, const RequestKeys& k, uint32_t want,
+               std::span<BounceNumbers> out) {
     constexpr size_t kRequests = kBounceRequests.size();
     U32x4 index_reversed{};
-    for (size_t l = 0; l < ids.size(); ++l) index_reversed[l] = reverse_bits(static_cast<uint32_t>(ids[l].index));
+    for (size_t l = 0; l < ids.size(); ++l)
+      index_reversed[l] = reverse_bits(static_cast<uint32_t>(ids[l].index));
     auto wanted = [want](size_t r) { return (want & kBounceRequests[r].group) != 0; };
     std::array<U32x4, kRequests> shuffled{}, x{}, y{};
     for (size_t r = 0; r < kRequests; ++r)
@@ -640,8 +655,11 @@ class SobolSampler final : public Sampler {
   [[gnu::noinline]] const Keys& fill(uint32_t d, bool two_d) {
     const uint64_t key = derive(block_key_, two_d ? d | kSalt2d : d);
     Keys& k = d < kCachedDims ? cache_[2 * d + (two_d ? 1 : 0)] : uncached_;
-    k = {owen_key(key), owen_key(mix64(key ^ kSaltX)),
-         two_d ? owen_key(mix64(key ^ kSaltY)) : OwenKey{}, stamp_, {}};
+    k = {owen_key(key),
+         owen_key(mix64(key ^ kSaltX)),
+         two_d ? owen_key(mix64(key ^ kSaltY)) : OwenKey{},
+         stamp_,
+         {}};
     return k;
   }
 
@@ -679,8 +697,8 @@ constexpr std::array<std::pair<SamplerKind, std::string_view>, 5> kKindNames = {
 
 }  // namespace
 
-void Sampler::batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out,
-                           uint32_t want) {
+void Sampler::batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim,
+                           std::span<BounceNumbers> out, uint32_t want) {
   batch_by_request(
       ids, bounce_dim, out, want, [this](const SampleId& id) { start(id.x, id.y, id.index); },
       [this](uint32_t d, bool two_d) {

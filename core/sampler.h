@@ -25,16 +25,16 @@ std::string_view sampler_kind_name(SamplerKind kind);
 
 /// Dimension allocation shared by every integrator (documented in docs/sampling.md).
 namespace dims {
-inline constexpr uint32_t kPixel = 0;          // 2D: position inside the pixel
-inline constexpr uint32_t kFirstBounce = 2;    // bounce k starts at kFirstBounce + k * kPerBounce
+inline constexpr uint32_t kPixel = 0;        // 2D: position inside the pixel
+inline constexpr uint32_t kFirstBounce = 2;  // bounce k starts at kFirstBounce + k * kPerBounce
 inline constexpr uint32_t kPerBounce = 8;
 // Offsets inside one bounce:
-inline constexpr uint32_t kLightChoice = 0;    // 1D: which light / emitter
-inline constexpr uint32_t kLightPoint = 1;     // 2D: point on the light
-inline constexpr uint32_t kBsdfLobe = 3;       // 1D: BSDF component
-inline constexpr uint32_t kBsdfDir = 4;        // 2D: BSDF direction
-inline constexpr uint32_t kRoulette = 6;       // 1D: Russian roulette
-inline constexpr uint32_t kSpare = 7;          // 1D: free for the integrator
+inline constexpr uint32_t kLightChoice = 0;  // 1D: which light / emitter
+inline constexpr uint32_t kLightPoint = 1;   // 2D: point on the light
+inline constexpr uint32_t kBsdfLobe = 3;     // 1D: BSDF component
+inline constexpr uint32_t kBsdfDir = 4;      // 2D: BSDF direction
+inline constexpr uint32_t kRoulette = 6;     // 1D: Russian roulette
+inline constexpr uint32_t kSpare = 7;        // 1D: free for the integrator
 constexpr uint32_t bounce(uint32_t k) { return kFirstBounce + k * kPerBounce; }
 }  // namespace dims
 
@@ -78,8 +78,8 @@ class Sampler {
   /// give, and 0 elsewhere. Afterwards the current sample is unspecified: start again before
   /// next_*. The base version does just that; the Sobol sampler computes the samples of a
   /// pixel and their dimensions together, in vector registers. out.size() >= ids.size().
-  virtual void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim, std::span<BounceNumbers> out,
-                            uint32_t want = BounceNumbers::kAll);
+  virtual void batch_bounce(std::span<const SampleId> ids, uint32_t bounce_dim,
+                            std::span<BounceNumbers> out, uint32_t want = BounceNumbers::kAll);
   /// An independent copy with the same configuration (one per thread).
   virtual std::unique_ptr<Sampler> clone() const = 0;
 };

@@ -13,7 +13,8 @@ namespace caustic {
 namespace {
 
 void embree_error(void*, RTCError code, const char* str) {
-  std::fprintf(stderr, "caustic: error: embree: %s (code %d)\n", str ? str : "", static_cast<int>(code));
+  std::fprintf(stderr, "caustic: error: embree: %s (code %d)\n", str ? str : "",
+               static_cast<int>(code));
 }
 
 constexpr float gamma_bound(int n) {
@@ -36,7 +37,8 @@ RTCDevice Scene::device() {
 Traversal parse_traversal(std::string_view name) {
   if (name == "robust") return Traversal::Robust;
   if (name == "fast") return Traversal::Fast;
-  throw std::invalid_argument("unknown traversal '" + std::string(name) + "' (expected robust or fast)");
+  throw std::invalid_argument("unknown traversal '" + std::string(name) +
+                              "' (expected robust or fast)");
 }
 
 std::string_view traversal_name(Traversal t) { return t == Traversal::Fast ? "fast" : "robust"; }
@@ -59,8 +61,9 @@ Scene::Scene(SceneData data, Traversal traversal) : data_(std::move(data)) {
     d.v[2] = t.v[2];
     // Vertex normals that all equal the face normal interpolate to it: shade such
     // triangles (the walls of most scenes) as flat and skip the interpolation.
-    d.has_normals = t.has_normals && !(len > 0 && data_.normals[t.v[0]] == d.ng && data_.normals[t.v[1]] == d.ng &&
-                                       data_.normals[t.v[2]] == d.ng);
+    d.has_normals =
+        t.has_normals && !(len > 0 && data_.normals[t.v[0]] == d.ng &&
+                           data_.normals[t.v[1]] == d.ng && data_.normals[t.v[2]] == d.ng);
     d.has_uvs = t.has_uvs;
     tris_.push_back(d);
     HitTriangle& h = hit_tris_.emplace_back();
@@ -70,29 +73,34 @@ Scene::Scene(SceneData data, Traversal traversal) : data_(std::move(data)) {
     h.ng = d.ng;
     for (int k = 0; k < 3; ++k) h.v[k] = t.v[k];
     if (t.material & (HitTriangle::kHasNormals | HitTriangle::kHasUvs))
-      throw std::invalid_argument("scene: material index " + std::to_string(t.material) + " out of range");
-    h.material_flags = t.material | (d.has_normals ? HitTriangle::kHasNormals : 0u) | (d.has_uvs ? HitTriangle::kHasUvs : 0u);
+      throw std::invalid_argument("scene: material index " + std::to_string(t.material) +
+                                  " out of range");
+    h.material_flags = t.material | (d.has_normals ? HitTriangle::kHasNormals : 0u) |
+                       (d.has_uvs ? HitTriangle::kHasUvs : 0u);
     for (uint32_t v : t.v) bounds_.expand(data_.positions[v]);
   }
   for (const PunctualLight& l : data_.lights) bounds_.expand(l.position);
   for (const Material& m : data_.materials)
-    shading_.push_back({Bsdf::from_material(m), m.is_emissive() ? m.emission : Color(), m.base_color_texture});
+    shading_.push_back(
+        {Bsdf::from_material(m), m.is_emissive() ? m.emission : Color(), m.base_color_texture});
 
   RTCDevice dev = device();
   rtc_scene_ = rtcNewScene(dev);
-  rtcSetSceneFlags(rtc_scene_, traversal == Traversal::Robust ? RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_NONE);
+  rtcSetSceneFlags(rtc_scene_,
+                   traversal == Traversal::Robust ? RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_NONE);
   rtcSetSceneBuildQuality(rtc_scene_, RTC_BUILD_QUALITY_HIGH);
   if (!tris_.empty()) {
     RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                           3 * sizeof(float), data_.positions.size()));
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                           RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                           data_.positions.size()));
     for (size_t i = 0; i < data_.positions.size(); ++i) {
       vb[3 * i] = data_.positions[i].x;
       vb[3 * i + 1] = data_.positions[i].y;
       vb[3 * i + 2] = data_.positions[i].z;
     }
-    auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                              3 * sizeof(uint32_t), tris_.size()));
+    auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
+        geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), tris_.size()));
     for (size_t i = 0; i < tris_.size(); ++i)
       for (int k = 0; k < 3; ++k) ib[3 * i + k] = tris_[i].v[k];
     rtcSetGeometryBuildQuality(geom, RTC_BUILD_QUALITY_HIGH);
@@ -172,7 +180,8 @@ void Scene::intersect_packet(std::span<const Ray> rays, std::span<std::optional<
 }
 
 uint32_t Scene::occluded_packet(std::span<const Ray> rays) const {
-  if (rays.size() > kPacketSize) throw std::invalid_argument("Scene::occluded_packet: at most 8 rays");
+  if (rays.size() > kPacketSize)
+    throw std::invalid_argument("Scene::occluded_packet: at most 8 rays");
   alignas(32) int valid[kPacketSize];
   RTCRay8 r;  // RTC_ALIGN(32) in Embree's header
   fill_ray8(r, valid, rays);
@@ -239,7 +248,9 @@ void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h, size_t f
       h.b2[first + k] = rh.hit.v[k];
       h.t[first + k] = rh.ray.tfar[k];
     }
-    auto field = [&](Vec3 HitTriangle::*f) { return gather(tri[0]->*f, tri[1]->*f, tri[2]->*f, tri[3]->*f); };
+    auto field = [&](Vec3 HitTriangle::*f) {
+      return gather(tri[0]->*f, tri[1]->*f, tri[2]->*f, tri[3]->*f);
+    };
     // Vertex attribute c of each lane's triangle, zero for lanes without the attribute.
     auto attribute3 = [&](const std::vector<Vec3>& a, uint32_t lanes, int c) {
       const Vec3* v[4];
@@ -256,7 +267,8 @@ void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h, size_t f
     if (hit == 0) continue;
     const F4 b1 = load(rh.hit.u + o), b2 = load(rh.hit.v + o);
     const F4 b0 = 1.0f - b1 - b2;
-    const V3 q0 = field(&HitTriangle::p0) * b0, q1 = field(&HitTriangle::p1) * b1, q2 = field(&HitTriangle::p2) * b2;
+    const V3 q0 = field(&HitTriangle::p0) * b0, q1 = field(&HitTriangle::p1) * b1,
+             q2 = field(&HitTriangle::p2) * b2;
     store(h.px + first + o, h.py + first + o, h.pz + first + o, q0 + q1 + q2, keep);
     store(h.err + first + o, max_component(abs(q0) + abs(q1) + abs(q2)) * gamma_bound(7), keep);
     const V3 g = field(&HitTriangle::ng);
@@ -264,7 +276,8 @@ void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h, size_t f
     V3 ns = g;
     if (normals != 0) {
       const std::vector<Vec3>& a = data_.normals;
-      const V3 nn = attribute3(a, normals, 0) * b0 + attribute3(a, normals, 1) * b1 + attribute3(a, normals, 2) * b2;
+      const V3 nn = attribute3(a, normals, 0) * b0 + attribute3(a, normals, 1) * b1 +
+                    attribute3(a, normals, 2) * b2;
       const F4 len = sqrt(dot(nn, nn));
       const V3 unit = div(nn, len);
       const I4 use = mask_of(normals) & (len > 0) & is_finite(len);
@@ -275,7 +288,8 @@ void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h, size_t f
       const std::vector<Vec2>& a = data_.uvs;
       const I4 with = mask_of(uvs);
       for (bool y : {false, true}) {
-        const F4 t = attribute2(a, uvs, 0, y) * b0 + attribute2(a, uvs, 1, y) * b1 + attribute2(a, uvs, 2, y) * b2;
+        const F4 t = attribute2(a, uvs, 0, y) * b0 + attribute2(a, uvs, 1, y) * b1 +
+                     attribute2(a, uvs, 2, y) * b2;
         store(y ? h.v + first + o : h.u + first + o, with ? t : splat(0.0f), keep);
       }
     } else {
@@ -296,8 +310,9 @@ void Scene::trace_lanes(RTCRayHit8& rh, uint32_t mask, bool coherent) const {
     for (uint32_t b = mask; b != 0; b &= b - 1) {
       const int k = std::countr_zero(b);
       RTCRayHit r;
-      r.ray = {rh.ray.org_x[k], rh.ray.org_y[k], rh.ray.org_z[k], rh.ray.tnear[k], rh.ray.dir_x[k], rh.ray.dir_y[k],
-               rh.ray.dir_z[k], rh.ray.time[k], rh.ray.tfar[k], rh.ray.mask[k], rh.ray.id[k], rh.ray.flags[k]};
+      r.ray = {rh.ray.org_x[k], rh.ray.org_y[k], rh.ray.org_z[k], rh.ray.tnear[k],
+               rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k], rh.ray.time[k],
+               rh.ray.tfar[k],  rh.ray.mask[k],  rh.ray.id[k],    rh.ray.flags[k]};
       r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
       r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
       rtcIntersect1(rtc_scene_, &ctx, &r);
@@ -309,13 +324,15 @@ void Scene::trace_lanes(RTCRayHit8& rh, uint32_t mask, bool coherent) const {
     }
     return;
   }
-  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  ctx.flags =
+      coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   alignas(32) int valid[kPacketSize];
   for (size_t k = 0; k < kPacketSize; ++k) valid[k] = mask >> k & 1u ? -1 : 0;
   rtcIntersect8(valid, rtc_scene_, &ctx, &rh);
 }
 
-void Scene::intersect_lanes(RTCRayHit8& rh, uint32_t mask, HitLanes& hits, bool coherent, size_t first) const {
+void Scene::intersect_lanes(RTCRayHit8& rh, uint32_t mask, HitLanes& hits, bool coherent,
+                            size_t first) const {
   mask &= (1u << kPacketSize) - 1;
   if (mask == 0) return;
   trace_lanes(rh, mask, coherent);
@@ -332,7 +349,7 @@ uint32_t Scene::occluded_lanes(RTCRay8& r, uint32_t mask) const {
     for (uint32_t b = mask; b != 0; b &= b - 1) {
       const int k = std::countr_zero(b);
       RTCRay one{r.org_x[k], r.org_y[k], r.org_z[k], r.tnear[k], r.dir_x[k], r.dir_y[k],
-                 r.dir_z[k], r.time[k], r.tfar[k], r.mask[k], r.id[k], r.flags[k]};
+                 r.dir_z[k], r.time[k],  r.tfar[k],  r.mask[k],  r.id[k],    r.flags[k]};
       rtcOccluded1(rtc_scene_, &ctx, &one);
       if (one.tfar < 0) blocked |= 1u << k;
     }
@@ -387,7 +404,8 @@ bool Scene::occluded(const Ray& ray) const {
 Bsdf Scene::bsdf(const SurfaceHit& hit) const {
   const ShadingMaterial& sm = shading_[hit.material];
   if (sm.texture < 0 || !tris_[hit.prim].has_uvs) return sm.bsdf;
-  return Bsdf::from_material(data_.materials[hit.material], data_.textures[sm.texture].lookup(hit.uv));
+  return Bsdf::from_material(data_.materials[hit.material],
+                             data_.textures[sm.texture].lookup(hit.uv));
 }
 
 }  // namespace caustic

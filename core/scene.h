@@ -17,12 +17,12 @@ namespace caustic {
 
 /// A ray's hit on a triangle, with everything shading needs.
 struct SurfaceHit {
-  Vec3 p;          // hit point, from barycentrics (not o + t d)
-  Vec3 p_error;    // conservative absolute error bound of p, per axis
-  Vec3 ng;         // geometric normal, counter-clockwise winding, unit
-  Vec3 ns;         // shading normal, unit, on the same side as ng
+  Vec3 p;        // hit point, from barycentrics (not o + t d)
+  Vec3 p_error;  // conservative absolute error bound of p, per axis
+  Vec3 ng;       // geometric normal, counter-clockwise winding, unit
+  Vec3 ns;       // shading normal, unit, on the same side as ng
   Vec2 uv;
-  Vec2 bary;       // barycentrics (b1, b2) of p on triangle prim: p = (1-b1-b2) v0 + b1 v1 + b2 v2
+  Vec2 bary;  // barycentrics (b1, b2) of p on triangle prim: p = (1-b1-b2) v0 + b1 v1 + b2 v2
   float t = 0;
   uint32_t prim = 0;
   uint32_t material = 0;
@@ -72,7 +72,8 @@ void fill_ray8(RTCRay8& packet, int valid[8], std::span<const Ray> rays);
 ///    (bench_rays), but some rays through a shared edge pass between its two triangles. See
 ///    docs/architecture.md for measured leak rates.
 enum class Traversal { Robust, Fast };
-Traversal parse_traversal(std::string_view name);  // "robust" | "fast"; throws std::invalid_argument
+Traversal parse_traversal(
+    std::string_view name);  // "robust" | "fast"; throws std::invalid_argument
 std::string_view traversal_name(Traversal t);
 
 class Scene {
@@ -98,7 +99,8 @@ class Scene {
   /// intersect_packet on rays already in Embree's packet layout, for the lanes in `mask`
   /// (their tnear, mask, flags and time set by the caller), writing the hit of packet lane k to
   /// lane first + k of `hits` (the lanes of rays not traced are left as they are).
-  void intersect_lanes(RTCRayHit8& rays, uint32_t mask, HitLanes& hits, bool coherent, size_t first = 0) const;
+  void intersect_lanes(RTCRayHit8& rays, uint32_t mask, HitLanes& hits, bool coherent,
+                       size_t first = 0) const;
   /// occluded_packet on rays already in Embree's packet layout (lanes in `mask`; tnear, mask,
   /// flags and time set by the caller). Bit k of the result: lane k is blocked.
   uint32_t occluded_lanes(RTCRay8& rays, uint32_t mask) const;
@@ -112,7 +114,8 @@ class Scene {
   /// Shadow ray from a surface point to a point, stopping just short of it. When the target
   /// lies on a surface, give its normal and error bound: the end is then moved off that
   /// surface too (otherwise grazing rays can hit the target's own triangle).
-  static Ray spawn_to(const SurfaceHit& hit, Vec3 target, Vec3 target_n = {}, float target_error = 0);
+  static Ray spawn_to(const SurfaceHit& hit, Vec3 target, Vec3 target_n = {},
+                      float target_error = 0);
   static Ray spawn_to(const SurfaceHit& hit, const SurfaceHit& target) {
     return spawn_to(hit, target.p, target.ng, target.p_error.x);
   }
@@ -203,7 +206,8 @@ inline Ray Scene::spawn(const SurfaceHit& hit, Vec3 w) {
 
 inline Ray Scene::spawn_to(const SurfaceHit& hit, Vec3 target, Vec3 target_n, float target_error) {
   Vec3 o = offset_ray_origin(hit.p, hit.p_error, hit.ng, target - hit.p);
-  if (target_error > 0) target = offset_ray_origin(target, Vec3(target_error), target_n, o - target);
+  if (target_error > 0)
+    target = offset_ray_origin(target, Vec3(target_error), target_n, o - target);
   Vec3 d = target - o;
   float len = length(d);
   if (!(len > 0)) return {o, hit.ng, 0};

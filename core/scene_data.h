@@ -45,9 +45,9 @@ struct Triangle {
 /// One placed mesh: a glTF node's mesh, transformed to world space (a mesh referenced by two
 /// nodes is two instances). Lightmaps have one atlas per instance.
 struct MeshInstance {
-  std::string name;   // the node's name, else the mesh's, else "mesh N"
-  int node = -1;      // glTF node index (-1 for scenes built in code)
-  int gltf_mesh = -1; // glTF mesh index
+  std::string name;    // the node's name, else the mesh's, else "mesh N"
+  int node = -1;       // glTF node index (-1 for scenes built in code)
+  int gltf_mesh = -1;  // glTF mesh index
 };
 
 struct SceneData {
@@ -55,9 +55,10 @@ struct SceneData {
   std::vector<Vec3> positions;
   std::vector<Vec3> normals;  // same size as positions (unused entries zero)
   std::vector<Vec2> uvs;      // same size as positions (unused entries zero)
-  std::vector<Vec2> uv1s;     // TEXCOORD_1; same size as positions, or empty when no primitive has it
+  std::vector<Vec2> uv1s;  // TEXCOORD_1; same size as positions, or empty when no primitive has it
   std::vector<Triangle> triangles;
-  std::vector<MeshInstance> meshes;  // by Triangle::mesh; may be empty (then all triangles are mesh 0)
+  std::vector<MeshInstance>
+      meshes;  // by Triangle::mesh; may be empty (then all triangles are mesh 0)
   std::vector<Material> materials;
   std::vector<Texture> textures;
   std::vector<PunctualLight> lights;

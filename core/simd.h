@@ -36,11 +36,15 @@ inline I4 mask_of(uint32_t bits) {
   return (splat_int(static_cast<int32_t>(bits)) & I4{1, 2, 4, 8}) != 0;
 }
 /// Bit k set when lane k of m is true.
-inline uint32_t bits_of(I4 m) { return static_cast<uint32_t>(_mm_movemask_ps(reinterpret_cast<__m128>(m))); }
+inline uint32_t bits_of(I4 m) {
+  return static_cast<uint32_t>(_mm_movemask_ps(reinterpret_cast<__m128>(m)));
+}
 
 inline F4 sqrt(F4 v) { return reinterpret_cast<F4>(_mm_sqrt_ps(reinterpret_cast<__m128>(v))); }
 inline F4 abs(F4 v) { return reinterpret_cast<F4>(reinterpret_cast<I4>(v) & 0x7fffffff); }
-inline F4 neg(F4 v) { return reinterpret_cast<F4>(reinterpret_cast<I4>(v) ^ static_cast<int32_t>(0x80000000u)); }
+inline F4 neg(F4 v) {
+  return reinterpret_cast<F4>(reinterpret_cast<I4>(v) ^ static_cast<int32_t>(0x80000000u));
+}
 /// std::min(a, b) and std::max(a, b) lane by lane (the same operand on ties and NaN).
 inline F4 min(F4 a, F4 b) { return b < a ? b : a; }
 inline F4 max(F4 a, F4 b) { return a < b ? b : a; }
@@ -55,7 +59,9 @@ inline I4 is_finite(F4 v) { return abs(v) < splat(kInf); }
 struct V3 {
   F4 x, y, z;
 };
-inline V3 load(const float* x, const float* y, const float* z) { return {load(x), load(y), load(z)}; }
+inline V3 load(const float* x, const float* y, const float* z) {
+  return {load(x), load(y), load(z)};
+}
 inline void store(float* x, float* y, float* z, V3 v) {
   store(x, v.x);
   store(y, v.y);

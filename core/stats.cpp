@@ -9,7 +9,8 @@
 
 namespace caustic {
 
-void Stats::add(const std::string& key, double value, const std::string& unit, const std::string& label) {
+void Stats::add(const std::string& key, double value, const std::string& unit,
+                const std::string& label) {
   entries_.push_back({key, label.empty() ? key : label, unit, "", value, false});
 }
 
@@ -59,7 +60,8 @@ void Stats::print(std::FILE* out) const {
     else
       std::fprintf(out, "  %-26s %.6g %s\n", (e.label + ":").c_str(), e.value, e.unit.c_str());
   }
-  for (const auto& [name, s] : passes_) std::fprintf(out, "  %-26s %.3f s\n", (name + " time:").c_str(), s);
+  for (const auto& [name, s] : passes_)
+    std::fprintf(out, "  %-26s %.3f s\n", (name + " time:").c_str(), s);
 }
 
 void write_text_atomic(const std::string& path, const std::string& text) {
@@ -84,6 +86,8 @@ void write_text_atomic(const std::string& path, const std::string& text) {
   }
 }
 
-void Stats::write_json(const std::string& path) const { write_text_atomic(path, to_json().dump(2) + "\n"); }
+void Stats::write_json(const std::string& path) const {
+  write_text_atomic(path, to_json().dump(2) + "\n");
+}
 
 }  // namespace caustic

@@ -1,9 +1,8 @@
 // Run statistics: named figures with units, printed on stderr and written as JSON.
 #pragma once
 
-#include <nlohmann/json.hpp>
-
 #include <chrono>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -12,7 +11,8 @@ namespace caustic {
 class Stats {
  public:
   /// A figure shown as "label: value unit" and stored in JSON under key.
-  void add(const std::string& key, double value, const std::string& unit, const std::string& label = "");
+  void add(const std::string& key, double value, const std::string& unit,
+           const std::string& label = "");
   void add_text(const std::string& key, const std::string& value, const std::string& label = "");
   /// Seconds spent in a named pass (accumulates).
   void add_seconds(const std::string& pass, double seconds);

@@ -10,11 +10,16 @@ Color Texture::lookup(Vec2 uv) const {
   if (!std::isfinite(x) || !std::isfinite(y)) return texels[0];
   float fx = std::floor(x), fy = std::floor(y);
   float tx = x - fx, ty = y - fy;
-  auto wrap = [](long v, int n) { long m = v % n; return static_cast<int>(m < 0 ? m + n : m); };
+  auto wrap = [](long v, int n) {
+    long m = v % n;
+    return static_cast<int>(m < 0 ? m + n : m);
+  };
   long ix = static_cast<long>(fx), iy = static_cast<long>(fy);
-  int x0 = wrap(ix, width), x1 = wrap(ix + 1, width), y0 = wrap(iy, height), y1 = wrap(iy + 1, height);
+  int x0 = wrap(ix, width), x1 = wrap(ix + 1, width), y0 = wrap(iy, height),
+      y1 = wrap(iy + 1, height);
   auto at = [&](int i, int j) { return texels[static_cast<size_t>(j) * width + i]; };
-  return (at(x0, y0) * (1 - tx) + at(x1, y0) * tx) * (1 - ty) + (at(x0, y1) * (1 - tx) + at(x1, y1) * tx) * ty;
+  return (at(x0, y0) * (1 - tx) + at(x1, y0) * tx) * (1 - ty) +
+         (at(x0, y1) * (1 - tx) + at(x1, y1) * tx) * ty;
 }
 
 }  // namespace caustic

@@ -74,7 +74,9 @@ Vec2 uniform_cone_inverse(Vec3 w, float cos_max) {
   return {unit(denom > 0 ? (1 - w.z) / denom : 0.0f), unit(phi / (2 * kPi))};
 }
 
-float uniform_triangle_pdf(Vec2 b) { return (b.x >= 0 && b.y >= 0 && b.x + b.y <= 1) ? 2.0f : 0.0f; }
+float uniform_triangle_pdf(Vec2 b) {
+  return (b.x >= 0 && b.y >= 0 && b.x + b.y <= 1) ? 2.0f : 0.0f;
+}
 Vec2 uniform_triangle_inverse(Vec2 b) {
   // Inverse of Heitz's map: the branch is decided by which of b0, b1 is larger.
   if (b.y > b.x) return {unit(2 * b.x), unit(b.y + b.x)};

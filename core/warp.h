@@ -12,7 +12,7 @@
 namespace caustic::warp {
 
 // Cosine-weighted hemisphere around +z (Malley's method over the concentric disc).
-inline Vec3 cosine_hemisphere(Vec2 u);  // defined below
+inline Vec3 cosine_hemisphere(Vec2 u);       // defined below
 inline float cosine_hemisphere_pdf(Vec3 w);  // defined below
 Vec2 cosine_hemisphere_inverse(Vec3 w);
 
@@ -58,10 +58,13 @@ template <typename T>
 inline CosSin<T> cos_sin_quarter(T x) {
   const T x2 = x * x;
   const T c =
-      1.0f + x2 * (-1.0f / 2 + x2 * (1.0f / 24 + x2 * (-1.0f / 720 + x2 * (1.0f / 40320 + x2 * (-1.0f / 3628800)))));
+      1.0f +
+      x2 * (-1.0f / 2 +
+            x2 * (1.0f / 24 + x2 * (-1.0f / 720 + x2 * (1.0f / 40320 + x2 * (-1.0f / 3628800)))));
   const T s =
       x * (1.0f + x2 * (-1.0f / 6 +
-                        x2 * (1.0f / 120 + x2 * (-1.0f / 5040 + x2 * (1.0f / 362880 + x2 * (-1.0f / 39916800))))));
+                        x2 * (1.0f / 120 + x2 * (-1.0f / 5040 +
+                                                 x2 * (1.0f / 362880 + x2 * (-1.0f / 39916800))))));
   return {c, s};
 }
 }  // namespace detail
@@ -79,7 +82,8 @@ inline Vec2 concentric_disc(Vec2 u) {
   // The swap of cos and sin by bit masks (g++ turns a ternary here back into a branch).
   const uint32_t keep = 0u - static_cast<uint32_t>(side);
   const uint32_t c = std::bit_cast<uint32_t>(cs.c), sn = std::bit_cast<uint32_t>(cs.s);
-  return {r * std::bit_cast<float>((c & keep) | (sn & ~keep)), r * std::bit_cast<float>((sn & keep) | (c & ~keep))};
+  return {r * std::bit_cast<float>((c & keep) | (sn & ~keep)),
+          r * std::bit_cast<float>((sn & keep) | (c & ~keep))};
 }
 
 inline Vec3 cosine_hemisphere(Vec2 u) {

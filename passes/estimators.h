@@ -40,10 +40,10 @@ struct CameraSample {
 bool traces_camera_rays(Method method);
 
 /// Every gathering estimator has this form: the radiance of each sample of a packet (at most
-/// Scene::kPacketSize, or twice that for path_li). Each sample's value is what it would be alone: it draws its own
-/// sampler sample's numbers (the estimator starts the sampler at each sample).
-using PacketEstimator = void (*)(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler,
-                                 RayCounts& rays);
+/// Scene::kPacketSize, or twice that for path_li). Each sample's value is what it would be alone:
+/// it draws its own sampler sample's numbers (the estimator starts the sampler at each sample).
+using PacketEstimator = void (*)(const EstimatorContext& ctx, std::span<CameraSample> samples,
+                                 Sampler& sampler, RayCounts& rays);
 
 /// A packet estimator made of a one-sample one: sets each sample's radiance to `one(sample)`,
 /// in turn, with the sampler started at that sample.
@@ -56,13 +56,16 @@ void each_sample(std::span<CameraSample> samples, Sampler& sampler, One one) {
 }
 
 /// L D E: emission seen directly plus direct light at the first hit.
-void raycast_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler, RayCounts& rays);
+void raycast_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler,
+                RayCounts& rays);
 /// L [D] S* E: emission and direct light at diffuse hits, recursion through ideal specular.
-void whitted_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler, RayCounts& rays);
+void whitted_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler,
+                RayCounts& rays);
 /// L (S|D)* E: unidirectional path tracing, light sampling + BSDF sampling with MIS. The
 /// packet's paths advance in lockstep, one bounce per step, so that each step's shadow rays
 /// and bounce rays are traced as packets too.
-void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler, RayCounts& rays);
+void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler,
+             RayCounts& rays);
 
 /// pm / pm-direct: the per-sample estimator lives in passes/pm.h (pm_li), because it also
 /// reports components for the film layers and counters.
@@ -76,7 +79,7 @@ struct Splat {
 /// Light tracing: traces the light path of sampler sample (px, py, index) (the pixel only
 /// seeds the sampler; the path lands wherever it projects) and appends its camera
 /// connections to `out`.
-void light_trace(const EstimatorContext& ctx, const PerspectiveCamera& camera, Sampler& sampler, RayCounts& rays,
-                 std::vector<Splat>& out);
+void light_trace(const EstimatorContext& ctx, const PerspectiveCamera& camera, Sampler& sampler,
+                 RayCounts& rays, std::vector<Splat>& out);
 
 }  // namespace caustic

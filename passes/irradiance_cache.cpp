@@ -79,8 +79,10 @@ float box_distance_squared(Vec3 p, Vec3 lo, float size) {
   for (int i = 0; i < 3; ++i) {
     float v = p[i];
     float a = lo[i] - eps, b = lo[i] + size + eps;
-    if (v < a) d2 += sqr(a - v);
-    else if (v > b) d2 += sqr(v - b);
+    if (v < a)
+      d2 += sqr(a - v);
+    else if (v > b)
+      d2 += sqr(v - b);
   }
   return d2;
 }
@@ -91,11 +93,12 @@ float box_distance_squared(Vec3 p, Vec3 lo, float size) {
 // Options
 
 void CacheOptions::validate() const {
-  auto fail = [](const std::string& what) { throw std::invalid_argument("irradiance cache: " + what); };
+  auto fail = [](const std::string& what) {
+    throw std::invalid_argument("irradiance cache: " + what);
+  };
   if (!finite(accuracy) || !(accuracy > 0) || accuracy > 10)
     fail("accuracy must be in (0, 10], got " + std::to_string(accuracy));
-  if (!finite(min_pixels) || !finite(max_pixels))
-    fail("min_pixels and max_pixels must be finite");
+  if (!finite(min_pixels) || !finite(max_pixels)) fail("min_pixels and max_pixels must be finite");
   if (!(min_pixels > 0)) fail("min_pixels must be > 0, got " + std::to_string(min_pixels));
   if (!(min_pixels <= max_pixels))
     fail("min_pixels (" + std::to_string(min_pixels) + ") must not exceed max_pixels (" +
@@ -106,7 +109,8 @@ void CacheOptions::validate() const {
 // Hemisphere gather geometry
 
 std::vector<Vec3> stratified_gather_directions(int m, int n, std::span<const Vec2> jitter) {
-  if (m < 1 || n < 1) throw std::invalid_argument("stratified_gather_directions: m and n must be >= 1");
+  if (m < 1 || n < 1)
+    throw std::invalid_argument("stratified_gather_directions: m and n must be >= 1");
   if (jitter.size() != static_cast<size_t>(m) * static_cast<size_t>(n))
     throw std::invalid_argument("stratified_gather_directions: need m * n jitter values");
   std::vector<Vec3> dirs(jitter.size());
@@ -129,8 +133,8 @@ std::vector<Vec3> stratified_gather_directions(int m, int n, std::span<const Vec
 
 // The strata geometry (not gather.local_dirs) enters the formulas: the gather is assumed to
 // come from stratified_gather_directions (one sample per stratum, index j * N + k).
-CacheRecord make_record(Vec3 p, const Frame& frame, const HemisphereGather& gather, float pixel_footprint,
-                        const CacheOptions& options) {
+CacheRecord make_record(Vec3 p, const Frame& frame, const HemisphereGather& gather,
+                        float pixel_footprint, const CacheOptions& options) {
   options.validate();
   const int M = gather.m, N = gather.n;
   if (M < 1 || N < 1) throw std::invalid_argument("make_record: gather m and n must be >= 1");
@@ -295,7 +299,8 @@ struct IrradianceCache::Node {
   std::vector<uint32_t> items;  // record indices, in insertion (or re-filing) order
 };
 
-IrradianceCache::IrradianceCache(Bounds bounds, CacheOptions options) : options_(options), bounds_(bounds) {
+IrradianceCache::IrradianceCache(Bounds bounds, CacheOptions options)
+    : options_(options), bounds_(bounds) {
   options_.validate();
   // Root cell: a cube around the bounds, padded by 0.1 %. Empty or non-finite bounds give a
   // unit cube at the origin (every record is still found: those outside live at the root).
@@ -334,7 +339,8 @@ uint32_t file_node(NodeVec& nodes, Vec3 p, float r, float a) {
   nodes[0].min_r = std::min(nodes[0].min_r, r);
   const auto& root = nodes[0];
   bool inside = true;
-  for (int i = 0; i < 3; ++i) inside = inside && p[i] >= root.lo[i] && p[i] <= root.lo[i] + root.size;
+  for (int i = 0; i < 3; ++i)
+    inside = inside && p[i] >= root.lo[i] && p[i] <= root.lo[i] + root.size;
   if (!inside) return 0;
   float diameter = 2 * a * r;
   for (int depth = 0; depth < kMaxDepth; ++depth) {
@@ -394,11 +400,13 @@ std::optional<Color> IrradianceCache::interpolate(Vec3 p, Vec3 n) const {
   if (!un || records_.empty()) return std::nullopt;
   const float a = options_.accuracy;
   Accumulator acc;
-  walk(nodes_, p, [a](const Node& nd) { return a * nd.max_r; }, [&](uint32_t i) {
-    float err = usable_error(records_[i], p, *un, a);
-    if (err >= 0) acc.add(records_[i], err, p, *un, options_.gradients);
-    return true;
-  });
+  walk(
+      nodes_, p, [a](const Node& nd) { return a * nd.max_r; },
+      [&](uint32_t i) {
+        float err = usable_error(records_[i], p, *un, a);
+        if (err >= 0) acc.add(records_[i], err, p, *un, options_.gradients);
+        return true;
+      });
   return acc.result();
 }
 
@@ -407,10 +415,12 @@ bool IrradianceCache::covered(Vec3 p, Vec3 n) const {
   if (!un || records_.empty()) return false;
   const float a = options_.accuracy;
   bool found = false;
-  walk(nodes_, p, [a](const Node& nd) { return a * nd.max_r; }, [&](uint32_t i) {
-    found = usable_error(records_[i], p, *un, a) >= 0;
-    return !found;
-  });
+  walk(
+      nodes_, p, [a](const Node& nd) { return a * nd.max_r; },
+      [&](uint32_t i) {
+        found = usable_error(records_[i], p, *un, a) >= 0;
+        return !found;
+      });
   return found;
 }
 
@@ -431,8 +441,10 @@ void IrradianceCache::insert(std::span<const CacheRecord> records) {
   // Check the whole batch first, so that a bad record leaves the cache unchanged.
   for (const CacheRecord& in : records) {
     if (!is_finite(in.p) || !is_finite(in.n))
-      throw std::invalid_argument("IrradianceCache::insert: record position and normal must be finite");
-    if (!unit_normal(in.n)) throw std::invalid_argument("IrradianceCache::insert: record normal must be non-zero");
+      throw std::invalid_argument(
+          "IrradianceCache::insert: record position and normal must be finite");
+    if (!unit_normal(in.n))
+      throw std::invalid_argument("IrradianceCache::insert: record normal must be non-zero");
   }
   records_.reserve(records_.size() + records.size());
   node_of_.reserve(node_of_.size() + records.size());
@@ -440,7 +452,8 @@ void IrradianceCache::insert(std::span<const CacheRecord> records) {
     CacheRecord rec = in;
     rec.n = *unit_normal(in.n);
     // Sanitise values: irradiance >= 0 and finite, gradients finite, radius > 0 (inf allowed).
-    for (int ch = 0; ch < 3; ++ch) rec.e[ch] = std::isfinite(rec.e[ch]) && rec.e[ch] > 0 ? rec.e[ch] : 0.0f;
+    for (int ch = 0; ch < 3; ++ch)
+      rec.e[ch] = std::isfinite(rec.e[ch]) && rec.e[ch] > 0 ? rec.e[ch] : 0.0f;
     for (int i = 0; i < 3; ++i) {
       if (!is_finite(rec.grad_t[i])) rec.grad_t[i] = Color(0.0f);
       if (!is_finite(rec.grad_r[i])) rec.grad_r[i] = Color(0.0f);
@@ -452,21 +465,25 @@ void IrradianceCache::insert(std::span<const CacheRecord> records) {
       // 1. The new radius: r_new = min(r_new, r_j + d) over the records with r_j + d < r_new;
       //    a subtree is skipped when its cell is farther than r_new - (its min_r). The result
       //    is a minimum, so it does not depend on the visiting order.
-      walk(nodes_, rec.p, [&](const Node& nd) { return rec.r - nd.min_r; }, [&](uint32_t i) {
-        float d = length(rec.p - records_[i].p);
-        rec.r = std::min(rec.r, records_[i].r + d);
-        return true;
-      });
+      walk(
+          nodes_, rec.p, [&](const Node& nd) { return rec.r - nd.min_r; },
+          [&](uint32_t i) {
+            float d = length(rec.p - records_[i].p);
+            rec.r = std::min(rec.r, records_[i].r + d);
+            return true;
+          });
       // 2. The existing radii: r_j = min(r_j, r_new + d) for the records with r_new + d < r_j
       //    (subtrees farther than (their max_r) - r_new skipped), each re-filed into the
       //    (deeper) node that matches its new radius; that node is a descendant of the old
       //    one, since both contain p_j.
       shrink.clear();
-      walk(nodes_, rec.p, [&](const Node& nd) { return nd.max_r - rec.r; }, [&](uint32_t i) {
-        float shrunk = rec.r + length(rec.p - records_[i].p);
-        if (shrunk < records_[i].r) shrink.emplace_back(i, shrunk);
-        return true;
-      });
+      walk(
+          nodes_, rec.p, [&](const Node& nd) { return nd.max_r - rec.r; },
+          [&](uint32_t i) {
+            float shrunk = rec.r + length(rec.p - records_[i].p);
+            if (shrunk < records_[i].r) shrink.emplace_back(i, shrunk);
+            return true;
+          });
       for (auto [i, shrunk] : shrink) {
         records_[i].r = shrunk;
         uint32_t target = file_node(nodes_, records_[i].p, shrunk, a);  // also lowers min_r

@@ -14,11 +14,11 @@
 namespace caustic {
 
 struct CacheOptions {
-  float accuracy = 0.2f;      // Ward's a: a record is used where its weight w > 1/a
-  float min_pixels = 1.5f;    // record radius clamp, in pixel footprints at the record
+  float accuracy = 0.2f;    // Ward's a: a record is used where its weight w > 1/a
+  float min_pixels = 1.5f;  // record radius clamp, in pixel footprints at the record
   float max_pixels = 20.0f;
   bool neighbor_clamping = true;
-  bool gradients = true;      // use translation and rotation gradients when interpolating
+  bool gradients = true;  // use translation and rotation gradients when interpolating
   /// Throws std::invalid_argument when out of range.
   void validate() const;
 };
@@ -26,10 +26,10 @@ struct CacheOptions {
 /// One cached irradiance value with its validity radius and gradients (world space).
 struct CacheRecord {
   Vec3 p, n;
-  Color e;            // irradiance, W/m^2
-  float r = 0;        // validity radius: harmonic mean distance, clamped
-  Color grad_t[3];    // dE/dx, dE/dy, dE/dz (translation)
-  Color grad_r[3];    // rotation gradient: E(n') ~ e + sum_i (n x n')_i grad_r[i]
+  Color e;          // irradiance, W/m^2
+  float r = 0;      // validity radius: harmonic mean distance, clamped
+  Color grad_t[3];  // dE/dx, dE/dy, dE/dz (translation)
+  Color grad_r[3];  // rotation gradient: E(n') ~ e + sum_i (n x n')_i grad_r[i]
 };
 
 /// Final-gather samples over the cosine-stratified hemisphere of a frame: stratum (j, k),
@@ -48,8 +48,8 @@ std::vector<Vec3> stratified_gather_directions(int m, int n, std::span<const Vec
 /// Irradiance, harmonic mean distance and Ward-Heckbert gradients of a gather at p with
 /// `frame` (frame.n = surface normal). The radius is clamped to [min_pixels, max_pixels] x
 /// pixel_footprint (the world-space width of a pixel at p).
-CacheRecord make_record(Vec3 p, const Frame& frame, const HemisphereGather& gather, float pixel_footprint,
-                        const CacheOptions& options);
+CacheRecord make_record(Vec3 p, const Frame& frame, const HemisphereGather& gather,
+                        float pixel_footprint, const CacheOptions& options);
 
 class IrradianceCache {
  public:
@@ -84,7 +84,7 @@ class IrradianceCache {
   struct Node;
   CacheOptions options_;
   std::vector<CacheRecord> records_;
-  std::vector<Node> nodes_;  // octree, root = nodes_[0]
+  std::vector<Node> nodes_;        // octree, root = nodes_[0]
   std::vector<uint32_t> node_of_;  // node holding each record (records_[i] in nodes_[node_of_[i]])
   Bounds bounds_;
 };

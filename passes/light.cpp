@@ -20,8 +20,9 @@ float shading_correction(Vec3 wo, Vec3 wi, Vec3 ng, Vec3 ns) {
 }
 
 /// Connects a surface vertex to the camera; returns the splat if visible and non-zero.
-void connect_surface(const Scene& scene, const PerspectiveCamera& camera, const SurfaceHit& hit, const Shading& sh,
-                     Vec3 wo, Color beta, RayCounts& rays, std::vector<Splat>& out) {
+void connect_surface(const Scene& scene, const PerspectiveCamera& camera, const SurfaceHit& hit,
+                     const Shading& sh, Vec3 wo, Color beta, RayCounts& rays,
+                     std::vector<Splat>& out) {
   auto c = camera.connect(hit.p);
   if (!c) return;
   if (!geometric_ok(wo, c->wi, sh.ng, dot(wo, sh.ng) * dot(c->wi, sh.ng) < 0)) return;
@@ -37,8 +38,8 @@ void connect_surface(const Scene& scene, const PerspectiveCamera& camera, const 
 
 }  // namespace
 
-void light_trace(const EstimatorContext& ctx, const PerspectiveCamera& camera, Sampler& sampler, RayCounts& rays,
-                 std::vector<Splat>& out) {
+void light_trace(const EstimatorContext& ctx, const PerspectiveCamera& camera, Sampler& sampler,
+                 RayCounts& rays, std::vector<Splat>& out) {
   const Scene& scene = ctx.scene;
   uint32_t dim = dims::bounce(0);
   sampler.seek(dim + dims::kLightChoice);
@@ -78,7 +79,8 @@ void light_trace(const EstimatorContext& ctx, const PerspectiveCamera& camera, S
     if (depth >= ctx.options.max_depth) break;
 
     dim = dims::bounce(static_cast<uint32_t>(depth));
-    auto ws = usable_sample(sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Importance));
+    auto ws = usable_sample(
+        sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Importance));
     if (!ws) break;
     const Vec3 wi = ws->wi;
     beta *= ws->s.weight * shading_correction(wo, wi, sh.ng, sh.frame.n);

@@ -26,7 +26,8 @@ bool wants_lightmaps(Method method, const PhotonMappingOptions& po) {
          (method == Method::Pm && po.gather_source == GatherSource::Lightmap);
 }
 
-Lightmaps prepare_lightmaps(const SceneData& scene, const LightmapOptions& options, Stats& stats, bool quiet) {
+Lightmaps prepare_lightmaps(const SceneData& scene, const LightmapOptions& options, Stats& stats,
+                            bool quiet) {
   Timer timer;
   Progress progress("lightmap atlas", 1, quiet);
   Lightmaps maps(scene, options);
@@ -58,8 +59,8 @@ void bake_lightmaps(Lightmaps& maps, const PhotonSet& global, Stats& stats) {
               "lightmaps: photons dropped");
 }
 
-std::optional<Color> lightmap_radiance(const Lightmaps& maps, const SurfaceHit& hit, const Shading& sh, Vec3 wo,
-                                       LightmapLayer layer) {
+std::optional<Color> lightmap_radiance(const Lightmaps& maps, const SurfaceHit& hit,
+                                       const Shading& sh, Vec3 wo, LightmapLayer layer) {
   if (sh.bsdf.kind != MaterialKind::Lambertian) return std::nullopt;
   if (is_black(sh.bsdf.color)) return Color();
   return sh.bsdf.color * kInvPi * maps.irradiance(hit.prim, hit.bary.x, hit.bary.y, wo, layer);

@@ -20,7 +20,8 @@ bool wants_lightmaps(Method method, const PhotonMappingOptions& po);
 
 /// Builds the atlases and texel areas (before shooting); adds lightmaps.* figures to stats and
 /// prints the atlases' notes unless quiet. Shared by the passes, `caustic maps` and `bake`.
-Lightmaps prepare_lightmaps(const SceneData& scene, const LightmapOptions& options, Stats& stats, bool quiet);
+Lightmaps prepare_lightmaps(const SceneData& scene, const LightmapOptions& options, Stats& stats,
+                            bool quiet);
 
 /// Bakes the global map's photons (with hit records) into `maps`; adds figures to stats.
 void bake_lightmaps(Lightmaps& maps, const PhotonSet& global, Stats& stats);
@@ -29,7 +30,7 @@ void bake_lightmaps(Lightmaps& maps, const PhotonSet& global, Stats& stats);
 /// on wo's side, from `layer`: Indirect at the lightmap method's first hits (next-event
 /// estimation and the caustic map have the rest), Full at final-gather ends (everything, as
 /// radiance photons give). nullopt for other materials (the caller falls back to photons).
-std::optional<Color> lightmap_radiance(const Lightmaps& maps, const SurfaceHit& hit, const Shading& sh, Vec3 wo,
-                                       LightmapLayer layer);
+std::optional<Color> lightmap_radiance(const Lightmaps& maps, const SurfaceHit& hit,
+                                       const Shading& sh, Vec3 wo, LightmapLayer layer);
 
 }  // namespace caustic

@@ -11,8 +11,8 @@
 #include "core/sampler.h"
 #include "core/scene.h"
 #include "core/stats.h"
-#include "photon/density.h"
 #include "lightmaps/lightmap.h"
+#include "photon/density.h"
 #include "photon/shoot.h"
 
 namespace caustic {
@@ -29,13 +29,15 @@ std::string_view method_name(Method m);
 enum class Strategy { Mis, Light, Bsdf };
 Strategy parse_strategy(std::string_view name);  // throws std::invalid_argument
 std::string_view strategy_name(Strategy s);
-Termination parse_termination(std::string_view name);  // "rr" | "fractional"; throws std::invalid_argument
+Termination parse_termination(
+    std::string_view name);  // "rr" | "fractional"; throws std::invalid_argument
 std::string_view termination_name(Termination t);
 
 /// Where `pm`'s final gather reads the light at a gather ray's Lambertian end: radiance
 /// photons (Photons), or the lightmaps' full irradiance there (Lightmap; docs/lightmaps.md).
 enum class GatherSource : uint8_t { Photons, Lightmap };
-GatherSource parse_gather_source(std::string_view name);  // "photons" | "lightmap"; throws std::invalid_argument
+GatherSource parse_gather_source(
+    std::string_view name);  // "photons" | "lightmap"; throws std::invalid_argument
 std::string_view gather_source_name(GatherSource s);
 
 /// Lightmaps as rendering reads them: LightmapOptions with a 1-texel box filter.
@@ -51,21 +53,21 @@ struct PhotonMappingOptions {
   uint64_t global_photons = 200000;   // stored photons in the global map
   uint64_t caustic_photons = 100000;  // stored photons in the caustic map
   uint64_t shadow_photons = 100000;   // stored photons in the shadow map (used when shadow_map)
-  uint32_t k = 100;                   // photons per global-map estimate (radiance photons, glossy hits)
-  uint32_t caustic_k = 50;            // photons per caustic estimate
-  uint32_t shadow_k = 16;             // shadow-map photons consulted per light sample
-  float max_radius = 0;               // search radius limit, metres; 0 = 5% of the scene's diagonal
-  Filter filter = Filter::Cone;       // density-estimation filter (caustic and global estimates)
-  float flatten = 1.0f;               // EstimateOptions::flatten (1: spherical search, no curvature bias)
+  uint32_t k = 100;              // photons per global-map estimate (radiance photons, glossy hits)
+  uint32_t caustic_k = 50;       // photons per caustic estimate
+  uint32_t shadow_k = 16;        // shadow-map photons consulted per light sample
+  float max_radius = 0;          // search radius limit, metres; 0 = 5% of the scene's diagonal
+  Filter filter = Filter::Cone;  // density-estimation filter (caustic and global estimates)
+  float flatten = 1.0f;  // EstimateOptions::flatten (1: spherical search, no curvature bias)
   float radiance_photon_fraction = 0.25f;  // share of global photons that become radiance photons
   uint32_t gather_theta = 4, gather_phi = 16;  // final gather strata: M (theta) x N (phi) rays
   bool irradiance_cache = true;
-  float cache_accuracy = 0.25f;       // Ward's a: a record is used within a x its radius
-  float cache_min_pixels = 4.0f;      // record radius clamp, pixel footprints at the record
+  float cache_accuracy = 0.25f;   // Ward's a: a record is used within a x its radius
+  float cache_min_pixels = 4.0f;  // record radius clamp, pixel footprints at the record
   float cache_max_pixels = 40.0f;
-  int cache_coarsest_stride = 16;     // overture grids: pixel strides coarsest, /2, ..., finest
+  int cache_coarsest_stride = 16;  // overture grids: pixel strides coarsest, /2, ..., finest
   int cache_finest_stride = 1;
-  bool shadow_map = false;            // Jensen's shadow photons decide visibility where they agree
+  bool shadow_map = false;  // Jensen's shadow photons decide visibility where they agree
   /// Lightmaps (docs/lightmaps.md): bake them in the shooting pass. Method lightmap and gather
   /// source lightmap bake them whatever this says.
   bool lightmaps = false;
@@ -93,10 +95,10 @@ std::pair<uint32_t, uint32_t> parse_gather_rays(std::string_view text);
 
 struct RenderOptions {
   Method method = Method::Path;
-  uint32_t spp = 16;           // samples per pixel (light: light paths per pixel)
-  double time_budget = 0;      // seconds; > 0 renders progressively until spent
-  int max_depth = 1024;        // maximum scattering events per path; Russian roulette ends paths
-  int rr_depth = 3;            // bounces before Russian roulette starts
+  uint32_t spp = 16;       // samples per pixel (light: light paths per pixel)
+  double time_budget = 0;  // seconds; > 0 renders progressively until spent
+  int max_depth = 1024;    // maximum scattering events per path; Russian roulette ends paths
+  int rr_depth = 3;        // bounces before Russian roulette starts
   /// `path` only (pm keeps Russian roulette): RussianRoulette is unbiased; Fractional ends a
   /// path, from rr_depth on, once its throughput's largest channel falls below
   /// fractional_threshold, losing the rest of its energy (biased, for the study suite).
@@ -106,8 +108,8 @@ struct RenderOptions {
   SamplerKind sampler = SamplerKind::Sobol;
   uint64_t seed = 0;
   FilmLayers layers;
-  bool quiet = false;          // no progress bar
-  PhotonMappingOptions pm;     // pm and pm-direct only
+  bool quiet = false;       // no progress bar
+  PhotonMappingOptions pm;  // pm and pm-direct only
 };
 
 /// Rays traced, by kind; filled by each pass per tile and summed. `gather` counts final-gather
@@ -134,6 +136,7 @@ struct RenderResult {
 };
 
 /// Renders with the chosen method. Threads come from the caller's TBB arena.
-RenderResult render(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options);
+RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
+                    const RenderOptions& options);
 
 }  // namespace caustic

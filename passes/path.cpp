@@ -11,9 +11,9 @@
 // (core/simd.h); paths at other BSDFs (glass, mirror, glossy) and light samples of punctual
 // or environment lights are handled one path at a time; the step's shadow rays are packed
 // into whole packets and traced; the continuing paths move to the first lanes, so that their
-// bounce rays fill whole packets too. A path's arithmetic and random numbers are those of tracing it alone
-// (the four-lane code rounds as the scalar code does; a batch gives each sample what start,
-// seek and next_* would), so a packet's result does not depend on its other paths.
+// bounce rays fill whole packets too. A path's arithmetic and random numbers are those of tracing
+// it alone (the four-lane code rounds as the scalar code does; a batch gives each sample what
+// start, seek and next_* would), so a packet's result does not depend on its other paths.
 #include <array>
 #include <bit>
 #include <cstring>
@@ -41,7 +41,7 @@ struct PathLanes {
   alignas(16) float beta_x[kLanes], beta_y[kLanes], beta_z[kLanes];
   alignas(16) float prev_pdf[kLanes], prev_px[kLanes], prev_py[kLanes], prev_pz[kLanes];
   alignas(16) float eta_scale[kLanes];  // continue_path's eta_scale (Russian roulette inside glass)
-  uint32_t prev_delta = 0;  // bit k: path k's last bounce was an ideal specular one
+  uint32_t prev_delta = 0;              // bit k: path k's last bounce was an ideal specular one
   Color beta(size_t k) const { return {beta_x[k], beta_y[k], beta_z[k]}; }
   void set_beta(size_t k, Color b) { beta_x[k] = b.x, beta_y[k] = b.y, beta_z[k] = b.z; }
 };
@@ -55,7 +55,8 @@ struct StepLanes {
   std::array<const Color*, kLanes> color;
   std::array<const Light*, kLanes> light;
   std::array<float, kLanes> pmf;
-  std::array<Vec2, kLanes> light_u;  // the point's numbers after the light choice (LightSet::choose)
+  std::array<Vec2, kLanes>
+      light_u;  // the point's numbers after the light choice (LightSet::choose)
   std::array<Color, kLanes> textured;  // colours of textured Lambertian hits
 };
 
@@ -75,7 +76,8 @@ V3 lanes4(const std::array<const Color*, kLanes>& r, size_t g) {
 /// offset_ray_origin (core/scene.h) lane by lane; err is the isotropic error bound.
 V3 offset_origin(V3 p, F4 err, V3 ng, V3 w) {
   const V3 an = simd::abs(ng);
-  F4 d = (simd::dot(an, V3{err, err, err}) + simd::dot(an, simd::abs(p)) * 0x1p-23f) * (1 + 0x1p-21f);
+  F4 d =
+      (simd::dot(an, V3{err, err, err}) + simd::dot(an, simd::abs(p)) * 0x1p-23f) * (1 + 0x1p-21f);
   d = simd::dot(w, ng) < 0 ? simd::neg(d) : d;
   return p + ng * d;
 }
@@ -86,14 +88,16 @@ F4 power_heuristic4(F4 pdf_a, F4 pdf_b) {
   return a > 0 ? (simd::is_finite(a) ? a / (a + b) : simd::splat(1.0f)) : simd::splat(0.0f);
 }
 
-void store_ray(float* ox, float* oy, float* oz, float* dx, float* dy, float* dz, size_t k, const Ray& r) {
+void store_ray(float* ox, float* oy, float* oz, float* dx, float* dy, float* dz, size_t k,
+               const Ray& r) {
   ox[k] = r.o.x, oy[k] = r.o.y, oz[k] = r.o.z;
   dx[k] = r.d.x, dy[k] = r.d.y, dz[k] = r.d.z;
 }
 
 }  // namespace
 
-void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler, RayCounts& rays) {
+void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler,
+             RayCounts& rays) {
   const Scene& scene = ctx.scene;
   const LightSet& lights = scene.lights();
   const RenderOptions& o = ctx.options;
@@ -106,7 +110,9 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
     return power_heuristic(pdf_bsdf, pdf_light);
   };
   // Whether a path at a surface with BSDF b samples a light (next-event estimation).
-  auto samples_light = [strategy](const Bsdf& b) { return !b.is_delta() && strategy != Strategy::Bsdf; };
+  auto samples_light = [strategy](const Bsdf& b) {
+    return !b.is_delta() && strategy != Strategy::Bsdf;
+  };
   if (samples.size() > kLanes) throw std::invalid_argument("path_li: at most 16 samples at once");
   const size_t n = samples.size();
 
@@ -120,8 +126,8 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
     std::array<RTCRay8, 2> sr, dense;
     HitLanes hit;
     PathLanes path;
-    StepLanes st;                             // (kept here, not zeroed again on every call)
-    std::array<BounceNumbers, kLanes> u;      // the step's numbers, by active path
+    StepLanes st;                         // (kept here, not zeroed again on every call)
+    std::array<BounceNumbers, kLanes> u;  // the step's numbers, by active path
     Lanes() {
       std::memset(static_cast<void*>(this), 0, sizeof *this);
       for (RTCRay8* r : {&rh[0].ray, &rh[1].ray, &sr[0], &sr[1], &dense[0], &dense[1]})
@@ -145,7 +151,8 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
   };
   StepLanes& st = lanes.st;
   std::array<uint8_t, kLanes> sample_of;  // the sample path k traces (paths move as others end)
-  alignas(16) float shadow_x[kLanes], shadow_y[kLanes], shadow_z[kLanes];  // the shadow rays' values
+  alignas(16) float shadow_x[kLanes], shadow_y[kLanes],
+      shadow_z[kLanes];  // the shadow rays' values
   for (size_t k = 0; k < n; ++k) {
     path.set_beta(k, Color(1.0f));
     path.eta_scale[k] = 1;
@@ -174,7 +181,8 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
     samples[k].radiance = Color();
   }
   for (size_t b = 0; b < 2; ++b)
-    scene.intersect_lanes(rh[b], untraced >> (kPacket * b) & 0xffu, hit, /*coherent=*/true, kPacket * b);
+    scene.intersect_lanes(rh[b], untraced >> (kPacket * b) & 0xffu, hit, /*coherent=*/true,
+                          kPacket * b);
   uint32_t alive = (1u << n) - 1;
   path.prev_delta = alive;
 
@@ -206,7 +214,8 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
 
   for (int depth = 0;; ++depth) {
     // Emission found by the last step's rays; which paths go on, and by which code.
-    uint32_t want = plays_roulette(depth, o.rr_depth, o.termination) ? BounceNumbers::kRoulette : 0u;
+    uint32_t want =
+        plays_roulette(depth, o.rr_depth, o.termination) ? BounceNumbers::kRoulette : 0u;
     uint32_t lambert = 0, other = 0;  // lanes at a Lambertian BSDF / at another one
     size_t active = 0;
     for (uint32_t live = alive; live != 0; live &= live - 1) {
@@ -217,7 +226,8 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       if (!(hit.valid & bit)) {
         Color bg = scene.background();
         if (!is_black(bg)) {
-          float w = prev_delta ? 1.0f : bsdf_hit_weight(path.prev_pdf[k], lights.pdf_li_environment());
+          float w =
+              prev_delta ? 1.0f : bsdf_hit_weight(path.prev_pdf[k], lights.pdf_li_environment());
           l += path.beta(k) * bg * w;
         }
         alive &= ~bit;
@@ -229,7 +239,9 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       if (const Color le = scene.emitted(hit.material[k], ng, wo); !is_black(le)) {
         const Vec3 p(hit.px[k], hit.py[k], hit.pz[k]);
         const Vec3 prev_p(path.prev_px[k], path.prev_py[k], path.prev_pz[k]);
-        float w = prev_delta ? 1.0f : bsdf_hit_weight(path.prev_pdf[k], lights.pdf_li_area(prev_p, hit.prim[k], p, ng));
+        float w = prev_delta ? 1.0f
+                             : bsdf_hit_weight(path.prev_pdf[k],
+                                               lights.pdf_li_area(prev_p, hit.prim[k], p, ng));
         l += path.beta(k) * le * w;
       }
       if (depth >= o.max_depth) {
@@ -262,7 +274,8 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
     // The step's random numbers, drawn for all active paths at once: the groups some path reads
     // (a value is a pure function of sample and dimension: drawing one a path ignores changes
     // nothing).
-    sampler.batch_bounce(std::span(ids.data(), active), dims::bounce(static_cast<uint32_t>(depth)), u, want);
+    sampler.batch_bounce(std::span(ids.data(), active), dims::bounce(static_cast<uint32_t>(depth)),
+                         u, want);
 
     // Light picks of the Lambertian paths: area lights go to the four-lane code, the others
     // (punctual, environment) to the one-path code.
@@ -340,7 +353,8 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
         const I4 front = c > 0;
         const V3 f = simd::select(front, color * (kInvPi * c), V3{});
         ok &= ~simd::is_black(f);
-        const F4 w = mis ? power_heuristic4(pdf, front ? c * kInvPi : simd::splat(0.0f)) : simd::splat(1.0f);
+        const F4 w =
+            mis ? power_heuristic4(pdf, front ? c * kInvPi : simd::splat(0.0f)) : simd::splat(1.0f);
         // Scene::spawn_to(hit, pl, ln, l_err).
         const V3 origin = offset_origin(p, err, hng, pl - p);
         const V3 target = simd::select(l_err > 0, offset_origin(pl, l_err, ln, origin - pl), pl);
@@ -349,7 +363,8 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
         const I4 apart = len > 0;
         const I4 m = simd::mask_of(nee) & ok;
         simd::store(shadow.org_x + l, shadow.org_y + l, shadow.org_z + l, origin);
-        simd::store(shadow.dir_x + l, shadow.dir_y + l, shadow.dir_z + l, simd::select(apart, simd::div(to, len), hng));
+        simd::store(shadow.dir_x + l, shadow.dir_y + l, shadow.dir_z + l,
+                    simd::select(apart, simd::div(to, len), hng));
         simd::store(shadow.tfar + l, apart ? len * (1 - 1e-4f) : simd::splat(0.0f));
         simd::store(shadow_x + g, shadow_y + g, shadow_z + g, beta * (f * radiance * (w / pdf)));
         shadows |= simd::bits_of(m) << g;
@@ -377,7 +392,8 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
           ok &= simd::max_component(nb) * eta_scale >= o.fractional_threshold;
         } else {
           const F4 q = simd::min(simd::max_component(nb) * eta_scale, simd::splat(0.95f));
-          ok &= (q > 0) & ~(lanes4(st.u, g, [](const BounceNumbers& n) { return n.roulette; }) >= q);
+          ok &=
+              (q > 0) & ~(lanes4(st.u, g, [](const BounceNumbers& n) { return n.roulette; }) >= q);
           nb = simd::div(nb, q);
         }
       }
@@ -413,9 +429,10 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
         }
       }
       if (!(other & bit)) continue;
-      const auto bs = q.sh.bsdf.sample(q.sh.frame.to_local(wo), u[a].lobe, u[a].dir, Transport::Radiance);
-      auto next = continue_path(q.sh, wo, bs, u[a].roulette, depth, o.rr_depth, beta, path.eta_scale[k], o.termination,
-                                o.fractional_threshold);
+      const auto bs =
+          q.sh.bsdf.sample(q.sh.frame.to_local(wo), u[a].lobe, u[a].dir, Transport::Radiance);
+      auto next = continue_path(q.sh, wo, bs, u[a].roulette, depth, o.rr_depth, beta,
+                                path.eta_scale[k], o.termination, o.fractional_threshold);
       if (!next) continue;
       path.set_beta(k, next->beta);
       path.eta_scale[k] = next->eta_scale;
@@ -472,13 +489,15 @@ void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampl
       path.set_beta(live, path.beta(k));
       path.eta_scale[live] = path.eta_scale[k];
       path.prev_pdf[live] = path.prev_pdf[k];
-      path.prev_px[live] = path.prev_px[k], path.prev_py[live] = path.prev_py[k], path.prev_pz[live] = path.prev_pz[k];
+      path.prev_px[live] = path.prev_px[k], path.prev_py[live] = path.prev_py[k],
+      path.prev_pz[live] = path.prev_pz[k];
       sample_of[live] = sample_of[k];
     }
     path.prev_delta = prev_delta;
     alive = (1u << live) - 1;
     for (size_t b = 0; b < 2; ++b)
-      scene.intersect_lanes(rh[b], alive >> (kPacket * b) & 0xffu, hit, /*coherent=*/false, kPacket * b);
+      scene.intersect_lanes(rh[b], alive >> (kPacket * b) & 0xffu, hit, /*coherent=*/false,
+                            kPacket * b);
   }
 }
 

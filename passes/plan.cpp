@@ -9,11 +9,12 @@ namespace caustic {
 MethodNeeds method_needs(const RenderOptions& options) {
   MethodNeeds needs;
   needs.method = std::string(method_name(options.method));
-  needs.photon_maps =
-      options.method == Method::Pm || options.method == Method::PmDirect || options.method == Method::Lightmap;
+  needs.photon_maps = options.method == Method::Pm || options.method == Method::PmDirect ||
+                      options.method == Method::Lightmap;
   needs.irradiance_cache = options.method == Method::Pm;
-  needs.lightmaps = options.method == Method::Lightmap ||
-                    (options.method == Method::Pm && options.pm.gather_source == GatherSource::Lightmap);
+  needs.lightmaps =
+      options.method == Method::Lightmap ||
+      (options.method == Method::Pm && options.pm.gather_source == GatherSource::Lightmap);
   return needs;
 }
 
@@ -28,8 +29,8 @@ AnalysisOptions analysis_options(const RenderOptions& options) {
   return ao;
 }
 
-Decisions plan_maps(const Scene& scene, const PerspectiveCamera& camera, RenderOptions& options, const MapModes& modes,
-                    Stats& stats) {
+Decisions plan_maps(const Scene& scene, const PerspectiveCamera& camera, RenderOptions& options,
+                    const MapModes& modes, Stats& stats) {
   const MethodNeeds needs = method_needs(options);
   if (needs.lightmaps && modes.lightmaps == Mode::Off)
     throw std::invalid_argument("lightmaps off, but method " + needs.method + " reads them");

@@ -20,7 +20,7 @@ AnalysisOptions analysis_options(const RenderOptions& options);
 /// Runs the analysis when options.method uses photon maps, decides every map and pass from
 /// `modes`, writes the decisions into options.pm, prints one line per decision on stderr
 /// unless options.quiet, and adds the analysis and the decisions to `stats`.
-Decisions plan_maps(const Scene& scene, const PerspectiveCamera& camera, RenderOptions& options, const MapModes& modes,
-                    Stats& stats);
+Decisions plan_maps(const Scene& scene, const PerspectiveCamera& camera, RenderOptions& options,
+                    const MapModes& modes, Stats& stats);
 
 }  // namespace caustic

@@ -22,17 +22,19 @@
 #include "core/rng.h"
 #include "passes/irradiance_cache.h"
 #include "passes/lightmap.h"
-#include "photon/shadow_vote.h"
 #include "passes/shading.h"
 #include "photon/density.h"
 #include "photon/photon_map.h"
+#include "photon/shadow_vote.h"
 #include "photon/shoot.h"
 
 namespace caustic {
 
 std::pair<uint32_t, uint32_t> parse_gather_rays(std::string_view text) {
   const std::string v(text);
-  auto fail = [&] { throw std::invalid_argument("expected N or MxN with 1 <= M x N <= 65536, got '" + v + "'"); };
+  auto fail = [&] {
+    throw std::invalid_argument("expected N or MxN with 1 <= M x N <= 65536, got '" + v + "'");
+  };
   auto number = [&](const std::string& t) -> uint64_t {
     if (t.empty() || t.size() > 6 || t.find_first_not_of("0123456789") != std::string::npos) fail();
     return std::stoull(t);
@@ -62,20 +64,27 @@ void PhotonMappingOptions::validate() const {
   if (k < 1 || k > 100000) fail("k must be in 1..100000");
   if (caustic_k < 1 || caustic_k > 100000) fail("caustic k must be in 1..100000");
   if (shadow_k < 1 || shadow_k > 64) fail("shadow k must be in 1..64");
-  if (!(max_radius >= 0) || !std::isfinite(max_radius)) fail("max radius must be finite and >= 0 (0 = from the scene)");
-  if (filter != Filter::Box && filter != Filter::Cone && filter != Filter::Gaussian) fail("unknown filter");
+  if (!(max_radius >= 0) || !std::isfinite(max_radius))
+    fail("max radius must be finite and >= 0 (0 = from the scene)");
+  if (filter != Filter::Box && filter != Filter::Cone && filter != Filter::Gaussian)
+    fail("unknown filter");
   if (!(flatten >= 1) || !std::isfinite(flatten)) fail("flatten must be >= 1");
-  if (!(radiance_photon_fraction > 0 && radiance_photon_fraction <= 1)) fail("radiance photon fraction must be in (0, 1]");
+  if (!(radiance_photon_fraction > 0 && radiance_photon_fraction <= 1))
+    fail("radiance photon fraction must be in (0, 1]");
   if (gather_theta < 1 || gather_phi < 1 || uint64_t(gather_theta) * gather_phi > 65536)
     fail("gather rays must be 1..65536 (M x N strata)");
   if (!(cache_accuracy > 0 && cache_accuracy <= 10)) fail("cache accuracy must be in (0, 10]");
-  if (!(cache_min_pixels > 0) || !std::isfinite(cache_min_pixels)) fail("cache min pixels must be > 0");
+  if (!(cache_min_pixels > 0) || !std::isfinite(cache_min_pixels))
+    fail("cache min pixels must be > 0");
   if (!(cache_max_pixels >= cache_min_pixels) || !std::isfinite(cache_max_pixels))
     fail("cache max pixels must be finite and >= cache min pixels");
-  if (cache_finest_stride < 1 || cache_coarsest_stride < cache_finest_stride || cache_coarsest_stride > 4096)
+  if (cache_finest_stride < 1 || cache_coarsest_stride < cache_finest_stride ||
+      cache_coarsest_stride > 4096)
     fail("cache strides must satisfy 1 <= finest <= coarsest <= 4096");
-  if (!(glossy_roughness >= 0 && glossy_roughness <= 1)) fail("glossy roughness threshold must be in [0, 1]");
-  if (gather_source != GatherSource::Photons && gather_source != GatherSource::Lightmap) fail("unknown gather source");
+  if (!(glossy_roughness >= 0 && glossy_roughness <= 1))
+    fail("glossy roughness threshold must be in [0, 1]");
+  if (gather_source != GatherSource::Photons && gather_source != GatherSource::Lightmap)
+    fail("unknown gather source");
   lightmap.validate();
 }
 
@@ -93,7 +102,8 @@ PhotonQuery& thread_query() {
 /// radius `radius2[index]`) contains the query point.
 class NearestCovering final : public PhotonCollector {
  public:
-  NearestCovering(const PhotonMap& map, const std::vector<float>& radius2, Vec3 n, float threshold, float max2)
+  NearestCovering(const PhotonMap& map, const std::vector<float>& radius2, Vec3 n, float threshold,
+                  float max2)
       : map_(map), radius2_(radius2), n_(n), threshold_(threshold) {
     worst2 = std::nextafter(max2, kInf);
   }
@@ -119,9 +129,9 @@ class NearestCovering final : public PhotonCollector {
 /// nearest radiance photon can be one across the wall up to max_radius away; its own disc,
 /// set by the photons around it, is far smaller, which cuts such light leaks.
 struct RadianceMap {
-  PhotonMap map;              // positions and side normals (power unused)
-  std::vector<Color> e;       // irradiance, W/m^2, by map index
-  std::vector<float> radius2; // squared radius of the estimate, by map index
+  PhotonMap map;               // positions and side normals (power unused)
+  std::vector<Color> e;        // irradiance, W/m^2, by map index
+  std::vector<float> radius2;  // squared radius of the estimate, by map index
 
   static RadianceMap build(const PhotonMap& global, float fraction, const EstimateOptions& est) {
     RadianceMap rm;
@@ -138,18 +148,21 @@ struct RadianceMap {
     rm.map = PhotonMap(std::move(chosen));
     rm.e.assign(rm.map.size(), Color());
     rm.radius2.assign(rm.map.size(), 0.0f);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, rm.map.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
-      PhotonQuery& q = thread_query();
-      for (size_t j = r.begin(); j != r.end(); ++j) {
-        const Photon& p = rm.map[j];
-        GatherResult g = gather_photons(global, q, p.position, p.surface_normal(), est);
-        Color sum;
-        for (const Neighbor& nb : g.photons) sum += global[nb.index].power * filter_weight(est, nb.dist2, g.radius2);
-        Color e = sum * (1.0f / (kPi * g.radius2));
-        rm.e[j] = is_finite(e) ? e : Color();
-        rm.radius2[j] = g.radius2;
-      }
-    });
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, rm.map.size(), 256),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        PhotonQuery& q = thread_query();
+                        for (size_t j = r.begin(); j != r.end(); ++j) {
+                          const Photon& p = rm.map[j];
+                          GatherResult g =
+                              gather_photons(global, q, p.position, p.surface_normal(), est);
+                          Color sum;
+                          for (const Neighbor& nb : g.photons)
+                            sum += global[nb.index].power * filter_weight(est, nb.dist2, g.radius2);
+                          Color e = sum * (1.0f / (kPi * g.radius2));
+                          rm.e[j] = is_finite(e) ? e : Color();
+                          rm.radius2[j] = g.radius2;
+                        }
+                      });
     return rm;
   }
 
@@ -162,7 +175,6 @@ struct RadianceMap {
     return e[*c.best];
   }
 };
-
 
 uint64_t sample_seed(uint64_t seed, uint64_t a, uint64_t b, uint64_t c) {
   return hash_combine(hash_combine(hash_combine(seed, a), b), c);
@@ -182,28 +194,34 @@ struct PhotonMapping::Impl {
   std::optional<IrradianceCache> cache;
   std::optional<Lightmaps> lightmaps;  // baked when wants_lightmaps() (docs/lightmaps.md)
   bool lightmap_method = false;        // --method lightmap: indirect light from the lightmaps
-  float pixel_angle = 0;    // world size of a pixel per metre of distance from the camera
-  float glossy_alpha = 0;   // GGX alpha below which a glossy surface is followed like S
+  float pixel_angle = 0;   // world size of a pixel per metre of distance from the camera
+  float glossy_alpha = 0;  // GGX alpha below which a glossy surface is followed like S
   float max_radius = 0;
   uint64_t overture_rays = 0;
 
-  Impl(const Scene& s, const PerspectiveCamera& c, const RenderOptions& o) : scene(s), camera(c), options(o), po(o.pm) {}
+  Impl(const Scene& s, const PerspectiveCamera& c, const RenderOptions& o)
+      : scene(s), camera(c), options(o), po(o.pm) {}
 
-  bool near_specular(const Bsdf& b) const { return b.kind == MaterialKind::Glossy && b.alpha < glossy_alpha; }
+  bool near_specular(const Bsdf& b) const {
+    return b.kind == MaterialKind::Glossy && b.alpha < glossy_alpha;
+  }
 
   // ---- visibility --------------------------------------------------------------------------
   Visibility shadow_verdict(Vec3 p, Vec3 n) const {
     switch (shadow_vote(shadow, p, n, po.shadow_k, max_radius)) {
-      case ShadowVote::Lit: return Visibility::Lit;
-      case ShadowVote::Shadowed: return Visibility::Shadowed;
-      default: return Visibility::Trace;
+      case ShadowVote::Lit:
+        return Visibility::Lit;
+      case ShadowVote::Shadowed:
+        return Visibility::Shadowed;
+      default:
+        return Visibility::Trace;
     }
   }
 
   /// Next-event estimation (passes/shading.h) with the shadow map's verdict replacing the
   /// shadow ray where it is unanimous.
-  Color nee(const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler, uint32_t dim, bool mis, bool use_map,
-            RayCounts& rays) const {
+  Color nee(const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler, uint32_t dim,
+            bool mis, bool use_map, RayCounts& rays) const {
     return direct_light(scene, hit, sh, wo, sampler, dim, mis, rays, [&] {
       return use_map ? shadow_verdict(hit.p, sh.frame.n) : Visibility::Trace;
     });
@@ -211,9 +229,10 @@ struct PhotonMapping::Impl {
 
   /// The BSDF-sampling half of MIS direct lighting at a glossy first hit: one BSDF sample
   /// (the bounce's BSDF dimensions); emission it hits directly, power-heuristic weighted.
-  Color bsdf_emission(const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler, uint32_t dim,
-                      RayCounts& rays) const {
-    auto ws = usable_sample(sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Radiance));
+  Color bsdf_emission(const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler,
+                      uint32_t dim, RayCounts& rays) const {
+    auto ws = usable_sample(
+        sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Radiance));
     if (!ws || ws->s.delta) return {};
     const Vec3 wi = ws->wi;
     const BsdfSample& bs = ws->s;
@@ -227,7 +246,8 @@ struct PhotonMapping::Impl {
     }
     Color le = scene.emitted(*h, -wi);
     if (is_black(le)) return {};
-    return bs.weight * le * power_heuristic(bs.pdf, lights.pdf_li_area(hit.p, h->prim, h->p, h->ng));
+    return bs.weight * le *
+           power_heuristic(bs.pdf, lights.pdf_li_area(hit.p, h->prim, h->p, h->ng));
   }
 
   // ---- photon-map lookups ------------------------------------------------------------------
@@ -242,7 +262,8 @@ struct PhotonMapping::Impl {
         return lightmap_radiance(*lightmaps, hit, sh, wo, LightmapLayer::Full).value_or(Color());
       // No radiance photon whose estimate covers y: no photon arrives near y at the local
       // density's scale (behind a wall, in a closed-off room): zero, not a wider search.
-      std::optional<Color> e = radiance.lookup(hit.p, sh.frame.n, radiance_est.normal_threshold, max_radius);
+      std::optional<Color> e =
+          radiance.lookup(hit.p, sh.frame.n, radiance_est.normal_threshold, max_radius);
       return e ? sh.bsdf.color * kInvPi * *e : Color();
     }
     return radiance_estimate(global, q, hit.p, sh.frame.n, wo, sh.bsdf, sh.frame, global_est);
@@ -271,7 +292,8 @@ struct PhotonMapping::Impl {
 
   Color caustic_radiance(const SurfaceHit& hit, const Shading& sh, Vec3 wo) const {
     if (caustic.empty()) return {};
-    return radiance_estimate(caustic, thread_query(), hit.p, sh.frame.n, wo, sh.bsdf, sh.frame, caustic_est);
+    return radiance_estimate(caustic, thread_query(), hit.p, sh.frame.n, wo, sh.bsdf, sh.frame,
+                             caustic_est);
   }
 
   // ---- final gather ------------------------------------------------------------------------
@@ -304,7 +326,8 @@ struct PhotonMapping::Impl {
       if (depth + 1 >= limit) return out;
       float u_lobe = rng.next_float();
       Vec2 u = rng.next_2d();
-      auto ws = usable_sample(sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Radiance));
+      auto ws = usable_sample(
+          sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Radiance));
       if (!ws) return out;
       const Vec3 d = ws->wi;
       beta *= ws->s.weight;
@@ -340,7 +363,8 @@ struct PhotonMapping::Impl {
   }
 
   /// Indirect irradiance E at a Lambertian point by a brute-force (uncached) final gather.
-  Color gathered_irradiance(const SurfaceHit& hit, const Shading& sh, Vec3 wo, Pcg32& rng, RayCounts& rays) const {
+  Color gathered_irradiance(const SurfaceHit& hit, const Shading& sh, Vec3 wo, Pcg32& rng,
+                            RayCounts& rays) const {
     HemisphereGather g = hemisphere_gather(hit, sh, wo, rng, rays);
     Color sum;
     for (const Color& l : g.radiance) sum += l;
@@ -349,7 +373,8 @@ struct PhotonMapping::Impl {
 
   /// Indirect radiance at a rough glossy point: a final gather by BSDF sampling (M x N
   /// strata of the BSDF's 2D sample), not cached.
-  Color glossy_gather(const SurfaceHit& hit, const Shading& sh, Vec3 wo, Pcg32& rng, RayCounts& rays) const {
+  Color glossy_gather(const SurfaceHit& hit, const Shading& sh, Vec3 wo, Pcg32& rng,
+                      RayCounts& rays) const {
     const uint32_t m = po.gather_theta, n = po.gather_phi;
     Vec3 wo_l = sh.frame.to_local(wo);
     Color sum;
@@ -366,8 +391,8 @@ struct PhotonMapping::Impl {
   }
 
   // ---- the estimator -----------------------------------------------------------------------
-  Color li(Ray ray, const std::optional<SurfaceHit>& camera_hit, Sampler& sampler, RayCounts& rays, SampleId id,
-           PmSample& out) const {
+  Color li(Ray ray, const std::optional<SurfaceHit>& camera_hit, Sampler& sampler, RayCounts& rays,
+           SampleId id, PmSample& out) const {
     const LightSet& lights = scene.lights();
     Color total, beta(1.0f);
     float eta_scale = 1;  // for Russian roulette (continue_path)
@@ -391,7 +416,10 @@ struct PhotonMapping::Impl {
       Vec3 wo = -ray.d;
       Color le = scene.emitted(*hit, wo);
       if (!is_black(le)) {
-        float w = prev_delta ? 1.0f : power_heuristic(prev_pdf, lights.pdf_li_area(prev_p, hit->prim, hit->p, hit->ng));
+        float w =
+            prev_delta
+                ? 1.0f
+                : power_heuristic(prev_pdf, lights.pdf_li_area(prev_p, hit->prim, hit->p, hit->ng));
         add(beta * le * w, out.direct);
       }
       if (depth >= options.max_depth) break;
@@ -406,7 +434,8 @@ struct PhotonMapping::Impl {
         if (!po.global_map) {
           // No indirect pass: the analysis found no L D D path to the eye (docs/analysis.md).
         } else if (lightmap_method) {  // Lambertian: the lightmap; glossy: pm-direct's estimate
-          std::optional<Color> l = lightmap_radiance(*lightmaps, *hit, sh, wo, LightmapLayer::Indirect);
+          std::optional<Color> l =
+              lightmap_radiance(*lightmaps, *hit, sh, wo, LightmapLayer::Indirect);
           add(beta * (l ? *l : global_indirect_only(*hit, sh, wo)), out.indirect);
         } else if (direct_only) {
           add(beta * global_indirect_only(*hit, sh, wo), out.indirect);
@@ -416,14 +445,16 @@ struct PhotonMapping::Impl {
             if (e) {
               ++out.interpolated;
             } else {
-              Pcg32 rng(sample_seed(options.seed, id.x | (uint64_t(id.y) << 32), id.index, uint64_t(depth)));
+              Pcg32 rng(sample_seed(options.seed, id.x | (uint64_t(id.y) << 32), id.index,
+                                    uint64_t(depth)));
               e = gathered_irradiance(*hit, sh, wo, rng, rays);
               ++out.computed;
             }
             add(beta * sh.bsdf.color * kInvPi * *e, out.indirect);
           }
         } else {
-          Pcg32 rng(sample_seed(options.seed, id.x | (uint64_t(id.y) << 32), id.index, uint64_t(depth)));
+          Pcg32 rng(
+              sample_seed(options.seed, id.x | (uint64_t(id.y) << 32), id.index, uint64_t(depth)));
           add(beta * glossy_gather(*hit, sh, wo, rng, rays), out.indirect);
         }
         break;
@@ -431,7 +462,8 @@ struct PhotonMapping::Impl {
 
       // Ideal specular, or glossy below the roughness threshold: continue like path tracing.
       if (!po.specular_recursion) break;
-      if (!sh.bsdf.is_delta()) add(beta * nee(*hit, sh, wo, sampler, dim, true, false, rays), out.direct);
+      if (!sh.bsdf.is_delta())
+        add(beta * nee(*hit, sh, wo, sampler, dim, true, false, rays), out.direct);
       auto next = continue_path(sh, wo, sampler, dim, depth, options.rr_depth, beta, eta_scale);
       if (!next) break;
       beta = next->beta;
@@ -483,7 +515,8 @@ struct PhotonMapping::Impl {
       }
       float u_lobe = rng.next_float();
       Vec2 u = rng.next_2d();
-      auto ws = usable_sample(sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Radiance));
+      auto ws = usable_sample(
+          sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, u, Transport::Radiance));
       if (!ws) return c;
       ray = Scene::spawn(*hit, ws->wi);
       ++rays.bounce;
@@ -495,9 +528,11 @@ struct PhotonMapping::Impl {
   /// parallel for the grid points no record covers yet, then inserted in grid order, so the
   /// cache does not depend on thread count or scheduling.
   void overture(Film* film, Stats& stats) {
-    const uint32_t w = static_cast<uint32_t>(camera.width()), h = static_cast<uint32_t>(camera.height());
+    const uint32_t w = static_cast<uint32_t>(camera.width()),
+                   h = static_cast<uint32_t>(camera.height());
     std::vector<uint32_t> strides;
-    for (int s = po.cache_coarsest_stride; s >= po.cache_finest_stride; s /= 2) strides.push_back(static_cast<uint32_t>(s));
+    for (int s = po.cache_coarsest_stride; s >= po.cache_finest_stride; s /= 2)
+      strides.push_back(static_cast<uint32_t>(s));
     double total_points = 0;
     for (uint32_t s : strides) total_points += double((w + s - 1) / s) * ((h + s - 1) / s);
     Progress progress("cache overture", total_points, options.quiet);
@@ -506,41 +541,50 @@ struct PhotonMapping::Impl {
     for (uint32_t s : strides) {
       const uint32_t gw = (w + s - 1) / s, gh = (h + s - 1) / s, off = s / 2;
       std::vector<std::optional<CacheRecord>> made(size_t(gw) * gh);
-      tbb::parallel_for(tbb::blocked_range<size_t>(0, made.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
-        RayCounts rays;
-        for (size_t i = r.begin(); i != r.end(); ++i) {
-          uint32_t px = std::min(uint32_t(i % gw) * s + off, w - 1), py = std::min(uint32_t(i / gw) * s + off, h - 1);
-          Pcg32 rng(sample_seed(options.seed ^ 0x6361636865ULL, px | (uint64_t(py) << 32), s, 0));
-          Candidate c = find_candidate(px, py, rng, rays);
-          if (!c.valid || cache->covered(c.hit.p, c.sh.frame.n)) continue;
-          HemisphereGather g = hemisphere_gather(c.hit, c.sh, c.wo, rng, rays);
-          CacheOptions co = cache->options();
-          made[i] = make_record(c.hit.p, c.sh.frame, g, c.footprint, co);
-        }
-        gather_rays += rays.gather;
-        other_rays += rays.camera + rays.bounce;
-        progress.add(static_cast<double>(r.size()));
-      });
+      tbb::parallel_for(
+          tbb::blocked_range<size_t>(0, made.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
+            RayCounts rays;
+            for (size_t i = r.begin(); i != r.end(); ++i) {
+              uint32_t px = std::min(uint32_t(i % gw) * s + off, w - 1),
+                       py = std::min(uint32_t(i / gw) * s + off, h - 1);
+              Pcg32 rng(
+                  sample_seed(options.seed ^ 0x6361636865ULL, px | (uint64_t(py) << 32), s, 0));
+              Candidate c = find_candidate(px, py, rng, rays);
+              if (!c.valid || cache->covered(c.hit.p, c.sh.frame.n)) continue;
+              HemisphereGather g = hemisphere_gather(c.hit, c.sh, c.wo, rng, rays);
+              CacheOptions co = cache->options();
+              made[i] = make_record(c.hit.p, c.sh.frame, g, c.footprint, co);
+            }
+            gather_rays += rays.gather;
+            other_rays += rays.camera + rays.bounce;
+            progress.add(static_cast<double>(r.size()));
+          });
       std::vector<CacheRecord> records;
       for (size_t i = 0; i < made.size(); ++i) {
         if (!made[i]) continue;
         records.push_back(*made[i]);
-        if (film) film->add_cache_record(std::min(uint32_t(i % gw) * s + off, w - 1), std::min(uint32_t(i / gw) * s + off, h - 1));
+        if (film)
+          film->add_cache_record(std::min(uint32_t(i % gw) * s + off, w - 1),
+                                 std::min(uint32_t(i / gw) * s + off, h - 1));
       }
       candidates_seen += made.size();
       cache->insert(records);
     }
     progress.finish();
     overture_rays = gather_rays.load();
-    stats.add("pm.cache.records", static_cast<double>(cache->size()), "records", "irradiance cache records");
-    stats.add("pm.cache.overture_points", static_cast<double>(candidates_seen), "points", "overture grid points visited");
-    stats.add("pm.cache.overture_gather_rays", static_cast<double>(overture_rays), "rays", "overture gather rays");
-    stats.add("pm.cache.overture_eye_rays", static_cast<double>(other_rays.load()), "rays", "overture eye rays");
+    stats.add("pm.cache.records", static_cast<double>(cache->size()), "records",
+              "irradiance cache records");
+    stats.add("pm.cache.overture_points", static_cast<double>(candidates_seen), "points",
+              "overture grid points visited");
+    stats.add("pm.cache.overture_gather_rays", static_cast<double>(overture_rays), "rays",
+              "overture gather rays");
+    stats.add("pm.cache.overture_eye_rays", static_cast<double>(other_rays.load()), "rays",
+              "overture eye rays");
   }
 };
 
-PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options,
-                             Stats& stats, Film* film)
+PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera,
+                             const RenderOptions& options, Stats& stats, Film* film)
     : impl_(std::make_unique<Impl>(scene, camera, options)) {
   Impl& m = *impl_;
   const PhotonMappingOptions& po = m.po;
@@ -551,7 +595,9 @@ PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera
   m.glossy_alpha = po.glossy_roughness * po.glossy_roughness;
   m.pixel_angle = 2 * std::tan(0.5f * camera.camera().yfov) / static_cast<float>(camera.height());
   const float diagonal = length(scene.bounds().extent());
-  m.max_radius = po.max_radius > 0 ? po.max_radius : 0.05f * (std::isfinite(diagonal) && diagonal > 0 ? diagonal : 1.0f);
+  m.max_radius = po.max_radius > 0
+                     ? po.max_radius
+                     : 0.05f * (std::isfinite(diagonal) && diagonal > 0 ? diagonal : 1.0f);
   m.global_est.k = po.k;
   m.global_est.max_radius = m.max_radius;
   m.global_est.filter = po.filter;
@@ -576,7 +622,9 @@ PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera
   }
 
   const bool bake = wants_lightmaps(options.method, po);
-  if (bake) m.lightmaps = prepare_lightmaps(scene.data(), po.lightmap, stats, options.quiet);  // texel areas first
+  if (bake)
+    m.lightmaps =
+        prepare_lightmaps(scene.data(), po.lightmap, stats, options.quiet);  // texel areas first
   ShootOptions so;
   so.global_photons = po.global_map ? po.global_photons : 0;
   so.caustic_photons = po.caustic_map ? po.caustic_photons : 0;
@@ -591,8 +639,10 @@ PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera
   stats.add_seconds("pm: photon shooting", shoot_timer.seconds());
   auto map_stats = [&](const char* name, const PhotonSet& set) {
     std::string k = std::string("pm.") + name;
-    stats.add(k + ".emitted", static_cast<double>(set.emitted), "photons", std::string(name) + " map: photons emitted");
-    stats.add(k + ".stored", static_cast<double>(set.photons.size()), "photons", std::string(name) + " map: photons stored");
+    stats.add(k + ".emitted", static_cast<double>(set.emitted), "photons",
+              std::string(name) + " map: photons emitted");
+    stats.add(k + ".stored", static_cast<double>(set.photons.size()), "photons",
+              std::string(name) + " map: photons stored");
     if (!set.note.empty()) {
       stats.add_text(k + ".note", set.note, std::string(name) + " map: note");
       if (!options.quiet) std::fprintf(stderr, "caustic: note: %s\n", set.note.c_str());
@@ -616,13 +666,15 @@ PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera
   stats.add_seconds("pm: kd-tree build", tree_timer.seconds());
   stats.add("pm.max_radius", m.max_radius, "m", "photon search radius limit");
 
-  if (!m.direct_only && po.global_map && po.gather_source != GatherSource::Lightmap) {  // the lightmap replaces them
+  if (!m.direct_only && po.global_map &&
+      po.gather_source != GatherSource::Lightmap) {  // the lightmap replaces them
     Timer rp_timer;
     Progress progress("radiance photons", 1, options.quiet);
     m.radiance = RadianceMap::build(m.global, po.radiance_photon_fraction, m.radiance_est);
     progress.finish();
     stats.add_seconds("pm: radiance photons", rp_timer.seconds());
-    stats.add("pm.radiance_photons", static_cast<double>(m.radiance.map.size()), "photons", "radiance photons");
+    stats.add("pm.radiance_photons", static_cast<double>(m.radiance.map.size()), "photons",
+              "radiance photons");
   }
   if (use_cache) {
     Timer cache_timer;
@@ -638,17 +690,20 @@ PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera
 
 PhotonMapping::~PhotonMapping() = default;
 
-Color PhotonMapping::li(Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler, RayCounts& rays, SampleId id,
-                        PmSample& out) const {
+Color PhotonMapping::li(Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler,
+                        RayCounts& rays, SampleId id, PmSample& out) const {
   return impl_->li(ray, hit, sampler, rays, id, out);
 }
 
 size_t PhotonMapping::cache_records() const { return impl_->cache ? impl_->cache->size() : 0; }
 uint64_t PhotonMapping::overture_gather_rays() const { return impl_->overture_rays; }
 
-void PhotonMapping::add_image_stats(Stats& stats, const RayCounts& rays, const PmCounters& counters) const {
-  stats.add("gather_rays", static_cast<double>(rays.gather), "rays", "final-gather rays (image pass)");
-  stats.add("shadow_rays_skipped", static_cast<double>(rays.shadow_skipped), "rays", "shadow rays skipped (shadow map)");
+void PhotonMapping::add_image_stats(Stats& stats, const RayCounts& rays,
+                                    const PmCounters& counters) const {
+  stats.add("gather_rays", static_cast<double>(rays.gather), "rays",
+            "final-gather rays (image pass)");
+  stats.add("shadow_rays_skipped", static_cast<double>(rays.shadow_skipped), "rays",
+            "shadow rays skipped (shadow map)");
   if (!impl_->direct_only) {
     const double n = static_cast<double>(counters.interpolated + counters.computed);
     stats.add("pm.cache.interpolated", static_cast<double>(counters.interpolated), "samples",

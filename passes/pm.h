@@ -38,16 +38,16 @@ class PhotonMapping {
   /// the irradiance-cache overture (pm with the cache on), each with a progress bar unless
   /// options.quiet. Adds the figures of each stage to `stats`; counts cache records in
   /// `film` (its cache layer) when given. Throws std::invalid_argument for invalid options.
-  PhotonMapping(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options, Stats& stats,
-                Film* film);
+  PhotonMapping(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options,
+                Stats& stats, Film* film);
   ~PhotonMapping();
   PhotonMapping(const PhotonMapping&) = delete;
   PhotonMapping& operator=(const PhotonMapping&) = delete;
 
   /// Radiance along a camera ray whose closest hit is `hit`; `out` receives the components.
   /// Thread-safe.
-  Color li(Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler, RayCounts& rays, SampleId id,
-           PmSample& out) const;
+  Color li(Ray ray, const std::optional<SurfaceHit>& hit, Sampler& sampler, RayCounts& rays,
+           SampleId id, PmSample& out) const;
 
   /// Adds the image pass's figures (gather rays, skipped shadow rays, cache use) to stats.
   void add_image_stats(Stats& stats, const RayCounts& rays, const PmCounters& counters) const;

@@ -24,19 +24,27 @@ Method parse_method(std::string_view name) {
   if (name == "pm") return Method::Pm;
   if (name == "pm-direct") return Method::PmDirect;
   if (name == "lightmap") return Method::Lightmap;
-  throw std::invalid_argument("unknown method '" + std::string(name) +
-                              "' (expected raycast, whitted, path, light, pm, pm-direct or lightmap)");
+  throw std::invalid_argument(
+      "unknown method '" + std::string(name) +
+      "' (expected raycast, whitted, path, light, pm, pm-direct or lightmap)");
 }
 
 std::string_view method_name(Method m) {
   switch (m) {
-    case Method::Raycast: return "raycast";
-    case Method::Whitted: return "whitted";
-    case Method::Path: return "path";
-    case Method::Light: return "light";
-    case Method::Pm: return "pm";
-    case Method::PmDirect: return "pm-direct";
-    case Method::Lightmap: return "lightmap";
+    case Method::Raycast:
+      return "raycast";
+    case Method::Whitted:
+      return "whitted";
+    case Method::Path:
+      return "path";
+    case Method::Light:
+      return "light";
+    case Method::Pm:
+      return "pm";
+    case Method::PmDirect:
+      return "pm-direct";
+    case Method::Lightmap:
+      return "lightmap";
   }
   return "?";
 }
@@ -45,14 +53,18 @@ Strategy parse_strategy(std::string_view name) {
   if (name == "mis") return Strategy::Mis;
   if (name == "light") return Strategy::Light;
   if (name == "bsdf") return Strategy::Bsdf;
-  throw std::invalid_argument("unknown strategy '" + std::string(name) + "' (expected mis, light or bsdf)");
+  throw std::invalid_argument("unknown strategy '" + std::string(name) +
+                              "' (expected mis, light or bsdf)");
 }
 
 std::string_view strategy_name(Strategy s) {
   switch (s) {
-    case Strategy::Mis: return "mis";
-    case Strategy::Light: return "light";
-    case Strategy::Bsdf: return "bsdf";
+    case Strategy::Mis:
+      return "mis";
+    case Strategy::Light:
+      return "light";
+    case Strategy::Bsdf:
+      return "bsdf";
   }
   return "?";
 }
@@ -60,7 +72,8 @@ std::string_view strategy_name(Strategy s) {
 Termination parse_termination(std::string_view name) {
   if (name == "rr") return Termination::RussianRoulette;
   if (name == "fractional") return Termination::Fractional;
-  throw std::invalid_argument("unknown termination '" + std::string(name) + "' (expected rr or fractional)");
+  throw std::invalid_argument("unknown termination '" + std::string(name) +
+                              "' (expected rr or fractional)");
 }
 
 std::string_view termination_name(Termination t) {
@@ -80,7 +93,8 @@ struct Tile {
 std::vector<Tile> make_tiles(int w, int h) {
   std::vector<Tile> tiles;
   for (int y = 0; y < h; y += kTile)
-    for (int x = 0; x < w; x += kTile) tiles.push_back({x, y, std::min(x + kTile, w), std::min(y + kTile, h)});
+    for (int x = 0; x < w; x += kTile)
+      tiles.push_back({x, y, std::min(x + kTile, w), std::min(y + kTile, h)});
   return tiles;
 }
 
@@ -92,13 +106,17 @@ namespace {
 
 PacketEstimator estimator_for(Method m) {
   switch (m) {
-    case Method::Raycast: return raycast_li;
-    case Method::Whitted: return whitted_li;
-    case Method::Path: return path_li;
+    case Method::Raycast:
+      return raycast_li;
+    case Method::Whitted:
+      return whitted_li;
+    case Method::Path:
+      return path_li;
     case Method::Light:
     case Method::Pm:
     case Method::PmDirect:
-    case Method::Lightmap: return nullptr;
+    case Method::Lightmap:
+      return nullptr;
   }
   return nullptr;
 }
@@ -122,7 +140,8 @@ struct Round {
 
 class Driver {
  public:
-  Driver(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options, const PhotonMapping* pm)
+  Driver(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options,
+         const PhotonMapping* pm)
       : scene_(scene),
         camera_(camera),
         options_(options),
@@ -156,7 +175,8 @@ class Driver {
             std::array<CameraSample, kMaxBatch> batch;
             std::array<Ray, kMaxBatch> cam_rays;
             std::array<std::optional<SurfaceHit>, Scene::kPacketSize> hits;
-            std::array<PmSample, kMaxBatch> parts;  // pm's components, reset per sample (not per packet: path never reads them)
+            std::array<PmSample, kMaxBatch>
+                parts;  // pm's components, reset per sample (not per packet: path never reads them)
             size_t queued = 0;
             auto flush = [&] {
               if (queued == 0) return;
@@ -195,7 +215,8 @@ class Driver {
                     film.add_component(x, y, FilmComponent::Caustic, ps.caustic);
                     film.add_component(x, y, FilmComponent::Indirect, ps.indirect);
                     film.add_component(x, y, FilmComponent::Cache,
-                                       Color(static_cast<float>(ps.interpolated), static_cast<float>(ps.computed), 0));
+                                       Color(static_cast<float>(ps.interpolated),
+                                             static_cast<float>(ps.computed), 0));
                   }
                 }
                 if (film.layers().albedo || film.layers().normal || film.layers().depth)
@@ -213,7 +234,8 @@ class Driver {
                   }
                   sampler.seek(dims::kPixel);
                   Vec2 j = sampler.next_2d();
-                  batch[queued].id = {static_cast<uint32_t>(x), static_cast<uint32_t>(y), r.first + s};
+                  batch[queued].id = {static_cast<uint32_t>(x), static_cast<uint32_t>(y),
+                                      r.first + s};
                   cam_rays[queued] = camera_.generate({x + j.x, y + j.y});
                   ++rays.camera;
                   if (++queued == batch_size) flush();
@@ -230,12 +252,14 @@ class Driver {
           ++nonfinite_;
           continue;
         }
-        film.splat(static_cast<int>(s.pixel % camera_.width()), static_cast<int>(s.pixel / camera_.width()), s.value);
+        film.splat(static_cast<int>(s.pixel % camera_.width()),
+                   static_cast<int>(s.pixel / camera_.width()), s.value);
       }
   }
 
   RayCounts rays() const {
-    return {camera_rays_.load(), bounce_rays_.load(), shadow_rays_.load(), gather_rays_.load(), skipped_.load()};
+    return {camera_rays_.load(), bounce_rays_.load(), shadow_rays_.load(), gather_rays_.load(),
+            skipped_.load()};
   }
   PmCounters pm_counters() const { return {interpolated_.load(), computed_.load()}; }
   uint64_t nonfinite() const { return nonfinite_.load(); }
@@ -260,25 +284,29 @@ class Driver {
   std::vector<Tile> tiles_;
   std::unique_ptr<Sampler> proto_;
   tbb::enumerable_thread_specific<std::unique_ptr<Sampler>> samplers_;
-  std::atomic<uint64_t> camera_rays_{0}, bounce_rays_{0}, shadow_rays_{0}, gather_rays_{0}, skipped_{0}, nonfinite_{0};
+  std::atomic<uint64_t> camera_rays_{0}, bounce_rays_{0}, shadow_rays_{0}, gather_rays_{0},
+      skipped_{0}, nonfinite_{0};
   std::atomic<uint64_t> interpolated_{0}, computed_{0};
 };
 
 }  // namespace
 
-RenderResult render(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options) {
-  if (options.spp == 0 && options.time_budget <= 0) throw std::invalid_argument("spp must be at least 1");
+RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
+                    const RenderOptions& options) {
+  if (options.spp == 0 && options.time_budget <= 0)
+    throw std::invalid_argument("spp must be at least 1");
   if (options.termination == Termination::Fractional &&
       !(options.fractional_threshold > 0 && options.fractional_threshold < 1))
     throw std::invalid_argument("fractional_threshold must lie in (0, 1)");
   RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}};
   Timer timer;
   std::string label(method_name(options.method));
-  const bool photon_mapping =
-      options.method == Method::Pm || options.method == Method::PmDirect || options.method == Method::Lightmap;
+  const bool photon_mapping = options.method == Method::Pm || options.method == Method::PmDirect ||
+                              options.method == Method::Lightmap;
   if (photon_mapping) result.stats.add_text("method", label);  // first, as for every method
   std::unique_ptr<PhotonMapping> pm;
-  if (photon_mapping) pm = std::make_unique<PhotonMapping>(scene, camera, options, result.stats, &result.film);
+  if (photon_mapping)
+    pm = std::make_unique<PhotonMapping>(scene, camera, options, result.stats, &result.film);
   Driver driver(scene, camera, options, pm.get());
   Timer image_timer;
   if (options.time_budget > 0) {
@@ -304,7 +332,8 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera, const R
     result.samples_per_pixel = options.spp;
   }
   if (options.method == Method::Light)
-    result.film.set_splat_scale(static_cast<double>(result.samples_per_pixel) * camera.width() * camera.height());
+    result.film.set_splat_scale(static_cast<double>(result.samples_per_pixel) * camera.width() *
+                                camera.height());
   double seconds = timer.seconds();
   result.rays = driver.rays();
   Stats& st = result.stats;
@@ -314,10 +343,12 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera, const R
   } else {
     st.add_text("method", label);
     if (options.method == Method::Path) {
-      st.add_text("strategy", std::string(strategy_name(options.strategy)), "direct-light strategy");
+      st.add_text("strategy", std::string(strategy_name(options.strategy)),
+                  "direct-light strategy");
       st.add_text("termination", std::string(termination_name(options.termination)));
       if (options.termination == Termination::Fractional)
-        st.add("fractional_threshold", options.fractional_threshold, "of the camera path's throughput");
+        st.add("fractional_threshold", options.fractional_threshold,
+               "of the camera path's throughput");
     }
   }
   st.add("width", camera.width(), "px");
@@ -328,8 +359,10 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera, const R
   st.add("camera_rays", static_cast<double>(result.rays.camera), "rays", "camera rays");
   st.add("bounce_rays", static_cast<double>(result.rays.bounce), "rays", "bounce rays");
   st.add("shadow_rays", static_cast<double>(result.rays.shadow), "rays", "shadow/connection rays");
-  st.add("rays_per_second", seconds > 0 ? result.rays.total() / seconds : 0.0, "rays/s", "rays per second");
-  st.add("nonfinite_samples", static_cast<double>(driver.nonfinite()), "samples", "non-finite samples dropped");
+  st.add("rays_per_second", seconds > 0 ? result.rays.total() / seconds : 0.0, "rays/s",
+         "rays per second");
+  st.add("nonfinite_samples", static_cast<double>(driver.nonfinite()), "samples",
+         "non-finite samples dropped");
   st.add_seconds("render", seconds);
   return result;
 }

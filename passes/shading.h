@@ -46,8 +46,10 @@ struct LightContribution {
 /// The sampling half of next-event estimation at a non-delta hit: one light sample (light
 /// and point from u, LightSet::choose), the BSDF toward it, optional MIS against BSDF
 /// sampling, and the shadow ray that decides it. nullopt when the sample cannot contribute.
-inline std::optional<LightContribution> sample_direct_light(const Scene& scene, const SurfaceHit& hit,
-                                                            const Shading& sh, Vec3 wo, Vec2 u, bool mis) {
+inline std::optional<LightContribution> sample_direct_light(const Scene& scene,
+                                                            const SurfaceHit& hit,
+                                                            const Shading& sh, Vec3 wo, Vec2 u,
+                                                            bool mis) {
   auto ls = scene.lights().sample_li(hit.p, u);
   if (!ls || is_black(ls->li) || !(ls->pdf > 0)) return std::nullopt;
   bool transmission = dot(ls->wi, sh.ng) * dot(wo, sh.ng) < 0;
@@ -56,15 +58,18 @@ inline std::optional<LightContribution> sample_direct_light(const Scene& scene, 
   Color f = sh.bsdf.eval(wo_l, wi_l);
   if (is_black(f)) return std::nullopt;
   float w = (mis && !ls->delta) ? power_heuristic(ls->pdf, sh.bsdf.pdf(wo_l, wi_l)) : 1.0f;
-  Ray shadow = std::isinf(ls->dist) ? Scene::spawn(hit, ls->wi)
-                                    : Scene::spawn_to(hit, ls->p_light, ls->n_light, ls->p_light_error);
+  Ray shadow = std::isinf(ls->dist)
+                   ? Scene::spawn(hit, ls->wi)
+                   : Scene::spawn_to(hit, ls->p_light, ls->n_light, ls->p_light_error);
   return LightContribution{shadow, f * ls->li * (w / ls->pdf)};
 }
 
 /// sample_direct_light with the light dimensions of the bounce starting at `bounce_dim`.
-inline std::optional<LightContribution> sample_direct_light(const Scene& scene, const SurfaceHit& hit,
-                                                            const Shading& sh, Vec3 wo, Sampler& sampler,
-                                                            uint32_t bounce_dim, bool mis) {
+inline std::optional<LightContribution> sample_direct_light(const Scene& scene,
+                                                            const SurfaceHit& hit,
+                                                            const Shading& sh, Vec3 wo,
+                                                            Sampler& sampler, uint32_t bounce_dim,
+                                                            bool mis) {
   sampler.seek(bounce_dim + dims::kLightPoint);
   return sample_direct_light(scene, hit, sh, wo, sampler.next_2d(), mis);
 }
@@ -73,8 +78,9 @@ inline std::optional<LightContribution> sample_direct_light(const Scene& scene, 
 /// `verdict()` is asked only for light samples that would contribute; Lit / Shadowed replace
 /// the shadow ray (counted in rays.shadow_skipped).
 template <typename Verdict>
-Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler,
-                   uint32_t bounce_dim, bool mis, RayCounts& rays, Verdict verdict) {
+Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shading& sh, Vec3 wo,
+                   Sampler& sampler, uint32_t bounce_dim, bool mis, RayCounts& rays,
+                   Verdict verdict) {
   auto c = sample_direct_light(scene, hit, sh, wo, sampler, bounce_dim, mis);
   if (!c) return {};
   const Visibility v = verdict();
@@ -88,9 +94,10 @@ Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shading& sh,
   return c->value;
 }
 
-inline Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shading& sh, Vec3 wo, Sampler& sampler,
-                          uint32_t bounce_dim, bool mis, RayCounts& rays) {
-  return direct_light(scene, hit, sh, wo, sampler, bounce_dim, mis, rays, [] { return Visibility::Trace; });
+inline Color direct_light(const Scene& scene, const SurfaceHit& hit, const Shading& sh, Vec3 wo,
+                          Sampler& sampler, uint32_t bounce_dim, bool mis, RayCounts& rays) {
+  return direct_light(scene, hit, sh, wo, sampler, bounce_dim, mis, rays,
+                      [] { return Visibility::Trace; });
 }
 
 /// A BSDF sample with its direction in world space.
@@ -103,7 +110,8 @@ struct WorldSample {
 /// carry light: a sample was drawn, its weight is not zero, and it is geometrically
 /// consistent with the true surface (geometric_ok). Every sampled continuation goes through
 /// here.
-inline std::optional<WorldSample> usable_sample(const Shading& sh, Vec3 wo, const std::optional<BsdfSample>& bs) {
+inline std::optional<WorldSample> usable_sample(const Shading& sh, Vec3 wo,
+                                                const std::optional<BsdfSample>& bs) {
   if (!bs || is_black(bs->weight)) return std::nullopt;
   const Vec3 wi = sh.frame.to_world(bs->wi);
   if (!geometric_ok(wo, wi, sh.ng, bs->transmission)) return std::nullopt;
@@ -112,9 +120,9 @@ inline std::optional<WorldSample> usable_sample(const Shading& sh, Vec3 wo, cons
 
 /// A radiance path's next segment after BSDF sampling at bounce `depth`.
 struct Continuation {
-  Vec3 wi;      // world-space direction of the next ray
-  Color beta;   // path throughput after the bounce (and Russian roulette)
-  float pdf;    // the BSDF sample's density (discrete probability for delta lobes)
+  Vec3 wi;     // world-space direction of the next ray
+  Color beta;  // path throughput after the bounce (and Russian roulette)
+  float pdf;   // the BSDF sample's density (discrete probability for delta lobes)
   bool delta;
   float eta_scale;  // the path's eta_scale after the bounce (see continue_path)
 };
@@ -129,17 +137,17 @@ struct Continuation {
 /// undoes the 1 / eta^2 that radiance picks up on entering a denser medium and that it loses
 /// again on leaving, so that a path inside glass is not killed for a factor that the exit
 /// gives back (as pbrt's etaScale and Mitsuba's eta^2 in their roulette).
-inline std::optional<Continuation> continue_path(const Shading& sh, Vec3 wo, const std::optional<BsdfSample>& bs,
-                                                 float u_roulette, int depth, int rr_depth, Color beta,
-                                                 float eta_scale,
-                                                 Termination termination = Termination::RussianRoulette,
-                                                 float fractional_threshold = 0.01f) {
+inline std::optional<Continuation> continue_path(
+    const Shading& sh, Vec3 wo, const std::optional<BsdfSample>& bs, float u_roulette, int depth,
+    int rr_depth, Color beta, float eta_scale,
+    Termination termination = Termination::RussianRoulette, float fractional_threshold = 0.01f) {
   auto ws = usable_sample(sh, wo, bs);
   if (!ws) return std::nullopt;
   beta *= ws->s.weight;
   if (ws->s.transmission) eta_scale *= ws->s.eta * ws->s.eta;
   if (termination == Termination::Fractional) {
-    if (depth + 1 >= rr_depth && !(max_component(beta) * eta_scale >= fractional_threshold)) return std::nullopt;
+    if (depth + 1 >= rr_depth && !(max_component(beta) * eta_scale >= fractional_threshold))
+      return std::nullopt;
   } else if (depth + 1 >= rr_depth) {
     float q = std::min(max_component(beta) * eta_scale, 0.95f);
     if (!(q > 0) || u_roulette >= q) return std::nullopt;
@@ -155,17 +163,18 @@ inline bool plays_roulette(int depth, int rr_depth, Termination termination) {
 
 /// continue_path with the BSDF and roulette dimensions of the bounce starting at `dim` (only
 /// those the BSDF and the termination read are drawn).
-inline std::optional<Continuation> continue_path(const Shading& sh, Vec3 wo, Sampler& sampler, uint32_t dim,
-                                                 int depth, int rr_depth, Color beta, float eta_scale,
-                                                 Termination termination = Termination::RussianRoulette,
-                                                 float fractional_threshold = 0.01f) {
+inline std::optional<Continuation> continue_path(
+    const Shading& sh, Vec3 wo, Sampler& sampler, uint32_t dim, int depth, int rr_depth, Color beta,
+    float eta_scale, Termination termination = Termination::RussianRoulette,
+    float fractional_threshold = 0.01f) {
   const auto bs = sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Radiance);
   float u_roulette = 0;
   if (bs && plays_roulette(depth, rr_depth, termination)) {
     sampler.seek(dim + dims::kRoulette);
     u_roulette = sampler.next_1d();
   }
-  return continue_path(sh, wo, bs, u_roulette, depth, rr_depth, beta, eta_scale, termination, fractional_threshold);
+  return continue_path(sh, wo, bs, u_roulette, depth, rr_depth, beta, eta_scale, termination,
+                       fractional_threshold);
 }
 
 }  // namespace caustic

@@ -12,8 +12,8 @@ namespace {
 constexpr int kMaxWhittedDepth = 12;
 constexpr float kMinThroughput = 1e-3f;
 
-Color trace(const EstimatorContext& ctx, const Ray& ray, const std::optional<SurfaceHit>& hit, Sampler& sampler,
-            RayCounts& rays, int depth, Color throughput) {
+Color trace(const EstimatorContext& ctx, const Ray& ray, const std::optional<SurfaceHit>& hit,
+            Sampler& sampler, RayCounts& rays, int depth, Color throughput) {
   const Scene& scene = ctx.scene;
   if (!hit) return scene.background();
   Vec3 wo = -ray.d;
@@ -45,7 +45,8 @@ Color trace(const EstimatorContext& ctx, const Ray& ray, const std::optional<Sur
 
 }  // namespace
 
-void whitted_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler, RayCounts& rays) {
+void whitted_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler,
+                RayCounts& rays) {
   each_sample(samples, sampler, [&](const CameraSample& c) {
     return trace(ctx, c.ray, c.hit, sampler, rays, 0, Color(1.0f));
   });

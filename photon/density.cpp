@@ -13,7 +13,8 @@ Filter parse_filter(std::string_view name) {
   if (name == "box") return Filter::Box;
   if (name == "cone") return Filter::Cone;
   if (name == "gaussian") return Filter::Gaussian;
-  throw std::invalid_argument("unknown filter '" + std::string(name) + "' (expected box, cone or gaussian)");
+  throw std::invalid_argument("unknown filter '" + std::string(name) +
+                              "' (expected box, cone or gaussian)");
 }
 
 namespace {
@@ -66,9 +67,14 @@ bool photon_compatible(const Photon& p, Vec3 n, float threshold) {
 /// (dist2, index) by insertion in `buf` (capacity `need`).
 class GatherCollector final : public PhotonCollector {
  public:
-  GatherCollector(const PhotonMap& map, Vec3 x, Vec3 n, const EstimateOptions& o, float max2, Neighbor* buf,
-                  size_t need)
-      : map_(map), x_(x), n_(n), buf_(buf), need_(need), f2m1_(o.flatten * o.flatten - 1),
+  GatherCollector(const PhotonMap& map, Vec3 x, Vec3 n, const EstimateOptions& o, float max2,
+                  Neighbor* buf, size_t need)
+      : map_(map),
+        x_(x),
+        n_(n),
+        buf_(buf),
+        need_(need),
+        f2m1_(o.flatten * o.flatten - 1),
         threshold_(o.normal_threshold),
         reject_(photon_flags::kShadow | (o.exclude_direct ? photon_flags::kDirect : 0)) {
     worst2 = std::nextafter(max2, kInf);  // max_radius is inclusive
@@ -122,16 +128,20 @@ class NearestCompatible final : public PhotonCollector {
 float gaussian_alpha() { return static_cast<float>(gaussian().alpha); }
 
 void EstimateOptions::validate() const {
-  auto fail = [](const std::string& what) { throw std::invalid_argument("EstimateOptions: " + what); };
+  auto fail = [](const std::string& what) {
+    throw std::invalid_argument("EstimateOptions: " + what);
+  };
   if (k < 1) fail("k must be >= 1");
   if (k > (size_t{1} << 30)) fail("k too large");
   if (!(max_radius > 0) || !std::isfinite(max_radius)) fail("max_radius must be finite and > 0");
   if (!(max_radius * max_radius > 0) || !std::isfinite(max_radius * max_radius))
     fail("max_radius^2 must be a finite, normal float");
   if (!(cone_k >= 1) || !std::isfinite(cone_k)) fail("cone_k must be >= 1");
-  if (!(normal_threshold >= -1 && normal_threshold <= 1)) fail("normal_threshold must be in [-1, 1]");
+  if (!(normal_threshold >= -1 && normal_threshold <= 1))
+    fail("normal_threshold must be in [-1, 1]");
   if (!(flatten >= 1) || !std::isfinite(flatten)) fail("flatten must be >= 1");
-  if (filter != Filter::Box && filter != Filter::Cone && filter != Filter::Gaussian) fail("unknown filter");
+  if (filter != Filter::Box && filter != Filter::Cone && filter != Filter::Gaussian)
+    fail("unknown filter");
 }
 
 float filter_weight(const EstimateOptions& o, float d2, float r2) {
@@ -153,7 +163,8 @@ float filter_weight(const EstimateOptions& o, float d2, float r2) {
   return 0;
 }
 
-GatherResult gather_photons(const PhotonMap& map, PhotonQuery& q, Vec3 x, Vec3 n, const EstimateOptions& o) {
+GatherResult gather_photons(const PhotonMap& map, PhotonQuery& q, Vec3 x, Vec3 n,
+                            const EstimateOptions& o) {
   o.validate();
   const float max2 = o.max_radius * o.max_radius;
   const float min_r = o.max_radius * kMinRadiusFraction;
@@ -181,17 +192,19 @@ GatherResult gather_photons(const PhotonMap& map, PhotonQuery& q, Vec3 x, Vec3 n
   return res;
 }
 
-Color irradiance_estimate(const PhotonMap& map, PhotonQuery& q, Vec3 x, Vec3 n, const EstimateOptions& o) {
+Color irradiance_estimate(const PhotonMap& map, PhotonQuery& q, Vec3 x, Vec3 n,
+                          const EstimateOptions& o) {
   GatherResult g = gather_photons(map, q, x, n, o);
   if (g.photons.empty()) return Color(0.0f);
   Color sum(0.0f);
-  for (const Neighbor& nb : g.photons) sum += map[nb.index].power * filter_weight(o, nb.dist2, g.radius2);
+  for (const Neighbor& nb : g.photons)
+    sum += map[nb.index].power * filter_weight(o, nb.dist2, g.radius2);
   Color e = sum * (1.0f / (kPi * g.radius2));
   return is_finite(e) ? e : Color(0.0f);
 }
 
-Color radiance_estimate(const PhotonMap& map, PhotonQuery& q, Vec3 x, Vec3 n, Vec3 wo, const Bsdf& bsdf,
-                        const Frame& frame, const EstimateOptions& o) {
+Color radiance_estimate(const PhotonMap& map, PhotonQuery& q, Vec3 x, Vec3 n, Vec3 wo,
+                        const Bsdf& bsdf, const Frame& frame, const EstimateOptions& o) {
   GatherResult g = gather_photons(map, q, x, n, o);
   if (g.photons.empty() || !finite_vec(wo)) return Color(0.0f);
   Vec3 wo_l = frame.to_local(wo);
@@ -206,9 +219,11 @@ Color radiance_estimate(const PhotonMap& map, PhotonQuery& q, Vec3 x, Vec3 n, Ve
   return is_finite(l) ? l : Color(0.0f);
 }
 
-RadiancePhotons RadiancePhotons::build(const PhotonMap& global, float fraction, const EstimateOptions& o) {
+RadiancePhotons RadiancePhotons::build(const PhotonMap& global, float fraction,
+                                       const EstimateOptions& o) {
   o.validate();
-  if (!(fraction > 0 && fraction <= 1)) throw std::invalid_argument("RadiancePhotons: fraction must be in (0, 1]");
+  if (!(fraction > 0 && fraction <= 1))
+    throw std::invalid_argument("RadiancePhotons: fraction must be in (0, 1]");
   RadiancePhotons rp;
   rp.max_radius_ = o.max_radius;
   rp.normal_threshold_ = o.normal_threshold;
@@ -217,18 +232,19 @@ RadiancePhotons RadiancePhotons::build(const PhotonMap& global, float fraction, 
   for (size_t i = 0; i < global.size(); ++i)
     if (std::floor((i + 1) * f) > std::floor(i * f)) chosen.push_back(static_cast<uint32_t>(i));
   std::vector<Photon> out(chosen.size());
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, chosen.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
-    PhotonQuery q;  // one per task: its buffers warm up after the first few estimates
-    for (size_t j = r.begin(); j != r.end(); ++j) {
-      const Photon& src = global[chosen[j]];
-      Vec3 wi = src.incoming();
-      Vec3 n = side_normal(src, wi);
-      Photon& d = out[j];
-      d = src;
-      d.set_normal(n);
-      d.power = irradiance_estimate(global, q, src.position, n, o);
-    }
-  });
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, chosen.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+        PhotonQuery q;  // one per task: its buffers warm up after the first few estimates
+        for (size_t j = r.begin(); j != r.end(); ++j) {
+          const Photon& src = global[chosen[j]];
+          Vec3 wi = src.incoming();
+          Vec3 n = side_normal(src, wi);
+          Photon& d = out[j];
+          d = src;
+          d.set_normal(n);
+          d.power = irradiance_estimate(global, q, src.position, n, o);
+        }
+      });
   rp.map_ = PhotonMap(std::move(out));
   return rp;
 }

@@ -43,10 +43,10 @@ inline constexpr float kMinRadiusFraction = 1e-3f;
 inline constexpr float kMinCos = 1e-4f;
 
 struct EstimateOptions {
-  size_t k = 50;              // photons in the estimate, >= 1
-  float max_radius = 1.0f;    // search radius limit in scene units: finite, > 0
+  size_t k = 50;            // photons in the estimate, >= 1
+  float max_radius = 1.0f;  // search radius limit in scene units: finite, > 0
   Filter filter = Filter::Box;
-  float cone_k = 1.1f;        // Jensen's cone constant, >= 1
+  float cone_k = 1.1f;  // Jensen's cone constant, >= 1
   /// A photon is used only if its surface normal (turned to the side it arrived from) has
   /// dot(n_photon, n) >= normal_threshold. 0.9 = 25.8 degrees. In [-1, 1].
   float normal_threshold = 0.9f;

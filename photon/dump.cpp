@@ -35,7 +35,8 @@ struct DiffuseHit {
   Color throughput;
 };
 
-std::optional<DiffuseHit> first_diffuse_hit(const Scene& scene, Ray ray, Pcg32& rng, int max_depth) {
+std::optional<DiffuseHit> first_diffuse_hit(const Scene& scene, Ray ray, Pcg32& rng,
+                                            int max_depth) {
   Color beta(1.0f);
   for (int depth = 0; depth <= max_depth; ++depth) {
     auto hit = scene.intersect(ray);
@@ -84,7 +85,8 @@ Image view_radiance(const Scene& scene, const PerspectiveCamera& camera, const P
   return img;
 }
 
-Image view_photon_splats(const Scene& scene, const PerspectiveCamera& camera, const PhotonMap& map) {
+Image view_photon_splats(const Scene& scene, const PerspectiveCamera& camera,
+                         const PhotonMap& map) {
   Image img = rgb_image(camera.width(), camera.height());
   const auto photons = map.photons();
   // Splats are summed per pixel in photon order (serially), so the result is deterministic.
@@ -157,10 +159,12 @@ void write_ply(const std::string& path, const PhotonMap& map) {
     std::nth_element(brightest.begin(), brightest.begin() + k, brightest.end());
     if (brightest[k] > 0) scale = 1.0f / brightest[k];
   }
-  std::string out = "ply\nformat binary_little_endian 1.0\ncomment caustic photon map: power as colour\nelement vertex " +
-                    std::to_string(photons.size()) +
-                    "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar "
-                    "green\nproperty uchar blue\nend_header\n";
+  std::string out =
+      "ply\nformat binary_little_endian 1.0\ncomment caustic photon map: power as colour\nelement "
+      "vertex " +
+      std::to_string(photons.size()) +
+      "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar "
+      "green\nproperty uchar blue\nend_header\n";
   size_t header = out.size();
   out.resize(header + photons.size() * 15);
   char* w = out.data() + header;
@@ -168,7 +172,8 @@ void write_ply(const std::string& path, const PhotonMap& map) {
     float xyz[3] = {p.position.x, p.position.y, p.position.z};
     std::memcpy(w, xyz, 12);
     for (int c = 0; c < 3; ++c)
-      w[12 + c] = static_cast<char>(static_cast<uint8_t>(std::lround(clamp(p.power[c] * scale, 0.0f, 1.0f) * 255)));
+      w[12 + c] = static_cast<char>(
+          static_cast<uint8_t>(std::lround(clamp(p.power[c] * scale, 0.0f, 1.0f) * 255)));
     w += 15;
   }
   write_text_atomic(path, out);

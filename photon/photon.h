@@ -22,7 +22,9 @@ struct Oct16 {
       x = ox;
       y = oy;
     }
-    auto q = [](float f) { return static_cast<int16_t>(std::lround(clamp(f, -1.0f, 1.0f) * 32767.0f)); };
+    auto q = [](float f) {
+      return static_cast<int16_t>(std::lround(clamp(f, -1.0f, 1.0f) * 32767.0f));
+    };
     return {q(x), q(y)};
   }
   /// The direction before normalisation (length in [1/sqrt(3), 1]): enough for sign tests.
@@ -49,11 +51,11 @@ inline constexpr uint8_t kLit = 1 << 3;      // lit photon: first hit of a shado
 }  // namespace photon_flags
 
 struct Photon {
-  Vec3 position;             // 12 bytes
-  Color power;               // 12 bytes: flux in W carried by this photon
-  Oct16 direction;           // 4 bytes: unit direction toward where the photon came from
-  int8_t normal[2] = {0, 0}; // 2 bytes: octahedral surface normal (8-bit; for rejection tests)
-  uint8_t flags = 0;         // photon_flags
+  Vec3 position;                 // 12 bytes
+  Color power;                   // 12 bytes: flux in W carried by this photon
+  Oct16 direction;               // 4 bytes: unit direction toward where the photon came from
+  int8_t normal[2] = {0, 0};     // 2 bytes: octahedral surface normal (8-bit; for rejection tests)
+  uint8_t flags = 0;             // photon_flags
   uint8_t specular_bounces = 0;  // ideal specular bounces on the path so far (saturates at 255)
 
   Vec3 incoming() const { return direction.decode(); }

@@ -36,12 +36,14 @@ inline constexpr int kLeafOrderProbe = -7;
 // on every query. This explicit specialisation (a member of the class, so it reaches the
 // private search) does the same exact search with a per-thread buffer instead: queries then
 // allocate nothing. It also answers the leaf-order probe (see kLeafOrderProbe), so that the
-// map can store its photons in the tree's leaf order. It must precede every use of KDTreeSingleIndex<PhotonL2>; only this file
-// uses that type. We never remove points, so the removed-points branch is not needed.
+// map can store its photons in the tree's leaf order. It must precede every use of
+// KDTreeSingleIndex<PhotonL2>; only this file uses that type. We never remove points, so the
+// removed-points branch is not needed.
 namespace flann {
 template <>
-void KDTreeSingleIndex<caustic::detail::PhotonL2>::findNeighbors(ResultSet<float>& result, const float* vec,
-                                                                   const SearchParams& params) const {
+void KDTreeSingleIndex<caustic::detail::PhotonL2>::findNeighbors(ResultSet<float>& result,
+                                                                 const float* vec,
+                                                                 const SearchParams& params) const {
   if (params.max_neighbors == caustic::detail::kLeafOrderProbe) {
     for (size_t i = 0; i < size_; ++i) result.addPoint(0.0f, static_cast<size_t>(vind_[i]));
     return;
@@ -81,18 +83,22 @@ void morton_sort(std::vector<Photon>& photons, const Bounds& b) {
   float e = std::max(max_component(ext), 1e-30f);
   float scale = 2097151.0f / e;  // 21 bits per axis over the largest extent
   std::vector<std::pair<uint64_t, uint32_t>> keys(n);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 8192), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t i = r.begin(); i != r.end(); ++i) {
-      Vec3 q = (photons[i].position - b.lo) * scale;
-      auto c = [](float f) { return static_cast<uint64_t>(clamp(f, 0.0f, 2097151.0f)); };
-      keys[i] = {spread3(c(q.x)) | spread3(c(q.y)) << 1 | spread3(c(q.z)) << 2, static_cast<uint32_t>(i)};
-    }
-  });
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, n, 8192), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+          Vec3 q = (photons[i].position - b.lo) * scale;
+          auto c = [](float f) { return static_cast<uint64_t>(clamp(f, 0.0f, 2097151.0f)); };
+          keys[i] = {spread3(c(q.x)) | spread3(c(q.y)) << 1 | spread3(c(q.z)) << 2,
+                     static_cast<uint32_t>(i)};
+        }
+      });
   tbb::parallel_sort(keys.begin(), keys.end());
   std::vector<Photon> sorted(n);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 8192), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t i = r.begin(); i != r.end(); ++i) sorted[i] = photons[keys[i].second];
-  });
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 8192),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      for (size_t i = r.begin(); i != r.end(); ++i)
+                        sorted[i] = photons[keys[i].second];
+                    });
   photons.swap(sorted);
 }
 
@@ -234,7 +240,8 @@ void PhotonQuery::search(const PhotonMap& map, Vec3 p, PhotonCollector& collecto
   map.index_->nn->findNeighbors(set, &p.x, exact_params());
 }
 
-std::span<const Neighbor> PhotonQuery::knn(const PhotonMap& map, Vec3 p, size_t k, float max_radius) {
+std::span<const Neighbor> PhotonQuery::knn(const PhotonMap& map, Vec3 p, size_t k,
+                                           float max_radius) {
   result_.clear();
   float r2 = max_radius >= 0 ? max_radius * max_radius : -1;
   k = std::min(k, map.size());

@@ -36,15 +36,16 @@ inline float distance2(Vec3 a, Vec3 b) {
 /// so the benchmark can compare them).
 enum class PhotonIndexKind : uint8_t {
   SingleTree,  // flann::KDTreeSingleIndex (exact, bucketed leaves)
-  RandomTree,  // flann::KDTreeIndex, one tree, unlimited checks: NOT exact in FLANN 1.9.2 (bench only)
+  RandomTree,  // flann::KDTreeIndex, one tree, unlimited checks: NOT exact in FLANN 1.9.2 (bench
+               // only)
 };
 
 struct PhotonMapOptions {
   PhotonIndexKind kind = PhotonIndexKind::SingleTree;
-  int leaf_size = 48;         // KDTreeSingleIndex leaf_max_size (ignored by RandomTree)
-  bool reorder = true;        // KDTreeSingleIndex copies positions into leaf order (12 B/photon)
-  bool morton_sort = true;    // sort photons along a Z-order curve before building
-  bool leaf_order = true;     // then store them in the tree's leaf order (SingleTree only)
+  int leaf_size = 48;       // KDTreeSingleIndex leaf_max_size (ignored by RandomTree)
+  bool reorder = true;      // KDTreeSingleIndex copies positions into leaf order (12 B/photon)
+  bool morton_sort = true;  // sort photons along a Z-order curve before building
+  bool leaf_order = true;   // then store them in the tree's leaf order (SingleTree only)
 };
 
 class PhotonQuery;

@@ -24,7 +24,8 @@ class ShadowCollector final : public PhotonCollector {
     if (!(dot(np, n_) >= 0.9f)) return;
     Neighbor nb{i, d2};
     size_t j = count < need_ ? count++ : need_ - 1;
-    for (; j > 0 && (nb.dist2 < buf[j - 1].dist2 || (nb.dist2 == buf[j - 1].dist2 && nb.index < buf[j - 1].index));
+    for (; j > 0 && (nb.dist2 < buf[j - 1].dist2 ||
+                     (nb.dist2 == buf[j - 1].dist2 && nb.index < buf[j - 1].index));
          --j)
       buf[j] = buf[j - 1];
     buf[j] = nb;

@@ -27,9 +27,12 @@ enum class MapKind { Global, Caustic, Shadow };
 
 const char* map_name(MapKind k) {
   switch (k) {
-    case MapKind::Global: return "global";
-    case MapKind::Caustic: return "caustic";
-    case MapKind::Shadow: return "shadow";
+    case MapKind::Global:
+      return "global";
+    case MapKind::Caustic:
+      return "caustic";
+    case MapKind::Shadow:
+      return "shadow";
   }
   return "?";
 }
@@ -37,10 +40,13 @@ const char* map_name(MapKind k) {
 /// Why a map could store (almost) nothing, in the scene's terms.
 const char* starved_reason(MapKind k) {
   switch (k) {
-    case MapKind::Global: return "the lights barely reach a non-specular surface";
+    case MapKind::Global:
+      return "the lights barely reach a non-specular surface";
     case MapKind::Caustic:
-      return "the lights barely reach an ideal specular surface that leads on to a non-specular one";
-    case MapKind::Shadow: return "the lights' rays barely hit any surface";
+      return "the lights barely reach an ideal specular surface that leads on to a non-specular "
+             "one";
+    case MapKind::Shadow:
+      return "the lights' rays barely hit any surface";
   }
   return "";
 }
@@ -115,7 +121,8 @@ class PathTracer {
 
  private:
   /// Appends a photon; false (and counted) if its power is not a finite non-negative colour.
-  bool store(const SurfaceHit& hit, Vec3 wo, Color power, uint8_t flags, uint32_t specular, BatchOut& out) const {
+  bool store(const SurfaceHit& hit, Vec3 wo, Color power, uint8_t flags, uint32_t specular,
+             BatchOut& out) const {
     if (!is_finite(power) || min_component(power) < 0) {
       ++out.nonfinite;
       return false;
@@ -153,7 +160,8 @@ class PathTracer {
           if (caustic) store(*hit, wo, beta, photon_flags::kCaustic, specular, out);
           return;
         }
-        uint8_t flags = (depth == 1 ? photon_flags::kDirect : 0) | (caustic ? photon_flags::kCaustic : 0);
+        uint8_t flags =
+            (depth == 1 ? photon_flags::kDirect : 0) | (caustic ? photon_flags::kCaustic : 0);
         if (!store(*hit, wo, beta, flags, specular, out)) return;
         diffuse_seen = true;
       }
@@ -206,7 +214,9 @@ class PathTracer {
       ++out.rays;
       auto hit = scene_.intersect(ray);
       if (!hit) return;
-      if (!store(*hit, -ray.d, e.weight, depth == 1 ? photon_flags::kLit : photon_flags::kShadow, 0, out)) return;
+      if (!store(*hit, -ray.d, e.weight, depth == 1 ? photon_flags::kLit : photon_flags::kShadow, 0,
+                 out))
+        return;
       ray = Scene::spawn(*hit, ray.d);
     }
   }
@@ -217,14 +227,16 @@ class PathTracer {
   bool record_hits_;
 };
 
-void record_stats(Stats& st, MapKind kind, const PhotonSet& set, uint64_t target, uint64_t rays, uint64_t nonfinite) {
+void record_stats(Stats& st, MapKind kind, const PhotonSet& set, uint64_t target, uint64_t rays,
+                  uint64_t nonfinite) {
   const std::string k = std::string("photons.") + map_name(kind);
   const std::string l = std::string(map_name(kind)) + " map";
   st.add(k + ".target", static_cast<double>(target), "photons", l + " target");
   st.add(k + ".emitted", static_cast<double>(set.emitted), "photons", l + " emitted");
   st.add(k + ".stored", static_cast<double>(set.photons.size()), "photons", l + " stored");
   st.add(k + ".seconds", set.seconds, "s", l + " time");
-  st.add(k + ".bytes", static_cast<double>(set.photons.size() * sizeof(Photon)), "bytes", l + " size");
+  st.add(k + ".bytes", static_cast<double>(set.photons.size() * sizeof(Photon)), "bytes",
+         l + " size");
   st.add(k + ".rays", static_cast<double>(rays), "rays", l + " rays traced");
   st.add(k + ".nonfinite", static_cast<double>(nonfinite), "photons", l + " non-finite skipped");
   if (set.emitted > 0 && set.seconds > 0)
@@ -233,7 +245,8 @@ void record_stats(Stats& st, MapKind kind, const PhotonSet& set, uint64_t target
   st.add_seconds(std::string("photons: ") + map_name(kind), set.seconds);
 }
 
-PhotonSet shoot_map(const Scene& scene, const ShootOptions& o, MapKind kind, uint64_t target, Stats& stats) {
+PhotonSet shoot_map(const Scene& scene, const ShootOptions& o, MapKind kind, uint64_t target,
+                    Stats& stats) {
   PhotonSet set;
   if (target == 0) return set;
   Timer timer;
@@ -249,7 +262,8 @@ PhotonSet shoot_map(const Scene& scene, const ShootOptions& o, MapKind kind, uin
   const uint64_t total_batches = (cap + kPhotonBatch - 1) / kPhotonBatch;
   std::unique_ptr<Sampler> proto = make_sampler(o.sampler, map_seed(o.seed, kind), kPhotonBatch);
   PathTracer tracer(scene, o, kind);
-  Progress progress(std::string("photons: ") + map_name(kind), static_cast<double>(target), o.quiet);
+  Progress progress(std::string("photons: ") + map_name(kind), static_cast<double>(target),
+                    o.quiet);
 
   uint64_t next_batch = 0, emitted = 0;
   bool reached = false, starved_early = false;
@@ -261,18 +275,20 @@ PhotonSet shoot_map(const Scene& scene, const ShootOptions& o, MapKind kind, uin
     wave = std::min(wave, total_batches - next_batch);
     outs.assign(wave, BatchOut{});
     const uint64_t first = next_batch;
-    tbb::parallel_for(tbb::blocked_range<uint64_t>(0, wave, 1), [&](const tbb::blocked_range<uint64_t>& r) {
-      std::unique_ptr<Sampler> sampler = proto->clone();
-      for (uint64_t b = r.begin(); b != r.end(); ++b) {
-        BatchOut& out = outs[b];
-        const uint64_t begin = (first + b) * kPhotonBatch, end = std::min(begin + kPhotonBatch, cap);
-        out.ends.reserve(end - begin);
-        for (uint64_t i = begin; i < end; ++i) {
-          tracer.trace(*sampler, i, out);
-          out.ends.push_back(out.photons.size());
-        }
-      }
-    });
+    tbb::parallel_for(tbb::blocked_range<uint64_t>(0, wave, 1),
+                      [&](const tbb::blocked_range<uint64_t>& r) {
+                        std::unique_ptr<Sampler> sampler = proto->clone();
+                        for (uint64_t b = r.begin(); b != r.end(); ++b) {
+                          BatchOut& out = outs[b];
+                          const uint64_t begin = (first + b) * kPhotonBatch,
+                                         end = std::min(begin + kPhotonBatch, cap);
+                          out.ends.reserve(end - begin);
+                          for (uint64_t i = begin; i < end; ++i) {
+                            tracer.trace(*sampler, i, out);
+                            out.ends.push_back(out.photons.size());
+                          }
+                        }
+                      });
     // Merge in batch order, stopping after the first path that completes the target.
     for (uint64_t b = 0; b < wave && !reached; ++b) {
       BatchOut& out = outs[b];
@@ -286,9 +302,11 @@ PhotonSet shoot_map(const Scene& scene, const ShootOptions& o, MapKind kind, uin
         take = *it;
         reached = true;
       }
-      set.photons.insert(set.photons.end(), out.photons.begin(), out.photons.begin() + static_cast<ptrdiff_t>(take));
+      set.photons.insert(set.photons.end(), out.photons.begin(),
+                         out.photons.begin() + static_cast<ptrdiff_t>(take));
       if (!out.hits.empty())
-        set.hits.insert(set.hits.end(), out.hits.begin(), out.hits.begin() + static_cast<ptrdiff_t>(take));
+        set.hits.insert(set.hits.end(), out.hits.begin(),
+                        out.hits.begin() + static_cast<ptrdiff_t>(take));
       emitted = (first + b) * kPhotonBatch + paths;
       progress.add(static_cast<double>(take));
     }
@@ -321,11 +339,11 @@ PhotonSet shoot_map(const Scene& scene, const ShootOptions& o, MapKind kind, uin
   const uint64_t stored = set.photons.size();
   if (!reached) {
     if (stored * 100 < target) {
-      set.note = name + ": " + format_count(stored) + " photons stored from " + format_count(emitted) +
-                 " emitted: " + starved_reason(kind);
+      set.note = name + ": " + format_count(stored) + " photons stored from " +
+                 format_count(emitted) + " emitted: " + starved_reason(kind);
       if (starved_early)
-        set.note += " (stopped early: at this rate the cap of " + format_count(cap) + " emitted would store under 1% of " +
-                    format_count(target) + ")";
+        set.note += " (stopped early: at this rate the cap of " + format_count(cap) +
+                    " emitted would store under 1% of " + format_count(target) + ")";
     } else {
       set.note = name + ": " + format_count(stored) + " of " + format_count(target) +
                  " photons stored: the emission cap of " + format_count(cap) + " was reached";
@@ -339,7 +357,8 @@ PhotonSet shoot_map(const Scene& scene, const ShootOptions& o, MapKind kind, uin
 void validate(const ShootOptions& o) {
   for (uint64_t t : {o.global_photons, o.caustic_photons, o.shadow_photons})
     if (t > kMaxPhotonTarget)
-      throw std::invalid_argument("photon target " + std::to_string(t) + " exceeds " + std::to_string(kMaxPhotonTarget));
+      throw std::invalid_argument("photon target " + std::to_string(t) + " exceeds " +
+                                  std::to_string(kMaxPhotonTarget));
   if (o.max_emitted > kMaxEmitted)
     throw std::invalid_argument("max_emitted " + std::to_string(o.max_emitted) + " exceeds " +
                                 std::to_string(kMaxEmitted));

@@ -55,7 +55,8 @@ struct PhotonHit {
 /// each carries power = path flux / `emitted`, so the stored flux is an unbiased estimate.
 struct PhotonSet {
   std::vector<Photon> photons;
-  std::vector<PhotonHit> hits;  // parallel to photons with ShootOptions::record_hits (global map), else empty
+  std::vector<PhotonHit>
+      hits;  // parallel to photons with ShootOptions::record_hits (global map), else empty
   uint64_t emitted = 0;  // photon paths emitted for this map (the power's denominator)
   double seconds = 0;    // wall-clock time spent shooting this map
   std::string note;      // empty, or one line on why the map is empty, short or stopped early

@@ -20,7 +20,9 @@ constexpr int kMaxEyeChain = 16;  // S bounces a pilot eye ray follows before it
 // the reference machine, fitted to bench/bench_analysis's measurements (votes grow faster
 // than log N once the map outgrows the caches). A model, not a timer, so that decisions
 // (and images) do not change from run to run.
-double modelled_ray_us(size_t triangles) { return 0.1 + 0.004 * std::log2(std::max<double>(2.0, triangles)); }
+double modelled_ray_us(size_t triangles) {
+  return 0.1 + 0.004 * std::log2(std::max<double>(2.0, triangles));
+}
 double modelled_vote_us(uint64_t photons, uint32_t k) {
   return (1.0 + 0.005 * std::sqrt(static_cast<double>(photons))) * (1.0 + k / 32.0);
 }
@@ -41,17 +43,23 @@ std::string percent(double part, double whole) {
 
 const char* light_kind_name(LightKind k) {
   switch (k) {
-    case LightKind::Area: return "area";
-    case LightKind::Point: return "point";
-    case LightKind::Spot: return "spot";
-    case LightKind::Directional: return "directional";
-    case LightKind::Environment: return "environment";
+    case LightKind::Area:
+      return "area";
+    case LightKind::Point:
+      return "point";
+    case LightKind::Spot:
+      return "spot";
+    case LightKind::Directional:
+      return "directional";
+    case LightKind::Environment:
+      return "environment";
   }
   return "?";
 }
 
 const char* material_kind_name(size_t k) {
-  static const char* names[] = {"Lambertian (D)", "mirror (S)", "dielectric (S)", "glossy (D, GGX)"};
+  static const char* names[] = {"Lambertian (D)", "mirror (S)", "dielectric (S)",
+                                "glossy (D, GGX)"};
   return k < 4 ? names[k] : "?";
 }
 
@@ -66,9 +74,11 @@ Inventory take_inventory(const Scene& scene) {
     if (m.is_emissive()) ++inv.emissive_materials;
     if (!m.is_specular() && is_black(m.base_color)) ++inv.black_diffuse_materials;
   }
-  for (const TriangleData& t : scene.triangles()) ++inv.triangles_by_kind[static_cast<size_t>(d.materials[t.material].kind)];
+  for (const TriangleData& t : scene.triangles())
+    ++inv.triangles_by_kind[static_cast<size_t>(d.materials[t.material].kind)];
   for (const Light& l : scene.lights().lights()) {
-    auto it = std::find_if(inv.lights.begin(), inv.lights.end(), [&](const auto& g) { return g.kind == l.kind; });
+    auto it = std::find_if(inv.lights.begin(), inv.lights.end(),
+                           [&](const auto& g) { return g.kind == l.kind; });
     if (it == inv.lights.end()) {
       inv.lights.push_back({l.kind, 0, {}});
       it = inv.lights.end() - 1;
@@ -114,14 +124,17 @@ class Analyser {
     const SceneData& d = scene_.data();
     for (const TriangleData& t : scene_.triangles()) {
       const Material& m = d.materials[t.material];
-      if (m.is_specular()) a.specular_surfaces = true;
-      else if (!is_black(m.base_color)) a.diffuse_surfaces = true;
+      if (m.is_specular())
+        a.specular_surfaces = true;
+      else if (!is_black(m.base_color))
+        a.diffuse_surfaces = true;
       if (m.kind == MaterialKind::Glossy) a.glossy_surfaces = true;
     }
   }
 
   bool eye_specular(const Bsdf& b) const {
-    return b.is_delta() || (b.kind == MaterialKind::Glossy && b.alpha < o_.glossy_roughness * o_.glossy_roughness);
+    return b.is_delta() ||
+           (b.kind == MaterialKind::Glossy && b.alpha < o_.glossy_roughness * o_.glossy_roughness);
   }
 
   /// Pilot camera rays on a coarse grid with the camera's aspect, one jittered ray per cell,
@@ -129,14 +142,16 @@ class Analyser {
   void eye_pilot(PilotFigures& f) {
     const double aspect = static_cast<double>(camera_.width()) / camera_.height();
     const int pw = std::max(1, static_cast<int>(std::lround(std::sqrt(o_.eye_rays * aspect))));
-    const int ph = std::max(1, static_cast<int>(std::lround(o_.eye_rays / static_cast<double>(pw))));
+    const int ph =
+        std::max(1, static_cast<int>(std::lround(o_.eye_rays / static_cast<double>(pw))));
     // World size of one pilot cell per metre from the camera.
     const float cell_angle = 2 * std::tan(0.5f * camera_.camera().yfov) / static_cast<float>(ph);
     Pcg32 rng(hash_combine(o_.seed, 0x70696c6f74ULL));  // "pilot"
     for (int py = 0; py < ph; ++py)
       for (int px = 0; px < pw; ++px) {
         Vec2 u = rng.next_2d();
-        Vec2 raster{(px + u.x) * camera_.width() / static_cast<float>(pw), (py + u.y) * camera_.height() / static_cast<float>(ph)};
+        Vec2 raster{(px + u.x) * camera_.width() / static_cast<float>(pw),
+                    (py + u.y) * camera_.height() / static_cast<float>(ph)};
         ++f.eye_rays;
         trace_eye(camera_.generate(raster), cell_angle, rng, f);
       }
@@ -147,13 +162,16 @@ class Analyser {
     for (int depth = 0; depth < std::min(o_.max_depth, kMaxEyeChain); ++depth) {
       auto hit = scene_.intersect(ray);
       if (!hit) {
-        if (is_black(scene_.background())) ++f.eye_background;
-        else ++(depth == 0 ? f.eye_emitter : f.eye_emitter_via_specular);
+        if (is_black(scene_.background()))
+          ++f.eye_background;
+        else
+          ++(depth == 0 ? f.eye_emitter : f.eye_emitter_via_specular);
         return;
       }
       travelled += hit->t;
       const Vec3 wo = -ray.d;
-      if (!is_black(scene_.emitted(*hit, wo))) ++(depth == 0 ? f.eye_emitter : f.eye_emitter_via_specular);
+      if (!is_black(scene_.emitted(*hit, wo)))
+        ++(depth == 0 ? f.eye_emitter : f.eye_emitter_via_specular);
       const Bsdf b = scene_.bsdf(*hit);
       Vec3 ng = hit->ng, ns = hit->ns;
       if (!b.has_transmission() && dot(wo, ng) < 0) {
@@ -211,7 +229,8 @@ class Analyser {
     f.caustic_stored = shot.caustic.photons.size();
 
     if (visible_.empty()) return;
-    const PhotonMap global(std::move(shot.global.photons)), caustic(std::move(shot.caustic.photons));
+    const PhotonMap global(std::move(shot.global.photons)),
+        caustic(std::move(shot.caustic.photons));
     auto tally = [](uint8_t seen, uint64_t& directly, uint64_t& via_s, uint64_t& any) {
       if (seen & 1) ++directly;
       if (seen & 2) ++via_s;
@@ -267,7 +286,8 @@ class Analyser {
     f.shadow_stored = shot.shadow.photons.size();
     // The pilot map is sparser than the real one by `scale`; its search radius grows by
     // sqrt(scale) so that a vote sees about as many photons as the real map's would.
-    const double scale = std::max(1.0, static_cast<double>(o_.shadow_map_photons) / std::max<uint64_t>(1, f.shadow_stored));
+    const double scale = std::max(
+        1.0, static_cast<double>(o_.shadow_map_photons) / std::max<uint64_t>(1, f.shadow_stored));
     const float radius = max_radius_ * static_cast<float>(std::sqrt(scale));
     PhotonMap map(std::move(shot.shadow.photons));
     for (const VisiblePoint& v : visible_) {
@@ -275,41 +295,50 @@ class Analyser {
       ShadowVote vote = shadow_vote(map, v.p, v.n, o_.shadow_k, radius);
       if (vote != ShadowVote::Undecided) ++f.shadow_unanimous;
     }
-    const double unanimous = f.shadow_points ? static_cast<double>(f.shadow_unanimous) / f.shadow_points : 0.0;
+    const double unanimous =
+        f.shadow_points ? static_cast<double>(f.shadow_unanimous) / f.shadow_points : 0.0;
     a.shadow_map_saving_us = unanimous * f.shadow_ray_cost_us - f.shadow_vote_cost_us;
   }
 
   void classify(SceneAnalysis& a) const {
     const PilotFigures& f = a.pilot;
-    const std::string eye = " of " + std::to_string(f.eye_rays) + " pilot eye rays";  // "N of M pilot eye rays ..."
+    const std::string eye =
+        " of " + std::to_string(f.eye_rays) + " pilot eye rays";  // "N of M pilot eye rays ..."
     auto add = [&](std::string notation, std::string meaning, bool present, std::string evidence) {
       a.classes.push_back({std::move(notation), std::move(meaning), present, std::move(evidence)});
     };
-    add("L E", "emitters seen directly", f.eye_emitter > 0, std::to_string(f.eye_emitter) + eye + " see an emitter");
+    add("L E", "emitters seen directly", f.eye_emitter > 0,
+        std::to_string(f.eye_emitter) + eye + " see an emitter");
     if (!a.specular_surfaces)
       add("L S+ E", "emitters seen through specular surfaces", false, "no ideal specular surface");
     else
       add("L S+ E", "emitters seen through specular surfaces", f.eye_emitter_via_specular > 0,
           std::to_string(f.eye_emitter_via_specular) + eye + " reach an emitter through S");
     auto photons_seen = [&](uint64_t n, const char* kind, uint64_t stored, const char* where) {
-      return std::to_string(n) + " of " + std::to_string(stored) + " pilot " + kind + " photons land on surfaces the camera sees " + where;
+      return std::to_string(n) + " of " + std::to_string(stored) + " pilot " + kind +
+             " photons land on surfaces the camera sees " + where;
     };
     add("L D E", "direct light on diffuse surfaces", f.direct_seen > 0,
         photons_seen(f.direct_seen, "direct", f.direct_stored, "directly"));
-    add("L (S|D)* D D E", "indirect light on diffuse surfaces (L D+ E and beyond)", f.indirect_seen > 0,
+    add("L (S|D)* D D E", "indirect light on diffuse surfaces (L D+ E and beyond)",
+        f.indirect_seen > 0,
         photons_seen(f.indirect_seen, "indirect", f.indirect_stored, "directly"));
     if (!a.specular_surfaces) {
       add("L S+ D E", "caustics", false, "no ideal specular surface");
-      add("L D S+ E", "diffuse surfaces seen through specular ones", false, "no ideal specular surface");
-      add("L S+ D S+ E", "caustics seen through specular surfaces", false, "no ideal specular surface");
+      add("L D S+ E", "diffuse surfaces seen through specular ones", false,
+          "no ideal specular surface");
+      add("L S+ D S+ E", "caustics seen through specular surfaces", false,
+          "no ideal specular surface");
       return;
     }
     if (!a.diffuse_surfaces) {
       add("L S+ D E", "caustics", false, "no diffuse surface with a non-black colour");
     } else {
-      add("L S+ D E", "caustics", f.caustic_seen > 0, photons_seen(f.caustic_seen, "caustic", f.caustic_stored, "directly"));
+      add("L S+ D E", "caustics", f.caustic_seen > 0,
+          photons_seen(f.caustic_seen, "caustic", f.caustic_stored, "directly"));
     }
-    add("L D S+ E", "diffuse surfaces seen through specular ones", f.direct_seen_via_specular + f.indirect_seen_via_specular > 0,
+    add("L D S+ E", "diffuse surfaces seen through specular ones",
+        f.direct_seen_via_specular + f.indirect_seen_via_specular > 0,
         std::to_string(f.eye_diffuse_via_specular) + eye + " reach a diffuse surface through S");
     add("L S+ D S+ E", "caustics seen through specular surfaces", f.caustic_seen_via_specular > 0,
         photons_seen(f.caustic_seen_via_specular, "caustic", f.caustic_stored, "through S"));
@@ -330,13 +359,15 @@ void AnalysisOptions::validate() const {
   if (global_photons > (1u << 24) || caustic_photons > (1u << 24) || shadow_photons > (1u << 24))
     fail("pilot photons must be in 0..2^24");
   if (max_emitted < 1 || max_emitted > kMaxEmitted) fail("pilot emission cap out of range");
-  if (!(glossy_roughness >= 0 && glossy_roughness <= 1)) fail("glossy roughness threshold must be in [0, 1]");
+  if (!(glossy_roughness >= 0 && glossy_roughness <= 1))
+    fail("glossy roughness threshold must be in [0, 1]");
   if (max_depth < 1) fail("max depth must be >= 1");
   if (shadow_k < 1 || shadow_k > 64) fail("shadow k must be in 1..64");
   if (!(max_radius >= 0) || !std::isfinite(max_radius)) fail("max radius must be finite and >= 0");
 }
 
-SceneAnalysis analyse_scene(const Scene& scene, const PerspectiveCamera& camera, const AnalysisOptions& options) {
+SceneAnalysis analyse_scene(const Scene& scene, const PerspectiveCamera& camera,
+                            const AnalysisOptions& options) {
   options.validate();
   return Analyser(scene, camera, options).run();
 }
@@ -350,18 +381,23 @@ Mode parse_mode(std::string_view text) {
 
 std::string_view mode_name(Mode m) {
   switch (m) {
-    case Mode::Auto: return "auto";
-    case Mode::On: return "on";
-    case Mode::Off: return "off";
+    case Mode::Auto:
+      return "auto";
+    case Mode::On:
+      return "on";
+    case Mode::Off:
+      return "off";
   }
   return "?";
 }
 
 std::string Decision::line() const {
-  return name + ": " + (run ? "runs" : "skipped") + ", " + reason + (mode == Mode::Auto ? "" : " (--" + std::string(mode_name(mode)) + ")");
+  return name + ": " + (run ? "runs" : "skipped") + ", " + reason +
+         (mode == Mode::Auto ? "" : " (--" + std::string(mode_name(mode)) + ")");
 }
 
-Decisions decide(const std::optional<SceneAnalysis>& analysis, const MapModes& modes, const MethodNeeds& needs) {
+Decisions decide(const std::optional<SceneAnalysis>& analysis, const MapModes& modes,
+                 const MethodNeeds& needs) {
   Decisions d;
   auto set = [&](Decision& dec, const char* name, Mode mode, bool used_by_method, auto automatic) {
     dec.name = name;
@@ -393,68 +429,89 @@ Decisions decide(const std::optional<SceneAnalysis>& analysis, const MapModes& m
     return [=]() -> R { return a ? rule() : R{true, "no scene analysis ran"}; };
   };
   set(d.caustic_map, "caustic map", modes.caustic_map, maps, guarded([&]() -> R {
-    if (!a->specular_surfaces) return {false, "scene has no ideal specular surface"};
-    if (!a->diffuse_surfaces) return {false, "scene has no diffuse surface to receive caustics"};
-    if (!a->caustics_seen)
-      return {false, "no L S+ D path reaches a visible surface (0 of " + std::to_string(a->pilot.caustic_stored) +
-                         " pilot caustic photons land where the camera sees)"};
-    return {true, std::to_string(a->pilot.caustic_seen_any) + " of " +
-                      std::to_string(a->pilot.caustic_stored) + " pilot caustic photons land where the camera sees"};
-  }));
+        if (!a->specular_surfaces) return {false, "scene has no ideal specular surface"};
+        if (!a->diffuse_surfaces)
+          return {false, "scene has no diffuse surface to receive caustics"};
+        if (!a->caustics_seen)
+          return {false, "no L S+ D path reaches a visible surface (0 of " +
+                             std::to_string(a->pilot.caustic_stored) +
+                             " pilot caustic photons land where the camera sees)"};
+        return {true, std::to_string(a->pilot.caustic_seen_any) + " of " +
+                          std::to_string(a->pilot.caustic_stored) +
+                          " pilot caustic photons land where the camera sees"};
+      }));
   set(d.global_map, "global map", modes.global_map, maps, guarded([&]() -> R {
-    if (!a->diffuse_surfaces) return {false, "scene has no diffuse surface with a non-black colour (no indirect pass)"};
-    if (!a->indirect_seen)
-      return {false, "no L D D path reaches a visible surface (0 of " + std::to_string(a->pilot.indirect_stored) +
-                         " pilot photons with a diffuse bounce before land where the camera sees; no indirect pass)"};
-    return {true, std::to_string(a->pilot.indirect_seen_any) + " of " + std::to_string(a->pilot.indirect_stored) +
-                      " pilot indirect photons land where the camera sees"};
-  }));
+        if (!a->diffuse_surfaces)
+          return {false, "scene has no diffuse surface with a non-black colour (no indirect pass)"};
+        if (!a->indirect_seen)
+          return {false, "no L D D path reaches a visible surface (0 of " +
+                             std::to_string(a->pilot.indirect_stored) +
+                             " pilot photons with a diffuse bounce before land where the camera "
+                             "sees; no indirect pass)"};
+        return {true, std::to_string(a->pilot.indirect_seen_any) + " of " +
+                          std::to_string(a->pilot.indirect_stored) +
+                          " pilot indirect photons land where the camera sees"};
+      }));
   set(d.shadow_map, "shadow map", modes.shadow_map, maps, guarded([&]() -> R {
-    char b[200];
-    const PilotFigures& f = a->pilot;
-    std::snprintf(b, sizeof b, "votes unanimous at %s of visible points; modelled %.3f us per vote vs %.3f us per shadow ray",
-                  percent(static_cast<double>(f.shadow_unanimous), static_cast<double>(f.shadow_points)).c_str(),
-                  f.shadow_vote_cost_us, f.shadow_ray_cost_us);
-    if (a->shadow_map_saving_us > 0) return {true, std::string("it saves shadow-ray time: ") + b};
-    return {false, std::string("it would not save shadow-ray time: ") + b};
-  }));
-  set(d.irradiance_cache, "irradiance cache", modes.irradiance_cache, needs.irradiance_cache, guarded([&]() -> R {
-    if (!d.global_map.run) return {false, "no indirect pass (global map skipped)"};
-    if (!a->lambertian_seen) return {false, "the camera sees no non-black Lambertian surface"};
-    return {true, std::to_string(a->pilot.eye_lambertian_lit) + " of " + std::to_string(a->pilot.eye_rays) +
-                      " pilot eye rays end on non-black Lambertian surfaces"};
-  }));
+        char b[200];
+        const PilotFigures& f = a->pilot;
+        std::snprintf(
+            b, sizeof b,
+            "votes unanimous at %s of visible points; modelled %.3f us per vote vs %.3f us per "
+            "shadow ray",
+            percent(static_cast<double>(f.shadow_unanimous), static_cast<double>(f.shadow_points))
+                .c_str(),
+            f.shadow_vote_cost_us, f.shadow_ray_cost_us);
+        if (a->shadow_map_saving_us > 0)
+          return {true, std::string("it saves shadow-ray time: ") + b};
+        return {false, std::string("it would not save shadow-ray time: ") + b};
+      }));
+  set(d.irradiance_cache, "irradiance cache", modes.irradiance_cache, needs.irradiance_cache,
+      guarded([&]() -> R {
+        if (!d.global_map.run) return {false, "no indirect pass (global map skipped)"};
+        if (!a->lambertian_seen) return {false, "the camera sees no non-black Lambertian surface"};
+        return {true, std::to_string(a->pilot.eye_lambertian_lit) + " of " +
+                          std::to_string(a->pilot.eye_rays) +
+                          " pilot eye rays end on non-black Lambertian surfaces"};
+      }));
   set(d.lightmaps, "lightmaps", modes.lightmaps, needs.photon_maps, [&]() -> R {
     if (needs.lightmaps) return {true, "method " + needs.method + " reads them"};
     return {false, "method " + needs.method + " does not read them"};
   });
   set(d.specular_recursion, "specular recursion", Mode::Auto, maps, guarded([&]() -> R {
-    if (!a->specular_surfaces && !a->glossy_surfaces) return {false, "scene has no specular or glossy surface"};
-    if (!a->specular_seen)
-      return {false, "no pilot eye ray of " + std::to_string(a->pilot.eye_rays) + " hit an S (or near-S glossy) surface first"};
-    return {true, std::to_string(a->pilot.eye_specular_first) + " of " + std::to_string(a->pilot.eye_rays) +
-                      " pilot eye rays hit a specular surface first"};
-  }));
+        if (!a->specular_surfaces && !a->glossy_surfaces)
+          return {false, "scene has no specular or glossy surface"};
+        if (!a->specular_seen)
+          return {false, "no pilot eye ray of " + std::to_string(a->pilot.eye_rays) +
+                             " hit an S (or near-S glossy) surface first"};
+        return {true, std::to_string(a->pilot.eye_specular_first) + " of " +
+                          std::to_string(a->pilot.eye_rays) +
+                          " pilot eye rays hit a specular surface first"};
+      }));
   return d;
 }
 
 void add_analysis_stats(Stats& stats, const SceneAnalysis& a) {
   const PilotFigures& f = a.pilot;
   stats.add_seconds("analysis", f.seconds);
-  stats.add("analysis.eye_rays", static_cast<double>(f.eye_rays), "rays", "analysis: pilot eye rays");
-  stats.add("analysis.photons_emitted", static_cast<double>(f.global_emitted + f.caustic_emitted + f.shadow_emitted),
-            "photons", "analysis: pilot photons emitted");
+  stats.add("analysis.eye_rays", static_cast<double>(f.eye_rays), "rays",
+            "analysis: pilot eye rays");
+  stats.add("analysis.photons_emitted",
+            static_cast<double>(f.global_emitted + f.caustic_emitted + f.shadow_emitted), "photons",
+            "analysis: pilot photons emitted");
   for (const PathClass& c : a.classes)
-    stats.add_text("analysis.class." + c.notation, std::string(c.present ? "present" : "absent") + ": " + c.evidence,
-                   c.notation);
+    stats.add_text("analysis.class." + c.notation,
+                   std::string(c.present ? "present" : "absent") + ": " + c.evidence, c.notation);
 }
 
 void add_decision_stats(Stats& stats, const Decisions& decisions) {
   for (const Decision* d : decisions.all()) {
     std::string key = d->name;
     std::replace(key.begin(), key.end(), ' ', '_');
-    stats.add_text("decision." + key, std::string(d->run ? "runs" : "skipped") + ", " + d->reason, d->name);
-    stats.add("decision." + key + ".run", d->run ? 1 : 0, "", d->name + " ran (1) or was skipped (0)");
+    stats.add_text("decision." + key, std::string(d->run ? "runs" : "skipped") + ", " + d->reason,
+                   d->name);
+    stats.add("decision." + key + ".run", d->run ? 1 : 0, "",
+              d->name + " ran (1) or was skipped (0)");
   }
 }
 
@@ -462,23 +519,26 @@ std::string format_inventory(const Inventory& inv, const std::string& source) {
   std::string s;
   char b[512];
   s += "scene: " + source + "\n";
-  std::snprintf(b, sizeof b, "  geometry: %zu triangles, %zu vertices, %zu camera%s\n", inv.triangles, inv.vertices,
-                inv.cameras, inv.cameras == 1 ? "" : "s");
+  std::snprintf(b, sizeof b, "  geometry: %zu triangles, %zu vertices, %zu camera%s\n",
+                inv.triangles, inv.vertices, inv.cameras, inv.cameras == 1 ? "" : "s");
   s += b;
   const Vec3 e = inv.bounds.extent();
-  std::snprintf(b, sizeof b, "  bounds: (%.4g, %.4g, %.4g) .. (%.4g, %.4g, %.4g) m, diagonal %.4g m\n", inv.bounds.lo.x,
-                inv.bounds.lo.y, inv.bounds.lo.z, inv.bounds.hi.x, inv.bounds.hi.y, inv.bounds.hi.z, length(e));
+  std::snprintf(b, sizeof b,
+                "  bounds: (%.4g, %.4g, %.4g) .. (%.4g, %.4g, %.4g) m, diagonal %.4g m\n",
+                inv.bounds.lo.x, inv.bounds.lo.y, inv.bounds.lo.z, inv.bounds.hi.x, inv.bounds.hi.y,
+                inv.bounds.hi.z, length(e));
   s += b;
-  std::snprintf(b, sizeof b, "  materials: %zu (%zu emissive, %zu diffuse with a black colour)\n", inv.materials,
-                inv.emissive_materials, inv.black_diffuse_materials);
+  std::snprintf(b, sizeof b, "  materials: %zu (%zu emissive, %zu diffuse with a black colour)\n",
+                inv.materials, inv.emissive_materials, inv.black_diffuse_materials);
   s += b;
   for (size_t k = 0; k < 4; ++k) {
-    std::snprintf(b, sizeof b, "    %-18s %zu material%s, %zu triangles\n", material_kind_name(k), inv.materials_by_kind[k],
-                  inv.materials_by_kind[k] == 1 ? "" : "s", inv.triangles_by_kind[k]);
+    std::snprintf(b, sizeof b, "    %-18s %zu material%s, %zu triangles\n", material_kind_name(k),
+                  inv.materials_by_kind[k], inv.materials_by_kind[k] == 1 ? "" : "s",
+                  inv.triangles_by_kind[k]);
     s += b;
   }
-  std::snprintf(b, sizeof b, "  lights: total power %.4g W (RGB %.4g %.4g %.4g W)\n", average(inv.total_power),
-                inv.total_power.x, inv.total_power.y, inv.total_power.z);
+  std::snprintf(b, sizeof b, "  lights: total power %.4g W (RGB %.4g %.4g %.4g W)\n",
+                average(inv.total_power), inv.total_power.x, inv.total_power.y, inv.total_power.z);
   s += b;
   if (inv.lights.empty()) s += "    none of non-zero power\n";
   for (const auto& g : inv.lights) {
@@ -494,26 +554,33 @@ std::string format_analysis(const SceneAnalysis& a) {
   std::string s;
   char b[512];
   std::snprintf(b, sizeof b,
-                "pilot: %llu eye rays; photons emitted/stored: global %llu/%llu, caustic %llu/%llu, shadow %llu/%llu; "
+                "pilot: %llu eye rays; photons emitted/stored: global %llu/%llu, caustic "
+                "%llu/%llu, shadow %llu/%llu; "
                 "%.3f s\n",
-                (unsigned long long)f.eye_rays, (unsigned long long)f.global_emitted, (unsigned long long)f.global_stored,
-                (unsigned long long)f.caustic_emitted, (unsigned long long)f.caustic_stored,
-                (unsigned long long)f.shadow_emitted, (unsigned long long)f.shadow_stored, f.seconds);
+                (unsigned long long)f.eye_rays, (unsigned long long)f.global_emitted,
+                (unsigned long long)f.global_stored, (unsigned long long)f.caustic_emitted,
+                (unsigned long long)f.caustic_stored, (unsigned long long)f.shadow_emitted,
+                (unsigned long long)f.shadow_stored, f.seconds);
   s += b;
-  std::snprintf(b, sizeof b,
-                "  eye rays: %s leave the scene, %s see an emitter, %s hit S first, %s end on D directly, %s through S\n",
-                percent(f.eye_background, f.eye_rays).c_str(), percent(f.eye_emitter, f.eye_rays).c_str(),
-                percent(f.eye_specular_first, f.eye_rays).c_str(), percent(f.eye_diffuse, f.eye_rays).c_str(),
-                percent(f.eye_diffuse_via_specular, f.eye_rays).c_str());
+  std::snprintf(
+      b, sizeof b,
+      "  eye rays: %s leave the scene, %s see an emitter, %s hit S first, %s end on D directly, %s "
+      "through S\n",
+      percent(f.eye_background, f.eye_rays).c_str(), percent(f.eye_emitter, f.eye_rays).c_str(),
+      percent(f.eye_specular_first, f.eye_rays).c_str(), percent(f.eye_diffuse, f.eye_rays).c_str(),
+      percent(f.eye_diffuse_via_specular, f.eye_rays).c_str());
   s += b;
-  s += "light path classes the camera sees (Heckbert; S = ideal mirror or glass, D = everything else):\n";
+  s += "light path classes the camera sees (Heckbert; S = ideal mirror or glass, D = everything "
+       "else):\n";
   for (const PathClass& c : a.classes) {
-    std::snprintf(b, sizeof b, "  %-16s %-8s %s: %s\n", c.notation.c_str(), c.present ? "present" : "absent",
-                  c.meaning.c_str(), c.evidence.c_str());
+    std::snprintf(b, sizeof b, "  %-16s %-8s %s: %s\n", c.notation.c_str(),
+                  c.present ? "present" : "absent", c.meaning.c_str(), c.evidence.c_str());
     s += b;
   }
   if (a.glossy_surfaces)
-    s += std::string("  glossy surfaces present (D; the eye follows those below the roughness threshold like S)") +
+    s += std::string(
+             "  glossy surfaces present (D; the eye follows those below the roughness threshold "
+             "like S)") +
          (a.glossy_seen ? ", seen by the camera\n" : ", not seen by the camera\n");
   else
     s += "  no glossy surfaces\n";

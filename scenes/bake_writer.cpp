@@ -167,7 +167,8 @@ void write_baked_gltf(const std::string& source, const SceneData& scene, const B
         prim.attributes["TEXCOORD_0"] =
             add_accessor(model, buffer, uv0, TINYGLTF_TYPE_VEC2, 2, false);
       if (with_uv1)
-        prim.attributes["TEXCOORD_1"] = add_accessor(model, buffer, uv1, TINYGLTF_TYPE_VEC2, 2, false);
+        prim.attributes["TEXCOORD_1"] =
+            add_accessor(model, buffer, uv1, TINYGLTF_TYPE_VEC2, 2, false);
       mesh.primitives.push_back(prim);
     }
     model.meshes.push_back(mesh);

@@ -793,7 +793,8 @@ std::vector<Vec2> read_uvs(const tinygltf::Model& model, const Report& report,
   for (size_t i = 0; i < v.count; ++i) {
     uvs[i] = {float(v.at(i, 0)), float(v.at(i, 1))};
     if (!std::isfinite(uvs[i].x) || !std::isfinite(uvs[i].y))
-      report.error(element, std::string(rule.role) + " of vertex " + std::to_string(i) + " is not finite");
+      report.error(element,
+                   std::string(rule.role) + " of vertex " + std::to_string(i) + " is not finite");
   }
   return uvs;
 }
@@ -1252,9 +1253,10 @@ class SceneBuilder {
     MeshInstance instance;
     instance.node = node_index;
     instance.gltf_mesh = index;
-    instance.name = !model_.nodes[size_t(node_index)].name.empty() ? model_.nodes[size_t(node_index)].name
-                    : !model_.meshes[size_t(index)].name.empty()   ? model_.meshes[size_t(index)].name
-                                                                   : "mesh " + std::to_string(index);
+    instance.name = !model_.nodes[size_t(node_index)].name.empty()
+                        ? model_.nodes[size_t(node_index)].name
+                    : !model_.meshes[size_t(index)].name.empty() ? model_.meshes[size_t(index)].name
+                                                                 : "mesh " + std::to_string(index);
     scene_.meshes.push_back(instance);
     for (const LocalPrimitive& p : mesh(index)) add_primitive(p, world, node);
   }
@@ -1320,9 +1322,11 @@ class SceneBuilder {
       scene_.normals.push_back(normals.empty() ? Vec3() : normals[i]);
       scene_.uvs.push_back(p.uvs.empty() ? Vec2() : p.uvs[i]);
     }
-    if (!p.uv1s.empty() || !scene_.uv1s.empty()) {  // once one primitive has TEXCOORD_1, all vertices do
+    if (!p.uv1s.empty() ||
+        !scene_.uv1s.empty()) {  // once one primitive has TEXCOORD_1, all vertices do
       scene_.uv1s.resize(base);
-      for (size_t i = 0; i < positions.size(); ++i) scene_.uv1s.push_back(p.uv1s.empty() ? Vec2() : p.uv1s[i]);
+      for (size_t i = 0; i < positions.size(); ++i)
+        scene_.uv1s.push_back(p.uv1s.empty() ? Vec2() : p.uv1s[i]);
     }
     bool flip = determinant3(world) < 0;
     double threshold = kDegenerateRelative * size_squared(positions);

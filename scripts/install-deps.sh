@@ -8,7 +8,7 @@ packages=(
   libopenexr-dev
   libtinygltf-dev nlohmann-json3-dev libstb-dev
   libtbb-dev libgtest-dev
-  chromium
+  chromium clang-format
 )
 
 missing=()

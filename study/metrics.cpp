@@ -10,7 +10,8 @@ namespace {
 void check(const std::vector<Rgb>& repeats, const Reference& ref) {
   if (repeats.size() < 2) throw std::invalid_argument("error figures need at least 2 repeats");
   const size_t n = ref.image.v.size();
-  if (ref.variance.size() != n) throw std::invalid_argument("reference variance has the wrong size");
+  if (ref.variance.size() != n)
+    throw std::invalid_argument("reference variance has the wrong size");
   for (const Rgb& r : repeats)
     if (r.width != ref.image.width || r.height != ref.image.height || r.v.size() != n)
       throw std::invalid_argument("a repeat's size differs from the reference's");

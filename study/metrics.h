@@ -27,17 +27,17 @@ struct Reference {
 /// Squared errors are in radiance² ((W m^-2 sr^-1)²), averaged over pixels and channels;
 /// rel_* divide each pixel's term by (reference² + kRelativeEpsilon).
 struct ErrorFigures {
-  double mse = 0;                 // mean over repeats of the squared error, minus reference noise
-  double bias2 = 0;               // (mean of repeats - reference)², minus the mean's and reference's noise
-  double bias2_stderr = 0;        // standard error of bias2 (pixels as independent samples)
-  double bias2_z = 0;             // bias2 / bias2_stderr
-  double bias2_p = 1;             // one-sided p-value of H0: bias² = 0
-  double variance = 0;            // mean over pixels of the unbiased variance across repeats
+  double mse = 0;    // mean over repeats of the squared error, minus reference noise
+  double bias2 = 0;  // (mean of repeats - reference)², minus the mean's and reference's noise
+  double bias2_stderr = 0;  // standard error of bias2 (pixels as independent samples)
+  double bias2_z = 0;       // bias2 / bias2_stderr
+  double bias2_p = 1;       // one-sided p-value of H0: bias² = 0
+  double variance = 0;      // mean over pixels of the unbiased variance across repeats
   double variance_stderr = 0;
   double rel_mse = 0, rel_bias2 = 0, rel_variance = 0;
-  double residual = 0;            // mse - (bias2 + variance), as computed (round-off only)
-  double reference_noise = 0;     // mean reference variance, subtracted from mse and bias2
-  double mean = 0;                // mean of the repeats' pixel values
+  double residual = 0;         // mse - (bias2 + variance), as computed (round-off only)
+  double reference_noise = 0;  // mean reference variance, subtracted from mse and bias2
+  double mean = 0;             // mean of the repeats' pixel values
   double reference_mean = 0;
 };
 

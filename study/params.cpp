@@ -16,14 +16,17 @@ bool is_pm(Method m) { return m == Method::Pm || m == Method::PmDirect || m == M
 uint64_t parse_count(const std::string& name, const std::string& v, double lo, double hi) {
   double scale = 1;
   std::string digits = v;
-  if (!digits.empty() && (digits.back() == 'k' || digits.back() == 'K')) scale = 1e3, digits.pop_back();
-  else if (!digits.empty() && digits.back() == 'M') scale = 1e6, digits.pop_back();
+  if (!digits.empty() && (digits.back() == 'k' || digits.back() == 'K'))
+    scale = 1e3, digits.pop_back();
+  else if (!digits.empty() && digits.back() == 'M')
+    scale = 1e6, digits.pop_back();
   char* end = nullptr;
   double x = digits.empty() ? NAN : std::strtod(digits.c_str(), &end) * scale;
   if (digits.empty() || *end != 0 || !std::isfinite(x) || x != std::floor(x) || x < lo || x > hi)
-    throw invalid_argument(name + ": expected a whole number in [" + std::to_string(static_cast<long long>(lo)) +
-                           ", " + std::to_string(static_cast<long long>(hi)) + "] (k and M suffixes allowed), got '" +
-                           v + "'");
+    throw invalid_argument(name + ": expected a whole number in [" +
+                           std::to_string(static_cast<long long>(lo)) + ", " +
+                           std::to_string(static_cast<long long>(hi)) +
+                           "] (k and M suffixes allowed), got '" + v + "'");
   return static_cast<uint64_t>(x);
 }
 
@@ -31,8 +34,8 @@ double parse_real(const std::string& name, const std::string& v, double lo, doub
   char* end = nullptr;
   double x = std::strtod(v.c_str(), &end);
   if (v.empty() || *end != 0 || !std::isfinite(x) || x < lo || x > hi)
-    throw invalid_argument(name + ": expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                           "], got '" + v + "'");
+    throw invalid_argument(name + ": expected a number in [" + std::to_string(lo) + ", " +
+                           std::to_string(hi) + "], got '" + v + "'");
   return x;
 }
 
@@ -46,8 +49,9 @@ void need(bool ok, const std::string& name, const std::string& methods, Method m
 
 const std::vector<std::string>& param_names() {
   static const std::vector<std::string> names = {
-      "photons", "caustic-photons", "k",           "gather-rays",          "cache-accuracy", "irradiance-cache",
-      "sampler", "termination",     "strategy",    "fractional-threshold", "rr-depth",       "max-depth"};
+      "photons",        "caustic-photons",      "k",        "gather-rays",
+      "cache-accuracy", "irradiance-cache",     "sampler",  "termination",
+      "strategy",       "fractional-threshold", "rr-depth", "max-depth"};
   return names;
 }
 
@@ -75,7 +79,8 @@ void apply_param(RenderOptions& o, const std::string& name, const std::string& v
     pm.cache_accuracy = static_cast<float>(parse_real(name, value, 1e-3, 10));
   } else if (name == "irradiance-cache") {
     need(m == Method::Pm, name, "pm", m);
-    if (value != "on" && value != "off") throw invalid_argument(name + ": expected on or off, got '" + value + "'");
+    if (value != "on" && value != "off")
+      throw invalid_argument(name + ": expected on or off, got '" + value + "'");
     pm.irradiance_cache = value == "on";
   } else if (name == "sampler") {
     o.sampler = parse_sampler_kind(value);
@@ -102,7 +107,8 @@ void apply_param(RenderOptions& o, const std::string& name, const std::string& v
 }
 
 std::vector<Variant> make_variants(const std::vector<Method>& methods, const RenderOptions& base,
-                                   const std::string& param, const std::vector<std::string>& values) {
+                                   const std::string& param,
+                                   const std::vector<std::string>& values) {
   if (methods.empty()) throw invalid_argument("no methods to study");
   std::vector<Variant> out;
   for (Method m : methods) {
@@ -118,13 +124,15 @@ std::vector<Variant> make_variants(const std::vector<Method>& methods, const Ren
       apply_param(ov, param, v);
       Variant variant{method + " " + param + "=" + v, param, v, ov, {}};
       // The plan decides the cache from its mode; the swept value is an explicit one.
-      if (param == "irradiance-cache") variant.maps.irradiance_cache = v == "on" ? Mode::On : Mode::Off;
+      if (param == "irradiance-cache")
+        variant.maps.irradiance_cache = v == "on" ? Mode::On : Mode::Off;
       out.push_back(variant);
     }
   }
   for (size_t i = 0; i < out.size(); ++i)
     for (size_t j = 0; j < i; ++j)
-      if (out[i].label == out[j].label) throw invalid_argument("'" + out[i].label + "' is listed twice");
+      if (out[i].label == out[j].label)
+        throw invalid_argument("'" + out[i].label + "' is listed twice");
   return out;
 }
 
@@ -133,7 +141,8 @@ std::vector<std::string> split_list(const std::string& list) {
   size_t start = 0;
   for (;;) {
     size_t end = list.find(',', start);
-    std::string item = list.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    std::string item =
+        list.substr(start, end == std::string::npos ? std::string::npos : end - start);
     if (item.empty()) throw invalid_argument("empty item in list '" + list + "'");
     items.push_back(item);
     if (end == std::string::npos) break;

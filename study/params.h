@@ -21,7 +21,8 @@ void apply_param(RenderOptions& options, const std::string& name, const std::str
 /// Variants for each method, crossed with each value of the parameter (none when param is
 /// empty). `base` supplies every other setting. Throws std::invalid_argument.
 std::vector<Variant> make_variants(const std::vector<Method>& methods, const RenderOptions& base,
-                                   const std::string& param, const std::vector<std::string>& values);
+                                   const std::string& param,
+                                   const std::vector<std::string>& values);
 
 /// Splits "a,b,c" (no empty items). Throws std::invalid_argument.
 std::vector<std::string> split_list(const std::string& list);

@@ -8,10 +8,13 @@ namespace caustic::study {
 
 namespace {
 
-std::string scene_file(const std::string& dir, const std::string& name) { return dir + "/" + name + "/" + name + ".gltf"; }
+std::string scene_file(const std::string& dir, const std::string& name) {
+  return dir + "/" + name + "/" + name + ".gltf";
+}
 
-StudySpec sweep(const std::string& name, const std::string& title, const std::string& scene, Method method,
-                const std::string& param, const std::vector<std::string>& values, RenderOptions base = {}) {
+StudySpec sweep(const std::string& name, const std::string& title, const std::string& scene,
+                Method method, const std::string& param, const std::vector<std::string>& values,
+                RenderOptions base = {}) {
   StudySpec s;
   s.preset = name;
   s.title = title;
@@ -24,12 +27,18 @@ StudySpec sweep(const std::string& name, const std::string& title, const std::st
 
 const std::vector<PresetInfo>& presets() {
   static const std::vector<PresetInfo> list = {
-      {"termination", "path on the a = 0.95 furnace (exact 20): Russian roulette vs fractional termination, equal time"},
-      {"samplers", "path on the Cornell box: independent, stratified, Halton, Hammersley, Sobol at equal samples"},
+      {"termination",
+       "path on the a = 0.95 furnace (exact 20): Russian roulette vs fractional termination, equal "
+       "time"},
+      {"samplers",
+       "path on the Cornell box: independent, stratified, Halton, Hammersley, Sobol at equal "
+       "samples"},
       {"gather-vs-shoot", "path vs light tracing on the diffuse Cornell box, equal time"},
-      {"light-vs-bsdf", "path on scenes/veach-mis: light sampling vs BSDF sampling vs MIS, equal samples"},
+      {"light-vs-bsdf",
+       "path on scenes/veach-mis: light sampling vs BSDF sampling vs MIS, equal samples"},
       {"photon-count", "pm on the diffuse Cornell box as the global map grows: bias falls"},
-      {"irradiance-cache", "pm on the diffuse Cornell box: irradiance-cache accuracy a vs error and time"},
+      {"irradiance-cache",
+       "pm on the diffuse Cornell box: irradiance-cache accuracy a vs error and time"},
   };
   return list;
 }
@@ -46,8 +55,9 @@ StudySpec preset(const std::string& name, const std::string& dir) {
     s.reference.kind = ReferenceSpec::Kind::Analytic;
     s.reference.value = 20;  // 1 / (1 - 0.95)
   } else if (name == "samplers") {
-    s = sweep(name, "Samplers at equal samples (path, Cornell box)", scene_file(dir, "cornell-box"), Method::Path,
-              "sampler", {"independent", "stratified", "halton", "hammersley", "sobol"});
+    s = sweep(name, "Samplers at equal samples (path, Cornell box)", scene_file(dir, "cornell-box"),
+              Method::Path, "sampler",
+              {"independent", "stratified", "halton", "hammersley", "sobol"});
     s.width = s.height = 48;
     s.budget_kind = BudgetKind::Samples;
     s.budgets = {1, 4, 16, 64};
@@ -66,8 +76,8 @@ StudySpec preset(const std::string& name, const std::string& dir) {
     s.repeats = 6;
     s.reference.amount = 40;
   } else if (name == "light-vs-bsdf") {
-    s = sweep(name, "Light sampling, BSDF sampling and MIS (path, Veach's plates)", scene_file(dir, "veach-mis"),
-              Method::Path, "strategy", {"light", "bsdf", "mis"});
+    s = sweep(name, "Light sampling, BSDF sampling and MIS (path, Veach's plates)",
+              scene_file(dir, "veach-mis"), Method::Path, "strategy", {"light", "bsdf", "mis"});
     s.width = 64;
     s.height = 48;
     s.budget_kind = BudgetKind::Samples;
@@ -75,17 +85,24 @@ StudySpec preset(const std::string& name, const std::string& dir) {
     s.repeats = 6;
     s.reference.amount = 2048;
   } else if (name == "photon-count") {
-    s = sweep(name, "Photon count: pm's bias and variance as the global map grows (diffuse Cornell box, floor view)",
-              scene_file(dir, "cornell-diffuse"), Method::Pm, "photons", {"5k", "20k", "80k", "320k"});
-    s.camera = "floor";  // the light out of view: its edge pixels would swamp the photon maps' error
+    s = sweep(name,
+              "Photon count: pm's bias and variance as the global map grows (diffuse Cornell box, "
+              "floor view)",
+              scene_file(dir, "cornell-diffuse"), Method::Pm, "photons",
+              {"5k", "20k", "80k", "320k"});
+    s.camera =
+        "floor";  // the light out of view: its edge pixels would swamp the photon maps' error
     s.width = s.height = 32;
     s.budget_kind = BudgetKind::Samples;
     s.budgets = {4};
     s.repeats = 6;
     s.reference.amount = 4096;
   } else if (name == "irradiance-cache") {
-    s = sweep(name, "Irradiance-cache accuracy a: error versus time (pm, diffuse Cornell box, floor view)",
-              scene_file(dir, "cornell-diffuse"), Method::Pm, "cache-accuracy", {"0.1", "0.2", "0.4", "0.8"});
+    s = sweep(
+        name,
+        "Irradiance-cache accuracy a: error versus time (pm, diffuse Cornell box, floor view)",
+        scene_file(dir, "cornell-diffuse"), Method::Pm, "cache-accuracy",
+        {"0.1", "0.2", "0.4", "0.8"});
     s.camera = "floor";
     s.width = s.height = 32;
     s.budget_kind = BudgetKind::Samples;

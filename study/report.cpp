@@ -22,7 +22,9 @@ using svg::num;
 const char* kRadiance2 = "(W m^-2 sr^-1)^2";
 const char* kRest = "rest of render()";
 
-std::string budget_unit(const StudyResult& r) { return r.spec.budget_kind == BudgetKind::Seconds ? "s" : "spp"; }
+std::string budget_unit(const StudyResult& r) {
+  return r.spec.budget_kind == BudgetKind::Seconds ? "s" : "spp";
+}
 
 std::vector<std::string> variant_order(const StudyResult& r) {
   std::vector<std::string> out;
@@ -48,7 +50,8 @@ std::vector<std::string> pass_names(const StudyResult& r) {
   std::vector<std::string> names;
   for (const Row& row : r.rows)
     for (const PassTime& p : breakdown(row))
-      if (p.name != kRest && std::find(names.begin(), names.end(), p.name) == names.end()) names.push_back(p.name);
+      if (p.name != kRest && std::find(names.begin(), names.end(), p.name) == names.end())
+        names.push_back(p.name);
   names.push_back(kRest);
   return names;
 }
@@ -59,18 +62,24 @@ double pass_seconds(const Row& row, const std::string& name) {
   return 0;
 }
 
-double srgb_to_linear(double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); }
+double srgb_to_linear(double v) {
+  return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
+}
 
 /// Viridis-like colour ramp, t in [0, 1], linear RGB (write_png applies the sRGB curve).
 Color ramp(double t) {
-  static const double stops[5][3] = {{0x44, 0x01, 0x54}, {0x3b, 0x52, 0x8b}, {0x21, 0x91, 0x8c},
-                                     {0x5e, 0xc9, 0x62}, {0xfd, 0xe7, 0x25}};
+  static const double stops[5][3] = {{0x44, 0x01, 0x54},
+                                     {0x3b, 0x52, 0x8b},
+                                     {0x21, 0x91, 0x8c},
+                                     {0x5e, 0xc9, 0x62},
+                                     {0xfd, 0xe7, 0x25}};
   t = std::clamp(t, 0.0, 1.0) * 4;
   int i = std::min(3, static_cast<int>(t));
   double f = t - i;
   Color c;
   for (int k = 0; k < 3; ++k)
-    c[k] = static_cast<float>(srgb_to_linear(((1 - f) * stops[i][k] + f * stops[i + 1][k]) / 255.0));
+    c[k] =
+        static_cast<float>(srgb_to_linear(((1 - f) * stops[i][k] + f * stops[i + 1][k]) / 255.0));
   return c;
 }
 
@@ -112,8 +121,8 @@ double exposure_of(const StudyResult& r) {
 }  // namespace
 
 const std::vector<std::string>& figure_names() {
-  static const std::vector<std::string> names = {"error-vs-time", "efficiency-vs-time", "bias-variance",
-                                                 "pass-times"};
+  static const std::vector<std::string> names = {"error-vs-time", "efficiency-vs-time",
+                                                 "bias-variance", "pass-times"};
   return names;
 }
 
@@ -122,21 +131,24 @@ std::string to_csv(const StudyResult& r) {
   s.precision(9);
   const std::string u = budget_unit(r), q = std::string(" [") + kRadiance2 + "]";
   const auto passes = pass_names(r);
-  s << "variant,method,param,value,budget [" << u << "],repeats,seconds [s],seconds_min [s],seconds_max [s],spp"
+  s << "variant,method,param,value,budget [" << u
+    << "],repeats,seconds [s],seconds_min [s],seconds_max [s],spp"
     << ",mse" << q << ",rmse [W m^-2 sr^-1],rel_mse,bias2" << q << ",bias2_stderr" << q
-    << ",bias2_z,bias2_p,variance" << q << ",variance_stderr" << q << ",rel_bias2,rel_variance,residual" << q
-    << ",reference_noise" << q << ",mean [W m^-2 sr^-1],reference_mean [W m^-2 sr^-1],efficiency [1/("
-    << kRadiance2 << " s)],pareto";
+    << ",bias2_z,bias2_p,variance" << q << ",variance_stderr" << q
+    << ",rel_bias2,rel_variance,residual" << q << ",reference_noise" << q
+    << ",mean [W m^-2 sr^-1],reference_mean [W m^-2 sr^-1],efficiency [1/(" << kRadiance2
+    << " s)],pareto";
   for (const std::string& p : passes) s << ",pass " << p << " [s]";
   s << "\n";
   for (const Row& row : r.rows) {
     const ErrorFigures& e = row.err;
-    s << '"' << row.variant << "\"," << row.method << "," << row.param << "," << row.value << "," << row.budget << ","
-      << r.spec.repeats << "," << row.seconds << "," << row.seconds_min << "," << row.seconds_max << "," << row.spp
-      << "," << e.mse << "," << std::sqrt(std::max(0.0, e.mse)) << "," << e.rel_mse << "," << e.bias2 << ","
-      << e.bias2_stderr << "," << e.bias2_z << "," << e.bias2_p << "," << e.variance << "," << e.variance_stderr
-      << "," << e.rel_bias2 << "," << e.rel_variance << "," << e.residual << "," << e.reference_noise << ","
-      << e.mean << "," << e.reference_mean << "," << row.efficiency << "," << (row.pareto ? "yes" : "no");
+    s << '"' << row.variant << "\"," << row.method << "," << row.param << "," << row.value << ","
+      << row.budget << "," << r.spec.repeats << "," << row.seconds << "," << row.seconds_min << ","
+      << row.seconds_max << "," << row.spp << "," << e.mse << "," << std::sqrt(std::max(0.0, e.mse))
+      << "," << e.rel_mse << "," << e.bias2 << "," << e.bias2_stderr << "," << e.bias2_z << ","
+      << e.bias2_p << "," << e.variance << "," << e.variance_stderr << "," << e.rel_bias2 << ","
+      << e.rel_variance << "," << e.residual << "," << e.reference_noise << "," << e.mean << ","
+      << e.reference_mean << "," << row.efficiency << "," << (row.pareto ? "yes" : "no");
     for (const std::string& p : passes) s << "," << pass_seconds(row, p);
     s << "\n";
   }
@@ -159,13 +171,20 @@ nlohmann::json to_json(const StudyResult& r) {
   j["seeds"] = "repeat r uses seed " + std::to_string(sp.seed) + " + r";
   j["traversal"] = std::string(traversal_name(sp.traversal));
   const ReferenceInfo& ri = r.reference_info;
-  j["reference"] = {{"kind", ri.kind},           {"description", ri.description}, {"seconds", ri.seconds},
-                    {"spp", ri.spp},             {"noise", ri.noise},             {"noise_rmse", std::sqrt(ri.noise)},
-                    {"noise_known", ri.noise_known}, {"mean", ri.mean}};
-  j["units"] = {{"radiance", "W m^-2 sr^-1"}, {"mse, bias2, variance, residual, reference noise", kRadiance2},
-                {"rel_*", "dimensionless: each pixel's term / (reference^2 + 0.01 (W m^-2 sr^-1)^2)"},
-                {"seconds", "s (wall time of one render() call)"},
-                {"efficiency", std::string("1/(") + kRadiance2 + " s)"}};
+  j["reference"] = {{"kind", ri.kind},
+                    {"description", ri.description},
+                    {"seconds", ri.seconds},
+                    {"spp", ri.spp},
+                    {"noise", ri.noise},
+                    {"noise_rmse", std::sqrt(ri.noise)},
+                    {"noise_known", ri.noise_known},
+                    {"mean", ri.mean}};
+  j["units"] = {
+      {"radiance", "W m^-2 sr^-1"},
+      {"mse, bias2, variance, residual, reference noise", kRadiance2},
+      {"rel_*", "dimensionless: each pixel's term / (reference^2 + 0.01 (W m^-2 sr^-1)^2)"},
+      {"seconds", "s (wall time of one render() call)"},
+      {"efficiency", std::string("1/(") + kRadiance2 + " s)"}};
   j["figures"] = figure_names();
   j["total_seconds"] = r.total_seconds;
   json rows = json::array();
@@ -210,25 +229,35 @@ std::string to_html(const StudyResult& r) {
   const auto variants = variant_order(r);
   const std::string u = budget_unit(r);
   std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" << escape(sp.title)
-    << "</title>\n<style>body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse}"
-       "td,th{border:1px solid #ccc;padding:3px 6px;text-align:right;font-size:12px}th{background:#f4f4f4}"
+  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>"
+    << escape(sp.title)
+    << "</"
+       "title>\n<style>body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-"
+       "collapse:collapse}"
+       "td,th{border:1px solid #ccc;padding:3px "
+       "6px;text-align:right;font-size:12px}th{background:#f4f4f4}"
        "img{image-rendering:pixelated;width:160px}figure{margin:1em 0}"
        ".ramp{display:inline-block;width:240px;height:12px;vertical-align:middle;"
-       "background:linear-gradient(to right,#440154,#3b528b,#21918c,#5ec962,#fde725)}</style>\n</head>\n<body>\n";
-  h << "<h1>" << escape(sp.title.empty() ? "caustic study" : sp.title) << "</h1>\n<p>Scene <code>" << escape(sp.scene)
-    << "</code>, " << r.width << "&times;" << r.height << " pixels, "
-    << (sp.budget_kind == BudgetKind::Seconds ? "equal time" : "equal samples") << " budgets (" << u << "):";
+       "background:linear-gradient(to "
+       "right,#440154,#3b528b,#21918c,#5ec962,#fde725)}</style>\n</head>\n<body>\n";
+  h << "<h1>" << escape(sp.title.empty() ? "caustic study" : sp.title) << "</h1>\n<p>Scene <code>"
+    << escape(sp.scene) << "</code>, " << r.width << "&times;" << r.height << " pixels, "
+    << (sp.budget_kind == BudgetKind::Seconds ? "equal time" : "equal samples") << " budgets (" << u
+    << "):";
   for (double b : sp.budgets) h << " " << num(b);
-  h << "; " << sp.repeats << " repeats per method and budget (repeat r: seed " << sp.seed << " + r); "
-    << traversal_name(sp.traversal) << " ray traversal. Study time "
+  h << "; " << sp.repeats << " repeats per method and budget (repeat r: seed " << sp.seed
+    << " + r); " << traversal_name(sp.traversal) << " ray traversal. Study time "
     << num(r.total_seconds) << " s.</p>\n<p>Reference: " << escape(r.reference_info.description)
-    << ". Its own noise (mean variance of its pixels): " << num(r.reference_info.noise) << " " << kRadiance2
-    << " (RMSE " << num(std::sqrt(r.reference_info.noise)) << " W m^-2 sr^-1)"
-    << (r.reference_info.noise_known ? ", subtracted from MSE and bias&sup2;" : ", unknown") << ".</p>\n"
-    << "<p>Estimators (docs/study.md): MSE is measured from each repeat's squared error; bias&sup2; from the mean "
-       "of the repeats, less the mean's own noise (variance / R) and the reference's; variance is the unbiased "
-       "(R&minus;1) variance across repeats. MSE &minus; (bias&sup2; + variance) is printed as the residual: it "
+    << ". Its own noise (mean variance of its pixels): " << num(r.reference_info.noise) << " "
+    << kRadiance2 << " (RMSE " << num(std::sqrt(r.reference_info.noise)) << " W m^-2 sr^-1)"
+    << (r.reference_info.noise_known ? ", subtracted from MSE and bias&sup2;" : ", unknown")
+    << ".</p>\n"
+    << "<p>Estimators (docs/study.md): MSE is measured from each repeat's squared error; "
+       "bias&sup2; from the mean "
+       "of the repeats, less the mean's own noise (variance / R) and the reference's; variance is "
+       "the unbiased "
+       "(R&minus;1) variance across repeats. MSE &minus; (bias&sup2; + variance) is printed as the "
+       "residual: it "
        "is a check, not an assumption. Radiance is in W m^-2 sr^-1, squared errors in "
     << kRadiance2 << ".</p>\n";
 
@@ -247,26 +276,34 @@ std::string to_html(const StudyResult& r) {
   h << "<h2>Error versus time</h2>\n<figure id=\"error-vs-time\">\n"
     << svg::loglog("MSE versus time per render", "seconds per render (wall time)",
                    std::string("MSE ") + kRadiance2, err)
-    << "<figcaption>Each point is one budget (mean over the repeats); filled points are on the Pareto front (no "
-       "other configuration is both faster and more accurate). Points with MSE &le; 0 (pure noise) cannot be "
+    << "<figcaption>Each point is one budget (mean over the repeats); filled points are on the "
+       "Pareto front (no "
+       "other configuration is both faster and more accurate). Points with MSE &le; 0 (pure noise) "
+       "cannot be "
        "drawn on log axes.</figcaption></figure>\n";
   h << "<figure id=\"efficiency-vs-time\">\n"
     << svg::loglog("Efficiency 1 / (MSE x time)", "seconds per render (wall time)",
                    std::string("efficiency 1/(") + kRadiance2 + " s)", eff)
-    << "<figcaption>Higher is better; a consistent but biased method's efficiency falls once bias dominates."
+    << "<figcaption>Higher is better; a consistent but biased method's efficiency falls once bias "
+       "dominates."
        "</figcaption></figure>\n";
   std::vector<svg::BarGroup> groups;
   for (const std::string& v : variants) {
     svg::BarGroup g{v, {}};
     for (const Row& row : r.rows)
       if (row.variant == v)
-        g.bars.push_back({num(row.budget) + " " + u, "MSE " + num(row.err.mse, 2), {row.err.bias2, row.err.variance}});
+        g.bars.push_back({num(row.budget) + " " + u,
+                          "MSE " + num(row.err.mse, 2),
+                          {row.err.bias2, row.err.variance}});
     groups.push_back(g);
   }
   h << "<h2>Bias&sup2; and variance</h2>\n<figure id=\"bias-variance\">\n"
-    << svg::share_bars("Bias² and variance, shares of the MSE, per budget", {"bias²", "variance"}, groups)
-    << "<figcaption>Each bar is one budget; its MSE is written above it. A negative bias&sup2; estimate (noise "
-       "around 0) is drawn as 0; the table gives each bias&sup2; with its standard error.</figcaption></figure>\n";
+    << svg::share_bars("Bias² and variance, shares of the MSE, per budget", {"bias²", "variance"},
+                       groups)
+    << "<figcaption>Each bar is one budget; its MSE is written above it. A negative bias&sup2; "
+       "estimate (noise "
+       "around 0) is drawn as 0; the table gives each bias&sup2; with its standard "
+       "error.</figcaption></figure>\n";
   const auto names = pass_names(r);
   std::vector<svg::Bar> bars;
   const double top = *std::max_element(sp.budgets.begin(), sp.budgets.end());
@@ -280,28 +317,34 @@ std::string to_html(const StudyResult& r) {
     << svg::horizontal_bars("Seconds per pass at the largest budget (" + num(top) + " " + u + ")",
                             "seconds (mean over the repeats)", names, bars)
     << "<figcaption>From each render's stats (pass_seconds); '" << kRest
-    << "' is the wall time of the call not inside a named pass (for path and light: the image pass)."
+    << "' is the wall time of the call not inside a named pass (for path and light: the image "
+       "pass)."
        "</figcaption></figure>\n";
 
   // Table.
   h << "<h2>Figures</h2>\n<table>\n<tr><th>variant</th><th>budget (" << u
-    << ")</th><th>seconds</th><th>spp</th><th>MSE</th><th>bias&sup2; &plusmn; s.e.</th><th>z</th><th>variance</th>"
-       "<th>bias&sup2; + variance</th><th>residual</th><th>rel. MSE</th><th>efficiency</th><th>Pareto</th></tr>\n";
+    << ")</th><th>seconds</th><th>spp</th><th>MSE</th><th>bias&sup2; &plusmn; "
+       "s.e.</th><th>z</th><th>variance</th>"
+       "<th>bias&sup2; + variance</th><th>residual</th><th>rel. "
+       "MSE</th><th>efficiency</th><th>Pareto</th></tr>\n";
   for (const Row& row : r.rows) {
     const ErrorFigures& e = row.err;
-    h << "<tr><td style=\"text-align:left\">" << escape(row.variant) << "</td><td>" << num(row.budget) << "</td><td>"
-      << num(row.seconds) << " s</td><td>" << num(row.spp) << "</td><td>" << num(e.mse) << "</td><td>" << num(e.bias2)
-      << " &plusmn; " << num(e.bias2_stderr, 2) << "</td><td>" << num(e.bias2_z, 2) << "</td><td>" << num(e.variance)
-      << "</td><td>" << num(e.bias2 + e.variance) << "</td><td>" << num(e.residual, 2) << "</td><td>"
-      << num(e.rel_mse) << "</td><td>" << num(row.efficiency) << "</td><td>" << (row.pareto ? "yes" : "")
-      << "</td></tr>\n";
+    h << "<tr><td style=\"text-align:left\">" << escape(row.variant) << "</td><td>"
+      << num(row.budget) << "</td><td>" << num(row.seconds) << " s</td><td>" << num(row.spp)
+      << "</td><td>" << num(e.mse) << "</td><td>" << num(e.bias2) << " &plusmn; "
+      << num(e.bias2_stderr, 2) << "</td><td>" << num(e.bias2_z, 2) << "</td><td>"
+      << num(e.variance) << "</td><td>" << num(e.bias2 + e.variance) << "</td><td>"
+      << num(e.residual, 2) << "</td><td>" << num(e.rel_mse) << "</td><td>" << num(row.efficiency)
+      << "</td><td>" << (row.pareto ? "yes" : "") << "</td></tr>\n";
   }
-  h << "</table>\n<p>MSE, bias&sup2;, variance and residual in " << kRadiance2 << "; efficiency in 1/(" << kRadiance2
+  h << "</table>\n<p>MSE, bias&sup2;, variance and residual in " << kRadiance2
+    << "; efficiency in 1/(" << kRadiance2
     << " s); z = bias&sup2; / its standard error (one-sided test of bias&sup2; = 0).</p>\n";
 
   // Images.
   h << "<h2>Images (repeat 0)</h2>\n<p>Exposure &times;" << num(exposure_of(r))
-    << " (the reference's mean at 0.5), sRGB. Reference: <img src=\"images/reference.png\" alt=\"reference\"></p>\n";
+    << " (the reference's mean at 0.5), sRGB. Reference: <img src=\"images/reference.png\" "
+       "alt=\"reference\"></p>\n";
   auto image_table = [&](const std::string& prefix) {
     h << "<table>\n<tr><th>variant</th>";
     for (double b : sp.budgets) h << "<th>" << num(b) << " " << u << "</th>";
@@ -310,14 +353,16 @@ std::string to_html(const StudyResult& r) {
       h << "<tr><td style=\"text-align:left\">" << escape(v) << "</td>";
       for (size_t i = 0; i < r.rows.size(); ++i)
         if (r.rows[i].variant == v)
-          h << "<td><img src=\"images/" << prefix << "-" << i << ".png\" alt=\"" << escape(v) << "\"></td>";
+          h << "<td><img src=\"images/" << prefix << "-" << i << ".png\" alt=\"" << escape(v)
+            << "\"></td>";
       h << "</tr>\n";
     }
     h << "</table>\n";
   };
   image_table("image");
   const ErrorScale es = error_scale(r);
-  h << "<h2>Per-pixel error</h2>\n<p>False colour of each pixel's MSE (channels averaged, same estimator as the "
+  h << "<h2>Per-pixel error</h2>\n<p>False colour of each pixel's MSE (channels averaged, same "
+       "estimator as the "
        "table), log scale: "
     << num(es.lo, 2) << " <span class=\"ramp\"></span> " << num(es.hi, 2) << " " << kRadiance2
     << "; darkest also for MSE &le; " << num(es.lo, 2) << ".</p>\n";
@@ -335,8 +380,10 @@ void write_report(const std::string& dir, const StudyResult& r) {
   write_png((d / "images/reference.png").string(), to_image(r.reference_image, exposure));
   const ErrorScale es = error_scale(r);
   for (size_t i = 0; i < r.rows.size(); ++i) {
-    write_png((d / ("images/image-" + std::to_string(i) + ".png")).string(), to_image(r.rows[i].first_image, exposure));
-    write_png((d / ("images/error-" + std::to_string(i) + ".png")).string(), error_image(r.rows[i], r.width, r.height, es));
+    write_png((d / ("images/image-" + std::to_string(i) + ".png")).string(),
+              to_image(r.rows[i].first_image, exposure));
+    write_png((d / ("images/error-" + std::to_string(i) + ".png")).string(),
+              error_image(r.rows[i], r.width, r.height, es));
   }
   write_text_atomic((d / "study.csv").string(), to_csv(r));
   write_text_atomic((d / "study.json").string(), to_json(r).dump(2) + "\n");
@@ -347,17 +394,19 @@ std::string summary_table(const StudyResult& r) {
   std::ostringstream s;
   char line[512];
   std::snprintf(line, sizeof line, "%-30s %10s %9s %11s %11s %9s %11s %10s %11s\n", "variant",
-                ("budget/" + budget_unit(r)).c_str(), "time/s", "MSE", "bias2", "z(bias2)", "variance", "residual",
-                "efficiency");
+                ("budget/" + budget_unit(r)).c_str(), "time/s", "MSE", "bias2", "z(bias2)",
+                "variance", "residual", "efficiency");
   s << line;
   for (const Row& row : r.rows) {
     const ErrorFigures& e = row.err;
-    std::snprintf(line, sizeof line, "%-30s %10.4g %9.3g %11.4g %11.4g %9.3g %11.4g %10.2g %11.4g%s\n",
-                  row.variant.c_str(), row.budget, row.seconds, e.mse, e.bias2, e.bias2_z, e.variance, e.residual,
-                  row.efficiency, row.pareto ? "  pareto" : "");
+    std::snprintf(line, sizeof line,
+                  "%-30s %10.4g %9.3g %11.4g %11.4g %9.3g %11.4g %10.2g %11.4g%s\n",
+                  row.variant.c_str(), row.budget, row.seconds, e.mse, e.bias2, e.bias2_z,
+                  e.variance, e.residual, row.efficiency, row.pareto ? "  pareto" : "");
     s << line;
   }
-  s << "MSE, bias2, variance, residual in " << kRadiance2 << "; efficiency in 1/(" << kRadiance2 << " s)\n";
+  s << "MSE, bias2, variance, residual in " << kRadiance2 << "; efficiency in 1/(" << kRadiance2
+    << " s)\n";
   return s.str();
 }
 

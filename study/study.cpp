@@ -53,11 +53,13 @@ Reference reference_from_file(const std::string& path, int width, int height) {
   }
   if (img.width != width || img.height != height)
     throw invalid_argument(path + ": the reference is " + std::to_string(img.width) + "x" +
-                             std::to_string(img.height) + " pixels, the study renders " + std::to_string(width) + "x" +
-                             std::to_string(height));
+                           std::to_string(img.height) + " pixels, the study renders " +
+                           std::to_string(width) + "x" + std::to_string(height));
   int rgb[3] = {channel_index(img, "R"), channel_index(img, "G"), channel_index(img, "B")};
-  int var[3] = {channel_index(img, "variance.R"), channel_index(img, "variance.G"), channel_index(img, "variance.B")};
-  if (rgb[0] < 0 || rgb[1] < 0 || rgb[2] < 0) throw invalid_argument(path + ": the reference has no R, G, B channels");
+  int var[3] = {channel_index(img, "variance.R"), channel_index(img, "variance.G"),
+                channel_index(img, "variance.B")};
+  if (rgb[0] < 0 || rgb[1] < 0 || rgb[2] < 0)
+    throw invalid_argument(path + ": the reference has no R, G, B channels");
   const bool noise = var[0] >= 0 && var[1] >= 0 && var[2] >= 0;
   Reference ref{{width, height, {}}, {}, noise};
   for (int y = 0; y < height; ++y)
@@ -73,7 +75,8 @@ std::vector<PassTime> pass_times(const Stats& stats) {
   std::vector<PassTime> out;
   const nlohmann::json j = stats.to_json();
   if (!j.contains("pass_seconds")) return out;
-  for (const auto& [name, value] : j["pass_seconds"].items()) out.push_back({name, value.get<double>()});
+  for (const auto& [name, value] : j["pass_seconds"].items())
+    out.push_back({name, value.get<double>()});
   return out;
 }
 
@@ -102,14 +105,18 @@ void StudySpec::validate() const {
   }
   for (size_t i = 0; i < budgets.size(); ++i)
     for (size_t j = 0; j < i; ++j)
-      if (budgets[i] == budgets[j]) throw invalid_argument("budget " + fixed(budgets[i], 6) + " is listed twice");
-  if (repeats < 2 || repeats > 10000) throw invalid_argument("repeats must lie in [2, 10000] (variance needs two)");
+      if (budgets[i] == budgets[j])
+        throw invalid_argument("budget " + fixed(budgets[i], 6) + " is listed twice");
+  if (repeats < 2 || repeats > 10000)
+    throw invalid_argument("repeats must lie in [2, 10000] (variance needs two)");
   if (width < 0 || width > 16384 || height < 0 || height > 16384 || (!width && !height))
     throw invalid_argument("image size out of range");
-  if (reference.kind == ReferenceSpec::Kind::Analytic && !(std::isfinite(reference.value) && reference.value >= 0))
+  if (reference.kind == ReferenceSpec::Kind::Analytic &&
+      !(std::isfinite(reference.value) && reference.value >= 0))
     throw invalid_argument("the analytic value must be a finite radiance >= 0");
   if (reference.kind == ReferenceSpec::Kind::Render) {
-    if (!(reference.amount >= 0) || !std::isfinite(reference.amount)) throw invalid_argument("bad reference budget");
+    if (!(reference.amount >= 0) || !std::isfinite(reference.amount))
+      throw invalid_argument("bad reference budget");
     if (budget_kind == BudgetKind::Samples && reference.amount != std::floor(reference.amount))
       throw invalid_argument("the reference's sample count must be a whole number");
   }
@@ -151,13 +158,16 @@ StudyResult run_study(const StudySpec& spec) {
   result.width = width;
   result.height = height;
   const bool seconds_mode = spec.budget_kind == BudgetKind::Seconds;
-  const double ref_amount = spec.reference.amount > 0 ? spec.reference.amount : 20 * largest(spec.budgets);
+  const double ref_amount =
+      spec.reference.amount > 0 ? spec.reference.amount : 20 * largest(spec.budgets);
   const bool render_ref = spec.reference.kind == ReferenceSpec::Kind::Render;
 
   // Progress in budget units (seconds, or samples per pixel as a proxy for time).
   double units = render_ref ? ref_amount : 0;
-  for (double b : spec.budgets) units += b * spec.repeats * static_cast<double>(spec.variants.size());
-  const size_t renders = spec.budgets.size() * spec.variants.size() * spec.repeats + (render_ref ? 1 : 0);
+  for (double b : spec.budgets)
+    units += b * spec.repeats * static_cast<double>(spec.variants.size());
+  const size_t renders =
+      spec.budgets.size() * spec.variants.size() * spec.repeats + (render_ref ? 1 : 0);
   size_t done = 0;
   Progress progress("study", units, spec.quiet);
   auto label = [&] { return "study " + std::to_string(done) + "/" + std::to_string(renders); };
@@ -166,17 +176,21 @@ StudyResult run_study(const StudySpec& spec) {
   Reference ref;
   ReferenceInfo& info = result.reference_info;
   if (spec.reference.kind == ReferenceSpec::Kind::Analytic) {
-    ref.image = {width, height, std::vector<double>(static_cast<size_t>(width) * height * 3, spec.reference.value)};
+    ref.image = {
+        width, height,
+        std::vector<double>(static_cast<size_t>(width) * height * 3, spec.reference.value)};
     ref.variance.assign(ref.image.v.size(), 0.0);
     info.kind = "analytic";
-    info.description = "analytic: " + fixed(spec.reference.value, 6) + " W m^-2 sr^-1 in every pixel (no noise)";
+    info.description =
+        "analytic: " + fixed(spec.reference.value, 6) + " W m^-2 sr^-1 in every pixel (no noise)";
   } else if (spec.reference.kind == ReferenceSpec::Kind::File) {
     ref = reference_from_file(spec.reference.file, width, height);
     info.kind = "file";
     info.noise_known = ref.noise_known;
-    info.description = spec.reference.file + (ref.noise_known ? " (noise from its variance layer)"
-                                                               : " (no variance layer: its own noise is unknown and "
-                                                                 "counts as error)");
+    info.description = spec.reference.file +
+                       (ref.noise_known ? " (noise from its variance layer)"
+                                        : " (no variance layer: its own noise is unknown and "
+                                          "counts as error)");
   } else {
     // path, MIS, Russian roulette. The independent sampler, so that the film's variance of
     // the mean (sample variance / n) is an honest estimate of the reference's own noise (for
@@ -186,8 +200,10 @@ StudyResult run_study(const StudySpec& spec) {
     o.sampler = SamplerKind::Independent;
     o.seed = spec.seed + kReferenceSeedOffset;
     o.quiet = true;
-    if (seconds_mode) o.time_budget = ref_amount;
-    else o.spp = static_cast<uint32_t>(ref_amount);
+    if (seconds_mode)
+      o.time_budget = ref_amount;
+    else
+      o.spp = static_cast<uint32_t>(ref_amount);
     Timer t;
     RenderResult r = render(scene, camera, o);
     info.seconds = t.seconds();
@@ -195,8 +211,8 @@ StudyResult run_study(const StudySpec& spec) {
     ref.image = film_rgb(r.film);
     ref.variance = film_variance(r.film);
     info.kind = "render";
-    info.description = "path (MIS, Russian roulette, independent sampler), " + fixed(info.spp, 8) + " spp in " +
-                       fixed(info.seconds, 4) + " s, seed " + std::to_string(o.seed);
+    info.description = "path (MIS, Russian roulette, independent sampler), " + fixed(info.spp, 8) +
+                       " spp in " + fixed(info.seconds, 4) + " s, seed " + std::to_string(o.seed);
     ++done;
     progress.set_label(label());
     progress.add(ref_amount);
@@ -222,24 +238,30 @@ StudyResult run_study(const StudySpec& spec) {
         o.seed = spec.seed + static_cast<uint64_t>(r);
         o.quiet = true;
         o.layers = FilmLayers{};
-        if (seconds_mode) o.time_budget = budget;
-        else o.spp = static_cast<uint32_t>(budget), o.time_budget = 0;
+        if (seconds_mode)
+          o.time_budget = budget;
+        else
+          o.spp = static_cast<uint32_t>(budget), o.time_budget = 0;
         Timer t;
         // As `caustic render` does: the scene analysis decides the maps (auto|on|off), and
         // its time counts as part of the render's.
         Stats plan;
         plan_maps(scene, camera, o, variant.maps, plan);
         RenderResult rr = render(scene, camera, o);
-        const double s = t.seconds();  // analysis + the whole render() call: shooting, caches, image pass
+        const double s =
+            t.seconds();  // analysis + the whole render() call: shooting, caches, image pass
         rr.stats.merge(plan);
         row.seconds += s / spec.repeats;
         row.seconds_min = std::min(row.seconds_min, s);
         row.seconds_max = std::max(row.seconds_max, s);
         row.spp += static_cast<double>(rr.samples_per_pixel) / spec.repeats;
         for (const PassTime& p : pass_times(rr.stats)) {
-          auto it = std::find_if(row.passes.begin(), row.passes.end(), [&](const PassTime& q) { return q.name == p.name; });
-          if (it == row.passes.end()) row.passes.push_back({p.name, p.seconds / spec.repeats});
-          else it->seconds += p.seconds / spec.repeats;
+          auto it = std::find_if(row.passes.begin(), row.passes.end(),
+                                 [&](const PassTime& q) { return q.name == p.name; });
+          if (it == row.passes.end())
+            row.passes.push_back({p.name, p.seconds / spec.repeats});
+          else
+            it->seconds += p.seconds / spec.repeats;
         }
         images.push_back(film_rgb(rr.film));
         ++done;

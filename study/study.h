@@ -37,11 +37,12 @@ struct ReferenceSpec {
 inline constexpr uint64_t kReferenceSeedOffset = 1000000007;
 
 struct StudySpec {
-  std::string title;  // shown in the report
-  std::string preset; // the preset's name, or empty
-  std::string scene;  // .gltf / .glb path
-  std::string camera; // camera name; empty = the first
-  int width = 64, height = 0;  // pixels; one of them 0: from the other and the camera's aspect ratio
+  std::string title;   // shown in the report
+  std::string preset;  // the preset's name, or empty
+  std::string scene;   // .gltf / .glb path
+  std::string camera;  // camera name; empty = the first
+  int width = 64,
+      height = 0;  // pixels; one of them 0: from the other and the camera's aspect ratio
   std::vector<Variant> variants;
   BudgetKind budget_kind = BudgetKind::Seconds;
   std::vector<double> budgets;
@@ -64,13 +65,13 @@ struct Row {
   std::string variant, method, param, value;
   double budget = 0;
   ErrorFigures err;
-  double seconds = 0;       // mean wall time of one render (render() call, shooting included)
+  double seconds = 0;  // mean wall time of one render (render() call, shooting included)
   double seconds_min = 0, seconds_max = 0;
-  double spp = 0;           // mean samples per pixel reached
-  double efficiency = 0;    // 1 / (mse * seconds); 0 when mse <= 0 (not measurable)
+  double spp = 0;         // mean samples per pixel reached
+  double efficiency = 0;  // 1 / (mse * seconds); 0 when mse <= 0 (not measurable)
   std::vector<PassTime> passes;
-  bool pareto = false;      // no other row has both lower mse and lower seconds
-  Rgb first_image;          // repeat 0, for the report
+  bool pareto = false;            // no other row has both lower mse and lower seconds
+  Rgb first_image;                // repeat 0, for the report
   std::vector<double> error_map;  // per-pixel MSE
 };
 
@@ -78,7 +79,7 @@ struct ReferenceInfo {
   std::string kind;         // "analytic", "file", "render"
   std::string description;  // one line for the report
   double seconds = 0, spp = 0;
-  double noise = 0;         // mean variance of the reference's pixels (radiance²)
+  double noise = 0;  // mean variance of the reference's pixels (radiance²)
   bool noise_known = true;
   double mean = 0;
 };

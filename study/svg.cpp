@@ -12,11 +12,11 @@ constexpr double kW = 720, kH = 400, kLeft = 80, kRight = 270, kTop = 40, kBotto
 
 std::string header(double w, double h, const std::string& title) {
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h << "\" viewBox=\"0 0 " << w
-    << " " << h << "\" font-family=\"sans-serif\" font-size=\"12\">\n"
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h
+    << "\" viewBox=\"0 0 " << w << " " << h << "\" font-family=\"sans-serif\" font-size=\"12\">\n"
     << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-    << "<text x=\"" << w / 2 << "\" y=\"20\" text-anchor=\"middle\" font-size=\"14\">" << escape(title)
-    << "</text>\n";
+    << "<text x=\"" << w / 2 << "\" y=\"20\" text-anchor=\"middle\" font-size=\"14\">"
+    << escape(title) << "</text>\n";
   return s.str();
 }
 
@@ -32,10 +32,11 @@ std::string legend(const std::vector<std::string>& names, double x, double y, bo
   for (size_t i = 0; i < names.size(); ++i) {
     double yy = y + 18.0 * i;
     if (lines)
-      s << "<line x1=\"" << x << "\" y1=\"" << yy << "\" x2=\"" << x + 20 << "\" y2=\"" << yy << "\" stroke=\""
-        << colour(i) << "\" stroke-width=\"2\"/>";
+      s << "<line x1=\"" << x << "\" y1=\"" << yy << "\" x2=\"" << x + 20 << "\" y2=\"" << yy
+        << "\" stroke=\"" << colour(i) << "\" stroke-width=\"2\"/>";
     else
-      s << "<rect x=\"" << x << "\" y=\"" << yy - 6 << "\" width=\"20\" height=\"12\" fill=\"" << colour(i) << "\"/>";
+      s << "<rect x=\"" << x << "\" y=\"" << yy - 6 << "\" width=\"20\" height=\"12\" fill=\""
+        << colour(i) << "\"/>";
     s << "<text x=\"" << x + 26 << "\" y=\"" << yy + 4 << "\">" << escape(names[i]) << "</text>\n";
   }
   return s.str();
@@ -52,11 +53,16 @@ std::string colour(size_t i) {
 std::string escape(const std::string& text) {
   std::string out;
   for (char c : text) {
-    if (c == '&') out += "&amp;";
-    else if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '"') out += "&quot;";
-    else out += c;
+    if (c == '&')
+      out += "&amp;";
+    else if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '"')
+      out += "&quot;";
+    else
+      out += c;
   }
   return out;
 }
@@ -91,18 +97,18 @@ std::string loglog(const std::string& title, const std::string& x_label, const s
   for (double d = xa; d <= xb; ++d) {
     double x = kLeft + (d - xa) / (xb - xa) * pw;
     s << "<line x1=\"" << x << "\" y1=\"" << kTop << "\" x2=\"" << x << "\" y2=\"" << kTop + ph
-      << "\" stroke=\"#ddd\"/><text x=\"" << x << "\" y=\"" << kTop + ph + 16 << "\" text-anchor=\"middle\">"
-      << num(std::pow(10.0, d)) << "</text>\n";
+      << "\" stroke=\"#ddd\"/><text x=\"" << x << "\" y=\"" << kTop + ph + 16
+      << "\" text-anchor=\"middle\">" << num(std::pow(10.0, d)) << "</text>\n";
   }
   for (double d = ya; d <= yb; ++d) {
     double y = kTop + ph - (d - ya) / (yb - ya) * ph;
     s << "<line x1=\"" << kLeft << "\" y1=\"" << y << "\" x2=\"" << kLeft + pw << "\" y2=\"" << y
-      << "\" stroke=\"#ddd\"/><text x=\"" << kLeft - 6 << "\" y=\"" << y + 4 << "\" text-anchor=\"end\">"
-      << num(std::pow(10.0, d)) << "</text>\n";
+      << "\" stroke=\"#ddd\"/><text x=\"" << kLeft - 6 << "\" y=\"" << y + 4
+      << "\" text-anchor=\"end\">" << num(std::pow(10.0, d)) << "</text>\n";
   }
-  s << "<text x=\"" << kLeft + pw / 2 << "\" y=\"" << kH - 18 << "\" text-anchor=\"middle\">" << escape(x_label)
-    << "</text>\n<text transform=\"translate(16," << kTop + ph / 2 << ") rotate(-90)\" text-anchor=\"middle\">"
-    << escape(y_label) << "</text>\n";
+  s << "<text x=\"" << kLeft + pw / 2 << "\" y=\"" << kH - 18 << "\" text-anchor=\"middle\">"
+    << escape(x_label) << "</text>\n<text transform=\"translate(16," << kTop + ph / 2
+    << ") rotate(-90)\" text-anchor=\"middle\">" << escape(y_label) << "</text>\n";
   std::vector<std::string> names;
   for (size_t k = 0; k < series.size(); ++k) {
     const Series& se = series[k];
@@ -112,12 +118,14 @@ std::string loglog(const std::string& title, const std::string& x_label, const s
       if (se.x[i] > 0 && se.y[i] > 0 && std::isfinite(se.x[i]) && std::isfinite(se.y[i]))
         path << (path.tellp() > 0 ? " L" : "M") << px(se.x[i]) << " " << py(se.y[i]);
     if (path.tellp() > 0)
-      s << "<path d=\"" << path.str() << "\" fill=\"none\" stroke=\"" << colour(k) << "\" stroke-width=\"2\"/>\n";
+      s << "<path d=\"" << path.str() << "\" fill=\"none\" stroke=\"" << colour(k)
+        << "\" stroke-width=\"2\"/>\n";
     for (size_t i = 0; i < se.x.size(); ++i)
       if (se.x[i] > 0 && se.y[i] > 0 && std::isfinite(se.x[i]) && std::isfinite(se.y[i])) {
         bool m = i < se.mark.size() && se.mark[i];
         s << "<circle cx=\"" << px(se.x[i]) << "\" cy=\"" << py(se.y[i]) << "\" r=\"" << (m ? 5 : 3)
-          << "\" fill=\"" << (m ? colour(k) : "white") << "\" stroke=\"" << colour(k) << "\" stroke-width=\"1.5\"/>\n";
+          << "\" fill=\"" << (m ? colour(k) : "white") << "\" stroke=\"" << colour(k)
+          << "\" stroke-width=\"1.5\"/>\n";
       }
   }
   s << legend(names, kW - kRight + 12, kTop + 10, true) << "</svg>\n";
@@ -137,8 +145,8 @@ std::string share_bars(const std::string& title, const std::vector<std::string>&
   for (int t = 0; t <= 4; ++t) {
     double y = kTop + ph - t / 4.0 * ph;
     s << "<line x1=\"" << kLeft << "\" y1=\"" << y << "\" x2=\"" << kLeft + pw << "\" y2=\"" << y
-      << "\" stroke=\"#ddd\"/><text x=\"" << kLeft - 6 << "\" y=\"" << y + 4 << "\" text-anchor=\"end\">" << 25 * t
-      << " %</text>\n";
+      << "\" stroke=\"#ddd\"/><text x=\"" << kLeft - 6 << "\" y=\"" << y + 4
+      << "\" text-anchor=\"end\">" << 25 * t << " %</text>\n";
   }
   s << "<text transform=\"translate(16," << kTop + ph / 2
     << ") rotate(-90)\" text-anchor=\"middle\">share of the MSE</text>\n";
@@ -152,8 +160,8 @@ std::string share_bars(const std::string& title, const std::vector<std::string>&
       for (size_t k = 0; k < b.parts.size(); ++k) {
         double hh = total > 0 ? std::max(0.0, b.parts[k]) / total * ph : 0;
         y -= hh;
-        s << "<rect x=\"" << x << "\" y=\"" << y << "\" width=\"" << bar_w << "\" height=\"" << hh << "\" fill=\""
-          << colour(k) << "\"/>\n";
+        s << "<rect x=\"" << x << "\" y=\"" << y << "\" width=\"" << bar_w << "\" height=\"" << hh
+          << "\" fill=\"" << colour(k) << "\"/>\n";
       }
       s << "<text transform=\"translate(" << x + bar_w / 2 + 4 << "," << kTop + ph + 8
         << ") rotate(60)\" font-size=\"10\">" << escape(b.label) << "</text>\n";
@@ -174,7 +182,8 @@ std::string share_bars(const std::string& title, const std::vector<std::string>&
 }
 
 std::string horizontal_bars(const std::string& title, const std::string& x_label,
-                            const std::vector<std::string>& part_names, const std::vector<Bar>& bars) {
+                            const std::vector<std::string>& part_names,
+                            const std::vector<Bar>& bars) {
   const double bar_h = 20, gap = 10, label_w = 220;
   const double ph = std::max(60.0, bars.size() * (bar_h + gap));
   const double pw = 360, w = label_w + pw + kRight, h = kTop + ph + kBottom;
@@ -190,11 +199,11 @@ std::string horizontal_bars(const std::string& title, const std::string& x_label
   for (int t = 0; t <= 4; ++t) {
     double x = label_w + t / 4.0 * pw;
     s << "<line x1=\"" << x << "\" y1=\"" << kTop << "\" x2=\"" << x << "\" y2=\"" << kTop + ph
-      << "\" stroke=\"#ddd\"/><text x=\"" << x << "\" y=\"" << kTop + ph + 16 << "\" text-anchor=\"middle\">"
-      << num(max_total * t / 4) << "</text>\n";
+      << "\" stroke=\"#ddd\"/><text x=\"" << x << "\" y=\"" << kTop + ph + 16
+      << "\" text-anchor=\"middle\">" << num(max_total * t / 4) << "</text>\n";
   }
-  s << "<text x=\"" << label_w + pw / 2 << "\" y=\"" << h - 16 << "\" text-anchor=\"middle\">" << escape(x_label)
-    << "</text>\n";
+  s << "<text x=\"" << label_w + pw / 2 << "\" y=\"" << h - 16 << "\" text-anchor=\"middle\">"
+    << escape(x_label) << "</text>\n";
   double y = kTop + gap / 2;
   for (const Bar& b : bars) {
     s << "<text x=\"" << label_w - 6 << "\" y=\"" << y + bar_h / 2 + 4 << "\" text-anchor=\"end\">"
@@ -202,8 +211,8 @@ std::string horizontal_bars(const std::string& title, const std::string& x_label
     double x = label_w;
     for (size_t k = 0; k < b.parts.size(); ++k) {
       double ww = std::max(0.0, b.parts[k]) / max_total * pw;
-      s << "<rect x=\"" << x << "\" y=\"" << y << "\" width=\"" << ww << "\" height=\"" << bar_h << "\" fill=\""
-        << colour(k) << "\"/>\n";
+      s << "<rect x=\"" << x << "\" y=\"" << y << "\" width=\"" << ww << "\" height=\"" << bar_h
+        << "\" fill=\"" << colour(k) << "\"/>\n";
       x += ww;
     }
     y += bar_h + gap;

@@ -35,7 +35,8 @@ std::string share_bars(const std::string& title, const std::vector<std::string>&
 
 /// Horizontal stacked bars on a common linear axis (e.g. seconds per pass).
 std::string horizontal_bars(const std::string& title, const std::string& x_label,
-                            const std::vector<std::string>& part_names, const std::vector<Bar>& bars);
+                            const std::vector<std::string>& part_names,
+                            const std::vector<Bar>& bars);
 
 /// The palette colour of series / part i.
 std::string colour(size_t i);

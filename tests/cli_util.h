@@ -63,7 +63,6 @@ inline CommandResult run_caustic(const std::vector<std::string>& args, const fs:
   return run;
 }
 
-
 /// A fresh folder under the system's temporary directory, removed with everything in it.
 class TempDir {
  public:

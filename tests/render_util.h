@@ -21,7 +21,8 @@ struct Rendered {
   RenderResult result;
 };
 
-inline RenderResult render_scene(const Scene& scene, const Camera& cam, int w, int h, RenderOptions opt) {
+inline RenderResult render_scene(const Scene& scene, const Camera& cam, int w, int h,
+                                 RenderOptions opt) {
   opt.quiet = true;
   PerspectiveCamera camera(cam, w, h);
   return render(scene, camera, opt);
@@ -35,6 +36,8 @@ inline double block_mean(const Film& film, int x0, int y0, int bw, int bh, int c
   return s / (bw * bh);
 }
 
-inline double image_mean(const Film& film, int c) { return block_mean(film, 0, 0, film.width(), film.height(), c); }
+inline double image_mean(const Film& film, int c) {
+  return block_mean(film, 0, 0, film.width(), film.height(), c);
+}
 
 }  // namespace caustic::test

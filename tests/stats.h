@@ -57,12 +57,17 @@ inline double beta_inc(double a, double b, double x) {
     for (int m = 1; m < 10000; ++m) {
       int m2 = 2 * m;
       double aa = m * (b - m) * x / ((qam + m2) * (a + m2));
-      d = 1 + aa * d; if (std::fabs(d) < 1e-300) d = 1e-300;
-      c = 1 + aa / c; if (std::fabs(c) < 1e-300) c = 1e-300;
-      d = 1 / d; h *= d * c;
+      d = 1 + aa * d;
+      if (std::fabs(d) < 1e-300) d = 1e-300;
+      c = 1 + aa / c;
+      if (std::fabs(c) < 1e-300) c = 1e-300;
+      d = 1 / d;
+      h *= d * c;
       aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2));
-      d = 1 + aa * d; if (std::fabs(d) < 1e-300) d = 1e-300;
-      c = 1 + aa / c; if (std::fabs(c) < 1e-300) c = 1e-300;
+      d = 1 + aa * d;
+      if (std::fabs(d) < 1e-300) d = 1e-300;
+      c = 1 + aa / c;
+      if (std::fabs(c) < 1e-300) c = 1e-300;
       d = 1 / d;
       double del = d * c;
       h *= del;
@@ -127,12 +132,13 @@ struct ChiSquareResult {
 /// total up to integration error). Bins with expected count below `min_expected` are pooled
 /// (in order of increasing expectation) until the pool reaches it, as in pbrt's and Mitsuba's
 /// tests; an observation in a bin of (numerically) zero expectation fails outright.
-inline ChiSquareResult chi_square(const std::vector<double>& observed, const std::vector<double>& expected,
-                                  double min_expected = 5.0) {
+inline ChiSquareResult chi_square(const std::vector<double>& observed,
+                                  const std::vector<double>& expected, double min_expected = 5.0) {
   ChiSquareResult r;
   std::vector<size_t> order(observed.size());
   std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return expected[a] < expected[b]; });
+  std::sort(order.begin(), order.end(),
+            [&](size_t a, size_t b) { return expected[a] < expected[b]; });
   double pooled_obs = 0, pooled_exp = 0;
   int cells = 0;
   for (size_t i : order) {

@@ -15,7 +15,8 @@
 namespace caustic {
 namespace {
 
-constexpr double kAlpha = 0.01;  // significance of each statistical comparison (Sidak over channels)
+constexpr double kAlpha =
+    0.01;  // significance of each statistical comparison (Sidak over channels)
 
 AnalysisOptions quick_options(uint64_t seed = 0) {
   AnalysisOptions o;
@@ -53,12 +54,12 @@ SceneData glass_room(const Camera& camera) {
   s.source = "glass-room";
   s.materials = {test::lambert(Color(0.6f)), test::lambert(Color(0), Color(40.0f)), glass()};
   using test::add_quad;
-  add_quad(s, {-2, 0, -2}, {0, 0, 4}, {4, 0, 0}, 0);   // floor, normal +y
-  add_quad(s, {-2, 2, -2}, {4, 0, 0}, {0, 0, 4}, 0);   // ceiling, normal -y
-  add_quad(s, {-2, 0, -2}, {4, 0, 0}, {0, 2, 0}, 0);   // back wall z = -2, normal +z
-  add_quad(s, {-2, 0, 2}, {0, 2, 0}, {4, 0, 0}, 0);    // front wall z = 2, normal -z
-  add_quad(s, {-2, 0, -2}, {0, 2, 0}, {0, 0, 4}, 0);   // left wall x = -2, normal +x
-  add_quad(s, {2, 0, -2}, {0, 0, 4}, {0, 2, 0}, 0);    // right wall x = 2, normal -x
+  add_quad(s, {-2, 0, -2}, {0, 0, 4}, {4, 0, 0}, 0);                  // floor, normal +y
+  add_quad(s, {-2, 2, -2}, {4, 0, 0}, {0, 0, 4}, 0);                  // ceiling, normal -y
+  add_quad(s, {-2, 0, -2}, {4, 0, 0}, {0, 2, 0}, 0);                  // back wall z = -2, normal +z
+  add_quad(s, {-2, 0, 2}, {0, 2, 0}, {4, 0, 0}, 0);                   // front wall z = 2, normal -z
+  add_quad(s, {-2, 0, -2}, {0, 2, 0}, {0, 0, 4}, 0);                  // left wall x = -2, normal +x
+  add_quad(s, {2, 0, -2}, {0, 0, 4}, {0, 2, 0}, 0);                   // right wall x = 2, normal -x
   add_quad(s, {1.25f, 1.99f, 1.25f}, {0.5f, 0, 0}, {0, 0, 0.5f}, 1);  // light, normal -y
   // The slab, outward normals: [1.2, 1.8] x [0.01, 0.16] x [1.2, 1.8].
   const Vec3 lo{1.2f, 0.01f, 1.2f};
@@ -95,11 +96,13 @@ TEST(Analysis, IsDeterministic) {
   Camera cam = data.cameras.front();
   Scene scene(std::move(data));
   PerspectiveCamera camera(cam, 64, 64);
-  SceneAnalysis a = analyse_scene(scene, camera, quick_options(7)), b = analyse_scene(scene, camera, quick_options(7));
+  SceneAnalysis a = analyse_scene(scene, camera, quick_options(7)),
+                b = analyse_scene(scene, camera, quick_options(7));
   EXPECT_EQ(a.pilot.caustic_seen_any, b.pilot.caustic_seen_any);
   EXPECT_EQ(a.pilot.indirect_seen_any, b.pilot.indirect_seen_any);
   EXPECT_EQ(a.pilot.shadow_unanimous, b.pilot.shadow_unanimous);
-  EXPECT_EQ(decide(a, {}, pm_needs()).shadow_map.line(), decide(b, {}, pm_needs()).shadow_map.line());
+  EXPECT_EQ(decide(a, {}, pm_needs()).shadow_map.line(),
+            decide(b, {}, pm_needs()).shadow_map.line());
 }
 
 // The camera sees neither the glass nor its caustic: the caustic map is skipped. The same
@@ -194,7 +197,8 @@ TEST(Analysis, ExplicitModesWinAndOtherMethodsUseNoMaps) {
 /// Renders pm at 24 x 24, 2 spp, seeds 1..5, planned with `modes`; per seed the image mean
 /// of each channel, after `check` has seen the decisions and the render.
 template <typename Check>
-std::array<std::vector<double>, 3> means_over_seeds(const Scene& scene, const MapModes& modes, Check check) {
+std::array<std::vector<double>, 3> means_over_seeds(const Scene& scene, const MapModes& modes,
+                                                    Check check) {
   PerspectiveCamera camera(scene.data().cameras.front(), 24, 24);
   std::array<std::vector<double>, 3> means;
   for (uint64_t seed = 1; seed <= 5; ++seed) {
@@ -215,7 +219,8 @@ std::array<std::vector<double>, 3> means_over_seeds(const Scene& scene, const Ma
 }
 
 /// Welch's t-test per channel at kAlpha overall (Sidak).
-void expect_same_means(const std::array<std::vector<double>, 3>& a, const std::array<std::vector<double>, 3>& b) {
+void expect_same_means(const std::array<std::vector<double>, 3>& a,
+                       const std::array<std::vector<double>, 3>& b) {
   for (int c = 0; c < 3; ++c)
     EXPECT_GT(test::welch_t_test(a[c], b[c]), test::sidak(kAlpha, 3)) << "channel " << c;
 }
@@ -254,9 +259,8 @@ TEST(AnalysisRender, SkippedIndirectPassLosesNoLight) {
   });
   MapModes on;
   on.global_map = Mode::On;
-  auto forced = means_over_seeds(scene, on, [](const Decisions& d, const nlohmann::json&) {
-    EXPECT_TRUE(d.global_map.run);
-  });
+  auto forced = means_over_seeds(
+      scene, on, [](const Decisions& d, const nlohmann::json&) { EXPECT_TRUE(d.global_map.run); });
   expect_same_means(automatic, forced);
 }
 
@@ -269,13 +273,16 @@ class AnalysisCli : public ::testing::Test {
 
 TEST_F(AnalysisCli, InspectReportsClassesAndDecisions) {
   const auto json = tmp_.path() / "inspect.json";
-  auto run = test::run_caustic({"inspect", "scenes/cornell-diffuse/cornell-diffuse.gltf", "--json", json.string()},
-                               tmp_.path());
+  auto run = test::run_caustic(
+      {"inspect", "scenes/cornell-diffuse/cornell-diffuse.gltf", "--json", json.string()},
+      tmp_.path());
   ASSERT_EQ(run.status, 0) << run.err;
   std::string out = test::slurp(tmp_.path() / "stdout");
   EXPECT_NE(out.find("L S+ D E         absent"), std::string::npos) << out;
   EXPECT_NE(out.find("L (S|D)* D D E   present"), std::string::npos) << out;
-  EXPECT_NE(out.find("caustic map: skipped, scene has no ideal specular surface"), std::string::npos) << out;
+  EXPECT_NE(out.find("caustic map: skipped, scene has no ideal specular surface"),
+            std::string::npos)
+      << out;
   EXPECT_NE(out.find("no glossy surfaces"), std::string::npos) << out;
   nlohmann::json j = nlohmann::json::parse(test::slurp(json));
   EXPECT_EQ(j["decision.caustic_map.run"]["value"].get<double>(), 0);
@@ -284,14 +291,17 @@ TEST_F(AnalysisCli, InspectReportsClassesAndDecisions) {
 
 TEST_F(AnalysisCli, RenderSaysWhatItSkippedAndWhy) {
   const auto exr = tmp_.path() / "out.exr", stats = tmp_.path() / "stats.json";
-  auto run = test::run_caustic({"render", "scenes/cornell-diffuse/cornell-diffuse.gltf", "--width", "16", "--spp", "1",
-                                "--photons", "5000", "-o", exr.string(), "--stats", stats.string()},
-                               tmp_.path());
+  auto run = test::run_caustic(
+      {"render", "scenes/cornell-diffuse/cornell-diffuse.gltf", "--width", "16", "--spp", "1",
+       "--photons", "5000", "-o", exr.string(), "--stats", stats.string()},
+      tmp_.path());
   ASSERT_EQ(run.status, 0) << run.err;
-  EXPECT_NE(run.err.find("caustic: caustic map: skipped, scene has no ideal specular surface"), std::string::npos)
+  EXPECT_NE(run.err.find("caustic: caustic map: skipped, scene has no ideal specular surface"),
+            std::string::npos)
       << run.err;
   nlohmann::json j = nlohmann::json::parse(test::slurp(stats));
-  EXPECT_EQ(j["decision.caustic_map"].get<std::string>(), "skipped, scene has no ideal specular surface");
+  EXPECT_EQ(j["decision.caustic_map"].get<std::string>(),
+            "skipped, scene has no ideal specular surface");
   EXPECT_TRUE(j["pass_seconds"].contains("analysis"));
 }
 

@@ -137,7 +137,8 @@ const char* kGoodScene = "scenes/cornell-box/cornell-box.gltf";
 TEST_F(CliTest, UnknownFlag) { expect_usage_error(render(kGoodScene, {"--bogus"}), {"--bogus"}); }
 
 TEST_F(CliTest, UnknownTraversal) {
-  expect_usage_error(render(kGoodScene, {"--traversal", "watertight"}), {"--traversal", "watertight", "robust or fast"});
+  expect_usage_error(render(kGoodScene, {"--traversal", "watertight"}),
+                     {"--traversal", "watertight", "robust or fast"});
   // Every subcommand that builds a scene takes the flag and checks it the same way.
   const std::string out = (out_dir_ / "o").string();
   for (std::vector<std::string> args : {std::vector<std::string>{"maps", kGoodScene, "--out", out},
@@ -145,7 +146,8 @@ TEST_F(CliTest, UnknownTraversal) {
                                         {"inspect", kGoodScene},
                                         {"study", kGoodScene, "--out", out}}) {
     args.insert(args.end(), {"--traversal", "watertight"});
-    expect_usage_error(run_caustic(args, capture_dir_), {"--traversal", "watertight", "robust or fast"});
+    expect_usage_error(run_caustic(args, capture_dir_),
+                       {"--traversal", "watertight", "robust or fast"});
   }
 }
 

@@ -2,6 +2,7 @@
 // counts in maps.json agree with the PLY files, a scene without ideal specular surfaces gets
 // an empty caustic map (and says why), and bad flags fail cleanly.
 #include <gtest/gtest.h>
+
 #include <nlohmann/json.hpp>
 
 #include "cli_util.h"
@@ -15,10 +16,25 @@ using test::run_caustic;
 
 class CliMaps : public ::testing::Test {
  protected:
-  test::CommandResult maps(const std::string& scene, const std::string& out, std::vector<std::string> extra = {}) {
-    std::vector<std::string> a = {"maps", scene, "--out", (dir_ / out).string(), "--width", "32", "--height", "32",
-                                  "--photons", "5000", "--caustic-photons", "2000", "--shadow-photons", "3000",
-                                  "--spp", "1", "-q"};
+  test::CommandResult maps(const std::string& scene, const std::string& out,
+                           std::vector<std::string> extra = {}) {
+    std::vector<std::string> a = {"maps",
+                                  scene,
+                                  "--out",
+                                  (dir_ / out).string(),
+                                  "--width",
+                                  "32",
+                                  "--height",
+                                  "32",
+                                  "--photons",
+                                  "5000",
+                                  "--caustic-photons",
+                                  "2000",
+                                  "--shadow-photons",
+                                  "3000",
+                                  "--spp",
+                                  "1",
+                                  "-q"};
     a.insert(a.end(), extra.begin(), extra.end());
     return run_caustic(a, dir_);
   }
@@ -36,8 +52,9 @@ TEST_F(CliMaps, WritesEveryPictureCloudAndJson) {
   auto r = maps("scenes/cornell-box/cornell-box.gltf", "m");
   ASSERT_EQ(r.status, 0) << r.err;
   const fs::path m = dir_ / "m";
-  for (const char* name : {"global", "caustic", "caustic-1-specular", "caustic-2-specular", "caustic-3-specular",
-                           "caustic-4plus-specular", "photons-global", "photons-caustic", "photons-shadow", "shadow"}) {
+  for (const char* name : {"global", "caustic", "caustic-1-specular", "caustic-2-specular",
+                           "caustic-3-specular", "caustic-4plus-specular", "photons-global",
+                           "photons-caustic", "photons-shadow", "shadow"}) {
     ASSERT_TRUE(fs::exists(m / (std::string(name) + ".exr"))) << name;
     ASSERT_TRUE(fs::exists(m / (std::string(name) + ".png"))) << name;
     Image img = read_image((m / (std::string(name) + ".exr")).string());
@@ -63,7 +80,8 @@ TEST_F(CliMaps, WritesEveryPictureCloudAndJson) {
 }
 
 TEST_F(CliMaps, DiffuseSceneHasAnEmptyCausticMapAndSaysWhy) {
-  auto r = maps("scenes/cornell-diffuse/cornell-diffuse.gltf", "d", {"--max-emitted", "20000", "--traversal", "fast"});
+  auto r = maps("scenes/cornell-diffuse/cornell-diffuse.gltf", "d",
+                {"--max-emitted", "20000", "--traversal", "fast"});
   ASSERT_EQ(r.status, 0) << r.err;
   auto j = nlohmann::json::parse(test::slurp(dir_ / "d" / "maps.json"));
   EXPECT_EQ(j["traversal"], "fast");

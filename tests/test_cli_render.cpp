@@ -3,6 +3,7 @@
 // progressively within its budget, help documents every flag, and `--threads` / `--seed`
 // give bit-identical images.
 #include <gtest/gtest.h>
+
 #include <nlohmann/json.hpp>
 
 #include "cli_util.h"
@@ -24,17 +25,19 @@ class CliRender : public ::testing::Test {
 
 TEST_F(CliRender, EveryMethodWritesAnExrWithLayers) {
   for (const char* method : {"raycast", "whitted", "path", "light", "pm", "pm-direct"}) {
-    auto r = run({"render", "-o", path("out.exr"), "--method", method, "--width", "20", "--height", "12", "--spp",
-                  "2", "--aov", "albedo,normal,depth,variance", "--preview", path("out.png"), "--stats",
-                  path("stats.json"), "-q"});
+    auto r = run({"render", "-o", path("out.exr"), "--method", method, "--width", "20", "--height",
+                  "12", "--spp", "2", "--aov", "albedo,normal,depth,variance", "--preview",
+                  path("out.png"), "--stats", path("stats.json"), "-q"});
     ASSERT_EQ(r.status, 0) << method << ": " << r.err;
     Image img = read_image(path("out.exr"));
     EXPECT_EQ(img.width, 20);
     EXPECT_EQ(img.height, 12);
-    std::vector<std::string> want = {"R", "G", "B", "albedo.R", "albedo.G", "albedo.B", "normal.X", "normal.Y",
-                                     "normal.Z", "depth.Z", "variance.R", "variance.G", "variance.B"};
+    std::vector<std::string> want = {
+        "R",        "G",        "B",       "albedo.R",   "albedo.G",   "albedo.B",  "normal.X",
+        "normal.Y", "normal.Z", "depth.Z", "variance.R", "variance.G", "variance.B"};
     for (const std::string& c : want)
-      EXPECT_NE(std::find(img.channels.begin(), img.channels.end(), c), img.channels.end()) << method << " " << c;
+      EXPECT_NE(std::find(img.channels.begin(), img.channels.end(), c), img.channels.end())
+          << method << " " << c;
     Image png = read_image(path("out.png"));
     EXPECT_EQ(png.width, 20);
     auto stats = nlohmann::json::parse(test::slurp(path("stats.json")));
@@ -52,8 +55,8 @@ TEST_F(CliRender, EveryMethodWritesAnExrWithLayers) {
 TEST_F(CliRender, TimeBudgetRendersProgressively) {
   // path: the progressive driver is shared by every method, and path spends none of the
   // budget on a shooting pass, so the sample count shows the rounds.
-  auto r = run({"render", "-o", path("t.exr"), "--method", "path", "--width", "32", "--height", "32", "--time", "1.0", "--stats",
-                path("t.json"), "-q"});
+  auto r = run({"render", "-o", path("t.exr"), "--method", "path", "--width", "32", "--height",
+                "32", "--time", "1.0", "--stats", path("t.json"), "-q"});
   ASSERT_EQ(r.status, 0) << r.err;
   auto stats = nlohmann::json::parse(test::slurp(path("t.json")));
   // More than the one-round minimum: the budget was used to add samples.
@@ -62,7 +65,8 @@ TEST_F(CliRender, TimeBudgetRendersProgressively) {
 }
 
 TEST_F(CliRender, ThreadsAndSeedGiveIdenticalImages) {
-  std::vector<std::string> base = {"render", "--width", "24", "--height", "24", "--spp", "3", "--seed", "9", "-q"};
+  std::vector<std::string> base = {"render", "--width", "24",     "--height", "24",
+                                   "--spp",  "3",       "--seed", "9",        "-q"};
   auto with = [&](std::vector<std::string> extra) {
     std::vector<std::string> a = base;
     a.insert(a.end(), extra.begin(), extra.end());
@@ -77,8 +81,8 @@ TEST_F(CliRender, ThreadsAndSeedGiveIdenticalImages) {
 
 TEST_F(CliRender, TraversalIsChosenAndRecorded) {
   for (const char* mode : {"robust", "fast"}) {
-    auto r = run({"render", "-o", path("t.exr"), "--method", "path", "--width", "16", "--height", "16", "--spp", "1",
-                  "--traversal", mode, "--stats", path("t.json"), "-q"});
+    auto r = run({"render", "-o", path("t.exr"), "--method", "path", "--width", "16", "--height",
+                  "16", "--spp", "1", "--traversal", mode, "--stats", path("t.json"), "-q"});
     ASSERT_EQ(r.status, 0) << r.err;
     EXPECT_EQ(nlohmann::json::parse(test::slurp(path("t.json")))["traversal"], mode);
   }
@@ -88,8 +92,9 @@ TEST_F(CliRender, HelpDocumentsEveryFlag) {
   auto r = run({"render", "--help"});
   EXPECT_EQ(r.status, 0);
   std::string out = test::slurp(dir_ / "stdout");
-  for (const char* flag : {"--output", "--method", "--width", "--height", "--spp", "--time", "--max-depth",
-                           "--sampler", "--seed", "--threads", "--traversal", "--camera", "--preview", "--stats", "--aov"})
+  for (const char* flag : {"--output", "--method", "--width", "--height", "--spp", "--time",
+                           "--max-depth", "--sampler", "--seed", "--threads", "--traversal",
+                           "--camera", "--preview", "--stats", "--aov"})
     EXPECT_NE(out.find(flag), std::string::npos) << flag;
   EXPECT_NE(out.find("default"), std::string::npos);
   auto top = run({"--help"});
@@ -102,7 +107,8 @@ TEST_F(CliRender, CameraByNameAndAspect) {
   EXPECT_EQ(bad.status, 2);
   EXPECT_NE(bad.err.find("no camera named 'nope'"), std::string::npos) << bad.err;
   EXPECT_FALSE(fs::exists(path("c.exr")));
-  auto good = run({"render", "-o", path("c.exr"), "--camera", "camera", "--width", "10", "--spp", "1", "-q"});
+  auto good = run(
+      {"render", "-o", path("c.exr"), "--camera", "camera", "--width", "10", "--spp", "1", "-q"});
   ASSERT_EQ(good.status, 0) << good.err;
   Image img = read_image(path("c.exr"));
   EXPECT_EQ(img.width, 10);

@@ -15,12 +15,13 @@ TEST(CliStudy, HelpListsEveryFlagWithDefaults) {
   auto r = run_caustic({"study", "--help"}, cap.path());
   ASSERT_EQ(r.status, 0);
   const std::string out = test::slurp(cap.path() / "stdout");
-  for (const char* flag : {"--preset", "--methods", "--budgets", "--spp-budgets", "--repeats", "--reference",
-                           "--analytic", "--reference-time", "--reference-spp", "--param", "--out", "--width",
-                           "--height", "--sampler", "--seed", "--threads", "--camera", "--quiet"})
+  for (const char* flag :
+       {"--preset", "--methods", "--budgets", "--spp-budgets", "--repeats", "--reference",
+        "--analytic", "--reference-time", "--reference-spp", "--param", "--out", "--width",
+        "--height", "--sampler", "--seed", "--threads", "--camera", "--quiet"})
     EXPECT_NE(out.find(flag), std::string::npos) << flag;
-  for (const char* preset : {"termination", "samplers", "gather-vs-shoot", "light-vs-bsdf", "photon-count",
-                             "irradiance-cache"})
+  for (const char* preset : {"termination", "samplers", "gather-vs-shoot", "light-vs-bsdf",
+                             "photon-count", "irradiance-cache"})
     EXPECT_NE(out.find(preset), std::string::npos) << preset;
 }
 
@@ -67,11 +68,13 @@ TEST(CliStudy, BadFlagsExitTwoWithOneLine) {
 TEST(CliStudy, TinyStudyWritesEveryOutput) {
   TempDir cap("caustic-cli-study");
   const auto out = cap.path() / "out";
-  auto r = run_caustic({"study", "scenes/furnace-0.5/furnace-0.5.gltf", "--methods", "path,light", "--spp-budgets",
-                        "1,2", "--repeats", "2", "--width", "16", "--analytic", "2", "--out", out.string()},
-                       cap.path());
+  auto r = run_caustic(
+      {"study", "scenes/furnace-0.5/furnace-0.5.gltf", "--methods", "path,light", "--spp-budgets",
+       "1,2", "--repeats", "2", "--width", "16", "--analytic", "2", "--out", out.string()},
+      cap.path());
   ASSERT_EQ(r.status, 0) << r.err;
-  for (const char* f : {"study.csv", "study.json", "report.html", "images/reference.png", "images/error-3.png"})
+  for (const char* f :
+       {"study.csv", "study.json", "report.html", "images/reference.png", "images/error-3.png"})
     EXPECT_TRUE(test::fs::is_regular_file(out / f)) << f;
   EXPECT_NE(r.err.find("efficiency"), std::string::npos) << r.err;  // the summary table
   const std::string csv = test::slurp(out / "study.csv");

@@ -1,13 +1,11 @@
 // Image files: EXR round trips bit for bit with its layers in order, the PNG preview is the
 // sRGB quantisation of the image, a data window away from the origin reads right, and bad
 // input fails with the path named and no file left behind.
-#include <gtest/gtest.h>
-
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfOutputFile.h>
-
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -56,8 +54,9 @@ Image random_image(int w, int h, std::vector<std::string> channels, uint64_t see
 TEST_F(ImageIo, ExrRoundTripKeepsEveryValueAndTheChannelOrder) {
   // The order the film writes (R G B, then the layers), which is not the file's own
   // (OpenEXR stores channels sorted by name: "B" before "G", "albedo.B" before "albedo.G").
-  const std::vector<std::string> names = {"R", "G", "B", "albedo.R", "albedo.G", "albedo.B",
-                                          "depth.Z", "normal.X", "normal.Y", "normal.Z"};
+  const std::vector<std::string> names = {"R",        "G",        "B",       "albedo.R",
+                                          "albedo.G", "albedo.B", "depth.Z", "normal.X",
+                                          "normal.Y", "normal.Z"};
   const Image img = random_image(13, 7, names, 3);
   write_exr(path("a.exr"), img);
   EXPECT_TRUE(only("a.exr")) << "a temporary file was left beside the image";
@@ -74,9 +73,11 @@ TEST_F(ImageIo, ExrWithAnOffsetDataWindowReadsFromItsCorner) {
   // Another writer's file whose data window starts at (5, -3), in RGB channel order B G R.
   const int w = 4, h = 3;
   std::vector<float> r(w * h), g(w * h), b(w * h);
-  for (int i = 0; i < w * h; ++i) r[i] = static_cast<float>(i), g[i] = 100.0f + i, b[i] = 200.0f + i;
+  for (int i = 0; i < w * h; ++i)
+    r[i] = static_cast<float>(i), g[i] = 100.0f + i, b[i] = 200.0f + i;
   {
-    Imf::Header header(Imath::Box2i({0, 0}, {20, 20}), Imath::Box2i({5, -3}, {5 + w - 1, -3 + h - 1}));
+    Imf::Header header(Imath::Box2i({0, 0}, {20, 20}),
+                       Imath::Box2i({5, -3}, {5 + w - 1, -3 + h - 1}));
     Imf::FrameBuffer fb;
     for (auto [name, v] : {std::pair{"B", &b}, {"G", &g}, {"R", &r}}) {
       header.channels().insert(name, Imf::Channel(Imf::FLOAT));
@@ -116,9 +117,7 @@ TEST_F(ImageIo, PngIsTheSrgbQuantisationOfTheImage) {
 }
 
 TEST_F(ImageIo, BadFilesFailNamingThePathAndLeaveNothing) {
-  {
-    std::ofstream(path("not.exr")) << "this is not an image";
-  }
+  { std::ofstream(path("not.exr")) << "this is not an image"; }
   for (const char* name : {"not.exr", "missing.exr", "missing.png"}) {
     try {
       read_image(path(name));

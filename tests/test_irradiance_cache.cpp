@@ -45,9 +45,12 @@ double intersect(const Quad& q, Vec3 o, Vec3 d) {
   auto dd = [](Vec3 v) { return std::array<double, 3>{v.x, v.y, v.z}; };
   auto O = dd(o), D = dd(d), C = dd(q.c), E1 = dd(q.e1), E2 = dd(q.e2);
   auto crs = [](std::array<double, 3> a, std::array<double, 3> b) {
-    return std::array<double, 3>{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+    return std::array<double, 3>{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                                 a[0] * b[1] - a[1] * b[0]};
   };
-  auto dt = [](std::array<double, 3> a, std::array<double, 3> b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+  auto dt = [](std::array<double, 3> a, std::array<double, 3> b) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+  };
   auto nrm = crs(E1, E2);
   double denom = dt(nrm, D);
   if (std::fabs(denom) < 1e-300) return kInf;
@@ -63,7 +66,8 @@ double intersect(const Quad& q, Vec3 o, Vec3 d) {
   return t;
 }
 
-HemisphereGather gather(const TestScene& scene, Vec3 p, const Frame& frame, int m, int n, uint64_t seed) {
+HemisphereGather gather(const TestScene& scene, Vec3 p, const Frame& frame, int m, int n,
+                        uint64_t seed) {
   Pcg32 rng(seed, 7);
   std::vector<Vec2> jitter(static_cast<size_t>(m) * n);
   for (Vec2& u : jitter) u = rng.next_2d();
@@ -91,7 +95,9 @@ HemisphereGather gather(const TestScene& scene, Vec3 p, const Frame& frame, int 
 using D3 = std::array<double, 3>;
 D3 d3(Vec3 v) { return {v.x, v.y, v.z}; }
 D3 sub(D3 a, D3 b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-D3 crs(D3 a, D3 b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
+D3 crs(D3 a, D3 b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
 double dt(D3 a, D3 b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 D3 unit(D3 a) {
   double l = std::sqrt(dt(a, a));
@@ -106,7 +112,8 @@ double projected_solid_angle(const Quad& q, D3 p, D3 n) {
   D3 a[4];
   for (int i = 0; i < 4; ++i) {
     a[i] = unit(sub(v[i], p));
-    EXPECT_GT(dt(a[i], n), 0.05) << "quad vertex below the horizon: the exact formula does not apply";
+    EXPECT_GT(dt(a[i], n), 0.05)
+        << "quad vertex below the horizon: the exact formula does not apply";
   }
   double sum = 0;
   for (int i = 0; i < 4; ++i) {
@@ -121,7 +128,8 @@ double projected_solid_angle(const Quad& q, D3 p, D3 n) {
 // hide of it, plus their own emission.
 double exact_e(const TestScene& s, D3 p, D3 n, int ch) {
   double e = kPiD * s.sky_constant[ch];
-  for (const Quad& q : s.quads) e += (q.L[ch] - s.sky_constant[ch]) * projected_solid_angle(q, p, n);
+  for (const Quad& q : s.quads)
+    e += (q.L[ch] - s.sky_constant[ch]) * projected_solid_angle(q, p, n);
   return e;
 }
 
@@ -138,30 +146,39 @@ std::vector<Config> configs() {
   std::vector<Config> out;
   {
     Config c{"overhead emitter, offset", Vec3(0, 0, 0), Vec3(0, 0, 1), {}};
-    c.scene.quads.push_back({Vec3(0.2f, -0.2f, 1), Vec3(1, 0, 0), Vec3(0, 1, 0), Color(1, 0.5f, 0.25f)});
+    c.scene.quads.push_back(
+        {Vec3(0.2f, -0.2f, 1), Vec3(1, 0, 0), Vec3(0, 1, 0), Color(1, 0.5f, 0.25f)});
     out.push_back(c);
   }
   {
     Config c{"vertical emitting wall", Vec3(0, 0, 0), Vec3(0, 0, 1), {}};
-    c.scene.quads.push_back({Vec3(1.5f, -1, 0.2f), Vec3(0, 2, 0), Vec3(0, 0, 1.3f), Color(2, 2, 2)});
+    c.scene.quads.push_back(
+        {Vec3(1.5f, -1, 0.2f), Vec3(0, 2, 0), Vec3(0, 0, 1.3f), Color(2, 2, 2)});
     out.push_back(c);
   }
   {
     Config c{"sky with a black occluder", Vec3(0, 0, 0), Vec3(0, 0, 1), {}};
     c.scene.sky_constant = Color(1.0f);
     c.scene.sky = [](Vec3) { return Color(1.0f); };
-    c.scene.quads.push_back({Vec3(0.0f, -0.5f, 0.5f), Vec3(0.6f, 0, 0), Vec3(0, 0.6f, 0), Color(0.0f)});
+    c.scene.quads.push_back(
+        {Vec3(0.0f, -0.5f, 0.5f), Vec3(0.6f, 0, 0), Vec3(0, 0.6f, 0), Color(0.0f)});
     out.push_back(c);
   }
   {
-    Config c{"tilted normal, tilted emitter", Vec3(0.1f, 0.2f, -0.1f), normalize(Vec3(0.3f, -0.2f, 1)), {}};
-    c.scene.quads.push_back({Vec3(-0.4f, -0.3f, 1.2f), Vec3(1.0f, 0, 0.3f), Vec3(0, 0.8f, -0.2f), Color(0.7f, 1, 1.3f)});
+    Config c{"tilted normal, tilted emitter",
+             Vec3(0.1f, 0.2f, -0.1f),
+             normalize(Vec3(0.3f, -0.2f, 1)),
+             {}};
+    c.scene.quads.push_back({Vec3(-0.4f, -0.3f, 1.2f), Vec3(1.0f, 0, 0.3f), Vec3(0, 0.8f, -0.2f),
+                             Color(0.7f, 1, 1.3f)});
     out.push_back(c);
   }
   {
     Config c{"two emitters at different distances", Vec3(0, 0, 0), Vec3(0, 0, 1), {}};
-    c.scene.quads.push_back({Vec3(-0.8f, -0.6f, 0.6f), Vec3(0.5f, 0, 0), Vec3(0, 0.5f, 0), Color(3, 3, 3)});
-    c.scene.quads.push_back({Vec3(0.4f, -1.5f, 2.5f), Vec3(1.5f, 0, 0), Vec3(0, 3, 0), Color(1, 1, 1)});
+    c.scene.quads.push_back(
+        {Vec3(-0.8f, -0.6f, 0.6f), Vec3(0.5f, 0, 0), Vec3(0, 0.5f, 0), Color(3, 3, 3)});
+    c.scene.quads.push_back(
+        {Vec3(0.4f, -1.5f, 2.5f), Vec3(1.5f, 0, 0), Vec3(0, 3, 0), Color(1, 1, 1)});
     out.push_back(c);
   }
   return out;
@@ -215,9 +232,12 @@ TEST(IrradianceCacheGather, StratifiedDirections) {
       EXPECT_NEAR(s2, (j + u.x) / m, 2e-6);
       double phi = std::atan2(double(d.y), double(d.x));
       if (phi < 0) phi += 2 * kPiD;
-      if (j + u.x > 0) { EXPECT_NEAR(phi, 2 * kPiD * (k + u.y) / n, 1e-4) << j << " " << k; }
+      if (j + u.x > 0) {
+        EXPECT_NEAR(phi, 2 * kPiD * (k + u.y) / n, 1e-4) << j << " " << k;
+      }
     }
-  EXPECT_THROW(stratified_gather_directions(m, n, std::span<const Vec2>(jitter).first(5)), std::invalid_argument);
+  EXPECT_THROW(stratified_gather_directions(m, n, std::span<const Vec2>(jitter).first(5)),
+               std::invalid_argument);
   EXPECT_THROW(stratified_gather_directions(0, n, {}), std::invalid_argument);
 }
 
@@ -241,7 +261,8 @@ Bounds unit_bounds(float lo = -1, float hi = 1) {
 }
 
 TEST(IrradianceCacheWeights, SingleRecordExactAtItsPosition) {
-  CacheRecord rec = simple_record(Vec3(0.1f, 0.2f, 0.3f), normalize(Vec3(1, 2, 3)), Color(1.5f, 2.5f, 0.25f), 0.4f);
+  CacheRecord rec = simple_record(Vec3(0.1f, 0.2f, 0.3f), normalize(Vec3(1, 2, 3)),
+                                  Color(1.5f, 2.5f, 0.25f), 0.4f);
   rec.grad_t[0] = Color(3, -1, 2);  // gradients must not change the value at the record
   rec.grad_r[1] = Color(-4, 1, 1);
   for (bool gradients : {false, true}) {
@@ -269,8 +290,9 @@ TEST(IrradianceCacheWeights, WeightedAverageOfTwo) {
   o.gradients = false;
   o.accuracy = 1.0f;
   IrradianceCache cache(unit_bounds(), o);
-  CacheRecord recs[2] = {simple_record(Vec3(0, 0, 0), Vec3(0, 0, 1), Color(1.0f), 1.0f),
-                         simple_record(Vec3(0.5f, 0, 0), normalize(Vec3(0, 0.1f, 1)), Color(3.0f), 0.8f)};
+  CacheRecord recs[2] = {
+      simple_record(Vec3(0, 0, 0), Vec3(0, 0, 1), Color(1.0f), 1.0f),
+      simple_record(Vec3(0.5f, 0, 0), normalize(Vec3(0, 0.1f, 1)), Color(3.0f), 0.8f)};
   cache.insert(recs);
   Vec3 p(0.2f, 0.1f, 0), n(0, 0, 1);
   double w1 = 1 / (std::sqrt(0.2 * 0.2 + 0.1 * 0.1) / 1.0);
@@ -335,7 +357,8 @@ TEST(IrradianceCacheWeights, RejectsFacingAwayAndInFront) {
 // make_record on analytic radiance fields
 
 HemisphereGather field_gather(int m, int n, uint64_t seed, const Frame& frame,
-                              const std::function<Color(Vec3)>& L, const std::function<float(Vec3)>& dist) {
+                              const std::function<Color(Vec3)>& L,
+                              const std::function<float(Vec3)>& dist) {
   Pcg32 rng(seed, 11);
   std::vector<Vec2> jitter(static_cast<size_t>(m) * n);
   for (Vec2& u : jitter) u = rng.next_2d();
@@ -363,8 +386,9 @@ TEST(IrradianceCacheRecord, ConstantRadiance) {
   std::vector<float> dists;
   for (int i = 0; i < 16 * 32; ++i) dists.push_back(0.1f + 5 * drng.next_float());
   size_t idx = 0;
-  auto g = field_gather(16, 32, 1, frame, [](Vec3) { return Color(2.0f, 1.0f, 0.5f); },
-                        [&](Vec3) { return dists[idx++]; });
+  auto g = field_gather(
+      16, 32, 1, frame, [](Vec3) { return Color(2.0f, 1.0f, 0.5f); },
+      [&](Vec3) { return dists[idx++]; });
   CacheRecord rec = make_record(Vec3(1, 2, 3), frame, g, 1e-4f, default_options());
   // E = pi L exactly (up to float rounding); both gradients vanish (to 1e-5 E).
   EXPECT_NEAR(rec.e.x, kPiD * 2, 1e-5 * kPiD * 2);
@@ -380,8 +404,9 @@ TEST(IrradianceCacheRecord, RadianceFieldsWithKnownIrradiance) {
   // samples (measured 0.2-0.6 % of E): tolerance 2 % of E.
   Frame frame(normalize(Vec3(0.2f, -0.1f, 1)));
   for (int k : {1, 2, 4}) {
-    auto g = field_gather(24, 48, 2 + k, frame, [&](Vec3 w) { return Color(float(std::pow(dot(w, frame.n), k))); },
-                          [](Vec3) { return kInf; });
+    auto g = field_gather(
+        24, 48, 2 + k, frame, [&](Vec3 w) { return Color(float(std::pow(dot(w, frame.n), k))); },
+        [](Vec3) { return kInf; });
     CacheRecord rec = make_record(Vec3(0.0f), frame, g, 1e-3f, default_options());
     double expect = 2 * kPiD / (k + 2);
     EXPECT_NEAR(rec.e.x, expect, 0.005 * expect) << k;
@@ -394,7 +419,8 @@ TEST(IrradianceCacheRecord, RadianceFieldsWithKnownIrradiance) {
   Vec3 b(0.5f, -0.3f, 0.2f);
   for (Vec3 nn : {Vec3(0, 0, 1), normalize(Vec3(1, 1, 0.2f)), normalize(Vec3(-0.4f, 0.1f, -1))}) {
     Frame f(nn);
-    auto g = field_gather(32, 64, 9, f, [&](Vec3 w) { return Color(1 + dot(b, w)); }, [](Vec3) { return kInf; });
+    auto g = field_gather(
+        32, 64, 9, f, [&](Vec3 w) { return Color(1 + dot(b, w)); }, [](Vec3) { return kInf; });
     CacheRecord rec = make_record(Vec3(0.0f), f, g, 1e-3f, default_options());
     double e_expect = kPiD + 2 * kPiD / 3 * dot(nn, b);
     EXPECT_NEAR(rec.e.x, e_expect, 0.003 * e_expect);
@@ -410,13 +436,17 @@ TEST(IrradianceCacheRecord, HarmonicMeanDistance) {
   // Centre of a sphere of radius rho: every distance is rho, so R = rho (float rounding).
   for (float rho : {1e-3f, 0.37f, 250.0f}) {
     auto g = field_gather(8, 16, 4, frame, white, [&](Vec3) { return rho; });
-    CacheRecord rec = make_record(Vec3(0.0f), frame, g, rho / 100, default_options());  // clamp [0.015, 0.2] rho
+    CacheRecord rec =
+        make_record(Vec3(0.0f), frame, g, rho / 100, default_options());  // clamp [0.015, 0.2] rho
     EXPECT_NEAR(rec.r, std::clamp(rho, 0.015f * rho, 0.2f * rho), 1e-6 * rho);
-    CacheRecord free = make_record(Vec3(0.0f), frame, g, rho / 1000, default_options());  // [0.0015, 0.02] rho
+    CacheRecord free =
+        make_record(Vec3(0.0f), frame, g, rho / 1000, default_options());  // [0.0015, 0.02] rho
     EXPECT_NEAR(free.r, 0.02f * rho, 1e-6 * rho);  // R = rho clamped to 20 pixels
-    CacheRecord unclamped = make_record(Vec3(0.0f), frame, g, rho, default_options());  // [1.5, 20] rho
+    CacheRecord unclamped =
+        make_record(Vec3(0.0f), frame, g, rho, default_options());  // [1.5, 20] rho
     EXPECT_NEAR(unclamped.r, 1.5f * rho, 1e-6 * rho);
-    CacheRecord exact = make_record(Vec3(0.0f), frame, g, 0.1f * rho, default_options());  // [0.15, 2] rho
+    CacheRecord exact =
+        make_record(Vec3(0.0f), frame, g, 0.1f * rho, default_options());  // [0.15, 2] rho
     EXPECT_NEAR(exact.r, rho, 1e-5 * rho);
   }
   // A plane at height h: 1/r = cos(theta)/h, whose cosine-weighted mean is 2/(3h), so
@@ -448,14 +478,17 @@ FdGradients finite_differences(const Config& c, const Frame& frame, double delta
     D3 pm = {p[0] - delta * ax[0], p[1] - delta * ax[1], p[2] - delta * ax[2]};
     // Rotation of n about axis ax by +-delta: n' = n cos + (ax x n) sin.
     D3 axn = crs(ax, n);
-    D3 np = unit_axis({n[0] * std::cos(delta) + axn[0] * std::sin(delta), n[1] * std::cos(delta) + axn[1] * std::sin(delta),
+    D3 np = unit_axis({n[0] * std::cos(delta) + axn[0] * std::sin(delta),
+                       n[1] * std::cos(delta) + axn[1] * std::sin(delta),
                        n[2] * std::cos(delta) + axn[2] * std::sin(delta)});
-    D3 nm = unit_axis({n[0] * std::cos(delta) - axn[0] * std::sin(delta), n[1] * std::cos(delta) - axn[1] * std::sin(delta),
+    D3 nm = unit_axis({n[0] * std::cos(delta) - axn[0] * std::sin(delta),
+                       n[1] * std::cos(delta) - axn[1] * std::sin(delta),
                        n[2] * std::cos(delta) - axn[2] * std::sin(delta)});
     for (int ch = 0; ch < 3; ++ch) {
       fd.t[a][ch] = (exact_e(c.scene, pp, n, ch) - exact_e(c.scene, pm, n, ch)) / (2 * delta);
       // (n x n').grad_r = sin(delta) ax.grad_r for this rotation.
-      fd.r[a][ch] = (exact_e(c.scene, p, np, ch) - exact_e(c.scene, p, nm, ch)) / (2 * std::sin(delta));
+      fd.r[a][ch] =
+          (exact_e(c.scene, p, np, ch) - exact_e(c.scene, p, nm, ch)) / (2 * std::sin(delta));
     }
   }
   return fd;
@@ -476,14 +509,20 @@ TEST(IrradianceCacheGradients, GradientsMatchFiniteDifferences) {
       EXPECT_NEAR(rec.e[ch], e, 0.005 * e) << c.name;
       Vec3 gt(rec.grad_t[0][ch], rec.grad_t[1][ch], rec.grad_t[2][ch]);
       Vec3 gr(rec.grad_r[0][ch], rec.grad_r[1][ch], rec.grad_r[2][ch]);
-      EXPECT_LT(std::fabs(dot(gt, frame.n)), 1e-5 * length(gt) + 1e-9) << "translation gradient leaves the tangent plane";
-      double ts = dot(gt, frame.s), tt = dot(gt, frame.t), rs = dot(gr, frame.s), rt = dot(gr, frame.t);
-      double t_err = std::hypot(ts - fd.t[0][ch], tt - fd.t[1][ch]), t_len = std::hypot(fd.t[0][ch], fd.t[1][ch]);
-      double r_err = std::hypot(rs - fd.r[0][ch], rt - fd.r[1][ch]), r_len = std::hypot(fd.r[0][ch], fd.r[1][ch]);
-      EXPECT_LT(t_err, 0.10 * t_len) << c.name << " ch " << ch << ": translation (" << ts << ", " << tt
-                                     << ") vs finite differences (" << fd.t[0][ch] << ", " << fd.t[1][ch] << ")";
-      EXPECT_LT(r_err, 0.10 * r_len) << c.name << " ch " << ch << ": rotation (" << rs << ", " << rt
-                                     << ") vs finite differences (" << fd.r[0][ch] << ", " << fd.r[1][ch] << ")";
+      EXPECT_LT(std::fabs(dot(gt, frame.n)), 1e-5 * length(gt) + 1e-9)
+          << "translation gradient leaves the tangent plane";
+      double ts = dot(gt, frame.s), tt = dot(gt, frame.t), rs = dot(gr, frame.s),
+             rt = dot(gr, frame.t);
+      double t_err = std::hypot(ts - fd.t[0][ch], tt - fd.t[1][ch]),
+             t_len = std::hypot(fd.t[0][ch], fd.t[1][ch]);
+      double r_err = std::hypot(rs - fd.r[0][ch], rt - fd.r[1][ch]),
+             r_len = std::hypot(fd.r[0][ch], fd.r[1][ch]);
+      EXPECT_LT(t_err, 0.10 * t_len)
+          << c.name << " ch " << ch << ": translation (" << ts << ", " << tt
+          << ") vs finite differences (" << fd.t[0][ch] << ", " << fd.t[1][ch] << ")";
+      EXPECT_LT(r_err, 0.10 * r_len)
+          << c.name << " ch " << ch << ": rotation (" << rs << ", " << rt
+          << ") vs finite differences (" << fd.r[0][ch] << ", " << fd.r[1][ch] << ")";
       // Power: the gradients are not negligible in these configurations.
       EXPECT_GT(t_len, 0.05 * e) << c.name;
       EXPECT_GT(r_len, 0.05 * e) << c.name;
@@ -506,7 +545,8 @@ TEST(IrradianceCacheGradients, CoarseGatherStillClose) {
     for (int s = 0; s < seeds; ++s) {
       auto g = gather(c.scene, c.p, frame, 32, 64, 100 + s);
       CacheRecord rec = make_record(c.p, frame, g, 1e-4f, default_options());
-      Vec3 gt(rec.grad_t[0].x, rec.grad_t[1].x, rec.grad_t[2].x), gr(rec.grad_r[0].x, rec.grad_r[1].x, rec.grad_r[2].x);
+      Vec3 gt(rec.grad_t[0].x, rec.grad_t[1].x, rec.grad_t[2].x),
+          gr(rec.grad_r[0].x, rec.grad_r[1].x, rec.grad_r[2].x);
       t_proj += (dot(gt, frame.s) * fd.t[0][0] + dot(gt, frame.t) * fd.t[1][0]) / t_len / seeds;
       r_proj += (dot(gr, frame.s) * fd.r[0][0] + dot(gr, frame.t) * fd.r[1][0]) / r_len / seeds;
     }
@@ -526,9 +566,12 @@ TEST(IrradianceCacheGradients, InterpolationWithGradientsBeatsWithout) {
     const double R = shape == 1 ? 1.0 : 0.2;
     const char* name = shape == 0 ? "flat" : shape == 1 ? "cylinder R = 1" : "cylinder R = 0.2";
     auto point = [&](double u, double y) {
-      return shape ? Vec3(float(R * std::sin(u)), float(y), float(R * (std::cos(u) - 1))) : Vec3(float(u), float(y), 0);
+      return shape ? Vec3(float(R * std::sin(u)), float(y), float(R * (std::cos(u) - 1)))
+                   : Vec3(float(u), float(y), 0);
     };
-    auto normal = [&](double u) { return shape ? Vec3(float(std::sin(u)), 0, float(std::cos(u))) : Vec3(0, 0, 1); };
+    auto normal = [&](double u) {
+      return shape ? Vec3(float(std::sin(u)), 0, float(std::cos(u))) : Vec3(0, 0, 1);
+    };
     const double u0 = shape == 0 ? 0.25 : 0.15;
     std::vector<CacheRecord> recs;
     for (double u : {-u0, u0}) {
@@ -568,7 +611,8 @@ TEST(IrradianceCacheGradients, InterpolationWithGradientsBeatsWithout) {
 // Octree against a brute-force scan
 
 // Independent brute-force implementation of the interpolation rule (the test's own copy).
-std::optional<Color> brute_force(const std::vector<CacheRecord>& recs, Vec3 p, Vec3 n, const CacheOptions& o) {
+std::optional<Color> brute_force(const std::vector<CacheRecord>& recs, Vec3 p, Vec3 n,
+                                 const CacheOptions& o) {
   n = normalize(n);
   double sum[3] = {0, 0, 0}, wsum = 0;
   for (const CacheRecord& r : recs) {
@@ -609,13 +653,16 @@ std::vector<CacheRecord> random_records(Pcg32& rng, int count, float lo, float h
     bool outside = rng.next_float() < 0.05f;
     float span = outside ? 1.6f * (hi - lo) : hi - lo;
     float base = outside ? lo - 0.3f * (hi - lo) : lo;
-    r.p = Vec3(base + span * rng.next_float(), base + span * rng.next_float(), base + span * rng.next_float());
+    r.p = Vec3(base + span * rng.next_float(), base + span * rng.next_float(),
+               base + span * rng.next_float());
     r.n = random_normal(rng);
     r.r = 0.05f * std::pow(60.0f, rng.next_float());  // log-uniform in [0.05, 3]
     r.e = Color(1 + 3 * rng.next_float(), 1 + 3 * rng.next_float(), 1 + 3 * rng.next_float());
     for (int a = 0; a < 3; ++a) {
-      r.grad_t[a] = Color(rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f);
-      r.grad_r[a] = Color(rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f);
+      r.grad_t[a] =
+          Color(rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f);
+      r.grad_r[a] =
+          Color(rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f);
     }
     out.push_back(r);
   }
@@ -627,13 +674,16 @@ std::vector<CacheRecord> random_records(Pcg32& rng, int count, float lo, float h
 void near_query(Pcg32& rng, const CacheRecord& r, float a, Vec3& p, Vec3& n) {
   Frame f(r.n);
   float rad = 1.2f * a * r.r * std::sqrt(rng.next_float()), phi = 2 * kPi * rng.next_float();
-  p = r.p + rad * (std::cos(phi) * f.s + std::sin(phi) * f.t) + (0.02f * a * r.r * rng.next_float()) * r.n;
-  n = normalize(r.n + 0.05f * Vec3(rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f));
+  p = r.p + rad * (std::cos(phi) * f.s + std::sin(phi) * f.t) +
+      (0.02f * a * r.r * rng.next_float()) * r.n;
+  n = normalize(r.n + 0.05f * Vec3(rng.next_float() - 0.5f, rng.next_float() - 0.5f,
+                                   rng.next_float() - 0.5f));
 }
 
 bool close(Color a, Color b, double rel) {
   for (int ch = 0; ch < 3; ++ch)
-    if (std::fabs(a[ch] - b[ch]) > rel * std::max(std::fabs(a[ch]), std::fabs(b[ch])) + 1e-6) return false;
+    if (std::fabs(a[ch] - b[ch]) > rel * std::max(std::fabs(a[ch]), std::fabs(b[ch])) + 1e-6)
+      return false;
   return true;
 }
 
@@ -650,8 +700,7 @@ TEST(IrradianceCacheOctree, MatchesBruteForce) {
       Pcg32 rng(1234, static_cast<uint64_t>(a * 10) + clamping);
       IrradianceCache cache(unit_bounds(0, 10), o);
       auto recs = random_records(rng, 4000, 0, 10);
-      for (size_t i = 0; i < recs.size(); i += 250)
-        cache.insert(std::span(recs).subspan(i, 250));
+      for (size_t i = 0; i < recs.size(); i += 250) cache.insert(std::span(recs).subspan(i, 250));
       ASSERT_EQ(cache.size(), recs.size());
       std::vector<CacheRecord> stored(cache.records().begin(), cache.records().end());
       // Radii: the sequential clamping rule computed by brute force over all earlier records
@@ -660,8 +709,10 @@ TEST(IrradianceCacheOctree, MatchesBruteForce) {
       for (size_t k = 0; k < recs.size(); ++k) {
         float rk = recs[k].r;
         if (clamping) {
-          for (size_t j = 0; j < k; ++j) rk = std::min(rk, radii[j] + length(recs[k].p - recs[j].p));
-          for (size_t j = 0; j < k; ++j) radii[j] = std::min(radii[j], rk + length(recs[k].p - recs[j].p));
+          for (size_t j = 0; j < k; ++j)
+            rk = std::min(rk, radii[j] + length(recs[k].p - recs[j].p));
+          for (size_t j = 0; j < k; ++j)
+            radii[j] = std::min(radii[j], rk + length(recs[k].p - recs[j].p));
         }
         radii.push_back(rk);
       }
@@ -671,11 +722,15 @@ TEST(IrradianceCacheOctree, MatchesBruteForce) {
         shrunk += stored[k].r < recs[k].r;
         if (clamping)
           for (size_t j = 0; j < recs.size(); ++j)
-            triangle_violations += stored[k].r > (stored[j].r + length(stored[k].p - stored[j].p)) * (1 + 1e-6f);
+            triangle_violations +=
+                stored[k].r > (stored[j].r + length(stored[k].p - stored[j].p)) * (1 + 1e-6f);
       }
       EXPECT_EQ(radius_mismatches, 0) << "a = " << a << " clamping " << clamping;
       EXPECT_EQ(triangle_violations, 0) << "a = " << a;
-      if (clamping) { EXPECT_GT(shrunk, 1000) << "clamping must act on many records for the test to mean something"; }
+      if (clamping) {
+        EXPECT_GT(shrunk, 1000)
+            << "clamping must act on many records for the test to mean something";
+      }
       int covered = 0, mismatches = 0, independent_mismatches = 0;
       const int queries = 4000;
       for (int q = 0; q < queries; ++q) {
@@ -684,15 +739,18 @@ TEST(IrradianceCacheOctree, MatchesBruteForce) {
         if (q % 2 == 0) {
           near_query(rng, stored[rng.bounded(static_cast<uint32_t>(stored.size()))], a, p, n);
         } else {
-          p = Vec3(-3 + 16 * rng.next_float(), -3 + 16 * rng.next_float(), -3 + 16 * rng.next_float());
+          p = Vec3(-3 + 16 * rng.next_float(), -3 + 16 * rng.next_float(),
+                   -3 + 16 * rng.next_float());
           n = random_normal(rng);
         }
         auto tree = cache.interpolate(p, n);
         auto scan = cache.interpolate_scan(p, n);
         auto own = brute_force(stored, p, n, o);
         EXPECT_EQ(cache.covered(p, n), tree.has_value());
-        if (tree.has_value() != scan.has_value() || (tree && !close(*tree, *scan, 1e-5))) ++mismatches;
-        if (tree.has_value() != own.has_value() || (tree && !close(*tree, *own, 1e-4))) ++independent_mismatches;
+        if (tree.has_value() != scan.has_value() || (tree && !close(*tree, *scan, 1e-5)))
+          ++mismatches;
+        if (tree.has_value() != own.has_value() || (tree && !close(*tree, *own, 1e-4)))
+          ++independent_mismatches;
         covered += tree.has_value();
       }
       EXPECT_EQ(mismatches, 0) << "a = " << a << " clamping " << clamping;
@@ -714,7 +772,8 @@ TEST(IrradianceCacheOctree, OutsideBoundsAndHugeRecords) {
   IrradianceCache c2(unit_bounds(0, 1), o);
   c2.insert(recs);
   EXPECT_TRUE(c2.covered(Vec3(50.05f, 50, 50), Vec3(0, 0, 1)));
-  EXPECT_TRUE(c2.covered(Vec3(150, 0.5f, 0.5f), Vec3(0, 0, 1)));  // the huge one reaches far (a r = 200)
+  EXPECT_TRUE(
+      c2.covered(Vec3(150, 0.5f, 0.5f), Vec3(0, 0, 1)));  // the huge one reaches far (a r = 200)
   EXPECT_FALSE(c2.covered(Vec3(250, 0.5f, 0.5f), Vec3(0, 0, 1)));
   auto e = c2.interpolate(tiny.p, tiny.n);
   ASSERT_TRUE(e.has_value());  // tiny (weight capped at 1e6) dominates huge (weight ~2300) there
@@ -733,7 +792,8 @@ TEST(IrradianceCacheClamping, BigRecordShrinksNextToSmallOne) {
     CacheOptions o;
     o.accuracy = 0.5f;
     IrradianceCache cache(unit_bounds(-50, 50), o);
-    std::vector<CacheRecord> recs = order ? std::vector{small, big, far} : std::vector{big, small, far};
+    std::vector<CacheRecord> recs =
+        order ? std::vector{small, big, far} : std::vector{big, small, far};
     cache.insert(recs);
     auto r = cache.records();
     const CacheRecord& b = r[order ? 1 : 0];
@@ -751,7 +811,9 @@ TEST(IrradianceCacheClamping, BigRecordShrinksNextToSmallOne) {
       auto t = cache.interpolate(Vec3(x, 0.3f, 0), Vec3(0, 0, 1));
       auto s2 = cache.interpolate_scan(Vec3(x, 0.3f, 0), Vec3(0, 0, 1));
       ASSERT_EQ(t.has_value(), s2.has_value()) << x;
-      if (t) { EXPECT_TRUE(close(*t, *s2, 1e-6)) << x; }
+      if (t) {
+        EXPECT_TRUE(close(*t, *s2, 1e-6)) << x;
+      }
     }
   }
   // Off: radii untouched.
@@ -765,12 +827,16 @@ TEST(IrradianceCacheClamping, BigRecordShrinksNextToSmallOne) {
   CacheOptions on;
   IrradianceCache chain(unit_bounds(-50, 50), on);
   std::vector<CacheRecord> line;
-  for (int i = 0; i < 6; ++i) line.push_back(simple_record(Vec3(float(i), 0, 0), Vec3(0, 0, 1), Color(1.0f), i == 5 ? 0.1f : 20.0f));
+  for (int i = 0; i < 6; ++i)
+    line.push_back(
+        simple_record(Vec3(float(i), 0, 0), Vec3(0, 0, 1), Color(1.0f), i == 5 ? 0.1f : 20.0f));
   chain.insert(line);
-  for (int i = 0; i < 6; ++i) EXPECT_FLOAT_EQ(chain.records()[i].r, i == 5 ? 0.1f : 0.1f + (5 - i)) << i;
+  for (int i = 0; i < 6; ++i)
+    EXPECT_FLOAT_EQ(chain.records()[i].r, i == 5 ? 0.1f : 0.1f + (5 - i)) << i;
   for (size_t i = 0; i < 6; ++i)
     for (size_t j = 0; j < 6; ++j)
-      EXPECT_LE(chain.records()[i].r, chain.records()[j].r + length(chain.records()[i].p - chain.records()[j].p) + 1e-5f);
+      EXPECT_LE(chain.records()[i].r,
+                chain.records()[j].r + length(chain.records()[i].p - chain.records()[j].p) + 1e-5f);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -781,7 +847,8 @@ TEST(IrradianceCacheDeterminism, SameOrderSameCacheAnyBatching) {
   auto recs = random_records(rng, 2000, 0, 10);
   IrradianceCache one(unit_bounds(0, 10)), many(unit_bounds(0, 10));
   one.insert(recs);
-  for (size_t i = 0; i < recs.size(); i += 37) many.insert(std::span(recs).subspan(i, std::min<size_t>(37, recs.size() - i)));
+  for (size_t i = 0; i < recs.size(); i += 37)
+    many.insert(std::span(recs).subspan(i, std::min<size_t>(37, recs.size() - i)));
   ASSERT_EQ(one.size(), many.size());
   for (size_t i = 0; i < one.size(); ++i) EXPECT_EQ(one.records()[i].r, many.records()[i].r);
   std::vector<Vec3> qp;
@@ -795,11 +862,14 @@ TEST(IrradianceCacheDeterminism, SameOrderSameCacheAnyBatching) {
   // Parallel lookups (TBB) give bit-identical answers to serial ones.
   std::vector<std::optional<Color>> serial(qp.size()), parallel(qp.size());
   for (size_t i = 0; i < qp.size(); ++i) serial[i] = one.interpolate(qp[i], qn[i]);
-  tbb::parallel_for(size_t(0), qp.size(), [&](size_t i) { parallel[i] = many.interpolate(qp[i], qn[i]); });
+  tbb::parallel_for(size_t(0), qp.size(),
+                    [&](size_t i) { parallel[i] = many.interpolate(qp[i], qn[i]); });
   int covered = 0;
   for (size_t i = 0; i < qp.size(); ++i) {
     ASSERT_EQ(serial[i].has_value(), parallel[i].has_value());
-    if (serial[i]) { EXPECT_EQ(*serial[i], *parallel[i]); }
+    if (serial[i]) {
+      EXPECT_EQ(*serial[i], *parallel[i]);
+    }
     covered += serial[i].has_value();
   }
   EXPECT_GT(covered, 100);
@@ -829,10 +899,12 @@ TEST(IrradianceCacheHard, ZeroAndInfiniteDistances) {
   auto white = [](Vec3) { return Color(1.0f); };
   int i = 0;
   // Zero distances (and a few NaN / negative / inf): finite record, radius at the min clamp.
-  auto g = field_gather(8, 16, 3, frame, [&](Vec3 w) { return Color(w.x > 0 ? 5.0f : 1.0f); }, [&](Vec3) {
-    ++i;
-    return i % 4 == 0 ? 0.0f : i % 4 == 1 ? std::nanf("") : i % 4 == 2 ? -1.0f : kInf;
-  });
+  auto g = field_gather(
+      8, 16, 3, frame, [&](Vec3 w) { return Color(w.x > 0 ? 5.0f : 1.0f); },
+      [&](Vec3) {
+        ++i;
+        return i % 4 == 0 ? 0.0f : i % 4 == 1 ? std::nanf("") : i % 4 == 2 ? -1.0f : kInf;
+      });
   CacheRecord rec = make_record(Vec3(0.0f), frame, g, 0.01f, default_options());
   EXPECT_FLOAT_EQ(rec.r, 0.015f);
   EXPECT_TRUE(is_finite(rec.e));
@@ -841,7 +913,8 @@ TEST(IrradianceCacheHard, ZeroAndInfiniteDistances) {
   for (float fp : {0.0f, -1.0f, kInf, std::nanf("")}) {
     CacheRecord r0 = make_record(Vec3(0.0f), frame, g, fp, default_options());
     EXPECT_GT(r0.r, 0) << fp;
-    for (int a = 0; a < 3; ++a) EXPECT_TRUE(is_finite(r0.grad_t[a]) && is_finite(r0.grad_r[a])) << fp;
+    for (int a = 0; a < 3; ++a)
+      EXPECT_TRUE(is_finite(r0.grad_t[a]) && is_finite(r0.grad_r[a])) << fp;
   }
   // All misses: the max clamp; without a footprint, an infinite radius that still works.
   auto sky = field_gather(8, 16, 3, frame, white, [](Vec3) { return kInf; });
@@ -878,16 +951,19 @@ TEST(IrradianceCacheHard, ZeroAndInfiniteDistances) {
   // Bad gathers throw.
   HemisphereGather wrong = sky;
   wrong.radiance.pop_back();
-  EXPECT_THROW(make_record(Vec3(0.0f), frame, wrong, 0.01f, default_options()), std::invalid_argument);
+  EXPECT_THROW(make_record(Vec3(0.0f), frame, wrong, 0.01f, default_options()),
+               std::invalid_argument);
   HemisphereGather empty;
-  EXPECT_THROW(make_record(Vec3(0.0f), frame, empty, 0.01f, default_options()), std::invalid_argument);
+  EXPECT_THROW(make_record(Vec3(0.0f), frame, empty, 0.01f, default_options()),
+               std::invalid_argument);
 }
 
 TEST(IrradianceCacheHard, GrazingAndDegenerateGathers) {
   // Gathers whose every direction grazes the horizon, huge radiance, 1 x 1 and 1 x N gathers:
   // always finite, non-negative irradiance.
   Frame frame(normalize(Vec3(1, -2, 0.5f)));
-  for (auto [m, n] : {std::pair{1, 1}, std::pair{1, 8}, std::pair{8, 1}, std::pair{2, 2}, std::pair{64, 3}}) {
+  for (auto [m, n] :
+       {std::pair{1, 1}, std::pair{1, 8}, std::pair{8, 1}, std::pair{2, 2}, std::pair{64, 3}}) {
     std::vector<Vec2> jitter(static_cast<size_t>(m) * n, Vec2{0x1.fffffep-1f, 0.5f});
     HemisphereGather g;
     g.m = m;
@@ -908,7 +984,9 @@ TEST(IrradianceCacheHard, GrazingAndDegenerateGathers) {
     for (float eps : {0.0f, 1e-6f, 1e-3f, 0.1f}) {
       Vec3 q = normalize(frame.s + eps * frame.n);
       auto e = cache.interpolate(rec.p + 1e-3f * frame.t, q);
-      if (e) { EXPECT_TRUE(is_finite(*e)); }
+      if (e) {
+        EXPECT_TRUE(is_finite(*e));
+      }
       EXPECT_FALSE(cache.covered(rec.p, q)) << eps;  // default accuracy rejects them all
     }
     auto e = cache.interpolate(rec.p, frame.n);

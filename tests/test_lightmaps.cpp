@@ -603,13 +603,15 @@ TEST_F(LightmapCli, SpecularMeshesGetNoTexels) {
     lit_meshes += any_diffuse;
   }
   ASSERT_GT(lit_meshes, 0u);
-  ASSERT_LT(lit_meshes, maps.atlas().meshes.size()) << "the default scene has mirror and glass meshes";
+  ASSERT_LT(lit_meshes, maps.atlas().meshes.size())
+      << "the default scene has mirror and glass meshes";
   EXPECT_LE(maps.texels(), 4096u);
   EXPECT_GT(maps.texels(), 4096u / 2) << "the budget goes to the diffuse meshes";
 
   const std::string gltf = (out_.path() / "baked.gltf").string();
   test::CommandResult r = test::run_caustic(
-      {"bake", scene, "-o", gltf, "--photons", "20000", "--lightmap-texels", "4096", "-q"}, cap_.path());
+      {"bake", scene, "-o", gltf, "--photons", "20000", "--lightmap-texels", "4096", "-q"},
+      cap_.path());
   ASSERT_EQ(r.status, 0) << r.err;
   testing::internal::CaptureStderr();
   SceneData baked = load_gltf(gltf);

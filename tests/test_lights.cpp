@@ -67,7 +67,8 @@ TEST(Lights, SpotPowerMatchesIntensityIntegral) {
   std::vector<double> est;
   for (int i = 0; i < 400000; ++i) {
     Vec3 w = warp::uniform_sphere(rng.next_2d());
-    est.push_back(3.0 * LightSet::spot_falloff(light, dot(w, l.direction)) / warp::uniform_sphere_pdf(w));
+    est.push_back(3.0 * LightSet::spot_falloff(light, dot(w, l.direction)) /
+                  warp::uniform_sphere_pdf(w));
   }
   EXPECT_GT(test::z_two_sided_p(z_of(est, light.power.x)), kAlpha) << "power " << light.power.x;
 }
@@ -88,7 +89,8 @@ struct IrradiancePair {
   std::vector<double> nee, emitted;
 };
 
-IrradiancePair irradiance_both_ways(const Scene& scene, Vec3 p, Vec3 n, float r, int n_nee, int n_emit) {
+IrradiancePair irradiance_both_ways(const Scene& scene, Vec3 p, Vec3 n, float r, int n_nee,
+                                    int n_emit) {
   IrradiancePair out;
   Pcg32 rng(1234);
   for (int i = 0; i < n_nee; ++i) {
@@ -118,8 +120,8 @@ IrradiancePair irradiance_both_ways(const Scene& scene, Vec3 p, Vec3 n, float r,
 void expect_consistent(const IrradiancePair& e, const char* what) {
   double p = test::welch_t_test(e.nee, e.emitted);
   test::MeanVar a = test::mean_var(e.nee), b = test::mean_var(e.emitted);
-  EXPECT_GT(p, kAlpha) << what << ": NEE " << a.mean << " +- " << a.standard_error() << ", emission " << b.mean
-                       << " +- " << b.standard_error();
+  EXPECT_GT(p, kAlpha) << what << ": NEE " << a.mean << " +- " << a.standard_error()
+                       << ", emission " << b.mean << " +- " << b.standard_error();
   EXPECT_GT(b.mean, 0) << what;
 }
 
@@ -230,7 +232,8 @@ TEST(AliasTable, ReusedNumberIsUniformWithinEachPick) {
     for (double c : hist[i]) total += c;
     if (total < 1000 * kBins) continue;  // too few grid points for a flat histogram
     for (int b = 0; b < kBins; ++b)
-      EXPECT_NEAR(hist[i][b], total / kBins, 0.01 * total / kBins + 2.0 * w.size()) << "item " << i << " bin " << b;
+      EXPECT_NEAR(hist[i][b], total / kBins, 0.01 * total / kBins + 2.0 * w.size())
+          << "item " << i << " bin " << b;
   }
 }
 

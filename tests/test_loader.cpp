@@ -290,8 +290,7 @@ TEST(ShippedScenes, CornellBoxRoomSpheresLightAndCamera) {
 TEST(ShippedScenes, CornellDiffuseMatchesTheReferenceScene) {
   SceneData ours = load_capturing(source_path("scenes/cornell-diffuse/cornell-diffuse.gltf")).scene;
   SceneData ref =
-      load_capturing(source_path("tests/data/refs/cornell-diffuse/cornell-diffuse.gltf"))
-          .scene;
+      load_capturing(source_path("tests/data/refs/cornell-diffuse/cornell-diffuse.gltf")).scene;
   ASSERT_EQ(ours.positions.size(), ref.positions.size());
   ASSERT_EQ(ours.triangles.size(), ref.triangles.size());
   EXPECT_EQ(ours.triangles.size(), 32u);  // 5 room quads, 2 open boxes of 5 quads, the light

@@ -69,7 +69,8 @@ std::vector<Photon> uniform_cube(size_t n, uint64_t seed) {
 std::vector<Photon> clustered(size_t n, uint64_t seed) {
   Pcg32 rng(seed);
   std::vector<Vec3> centers;
-  for (int c = 0; c < 8; ++c) centers.push_back({rng.next_float(), rng.next_float(), rng.next_float()});
+  for (int c = 0; c < 8; ++c)
+    centers.push_back({rng.next_float(), rng.next_float(), rng.next_float()});
   auto gauss = [&] {
     float u1 = std::max(rng.next_float(), 1e-7f), u2 = rng.next_float();
     return std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
@@ -99,15 +100,18 @@ struct BruteEntry {
 };
 std::vector<BruteEntry> brute_all(const PhotonMap& map, Vec3 q) {
   std::vector<BruteEntry> all;
-  for (size_t i = 0; i < map.size(); ++i) all.push_back({distance2(q, map[i].position), static_cast<uint32_t>(i)});
-  std::sort(all.begin(), all.end(), [](auto& a, auto& b) { return a.d2 < b.d2 || (a.d2 == b.d2 && a.i < b.i); });
+  for (size_t i = 0; i < map.size(); ++i)
+    all.push_back({distance2(q, map[i].position), static_cast<uint32_t>(i)});
+  std::sort(all.begin(), all.end(),
+            [](auto& a, auto& b) { return a.d2 < b.d2 || (a.d2 == b.d2 && a.i < b.i); });
   return all;
 }
 
 /// kNN result == brute force: same count, same (squared) distance sequence, distances equal
 /// distance2() exactly, unique indices, and every photon strictly closer than the k-th
 /// distance is present (photons tied at the k-th distance are interchangeable).
-void expect_knn_exact(const PhotonMap& map, std::span<const Neighbor> got, Vec3 q, size_t k, float max_r) {
+void expect_knn_exact(const PhotonMap& map, std::span<const Neighbor> got, Vec3 q, size_t k,
+                      float max_r) {
   std::vector<BruteEntry> all = brute_all(map, q);
   float lim = max_r * max_r;
   size_t within = 0;
@@ -158,7 +162,8 @@ void check_queries(const PhotonMap& map, uint64_t seed) {
     if (t % 3 == 0)
       q = map[rng.bounded(static_cast<uint32_t>(map.size()))].position;  // exactly on a photon
     else
-      q = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 1.4f - Vec3(0.2f);  // some outside
+      q = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 1.4f -
+          Vec3(0.2f);  // some outside
     for (size_t k : {1, 7, 50, 200}) {
       for (float r : {kInf, 0.03f}) {
         auto got = query.knn(map, q, k, r);
@@ -190,9 +195,10 @@ TEST(PhotonMapQuery, ClusteredWithDuplicatesMatchesBruteForce) {
 
 TEST(PhotonMapQuery, EveryIndexVariantMatchesBruteForce) {
   // The benchmark's single-tree alternatives are exact too (leaf sizes, position copy or
-  // not, Morton sort and leaf order or not). Not PhotonIndexKind::RandomTree: FLANN 1.9.2's KDTreeIndex "exact" search adds a
-  // split axis' distance to the lower bound again when that axis was split above, so it
-  // prunes branches holding true neighbours (seen here: wrong radius sets and kNN ranks).
+  // not, Morton sort and leaf order or not). Not PhotonIndexKind::RandomTree: FLANN 1.9.2's
+  // KDTreeIndex "exact" search adds a split axis' distance to the lower bound again when that axis
+  // was split above, so it prunes branches holding true neighbours (seen here: wrong radius sets
+  // and kNN ranks).
   std::vector<PhotonMapOptions> variants = {
       {PhotonIndexKind::SingleTree, 1, true, true, true},
       {PhotonIndexKind::SingleTree, 32, false, false, false},
@@ -200,7 +206,8 @@ TEST(PhotonMapQuery, EveryIndexVariantMatchesBruteForce) {
       {PhotonIndexKind::SingleTree, 64, false, true, true},
   };
   for (const auto& o : variants) {
-    SCOPED_TRACE(::testing::Message() << "kind " << int(o.kind) << " leaf " << o.leaf_size << " reorder " << o.reorder);
+    SCOPED_TRACE(::testing::Message()
+                 << "kind " << int(o.kind) << " leaf " << o.leaf_size << " reorder " << o.reorder);
     PhotonMap map(clustered(5000, 3), o);
     Pcg32 rng(5);
     PhotonQuery query;
@@ -225,7 +232,8 @@ std::vector<Photon> point_light_plane(size_t n, uint64_t seed, float intensity =
     Vec3 d = warp::uniform_sphere(rng.next_2d());
     if (d.z >= 0) continue;
     float t = h / -d.z;
-    v.push_back(make_photon({t * d.x, t * d.y, 0}, Color(power), -d, {0, 0, 1}, photon_flags::kDirect));
+    v.push_back(
+        make_photon({t * d.x, t * d.y, 0}, Color(power), -d, {0, 0, 1}, photon_flags::kDirect));
   }
   return v;
 }
@@ -274,7 +282,8 @@ TEST(Density, PointLightIrradianceConvergesAtPredictedRate) {
     log_e.push_back(std::log(rmse[level]));
     std::printf("N = %zu, k = %zu: relative RMSE %.4f\n", ns[level], o.k, rmse[level]);
   }
-  double mx = (log_n[0] + log_n[1] + log_n[2]) / 3, my = (log_e[0] + log_e[1] + log_e[2]) / 3, sxy = 0, sxx = 0;
+  double mx = (log_n[0] + log_n[1] + log_n[2]) / 3, my = (log_e[0] + log_e[1] + log_e[2]) / 3,
+         sxy = 0, sxx = 0;
   for (int i = 0; i < 3; ++i) {
     sxy += (log_n[i] - mx) * (log_e[i] - my);
     sxx += (log_n[i] - mx) * (log_n[i] - mx);
@@ -350,8 +359,8 @@ TEST(Density, UniformDensityIsEstimatedWithoutBiasByEveryFilter) {
       auto mv = mean_var(est);
       double z = (mv.mean - 1) / mv.standard_error();
       double p = z_two_sided_p(z);
-      std::printf("filter %d k %zu: mean/truth %.4f +- %.4f, p = %.3f\n", static_cast<int>(f), k, mv.mean,
-                  mv.standard_error(), p);
+      std::printf("filter %d k %zu: mean/truth %.4f +- %.4f, p = %.3f\n", static_cast<int>(f), k,
+                  mv.mean, mv.standard_error(), p);
       EXPECT_GT(p, alpha) << "filter " << static_cast<int>(f) << " k " << k;
     }
   }
@@ -359,11 +368,12 @@ TEST(Density, UniformDensityIsEstimatedWithoutBiasByEveryFilter) {
 
 // ---------------------------------------------------------------- rejection and flattening
 
-std::vector<Photon> uniform_rect(Pcg32& rng, size_t n, Vec3 o, Vec3 e1, Vec3 e2, Vec3 normal, Vec3 wi,
-                                 float phi) {
+std::vector<Photon> uniform_rect(Pcg32& rng, size_t n, Vec3 o, Vec3 e1, Vec3 e2, Vec3 normal,
+                                 Vec3 wi, float phi) {
   std::vector<Photon> v;
   for (size_t i = 0; i < n; ++i)
-    v.push_back(make_photon(o + e1 * rng.next_float() + e2 * rng.next_float(), Color(phi), wi, normal));
+    v.push_back(
+        make_photon(o + e1 * rng.next_float() + e2 * rng.next_float(), Color(phi), wi, normal));
   return v;
 }
 
@@ -399,7 +409,8 @@ TEST(Density, CornerFloorEstimateIgnoresWallPhotons) {
   for (float x : {0.001f, 0.01f, 0.02f, 0.04f}) {
     for (float y : {-0.5f, 0.0f, 0.37f}) {
       Vec3 p(x, y, 0), n(0, 0, 1);
-      Color a = irradiance_estimate(map_both, q1, p, n, o), b = irradiance_estimate(map_floor, q2, p, n, o);
+      Color a = irradiance_estimate(map_both, q1, p, n, o),
+            b = irradiance_estimate(map_floor, q2, p, n, o);
       EXPECT_NEAR(a.x, b.x, 1e-5 * b.x) << x << " " << y;
       EXPECT_EQ(sorted_positions(map_both, gather_photons(map_both, q1, p, n, o).photons),
                 sorted_positions(map_floor, gather_photons(map_floor, q2, p, n, o).photons));
@@ -409,7 +420,8 @@ TEST(Density, CornerFloorEstimateIgnoresWallPhotons) {
       }
       // and the same on the wall side
       Vec3 pw(0, y, x), nw(1, 0, 0);
-      Color aw = irradiance_estimate(map_both, q1, pw, nw, o), bw = irradiance_estimate(map_wall, q2, pw, nw, o);
+      Color aw = irradiance_estimate(map_both, q1, pw, nw, o),
+            bw = irradiance_estimate(map_wall, q2, pw, nw, o);
       EXPECT_NEAR(aw.x, bw.x, 1e-5 * bw.x);
     }
   }
@@ -423,7 +435,8 @@ TEST(Density, DiscFlatteningExcludesANearbyParallelSurface) {
   Pcg32 rng(43);
   Vec3 wi = normalize(Vec3(0.2f, 0.1f, 1));
   auto lower = uniform_rect(rng, 40000, {-1, -1, 0}, {2, 0, 0}, {0, 2, 0}, {0, 0, 1}, wi, 1e-3f);
-  auto upper = uniform_rect(rng, 40000, {-1, -1, 0.02f}, {2, 0, 0}, {0, 2, 0}, {0, 0, 1}, wi, 1e-3f);
+  auto upper =
+      uniform_rect(rng, 40000, {-1, -1, 0.02f}, {2, 0, 0}, {0, 2, 0}, {0, 0, 1}, wi, 1e-3f);
   std::vector<Photon> both = lower;
   both.insert(both.end(), upper.begin(), upper.end());
   PhotonMap map_both(both), map_lower(lower);
@@ -436,9 +449,11 @@ TEST(Density, DiscFlatteningExcludesANearbyParallelSurface) {
   Pcg32 qr(44);
   for (int i = 0; i < 30; ++i) {
     Vec3 p(qr.next_float() - 0.5f, qr.next_float() - 0.5f, 0), n(0, 0, 1);
-    Color a = irradiance_estimate(map_both, q, p, n, o), b = irradiance_estimate(map_lower, q, p, n, o);
+    Color a = irradiance_estimate(map_both, q, p, n, o),
+          b = irradiance_estimate(map_lower, q, p, n, o);
     EXPECT_NEAR(a.x, b.x, 1e-5 * b.x);
-    for (auto& nb : gather_photons(map_both, q, p, n, o).photons) ASSERT_EQ(map_both[nb.index].position.z, 0.0f);
+    for (auto& nb : gather_photons(map_both, q, p, n, o).photons)
+      ASSERT_EQ(map_both[nb.index].position.z, 0.0f);
     EXPECT_GT(irradiance_estimate(map_both, q, p, n, sphere).x, 1.2f * b.x);
   }
 }
@@ -448,7 +463,8 @@ TEST(Density, DiscFlatteningExcludesANearbyParallelSurface) {
 // direct and indirect photons equals the indirect-only estimate.
 TEST(Density, BelowSurfaceAndDirectPhotonsAreRejected) {
   Pcg32 rng(45);
-  auto below = uniform_rect(rng, 5000, {-1, -1, 0}, {2, 0, 0}, {0, 2, 0}, {0, 0, 1}, {0.3f, 0, -1}, 1e-3f);
+  auto below =
+      uniform_rect(rng, 5000, {-1, -1, 0}, {2, 0, 0}, {0, 2, 0}, {0, 0, 1}, {0.3f, 0, -1}, 1e-3f);
   PhotonMap map_below(below);
   PhotonQuery q;
   EstimateOptions o;
@@ -456,9 +472,11 @@ TEST(Density, BelowSurfaceAndDirectPhotonsAreRejected) {
   EXPECT_EQ(irradiance_estimate(map_below, q, {0, 0, 0}, {0, 0, 1}, o).x, 0.0f);
   EXPECT_GT(irradiance_estimate(map_below, q, {0, 0, 0}, {0, 0, -1}, o).x, 0.0f);  // the other side
 
-  auto direct = uniform_rect(rng, 20000, {-1, -1, 0}, {2, 0, 0}, {0, 2, 0}, {0, 0, 1}, {0, 0, 1}, 1e-3f);
+  auto direct =
+      uniform_rect(rng, 20000, {-1, -1, 0}, {2, 0, 0}, {0, 2, 0}, {0, 0, 1}, {0, 0, 1}, 1e-3f);
   for (auto& p : direct) p.flags = photon_flags::kDirect;
-  auto indirect = uniform_rect(rng, 5000, {-1, -1, 0}, {2, 0, 0}, {0, 2, 0}, {0, 0, 1}, {0, 1, 1}, 2e-3f);
+  auto indirect =
+      uniform_rect(rng, 5000, {-1, -1, 0}, {2, 0, 0}, {0, 2, 0}, {0, 0, 1}, {0, 1, 1}, 2e-3f);
   std::vector<Photon> all = direct;
   all.insert(all.end(), indirect.begin(), indirect.end());
   PhotonMap map_all(all), map_ind(indirect);
@@ -482,7 +500,8 @@ TEST(Density, LambertianRadianceIsAlbedoOverPiTimesIrradiance) {
   Frame frame(Vec3(0, 0, 1));
   for (Vec3 x : plane_points()) {
     Color e = irradiance_estimate(map, q, x, {0, 0, 1}, o);
-    Color l = radiance_estimate(map, q, x, {0, 0, 1}, normalize(Vec3(0.3f, 0.2f, 1)), bsdf, frame, o);
+    Color l =
+        radiance_estimate(map, q, x, {0, 0, 1}, normalize(Vec3(0.3f, 0.2f, 1)), bsdf, frame, o);
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(l[c], bsdf.color[c] * kInvPi * e[c], 1e-5 * e[c]);
   }
 }
@@ -514,15 +533,16 @@ TEST(RadiancePhotons, LookupAgreesWithDirectEstimate) {
   double se_lookup = 0, se_direct = 0;
   for (int i = 0; i < 400; ++i) {
     Vec3 x((rng.next_float() * 2 - 1) * 1.2f, (rng.next_float() * 2 - 1) * 1.2f, 0);
-    double direct = irradiance_estimate(global, q, x, {0, 0, 1}, o).x, look = rp.lookup(x, {0, 0, 1}).x;
+    double direct = irradiance_estimate(global, q, x, {0, 0, 1}, o).x,
+           look = rp.lookup(x, {0, 0, 1}).x;
     double truth = point_light_irradiance(x);
     rel.push_back(std::fabs(look - direct) / direct);
     se_lookup += sqr(static_cast<float>((look - truth) / truth));
     se_direct += sqr(static_cast<float>((direct - truth) / truth));
   }
   double mean_rel = mean_var(rel).mean, max_rel = *std::max_element(rel.begin(), rel.end());
-  std::printf("lookup vs direct: mean rel diff %.4f, max %.4f; RMSE lookup %.4f direct %.4f\n", mean_rel, max_rel,
-              std::sqrt(se_lookup / 400), std::sqrt(se_direct / 400));
+  std::printf("lookup vs direct: mean rel diff %.4f, max %.4f; RMSE lookup %.4f direct %.4f\n",
+              mean_rel, max_rel, std::sqrt(se_lookup / 400), std::sqrt(se_direct / 400));
   EXPECT_LT(mean_rel, 0.08);
   EXPECT_LT(max_rel, 0.35);
   EXPECT_LT(se_lookup, 1.44 * se_direct);
@@ -545,7 +565,8 @@ TEST(RadiancePhotons, LookupPicksACompatibleNormal) {
   int tested = 0;
   for (size_t i = 0; i < rp.size(); ++i) {
     const Photon& w = rp.map()[i];
-    if (!(w.surface_normal().x > 0.99f && w.position.z < 0.02f)) continue;  // wall photons near the floor
+    if (!(w.surface_normal().x > 0.99f && w.position.z < 0.02f))
+      continue;  // wall photons near the floor
     ++tested;
     // on the wall photon itself, with the wall normal: that photon
     auto self = rp.nearest(q, w.position, {1, 0, 0});
@@ -558,7 +579,8 @@ TEST(RadiancePhotons, LookupPicksACompatibleNormal) {
     EXPECT_GT(rp.map()[*got].surface_normal().z, 0.99f);
     float best = kInf;
     for (const Photon& p : rp.map().photons())
-      if (dot(p.surface_normal(), Vec3(0, 0, 1)) >= o.normal_threshold) best = std::min(best, distance2(x, p.position));
+      if (dot(p.surface_normal(), Vec3(0, 0, 1)) >= o.normal_threshold)
+        best = std::min(best, distance2(x, p.position));
     EXPECT_EQ(distance2(x, rp.map()[*got].position), best);
     EXPECT_EQ(rp.lookup(q, x, {0, 0, 1}).x, rp.map()[*got].power.x);
   }
@@ -577,7 +599,8 @@ TEST(HardCases, EmptyMap) {
     EXPECT_TRUE(q.knn(*m, {0, 0, 0}, 10).empty());
     EXPECT_TRUE(q.radius(*m, {0, 0, 0}, 1).empty());
     EXPECT_EQ(irradiance_estimate(*m, q, {0, 0, 0}, {0, 0, 1}, {}).x, 0.0f);
-    EXPECT_EQ(radiance_estimate(*m, q, {0, 0, 0}, {0, 0, 1}, {0, 0, 1}, Bsdf{}, Frame(), {}).x, 0.0f);
+    EXPECT_EQ(radiance_estimate(*m, q, {0, 0, 0}, {0, 0, 1}, {0, 0, 1}, Bsdf{}, Frame(), {}).x,
+              0.0f);
     RadiancePhotons rp = RadiancePhotons::build(*m);
     EXPECT_TRUE(rp.empty());
     EXPECT_EQ(rp.lookup({0, 0, 0}, {0, 0, 1}).x, 0.0f);
@@ -587,7 +610,8 @@ TEST(HardCases, EmptyMap) {
 
 TEST(HardCases, KLargerThanTheMapUsesMaxRadius) {
   Pcg32 rng(51);
-  auto v = uniform_rect(rng, 10, {-0.1f, -0.1f, 0}, {0.2f, 0, 0}, {0, 0.2f, 0}, {0, 0, 1}, {0, 0, 1}, 0.5f);
+  auto v = uniform_rect(rng, 10, {-0.1f, -0.1f, 0}, {0.2f, 0, 0}, {0, 0.2f, 0}, {0, 0, 1},
+                        {0, 0, 1}, 0.5f);
   PhotonMap map(v);
   PhotonQuery q;
   EXPECT_EQ(q.knn(map, {0, 0, 0}, 50).size(), 10u);
@@ -616,7 +640,8 @@ TEST(HardCases, AllPhotonsAtOnePointGiveFiniteValues) {
     EXPECT_FLOAT_EQ(g.radius2, rmin * rmin);
     Color e = irradiance_estimate(map, q, {0.3f, 0.3f, 0.3f}, {0, 0, 1}, o);
     EXPECT_TRUE(is_finite(e));
-    EXPECT_NEAR(e.x, 10 * 0.01 * filter_weight(o, 0, rmin * rmin) / (kPi * rmin * rmin), 1e-3 * e.x);
+    EXPECT_NEAR(e.x, 10 * 0.01 * filter_weight(o, 0, rmin * rmin) / (kPi * rmin * rmin),
+                1e-3 * e.x);
   }
   // Off the point, in the plane: all photons at distance 0.2, the radius is 0.2.
   o.filter = Filter::Box;
@@ -624,7 +649,8 @@ TEST(HardCases, AllPhotonsAtOnePointGiveFiniteValues) {
   EXPECT_EQ(g.photons.size(), 10u);
   EXPECT_NEAR(g.radius2, 0.04f, 1e-6f);
   o.k = 500;  // more than the map: r = max_radius
-  EXPECT_NEAR(irradiance_estimate(map, q, {0.3f, 0.3f, 0.3f}, {0, 0, 1}, o).x, 100 * 0.01 / (kPi * 0.25), 1e-4);
+  EXPECT_NEAR(irradiance_estimate(map, q, {0.3f, 0.3f, 0.3f}, {0, 0, 1}, o).x,
+              100 * 0.01 / (kPi * 0.25), 1e-4);
 }
 
 TEST(HardCases, QueryOnAPhotonAndNonFiniteQueries) {
@@ -711,20 +737,22 @@ TEST(PhotonMapQuery, ConcurrentQueriesMatchSerialOnes) {
   PhotonMap map(clustered(50000, 17));
   std::vector<Vec3> qs;
   Pcg32 rng(19);
-  for (int i = 0; i < 4000; ++i) qs.push_back({rng.next_float(), rng.next_float(), rng.next_float()});
+  for (int i = 0; i < 4000; ++i)
+    qs.push_back({rng.next_float(), rng.next_float(), rng.next_float()});
   std::vector<std::vector<Neighbor>> serial(qs.size()), parallel(qs.size());
   PhotonQuery q;
   for (size_t i = 0; i < qs.size(); ++i) {
     auto r = q.knn(map, qs[i], 20, 0.2f);
     serial[i].assign(r.begin(), r.end());
   }
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, qs.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
-    PhotonQuery local;
-    for (size_t i = r.begin(); i != r.end(); ++i) {
-      auto res = local.knn(map, qs[i], 20, 0.2f);
-      parallel[i].assign(res.begin(), res.end());
-    }
-  });
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, qs.size(), 16),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      PhotonQuery local;
+                      for (size_t i = r.begin(); i != r.end(); ++i) {
+                        auto res = local.knn(map, qs[i], 20, 0.2f);
+                        parallel[i].assign(res.begin(), res.end());
+                      }
+                    });
   for (size_t i = 0; i < qs.size(); ++i) {
     ASSERT_EQ(serial[i].size(), parallel[i].size());
     for (size_t j = 0; j < serial[i].size(); ++j) {

@@ -38,12 +38,12 @@ void add_box(SceneData& s, Vec3 lo, Vec3 hi, uint32_t m, bool inward = false) {
     if (inward) std::swap(a, b);
     test::add_quad(s, p, a, b, m);
   };
-  quad(lo, {d.x, 0, 0}, {0, 0, d.z});                      // -y
-  quad({lo.x, hi.y, lo.z}, {0, 0, d.z}, {d.x, 0, 0});      // +y
-  quad(lo, {0, 0, d.z}, {0, d.y, 0});                      // -x
-  quad({hi.x, lo.y, lo.z}, {0, d.y, 0}, {0, 0, d.z});      // +x
-  quad(lo, {0, d.y, 0}, {d.x, 0, 0});                      // -z
-  quad({lo.x, lo.y, hi.z}, {d.x, 0, 0}, {0, d.y, 0});      // +z
+  quad(lo, {d.x, 0, 0}, {0, 0, d.z});                  // -y
+  quad({lo.x, hi.y, lo.z}, {0, 0, d.z}, {d.x, 0, 0});  // +y
+  quad(lo, {0, 0, d.z}, {0, d.y, 0});                  // -x
+  quad({hi.x, lo.y, lo.z}, {0, d.y, 0}, {0, 0, d.z});  // +x
+  quad(lo, {0, d.y, 0}, {d.x, 0, 0});                  // -z
+  quad({lo.x, lo.y, hi.z}, {d.x, 0, 0}, {0, d.y, 0});  // +z
 }
 
 /// UV sphere with smooth shading normals, counter-clockwise seen from outside (the index
@@ -55,7 +55,8 @@ void add_sphere(SceneData& s, Vec3 c, float r, int segments, int rings, uint32_t
     double th = M_PI * i / rings;
     for (int j = 0; j < segments; ++j) {
       double ph = 2 * M_PI * j / segments;
-      pts.push_back(Vec3(float(std::sin(th) * std::cos(ph)), float(std::cos(th)), float(-std::sin(th) * std::sin(ph))));
+      pts.push_back(Vec3(float(std::sin(th) * std::cos(ph)), float(std::cos(th)),
+                         float(-std::sin(th) * std::sin(ph))));
     }
   }
   uint32_t bottom = static_cast<uint32_t>(pts.size());
@@ -65,7 +66,9 @@ void add_sphere(SceneData& s, Vec3 c, float r, int segments, int rings, uint32_t
     s.normals.push_back(p);
     s.uvs.push_back({});
   }
-  auto ring = [&](int i, int j) { return static_cast<uint32_t>(1 + (i - 1) * segments + j % segments); };
+  auto ring = [&](int i, int j) {
+    return static_cast<uint32_t>(1 + (i - 1) * segments + j % segments);
+  };
   auto tri = [&](uint32_t a, uint32_t b, uint32_t d) {
     s.triangles.push_back({{base + a, base + b, base + d}, m, true, false});
   };
@@ -109,7 +112,8 @@ std::unique_ptr<Scene> load_scene(const std::string& name) {
 
 // ---- Helpers ----------------------------------------------------------------------------
 
-std::array<double, 3> total_power(const std::vector<Photon>& v, uint8_t need = 0, uint8_t reject = 0) {
+std::array<double, 3> total_power(const std::vector<Photon>& v, uint8_t need = 0,
+                                  uint8_t reject = 0) {
   std::array<double, 3> t{0, 0, 0};
   for (const Photon& p : v)
     if ((p.flags & need) == need && !(p.flags & reject))
@@ -180,8 +184,8 @@ TEST(PhotonEnergy, DirectPowerEqualsLightPowerWithSeveralLights) {
   s.materials.push_back(test::lambert(Color(0.3f), Color(4.0f, 3.0f, 2.0f)));
   s.materials.push_back(test::lambert(Color(0.3f), Color(0.5f, 1.0f, 3.0f)));
   add_box(s, {-1, -1, -1}, {1, 1, 1}, 0, true);
-  test::add_quad(s, {-0.2f, 0.98f, -0.2f}, {0.4f, 0, 0}, {0, 0, 0.4f}, 1);     // faces -y
-  test::add_quad(s, {-0.98f, -0.3f, -0.3f}, {0, 0.6f, 0}, {0, 0, 0.6f}, 2);    // faces +x
+  test::add_quad(s, {-0.2f, 0.98f, -0.2f}, {0.4f, 0, 0}, {0, 0, 0.4f}, 1);   // faces -y
+  test::add_quad(s, {-0.98f, -0.3f, -0.3f}, {0, 0.6f, 0}, {0, 0, 0.6f}, 2);  // faces +x
   PunctualLight point;
   point.kind = PunctualKind::Point;
   point.position = {0.3f, -0.2f, 0.1f};
@@ -237,7 +241,8 @@ TEST(PhotonEnergy, RussianRoulettePerBounceMatchesGeometricSeries) {
       pmax = std::max(pmax, average(r.global.photons[i].power));
     }
     // (up to the float rounding of the per-triangle emission weights)
-    EXPECT_NEAR(pmax / pmin, 1.0, 1e-5) << "RR on a grey surface keeps every photon's power at Phi/N";
+    EXPECT_NEAR(pmax / pmin, 1.0, 1e-5)
+        << "RR on a grey surface keeps every photon's power at Phi/N";
     EXPECT_NEAR(per[1] / phi, 1.0, 1e-5);
     for (int b = 2; b <= kMax; ++b) {
       double p = std::pow(a, b - 1);
@@ -245,8 +250,8 @@ TEST(PhotonEnergy, RussianRoulettePerBounceMatchesGeometricSeries) {
       double sd = phi / n * std::sqrt(n * p * (1 - p));
       double z = (per[b] - expected) / sd;
       EXPECT_GT(test::z_two_sided_p(z), alpha)
-          << sampler_kind_name(kind) << " bounce " << b << ": stored " << per[b] << ", expected " << expected
-          << " (z = " << z << ")";
+          << sampler_kind_name(kind) << " bounce " << b << ": stored " << per[b] << ", expected "
+          << expected << " (z = " << z << ")";
     }
   }
 }
@@ -285,8 +290,9 @@ TEST(PhotonEnergy, FractionalTerminationFallsShort) {
 TEST(PhotonEnergy, EverySamplerIsUnbiased) {
   auto scene = load_scene("furnace-0.5");
   const double phi = average(scene->lights().total_power());
-  const std::array<SamplerKind, 5> kinds = {SamplerKind::Independent, SamplerKind::Stratified, SamplerKind::Halton,
-                                            SamplerKind::Hammersley, SamplerKind::Sobol};
+  const std::array<SamplerKind, 5> kinds = {SamplerKind::Independent, SamplerKind::Stratified,
+                                            SamplerKind::Halton, SamplerKind::Hammersley,
+                                            SamplerKind::Sobol};
   const double alpha = test::sidak(kAlpha, static_cast<int>(kinds.size()));
   for (SamplerKind kind : kinds) {
     ShootOptions o = quiet_options();
@@ -294,7 +300,8 @@ TEST(PhotonEnergy, EverySamplerIsUnbiased) {
     o.seed = 3;
     o.global_photons = 60000;
     ShootResult r = shoot_photons(*scene, o);
-    EXPECT_NEAR(total_power(r.global.photons, photon_flags::kDirect)[1] / phi, 1.0, 1e-5) << sampler_kind_name(kind);
+    EXPECT_NEAR(total_power(r.global.photons, photon_flags::kDirect)[1] / phi, 1.0, 1e-5)
+        << sampler_kind_name(kind);
     double total = total_power(r.global.photons)[1] / phi;
     double z = (total - 2.0) / std::sqrt(2.0 / r.global.emitted);
     EXPECT_GT(test::z_two_sided_p(z), alpha) << sampler_kind_name(kind) << ": total " << total;
@@ -326,7 +333,8 @@ TEST(PhotonClasses, NoCausticsWithoutSpecularSurfaces) {
 /// the axis: rays are meridional, so a 2D trace of every reflect/refract branch gives, per
 /// number of specular bounces k, the largest distance from the axis at which a path reaches
 /// the floor (entries absent: no such path reaches the floor).
-std::map<int, double> sphere_caustic_radii(double r, double c, double h, double n, double alpha_max, int max_k) {
+std::map<int, double> sphere_caustic_radii(double r, double c, double h, double n, double alpha_max,
+                                           int max_k) {
   std::map<int, double> out;
   struct State {
     double ox, oy, dx, dy;
@@ -367,8 +375,8 @@ std::map<int, double> sphere_caustic_radii(double r, double c, double h, double 
       double k2 = 1 - eta * eta * (1 - cosi * cosi);
       if (k2 >= 0) {
         double ct = std::sqrt(k2);
-        stack.push_back({px, py, eta * st.dx + (eta * cosi - ct) * nx, eta * st.dy + (eta * cosi - ct) * ny, st.k + 1,
-                         !st.inside});
+        stack.push_back({px, py, eta * st.dx + (eta * cosi - ct) * nx,
+                         eta * st.dy + (eta * cosi - ct) * ny, st.k + 1, !st.inside});
       }
     }
   }
@@ -410,7 +418,8 @@ TEST(PhotonClasses, GlassSphereCausticLandsInTheDerivedRegion) {
 
   auto radii = sphere_caustic_radii(r, c, h, ior, alpha_max, 6);
   ASSERT_TRUE(radii.count(2) && radii.count(4));
-  for (int k : {1, 3, 5}) ASSERT_EQ(radii.count(k), 0u) << "k = " << k << " reaches the floor in the exact trace";
+  for (int k : {1, 3, 5})
+    ASSERT_EQ(radii.count(k), 0u) << "k = " << k << " reaches the floor in the exact trace";
   const double tol = 0.005, r2 = radii[2] + tol, r4 = radii[4] + tol;
   EXPECT_LT(radii[2], 0.03);  // the stated focal spot
   EXPECT_NEAR(radii[4], 0.99, 0.01);
@@ -421,7 +430,8 @@ TEST(PhotonClasses, GlassSphereCausticLandsInTheDerivedRegion) {
   ASSERT_GE(res.caustic.photons.size(), o.caustic_photons);
   std::map<int, size_t> by_k;
   for (const Photon& p : res.caustic.photons) {
-    ASSERT_NEAR(p.position.y, 0.0f, 1e-4f) << "caustic photons lie on the floor (the only D surface)";
+    ASSERT_NEAR(p.position.y, 0.0f, 1e-4f)
+        << "caustic photons lie on the floor (the only D surface)";
     EXPECT_EQ(p.flags, photon_flags::kCaustic);
     double rho = std::hypot(p.position.x, p.position.z);
     int k = p.specular_bounces;
@@ -500,16 +510,16 @@ TEST(PhotonClasses, ShadowPhotonsOnlyBehindOccluders) {
     const bool on_floor = std::fabs(p.position.y) < 1e-4f;
     bool on_box = false;
     Vec3 q = p.position;
-    bool inside_grown = q.x > lo.x - 1e-4f && q.x < hi.x + 1e-4f && q.y > lo.y - 1e-4f && q.y < hi.y + 1e-4f &&
-                        q.z > lo.z - 1e-4f && q.z < hi.z + 1e-4f;
+    bool inside_grown = q.x > lo.x - 1e-4f && q.x < hi.x + 1e-4f && q.y > lo.y - 1e-4f &&
+                        q.y < hi.y + 1e-4f && q.z > lo.z - 1e-4f && q.z < hi.z + 1e-4f;
     if (inside_grown && !on_floor) on_box = true;
     ASSERT_TRUE(on_floor || on_box) << "photon off every surface";
     if (lit) {
       last_lit = p.power;
       if (on_floor) {
         ++floor_lit;
-        EXPECT_FALSE(segment_hits_box(q, light, lo + grow, hi - grow)) << "lit photon in the shadow at " << q.x << ","
-                                                                        << q.z;
+        EXPECT_FALSE(segment_hits_box(q, light, lo + grow, hi - grow))
+            << "lit photon in the shadow at " << q.x << "," << q.z;
       } else {
         ++box_lit;
         EXPECT_NEAR(q.y, hi.y, 1e-4f) << "lit photon on a back face of the box";
@@ -518,8 +528,8 @@ TEST(PhotonClasses, ShadowPhotonsOnlyBehindOccluders) {
       EXPECT_EQ(p.power, last_lit) << "a shadow photon carries its ray's power";
       if (on_floor) {
         ++floor_shadow;
-        EXPECT_TRUE(segment_hits_box(q, light, lo - grow, hi + grow)) << "shadow photon outside the shadow at " << q.x
-                                                                       << "," << q.z;
+        EXPECT_TRUE(segment_hits_box(q, light, lo - grow, hi + grow))
+            << "shadow photon outside the shadow at " << q.x << "," << q.z;
       } else {
         ++box_shadow;
         // Back faces: the bottom face and the four sides (light inside the footprint).
@@ -577,7 +587,8 @@ TEST(PhotonDeterminism, ThreadCountAndSeed) {
   for (const Photon& p : a.shadow.photons)
     if (p.flags & photon_flags::kLit) lit.push_back({p.position.x, p.position.y, p.position.z});
   for (const Photon& p : a.global.photons)
-    if (p.flags & photon_flags::kDirect) direct.push_back({p.position.x, p.position.y, p.position.z});
+    if (p.flags & photon_flags::kDirect)
+      direct.push_back({p.position.x, p.position.y, p.position.z});
   std::sort(lit.begin(), lit.end());
   size_t shared = 0;
   for (const auto& q : direct) shared += std::binary_search(lit.begin(), lit.end(), q);
@@ -663,7 +674,8 @@ TEST(PhotonHardCases, AlbedoNinetyNine) {
     double se = std::sqrt(a / ((1 - a) * (1 - a)) / r.global.emitted);
     double total = mean_power(r.global.photons) / phi;
     EXPECT_GT(test::z_two_sided_p((total - expected) / se), alpha)
-        << "max_depth " << depth << ": total " << total << ", expected " << expected << " +- " << se;
+        << "max_depth " << depth << ": total " << total << ", expected " << expected << " +- "
+        << se;
   }
 }
 

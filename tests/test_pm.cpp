@@ -36,7 +36,8 @@ Loaded load(const std::string& name) {
   return {cam, std::make_unique<Scene>(std::move(data))};
 }
 
-RenderOptions pm_options(uint64_t photons, uint32_t theta, uint32_t phi, uint32_t spp, uint64_t seed) {
+RenderOptions pm_options(uint64_t photons, uint32_t theta, uint32_t phi, uint32_t spp,
+                         uint64_t seed) {
   RenderOptions o;
   o.method = Method::Pm;
   o.spp = spp;
@@ -75,7 +76,8 @@ void expect_finite(const RenderResult& r, const std::string& what) {
 // its 99% t-interval half-width (t_{0.995, 5} = 4.03 standard errors) must lie below
 // bound(N) = b x sqrt(16 n0 / N), so the bias bound halves per 4x photons; and the RMS error
 // over seeds (bias and the photon maps' noise) must shrink by at least 1.5 from n0 to 16 n0.
-void check_furnace(const std::string& name, double albedo, Method method, uint64_t n0, double b, uint32_t spp) {
+void check_furnace(const std::string& name, double albedo, Method method, uint64_t n0, double b,
+                   uint32_t spp) {
   Loaded s = load(name);
   const double exact = 1.0 / (1.0 - albedo);
   double rms[3];
@@ -97,21 +99,28 @@ void check_furnace(const std::string& name, double albedo, Method method, uint64
     const double bound = b * std::sqrt(16.0 * n0 / n);
     const double reach = (std::fabs(mv.mean - exact) + 4.03 * mv.standard_error()) / exact;
     rms[i++] = std::sqrt(se2 / means.size()) / exact;
-    std::printf("%s %s %6llu photons: mean %.4f (exact %.4f) +- %.4f, RMS error %.2f%%, 99%% reach %.2f%% (bound "
-                "%.2f%%)\n",
-                name.c_str(), std::string(method_name(method)).c_str(), static_cast<unsigned long long>(n), mv.mean,
-                exact, mv.standard_error(), 100 * rms[i - 1], 100 * reach, 100 * bound);
-    EXPECT_LT(reach, bound) << name << " " << n << " photons: mean " << mv.mean << " +- " << mv.standard_error();
+    std::printf(
+        "%s %s %6llu photons: mean %.4f (exact %.4f) +- %.4f, RMS error %.2f%%, 99%% reach %.2f%% "
+        "(bound "
+        "%.2f%%)\n",
+        name.c_str(), std::string(method_name(method)).c_str(), static_cast<unsigned long long>(n),
+        mv.mean, exact, mv.standard_error(), 100 * rms[i - 1], 100 * reach, 100 * bound);
+    EXPECT_LT(reach, bound) << name << " " << n << " photons: mean " << mv.mean << " +- "
+                            << mv.standard_error();
   }
-  EXPECT_LT(rms[2], rms[0] / 1.5) << name << ": RMS error " << rms[0] << " at " << n0 << " photons, " << rms[2]
-                                << " at " << 16 * n0;
+  EXPECT_LT(rms[2], rms[0] / 1.5) << name << ": RMS error " << rms[0] << " at " << n0
+                                  << " photons, " << rms[2] << " at " << 16 * n0;
 }
 
 // Able to fail: counting emission at gather ends (+25% at a = 0.5, +4.5% at 0.95) fails
 // the bounds. (The cone filter on radiance photons, +0.7% at 320k photons, stays inside the bound.)
 // At a = 0.5 photon paths are short and the maps converge fast: the ladder starts at 2k.
-TEST(PmFurnace, HalfWithinBiasBound) { check_furnace("furnace-0.5", 0.5, Method::Pm, 2000, 0.01, 8); }
-TEST(PmFurnace, NinetyFiveWithinBiasBound) { check_furnace("furnace-0.95", 0.95, Method::Pm, 20000, 0.02, 2); }
+TEST(PmFurnace, HalfWithinBiasBound) {
+  check_furnace("furnace-0.5", 0.5, Method::Pm, 2000, 0.01, 8);
+}
+TEST(PmFurnace, NinetyFiveWithinBiasBound) {
+  check_furnace("furnace-0.95", 0.95, Method::Pm, 20000, 0.02, 2);
+}
 TEST(PmFurnace, DirectVariantNinetyFive) {
   check_furnace("furnace-0.95", 0.95, Method::PmDirect, 20000, 0.02, 8);
 }
@@ -143,8 +152,9 @@ void check_ladder(const std::string& name, double final_threshold) {
     RenderResult r = render_scene(*s.scene, s.cam, kW, kW, o);
     expect_finite(r, name);
     double e = relative_mse(r.film, ref.film);
-    std::printf("%s: %6llu photons, %ux%u gather: relMSE %.5f, mean %.4f (path %.4f)\n", name.c_str(),
-                static_cast<unsigned long long>(l.photons), l.theta, l.phi, e, film_mean(r.film), ref_mean);
+    std::printf("%s: %6llu photons, %ux%u gather: relMSE %.5f, mean %.4f (path %.4f)\n",
+                name.c_str(), static_cast<unsigned long long>(l.photons), l.theta, l.phi, e,
+                film_mean(r.film), ref_mean);
     EXPECT_LT(e, prev) << name << ": relMSE did not decrease at " << l.photons << " photons";
     prev = e;
   }
@@ -173,11 +183,14 @@ TEST(PmCache, CloseToBruteForceWithFarFewerGathers) {
   RenderResult on = render_scene(*s.scene, s.cam, kW, kW, o);
   const double rays_off = stat(off, "gather_rays");
   const double rays_on = stat(on, "gather_rays") + stat(on, "pm.cache.overture_gather_rays");
-  const double diff = relative_mse(on.film, off.film), fraction = stat(on, "pm.cache.interpolated_fraction");
-  std::printf("cache: %.0f records, %.1f%% of first hits interpolated, gather rays %.0f vs %.0f (%.1f%%), relMSE "
-              "on vs off %.5f, means %.4f vs %.4f\n",
-              stat(on, "pm.cache.records"), 100 * fraction, rays_on, rays_off, 100 * rays_on / rays_off, diff,
-              film_mean(on.film), film_mean(off.film));
+  const double diff = relative_mse(on.film, off.film),
+               fraction = stat(on, "pm.cache.interpolated_fraction");
+  std::printf(
+      "cache: %.0f records, %.1f%% of first hits interpolated, gather rays %.0f vs %.0f (%.1f%%), "
+      "relMSE "
+      "on vs off %.5f, means %.4f vs %.4f\n",
+      stat(on, "pm.cache.records"), 100 * fraction, rays_on, rays_off, 100 * rays_on / rays_off,
+      diff, film_mean(on.film), film_mean(off.film));
   EXPECT_LT(diff, 2e-3);
   EXPECT_NEAR(film_mean(on.film) / film_mean(off.film), 1.0, 0.01);
   EXPECT_LT(rays_on, 0.15 * rays_off);
@@ -197,12 +210,12 @@ void quad(SceneData& s, Vec3 p, Vec3 a, Vec3 b, Vec3 n, uint32_t m) {
 void room(SceneData& s, Vec3 lo, Vec3 hi, uint32_t m) {
   Vec3 d = hi - lo;
   Vec3 x(d.x, 0, 0), y(0, d.y, 0), z(0, 0, d.z);
-  quad(s, lo, x, z, {0, 1, 0}, m);                    // floor
-  quad(s, lo + y, x, z, {0, -1, 0}, m);               // ceiling
-  quad(s, lo, x, y, {0, 0, 1}, m);                    // back
-  quad(s, lo + z, x, y, {0, 0, -1}, m);               // front
-  quad(s, lo, y, z, {1, 0, 0}, m);                    // left
-  quad(s, lo + x, y, z, {-1, 0, 0}, m);               // right
+  quad(s, lo, x, z, {0, 1, 0}, m);       // floor
+  quad(s, lo + y, x, z, {0, -1, 0}, m);  // ceiling
+  quad(s, lo, x, y, {0, 0, 1}, m);       // back
+  quad(s, lo + z, x, y, {0, 0, -1}, m);  // front
+  quad(s, lo, y, z, {1, 0, 0}, m);       // left
+  quad(s, lo + x, y, z, {-1, 0, 0}, m);  // right
 }
 
 /// A UV sphere (outward CCW), flat shaded.
@@ -268,8 +281,9 @@ TEST(PmHard, WallBetweenRoomsLeakBound) {
       EXPECT_GT(film_mean(rl.film), 0.05);
       leak[i][m] = film_mean(rd.film) / film_mean(rl.film);
     }
-    std::printf("light leak through the wall, %s photons: pm %.3f%%, pm-direct %.3f%% of the lit room\n",
-                i == 0 ? "50k" : "400k", 100 * leak[i][0], 100 * leak[i][1]);
+    std::printf(
+        "light leak through the wall, %s photons: pm %.3f%%, pm-direct %.3f%% of the lit room\n",
+        i == 0 ? "50k" : "400k", 100 * leak[i][0], 100 * leak[i][1]);
   }
   EXPECT_LT(leak[0][0], 0.025);
   EXPECT_LT(leak[0][1], 0.015);
@@ -294,7 +308,8 @@ TEST(PmHard, LightInsideGlassSphere) {
   quad(d, lo + z, x, y, {0, 0, 1}, 1);
   quad(d, lo, y, z, {-1, 0, 0}, 1);
   quad(d, lo + x, y, z, {1, 0, 0}, 1);
-  Camera cam = test::camera_at({0.9f, 0.3f, 0.9f}, {-0.5f, 0, -0.9f}, 0.8f);  // the sphere out of view
+  Camera cam =
+      test::camera_at({0.9f, 0.3f, 0.9f}, {-0.5f, 0, -0.9f}, 0.8f);  // the sphere out of view
   Scene scene(std::move(d));
   std::vector<double> means;
   for (uint64_t seed : {1u, 2u}) {
@@ -308,7 +323,8 @@ TEST(PmHard, LightInsideGlassSphere) {
   ol.spp = 256;
   ol.seed = 3;
   const double ref = film_mean(render_scene(scene, cam, 16, 16, ol).film);
-  std::printf("light inside glass: pm means %.4f, %.4f; light tracing %.4f\n", means[0], means[1], ref);
+  std::printf("light inside glass: pm means %.4f, %.4f; light tracing %.4f\n", means[0], means[1],
+              ref);
   EXPECT_GT(means[0], 0.01);
   EXPECT_NEAR(means[0] / means[1], 1.0, 0.05);
   EXPECT_NEAR(0.5 * (means[0] + means[1]) / ref, 1.0, 0.10);
@@ -333,8 +349,8 @@ TEST(PmHard, TotalInternalReflectionGlassFurnace) {
     whole.push_back(film_mean(r.film));
   }
   test::MeanVar mc = test::mean_var(centre), mw = test::mean_var(whole);
-  std::printf("furnace-glass: centre %.4f +- %.4f, whole %.4f +- %.4f (exact 2)\n", mc.mean, mc.standard_error(),
-              mw.mean, mw.standard_error());
+  std::printf("furnace-glass: centre %.4f +- %.4f, whole %.4f +- %.4f (exact 2)\n", mc.mean,
+              mc.standard_error(), mw.mean, mw.standard_error());
   EXPECT_LT(std::fabs(mc.mean - 2) + 3.50 * mc.standard_error(), 0.06) << "through the glass";
   EXPECT_LT(std::fabs(mw.mean - 2) + 3.50 * mw.standard_error(), 0.06) << "whole image";
 }
@@ -399,7 +415,8 @@ TEST(PmDeterminism, SameImageAtOneAndTwoThreads) {
       RenderResult r = render_scene(*s.scene, s.cam, 40, 40, o);
       for (int i = 0; i < 40 * 40; ++i) two.push_back(r.film.value(i % 40, i / 40));
     }
-    for (size_t i = 0; i < one.size(); ++i) ASSERT_TRUE(one[i] == two[i]) << method_name(m) << " pixel " << i;
+    for (size_t i = 0; i < one.size(); ++i)
+      ASSERT_TRUE(one[i] == two[i]) << method_name(m) << " pixel " << i;
   }
 }
 
@@ -408,7 +425,8 @@ TEST(PmDeterminism, SameImageAtOneAndTwoThreads) {
 TEST(PmLayers, ComponentsAddUpToTheImage) {
   Loaded s = load("cornell-box");
   RenderOptions o = pm_options(30000, 2, 8, 2, 9);
-  o.layers.direct = o.layers.specular = o.layers.caustic = o.layers.indirect = o.layers.cache = true;
+  o.layers.direct = o.layers.specular = o.layers.caustic = o.layers.indirect = o.layers.cache =
+      true;
   RenderResult r = render_scene(*s.scene, s.cam, 32, 32, o);
   Image img = r.film.develop();
   auto ch = [&](const std::string& name) {
@@ -422,7 +440,8 @@ TEST(PmLayers, ComponentsAddUpToTheImage) {
   for (int y = 0; y < 32; ++y)
     for (int x = 0; x < 32; ++x) {
       for (int c = 0; c < 3; ++c) {
-        double sum = img.at(x, y, dr + c) + img.at(x, y, sr + c) + img.at(x, y, cr + c) + img.at(x, y, ir + c);
+        double sum = img.at(x, y, dr + c) + img.at(x, y, sr + c) + img.at(x, y, cr + c) +
+                     img.at(x, y, ir + c);
         ASSERT_NEAR(sum, img.at(x, y, c), 1e-4 * (1 + img.at(x, y, c))) << x << "," << y;
       }
       EXPECT_LE(img.at(x, y, ci) + img.at(x, y, cc), 1.0f + 1e-6f);
@@ -445,8 +464,9 @@ TEST(PmShadowMap, SkipsMostShadowRays) {
   RenderResult on = render_scene(*s.scene, s.cam, 32, 32, o);
   const double skipped = stat(on, "shadow_rays_skipped"), traced = stat(on, "shadow_rays");
   const double diff = relative_mse(on.film, off.film);
-  std::printf("shadow map: %.1f%% of shadow rays skipped, relMSE vs shadow rays %.5f, means %.4f vs %.4f\n",
-              100 * skipped / (skipped + traced), diff, film_mean(on.film), film_mean(off.film));
+  std::printf(
+      "shadow map: %.1f%% of shadow rays skipped, relMSE vs shadow rays %.5f, means %.4f vs %.4f\n",
+      100 * skipped / (skipped + traced), diff, film_mean(on.film), film_mean(off.film));
   EXPECT_GT(skipped, 0.6 * (skipped + traced));
   EXPECT_EQ(stat(off, "shadow_rays_skipped"), 0);
   EXPECT_LT(diff, 1e-3);
@@ -454,7 +474,8 @@ TEST(PmShadowMap, SkipsMostShadowRays) {
 }
 
 TEST(PmAllScenes, FiniteOnEveryShippedScene) {
-  for (const char* name : {"cornell-box", "cornell-diffuse", "glossy", "furnace-0.95", "furnace-glass"}) {
+  for (const char* name :
+       {"cornell-box", "cornell-diffuse", "glossy", "furnace-0.95", "furnace-glass"}) {
     Loaded s = load(name);
     for (Method m : {Method::Pm, Method::PmDirect}) {
       RenderOptions o = pm_options(20000, 2, 8, 2, 1);
@@ -486,21 +507,52 @@ TEST(PmOptions, InvalidOptionsThrow) {
 TEST(PmCli, FlagsLayersAndStats) {
   test::TempDir tmp("caustic-pm");
   auto path = [&](const char* n) { return (tmp.path() / n).string(); };
-  auto r = test::run_caustic({"render", "--method", "pm", "--width", "16", "--height", "12", "--spp", "1",
-                              "--photons", "5000", "--caustic-photons", "2000", "--shadow-map", "on",
-                              "--shadow-photons", "5000", "--gather-rays", "12", "--k", "30", "--caustic-k", "20",
-                              "--filter", "gaussian", "--max-radius", "0.2", "--cache-accuracy", "0.3",
-                              "--aov", "direct,specular,caustic,indirect,cache", "-o", path("pm.exr"), "--stats",
-                              path("pm.json"), "-q"},
+  auto r = test::run_caustic({"render",
+                              "--method",
+                              "pm",
+                              "--width",
+                              "16",
+                              "--height",
+                              "12",
+                              "--spp",
+                              "1",
+                              "--photons",
+                              "5000",
+                              "--caustic-photons",
+                              "2000",
+                              "--shadow-map",
+                              "on",
+                              "--shadow-photons",
+                              "5000",
+                              "--gather-rays",
+                              "12",
+                              "--k",
+                              "30",
+                              "--caustic-k",
+                              "20",
+                              "--filter",
+                              "gaussian",
+                              "--max-radius",
+                              "0.2",
+                              "--cache-accuracy",
+                              "0.3",
+                              "--aov",
+                              "direct,specular,caustic,indirect,cache",
+                              "-o",
+                              path("pm.exr"),
+                              "--stats",
+                              path("pm.json"),
+                              "-q"},
                              tmp.path());
   ASSERT_EQ(r.status, 0) << r.err;
   Image img = read_image(path("pm.exr"));
-  for (const char* c : {"direct.R", "specular.G", "caustic.B", "indirect.R", "cache.interpolated", "cache.computed",
-                        "cache.records"})
+  for (const char* c : {"direct.R", "specular.G", "caustic.B", "indirect.R", "cache.interpolated",
+                        "cache.computed", "cache.records"})
     EXPECT_NE(std::find(img.channels.begin(), img.channels.end(), c), img.channels.end()) << c;
   auto j = nlohmann::json::parse(test::slurp(path("pm.json")));
-  for (const char* k : {"pm.global.emitted", "pm.global.stored", "pm.caustic.stored", "pm.shadow.stored",
-                        "pm.cache.records", "gather_rays", "shadow_rays_skipped"})
+  for (const char* k :
+       {"pm.global.emitted", "pm.global.stored", "pm.caustic.stored", "pm.shadow.stored",
+        "pm.cache.records", "gather_rays", "shadow_rays_skipped"})
     EXPECT_TRUE(j.contains(k)) << k;
   EXPECT_EQ(j["pm.global.stored"]["value"].get<double>() >= 5000, true);
   EXPECT_GT(j["pass_seconds"]["pm: photon shooting"].get<double>(), 0);
@@ -517,9 +569,10 @@ TEST(PmCli, FlagsLayersAndStats) {
   }
   auto help = test::run_caustic({"render", "--help"}, tmp.path());
   std::string out = test::slurp(tmp.path() / "stdout");
-  for (const char* f : {"--photons", "--caustic-photons", "--shadow-photons", "--k", "--caustic-k", "--max-radius",
-                        "--filter", "--gather-rays", "--irradiance-cache", "--cache-accuracy", "--cache-min-pixels",
-                        "--cache-max-pixels", "--shadow-map", "pm-direct"})
+  for (const char* f :
+       {"--photons", "--caustic-photons", "--shadow-photons", "--k", "--caustic-k", "--max-radius",
+        "--filter", "--gather-rays", "--irradiance-cache", "--cache-accuracy", "--cache-min-pixels",
+        "--cache-max-pixels", "--shadow-map", "pm-direct"})
     EXPECT_NE(out.find(f), std::string::npos) << f;
 }
 

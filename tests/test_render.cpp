@@ -16,8 +16,8 @@
 #include "core/sampler.h"
 #include "passes/estimators.h"
 #include "passes/shading.h"
-#include "scenes/loader.h"
 #include "render_util.h"
+#include "scenes/loader.h"
 #include "stats.h"
 
 namespace caustic {
@@ -27,7 +27,8 @@ using test::render_scene;
 
 constexpr double kAlpha = 0.01;
 
-std::vector<double> furnace_means(const Scene& scene, const Camera& cam, Method method, uint32_t spp, int repeats) {
+std::vector<double> furnace_means(const Scene& scene, const Camera& cam, Method method,
+                                  uint32_t spp, int repeats) {
   std::vector<double> means;
   for (int r = 0; r < repeats; ++r) {
     RenderOptions opt;
@@ -85,8 +86,10 @@ TEST(Furnace, PathSeesThroughGlassExactly) {
   }
   const double alpha = test::sidak(kAlpha, 2);
   test::MeanVar mc = test::mean_var(centre);
-  EXPECT_GT(test::t_test_one_sample(centre, 2.0), alpha) << "through glass: " << mc.mean << " +- " << mc.standard_error();
-  EXPECT_GT(test::t_test_one_sample(whole, 2.0), alpha) << "whole image: " << test::mean_var(whole).mean;
+  EXPECT_GT(test::t_test_one_sample(centre, 2.0), alpha)
+      << "through glass: " << mc.mean << " +- " << mc.standard_error();
+  EXPECT_GT(test::t_test_one_sample(whole, 2.0), alpha)
+      << "whole image: " << test::mean_var(whole).mean;
   EXPECT_LT(mc.standard_error() / 2.0, 0.005) << "too noisy to be a test";
 }
 
@@ -106,7 +109,8 @@ TEST(CornellDiffuse, PathAndLightAgreePerBlock) {
       size_t k = 0;
       for (int by = 0; by < kH; by += kB)
         for (int bx = 0; bx < kW; bx += kB)
-          for (int c = 0; c < 3; ++c) v[k++].push_back(test::block_mean(res.film, bx, by, kB, kB, c));
+          for (int c = 0; c < 3; ++c)
+            v[k++].push_back(test::block_mean(res.film, bx, by, kB, kB, c));
     }
     return v;
   };
@@ -119,10 +123,11 @@ TEST(CornellDiffuse, PathAndLightAgreePerBlock) {
     if (a.mean == 0 && b.mean == 0) continue;
     ++tested;
     EXPECT_GT(test::welch_t_test(path[k], light[k]), alpha)
-        << "block " << k / 3 << " channel " << k % 3 << ": path " << a.mean << " +- " << a.standard_error()
-        << ", light " << b.mean << " +- " << b.standard_error();
+        << "block " << k / 3 << " channel " << k % 3 << ": path " << a.mean << " +- "
+        << a.standard_error() << ", light " << b.mean << " +- " << b.standard_error();
     // Power: each block's comparison resolves a 10% difference.
-    EXPECT_LT(std::hypot(a.standard_error(), b.standard_error()), 0.1 * std::max(a.mean, b.mean) / 3.5)
+    EXPECT_LT(std::hypot(a.standard_error(), b.standard_error()),
+              0.1 * std::max(a.mean, b.mean) / 3.5)
         << "block " << k / 3 << " too noisy to test";
   }
   EXPECT_GT(tested, 40);
@@ -136,7 +141,8 @@ struct BlockComparison {
   std::array<double, 3> chi2{}, chi2_p{};
   int blocks = 0;
   double max_z = 0, max_z_p = 1;
-  double mean_rel_se = 0;  // a block's standard error over its mean, averaged: the test's resolution
+  double mean_rel_se =
+      0;  // a block's standard error over its mean, averaged: the test's resolution
 };
 
 BlockComparison compare_blocks(const Film& film, const Image& ref, double ref_noise, int b) {
@@ -171,8 +177,8 @@ BlockComparison compare_blocks(const Film& film, const Image& ref, double ref_no
 /// `path` (independent samples, as the reference used: the per-pixel variance estimate is
 /// then an unbiased estimate of the squared error; with QMC it would overstate it) against a
 /// reference of the same scene in blocks of b x b pixels.
-BlockComparison path_against(const SceneData& data, const Image& ref, double ref_noise, uint32_t spp, uint64_t seed,
-                             int b) {
+BlockComparison path_against(const SceneData& data, const Image& ref, double ref_noise,
+                             uint32_t spp, uint64_t seed, int b) {
   Camera cam = data.cameras.front();
   Scene scene{SceneData(data)};
   RenderOptions opt;
@@ -190,8 +196,8 @@ BlockComparison path_against(const SceneData& data, const Image& ref, double ref
 void expect_agreement(const BlockComparison& r, double resolution) {
   const double alpha = test::sidak(kAlpha, 3);
   for (int c = 0; c < 3; ++c)
-    EXPECT_GT(r.chi2_p[c], alpha) << "channel " << c << ": chi-square " << r.chi2[c] << " over " << r.blocks
-                                  << " blocks";
+    EXPECT_GT(r.chi2_p[c], alpha) << "channel " << c << ": chi-square " << r.chi2[c] << " over "
+                                  << r.blocks << " blocks";
   EXPECT_GT(r.max_z_p, kAlpha) << "largest block |z| " << r.max_z;
   EXPECT_LT(r.mean_rel_se, resolution) << "too noisy to be a test";
 }
@@ -205,7 +211,8 @@ TEST(CornellDiffuse, PathMatchesMitsubaReference) {
   const std::string dir = std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/cornell-diffuse/";
   const Image ref = read_image(dir + "cornell-diffuse.exr");
   ASSERT_GE(ref.channels.size(), 3u);
-  expect_agreement(path_against(load_gltf(dir + "cornell-diffuse.gltf"), ref, 0.0030, 32, 77, 16), 0.025);
+  expect_agreement(path_against(load_gltf(dir + "cornell-diffuse.gltf"), ref, 0.0030, 32, 77, 16),
+                   0.025);
 }
 
 // The default scene, glass and mirror spheres included, against a Mitsuba render of it
@@ -233,7 +240,8 @@ TEST(CornellBox, PathMatchesMitsubaReference) {
     if (m.kind == MaterialKind::Mirror) m.base_color = Color(0.85f), found = true;
   ASSERT_TRUE(found);
   const BlockComparison dimmer = path_against(data, ref, noise, 1024, 78, 16);
-  EXPECT_LT(std::min({dimmer.chi2_p[0], dimmer.chi2_p[1], dimmer.chi2_p[2], dimmer.max_z_p}), kAlpha)
+  EXPECT_LT(std::min({dimmer.chi2_p[0], dimmer.chi2_p[1], dimmer.chi2_p[2], dimmer.max_z_p}),
+            kAlpha)
       << "a mirror 5% too dark went unnoticed";
 }
 
@@ -260,11 +268,13 @@ TEST(Determinism, SameSeedSameImageAcrossThreadCounts) {
         for (int x = 0; x < 24; ++x) two.push_back(r.film.value(x, y));
     }
     ASSERT_EQ(one.size(), two.size());
-    for (size_t i = 0; i < one.size(); ++i) ASSERT_TRUE(one[i] == two[i]) << method_name(m) << " pixel " << i;
+    for (size_t i = 0; i < one.size(); ++i)
+      ASSERT_TRUE(one[i] == two[i]) << method_name(m) << " pixel " << i;
     opt.seed = 6;
     RenderResult other = render_scene(scene, cam, 24, 24, opt);
     bool differs = false;
-    for (int i = 0; i < 24 * 24 && !differs; ++i) differs = !(other.film.value(i % 24, i / 24) == one[i]);
+    for (int i = 0; i < 24 * 24 && !differs; ++i)
+      differs = !(other.film.value(i % 24, i / 24) == one[i]);
     EXPECT_TRUE(differs) << "a different seed must give a different image";
   }
 }
@@ -325,7 +335,8 @@ TEST(PathPackets, EachPathOfAPacketIsWhatItWouldBeAlone) {
 
 /// One path traced with the one-path helpers of passes/shading.h and single rays: what
 /// path_li computes, written the plain way (the numbers drawn by seek / next_*).
-Color scalar_path(const Scene& scene, const RenderOptions& o, const CameraSample& c, Sampler& sampler) {
+Color scalar_path(const Scene& scene, const RenderOptions& o, const CameraSample& c,
+                  Sampler& sampler) {
   sampler.start(c.id.x, c.id.y, c.id.index);
   const LightSet& lights = scene.lights();
   auto hit_weight = [&](float pdf_bsdf, float pdf_light) {
@@ -343,23 +354,27 @@ Color scalar_path(const Scene& scene, const RenderOptions& o, const CameraSample
   for (int depth = 0;; ++depth) {
     if (!hit) {
       if (!is_black(scene.background()))
-        l += beta * scene.background() * (prev_delta ? 1.0f : hit_weight(prev_pdf, lights.pdf_li_environment()));
+        l += beta * scene.background() *
+             (prev_delta ? 1.0f : hit_weight(prev_pdf, lights.pdf_li_environment()));
       return l;
     }
     const Vec3 wo = -ray.d;
     const Color le = scene.emitted(*hit, wo);
     if (!is_black(le))
       l += beta * le *
-           (prev_delta ? 1.0f : hit_weight(prev_pdf, lights.pdf_li_area(prev_p, hit->prim, hit->p, hit->ng)));
+           (prev_delta
+                ? 1.0f
+                : hit_weight(prev_pdf, lights.pdf_li_area(prev_p, hit->prim, hit->p, hit->ng)));
     if (depth >= o.max_depth) return l;
     const Shading sh = shade(scene, *hit, wo);
     const uint32_t dim = dims::bounce(static_cast<uint32_t>(depth));
     Color direct;
     if (!sh.bsdf.is_delta() && o.strategy != Strategy::Bsdf)
-      if (auto d = sample_direct_light(scene, *hit, sh, wo, sampler, dim, o.strategy == Strategy::Mis))
+      if (auto d =
+              sample_direct_light(scene, *hit, sh, wo, sampler, dim, o.strategy == Strategy::Mis))
         if (!scene.occluded(d->shadow)) direct = beta * d->value;
-    const auto next = continue_path(sh, wo, sampler, dim, depth, o.rr_depth, beta, eta_scale, o.termination,
-                                    o.fractional_threshold);
+    const auto next = continue_path(sh, wo, sampler, dim, depth, o.rr_depth, beta, eta_scale,
+                                    o.termination, o.fractional_threshold);
     if (!is_black(direct)) l += direct;
     if (!next) return l;
     beta = next->beta;
@@ -382,8 +397,9 @@ TEST(RussianRoulette, RefractionDoesNotLowerSurvival) {
   m.ior = 1.5f;
   Shading sh{Frame(Vec3(0, 0, 1)), Vec3(0, 0, 1), Bsdf::from_material(m)};
   const Vec3 wo = normalize(Vec3(0.3f, 0.1f, 1.0f));  // outside, above the surface
-  const float u_lobe = 0.999f;  // past the Fresnel reflectance: refract
-  const auto in = sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, Vec2(0.5f, 0.5f), Transport::Radiance);
+  const float u_lobe = 0.999f;                        // past the Fresnel reflectance: refract
+  const auto in =
+      sh.bsdf.sample(sh.frame.to_local(wo), u_lobe, Vec2(0.5f, 0.5f), Transport::Radiance);
   ASSERT_TRUE(in && in->transmission);
   EXPECT_FLOAT_EQ(in->eta, 1.5f);
   const float weight = in->weight.x;  // (1 - F) / (1 - F) / 2.25
@@ -396,21 +412,25 @@ TEST(RussianRoulette, RefractionDoesNotLowerSurvival) {
   EXPECT_FALSE(continue_path(sh, wo, in, 0.96f, 5, 3, Color(1.0f), 1.0f).has_value());
   // Leaving: from inside (the frame's other side), eta 1 / 1.5.
   const Vec3 wo_in = normalize(Vec3(0.1f, 0.05f, -1.0f));
-  const auto out = sh.bsdf.sample(sh.frame.to_local(wo_in), u_lobe, Vec2(0.5f, 0.5f), Transport::Radiance);
+  const auto out =
+      sh.bsdf.sample(sh.frame.to_local(wo_in), u_lobe, Vec2(0.5f, 0.5f), Transport::Radiance);
   ASSERT_TRUE(out && out->transmission);
   const auto left = continue_path(sh, wo_in, out, 0.5f, 5, 3, kept->beta, kept->eta_scale);
   ASSERT_TRUE(left.has_value());
   EXPECT_NEAR(left->eta_scale, 1.0f, 1e-6f);
   // A reflection keeps eta_scale.
-  const auto refl = sh.bsdf.sample(sh.frame.to_local(wo), 0.0f, Vec2(0.5f, 0.5f), Transport::Radiance);
+  const auto refl =
+      sh.bsdf.sample(sh.frame.to_local(wo), 0.0f, Vec2(0.5f, 0.5f), Transport::Radiance);
   ASSERT_TRUE(refl && !refl->transmission);
   const auto reflected = continue_path(sh, wo, refl, 0.5f, 5, 3, Color(1.0f), 2.25f);
   ASSERT_TRUE(reflected.has_value());
   EXPECT_EQ(reflected->eta_scale, 2.25f);
   // Fractional termination reads beta x eta_scale too: 0.006 / 2.25 = 0.0027 is below the
   // threshold 0.005, but the path's 0.006 is not.
-  EXPECT_TRUE(continue_path(sh, wo, in, 0.5f, 5, 3, Color(0.006f), 1.0f, Termination::Fractional, 0.005f));
-  EXPECT_FALSE(continue_path(sh, wo, in, 0.5f, 5, 3, Color(0.004f), 1.0f, Termination::Fractional, 0.005f));
+  EXPECT_TRUE(
+      continue_path(sh, wo, in, 0.5f, 5, 3, Color(0.006f), 1.0f, Termination::Fractional, 0.005f));
+  EXPECT_FALSE(
+      continue_path(sh, wo, in, 0.5f, 5, 3, Color(0.004f), 1.0f, Termination::Fractional, 0.005f));
 }
 
 TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
@@ -419,16 +439,27 @@ TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
   // hits of single-ray calls, as scalar_path gets them), every path of a batch of 16 (the most
   // path_li takes: paths move to the first lanes as others end), and every path alone, must be
   // bit for bit what scalar_path computes: the lane code rounds as the scalar code does, and no
-  // lane's data reaches another. Scenes with glass, mirrors, glossy plates, point and spot lights (light picks that
-  // go to the one-path code), a directional light, an environment and a texture; every
-  // strategy and both terminations.
+  // lane's data reaches another. Scenes with glass, mirrors, glossy plates, point and spot lights
+  // (light picks that go to the one-path code), a directional light, an environment and a texture;
+  // every strategy and both terminations.
   SceneData lit = load_gltf(test::scene_path("cornell-diffuse"));
-  lit.lights.push_back({"point", PunctualKind::Point, {0.2f, 1.2f, 0.3f}, {0, 0, -1}, Color(2.0f), 0, kPi / 4});
-  lit.lights.push_back({"spot", PunctualKind::Spot, {-0.3f, 1.5f, 0.2f}, {0, -1, 0}, Color(3.0f), 0.3f, 0.6f});
-  lit.lights.push_back({"sun", PunctualKind::Directional, {}, normalize(Vec3(0.3f, -1, -0.2f)), Color(0.5f), 0, kPi / 4});
+  lit.lights.push_back(
+      {"point", PunctualKind::Point, {0.2f, 1.2f, 0.3f}, {0, 0, -1}, Color(2.0f), 0, kPi / 4});
+  lit.lights.push_back(
+      {"spot", PunctualKind::Spot, {-0.3f, 1.5f, 0.2f}, {0, -1, 0}, Color(3.0f), 0.3f, 0.6f});
+  lit.lights.push_back({"sun",
+                        PunctualKind::Directional,
+                        {},
+                        normalize(Vec3(0.3f, -1, -0.2f)),
+                        Color(0.5f),
+                        0,
+                        kPi / 4});
   lit.background = Color(0.2f, 0.3f, 0.4f);  // an environment light, seen through the open front
-  lit.textures.push_back({"checker", 2, 2, {Color(0.9f, 0.2f, 0.2f), Color(0.2f, 0.9f, 0.2f),
-                                            Color(0.2f, 0.2f, 0.9f), Color(0.9f, 0.9f, 0.9f)}});
+  lit.textures.push_back({"checker",
+                          2,
+                          2,
+                          {Color(0.9f, 0.2f, 0.2f), Color(0.2f, 0.9f, 0.2f),
+                           Color(0.2f, 0.2f, 0.9f), Color(0.9f, 0.9f, 0.9f)}});
   for (Material& m : lit.materials) m.base_color_texture = 0;
   for (size_t i = 0; i < lit.positions.size(); ++i)
     lit.uvs[i] = {lit.positions[i].x * 3.1f, lit.positions[i].z * 2.3f + lit.positions[i].y};
@@ -454,8 +485,10 @@ TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
   add("cornell-box, fractional termination", load_gltf(test::scene_path("cornell-box")),
       [](RenderOptions& o) { o.termination = Termination::Fractional; });
   add("glossy", load_gltf(test::scene_path("glossy")), none);
-  add("veach-mis, max depth 2", load_gltf(test::scene_path("veach-mis")), [](RenderOptions& o) { o.max_depth = 2; });
-  add("cornell-diffuse with point, spot, directional and environment light and a texture", std::move(lit), none);
+  add("veach-mis, max depth 2", load_gltf(test::scene_path("veach-mis")),
+      [](RenderOptions& o) { o.max_depth = 2; });
+  add("cornell-diffuse with point, spot, directional and environment light and a texture",
+      std::move(lit), none);
   for (Case& c : cases) {
     Camera cam = c.data.cameras.front();
     Scene scene(std::move(c.data));
@@ -491,14 +524,17 @@ TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
           if (!is_black(want)) ++lit_samples;
         }
       }
-    EXPECT_EQ(differ_packed, 0) << c.what << ": " << differ_packed << " of " << total << " samples of packets differ";
-    EXPECT_EQ(differ_alone, 0) << c.what << ": " << differ_alone << " of " << total << " samples alone differ";
+    EXPECT_EQ(differ_packed, 0) << c.what << ": " << differ_packed << " of " << total
+                                << " samples of packets differ";
+    EXPECT_EQ(differ_alone, 0) << c.what << ": " << differ_alone << " of " << total
+                               << " samples alone differ";
     EXPECT_GT(lit_samples, 10) << c.what << ": all but " << lit_samples << " samples are black";
   }
 }
 
 TEST(AllMethods, FiniteOnEveryShippedScene) {
-  for (const char* name : {"cornell-box", "cornell-diffuse", "glossy", "furnace-0.95", "furnace-glass"}) {
+  for (const char* name :
+       {"cornell-box", "cornell-diffuse", "glossy", "furnace-0.95", "furnace-glass"}) {
     SceneData data = load_gltf(test::scene_path(name));
     Camera cam = data.cameras.front();
     Scene scene(std::move(data));
@@ -515,7 +551,8 @@ TEST(AllMethods, FiniteOnEveryShippedScene) {
           sum += average(v);
         }
       EXPECT_GT(sum, 0) << name << " " << method_name(m) << " rendered black";
-      EXPECT_EQ(r.stats.to_json()["nonfinite_samples"]["value"].get<double>(), 0) << name << " " << method_name(m);
+      EXPECT_EQ(r.stats.to_json()["nonfinite_samples"]["value"].get<double>(), 0)
+          << name << " " << method_name(m);
     }
   }
 }

@@ -333,7 +333,8 @@ TEST(Sampler, BatchBounceGivesWhatOneSampleAtATimeGives) {
   // wanted number must be bit-identical to start, seek, next_1d / next_2d at its dimension;
   // the others 0.
   std::vector<SampleId> pool;
-  for (uint64_t index : {0ULL, 1ULL, 2ULL, 3ULL, 4ULL, 5ULL, 6ULL, 7ULL, 8ULL, 13ULL, (1ULL << 32) - 1, 1ULL << 32})
+  for (uint64_t index :
+       {0ULL, 1ULL, 2ULL, 3ULL, 4ULL, 5ULL, 6ULL, 7ULL, 8ULL, 13ULL, (1ULL << 32) - 1, 1ULL << 32})
     pool.push_back({5, 9, index});
   for (uint64_t index : {0ULL, 3ULL, 1ULL << 33}) pool.push_back({6, 9, index});
   pool.push_back({5, 9, 2});  // back to the first pixel
@@ -370,7 +371,8 @@ TEST(Sampler, BatchBounceGivesWhatOneSampleAtATimeGives) {
               const float got[] = {b.light_choice, b.light_point.x, b.light_point.y, b.lobe,
                                    b.dir.x,        b.dir.y,         b.roulette};
               const float expected[] = {choice, point.x, point.y, lobe, dir.x, dir.y, roulette};
-              const uint32_t group[] = {B::kLightChoice, B::kLight, B::kLight, B::kLobe, B::kDir, B::kDir, B::kRoulette};
+              const uint32_t group[] = {B::kLightChoice, B::kLight, B::kLight,   B::kLobe,
+                                        B::kDir,         B::kDir,   B::kRoulette};
               for (int k = 0; k < 7; ++k) {
                 mismatches += bits(got[k]) != bits(want & group[k] ? expected[k] : 0.0f);
                 ++numbers;
@@ -614,7 +616,8 @@ TEST(Sampler, OnePixelsDimensionsStayUncorrelatedOverManyIndices) {
     for (int a = 0; a < kDims; ++a)
       for (int b = a + 1; b < kDims; ++b) {
         const double r = products[a * kDims + b] / n * 12;  // Var(u) = 1/12
-        EXPECT_LT(std::fabs(r) * std::sqrt(double(n)), 5.5) << "seed " << seed << " dims " << a << "," << b << ": r = " << r;
+        EXPECT_LT(std::fabs(r) * std::sqrt(double(n)), 5.5)
+            << "seed " << seed << " dims " << a << "," << b << ": r = " << r;
       }
   }
 }
@@ -718,8 +721,8 @@ TEST(SobolSampler, EstimatesHaveNearlyTheVarianceOfStratifiedSampling) {
            {std::tuple{"1D", ss_1d, var_1d}, {"2D f(x) + g(y)", ss_2d, var_2d}}) {
         const double ratio = ss / pixels / var;
         EXPECT_LT(std::fabs(ratio - 1), 0.10)
-            << what << " m " << m << " dim " << dim << ": variance " << ss / pixels << " vs stratified " << var
-            << " (ratio " << ratio << ")";
+            << what << " m " << m << " dim " << dim << ": variance " << ss / pixels
+            << " vs stratified " << var << " (ratio " << ratio << ")";
       }
     }
   }

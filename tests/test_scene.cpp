@@ -16,12 +16,12 @@ namespace {
 /// A closed icosphere (outward CCW normals) of radius r around c.
 SceneData icosphere(Vec3 c, float r, int subdivisions) {
   const float t = (1 + std::sqrt(5.0f)) / 2;
-  std::vector<Vec3> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                         {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<std::array<uint32_t, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                            {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                            {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                            {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  std::vector<Vec3> v = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                         {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<std::array<uint32_t, 3>> f = {
+      {0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+      {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+      {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
   for (Vec3& p : v) p = normalize(p);
   for (int s = 0; s < subdivisions; ++s) {
     std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
@@ -104,7 +104,8 @@ int edge_misses(Traversal traversal, int rays) {
     const uint32_t e = rng.next_u32() % 3;
     const Vec3 a = corner[e], b = corner[(e + 1) % 3];
     const Vec3 target = a + (b - a) * rng.next_float();
-    const Vec3 o = Vec3(0.3f, -0.2f, 0.1f) + warp::uniform_sphere(rng.next_2d()) * (0.9f * r * rng.next_float());
+    const Vec3 o = Vec3(0.3f, -0.2f, 0.1f) +
+                   warp::uniform_sphere(rng.next_2d()) * (0.9f * r * rng.next_float());
     misses += !scene.intersect(Ray{o, normalize(target - o), kInf}).has_value();
   }
   return misses;
@@ -122,7 +123,8 @@ TEST(Scene, RobustTraversalIsWatertightAtSharedEdges) {
 }
 
 TEST(Scene, TraversalNamesRoundTrip) {
-  for (Traversal t : {Traversal::Robust, Traversal::Fast}) EXPECT_EQ(parse_traversal(traversal_name(t)), t);
+  for (Traversal t : {Traversal::Robust, Traversal::Fast})
+    EXPECT_EQ(parse_traversal(traversal_name(t)), t);
   EXPECT_THROW(parse_traversal("watertight"), std::invalid_argument);
 }
 

@@ -71,7 +71,8 @@ TEST(StudyMetrics, RecoverKnownBiasAndVarianceWithReferenceNoise) {
 /// Least-squares slope of log y against log x.
 double loglog_slope(const std::vector<double>& x, const std::vector<double>& y) {
   double mx = 0, my = 0;
-  for (size_t i = 0; i < x.size(); ++i) mx += std::log(x[i]) / x.size(), my += std::log(y[i]) / y.size();
+  for (size_t i = 0; i < x.size(); ++i)
+    mx += std::log(x[i]) / x.size(), my += std::log(y[i]) / y.size();
   double sxy = 0, sxx = 0;
   for (size_t i = 0; i < x.size(); ++i) {
     sxy += (std::log(x[i]) - mx) * (std::log(y[i]) - my);
@@ -100,10 +101,11 @@ TEST(Study, PathOnFurnaceIsUnbiasedAndVarianceFallsAsOneOverN) {
   const double zc = z_critical(test::sidak(0.01, 5));
   std::vector<double> n, var;
   for (const study::Row& row : r.rows) {
-    EXPECT_LT(std::fabs(row.err.bias2_z), zc) << row.budget << " spp: bias2 " << row.err.bias2 << " ± "
-                                               << row.err.bias2_stderr;
-    std::printf("furnace 0.5, path, %g spp: bias2 %.3g ± %.3g, variance %.4g ± %.2g (W m^-2 sr^-1)^2\n", row.budget,
-                row.err.bias2, row.err.bias2_stderr, row.err.variance, row.err.variance_stderr);
+    EXPECT_LT(std::fabs(row.err.bias2_z), zc)
+        << row.budget << " spp: bias2 " << row.err.bias2 << " ± " << row.err.bias2_stderr;
+    std::printf(
+        "furnace 0.5, path, %g spp: bias2 %.3g ± %.3g, variance %.4g ± %.2g (W m^-2 sr^-1)^2\n",
+        row.budget, row.err.bias2, row.err.bias2_stderr, row.err.variance, row.err.variance_stderr);
     EXPECT_DOUBLE_EQ(row.spp, row.budget);
     n.push_back(row.spp);
     var.push_back(row.err.variance);
@@ -130,14 +132,17 @@ TEST(Study, TerminationPresetDetectsFractionalBias) {
   const study::Row& frac = r.rows[1];
   ASSERT_EQ(rr.value, "rr");
   ASSERT_EQ(frac.value, "fractional");
-  EXPECT_LT(std::fabs(rr.err.bias2_z), z_critical(0.01)) << rr.err.bias2 << " ± " << rr.err.bias2_stderr;
+  EXPECT_LT(std::fabs(rr.err.bias2_z), z_critical(0.01))
+      << rr.err.bias2 << " ± " << rr.err.bias2_stderr;
   EXPECT_LT(frac.err.bias2_p, 0.001) << frac.err.bias2 << " ± " << frac.err.bias2_stderr;
   // The lost energy: paths stop once 0.95^k < 0.01, i.e. after 90 bounces, so the image falls
   // short of 20 by about 20 x 0.95^90 = 0.198 (bias² 0.039).
   EXPECT_NEAR(frac.err.mean - 20, -20 * std::pow(0.95, 90), 0.05);
-  std::printf("termination: rr bias2 %.3g ± %.3g (z %.2f); fractional bias2 %.4g ± %.2g (z %.1f), mean %.4f\n",
-              rr.err.bias2, rr.err.bias2_stderr, rr.err.bias2_z, frac.err.bias2, frac.err.bias2_stderr,
-              frac.err.bias2_z, frac.err.mean);
+  std::printf(
+      "termination: rr bias2 %.3g ± %.3g (z %.2f); fractional bias2 %.4g ± %.2g (z %.1f), mean "
+      "%.4f\n",
+      rr.err.bias2, rr.err.bias2_stderr, rr.err.bias2_z, frac.err.bias2, frac.err.bias2_stderr,
+      frac.err.bias2_z, frac.err.mean);
 }
 
 // MSE = bias² + variance on what the tool reports (JSON and CSV), each computed from its own
@@ -180,7 +185,8 @@ TEST(Study, DecompositionHoldsOnReportedFigures) {
 
 /// Non-void HTML/SVG elements are closed in order. Returns "" or the first problem.
 std::string tag_balance(const std::string& html) {
-  static const std::vector<std::string> kVoid = {"meta", "img", "br", "hr", "input", "link", "!doctype"};
+  static const std::vector<std::string> kVoid = {"meta",  "img",  "br",      "hr",
+                                                 "input", "link", "!doctype"};
   std::vector<std::string> stack;
   for (size_t i = html.find('<'); i != std::string::npos; i = html.find('<', i + 1)) {
     size_t end = html.find('>', i);
@@ -188,13 +194,15 @@ std::string tag_balance(const std::string& html) {
     std::string tag = html.substr(i + 1, end - i - 1);
     if (tag.empty()) return "empty tag";
     const bool closing = tag[0] == '/', self = tag.back() == '/';
-    std::string name = tag.substr(closing ? 1 : 0, tag.find_first_of(" \t\n/>", closing ? 1 : 0) - (closing ? 1 : 0));
+    std::string name = tag.substr(
+        closing ? 1 : 0, tag.find_first_of(" \t\n/>", closing ? 1 : 0) - (closing ? 1 : 0));
     for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     if (self || std::find(kVoid.begin(), kVoid.end(), name) != kVoid.end()) continue;
     if (!closing) {
       stack.push_back(name);
     } else {
-      if (stack.empty() || stack.back() != name) return "</" + name + "> does not close <" + (stack.empty() ? "" : stack.back()) + ">";
+      if (stack.empty() || stack.back() != name)
+        return "</" + name + "> does not close <" + (stack.empty() ? "" : stack.back()) + ">";
       stack.pop_back();
     }
   }
@@ -207,7 +215,8 @@ TEST(StudyReport, RendersInHeadlessChromiumWithoutConsoleErrors) {
   StudySpec spec;
   spec.scene = test::scene_path("furnace-0.5");
   spec.width = spec.height = 16;
-  spec.variants = study::make_variants({Method::Path}, RenderOptions{}, "termination", {"rr", "fractional"});
+  spec.variants =
+      study::make_variants({Method::Path}, RenderOptions{}, "termination", {"rr", "fractional"});
   spec.budget_kind = BudgetKind::Samples;
   spec.budgets = {1, 2};
   spec.repeats = 2;
@@ -223,30 +232,39 @@ TEST(StudyReport, RendersInHeadlessChromiumWithoutConsoleErrors) {
   for (size_t i = html.find("<svg"); i != std::string::npos; i = html.find("<svg", i + 1)) ++svgs;
   EXPECT_EQ(svgs, study::figure_names().size());
   EXPECT_EQ(html.find("<script"), std::string::npos);
-  EXPECT_EQ(html.find("http://"), html.find("http://www.w3.org/2000/svg"));  // only the SVG namespace
+  EXPECT_EQ(html.find("http://"),
+            html.find("http://www.w3.org/2000/svg"));  // only the SVG namespace
   EXPECT_EQ(html.find("https://"), std::string::npos);
   // Every image the report shows exists (Chromium does not log a missing file:// image).
   int images = 0;
-  for (size_t i = html.find("src=\""); i != std::string::npos; i = html.find("src=\"", i + 1), ++images) {
+  for (size_t i = html.find("src=\""); i != std::string::npos;
+       i = html.find("src=\"", i + 1), ++images) {
     const std::string src = html.substr(i + 5, html.find('"', i + 5) - i - 5);
     EXPECT_TRUE(test::fs::is_regular_file(dir.path() / "out" / src)) << src;
   }
-  EXPECT_EQ(images, 1 + 2 * static_cast<int>(r.rows.size()));  // reference, then image and error map per row
+  EXPECT_EQ(images, 1 + 2 * static_cast<int>(
+                                r.rows.size()));  // reference, then image and error map per row
 
   test::TempDir profile("caustic-chromium");
   const test::fs::path dom = dir.path() / "dom.html", log = dir.path() / "chromium.log";
-  const std::string cmd = "timeout 60 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
-                          "--disable-background-networking --disable-component-update --disable-sync "
-                          "--user-data-dir='" + profile.path().string() + "' --enable-logging=stderr --v=0 "
-                          "--dump-dom 'file://" + (dir.path() / "out/report.html").string() + "' > '" + dom.string() +
-                          "' 2> '" + log.string() + "'";
+  const std::string cmd =
+      "timeout 60 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+      "--disable-background-networking --disable-component-update --disable-sync "
+      "--user-data-dir='" +
+      profile.path().string() +
+      "' --enable-logging=stderr --v=0 "
+      "--dump-dom 'file://" +
+      (dir.path() / "out/report.html").string() + "' > '" + dom.string() + "' 2> '" + log.string() +
+      "'";
   const int status = std::system(cmd.c_str());
   ASSERT_EQ(status, 0) << "chromium failed or timed out: " << test::slurp(log);
   const std::string rendered = test::slurp(dom), messages = test::slurp(log);
   size_t dom_svgs = 0;
-  for (size_t i = rendered.find("<svg"); i != std::string::npos; i = rendered.find("<svg", i + 1)) ++dom_svgs;
+  for (size_t i = rendered.find("<svg"); i != std::string::npos; i = rendered.find("<svg", i + 1))
+    ++dom_svgs;
   EXPECT_EQ(dom_svgs, study::figure_names().size());
-  for (const std::string& id : study::figure_names()) EXPECT_NE(rendered.find("id=\"" + id + "\""), std::string::npos) << id;
+  for (const std::string& id : study::figure_names())
+    EXPECT_NE(rendered.find("id=\"" + id + "\""), std::string::npos) << id;
   EXPECT_EQ(messages.find("CONSOLE"), std::string::npos) << messages;
   EXPECT_EQ(messages.find("Uncaught"), std::string::npos) << messages;
   EXPECT_EQ(messages.find("Failed to load"), std::string::npos) << messages;
@@ -264,8 +282,10 @@ TEST(StudyParams, ValidateNamesValuesAndMethods) {
   EXPECT_THROW(study::apply_param(o, "colour", "1"), std::invalid_argument);
   o.method = Method::Path;
   EXPECT_THROW(study::apply_param(o, "termination", "sometimes"), std::invalid_argument);
-  EXPECT_THROW(study::make_variants({Method::Path}, o, "sampler", {"sobol", "sobol"}), std::invalid_argument);
-  for (const auto& p : study::presets()) EXPECT_NO_THROW(study::preset(p.name, kScenes).validate()) << p.name;
+  EXPECT_THROW(study::make_variants({Method::Path}, o, "sampler", {"sobol", "sobol"}),
+               std::invalid_argument);
+  for (const auto& p : study::presets())
+    EXPECT_NO_THROW(study::preset(p.name, kScenes).validate()) << p.name;
 }
 
 }  // namespace
