@@ -112,10 +112,10 @@ PhotonMappingOptions parse_pm_options(const cli::Args& args) {
   pm.gather_source =
       parse_choice("--gather-source", args.text("--gather-source", "photons"), parse_gather_source);
   pm.lightmap = parse_lightmap_options(args, default_render_lightmap().filter_radius);
-  pm.cache_accuracy = static_cast<float>(args.real("--cache-accuracy", 0.25, 1e-3, 10));
-  pm.cache_min_pixels = static_cast<float>(args.real("--cache-min-pixels", 4, 1e-3, 1e6));
-  pm.cache_max_pixels = static_cast<float>(args.real("--cache-max-pixels", 40, 1e-3, 1e6));
-  if (pm.cache_max_pixels < pm.cache_min_pixels)
+  pm.cache.accuracy = static_cast<float>(args.real("--cache-accuracy", 0.25, 1e-3, 10));
+  pm.cache.min_pixels = static_cast<float>(args.real("--cache-min-pixels", 4, 1e-3, 1e6));
+  pm.cache.max_pixels = static_cast<float>(args.real("--cache-max-pixels", 40, 1e-3, 1e6));
+  if (pm.cache.max_pixels < pm.cache.min_pixels)
     throw UsageError("--cache-max-pixels must not be below --cache-min-pixels");
   try {
     pm.validate();

@@ -293,7 +293,7 @@ int main(int argc, char** argv) {
         PhotonQuery q;
         float s = 0;
         for (size_t i = r.begin(); i != r.end(); ++i)
-          s += rp.lookup(q, queries[i].p, queries[i].n).x;
+          s += rp.lookup(queries[i].p, queries[i].n).value_or(Color()).x;
         g_sink += static_cast<uint64_t>(s);
       });
       std::printf("  lookup, %d thread(s): %.0f q/s\n", th, l);

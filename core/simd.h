@@ -8,8 +8,11 @@
 // traced alone.
 #pragma once
 
+#if defined(__SSE__)
 #include <immintrin.h>
+#endif
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 
@@ -37,10 +40,22 @@ inline I4 mask_of(uint32_t bits) {
 }
 /// Bit k set when lane k of m is true.
 inline uint32_t bits_of(I4 m) {
+#if defined(__SSE__)
   return static_cast<uint32_t>(_mm_movemask_ps(reinterpret_cast<__m128>(m)));
+#else
+  return (m[0] < 0 ? 1u : 0u) | (m[1] < 0 ? 2u : 0u) | (m[2] < 0 ? 4u : 0u) | (m[3] < 0 ? 8u : 0u);
+#endif
 }
 
-inline F4 sqrt(F4 v) { return reinterpret_cast<F4>(_mm_sqrt_ps(reinterpret_cast<__m128>(v))); }
+/// IEEE square root lane by lane (SSE's sqrtps, or std::sqrt per lane elsewhere: both are
+/// correctly rounded, so the results are the same).
+inline F4 sqrt(F4 v) {
+#if defined(__SSE__)
+  return reinterpret_cast<F4>(_mm_sqrt_ps(reinterpret_cast<__m128>(v)));
+#else
+  return F4{std::sqrt(v[0]), std::sqrt(v[1]), std::sqrt(v[2]), std::sqrt(v[3])};
+#endif
+}
 inline F4 abs(F4 v) { return reinterpret_cast<F4>(reinterpret_cast<I4>(v) & 0x7fffffff); }
 inline F4 neg(F4 v) {
   return reinterpret_cast<F4>(reinterpret_cast<I4>(v) ^ static_cast<int32_t>(0x80000000u));

@@ -44,7 +44,6 @@ Vec2 uniform_triangle_inverse(Vec2 b);
 
 // ---- inline definitions (on every path vertex) ---------------------------------------
 
-namespace detail {
 /// cos and sin of x in [-pi/4, pi/4] from their Taylor polynomials to x^10 and x^11. Both
 /// series end on a negative term, so the polynomials never exceed the true values (the points
 /// stay inside the disc) and fall short by at most (pi/4)^12 / 12! = 1.2e-10, far below a
@@ -53,7 +52,8 @@ template <typename T>
 struct CosSin {
   T c, s;
 };
-/// (A template so that the four-lane code of the path tracer computes the same values.)
+/// (A template so that the four-lane code of the path tracer, passes/path_lanes.cpp, computes
+/// the same values as concentric_disc.)
 template <typename T>
 inline CosSin<T> cos_sin_quarter(T x) {
   const T x2 = x * x;
@@ -67,7 +67,6 @@ inline CosSin<T> cos_sin_quarter(T x) {
                                                  x2 * (1.0f / 362880 + x2 * (-1.0f / 39916800))))));
   return {c, s};
 }
-}  // namespace detail
 
 inline Vec2 concentric_disc(Vec2 u) {
   const float a = 2 * u.x - 1, b = 2 * u.y - 1;
@@ -78,7 +77,7 @@ inline Vec2 concentric_disc(Vec2 u) {
   // branch on it would be mispredicted half the time.
   const bool side = std::fabs(a) > std::fabs(b);
   const float r = side ? a : b, other = side ? b : a;
-  const detail::CosSin<float> cs = detail::cos_sin_quarter((kPi / 4) * (other / r));
+  const CosSin<float> cs = cos_sin_quarter((kPi / 4) * (other / r));
   // The swap of cos and sin by bit masks (g++ turns a ternary here back into a branch).
   const uint32_t keep = 0u - static_cast<uint32_t>(side);
   const uint32_t c = std::bit_cast<uint32_t>(cs.c), sn = std::bit_cast<uint32_t>(cs.s);

@@ -61,14 +61,19 @@ void raycast_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sa
 /// L [D] S* E: emission and direct light at diffuse hits, recursion through ideal specular.
 void whitted_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler,
                 RayCounts& rays);
-/// L (S|D)* E: unidirectional path tracing, light sampling + BSDF sampling with MIS. The
-/// packet's paths advance in lockstep, one bounce per step, so that each step's shadow rays
-/// and bounce rays are traced as packets too.
+/// L (S|D)* E: unidirectional path tracing, light sampling + BSDF sampling with MIS, for one
+/// camera sample, with single rays (passes/path.cpp): the reference the lane engine equals.
+/// The sampler is started at c.id; c.hit is used when c.traced.
+Color path_li_one(const Scene& scene, const RenderOptions& options, const CameraSample& c,
+                  Sampler& sampler, RayCounts& rays);
+/// path_li_one for up to 16 samples at once (passes/path_lanes.cpp): the paths advance in
+/// lockstep, one bounce per step, so that each step's shadow rays and bounce rays are traced
+/// as packets too. Each sample's radiance is what path_li_one computes for it.
 void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler,
              RayCounts& rays);
 
-/// pm / pm-direct: the per-sample estimator lives in passes/pm.h (pm_li), because it also
-/// reports components for the film layers and counters.
+/// pm, pm-direct and lightmap: the per-sample estimator is PhotonMapping::li (passes/pm.h),
+/// because it also reports components for the film layers and counters.
 
 /// A light-tracing contribution to one pixel (index y * width + x).
 struct Splat {

@@ -103,6 +103,8 @@ void CacheOptions::validate() const {
   if (!(min_pixels <= max_pixels))
     fail("min_pixels (" + std::to_string(min_pixels) + ") must not exceed max_pixels (" +
          std::to_string(max_pixels) + ")");
+  if (finest_stride < 1 || coarsest_stride < finest_stride || coarsest_stride > 4096)
+    fail("overture strides must satisfy 1 <= finest <= coarsest <= 4096");
 }
 
 // ---------------------------------------------------------------------------------------

@@ -14,11 +14,14 @@
 namespace caustic {
 
 struct CacheOptions {
-  float accuracy = 0.2f;    // Ward's a: a record is used where its weight w > 1/a
-  float min_pixels = 1.5f;  // record radius clamp, in pixel footprints at the record
-  float max_pixels = 20.0f;
+  float accuracy = 0.25f;   // Ward's a: a record is used where its weight w > 1/a
+  float min_pixels = 4.0f;  // record radius clamp, in pixel footprints at the record
+  float max_pixels = 40.0f;
   bool neighbor_clamping = true;
   bool gradients = true;  // use translation and rotation gradients when interpolating
+  /// The overture's grids (passes/cache_overture.h): pixel strides coarsest, /2, ..., finest.
+  int coarsest_stride = 16;
+  int finest_stride = 1;
   /// Throws std::invalid_argument when out of range.
   void validate() const;
 };

@@ -10,20 +10,8 @@
 
 namespace caustic {
 
-GatherSource parse_gather_source(std::string_view name) {
-  if (name == "photons") return GatherSource::Photons;
-  if (name == "lightmap") return GatherSource::Lightmap;
-  throw std::invalid_argument("unknown gather source '" + std::string(name) +
-                              "' (expected photons or lightmap)");
-}
-
-std::string_view gather_source_name(GatherSource s) {
-  return s == GatherSource::Lightmap ? "lightmap" : "photons";
-}
-
 bool wants_lightmaps(Method method, const PhotonMappingOptions& po) {
-  return po.lightmaps || method == Method::Lightmap ||
-         (method == Method::Pm && po.gather_source == GatherSource::Lightmap);
+  return po.lightmaps || reads_lightmaps(method, po.gather_source);
 }
 
 Lightmaps prepare_lightmaps(const SceneData& scene, const LightmapOptions& options, Stats& stats,

@@ -7,14 +7,12 @@
 namespace caustic {
 
 MethodNeeds method_needs(const RenderOptions& options) {
+  const MethodInfo& info = method_info(options.method);
   MethodNeeds needs;
-  needs.method = std::string(method_name(options.method));
-  needs.photon_maps = options.method == Method::Pm || options.method == Method::PmDirect ||
-                      options.method == Method::Lightmap;
-  needs.irradiance_cache = options.method == Method::Pm;
-  needs.lightmaps =
-      options.method == Method::Lightmap ||
-      (options.method == Method::Pm && options.pm.gather_source == GatherSource::Lightmap);
+  needs.method = std::string(info.name);
+  needs.photon_maps = info.photon_maps;
+  needs.irradiance_cache = info.irradiance_cache;
+  needs.lightmaps = reads_lightmaps(options.method, options.pm.gather_source);
   return needs;
 }
 

@@ -1,13 +1,13 @@
 // From `auto|on|off` to the maps and passes a render runs: the scene analysis
-// (scenes/analysis.h) when the method uses photon maps, its decisions written into the
+// (passes/analysis.h) when the method uses photon maps, its decisions written into the
 // render options. `caustic render`, `caustic study` and the tests all plan through here.
 #pragma once
 
 #include "core/camera.h"
 #include "core/scene.h"
 #include "core/stats.h"
+#include "passes/analysis.h"
 #include "passes/pass.h"
-#include "scenes/analysis.h"
 
 namespace caustic {
 

@@ -52,9 +52,6 @@ class PhotonMapping {
   /// Adds the image pass's figures (gather rays, skipped shadow rays, cache use) to stats.
   void add_image_stats(Stats& stats, const RayCounts& rays, const PmCounters& counters) const;
 
-  size_t cache_records() const;
-  uint64_t overture_gather_rays() const;
-
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

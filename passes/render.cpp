@@ -16,70 +16,6 @@
 
 namespace caustic {
 
-Method parse_method(std::string_view name) {
-  if (name == "raycast") return Method::Raycast;
-  if (name == "whitted") return Method::Whitted;
-  if (name == "path") return Method::Path;
-  if (name == "light") return Method::Light;
-  if (name == "pm") return Method::Pm;
-  if (name == "pm-direct") return Method::PmDirect;
-  if (name == "lightmap") return Method::Lightmap;
-  throw std::invalid_argument(
-      "unknown method '" + std::string(name) +
-      "' (expected raycast, whitted, path, light, pm, pm-direct or lightmap)");
-}
-
-std::string_view method_name(Method m) {
-  switch (m) {
-    case Method::Raycast:
-      return "raycast";
-    case Method::Whitted:
-      return "whitted";
-    case Method::Path:
-      return "path";
-    case Method::Light:
-      return "light";
-    case Method::Pm:
-      return "pm";
-    case Method::PmDirect:
-      return "pm-direct";
-    case Method::Lightmap:
-      return "lightmap";
-  }
-  return "?";
-}
-
-Strategy parse_strategy(std::string_view name) {
-  if (name == "mis") return Strategy::Mis;
-  if (name == "light") return Strategy::Light;
-  if (name == "bsdf") return Strategy::Bsdf;
-  throw std::invalid_argument("unknown strategy '" + std::string(name) +
-                              "' (expected mis, light or bsdf)");
-}
-
-std::string_view strategy_name(Strategy s) {
-  switch (s) {
-    case Strategy::Mis:
-      return "mis";
-    case Strategy::Light:
-      return "light";
-    case Strategy::Bsdf:
-      return "bsdf";
-  }
-  return "?";
-}
-
-Termination parse_termination(std::string_view name) {
-  if (name == "rr") return Termination::RussianRoulette;
-  if (name == "fractional") return Termination::Fractional;
-  throw std::invalid_argument("unknown termination '" + std::string(name) +
-                              "' (expected rr or fractional)");
-}
-
-std::string_view termination_name(Termination t) {
-  return t == Termination::Fractional ? "fractional" : "rr";
-}
-
 namespace {
 
 constexpr int kTile = 16;
@@ -293,16 +229,11 @@ class Driver {
 
 RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
                     const RenderOptions& options) {
-  if (options.spp == 0 && options.time_budget <= 0)
-    throw std::invalid_argument("spp must be at least 1");
-  if (options.termination == Termination::Fractional &&
-      !(options.fractional_threshold > 0 && options.fractional_threshold < 1))
-    throw std::invalid_argument("fractional_threshold must lie in (0, 1)");
+  options.validate();
   RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}};
   Timer timer;
   std::string label(method_name(options.method));
-  const bool photon_mapping = options.method == Method::Pm || options.method == Method::PmDirect ||
-                              options.method == Method::Lightmap;
+  const bool photon_mapping = uses_photon_maps(options.method);
   if (photon_mapping) result.stats.add_text("method", label);  // first, as for every method
   std::unique_ptr<PhotonMapping> pm;
   if (photon_mapping)

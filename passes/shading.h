@@ -1,7 +1,10 @@
 // Shading helpers shared by the gathering passes: the local frame at a hit, the geometric
-// validity of a direction, next-event estimation, and the MIS power heuristic.
+// validity of a direction, next-event estimation, the MIS weight of emission that a BSDF
+// sample finds, and the continuation of a radiance path (its Russian roulette).
 #pragma once
 
+#include "core/mis.h"
+#include "core/roulette.h"
 #include "core/sampler.h"
 #include "core/scene.h"
 #include "passes/pass.h"
@@ -27,11 +30,24 @@ inline Shading shade(const Scene& scene, const SurfaceHit& hit, Vec3 wo) {
   return s;
 }
 
-inline float power_heuristic(float pdf_a, float pdf_b) {
-  float a = pdf_a * pdf_a, b = pdf_b * pdf_b;
-  if (!(a > 0)) return 0;
-  if (!std::isfinite(a)) return 1;
-  return a / (a + b);
+/// The MIS weight of emission (an emitter or the background) that a BSDF-sampled ray found,
+/// against light sampling at the vertex the ray left: 1 after an ideal specular bounce (no
+/// light sample competes) and with Strategy::Bsdf, 0 with Strategy::Light (light sampling
+/// counts it), else the power heuristic of the BSDF's density against `pdf_light()`, the
+/// density light sampling would have drawn the same point with (called only then: it costs a
+/// light lookup). Every estimator that adds emission found by a BSDF sample weights it here.
+template <typename PdfLight>
+inline float emission_weight(Strategy strategy, bool prev_delta, float pdf_bsdf,
+                             PdfLight pdf_light) {
+  if (prev_delta || strategy == Strategy::Bsdf) return 1.0f;
+  if (strategy == Strategy::Light) return 0.0f;
+  return power_heuristic(pdf_bsdf, pdf_light());
+}
+
+/// GGX surfaces smoother than the photon mapper's glossy threshold (alpha below
+/// `glossy_alpha`) are followed like ideal specular ones.
+inline bool near_specular(const Bsdf& b, float glossy_alpha) {
+  return b.kind == MaterialKind::Glossy && b.alpha < glossy_alpha;
 }
 
 /// What a shadow ray would answer, when something already knows it (the shadow map).
@@ -127,11 +143,22 @@ struct Continuation {
   float eta_scale;  // the path's eta_scale after the bounce (see continue_path)
 };
 
+/// Russian roulette for a radiance walk after a bounce (core/roulette.h): its worth is the
+/// throughput's largest channel times eta_scale. `draw_u()` gives the roulette number and is
+/// called only when the walk can survive at all (q > 0). The new throughput (beta / q), or
+/// nullopt when the walk ends.
+template <typename Draw>
+inline std::optional<Color> radiance_roulette(Color beta, float eta_scale, Draw&& draw_u) {
+  const float q = survival_probability(max_component(beta) * eta_scale, kRadianceSurvivalCap);
+  if (!(q > 0) || !survives(q, draw_u())) return std::nullopt;
+  return beta / q;
+}
+
 /// Continues a path with `bs`, a sample of sh.bsdf toward wo: checks geometric consistency,
-/// updates the throughput, and from `rr_depth` on either plays Russian roulette (number
-/// u_roulette) with survival min(0.95, max channel of beta x eta_scale) or, with
-/// Termination::Fractional, ends the path once that channel falls below
-/// `fractional_threshold` (no compensation: biased). nullopt when the path ends.
+/// updates the throughput, and from `rr_depth` on either plays Russian roulette
+/// (radiance_roulette, number u_roulette) or, with Termination::Fractional, ends the path once
+/// max channel of beta x eta_scale falls below `fractional_threshold` (no compensation:
+/// biased). nullopt when the path ends.
 ///
 /// eta_scale is the product of eta^2 over the path's refractions so far (1 at the camera): it
 /// undoes the 1 / eta^2 that radiance picks up on entering a denser medium and that it loses
@@ -149,9 +176,9 @@ inline std::optional<Continuation> continue_path(
     if (depth + 1 >= rr_depth && !(max_component(beta) * eta_scale >= fractional_threshold))
       return std::nullopt;
   } else if (depth + 1 >= rr_depth) {
-    float q = std::min(max_component(beta) * eta_scale, 0.95f);
-    if (!(q > 0) || u_roulette >= q) return std::nullopt;
-    beta /= q;
+    const auto survived = radiance_roulette(beta, eta_scale, [&] { return u_roulette; });
+    if (!survived) return std::nullopt;
+    beta = *survived;
   }
   return Continuation{ws->wi, beta, ws->s.pdf, ws->s.delta, eta_scale};
 }

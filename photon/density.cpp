@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -103,22 +104,26 @@ class GatherCollector final : public PhotonCollector {
   uint8_t reject_;
 };
 
-/// The nearest photon whose stored normal has dot(normal, n) >= threshold.
-class NearestCompatible final : public PhotonCollector {
+/// The nearest photon whose stored normal faces n (dot >= threshold) and whose disc (squared
+/// radius `radius2[index]`) contains the query point.
+class NearestCovering final : public PhotonCollector {
  public:
-  NearestCompatible(const PhotonMap& map, Vec3 n, float threshold, float max2)
-      : map_(map), n_(n), threshold_(threshold) {
+  NearestCovering(const PhotonMap& map, const std::vector<float>& radius2, Vec3 n, float threshold,
+                  float max2)
+      : map_(map), radius2_(radius2), n_(n), threshold_(threshold) {
     worst2 = std::nextafter(max2, kInf);
   }
   void add(uint32_t i, float d2) override {
+    if (!(d2 <= radius2_[i])) return;
     if (!(dot(map_[i].surface_normal(), n_) >= threshold_)) return;
     best = i;
-    worst2 = d2;  // the tree only reports photons closer than worst2
+    worst2 = d2;  // the tree reports only photons closer than worst2
   }
   std::optional<uint32_t> best;
 
  private:
   const PhotonMap& map_;
+  const std::vector<float>& radius2_;
   Vec3 n_;
   float threshold_;
 };
@@ -227,44 +232,45 @@ RadiancePhotons RadiancePhotons::build(const PhotonMap& global, float fraction,
   RadiancePhotons rp;
   rp.max_radius_ = o.max_radius;
   rp.normal_threshold_ = o.normal_threshold;
-  std::vector<uint32_t> chosen;
+  std::vector<Photon> chosen;
   const double f = fraction;
   for (size_t i = 0; i < global.size(); ++i)
-    if (std::floor((i + 1) * f) > std::floor(i * f)) chosen.push_back(static_cast<uint32_t>(i));
-  std::vector<Photon> out(chosen.size());
+    if (std::floor((i + 1) * f) > std::floor(i * f)) {
+      Photon p = global[i];
+      p.set_normal(side_normal(p, p.incoming()));
+      chosen.push_back(p);
+    }
+  rp.map_ = PhotonMap(std::move(chosen));
+  rp.e_.assign(rp.map_.size(), Color());
+  rp.radius2_.assign(rp.map_.size(), 0.0f);
   tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, chosen.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
-        PhotonQuery q;  // one per task: its buffers warm up after the first few estimates
+      tbb::blocked_range<size_t>(0, rp.map_.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+        static thread_local PhotonQuery q;  // its buffers warm up after the first estimates
         for (size_t j = r.begin(); j != r.end(); ++j) {
-          const Photon& src = global[chosen[j]];
-          Vec3 wi = src.incoming();
-          Vec3 n = side_normal(src, wi);
-          Photon& d = out[j];
-          d = src;
-          d.set_normal(n);
-          d.power = irradiance_estimate(global, q, src.position, n, o);
+          const Photon& p = rp.map_[j];
+          GatherResult g = gather_photons(global, q, p.position, p.surface_normal(), o);
+          Color sum;
+          for (const Neighbor& nb : g.photons)
+            sum += global[nb.index].power * filter_weight(o, nb.dist2, g.radius2);
+          const Color e = sum * (1.0f / (kPi * g.radius2));
+          rp.e_[j] = is_finite(e) ? e : Color();
+          rp.radius2_[j] = g.radius2;
         }
       });
-  rp.map_ = PhotonMap(std::move(out));
   return rp;
 }
 
-std::optional<uint32_t> RadiancePhotons::nearest(PhotonQuery& q, Vec3 x, Vec3 n) const {
-  float nl = length(n);
-  if (map_.empty() || !finite_vec(x) || !finite_vec(n) || !(nl > 0)) return std::nullopt;
-  NearestCompatible c(map_, n / nl, normal_threshold_, max_radius_ * max_radius_);
+std::optional<uint32_t> RadiancePhotons::nearest(Vec3 x, Vec3 n) const {
+  if (map_.empty()) return std::nullopt;
+  NearestCovering c(map_, radius2_, n, normal_threshold_, max_radius_ * max_radius_);
   PhotonQuery::search(map_, x, c);
   return c.best;
 }
 
-Color RadiancePhotons::lookup(PhotonQuery& q, Vec3 x, Vec3 n) const {
-  std::optional<uint32_t> i = nearest(q, x, n);
-  return i ? map_[*i].power : Color(0.0f);
-}
-
-Color RadiancePhotons::lookup(Vec3 x, Vec3 n) const {
-  static thread_local PhotonQuery q;
-  return lookup(q, x, n);
+std::optional<Color> RadiancePhotons::lookup(Vec3 x, Vec3 n) const {
+  const std::optional<uint32_t> i = nearest(x, n);
+  if (!i) return std::nullopt;
+  return e_[*i];
 }
 
 }  // namespace caustic

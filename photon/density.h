@@ -15,6 +15,7 @@
 #include <optional>
 #include <span>
 #include <string_view>
+#include <vector>
 
 #include "core/bsdf.h"
 #include "core/math.h"
@@ -84,34 +85,41 @@ Color irradiance_estimate(const PhotonMap& map, PhotonQuery& query, Vec3 x, Vec3
                           const EstimateOptions& options);
 
 /// Precomputed irradiance at a deterministic subset of the global photons (Christensen 1999)
-/// in its own kD-tree. Each radiance photon is stored as a Photon record whose `power`
-/// holds the irradiance E (W/m^2) and whose normal is the source photon's normal turned to
-/// the side it arrived from; direction and flags are copied from the source photon.
+/// in its own kD-tree: what the final gather reads at its Lambertian ends. Each radiance
+/// photon keeps the source photon's position, direction and flags, with its normal turned to
+/// the side it arrived from, and holds the irradiance E (W/m^2) estimated there and the
+/// squared radius of that estimate's disc.
 class RadiancePhotons {
  public:
   RadiancePhotons() = default;
   /// Photon i of global.photons() is chosen when floor((i + 1) f) > floor(i f), i.e. an
   /// even stride along the map's Morton order; f in (0, 1]. Irradiance is estimated at the
-  /// photon's position with its normal and `options` (in parallel, TBB). Throws on invalid
-  /// options or fraction.
+  /// photon's position with its side normal and `options` (in parallel, TBB). Throws on
+  /// invalid options or fraction.
   static RadiancePhotons build(const PhotonMap& global, float fraction = 0.25f,
                                const EstimateOptions& options = {});
 
   size_t size() const { return map_.size(); }
   bool empty() const { return map_.empty(); }
   const PhotonMap& map() const { return map_; }
+  /// Irradiance (W/m^2) of radiance photon i (an index into map().photons()).
+  Color irradiance(size_t i) const { return e_[i]; }
+  /// Squared radius of radiance photon i's estimate.
+  float radius2(size_t i) const { return radius2_[i]; }
 
-  /// Index (into map().photons()) of the nearest radiance photon within options.max_radius
-  /// whose normal n_r has dot(n_r, n) >= options.normal_threshold, if any. (The search needs
-  /// no buffers today; `query` keeps the signature uniform with the estimators.)
-  std::optional<uint32_t> nearest(PhotonQuery& query, Vec3 x, Vec3 n) const;
-  /// Its irradiance, or zero.
-  Color lookup(PhotonQuery& query, Vec3 x, Vec3 n) const;
-  /// The same through a per-thread PhotonQuery owned by this module.
-  Color lookup(Vec3 x, Vec3 n) const;
+  /// The nearest radiance photon within options.max_radius whose normal n_r has
+  /// dot(n_r, n) >= options.normal_threshold (n unit) and whose estimate's disc contains x.
+  /// Where no photon arrives near x (behind a wall) the nearest radiance photon may lie
+  /// across the wall up to max_radius away; its own disc, set by the photons around it, is
+  /// far smaller, which cuts such light leaks.
+  std::optional<uint32_t> nearest(Vec3 x, Vec3 n) const;
+  /// Its irradiance, or nullopt.
+  std::optional<Color> lookup(Vec3 x, Vec3 n) const;
 
  private:
   PhotonMap map_;
+  std::vector<Color> e_;
+  std::vector<float> radius2_;
   float max_radius_ = 1.0f, normal_threshold_ = 0.9f;
 };
 

@@ -11,17 +11,13 @@
 #include <string>
 #include <vector>
 
+#include "core/roulette.h"
 #include "core/sampler.h"
 #include "core/scene.h"
 #include "core/stats.h"
 #include "photon/photon.h"
 
 namespace caustic {
-
-/// How photon paths end. RussianRoulette is unbiased; Fractional stops a path once its power
-/// falls below a fraction of the emitted power, and loses (without compensation) the energy
-/// the path would have carried further: it is biased, kept for the bias-and-variance suite.
-enum class Termination { RussianRoulette, Fractional };
 
 struct ShootOptions {
   /// Targets of STORED photons per map; 0 = the map is not built. Emission stops after the

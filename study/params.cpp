@@ -76,7 +76,7 @@ void apply_param(RenderOptions& o, const std::string& name, const std::string& v
     }
   } else if (name == "cache-accuracy") {
     need(m == Method::Pm, name, "pm", m);
-    pm.cache_accuracy = static_cast<float>(parse_real(name, value, 1e-3, 10));
+    pm.cache.accuracy = static_cast<float>(parse_real(name, value, 1e-3, 10));
   } else if (name == "irradiance-cache") {
     need(m == Method::Pm, name, "pm", m);
     if (value != "on" && value != "off")

@@ -184,16 +184,25 @@ std::vector<Config> configs() {
   return out;
 }
 
-CacheOptions default_options() { return CacheOptions{}; }
+/// The settings these tests were written for (Ward's a = 0.2, radius clamps of 1.5 and 20
+/// pixel footprints), not the renderer's defaults (CacheOptions{}, passes/options.h's pm):
+/// the tests are about the cache's mechanics, whose expected values follow from these.
+CacheOptions default_options() {
+  CacheOptions o;
+  o.accuracy = 0.2f;
+  o.min_pixels = 1.5f;
+  o.max_pixels = 20.0f;
+  return o;
+}
 
 // ---------------------------------------------------------------------------------------
 // Options and directions
 
 TEST(IrradianceCacheOptions, Validate) {
-  CacheOptions o;
+  CacheOptions o = default_options();
   EXPECT_NO_THROW(o.validate());
   auto bad = [](auto change) {
-    CacheOptions x;
+    CacheOptions x = default_options();
     change(x);
     EXPECT_THROW(x.validate(), std::invalid_argument);
   };
@@ -202,10 +211,10 @@ TEST(IrradianceCacheOptions, Validate) {
   bad([](CacheOptions& x) { x.accuracy = 10.5f; });
   bad([](CacheOptions& x) { x.accuracy = std::nanf(""); });
   bad([](CacheOptions& x) { x.min_pixels = 0; });
-  bad([](CacheOptions& x) { x.min_pixels = 30; });  // above max_pixels
+  bad([](CacheOptions& x) { x.min_pixels = 30; });  // above max_pixels (20)
   bad([](CacheOptions& x) { x.max_pixels = kInf; });
   bad([](CacheOptions& x) { x.min_pixels = std::nanf(""); });
-  CacheOptions edge;
+  CacheOptions edge = default_options();
   edge.accuracy = 10;
   edge.min_pixels = edge.max_pixels = 3;
   EXPECT_NO_THROW(edge.validate());
@@ -266,7 +275,7 @@ TEST(IrradianceCacheWeights, SingleRecordExactAtItsPosition) {
   rec.grad_t[0] = Color(3, -1, 2);  // gradients must not change the value at the record
   rec.grad_r[1] = Color(-4, 1, 1);
   for (bool gradients : {false, true}) {
-    CacheOptions o;
+    CacheOptions o = default_options();
     o.gradients = gradients;
     IrradianceCache cache(unit_bounds(), o);
     cache.insert(std::span(&rec, 1));
@@ -286,7 +295,7 @@ TEST(IrradianceCacheWeights, SingleRecordExactAtItsPosition) {
 TEST(IrradianceCacheWeights, WeightedAverageOfTwo) {
   // Two records on the plane z = 0; gradients off; E = (w1 E1 + w2 E2) / (w1 + w2) with
   // w = 1 / (d / r + sqrt(1 - n.n_i)).
-  CacheOptions o;
+  CacheOptions o = default_options();
   o.gradients = false;
   o.accuracy = 1.0f;
   IrradianceCache cache(unit_bounds(), o);
@@ -308,7 +317,7 @@ TEST(IrradianceCacheWeights, UsableRegionShrinksWithAccuracy) {
   CacheRecord rec = simple_record(Vec3(0, 0, 0), Vec3(0, 0, 1), Color(1.0f), r);
   double previous_reach = kInf;
   for (float a : {0.8f, 0.4f, 0.2f, 0.1f}) {
-    CacheOptions o;
+    CacheOptions o = default_options();
     o.accuracy = a;
     IrradianceCache cache(unit_bounds(), o);
     cache.insert(std::span(&rec, 1));
@@ -332,7 +341,7 @@ TEST(IrradianceCacheWeights, UsableRegionShrinksWithAccuracy) {
 
 TEST(IrradianceCacheWeights, RejectsFacingAwayAndInFront) {
   CacheRecord rec = simple_record(Vec3(0, 0, 0), Vec3(0, 0, 1), Color(1.0f), 1.0f);
-  CacheOptions o;
+  CacheOptions o = default_options();
   o.accuracy = 10;  // so that only the explicit tests reject
   IrradianceCache cache(unit_bounds(), o);
   cache.insert(std::span(&rec, 1));
@@ -347,7 +356,7 @@ TEST(IrradianceCacheWeights, RejectsFacingAwayAndInFront) {
   EXPECT_TRUE(cache.covered(Vec3(0, 0, 0.05f), Vec3(0, 0, 1)));
   EXPECT_TRUE(cache.covered(Vec3(0.2f, 0, 0.05f), Vec3(0, 0, 1)));
   // Default accuracy: the normal test alone rejects a 60 degree difference.
-  IrradianceCache strict(unit_bounds());
+  IrradianceCache strict(unit_bounds(), default_options());
   strict.insert(std::span(&rec, 1));
   EXPECT_TRUE(strict.covered(Vec3(0.01f, 0, 0), Vec3(0, 0, 1)));
   EXPECT_FALSE(strict.covered(Vec3(0.01f, 0, 0), normalize(Vec3(std::sqrt(3.0f), 0, 1))));
@@ -584,7 +593,7 @@ TEST(IrradianceCacheGradients, InterpolationWithGradientsBeatsWithout) {
     double err2[2] = {0, 0};
     int queries = 0;
     for (int with = 0; with < 2; ++with) {
-      CacheOptions o;
+      CacheOptions o = default_options();
       o.accuracy = 0.8f;
       o.gradients = with;
       o.neighbor_clamping = false;
@@ -694,7 +703,7 @@ TEST(IrradianceCacheOctree, MatchesBruteForce) {
   // independent brute force within 1e-4.
   for (float a : {0.2f, 0.6f, 2.0f}) {
     for (bool clamping : {false, true}) {
-      CacheOptions o;
+      CacheOptions o = default_options();
       o.accuracy = a;
       o.neighbor_clamping = clamping;
       Pcg32 rng(1234, static_cast<uint64_t>(a * 10) + clamping);
@@ -762,12 +771,12 @@ TEST(IrradianceCacheOctree, MatchesBruteForce) {
 }
 
 TEST(IrradianceCacheOctree, OutsideBoundsAndHugeRecords) {
-  IrradianceCache cache(unit_bounds(0, 1));
+  IrradianceCache cache(unit_bounds(0, 1), default_options());
   CacheRecord far = simple_record(Vec3(50, 50, 50), Vec3(0, 0, 1), Color(2.0f), 1.0f);
   CacheRecord huge = simple_record(Vec3(0.5f, 0.5f, 0.5f), Vec3(0, 0, 1), Color(3.0f), 1e3f);
   CacheRecord tiny = simple_record(Vec3(0.25f, 0.25f, 0.25f), Vec3(0, 0, 1), Color(4.0f), 1e-9f);
   CacheRecord recs[3] = {far, huge, tiny};
-  CacheOptions o;
+  CacheOptions o = default_options();
   o.neighbor_clamping = false;
   IrradianceCache c2(unit_bounds(0, 1), o);
   c2.insert(recs);
@@ -789,7 +798,7 @@ TEST(IrradianceCacheClamping, BigRecordShrinksNextToSmallOne) {
   CacheRecord small = simple_record(Vec3(2, 0, 0), Vec3(0, 0, 1), Color(2.0f), 1.0f);
   CacheRecord far = simple_record(Vec3(0, 40, 0), Vec3(0, 0, 1), Color(3.0f), 5.0f);
   for (int order = 0; order < 2; ++order) {
-    CacheOptions o;
+    CacheOptions o = default_options();
     o.accuracy = 0.5f;
     IrradianceCache cache(unit_bounds(-50, 50), o);
     std::vector<CacheRecord> recs =
@@ -817,14 +826,14 @@ TEST(IrradianceCacheClamping, BigRecordShrinksNextToSmallOne) {
     }
   }
   // Off: radii untouched.
-  CacheOptions off;
+  CacheOptions off = default_options();
   off.neighbor_clamping = false;
   IrradianceCache cache(unit_bounds(-50, 50), off);
   CacheRecord two[2] = {big, small};
   cache.insert(two);
   EXPECT_FLOAT_EQ(cache.records()[0].r, 10.0f);
   // A chain: each new record bounds all earlier ones by the triangle inequality.
-  CacheOptions on;
+  CacheOptions on = default_options();
   IrradianceCache chain(unit_bounds(-50, 50), on);
   std::vector<CacheRecord> line;
   for (int i = 0; i < 6; ++i)
@@ -845,7 +854,8 @@ TEST(IrradianceCacheClamping, BigRecordShrinksNextToSmallOne) {
 TEST(IrradianceCacheDeterminism, SameOrderSameCacheAnyBatching) {
   Pcg32 rng(99);
   auto recs = random_records(rng, 2000, 0, 10);
-  IrradianceCache one(unit_bounds(0, 10)), many(unit_bounds(0, 10));
+  IrradianceCache one(unit_bounds(0, 10), default_options()),
+      many(unit_bounds(0, 10), default_options());
   one.insert(recs);
   for (size_t i = 0; i < recs.size(); i += 37)
     many.insert(std::span(recs).subspan(i, std::min<size_t>(37, recs.size() - i)));
@@ -882,7 +892,7 @@ TEST(IrradianceCacheDeterminism, SameOrderSameCacheAnyBatching) {
 // Hard cases
 
 TEST(IrradianceCacheHard, EmptyCache) {
-  IrradianceCache cache(unit_bounds());
+  IrradianceCache cache(unit_bounds(), default_options());
   EXPECT_FALSE(cache.interpolate(Vec3(0.0f), Vec3(0, 0, 1)).has_value());
   EXPECT_FALSE(cache.covered(Vec3(0.0f), Vec3(0, 0, 1)));
   EXPECT_FALSE(cache.interpolate_scan(Vec3(0.0f), Vec3(0, 0, 1)).has_value());
@@ -921,7 +931,7 @@ TEST(IrradianceCacheHard, ZeroAndInfiniteDistances) {
   EXPECT_FLOAT_EQ(make_record(Vec3(0.0f), frame, sky, 0.01f, default_options()).r, 0.2f);
   CacheRecord open = make_record(Vec3(0.0f), frame, sky, 0.0f, default_options());
   EXPECT_EQ(open.r, kInf);
-  IrradianceCache cache(unit_bounds());
+  IrradianceCache cache(unit_bounds(), default_options());
   cache.insert(std::span(&open, 1));
   auto e = cache.interpolate(Vec3(100, 0, 0), Vec3(0, 0, 1));
   ASSERT_TRUE(e.has_value());
@@ -940,7 +950,7 @@ TEST(IrradianceCacheHard, ZeroAndInfiniteDistances) {
   EXPECT_EQ(cache.size(), 2u);
   bad = simple_record(Vec3(0.0f), Vec3(0, 0, 5), Color(std::nanf(""), kInf, -1), std::nanf(""));
   bad.grad_t[0] = Color(kInf, 0, 0);
-  IrradianceCache c3(unit_bounds());
+  IrradianceCache c3(unit_bounds(), default_options());
   c3.insert(std::span(&bad, 1));
   EXPECT_TRUE(is_finite(c3.records()[0].e));
   EXPECT_GT(c3.records()[0].r, 0);
@@ -978,7 +988,7 @@ TEST(IrradianceCacheHard, GrazingAndDegenerateGathers) {
     EXPECT_TRUE(is_finite(rec.e)) << m << "x" << n;
     EXPECT_GE(min_component(rec.e), 0);
     for (int a = 0; a < 3; ++a) EXPECT_TRUE(is_finite(rec.grad_t[a]) && is_finite(rec.grad_r[a]));
-    IrradianceCache cache(unit_bounds());
+    IrradianceCache cache(unit_bounds(), default_options());
     cache.insert(std::span(&rec, 1));
     // Grazing queries: normals nearly perpendicular to the record's; finite or rejected.
     for (float eps : {0.0f, 1e-6f, 1e-3f, 0.1f}) {

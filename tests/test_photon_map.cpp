@@ -519,9 +519,10 @@ TEST(RadiancePhotons, LookupAgreesWithDirectEstimate) {
   // At a radiance photon: exactly its precomputed irradiance, equal to a fresh estimate.
   for (size_t i = 0; i < rp.size(); i += 97) {
     const Photon& p = rp.map()[i];
-    Color l = rp.lookup(q, p.position, {0, 0, 1});
-    EXPECT_EQ(l.x, p.power.x);
-    EXPECT_NEAR(l.x, irradiance_estimate(global, q, p.position, {0, 0, 1}, o).x, 1e-6 * l.x);
+    const std::optional<Color> l = rp.lookup(p.position, {0, 0, 1});
+    ASSERT_TRUE(l.has_value());
+    EXPECT_EQ(l->x, rp.irradiance(i).x);
+    EXPECT_NEAR(l->x, irradiance_estimate(global, q, p.position, {0, 0, 1}, o).x, 1e-6 * l->x);
   }
   // Elsewhere: close to the direct estimate, and as accurate against the analytic E. The
   // nearest radiance photon lies ~0.01 away while the gather radius is ~0.05, so the two
@@ -534,7 +535,7 @@ TEST(RadiancePhotons, LookupAgreesWithDirectEstimate) {
   for (int i = 0; i < 400; ++i) {
     Vec3 x((rng.next_float() * 2 - 1) * 1.2f, (rng.next_float() * 2 - 1) * 1.2f, 0);
     double direct = irradiance_estimate(global, q, x, {0, 0, 1}, o).x,
-           look = rp.lookup(x, {0, 0, 1}).x;
+           look = rp.lookup(x, {0, 0, 1}).value_or(Color()).x;
     double truth = point_light_irradiance(x);
     rel.push_back(std::fabs(look - direct) / direct);
     se_lookup += sqr(static_cast<float>((look - truth) / truth));
@@ -549,8 +550,9 @@ TEST(RadiancePhotons, LookupAgreesWithDirectEstimate) {
 }
 
 // In a corner the nearest radiance photon may lie on the wall; a floor lookup must return
-// the nearest radiance photon with a compatible normal (checked against a brute-force scan).
-TEST(RadiancePhotons, LookupPicksACompatibleNormal) {
+// the nearest radiance photon with a compatible normal whose estimate's disc covers the
+// point (checked against a brute-force scan).
+TEST(RadiancePhotons, LookupPicksACompatibleCoveringPhoton) {
   Pcg32 rng(47);
   Vec3 wi = normalize(Vec3(1, 0.3f, 1));
   auto floor = uniform_rect(rng, 10000, {0, -1, 0}, {1, 0, 0}, {0, 2, 0}, {0, 0, 1}, wi, 1e-3f);
@@ -561,32 +563,36 @@ TEST(RadiancePhotons, LookupPicksACompatibleNormal) {
   o.k = 30;
   o.max_radius = 0.3f;
   RadiancePhotons rp = RadiancePhotons::build(global, 0.25f, o);
-  PhotonQuery q;
   int tested = 0;
   for (size_t i = 0; i < rp.size(); ++i) {
     const Photon& w = rp.map()[i];
     if (!(w.surface_normal().x > 0.99f && w.position.z < 0.02f))
       continue;  // wall photons near the floor
     ++tested;
-    // on the wall photon itself, with the wall normal: that photon
-    auto self = rp.nearest(q, w.position, {1, 0, 0});
+    // on the wall photon itself, with the wall normal: that photon (its disc holds itself)
+    auto self = rp.nearest(w.position, {1, 0, 0});
     ASSERT_TRUE(self.has_value());
     EXPECT_EQ(rp.map()[*self].position, w.position);
-    // with the floor normal: a floor photon, the nearest one
+    // with the floor normal: a floor photon, the nearest covering one
     Vec3 x = w.position;
-    auto got = rp.nearest(q, x, {0, 0, 1});
+    auto got = rp.nearest(x, {0, 0, 1});
     ASSERT_TRUE(got.has_value());
     EXPECT_GT(rp.map()[*got].surface_normal().z, 0.99f);
     float best = kInf;
-    for (const Photon& p : rp.map().photons())
-      if (dot(p.surface_normal(), Vec3(0, 0, 1)) >= o.normal_threshold)
-        best = std::min(best, distance2(x, p.position));
+    for (size_t j = 0; j < rp.size(); ++j) {
+      const Photon& p = rp.map()[j];
+      const float d2 = distance2(x, p.position);
+      if (dot(p.surface_normal(), Vec3(0, 0, 1)) >= o.normal_threshold && d2 <= rp.radius2(j))
+        best = std::min(best, d2);
+    }
     EXPECT_EQ(distance2(x, rp.map()[*got].position), best);
-    EXPECT_EQ(rp.lookup(q, x, {0, 0, 1}).x, rp.map()[*got].power.x);
+    EXPECT_EQ(rp.lookup(x, {0, 0, 1})->x, rp.irradiance(*got).x);
   }
   EXPECT_GT(tested, 10);
-  // No compatible photon (normal pointing down): zero.
-  EXPECT_EQ(rp.lookup(q, {0.5f, 0, 0}, {0, 0, -1}).x, 0.0f);
+  // No compatible photon (normal pointing down): none.
+  EXPECT_FALSE(rp.lookup({0.5f, 0, 0}, {0, 0, -1}).has_value());
+  // Far outside every photon's disc (but within max_radius of some): none either.
+  EXPECT_FALSE(rp.lookup({1.2f, 0, 0}, {0, 0, 1}).has_value());
 }
 
 // ---------------------------------------------------------------- hard cases
@@ -603,7 +609,7 @@ TEST(HardCases, EmptyMap) {
               0.0f);
     RadiancePhotons rp = RadiancePhotons::build(*m);
     EXPECT_TRUE(rp.empty());
-    EXPECT_EQ(rp.lookup({0, 0, 0}, {0, 0, 1}).x, 0.0f);
+    EXPECT_FALSE(rp.lookup({0, 0, 0}, {0, 0, 1}).has_value());
   }
   EXPECT_EQ(empty.index_bytes(), 0u);
 }
@@ -721,7 +727,6 @@ TEST(PhotonMapQuery, SteadyStateQueriesAllocateNothing) {
       q.radius(map, x, 0.05f);
       irradiance_estimate(map, q, x, {0, 0, 1}, o);
       radiance_estimate(map, q, x, {0, 0, 1}, {0, 0, 1}, bsdf, frame, o);
-      rp.lookup(q, x, {0, 0, 1});
       rp.lookup(x, {0, 0, 1});
     }
   };

@@ -499,9 +499,9 @@ TEST(PmOptions, InvalidOptionsThrow) {
   bad([](PhotonMappingOptions& p) { p.k = 0; });
   bad([](PhotonMappingOptions& p) { p.max_radius = -1; });
   bad([](PhotonMappingOptions& p) { p.gather_theta = 0; });
-  bad([](PhotonMappingOptions& p) { p.cache_accuracy = 0; });
-  bad([](PhotonMappingOptions& p) { p.cache_max_pixels = p.cache_min_pixels / 2; });
-  bad([](PhotonMappingOptions& p) { p.cache_finest_stride = 0; });
+  bad([](PhotonMappingOptions& p) { p.cache.accuracy = 0; });
+  bad([](PhotonMappingOptions& p) { p.cache.max_pixels = p.cache.min_pixels / 2; });
+  bad([](PhotonMappingOptions& p) { p.cache.finest_stride = 0; });
 }
 
 TEST(PmCli, FlagsLayersAndStats) {

@@ -333,60 +333,6 @@ TEST(PathPackets, EachPathOfAPacketIsWhatItWouldBeAlone) {
               0.01 * static_cast<double>(rays_alone.bounce));
 }
 
-/// One path traced with the one-path helpers of passes/shading.h and single rays: what
-/// path_li computes, written the plain way (the numbers drawn by seek / next_*).
-Color scalar_path(const Scene& scene, const RenderOptions& o, const CameraSample& c,
-                  Sampler& sampler) {
-  sampler.start(c.id.x, c.id.y, c.id.index);
-  const LightSet& lights = scene.lights();
-  auto hit_weight = [&](float pdf_bsdf, float pdf_light) {
-    if (o.strategy == Strategy::Bsdf) return 1.0f;
-    if (o.strategy == Strategy::Light) return 0.0f;
-    return power_heuristic(pdf_bsdf, pdf_light);
-  };
-  Color l, beta(1.0f);
-  float eta_scale = 1;
-  bool prev_delta = true;
-  float prev_pdf = 0;
-  Vec3 prev_p;
-  Ray ray = c.ray;
-  std::optional<SurfaceHit> hit = c.hit;
-  for (int depth = 0;; ++depth) {
-    if (!hit) {
-      if (!is_black(scene.background()))
-        l += beta * scene.background() *
-             (prev_delta ? 1.0f : hit_weight(prev_pdf, lights.pdf_li_environment()));
-      return l;
-    }
-    const Vec3 wo = -ray.d;
-    const Color le = scene.emitted(*hit, wo);
-    if (!is_black(le))
-      l += beta * le *
-           (prev_delta
-                ? 1.0f
-                : hit_weight(prev_pdf, lights.pdf_li_area(prev_p, hit->prim, hit->p, hit->ng)));
-    if (depth >= o.max_depth) return l;
-    const Shading sh = shade(scene, *hit, wo);
-    const uint32_t dim = dims::bounce(static_cast<uint32_t>(depth));
-    Color direct;
-    if (!sh.bsdf.is_delta() && o.strategy != Strategy::Bsdf)
-      if (auto d =
-              sample_direct_light(scene, *hit, sh, wo, sampler, dim, o.strategy == Strategy::Mis))
-        if (!scene.occluded(d->shadow)) direct = beta * d->value;
-    const auto next = continue_path(sh, wo, sampler, dim, depth, o.rr_depth, beta, eta_scale,
-                                    o.termination, o.fractional_threshold);
-    if (!is_black(direct)) l += direct;
-    if (!next) return l;
-    beta = next->beta;
-    eta_scale = next->eta_scale;
-    prev_delta = next->delta;
-    prev_pdf = next->pdf;
-    prev_p = hit->p;
-    ray = Scene::spawn(*hit, next->wi);
-    hit = scene.intersect(ray);
-  }
-}
-
 // Russian roulette inside glass: a refraction into glass (eta 1.5) weights radiance by
 // 1 / 2.25, which leaving gives back. The roulette judges the path by beta x eta_scale, so the
 // entering path survives with 0.95 (not 0.44) and leaves with beta and eta_scale back at 1.
@@ -436,9 +382,9 @@ TEST(RussianRoulette, RefractionDoesNotLowerSurvival) {
 TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
   // path_li shades, light-samples and continues Lambertian vertices four paths at a time and
   // traces in packets. With its packets traced ray by ray (Scene::set_single_ray_lanes: the
-  // hits of single-ray calls, as scalar_path gets them), every path of a batch of 16 (the most
+  // hits of single-ray calls, as path_li_one gets them), every path of a batch of 16 (the most
   // path_li takes: paths move to the first lanes as others end), and every path alone, must be
-  // bit for bit what scalar_path computes: the lane code rounds as the scalar code does, and no
+  // bit for bit what path_li_one computes: the lane code rounds as the scalar code does, and no
   // lane's data reaches another. Scenes with glass, mirrors, glossy plates, point and spot lights
   // (light picks that go to the one-path code), a directional light, an environment and a texture;
   // every strategy and both terminations.
@@ -496,7 +442,7 @@ TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
     PerspectiveCamera camera(cam, 16, 16);
     EstimatorContext ctx{scene, c.opt, nullptr};
     auto sampler = make_sampler(SamplerKind::Sobol, 3, 16);
-    RayCounts rays;
+    RayCounts rays, rays_alone, rays_one;
     int differ_packed = 0, differ_alone = 0, total = 0, lit_samples = 0;
     for (uint32_t y = 0; y < 16; ++y)
       for (uint32_t x = 0; x < 16; ++x) {
@@ -514,10 +460,10 @@ TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
         auto alone = packet;
         path_li(ctx, packet, *sampler, rays);
         for (size_t i = 0; i < packet.size(); ++i) {
-          path_li(ctx, std::span(&alone[i], 1), *sampler, rays);
+          path_li(ctx, std::span(&alone[i], 1), *sampler, rays_alone);
           CameraSample s = packet[i];
           if (!s.traced) s.hit = scene.intersect(s.ray);
-          const Color want = scalar_path(scene, c.opt, s, *sampler);
+          const Color want = path_li_one(scene, c.opt, s, *sampler, rays_one);
           ++total;
           if (!(packet[i].radiance == want)) ++differ_packed;
           if (!(alone[i].radiance == want)) ++differ_alone;
@@ -529,6 +475,11 @@ TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
     EXPECT_EQ(differ_alone, 0) << c.what << ": " << differ_alone << " of " << total
                                << " samples alone differ";
     EXPECT_GT(lit_samples, 10) << c.what << ": all but " << lit_samples << " samples are black";
+    // The same rays, too: the engine traces what the reference traces.
+    EXPECT_EQ(rays.bounce, rays_one.bounce) << c.what;
+    EXPECT_EQ(rays.shadow, rays_one.shadow) << c.what;
+    EXPECT_EQ(rays_alone.bounce, rays_one.bounce) << c.what;
+    EXPECT_EQ(rays_alone.shadow, rays_one.shadow) << c.what;
   }
 }
 

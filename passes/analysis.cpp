@@ -1,4 +1,4 @@
-#include "scenes/analysis.h"
+#include "passes/analysis.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "core/rng.h"
+#include "passes/options.h"
 #include "photon/photon_map.h"
 #include "photon/shadow_vote.h"
 #include "photon/shoot.h"
@@ -98,7 +99,7 @@ class Analyser {
       : scene_(scene), camera_(camera), o_(o) {
     const float diag = length(scene.bounds().extent());
     diagonal_ = std::isfinite(diag) && diag > 0 ? diag : 1.0f;
-    max_radius_ = o.max_radius > 0 ? o.max_radius : 0.05f * diagonal_;
+    max_radius_ = o.max_radius > 0 ? o.max_radius : default_search_radius(scene.bounds());
   }
 
   SceneAnalysis run() {

@@ -1,0 +1,146 @@
+// Render options, in one place: the methods and their names, every options struct with its
+// defaults written once, one validate() per struct, and the rules that follow from a method
+// (which maps it uses, the default search radius). `caustic render | maps | bake | inspect |
+// study`, the help texts and the README's flag tables all read their defaults from here.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <utility>
+
+#include "core/film.h"
+#include "core/math.h"
+#include "core/roulette.h"
+#include "core/sampler.h"
+#include "lightmaps/lightmap.h"
+#include "passes/irradiance_cache.h"
+#include "photon/density.h"
+
+namespace caustic {
+
+enum class Method { Raycast, Whitted, Path, Light, Pm, PmDirect, Lightmap };
+
+/// What each method is and what it can use.
+struct MethodInfo {
+  Method method;
+  std::string_view name;     // "pm-direct"
+  std::string_view summary;  // one line, in Heckbert's notation where it helps
+  bool photon_maps;          // shoots caustic / global / shadow maps (and runs the analysis)
+  bool irradiance_cache;     // final gathering with Ward's cache
+};
+/// Every method, in the order help texts list them.
+std::span<const MethodInfo> methods();
+const MethodInfo& method_info(Method m);
+Method parse_method(std::string_view name);  // throws std::invalid_argument
+std::string_view method_name(Method m);
+/// "raycast, whitted, ... or lightmap" / "raycast | whitted | ...".
+std::string method_list(std::string_view separator, std::string_view last_separator);
+bool uses_photon_maps(Method m);
+
+/// How `path` samples direct light at non-ideal vertices: light sampling and BSDF sampling
+/// combined by the power heuristic (Mis), light sampling only (Light: emitters reached by a
+/// BSDF-sampled ray are not counted there), or BSDF sampling only (Bsdf: no shadow rays;
+/// point, spot and directional lights are then never reached). All three are unbiased for
+/// area lights and the environment.
+enum class Strategy { Mis, Light, Bsdf };
+Strategy parse_strategy(std::string_view name);  // throws std::invalid_argument
+std::string_view strategy_name(Strategy s);
+
+/// Where `pm`'s final gather reads the light at a gather ray's Lambertian end: radiance
+/// photons (Photons), or the lightmaps' full irradiance there (Lightmap; docs/lightmaps.md).
+enum class GatherSource : uint8_t { Photons, Lightmap };
+GatherSource parse_gather_source(std::string_view name);  // throws std::invalid_argument
+std::string_view gather_source_name(GatherSource s);
+
+/// Whether a render reads lightmaps: method lightmap, or pm gathering from them.
+inline bool reads_lightmaps(Method m, GatherSource source) {
+  return m == Method::Lightmap || (m == Method::Pm && source == GatherSource::Lightmap);
+}
+
+/// "40000", "40k", "1.5M", "2G" as a whole number in [lo, hi]. Throws std::invalid_argument
+/// (without a flag name: the caller adds it).
+uint64_t parse_count(std::string_view text, uint64_t lo, uint64_t hi);
+
+/// Final-gather rays "N" or "MxN" (theta x phi strata, M x N <= 65536) as (M, N); for a
+/// plain N, M is the divisor of N nearest sqrt(N / pi) (Ward's rule N = pi M), so that
+/// M x N = N exactly. Throws std::invalid_argument.
+std::pair<uint32_t, uint32_t> parse_gather_rays(std::string_view text);
+
+/// The photon search radius limit when none is given: 5 % of the scene's bounding-box
+/// diagonal, or 5 cm for an empty or degenerate scene (never NaN, never 0).
+float default_search_radius(const Bounds& bounds);
+inline constexpr float kDefaultSearchRadiusFraction = 0.05f;
+
+/// Largest image side accepted, in pixels.
+inline constexpr int kMaxImageSide = 16384;
+/// Largest photon target of any map.
+inline constexpr uint64_t kMaxPhotons = uint64_t(1) << 31;
+
+/// Lightmaps as rendering reads them: LightmapOptions with a 1-texel box filter.
+inline LightmapOptions default_render_lightmap() {
+  LightmapOptions o;
+  o.filter_radius = 1;
+  return o;
+}
+
+/// Photon mapping (`pm`, `pm-direct`, `lightmap`; see docs/pm.md). A zero max_radius means
+/// "from the scene" (default_search_radius).
+struct PhotonMappingOptions {
+  uint64_t global_photons = 200000;   // stored photons in the global map
+  uint64_t caustic_photons = 100000;  // stored photons in the caustic map
+  uint64_t shadow_photons = 100000;   // stored photons in the shadow map (used when shadow_map)
+  uint32_t k = 100;              // photons per global-map estimate (radiance photons, glossy hits)
+  uint32_t caustic_k = 50;       // photons per caustic estimate
+  uint32_t shadow_k = 16;        // shadow-map photons consulted per light sample
+  float max_radius = 0;          // search radius limit, metres; 0 = default_search_radius
+  Filter filter = Filter::Cone;  // density-estimation filter (caustic and global estimates)
+  float flatten = 1.0f;  // EstimateOptions::flatten (1: spherical search, no curvature bias)
+  float radiance_photon_fraction = 0.25f;  // share of global photons that become radiance photons
+  uint32_t gather_theta = 4, gather_phi = 16;  // final gather strata: M (theta) x N (phi) rays
+  bool irradiance_cache = true;
+  CacheOptions cache;       // Ward's cache: accuracy, record radius clamps, overture strides
+  bool shadow_map = false;  // Jensen's shadow photons decide visibility where they agree
+  /// Lightmaps (docs/lightmaps.md): bake them in the shooting pass. Method lightmap and gather
+  /// source lightmap bake them whatever this says.
+  bool lightmaps = false;
+  GatherSource gather_source = GatherSource::Photons;
+  LightmapOptions lightmap = default_render_lightmap();  // atlas density or budget, filter
+  /// Which maps and passes run; the app sets them from `auto|on|off` and the scene analysis
+  /// (passes/analysis.h). No caustic map: caustic_photons are not shot. No global map: no
+  /// global photons, radiance photons, final gathering or irradiance cache; the indirect
+  /// term is zero (the analysis turns it off only where no L D D path can reach the eye).
+  bool caustic_map = true;
+  bool global_map = true;
+  /// Eye paths continue through S (and near-S glossy) surfaces; off only where the analysis
+  /// saw no such surface from the camera (an S hit then ends the eye path).
+  bool specular_recursion = true;
+  /// GGX surfaces with roughness below this are followed like ideal specular ones (one BSDF
+  /// sample, next-event estimation with MIS); rougher ones are gathered (BSDF-sampled,
+  /// uncached).
+  float glossy_roughness = 0.2f;
+  void validate() const;  // throws std::invalid_argument naming the field
+};
+
+struct RenderOptions {
+  Method method = Method::Pm;
+  uint32_t spp = 16;       // samples per pixel (light: light paths per pixel)
+  double time_budget = 0;  // seconds; > 0 renders progressively until spent
+  int max_depth = 1024;    // maximum scattering events per path; Russian roulette ends paths
+  int rr_depth = 3;        // bounces before Russian roulette starts
+  /// `path` only (pm keeps Russian roulette): RussianRoulette is unbiased; Fractional ends a
+  /// path, from rr_depth on, once its throughput's largest channel falls below
+  /// fractional_threshold, losing the rest of its energy (biased, for the study suite).
+  Termination termination = Termination::RussianRoulette;
+  float fractional_threshold = 0.01f;  // in (0, 1)
+  Strategy strategy = Strategy::Mis;   // `path` only: direct-light sampling strategy
+  SamplerKind sampler = SamplerKind::Sobol;
+  uint64_t seed = 0;
+  FilmLayers layers;
+  bool quiet = false;       // no progress bar
+  PhotonMappingOptions pm;  // photon-mapping methods only
+  void validate() const;    // throws std::invalid_argument naming the field
+};
+
+}  // namespace caustic
