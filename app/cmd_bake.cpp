@@ -80,7 +80,9 @@ int cmd_bake(const std::vector<std::string>& argv) {
   }
   ShootOptions shoot;
   shoot.global_photons = static_cast<uint64_t>(args.integer("--photons", 1000000, 1, 1LL << 31));
-  shoot.max_depth = static_cast<int>(args.integer("--max-depth", 1024, 1, 100000));
+  shoot.max_depth = static_cast<int>((args.integer("--max-depth", -1, -1, kMaxPathDepth) == -1
+                                          ? kMaxPathDepth
+                                          : args.integer("--max-depth", -1, -1, kMaxPathDepth)));
   shoot.sampler = parse_choice("--sampler", args.text("--sampler", "sobol"), parse_sampler_kind);
   shoot.seed = args.unsigned_integer("--seed", 0);
   shoot.quiet = args.flag("--quiet");

@@ -178,7 +178,9 @@ int cmd_render(const std::vector<std::string>& argv) {
   opt.sampler = parse_choice("--sampler", args.text("--sampler", "sobol"), parse_sampler_kind);
   opt.spp = static_cast<uint32_t>(args.integer("--spp", 16, 1, 10000000));
   opt.time_budget = args.real("--time", 0, 1e-3, 1e7);
-  opt.max_depth = static_cast<int>(args.integer("--max-depth", 1024, 1, 100000));
+  opt.max_depth = static_cast<int>((args.integer("--max-depth", -1, -1, kMaxPathDepth) == -1
+                                        ? kMaxPathDepth
+                                        : args.integer("--max-depth", -1, -1, kMaxPathDepth)));
   opt.rr_depth = static_cast<int>(args.integer("--rr-depth", 3, 1, 100000));
   opt.termination =
       parse_choice("--termination", args.text("--termination", "rr"), parse_termination);

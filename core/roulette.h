@@ -11,7 +11,10 @@
 // See docs/passes.md ("Russian roulette").
 #pragma once
 
+#include <optional>
 #include <string_view>
+
+#include "core/math.h"
 
 namespace caustic {
 
@@ -22,25 +25,53 @@ enum class Termination { RussianRoulette, Fractional };
 Termination parse_termination(std::string_view name);  // "rr" | "fractional"; throws
 std::string_view termination_name(Termination t);
 
-/// The most a radiance walk's survival probability can be.
-inline constexpr float kRadianceSurvivalCap = 0.95f;
-/// ... and an importance walk's (photons keep their power: survival = albedo).
-inline constexpr float kImportanceSurvivalCap = 1.0f;
-
-/// Survival probability of a walk of worth x: min(x, cap), with std::min's choice on ties and
-/// NaN (a NaN worth gives NaN, which never survives). A template, so that the four-lane code
-/// (simd::F4, GCC vectors) runs the same rule lane by lane.
+/// Survival probability of a walk of worth x: min(x, 1), with std::min's choice on ties and
+/// NaN (a NaN worth gives NaN, which never survives). Never capped below 1: a cap q_max < 1
+/// makes a walk's weight grow by a / q_max per bounce on surfaces of albedo a, and the
+/// estimator's variance infinite once a^2 > q_max (Caustic's old cap of 0.95, as Mitsuba
+/// 3's, failed on albedo 0.99 furnaces). With min(x, 1) a radiance walk's weight times
+/// eta_scale stays at most 1 and a photon's power never grows. A template, so that the
+/// four-lane code (simd::F4, GCC vectors) runs the same rule lane by lane.
 template <typename F>
-inline F survival_probability(F worth, float cap) {
-  const F c = F{} + cap;
-  return c < worth ? c : worth;
+inline F survival_probability(F worth) {
+  const F one = F{} + 1.0f;
+  return one < worth ? one : worth;
 }
+
+/// The safety stop of walks without a depth limit (--max-depth -1, the default): 65536
+/// bounces. Russian roulette ends walks long before, unless nearly every bounce keeps all of
+/// the walk's worth (albedo above about 0.9999 along the whole walk, where the exact
+/// radiance is infinite or at least 10^4 times the emission).
+inline constexpr int kMaxPathDepth = 65536;
 
 /// Whether a walk with survival probability q goes on, given its roulette number u in [0, 1):
 /// q > 0 and u < q (a template for the four-lane code too: there it is a lane mask).
 template <typename F>
 inline auto survives(F q, F u) {
   return (q > F{}) & (u < q);
+}
+
+/// Russian roulette for a radiance walk after a bounce: its worth is the throughput's largest
+/// channel times eta_scale. `draw_u()` gives the roulette number and is called only when the
+/// walk can survive at all (q > 0). The new throughput (beta / q), or nullopt when the walk
+/// ends.
+template <typename Draw>
+inline std::optional<Color> radiance_roulette(Color beta, float eta_scale, Draw&& draw_u) {
+  const float q = survival_probability(max_component(beta) * eta_scale);
+  if (!(q > 0) || !survives(q, draw_u())) return std::nullopt;
+  return beta / q;
+}
+
+/// Russian roulette for an importance walk (a photon, a light path) at a bounce of weight w
+/// (the BSDF sample's weight with the adjoint shading-normal correction): its worth is w's
+/// largest channel, Jensen's albedo rule. `draw_u()` is called only when 0 < q < 1. The
+/// factor the walk's power is multiplied by (w / q: the power never grows), or nullopt.
+template <typename Draw>
+inline std::optional<Color> importance_roulette(Color w, Draw&& draw_u) {
+  const float q = survival_probability(max_component(w));
+  if (!(q > 0)) return std::nullopt;
+  if (q < 1 && !survives(q, draw_u())) return std::nullopt;
+  return w / q;
 }
 
 }  // namespace caustic

@@ -13,6 +13,7 @@
 #include "core/camera.h"
 #include "core/lights.h"
 #include "core/material.h"
+#include "core/roulette.h"
 #include "core/scene.h"
 #include "core/stats.h"
 
@@ -26,7 +27,7 @@ struct AnalysisOptions {
   uint64_t max_emitted = 1 << 17;   // emission cap per pilot map
   /// Glossy surfaces below this roughness count as S for the eye (as pm follows them).
   float glossy_roughness = 0.2f;
-  int max_depth = 1024;
+  int max_depth = kMaxPathDepth;
   uint64_t seed = 0;
   /// The gathering pass's shadow-map settings, for the cost model.
   uint64_t shadow_map_photons = 100000;

@@ -36,7 +36,7 @@ FinalGather::Hit FinalGather::trace(const SurfaceHit& from, Vec3 wi, Pcg32& rng,
   Hit out;
   Ray ray = Scene::spawn(from, wi);
   Color beta(1.0f);
-  const float eta_scale = 1;  // (not tracked here yet)
+  float eta_scale = 1;  // product of eta^2 over the refractions (continue_path)
   const int limit = std::min(max_depth_, kMaxChain);
   for (int depth = 0;; ++depth) {
     ++rays.gather;
@@ -57,6 +57,7 @@ FinalGather::Hit FinalGather::trace(const SurfaceHit& from, Vec3 wi, Pcg32& rng,
     if (!ws) return out;
     const Vec3 d = ws->wi;
     beta *= ws->s.weight;
+    if (ws->s.transmission) eta_scale *= ws->s.eta * ws->s.eta;
     if (depth + 1 >= rr_depth_) {
       const auto survived = radiance_roulette(beta, eta_scale, [&] { return rng.next_float(); });
       if (!survived) return out;

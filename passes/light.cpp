@@ -83,12 +83,16 @@ void light_trace(const EstimatorContext& ctx, const PerspectiveCamera& camera, S
         sh, wo, sh.bsdf.sample(sh.frame.to_local(wo), sampler, dim, Transport::Importance));
     if (!ws) break;
     const Vec3 wi = ws->wi;
-    beta *= ws->s.weight * shading_correction(wo, wi, sh.ng, sh.frame.n);
-    if (depth >= ctx.options.rr_depth) {
-      float q = std::min(max_component(ws->s.weight), 0.95f);
-      sampler.seek(dim + dims::kRoulette);
-      if (!(q > 0) || sampler.next_1d() >= q) break;
-      beta /= q;
+    const Color w = ws->s.weight * shading_correction(wo, wi, sh.ng, sh.frame.n);
+    if (depth >= ctx.options.rr_depth) {  // importance_roulette: the power never grows
+      const auto factor = importance_roulette(w, [&] {
+        sampler.seek(dim + dims::kRoulette);
+        return sampler.next_1d();
+      });
+      if (!factor) break;
+      beta *= *factor;
+    } else {
+      beta *= w;
     }
     ray = Scene::spawn(*hit, wi);
   }

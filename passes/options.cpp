@@ -182,7 +182,8 @@ void RenderOptions::validate() const {
   if (spp == 0 && time_budget <= 0) throw invalid_argument("spp must be at least 1");
   if (!(time_budget >= 0) || !std::isfinite(time_budget))
     throw invalid_argument("time budget must be finite and >= 0 seconds");
-  if (max_depth < 1) throw invalid_argument("max depth must be at least 1");
+  if (max_depth < 1 || max_depth > kMaxPathDepth)
+    throw invalid_argument("max depth must be in 1.." + std::to_string(kMaxPathDepth));
   if (rr_depth < 1) throw invalid_argument("rr depth must be at least 1");
   if (termination == Termination::Fractional &&
       !(fractional_threshold > 0 && fractional_threshold < 1))

@@ -125,10 +125,11 @@ struct PhotonMappingOptions {
 
 struct RenderOptions {
   Method method = Method::Pm;
-  uint32_t spp = 16;       // samples per pixel (light: light paths per pixel)
-  double time_budget = 0;  // seconds; > 0 renders progressively until spent
-  int max_depth = 1024;    // maximum scattering events per path; Russian roulette ends paths
-  int rr_depth = 3;        // bounces before Russian roulette starts
+  uint32_t spp = 16;              // samples per pixel (light: light paths per pixel)
+  double time_budget = 0;         // seconds; > 0 renders progressively until spent
+  int max_depth = kMaxPathDepth;  // most scattering events per path (default: no limit but
+                                  // the safety stop; Russian roulette ends paths)
+  int rr_depth = 3;               // bounces before Russian roulette starts
   /// `path` only (pm keeps Russian roulette): RussianRoulette is unbiased; Fractional ends a
   /// path, from rr_depth on, once its throughput's largest channel falls below
   /// fractional_threshold, losing the rest of its energy (biased, for the study suite).

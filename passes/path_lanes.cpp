@@ -389,7 +389,7 @@ void LaneEngine::lambert_step(size_t g, int depth) {
     if (o_.termination == Termination::Fractional) {
       ok &= simd::max_component(nb) * eta_scale >= o_.fractional_threshold;
     } else {  // radiance_roulette (passes/shading.h)
-      const F4 q = survival_probability(simd::max_component(nb) * eta_scale, kRadianceSurvivalCap);
+      const F4 q = survival_probability(simd::max_component(nb) * eta_scale);
       ok &= survives(q, lanes4(st.u, g, [](const BounceNumbers& n) { return n.roulette; }));
       nb = simd::div(nb, q);
     }

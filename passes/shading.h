@@ -143,17 +143,6 @@ struct Continuation {
   float eta_scale;  // the path's eta_scale after the bounce (see continue_path)
 };
 
-/// Russian roulette for a radiance walk after a bounce (core/roulette.h): its worth is the
-/// throughput's largest channel times eta_scale. `draw_u()` gives the roulette number and is
-/// called only when the walk can survive at all (q > 0). The new throughput (beta / q), or
-/// nullopt when the walk ends.
-template <typename Draw>
-inline std::optional<Color> radiance_roulette(Color beta, float eta_scale, Draw&& draw_u) {
-  const float q = survival_probability(max_component(beta) * eta_scale, kRadianceSurvivalCap);
-  if (!(q > 0) || !survives(q, draw_u())) return std::nullopt;
-  return beta / q;
-}
-
 /// Continues a path with `bs`, a sample of sh.bsdf toward wo: checks geometric consistency,
 /// updates the throughput, and from `rr_depth` on either plays Russian roulette
 /// (radiance_roulette, number u_roulette) or, with Termination::Fractional, ends the path once

@@ -189,13 +189,16 @@ class PathTracer {
         }
       } else {
         // Survival with the sampled weight: power stays constant on grey surfaces.
-        const float q = std::min(1.0f, max_component(w));
-        if (!(q > 0)) return;
-        if (q < 1) {
-          s.seek(dim + dims::kRoulette);
-          if (s.next_1d() >= q) return;
+        if (!is_finite(w)) {
+          ++out.nonfinite;
+          return;
         }
-        beta *= w / q;
+        const auto factor = importance_roulette(w, [&] {
+          s.seek(dim + dims::kRoulette);
+          return s.next_1d();
+        });
+        if (!factor) return;
+        beta *= *factor;
       }
       if (!is_finite(beta)) {
         ++out.nonfinite;

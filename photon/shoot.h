@@ -31,7 +31,7 @@ struct ShootOptions {
   /// below this; must lie in (0, 1).
   float fractional_threshold = 0.01f;
   /// Surface hits per path, at least 1 (the shadow map: surfaces crossed per emitted ray).
-  int max_depth = 1024;
+  int max_depth = kMaxPathDepth;
   SamplerKind sampler = SamplerKind::Sobol;
   uint64_t seed = 0;
   bool quiet = false;  // progress bar on stderr unless quiet

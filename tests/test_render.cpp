@@ -335,7 +335,8 @@ TEST(PathPackets, EachPathOfAPacketIsWhatItWouldBeAlone) {
 
 // Russian roulette inside glass: a refraction into glass (eta 1.5) weights radiance by
 // 1 / 2.25, which leaving gives back. The roulette judges the path by beta x eta_scale, so the
-// entering path survives with 0.95 (not 0.44) and leaves with beta and eta_scale back at 1.
+// entering path survives with probability 1 (not 0.44) and leaves with beta and eta_scale
+// back at 1.
 TEST(RussianRoulette, RefractionDoesNotLowerSurvival) {
   Material m;
   m.kind = MaterialKind::Dielectric;
@@ -350,12 +351,19 @@ TEST(RussianRoulette, RefractionDoesNotLowerSurvival) {
   EXPECT_FLOAT_EQ(in->eta, 1.5f);
   const float weight = in->weight.x;  // (1 - F) / (1 - F) / 2.25
   EXPECT_NEAR(weight, 1 / 2.25f, 1e-6f);
-  // u = 0.9: kept at survival 0.95; a roulette on beta alone (0.44) would have ended the path.
+  // u = 0.9: kept at survival 1 with its weight unchanged; a roulette on beta alone (0.44)
+  // would have ended the path.
   const auto kept = continue_path(sh, wo, in, 0.9f, 5, 3, Color(1.0f), 1.0f);
   ASSERT_TRUE(kept.has_value());
   EXPECT_FLOAT_EQ(kept->eta_scale, 2.25f);
-  EXPECT_NEAR(kept->beta.x, weight / 0.95f, 1e-6f);
-  EXPECT_FALSE(continue_path(sh, wo, in, 0.96f, 5, 3, Color(1.0f), 1.0f).has_value());
+  EXPECT_FLOAT_EQ(kept->beta.x, weight);
+  EXPECT_TRUE(continue_path(sh, wo, in, 0.9999f, 5, 3, Color(1.0f), 1.0f).has_value());
+  // A path worth 0.5 (beta 0.5 x eta_scale 2.25 x 1 / 2.25) survives with 0.5, and its weight
+  // doubles; above 0.5 it ends.
+  const auto half = continue_path(sh, wo, in, 0.4f, 5, 3, Color(0.5f), 1.0f);
+  ASSERT_TRUE(half.has_value());
+  EXPECT_FLOAT_EQ(half->beta.x, weight);
+  EXPECT_FALSE(continue_path(sh, wo, in, 0.6f, 5, 3, Color(0.5f), 1.0f).has_value());
   // Leaving: from inside (the frame's other side), eta 1 / 1.5.
   const Vec3 wo_in = normalize(Vec3(0.1f, 0.05f, -1.0f));
   const auto out =
