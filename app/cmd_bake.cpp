@@ -1,8 +1,5 @@
 // caustic bake: shoot the global photon map into lightmaps and write a copy of the scene with
 // them attached (TEXCOORD_1 + images), for real-time engines. See docs/lightmaps.md.
-#include <tbb/global_control.h>
-#include <tbb/info.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -17,33 +14,10 @@
 
 namespace caustic::app {
 
-using cli::FlagSpec;
 using cli::UsageError;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::vector<FlagSpec> bake_flags() {
-  std::vector<FlagSpec> flags = {
-      {"--output", "-o", "OUT.gltf",
-       "the baked scene; lightmap images are written beside it (default: baked.gltf)"},
-      {"--photons", "", "N",
-       "photons stored in the global map and baked, 1..2^31 (default: 1000000)"},
-      {"--max-depth", "", "D", "surface hits per photon path, 1..100000 (default: 1024)"},
-      {"--sampler", "", "NAME",
-       "photon emission sequence: independent | stratified | halton | hammersley | sobol (default: "
-       "sobol)"},
-      {"--seed", "", "S", "random seed (default: 0)"},
-      {"--threads", "", "T", "worker threads, 0 = one per core (default: 0)"},
-      traversal_flag(),
-      {"--stats", "", "OUT.json", "also write the run's statistics as JSON"},
-      {"--quiet", "-q", "", "no progress bars"},
-      {"--help", "-h", "", "print this help"},
-  };
-  for (FlagSpec f : lightmap_flags(default_render_lightmap().filter_radius))
-    flags.insert(flags.end() - 3, f);
-  return flags;
-}
 
 /// R G B of the front full irradiance divided by pi and by `scale`: the PNG engines read.
 Image png_image(const Lightmaps& maps, size_t mesh, float& scale) {
@@ -64,51 +38,51 @@ Image png_image(const Lightmaps& maps, size_t mesh, float& scale) {
 
 }  // namespace
 
+std::vector<std::string_view> bake_flag_names() {
+  return join({{"--output", "--photons", "--max-depth", "--seed", "--sampler", "--threads",
+                "--traversal", "--stats", "--quiet"},
+               lightmap_flag_names()});
+}
+
 int cmd_bake(const std::vector<std::string>& argv) {
-  const auto specs = bake_flags();
+  const auto specs = command_flags("bake", bake_flag_names());
   cli::Args args(specs, argv, 1);
   if (args.flag("--help")) {
-    std::fputs(
-        cli::format_help(
-            "caustic bake [SCENE] -o OUT.gltf [options]",
-            "Shoots the global photon map of SCENE into one lightmap per mesh and writes a copy\n"
-            "of the scene with the lightmaps attached (TEXCOORD_1, PNG + EXR images).",
-            specs)
-            .c_str(),
-        stdout);
+    std::fputs(cli::format_help(
+                   "caustic bake [SCENE] -o OUT.gltf [options]",
+                   "Shoots the global photon map of SCENE into one lightmap per mesh and writes a "
+                   "copy\nof the scene with the lightmaps attached (TEXCOORD_1, PNG + EXR images).",
+                   specs)
+                   .c_str(),
+               stdout);
     return 0;
   }
+  const CommonOptions common = parse_common(args);
   ShootOptions shoot;
-  shoot.global_photons = static_cast<uint64_t>(args.integer("--photons", 1000000, 1, 1LL << 31));
-  shoot.max_depth = static_cast<int>((args.integer("--max-depth", -1, -1, kMaxPathDepth) == -1
-                                          ? kMaxPathDepth
-                                          : args.integer("--max-depth", -1, -1, kMaxPathDepth)));
-  shoot.sampler = parse_choice("--sampler", args.text("--sampler", "sobol"), parse_sampler_kind);
-  shoot.seed = args.unsigned_integer("--seed", 0);
-  shoot.quiet = args.flag("--quiet");
+  shoot.global_photons = count_flag(args, "--photons", kBakeDefaultPhotons, 0, kMaxPhotons);
+  if (shoot.global_photons == 0) throw UsageError("--photons: bake needs at least 1 photon");
+  shoot.max_depth = max_depth_flag(args);
+  shoot.sampler = common.sampler;
+  shoot.seed = common.seed;
+  shoot.quiet = common.quiet;
   shoot.record_hits = true;
   const LightmapOptions lo = parse_lightmap_options(args, default_render_lightmap().filter_radius);
-  const long long threads = args.integer("--threads", 0, 0, 1024);
-  const Traversal traversal = parse_traversal_flag(args);
   const std::string output = args.text("--output", "baked.gltf");
   check_writable_destination("--output", output, ".gltf");
   auto stats_path = args.get("--stats");
   if (stats_path) check_writable_destination("--stats", *stats_path, ".json");
 
-  const std::string scene_path =
-      args.positionals().empty() ? default_scene() : args.positionals()[0];
   Stats stats;
-  Timer load_timer;
-  Scene scene(load_gltf(scene_path), traversal);
-  stats.add_seconds("load", load_timer.seconds());
+  LoadedScene loaded = load_scene(common);
+  const Scene& scene = *loaded.scene;
+  const std::string& scene_path = common.scene;
+  stats.add_seconds("load", loaded.seconds);
   if (scene.lights().empty())
     std::fprintf(stderr,
                  "caustic: warning: %s: the scene has no light of non-zero power; the lightmaps "
                  "will be black\n",
                  scene_path.c_str());
-  tbb::global_control control(tbb::global_control::max_allowed_parallelism,
-                              threads > 0 ? static_cast<size_t>(threads)
-                                          : static_cast<size_t>(tbb::info::default_concurrency()));
+  ThreadLimit threads(common.threads);
 
   Lightmaps maps =
       prepare_lightmaps(scene.data(), lo, stats, shoot.quiet);  // texel areas before tracing
@@ -144,7 +118,7 @@ int cmd_bake(const std::vector<std::string>& argv) {
   write_baked_gltf(scene_path, scene.data(), out, output);
   stats.add_seconds("write", write_timer.seconds());
   stats.add_text("scene", scene_path);
-  stats.add_text("traversal", std::string(traversal_name(traversal)));
+  stats.add_text("traversal", std::string(traversal_name(common.traversal)));
   stats.add_text("output", output);
   stats.add("photons.global.emitted", static_cast<double>(shot.global.emitted), "photons",
             "photons emitted");

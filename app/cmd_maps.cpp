@@ -1,8 +1,5 @@
 // caustic maps: shoot the photon maps of a scene and write pictures of each (EXR + PNG), PLY
-// point clouds, and maps.json with counts, bytes and seconds.
-#include <tbb/global_control.h>
-#include <tbb/info.h>
-
+// point clouds, the lightmaps, and maps.json with counts, bytes and seconds.
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -10,50 +7,16 @@
 #include "app/common.h"
 #include "core/image_io.h"
 #include "lightmaps/lightmap.h"
+#include "passes/lightmap.h"
 #include "photon/dump.h"
 #include "photon/shoot.h"
-#include "scenes/loader.h"
 
 namespace caustic::app {
 
-using cli::FlagSpec;
 using cli::UsageError;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::vector<FlagSpec> maps_flags() {
-  std::vector<FlagSpec> flags = {
-      {"--out", "", "DIR", "output folder (created if missing; its parent must exist); required"},
-      {"--photons", "", "N", "photons stored in the global map, 0..2^31 (default: 200000)"},
-      {"--caustic-photons", "", "N", "photons stored in the caustic map (default: 100000)"},
-      {"--shadow-photons", "", "N", "photons stored in the shadow map (default: 100000)"},
-      {"--max-emitted", "", "N", "cap on photons emitted per map (default: 64 x the map's target)"},
-      {"--termination", "", "NAME",
-       "rr (Russian roulette, unbiased) | fractional (biased) (default: rr)"},
-      {"--k", "", "K", "photons per density estimate, 1..100000 (default: 50)"},
-      {"--max-radius", "", "METRES",
-       "largest search radius in metres (default: 5% of the scene's diagonal)"},
-      {"--filter", "", "NAME", "box | cone | gaussian density-estimation filter (default: cone)"},
-      {"--width", "", "W",
-       "picture width in pixels (default: 512, or from --height and the aspect)"},
-      {"--height", "", "H",
-       "picture height in pixels (default: width / camera aspectRatio, else square)"},
-      {"--spp", "", "N", "camera samples per pixel for the radiance views, 1..4096 (default: 4)"},
-      {"--camera", "", "NAME", "camera node name (default: the first camera, depth first)"},
-      {"--sampler", "", "NAME",
-       "photon emission sequence: independent | stratified | halton | hammersley | sobol (default: "
-       "sobol)"},
-      {"--seed", "", "S", "random seed (default: 0)"},
-      {"--threads", "", "T", "worker threads, 0 = one per core (default: 0)"},
-      traversal_flag(),
-      {"--quiet", "-q", "", "no progress bars"},
-      {"--help", "-h", "", "print this help"},
-  };
-  for (FlagSpec f : lightmap_flags(0))
-    flags.insert(flags.end() - 2, f);  // radiance views: unfiltered
-  return flags;
-}
 
 struct Output {
   fs::path dir;
@@ -86,17 +49,73 @@ nlohmann::json map_json(const PhotonSet& set, const PhotonMap& map, double build
       {"note", set.note}};
 }
 
+/// The shooting options from the flags (photon targets, emission cap, termination, depth).
+ShootOptions parse_shoot_options(const cli::Args& args, const CommonOptions& common) {
+  const PhotonMappingOptions pm;
+  ShootOptions shoot;
+  shoot.global_photons = count_flag(args, "--photons", pm.global_photons, 0, kMaxPhotons);
+  shoot.caustic_photons = count_flag(args, "--caustic-photons", pm.caustic_photons, 0, kMaxPhotons);
+  shoot.shadow_photons = count_flag(args, "--shadow-photons", pm.shadow_photons, 0, kMaxPhotons);
+  shoot.max_emitted = count_flag(args, "--max-emitted", 0, 0, kMaxEmitted);
+  shoot.termination =
+      parse_choice("--termination", args.text("--termination", "rr"), parse_termination);
+  shoot.max_depth = max_depth_flag(args);
+  shoot.sampler = common.sampler;
+  shoot.seed = common.seed;
+  shoot.quiet = common.quiet;
+  shoot.record_hits = shoot.global_photons > 0;  // for the lightmaps
+  return shoot;
+}
+
+nlohmann::json lightmaps_json(const Lightmaps& lightmaps, const Output& out, const BakeStats& baked,
+                              double atlas_seconds) {
+  nlohmann::json files = nlohmann::json::array();
+  for (size_t m = 0; m < lightmaps.atlas().meshes.size(); ++m) {
+    const MeshAtlas& ma = lightmaps.atlas().meshes[m];
+    if (ma.width == 0) continue;
+    const std::string stem = lightmap_file_stem(m, ma.name);
+    out.image(stem, lightmaps.image(m), true);
+    files.push_back({{"mesh", m},
+                     {"name", ma.name},
+                     {"file", stem + ".exr"},
+                     {"width", ma.width},
+                     {"height", ma.height},
+                     {"atlas", ma.from_uv1 ? "TEXCOORD_1" : "automatic charts"},
+                     {"charts", ma.charts},
+                     {"area_m2", ma.area},
+                     {"note", ma.note}});
+  }
+  return {{"meshes", files},
+          {"texels", lightmaps.texels()},
+          {"texels_per_meter", lightmaps.atlas().texels_per_meter},
+          {"bytes_per_texel", lightmaps.bytes_per_texel()},
+          {"photons_baked", baked.photons},
+          {"atlas_seconds", atlas_seconds},
+          {"bake_seconds", baked.seconds},
+          {"channels",
+           "R G B = front irradiance W/m^2; indirect.*, back.*, back_indirect.*, area (m^2), "
+           "valid"}};
+}
+
 }  // namespace
 
+std::vector<std::string_view> maps_flag_names() {
+  return join(
+      {{"--out", "--photons", "--caustic-photons", "--shadow-photons", "--max-emitted",
+        "--termination", "--max-depth", "--k", "--caustic-k", "--max-radius", "--filter", "--spp"},
+       common_flag_names(),
+       lightmap_flag_names()});
+}
+
 int cmd_maps(const std::vector<std::string>& argv) {
-  const auto specs = maps_flags();
+  const auto specs = command_flags("maps", maps_flag_names());
   cli::Args args(specs, argv, 1);
   if (args.flag("--help")) {
     std::fputs(
         cli::format_help(
             "caustic maps [SCENE] --out DIR [options]",
             "Shoots the photon maps of SCENE and writes, into DIR, pictures of each map seen\n"
-            "from the camera (EXR + PNG), PLY point clouds, and maps.json.",
+            "from the camera (EXR + PNG), PLY point clouds, the lightmaps, and maps.json.",
             specs)
             .c_str(),
         stdout);
@@ -104,72 +123,54 @@ int cmd_maps(const std::vector<std::string>& argv) {
   }
   if (!args.has("--out")) throw UsageError("--out DIR is required");
   const fs::path out_dir = args.text("--out", "");
-  if (out_dir.has_parent_path() && !fs::is_directory(out_dir.parent_path()))
-    throw UsageError("--out: folder '" + out_dir.parent_path().string() + "' does not exist");
-  if (fs::exists(out_dir) && !fs::is_directory(out_dir))
-    throw UsageError("--out: '" + out_dir.string() + "' exists and is not a folder");
-
-  ShootOptions shoot;
-  shoot.global_photons = args.integer("--photons", 200000, 0, 1LL << 31);
-  shoot.caustic_photons = args.integer("--caustic-photons", 100000, 0, 1LL << 31);
-  shoot.shadow_photons = args.integer("--shadow-photons", 100000, 0, 1LL << 31);
-  shoot.max_emitted = args.integer("--max-emitted", 0, 0, 1LL << 42);
-  shoot.termination =
-      parse_choice("--termination", args.text("--termination", "rr"), parse_termination);
-  shoot.sampler = parse_choice("--sampler", args.text("--sampler", "sobol"), parse_sampler_kind);
-  shoot.seed = args.unsigned_integer("--seed", 0);
-  shoot.quiet = args.flag("--quiet");
+  check_output_folder("--out", out_dir.string());
+  const CommonOptions common = parse_common(args);
+  ShootOptions shoot = parse_shoot_options(args, common);
+  const PhotonMappingOptions pm;
   EstimateOptions est;
-  est.k = static_cast<size_t>(args.integer("--k", 50, 1, 100000));
+  est.k = count_flag(args, "--k", pm.k, 1, 100000);
   est.filter = parse_choice("--filter", args.text("--filter", "cone"), parse_filter);
+  const size_t caustic_k = count_flag(args, "--caustic-k", pm.caustic_k, 1, 100000);
   const double max_radius_flag = args.real("--max-radius", 0, 1e-9, 1e9);
   ViewOptions view;
-  view.spp = static_cast<int>(args.integer("--spp", 4, 1, 4096));
+  view.spp = static_cast<int>(count_flag(args, "--spp", 4, 1, 10000000));
   view.seed = shoot.seed;
   const LightmapOptions lightmap_opts = parse_lightmap_options(args, 0);
-  const long long threads = args.integer("--threads", 0, 0, 1024);
-  const Traversal traversal = parse_traversal_flag(args);
-  args.integer("--width", 0, 1, 16384);
-  args.integer("--height", 0, 1, 16384);
 
-  const std::string scene_path =
-      args.positionals().empty() ? default_scene() : args.positionals()[0];
-  SceneData data = load_gltf(scene_path);
-  const Camera cam = choose_camera(data, args.get("--camera"));
-  const auto [width, height] = image_size(args, cam);
-  Scene scene(std::move(data), traversal);
+  LoadedScene loaded = load_scene(common);
+  const Scene& scene = *loaded.scene;
   est.max_radius = max_radius_flag > 0 ? static_cast<float>(max_radius_flag)
-                                       : std::max(0.05f * length(scene.bounds().extent()), 1e-6f);
-  view.estimate = est;
-  tbb::global_control control(tbb::global_control::max_allowed_parallelism,
-                              threads > 0 ? static_cast<size_t>(threads)
-                                          : static_cast<size_t>(tbb::info::default_concurrency()));
+                                       : default_search_radius(scene.bounds());
+  ThreadLimit threads(common.threads);
 
   // Lightmaps (docs/lightmaps.md): texel areas before tracing, baked from the global map.
+  Stats stats;
   Timer atlas_timer;
-  Lightmaps lightmaps(scene.data(), lightmap_opts);
+  Lightmaps lightmaps = prepare_lightmaps(scene.data(), lightmap_opts, stats, common.quiet);
   const double atlas_seconds = atlas_timer.seconds();
-  shoot.record_hits = shoot.global_photons > 0;
   ShootResult shot = shoot_photons(scene, shoot);
-  BakeStats baked = lightmaps.bake(shot.global.photons, shot.global.hits);
+  const BakeStats baked = bake_lightmaps(lightmaps, shot.global, stats);
   for (const PhotonSet* s : {&shot.global, &shot.caustic, &shot.shadow})
     if (!s->note.empty()) std::fprintf(stderr, "caustic: note: %s\n", s->note.c_str());
 
-  Timer t;
-  PhotonMap global(std::move(shot.global.photons));
-  const double global_build = t.seconds();
-  t = Timer();
-  PhotonMap caustic(std::move(shot.caustic.photons));
-  const double caustic_build = t.seconds();
-  t = Timer();
-  PhotonMap shadow(std::move(shot.shadow.photons));
-  const double shadow_build = t.seconds();
+  auto build = [](PhotonSet& set, double& seconds) {
+    Timer t;
+    PhotonMap map(std::move(set.photons));
+    seconds = t.seconds();
+    return map;
+  };
+  double global_build = 0, caustic_build = 0, shadow_build = 0;
+  PhotonMap global = build(shot.global, global_build);
+  PhotonMap caustic = build(shot.caustic, caustic_build);
+  PhotonMap shadow = build(shot.shadow, shadow_build);
 
   fs::create_directories(out_dir);
-  Output out{out_dir, shoot.quiet};
-  PerspectiveCamera camera(cam, width, height);
+  Output out{out_dir, common.quiet};
+  PerspectiveCamera camera(loaded.camera, loaded.size.width, loaded.size.height);
   Timer views;
+  view.estimate = est;
   out.image("global", view_radiance(scene, camera, global, view), false);
+  view.estimate.k = caustic_k;
   out.image("caustic", view_radiance(scene, camera, caustic, view), false);
   for (int b = 1; b <= 4; ++b) {
     PhotonMap part = caustic_by_bounces(caustic, b);
@@ -179,48 +180,28 @@ int cmd_maps(const std::vector<std::string>& argv) {
   out.image("photons-global", view_photon_splats(scene, camera, global), true);
   out.image("photons-caustic", view_photon_splats(scene, camera, caustic), true);
   out.image("photons-shadow", view_photon_splats(scene, camera, shadow), true);
-  out.image("shadow", view_shadow(scene, camera, shadow, est), false);
-  nlohmann::json lightmap_files = nlohmann::json::array();
-  for (size_t m = 0; m < lightmaps.atlas().meshes.size(); ++m) {
-    const MeshAtlas& ma = lightmaps.atlas().meshes[m];
-    if (ma.width == 0) continue;
-    const std::string stem = lightmap_file_stem(m, ma.name);
-    out.image(stem, lightmaps.image(m), true);
-    lightmap_files.push_back({{"mesh", m},
-                              {"name", ma.name},
-                              {"file", stem + ".exr"},
-                              {"width", ma.width},
-                              {"height", ma.height},
-                              {"atlas", ma.from_uv1 ? "TEXCOORD_1" : "automatic charts"},
-                              {"charts", ma.charts},
-                              {"area_m2", ma.area},
-                              {"note", ma.note}});
-  }
+  EstimateOptions shadow_est = est;
+  shadow_est.k = pm.shadow_k;  // the shadow photons the renderer's vote consults
+  out.image("shadow", view_shadow(scene, camera, shadow, shadow_est), false);
   write_ply((out_dir / "global.ply").string(), global);
   write_ply((out_dir / "caustic.ply").string(), caustic);
   write_ply((out_dir / "shadow.ply").string(), shadow);
 
   nlohmann::json j;
-  j["scene"] = scene_path;
+  j["scene"] = common.scene;
   j["bytes_per_photon_record"] = sizeof(Photon);
-  j["estimate"] = {
-      {"k", est.k}, {"max_radius_m", est.max_radius}, {"filter", args.text("--filter", "cone")}};
+  j["estimate"] = {{"k", est.k},
+                   {"caustic_k", caustic_k},
+                   {"shadow_k", pm.shadow_k},
+                   {"max_radius_m", est.max_radius},
+                   {"filter", args.text("--filter", "cone")}};
   j["maps"] = {{"global", map_json(shot.global, global, global_build)},
                {"caustic", map_json(shot.caustic, caustic, caustic_build)},
                {"shadow", map_json(shot.shadow, shadow, shadow_build)}};
-  j["lightmaps"] = {
-      {"meshes", lightmap_files},
-      {"texels", lightmaps.texels()},
-      {"texels_per_meter", lightmaps.atlas().texels_per_meter},
-      {"bytes_per_texel", lightmaps.bytes_per_texel()},
-      {"photons_baked", baked.photons},
-      {"atlas_seconds", atlas_seconds},
-      {"bake_seconds", baked.seconds},
-      {"channels",
-       "R G B = front irradiance W/m^2; indirect.*, back.*, back_indirect.*, area (m^2), valid"}};
+  j["lightmaps"] = lightmaps_json(lightmaps, out, baked, atlas_seconds);
   j["views_seconds"] = views.seconds();
   j["shooting_stats"] = shot.stats.to_json();
-  j["traversal"] = std::string(traversal_name(traversal));
+  j["traversal"] = std::string(traversal_name(common.traversal));
   write_text_atomic((out_dir / "maps.json").string(), j.dump(2) + "\n");
   std::fprintf(stderr, "maps: global %zu, caustic %zu, shadow %zu photons stored; pictures in %s\n",
                global.size(), caustic.size(), shadow.size(), out_dir.string().c_str());

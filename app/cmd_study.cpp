@@ -1,7 +1,4 @@
 // caustic study: flags into a StudySpec (or a preset), then study/ runs and reports.
-#include <tbb/global_control.h>
-#include <tbb/info.h>
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,7 +11,6 @@
 
 namespace caustic::app {
 
-using cli::FlagSpec;
 using cli::UsageError;
 namespace fs = std::filesystem;
 
@@ -24,55 +20,6 @@ std::string joined(const std::vector<std::string>& v) {
   std::string s;
   for (const std::string& x : v) s += (s.empty() ? "" : ", ") + x;
   return s;
-}
-
-std::vector<FlagSpec> study_flags() {
-  std::string presets;
-  for (const auto& p : study::presets()) presets += (presets.empty() ? "" : " | ") + p.name;
-  return {
-      {"--preset", "", "NAME",
-       presets + ": a built-in study on a shipped scene (docs/study.md); other flags below "
-                 "override its settings"},
-      {"--methods", "", "LIST",
-       "methods to compare, comma separated: raycast, whitted, path, light, pm, pm-direct, "
-       "lightmap (default: path)"},
-      {"--budgets", "", "LIST",
-       "equal time: wall-clock seconds per render, comma separated, each in [0.001, 1e6] (default: "
-       "0.5,1,2,4)"},
-      {"--spp-budgets", "", "LIST",
-       "equal samples instead: samples per pixel per render, comma separated whole numbers in [1, "
-       "1e7]"},
-      {"--repeats", "", "R",
-       "independent renders per method and budget, repeat r with seed S + r, 2..10000 (default: "
-       "4)"},
-      {"--reference", "", "REF.exr",
-       "reference image of the study's size (linear EXR; a variance.R/G/B layer, as caustic render "
-       "--aov variance writes, gives its noise)"},
-      {"--analytic", "", "V",
-       "exact radiance of every pixel in W m^-2 sr^-1, >= 0 (e.g. 20 for scenes/furnace-0.95)"},
-      {"--reference-time", "", "SECONDS",
-       "without --reference/--analytic: render the reference with path for this long, in seconds "
-       "(default: 20 x the largest budget)"},
-      {"--reference-spp", "", "N",
-       "with --spp-budgets: the rendered reference's samples per pixel, 1..1e8 (default: 20 x the "
-       "largest budget)"},
-      {"--param", "", "NAME=V1,V2,...",
-       "sweep one method parameter: " + joined(study::param_names()) + " (default: none)"},
-      {"--out", "", "DIR",
-       "output folder for study.csv, study.json, report.html and images/ (created; its parent must "
-       "exist) (default: study)"},
-      {"--width", "", "W", "image width in pixels, 1..16384 (default: 64, or the preset's)"},
-      {"--height", "", "H",
-       "image height in pixels, 1..16384 (default: width / camera aspectRatio, or the preset's)"},
-      {"--sampler", "", "NAME",
-       "independent | stratified | halton | hammersley | sobol, for every method (default: sobol)"},
-      {"--seed", "", "S", "base random seed, a non-negative integer (default: 0)"},
-      {"--threads", "", "T", "worker threads per render, 0 = one per core (default: 0)"},
-      traversal_flag(),
-      {"--camera", "", "NAME", "camera node name (default: the first camera, depth first)"},
-      {"--quiet", "-q", "", "no progress bar and no table on stderr"},
-      {"--help", "-h", "", "print this help"},
-  };
 }
 
 std::vector<double> parse_budgets(const std::string& flag, const std::string& list, bool whole) {
@@ -111,8 +58,14 @@ std::string scenes_dir() { return fs::path(default_scene()).parent_path().parent
 
 }  // namespace
 
+std::vector<std::string_view> study_flag_names() {
+  return join({{"--preset", "--methods", "--budgets", "--spp-budgets", "--repeats", "--reference",
+                "--analytic", "--reference-time", "--reference-spp", "--param", "--out"},
+               common_flag_names()});
+}
+
 int cmd_study(const std::vector<std::string>& argv) {
-  const auto specs = study_flags();
+  const auto specs = command_flags("study", study_flag_names());
   cli::Args args(specs, argv, 1);
   if (args.flag("--help")) {
     std::string text = cli::format_help(
@@ -135,6 +88,7 @@ int cmd_study(const std::vector<std::string>& argv) {
     return 0;
   }
 
+  const CommonOptions common = parse_common(args);
   study::StudySpec spec;
   auto preset_name = args.get("--preset");
   if (preset_name) {
@@ -147,10 +101,10 @@ int cmd_study(const std::vector<std::string>& argv) {
     spec = parse_choice("--preset", *preset_name,
                         [](const std::string& n) { return study::preset(n, scenes_dir()); });
   } else {
-    spec.scene = args.positionals().empty() ? default_scene() : args.positionals()[0];
+    spec.scene = common.scene;
     spec.title = "caustic study";
     RenderOptions base;
-    base.sampler = parse_choice("--sampler", args.text("--sampler", "sobol"), parse_sampler_kind);
+    base.sampler = common.sampler;
     const std::vector<Method> methods = parse_methods(args.text("--methods", "path"));
     std::string param;
     std::vector<std::string> values;
@@ -172,9 +126,7 @@ int cmd_study(const std::vector<std::string>& argv) {
     spec.budgets = {0.5, 1, 2, 4};
   }
   if (preset_name && args.has("--sampler"))
-    for (study::Variant& v : spec.variants)
-      v.options.sampler =
-          parse_choice("--sampler", args.text("--sampler", "sobol"), parse_sampler_kind);
+    for (study::Variant& v : spec.variants) v.options.sampler = common.sampler;
   if (args.has("--budgets") && args.has("--spp-budgets"))
     throw UsageError("--budgets and --spp-budgets exclude each other");
   if (auto b = args.get("--budgets")) {
@@ -187,14 +139,14 @@ int cmd_study(const std::vector<std::string>& argv) {
   }
   spec.repeats =
       static_cast<int>(args.integer("--repeats", preset_name ? spec.repeats : 4, 2, 10000));
-  spec.seed = args.unsigned_integer("--seed", spec.seed);
-  spec.quiet = args.flag("--quiet");
+  if (args.has("--seed")) spec.seed = common.seed;
+  spec.quiet = common.quiet;
   if (args.has("--width") || args.has("--height")) {
     // one of them alone: the other from the camera's aspect ratio
-    spec.width = static_cast<int>(args.integer("--width", 0, 1, 16384));
-    spec.height = static_cast<int>(args.integer("--height", 0, 1, 16384));
+    spec.width = common.width;
+    spec.height = common.height;
   }
-  if (auto c = args.get("--camera")) spec.camera = *c;
+  if (common.camera) spec.camera = *common.camera;
 
   int reference_flags = args.has("--reference") + args.has("--analytic");
   if (reference_flags > 1) throw UsageError("--reference and --analytic exclude each other");
@@ -210,8 +162,6 @@ int cmd_study(const std::vector<std::string>& argv) {
     throw UsageError(
         "--reference-spp is for --spp-budgets; with --budgets (seconds) use --reference-time");
   if (auto ref = args.get("--reference")) {
-    check_writable_destination("--reference", *ref,
-                               ".exr");  // the extension and folder checks apply to inputs too
     if (!fs::is_regular_file(*ref)) throw UsageError("--reference: '" + *ref + "' does not exist");
     spec.reference = {study::ReferenceSpec::Kind::File, *ref, 0, 0};
   } else if (args.has("--analytic")) {
@@ -229,25 +179,16 @@ int cmd_study(const std::vector<std::string>& argv) {
     throw UsageError("--reference-time / --reference-spp: preset '" + *preset_name +
                      "' has an analytic reference");
   }
-  const long long threads = args.integer("--threads", 0, 0, 1024);
-  spec.traversal = parse_traversal_flag(args);
+  spec.traversal = common.traversal;
   const std::string out = args.text("--out", "study");
-  {
-    fs::path parent = fs::path(out).parent_path();
-    if (!parent.empty() && !fs::is_directory(parent))
-      throw UsageError("--out: folder '" + parent.string() + "' does not exist");
-    if (fs::exists(out) && !fs::is_directory(out))
-      throw UsageError("--out: '" + out + "' exists and is not a folder");
-  }
+  check_output_folder("--out", out);
   try {
     spec.validate();
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
 
-  tbb::global_control control(tbb::global_control::max_allowed_parallelism,
-                              threads > 0 ? static_cast<size_t>(threads)
-                                          : static_cast<size_t>(tbb::info::default_concurrency()));
+  ThreadLimit threads(common.threads);
   study::StudyResult result;
   try {
     result = study::run_study(spec);

@@ -1,7 +1,14 @@
 #include "app/common.h"
 
+#include <tbb/info.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
+#include <tuple>
+
+#include "core/stats.h"
+#include "scenes/loader.h"
 
 namespace caustic::app {
 
@@ -16,14 +23,46 @@ std::string extension_of(const std::string& path) {
   return e;
 }
 
+/// The folder a path's file goes into ("." for a bare name).
+fs::path folder_of(const std::string& path) {
+  const fs::path parent = fs::path(path).parent_path();
+  return parent.empty() ? fs::path(".") : parent;
+}
+
 }  // namespace
 
 void check_writable_destination(const std::string& flag, const std::string& path,
                                 const std::string& ext) {
   if (extension_of(path) != ext) throw UsageError(flag + ": '" + path + "' must end in " + ext);
-  fs::path parent = fs::path(path).parent_path();
-  if (!parent.empty() && !fs::is_directory(parent))
+  const fs::path dir = folder_of(path);
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec))
+    throw UsageError(flag + ": folder '" + dir.string() + "' does not exist");
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    throw UsageError(flag + ": folder '" + dir.string() + "' is not writable");
+  if (fs::exists(path, ec)) {
+    if (fs::is_directory(path, ec)) throw UsageError(flag + ": '" + path + "' is a folder");
+    if (!fs::is_regular_file(path, ec))
+      throw UsageError(flag + ": '" + path + "' exists and is not a regular file");
+    if (::access(path.c_str(), W_OK) != 0)
+      throw UsageError(flag + ": '" + path + "' is not writable");
+  }
+}
+
+void check_output_folder(const std::string& flag, const std::string& dir) {
+  std::error_code ec;
+  const fs::path parent = folder_of(fs::path(dir).lexically_normal().string());
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec))
+      throw UsageError(flag + ": '" + dir + "' exists and is not a folder");
+    if (::access(dir.c_str(), W_OK | X_OK) != 0)
+      throw UsageError(flag + ": folder '" + dir + "' is not writable");
+    return;
+  }
+  if (!fs::is_directory(parent, ec))
     throw UsageError(flag + ": folder '" + parent.string() + "' does not exist");
+  if (::access(parent.c_str(), W_OK | X_OK) != 0)
+    throw UsageError(flag + ": folder '" + parent.string() + "' is not writable");
 }
 
 std::string default_scene() {
@@ -46,38 +85,29 @@ const Camera& choose_camera(const SceneData& data, const std::optional<std::stri
                    " (cameras: " + names + ")");
 }
 
-ImageSize image_size(const cli::Args& args, const Camera& camera) {
-  const long long width_flag = args.integer("--width", 0, 1, 16384);
-  const long long height_flag = args.integer("--height", 0, 1, 16384);
+ImageSize image_size(const CommonOptions& common, const Camera& camera, int default_width) {
   const double aspect = camera.aspect > 0 ? camera.aspect : 1.0;
-  int width = static_cast<int>(width_flag), height = static_cast<int>(height_flag);
-  if (!width && !height) width = 512;
+  int width = common.width, height = common.height;
+  if (!width && !height) width = default_width;
   if (!height) height = std::max(1, static_cast<int>(std::lround(width / aspect)));
   if (!width) width = std::max(1, static_cast<int>(std::lround(height * aspect)));
-  return {width, height};
+  return {std::min(width, kMaxImageSide), std::min(height, kMaxImageSide)};
 }
 
-cli::FlagSpec traversal_flag() {
-  return {"--traversal", "", "robust|fast",
-          "Embree ray traversal: robust (watertight at shared edges) or fast (Embree's default "
-          "mode, about 20% cheaper "
-          "rays, a few rays slip through edges; see docs/architecture.md) (default: robust)"};
-}
+ThreadLimit::ThreadLimit(int threads)
+    : control_(tbb::global_control::max_allowed_parallelism,
+               threads > 0 ? static_cast<size_t>(threads)
+                           : static_cast<size_t>(tbb::info::default_concurrency())) {}
 
-Traversal parse_traversal_flag(const cli::Args& args) {
-  return parse_choice("--traversal", args.text("--traversal", "robust"), parse_traversal);
-}
-
-std::vector<cli::FlagSpec> lightmap_flags(int filter) {
-  return {
-      {"--lightmap-texels-per-meter", "", "T",
-       "lightmap texel density per metre of surface, > 0 (default: from --lightmap-texels)"},
-      {"--lightmap-texels", "", "N",
-       "total texel budget of all lightmap atlases (one per mesh), 16..2^28 (default: 65536)"},
-      {"--lightmap-filter", "", "R",
-       "lightmap box filter radius in texels within each chart, 0..8 (default: " +
-           std::to_string(filter) + ")"},
-  };
+LoadedScene load_scene(const CommonOptions& common, int default_width) {
+  Timer timer;
+  SceneData data = load_gltf(common.scene);
+  LoadedScene out;
+  out.camera = choose_camera(data, common.camera);
+  out.size = image_size(common, out.camera, default_width);
+  out.scene = std::make_unique<Scene>(std::move(data), common.traversal);
+  out.seconds = timer.seconds();
+  return out;
 }
 
 LightmapOptions parse_lightmap_options(const cli::Args& args, int filter) {
@@ -85,7 +115,7 @@ LightmapOptions parse_lightmap_options(const cli::Args& args, int filter) {
   o.atlas.texels_per_meter =
       static_cast<float>(args.real("--lightmap-texels-per-meter", 0, 1e-3, 1e6));
   o.atlas.texel_budget =
-      static_cast<uint64_t>(args.integer("--lightmap-texels", 65536, 16, 1LL << 28));
+      count_flag(args, "--lightmap-texels", LightmapOptions().atlas.texel_budget, 16, 1ull << 28);
   o.filter_radius = static_cast<int>(args.integer("--lightmap-filter", filter, 0, 8));
   try {
     o.validate();
@@ -95,29 +125,8 @@ LightmapOptions parse_lightmap_options(const cli::Args& args, int filter) {
   return o;
 }
 
-std::vector<cli::FlagSpec> map_mode_flags() {
-  return {
-      {"--caustic-map", "", "auto|on|off",
-       "pm: shoot the caustic map (L S+ D); auto: when the scene analysis finds caustics the "
-       "camera sees (default: auto)"},
-      {"--global-map", "", "auto|on|off",
-       "pm: shoot the global map and run the indirect pass; auto: when indirect light (L D D) "
-       "reaches what the camera sees (default: auto)"},
-      {"--shadow-map", "", "auto|on|off",
-       "pm: skip shadow rays where shadow photons agree (Jensen); auto: when the cost model says "
-       "it saves time (default: auto)"},
-      {"--irradiance-cache", "", "auto|on|off",
-       "pm: cache final-gathered irradiance at Lambertian points; auto: when the indirect pass "
-       "runs and the camera sees Lambertian surfaces (default: auto)"},
-      {"--lightmaps", "", "auto|on|off",
-       "pm methods: bake lightmaps in the shooting pass; auto: when the method reads them "
-       "(default: auto)"},
-  };
-}
-
 MapModes parse_map_modes(const cli::Args& args, Method method) {
-  const bool maps =
-      method == Method::Pm || method == Method::PmDirect || method == Method::Lightmap;
+  const bool maps = uses_photon_maps(method);
   MapModes m;
   auto read = [&](const char* flag, Mode& mode, bool usable, const char* who) {
     auto v = args.get(flag);
@@ -130,12 +139,74 @@ MapModes parse_map_modes(const cli::Args& args, Method method) {
   read("--caustic-map", m.caustic_map, maps, "caustic map");
   read("--global-map", m.global_map, maps, "global map");
   read("--shadow-map", m.shadow_map, maps, "shadow map");
-  read("--irradiance-cache", m.irradiance_cache, method == Method::Pm,
+  read("--irradiance-cache", m.irradiance_cache, method_info(method).irradiance_cache,
        "irradiance cache (pm only)");
   read("--lightmaps", m.lightmaps, maps, "lightmaps");
   if (m.lightmaps == Mode::Off && method == Method::Lightmap)
     throw UsageError("--lightmaps off: method lightmap reads the lightmaps");
   return m;
+}
+
+const std::vector<std::string_view>& pm_flag_names() {
+  static const std::vector<std::string_view> n = {
+      "--photons",       "--caustic-photons", "--shadow-photons",   "--k",
+      "--caustic-k",     "--max-radius",      "--filter",           "--gather-rays",
+      "--gather-source", "--cache-accuracy",  "--cache-min-pixels", "--cache-max-pixels"};
+  return n;
+}
+
+PhotonMappingOptions parse_pm_options(const cli::Args& args) {
+  PhotonMappingOptions pm;
+  pm.global_photons = count_flag(args, "--photons", pm.global_photons, 0, kMaxPhotons);
+  pm.caustic_photons = count_flag(args, "--caustic-photons", pm.caustic_photons, 0, kMaxPhotons);
+  pm.shadow_photons = count_flag(args, "--shadow-photons", pm.shadow_photons, 0, kMaxPhotons);
+  pm.k = static_cast<uint32_t>(count_flag(args, "--k", pm.k, 1, 100000));
+  pm.caustic_k = static_cast<uint32_t>(count_flag(args, "--caustic-k", pm.caustic_k, 1, 100000));
+  pm.max_radius = static_cast<float>(args.real("--max-radius", 0, 1e-9, 1e9));
+  pm.filter = parse_choice("--filter", args.text("--filter", "cone"), parse_filter);
+  if (auto g = args.get("--gather-rays"))
+    std::tie(pm.gather_theta, pm.gather_phi) = parse_choice("--gather-rays", *g, parse_gather_rays);
+  pm.gather_source =
+      parse_choice("--gather-source", args.text("--gather-source", "photons"), parse_gather_source);
+  pm.lightmap = parse_lightmap_options(args, default_render_lightmap().filter_radius);
+  pm.cache.accuracy =
+      static_cast<float>(args.real("--cache-accuracy", pm.cache.accuracy, 1e-3, 10));
+  pm.cache.min_pixels =
+      static_cast<float>(args.real("--cache-min-pixels", pm.cache.min_pixels, 1e-3, 1e6));
+  pm.cache.max_pixels =
+      static_cast<float>(args.real("--cache-max-pixels", pm.cache.max_pixels, 1e-3, 1e6));
+  if (pm.cache.max_pixels < pm.cache.min_pixels)
+    throw UsageError("--cache-max-pixels must not be below --cache-min-pixels");
+  // A map with no photons is not shot (plan_maps turns it off).
+  pm.global_map = pm.global_photons > 0;
+  pm.caustic_map = pm.caustic_photons > 0;
+  try {
+    pm.validate();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("photon mapping: ") + e.what());
+  }
+  return pm;
+}
+
+int cmd_flags(const std::vector<std::string>& argv) {
+  if (argv.size() != 1)
+    throw UsageError("flags: expected one command (render, maps, bake, inspect or study)");
+  const std::string& c = argv[0];
+  std::vector<std::string_view> names;
+  if (c == "render")
+    names = render_flag_names();
+  else if (c == "maps")
+    names = maps_flag_names();
+  else if (c == "bake")
+    names = bake_flag_names();
+  else if (c == "inspect")
+    names = inspect_flag_names();
+  else if (c == "study")
+    names = study_flag_names();
+  else
+    throw UsageError("flags: unknown command '" + c + "'");
+  std::fputs(markdown_flags(c, names).c_str(), stdout);
+  return 0;
 }
 
 }  // namespace caustic::app

@@ -1,14 +1,20 @@
-// Pieces shared by the caustic subcommands: destinations, the default scene, cameras.
+// Pieces shared by the caustic subcommands: destinations, the default scene, cameras, the
+// thread limit, scene loading, and the parsing of flag groups that several subcommands take.
 #pragma once
 
+#include <tbb/global_control.h>
+
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "app/cli.h"
+#include "app/flags.h"
 #include "core/scene.h"
 #include "core/scene_data.h"
+#include "passes/analysis.h"
 #include "passes/pass.h"
 #include "passes/plan.h"
 
@@ -17,18 +23,43 @@ namespace caustic::app {
 inline constexpr int kExitUsage = 2;  // bad flags or bad input files
 inline constexpr int kExitFailure = 1;
 
-/// Usage error unless `path` ends in `ext` and its folder exists.
+/// Usage error unless `path` ends in `ext`, its folder exists and can be written, and the
+/// path is not a folder or an unwritable file: checked before any work, so that a render
+/// never fails only when it is done.
 void check_writable_destination(const std::string& flag, const std::string& path,
                                 const std::string& ext);
+/// Usage error unless `dir` can be made a writable output folder (its parent exists; it is
+/// a folder or does not exist yet).
+void check_output_folder(const std::string& flag, const std::string& dir);
 /// The shipped default scene (scenes/cornell-box).
 std::string default_scene();
 /// The camera named by --camera, else the first one.
 const Camera& choose_camera(const SceneData& data, const std::optional<std::string>& name);
-/// Image size from --width/--height and the camera's aspect ratio.
+
+/// Image size from --width/--height and the camera's aspect ratio (512 wide by default, or
+/// `default_width`).
 struct ImageSize {
   int width, height;
 };
-ImageSize image_size(const cli::Args& args, const Camera& camera);
+ImageSize image_size(const CommonOptions& common, const Camera& camera, int default_width = 512);
+
+/// Limits TBB's worker threads to --threads (0 = one per core) while it lives.
+class ThreadLimit {
+ public:
+  explicit ThreadLimit(int threads);
+
+ private:
+  tbb::global_control control_;
+};
+
+/// A loaded scene with the chosen camera and image size.
+struct LoadedScene {
+  std::unique_ptr<Scene> scene;
+  Camera camera;
+  ImageSize size{0, 0};
+  double seconds = 0;  // loading and BVH build
+};
+LoadedScene load_scene(const CommonOptions& common, int default_width = 512);
 
 /// Runs a parser of names, turning its std::invalid_argument into a usage error for `flag`.
 template <typename Parse>
@@ -40,22 +71,29 @@ auto parse_choice(const std::string& flag, const std::string& value, Parse parse
   }
 }
 
-/// --traversal robust|fast (Embree's traversal mode, core/scene.h) for every subcommand that
-/// builds a scene, and its value.
-cli::FlagSpec traversal_flag();
-Traversal parse_traversal_flag(const cli::Args& args);
-
-/// The lightmap flags (--lightmap-texels-per-meter, --lightmap-texels, --lightmap-filter),
-/// with `filter` as the default filter radius; and their parsing into validated options.
-std::vector<cli::FlagSpec> lightmap_flags(int filter);
+/// The lightmap flags (--lightmap-texels-per-meter, --lightmap-texels, --lightmap-filter) as
+/// validated options, with `filter` as the default filter radius.
 LightmapOptions parse_lightmap_options(const cli::Args& args, int filter);
+inline const std::vector<std::string_view>& lightmap_flag_names() {
+  static const std::vector<std::string_view> n = {"--lightmap-texels-per-meter",
+                                                  "--lightmap-texels", "--lightmap-filter"};
+  return n;
+}
 
 /// The `auto|on|off` map flags (--caustic-map, --global-map, --shadow-map,
 /// --irradiance-cache, --lightmaps), validated: an explicit on/off for a method that cannot
 /// use that map is a usage error.
 MapModes parse_map_modes(const cli::Args& args, Method method);
-/// The flag specs of parse_map_modes, for help texts.
-std::vector<cli::FlagSpec> map_mode_flags();
+inline const std::vector<std::string_view>& map_mode_flag_names() {
+  static const std::vector<std::string_view> n = {"--caustic-map", "--global-map", "--shadow-map",
+                                                  "--irradiance-cache", "--lightmaps"};
+  return n;
+}
+
+/// The photon-mapping flags of render (photon counts, estimates, gathering, the cache and
+/// the lightmaps) as validated options.
+PhotonMappingOptions parse_pm_options(const cli::Args& args);
+const std::vector<std::string_view>& pm_flag_names();
 
 // Subcommands: each takes the arguments after its name and returns the exit status.
 int cmd_render(const std::vector<std::string>& argv);
@@ -63,5 +101,13 @@ int cmd_maps(const std::vector<std::string>& argv);
 int cmd_bake(const std::vector<std::string>& argv);
 int cmd_study(const std::vector<std::string>& argv);
 int cmd_inspect(const std::vector<std::string>& argv);
+/// `caustic flags COMMAND`: that command's flags as the README's Markdown table.
+int cmd_flags(const std::vector<std::string>& argv);
+/// The flag names of each subcommand, in help order (without --help).
+std::vector<std::string_view> render_flag_names();
+std::vector<std::string_view> maps_flag_names();
+std::vector<std::string_view> bake_flag_names();
+std::vector<std::string_view> inspect_flag_names();
+std::vector<std::string_view> study_flag_names();
 
 }  // namespace caustic::app

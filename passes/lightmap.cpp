@@ -1,5 +1,5 @@
-// The lightmap pass: which photons go into which layer, and the lookups (see
-// passes/lightmap.h and docs/lightmaps.md).
+// The lightmap pieces of the passes: atlases and baking with their stats (shared with `caustic
+// maps` and `caustic bake`) and the lookups of the lightmap method and of pm's final gather.
 #include "passes/lightmap.h"
 
 #include <cstdio>
@@ -37,7 +37,7 @@ Lightmaps prepare_lightmaps(const SceneData& scene, const LightmapOptions& optio
   return maps;
 }
 
-void bake_lightmaps(Lightmaps& maps, const PhotonSet& global, Stats& stats) {
+BakeStats bake_lightmaps(Lightmaps& maps, const PhotonSet& global, Stats& stats) {
   BakeStats b = maps.bake(global.photons, global.hits);
   stats.add_seconds("lightmaps: bake", b.seconds);
   stats.add("lightmaps.photons", static_cast<double>(b.photons), "photons",
@@ -45,6 +45,7 @@ void bake_lightmaps(Lightmaps& maps, const PhotonSet& global, Stats& stats) {
   if (b.dropped)
     stats.add("lightmaps.dropped", static_cast<double>(b.dropped), "photons",
               "lightmaps: photons dropped");
+  return b;
 }
 
 std::optional<Color> lightmap_radiance(const Lightmaps& maps, const SurfaceHit& hit,

@@ -1,5 +1,6 @@
 // The lightmap pass (`--method lightmap`) and lightmap final-gather lookups
-// (`--gather-source lightmap`): the pieces passes/pm.cpp calls. The eye path is pm-direct's
+// (`--gather-source lightmap`): the pieces passes/pm.cpp, `caustic maps` and `caustic bake`
+// call. The eye path is pm-direct's
 // (emission, next-event estimation, ideal specular chains, the caustic map at the first
 // non-specular hit); the indirect diffuse term is read from the lightmaps' indirect layer.
 // See docs/lightmaps.md.
@@ -24,7 +25,7 @@ Lightmaps prepare_lightmaps(const SceneData& scene, const LightmapOptions& optio
                             bool quiet);
 
 /// Bakes the global map's photons (with hit records) into `maps`; adds figures to stats.
-void bake_lightmaps(Lightmaps& maps, const PhotonSet& global, Stats& stats);
+BakeStats bake_lightmaps(Lightmaps& maps, const PhotonSet& global, Stats& stats);
 
 /// Reflected radiance toward wo at a Lambertian hit: albedo / pi x the lightmap's irradiance
 /// on wo's side, from `layer`: Indirect at the lightmap method's first hits (next-event

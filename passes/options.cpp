@@ -154,7 +154,8 @@ float default_search_radius(const Bounds& bounds) {
 
 void PhotonMappingOptions::validate() const {
   auto fail = [](const std::string& what) { throw invalid_argument(what); };
-  if (global_photons < 1 || global_photons > kMaxPhotons) fail("photons must be in 1..2^31");
+  if (global_photons > kMaxPhotons) fail("photons must be in 0..2^31");
+
   if (caustic_photons > kMaxPhotons) fail("caustic photons must be in 0..2^31");
   if (shadow_photons > kMaxPhotons) fail("shadow photons must be in 0..2^31");
   if (k < 1 || k > 100000) fail("k must be in 1..100000");

@@ -38,6 +38,20 @@ Decisions plan_maps(const Scene& scene, const PerspectiveCamera& camera, RenderO
     add_analysis_stats(stats, *analysis);
   }
   Decisions d = decide(analysis, modes, needs);
+  // A map asked for with no photons is a usage error; with auto, no photons means no map.
+  auto no_photons = [&](Decision& x, Mode mode, uint64_t photons, const char* flag) {
+    if (!needs.photon_maps || photons > 0) return;
+    if (mode == Mode::On)
+      throw std::invalid_argument(x.name + " on, but " + flag + " 0 stores no photons in it");
+    x.run = false;
+    x.reason = std::string(flag) + " 0";
+  };
+  no_photons(d.global_map, modes.global_map, options.pm.global_photons, "--photons");
+  no_photons(d.caustic_map, modes.caustic_map, options.pm.caustic_photons, "--caustic-photons");
+  if (!d.global_map.run && d.irradiance_cache.run) {
+    d.irradiance_cache.run = false;
+    d.irradiance_cache.reason = "no global map to gather from";
+  }
   if (needs.photon_maps) {
     PhotonMappingOptions& po = options.pm;
     po.caustic_map = d.caustic_map.run;

@@ -495,7 +495,7 @@ TEST(PmOptions, InvalidOptionsThrow) {
     change(o.pm);
     EXPECT_THROW(render_scene(*s.scene, s.cam, 4, 4, o), std::invalid_argument);
   };
-  bad([](PhotonMappingOptions& p) { p.global_photons = 0; });
+  bad([](PhotonMappingOptions& p) { p.global_photons = kMaxPhotons + 1; });
   bad([](PhotonMappingOptions& p) { p.k = 0; });
   bad([](PhotonMappingOptions& p) { p.max_radius = -1; });
   bad([](PhotonMappingOptions& p) { p.gather_theta = 0; });
@@ -554,12 +554,14 @@ TEST(PmCli, FlagsLayersAndStats) {
        {"pm.global.emitted", "pm.global.stored", "pm.caustic.stored", "pm.shadow.stored",
         "pm.cache.records", "gather_rays", "shadow_rays_skipped"})
     EXPECT_TRUE(j.contains(k)) << k;
-  EXPECT_EQ(j["pm.global.stored"]["value"].get<double>() >= 5000, true);
+  EXPECT_GE(j["pm.global.stored"]["value"].get<double>(), 5000);
   EXPECT_GT(j["pass_seconds"]["pm: photon shooting"].get<double>(), 0);
   for (std::vector<std::string> bad : {std::vector<std::string>{"--gather-rays", "0"},
                                        {"--irradiance-cache", "maybe"},
                                        {"--filter", "tent"},
-                                       {"--photons", "0"},
+                                       {"--photons", "-5"},
+                                       {"--photons", "1.5"},
+                                       {"--photons", "0", "--global-map", "on"},
                                        {"--aov", "caustic", "--method", "path"}}) {
     std::vector<std::string> a = {"render", "--width", "4", "-o", path("bad.exr"), "-q"};
     if (bad[0] != "--aov") a.insert(a.end(), {"--method", "pm"});

@@ -1,0 +1,322 @@
+#include "app/flags.h"
+
+#include <cstdio>
+#include <stdexcept>
+
+#include "app/common.h"
+#include "passes/analysis.h"
+#include "passes/options.h"
+
+namespace caustic::app {
+
+using cli::UsageError;
+
+namespace {
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+std::string num(uint64_t v) { return std::to_string(v); }
+
+std::vector<FlagDef> make_table() {
+  const RenderOptions r;
+  const PhotonMappingOptions& pm = r.pm;
+  const LightmapOptions lm = default_render_lightmap();
+  const AnalysisOptions ao;
+  std::string methods;
+  for (const MethodInfo& m : caustic::methods())
+    methods +=
+        (methods.empty() ? "" : "; ") + std::string(m.name) + " (" + std::string(m.summary) + ")";
+  const std::string max_depth = std::to_string(kMaxPathDepth);
+  return {
+      // ---- every subcommand that renders or analyses a scene
+      {"--width",
+       "",
+       "W",
+       "image width in pixels, 1.." + std::to_string(kMaxImageSide),
+       "512, or from --height and the camera's aspect ratio",
+       {{"study", "64, or from --height and the camera's aspect ratio",
+         "a study renders each method many times"}}},
+      {"--height", "", "H", "image height in pixels, 1.." + std::to_string(kMaxImageSide),
+       "width / the camera's aspectRatio, else square"},
+      {"--camera", "", "NAME", "camera node by name", "the first camera, depth first"},
+      {"--seed", "", "S",
+       "random seed, a non-negative integer; equal seeds give bit-identical "
+       "results at any thread count",
+       "0"},
+      {"--sampler", "", "NAME",
+       "sample sequence: independent | stratified | halton | hammersley | sobol (for photon "
+       "shooting: the emission sequence; docs/sampling.md)",
+       std::string(sampler_kind_name(r.sampler))},
+      {"--threads", "", "T", "worker threads, 0 = one per core, 0..1024", "0"},
+      {"--traversal", "", "robust|fast",
+       "Embree ray traversal: robust (watertight at shared edges) or fast (Embree's default "
+       "mode, about 20% cheaper rays, a few rays slip through edges; docs/architecture.md)",
+       "robust"},
+      {"--quiet", "-q", "", "no progress bars and no summary on stderr", ""},
+      // ---- outputs
+      {"--output",
+       "-o",
+       "OUT.exr",
+       "output image: 32-bit float linear OpenEXR",
+       "render.exr",
+       {{"bake", "baked.gltf", "bake writes a scene (OUT.gltf), its lightmaps beside it"}}},
+      {"--out",
+       "",
+       "DIR",
+       "output folder (created; its parent must exist)",
+       "",
+       {{"study", "study", ""}}},
+      {"--preview", "", "OUT.png", "also an 8-bit sRGB PNG preview (clamped; not for measuring)",
+       ""},
+      {"--stats", "", "OUT.json", "also the run's statistics as JSON", ""},
+      {"--json", "", "OUT.json", "also the inventory, path classes and decisions as JSON", ""},
+      {"--aov", "", "LIST",
+       "extra EXR layers, comma separated: albedo, normal, depth, variance (of each pixel's "
+       "mean); photon-mapping methods also direct, specular, caustic, indirect, cache",
+       "none"},
+      // ---- the method and its sampling
+      {"--method", "", "NAME", methods, std::string(method_name(r.method))},
+      {"--spp",
+       "",
+       "N",
+       "samples per pixel (light: light paths per pixel), 1..10000000 (k, M allowed)",
+       std::to_string(r.spp),
+       {{"maps", "4", "the views show the maps, not a converged image"}}},
+      {"--time", "", "SECONDS",
+       "render progressively until this wall-clock budget (seconds) is spent; overrides "
+       "--spp",
+       "off"},
+      {"--max-depth", "", "D",
+       "most scattering events per path, 1.." + max_depth +
+           ", or -1: no limit (Russian roulette ends paths; a safety stop at " + max_depth +
+           " bounces)",
+       "-1"},
+      {"--rr-depth", "", "D", "bounces before Russian roulette starts, 1.." + max_depth,
+       std::to_string(r.rr_depth)},
+      {"--termination", "", "rr|fractional",
+       "how walks end: Russian roulette (unbiased) or fractional termination (ends a walk "
+       "once its throughput falls below --fractional-threshold; biased). render: path only; "
+       "maps: the photon paths",
+       "rr"},
+      {"--fractional-threshold", "", "F",
+       "throughput (largest channel) below which --termination fractional ends a walk, in "
+       "(0, 1)",
+       num(r.fractional_threshold)},
+      {"--strategy", "", "mis|light|bsdf",
+       "path: direct light by light and BSDF sampling with MIS, light sampling only, or BSDF "
+       "sampling only (misses point lights)",
+       std::string(strategy_name(r.strategy))},
+      // ---- photon mapping
+      {"--photons",
+       "",
+       "N",
+       "photons stored in the global map, 0..2^31 (k, M allowed; 0: no global map)",
+       num(pm.global_photons),
+       {{"bake", num(kBakeDefaultPhotons),
+         "a lightmap is read without final gathering, so it needs five times more photons"}}},
+      {"--caustic-photons", "", "N",
+       "photons stored in the caustic map, 0..2^31 (k, M allowed; 0: no caustic map)",
+       num(pm.caustic_photons)},
+      {"--shadow-photons", "", "N",
+       "photons stored in the shadow map, 0..2^31 (k, M allowed; render: used with "
+       "--shadow-map on)",
+       num(pm.shadow_photons)},
+      {"--max-emitted", "", "N",
+       "cap on photon paths emitted per map, 0..2^42 (k, M, G allowed; 0: 64 x the map's "
+       "target)",
+       "0"},
+      {"--k", "", "K", "photons per global-map estimate, 1..100000", num(uint64_t(pm.k))},
+      {"--caustic-k", "", "K", "photons per caustic-map estimate, 1..100000",
+       num(uint64_t(pm.caustic_k))},
+      {"--max-radius", "", "METRES", "photon search radius limit in metres, 1e-9..1e9",
+       "5% of the scene's bounding-box diagonal"},
+      {"--filter", "", "box|cone|gaussian", "density-estimation filter", "cone"},
+      {"--gather-rays", "", "N|MxN",
+       "pm: final-gather rays per point, N or M x N (theta x phi) strata, 1..65536",
+       std::to_string(pm.gather_theta * pm.gather_phi) + " = " + std::to_string(pm.gather_theta) +
+           "x" + std::to_string(pm.gather_phi)},
+      {"--gather-source", "", "photons|lightmap",
+       "pm: final-gather ends on Lambertian surfaces read radiance photons or the lightmaps",
+       std::string(gather_source_name(pm.gather_source))},
+      {"--cache-accuracy", "", "A",
+       "pm: irradiance cache accuracy, Ward's a: a record is used within a x its radius, in "
+       "(0, 10] (smaller: more records)",
+       num(pm.cache.accuracy)},
+      {"--cache-min-pixels", "", "P",
+       "pm: smallest record radius, in pixel footprints (the world size of a pixel at the "
+       "record), > 0",
+       num(pm.cache.min_pixels)},
+      {"--cache-max-pixels", "", "P", "pm: largest record radius, in pixel footprints, >= min",
+       num(pm.cache.max_pixels)},
+      // ---- which maps and passes run (docs/analysis.md)
+      {"--caustic-map", "", "auto|on|off",
+       "shoot the caustic map (L S+ D); auto: when the scene analysis finds caustics the "
+       "camera sees",
+       "auto"},
+      {"--global-map", "", "auto|on|off",
+       "shoot the global map and run the indirect pass; auto: when indirect light (L D D) "
+       "reaches what the camera sees",
+       "auto"},
+      {"--shadow-map", "", "auto|on|off",
+       "skip shadow rays where shadow photons agree (Jensen); auto: when the cost model says "
+       "it saves time",
+       "auto"},
+      {"--irradiance-cache", "", "auto|on|off",
+       "pm: cache final-gathered irradiance at Lambertian points; auto: when the indirect pass "
+       "runs and the camera sees Lambertian surfaces",
+       "auto"},
+      {"--lightmaps", "", "auto|on|off",
+       "bake lightmaps in the shooting pass; auto: when the method reads them", "auto"},
+      // ---- lightmaps
+      {"--lightmap-texels-per-meter", "", "T",
+       "lightmap texel density per metre of surface, 1e-3..1e6", "from --lightmap-texels"},
+      {"--lightmap-texels", "", "N",
+       "total texel budget of all lightmap atlases (one per mesh), 16..2^28 (k, M allowed)",
+       num(lm.atlas.texel_budget)},
+      {"--lightmap-filter",
+       "",
+       "R",
+       "lightmap box filter radius in texels within each chart, 0..8",
+       std::to_string(lm.filter_radius),
+       {{"maps", "0", "the dumps show the raw texels"}}},
+      // ---- inspect
+      {"--eye-rays", "", "N", "pilot camera rays, 1..16777216 (k, M allowed)",
+       num(uint64_t(ao.eye_rays))},
+      {"--pilot-photons", "", "N",
+       "pilot photons stored like the global map's, 0..16777216 (k, M allowed; the caustic "
+       "pilot stores a quarter)",
+       num(uint64_t(ao.global_photons))},
+      // ---- study
+      {"--preset", "", "NAME",
+       "a built-in study on a shipped scene (docs/study.md); the other flags override its "
+       "settings",
+       ""},
+      {"--methods", "", "LIST", "methods to compare, comma separated: " + method_list(", ", ", "),
+       "path"},
+      {"--budgets", "", "LIST",
+       "equal time: wall-clock seconds per render, comma separated, each in [0.001, 1e6]",
+       "0.5,1,2,4"},
+      {"--spp-budgets", "", "LIST",
+       "equal samples instead: samples per pixel per render, comma separated whole numbers in "
+       "[1, 1e7]",
+       ""},
+      {"--repeats", "", "R",
+       "independent renders per method and budget, repeat r with seed S + r, 2..10000", "4"},
+      {"--reference", "", "REF.exr",
+       "reference image of the study's size (linear EXR; a variance.R/G/B layer, as caustic "
+       "render --aov variance writes, gives its noise)",
+       ""},
+      {"--analytic", "", "V",
+       "exact radiance of every pixel in W m^-2 sr^-1, >= 0 (e.g. 20 for scenes/furnace-0.95)", ""},
+      {"--reference-time", "", "SECONDS",
+       "without --reference/--analytic: render the reference with path for this long",
+       "20 x the largest budget"},
+      {"--reference-spp", "", "N",
+       "with --spp-budgets: the rendered reference's samples per pixel, 1..1e8",
+       "20 x the largest budget"},
+      {"--param", "", "NAME=V1,V2,...", "sweep one method parameter (see caustic study --help)",
+       "none"},
+      {"--help", "-h", "", "print this help", ""},
+  };
+}
+
+}  // namespace
+
+std::string FlagDef::default_for(std::string_view command) const {
+  for (const DefaultOverride& o : overrides)
+    if (o.command == command) return o.default_text + (o.why.empty() ? "" : ": " + o.why);
+  return default_text;
+}
+
+const std::vector<FlagDef>& flag_table() {
+  static const std::vector<FlagDef> table = make_table();
+  return table;
+}
+
+const FlagDef& flag_def(std::string_view name) {
+  for (const FlagDef& f : flag_table())
+    if (f.name == name) return f;
+  throw std::logic_error("flag table: no flag " + std::string(name));
+}
+
+std::vector<cli::FlagSpec> command_flags(std::string_view command,
+                                         const std::vector<std::string_view>& names) {
+  std::vector<cli::FlagSpec> specs;
+  auto add = [&](std::string_view name) {
+    const FlagDef& f = flag_def(name);
+    const std::string d = f.default_for(command);
+    specs.push_back({f.name, f.short_name, f.value_name,
+                     f.meaning + (d.empty() ? "" : " (default: " + d + ")")});
+  };
+  for (std::string_view n : names) add(n);
+  add("--help");
+  return specs;
+}
+
+std::string markdown_flags(std::string_view command, const std::vector<std::string_view>& names) {
+  std::string s = "| flag | meaning | default |\n| --- | --- | --- |\n";
+  auto cell = [](std::string t) {
+    std::string o;
+    for (char c : t) o += c == '|' ? std::string("\\|") : std::string(1, c);
+    return o;
+  };
+  for (std::string_view n : names) {
+    const FlagDef& f = flag_def(n);
+    std::string flag = "`" + (f.short_name.empty() ? "" : f.short_name + ", ") + f.name +
+                       (f.value_name.empty() ? "" : " " + f.value_name) + "`";
+    const std::string d = f.default_for(command);
+    s += "| " + cell(flag) + " | " + cell(f.meaning) + " | " + cell(d.empty() ? "" : d) + " |\n";
+  }
+  return s;
+}
+
+const std::vector<std::string_view>& common_flag_names() {
+  static const std::vector<std::string_view> names = {"--width",     "--height",  "--camera",
+                                                      "--seed",      "--sampler", "--threads",
+                                                      "--traversal", "--quiet"};
+  return names;
+}
+
+std::vector<std::string_view> join(std::initializer_list<std::vector<std::string_view>> lists) {
+  std::vector<std::string_view> out;
+  for (const auto& l : lists) out.insert(out.end(), l.begin(), l.end());
+  return out;
+}
+
+CommonOptions parse_common(const cli::Args& args) {
+  CommonOptions c;
+  c.scene = args.positionals().empty() ? default_scene() : args.positionals()[0];
+  c.camera = args.get("--camera");
+  c.width = static_cast<int>(args.integer("--width", 0, 1, kMaxImageSide));
+  c.height = static_cast<int>(args.integer("--height", 0, 1, kMaxImageSide));
+  c.seed = args.unsigned_integer("--seed", 0);
+  c.sampler = parse_choice("--sampler", args.text("--sampler", "sobol"), parse_sampler_kind);
+  c.threads = static_cast<int>(args.integer("--threads", 0, 0, 1024));
+  c.traversal = parse_choice("--traversal", args.text("--traversal", "robust"), parse_traversal);
+  c.quiet = args.flag("--quiet");
+  return c;
+}
+
+uint64_t count_flag(const cli::Args& args, const std::string& flag, uint64_t fallback, uint64_t lo,
+                    uint64_t hi) {
+  auto v = args.get(flag);
+  if (!v) return fallback;
+  try {
+    return parse_count(*v, lo, hi);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(flag + ": " + e.what());
+  }
+}
+
+int max_depth_flag(const cli::Args& args) {
+  const long long d = args.integer("--max-depth", -1, -1, kMaxPathDepth);
+  if (d == 0)
+    throw UsageError("--max-depth: expected -1 (no limit) or 1.." + std::to_string(kMaxPathDepth) +
+                     ", got '0'");
+  return d == -1 ? kMaxPathDepth : static_cast<int>(d);
+}
+
+}  // namespace caustic::app
