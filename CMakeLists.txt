@@ -14,6 +14,9 @@ option(CAUSTIC_BUILD_TESTS "Build the test suite" ON)
 option(CAUSTIC_BUILD_BENCH "Build the benchmarks" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-unused-parameter)
+# No fused multiply-add contraction: the path tracer's four-lane code must round exactly as its
+# one-path reference does (passes/path_lanes.cpp), on any -march.
+add_compile_options(-ffp-contract=off)
 if(CAUSTIC_NATIVE)
   add_compile_options(-march=native)
 elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")

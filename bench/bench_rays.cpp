@@ -131,14 +131,17 @@ RawTimes trace_raw(const Scene& scene, const RawRays& rays, RawMode mode) {
 double trace_shadow_packets(const Scene& scene, const std::vector<Ray>& v) {
   std::atomic<uint64_t> blocked{0};
   Timer t;
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, v.size() / 8, 512),
-                    [&](const tbb::blocked_range<size_t>& r) {
-                      uint64_t b = 0;
-                      for (size_t p = r.begin(); p != r.end(); ++p)
-                        b += static_cast<uint64_t>(
-                            std::popcount(scene.occluded_packet(std::span(v).subspan(8 * p, 8))));
-                      blocked += b;
-                    });
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, v.size() / 8, 512), [&](const tbb::blocked_range<size_t>& r) {
+        uint64_t b = 0;
+        for (size_t p = r.begin(); p != r.end(); ++p) {
+          alignas(32) int valid[8];
+          RTCRay8 packet;
+          fill_ray8(packet, valid, std::span(v).subspan(8 * p, 8));
+          b += static_cast<uint64_t>(std::popcount(scene.occluded_lanes(packet, 0xffu)));
+        }
+        blocked += b;
+      });
   return t.seconds();
 }
 
@@ -252,7 +255,7 @@ int main(int argc, char** argv) {
   std::printf("raw embree bounce rays as 8-ray packets: %.2f Mrays/s best of %d\n",
               mrays(raw.bounce.size() / 8 * 8, best_bounce_packets), rounds);
   std::printf(
-      "raw embree shadow rays as 8-ray packets (Scene::occluded_packet): %.2f Mrays/s best of %d\n",
+      "raw embree shadow rays as 8-ray packets (Scene::occluded_lanes): %.2f Mrays/s best of %d\n",
       mrays(raw.shadow.size() / 8 * 8, best_shadow_packets), rounds);
   std::printf("embree + hit reconstruction (Scene::intersect/occluded): %.3f Mrays/s best of %d\n",
               best(scene_rates) * 1e-6, rounds);

@@ -120,6 +120,15 @@ struct Fresnel {
 };
 Fresnel fresnel_dielectric(float cos_i, float eta);
 
+/// The adjoint BSDF's shading-normal correction for importance transport (Veach 1997,
+/// section 5.3): |wo.ns| |wi.ng| / (|wo.ng| |wi.ns|); 0 where it is undefined. Photons and
+/// light paths multiply their BSDF weights by it.
+inline float shading_correction(Vec3 wo, Vec3 wi, Vec3 ng, Vec3 ns) {
+  float num = std::fabs(dot(wo, ns)) * std::fabs(dot(wi, ng));
+  float den = std::fabs(dot(wo, ng)) * std::fabs(dot(wi, ns));
+  return den > 0 ? num / den : 0.0f;
+}
+
 /// A direction pair is geometrically consistent when reflection stays on one side of the
 /// true surface (normal ng) and transmission crosses it (shading normals can claim
 /// otherwise). The side is wo's, whichever way ng points: glass is shaded without turning

@@ -63,7 +63,6 @@ class LightSet {
   const std::vector<Light>& lights() const { return lights_; }
   bool empty() const { return choice_.empty(); }
   Color total_power() const { return total_power_; }
-  float choice_pmf(uint32_t light) const { return choice_.pmf(light); }
   /// Index of the area light of a triangle, or -1.
   int area_light_of(uint32_t triangle) const;
 
@@ -124,7 +123,6 @@ class LightSet {
   /// Spot attenuation (glTF's smooth falloff, squared ramp) for cosine c to the axis.
   static float spot_falloff(const Light& l, float c);
   /// Environment and directional lights emit from a disc of this radius around the centre.
-  float scene_radius() const { return radius_; }
 
  private:
   /// sample_li for the other kinds of light, with choice probability pmf.

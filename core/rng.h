@@ -28,10 +28,6 @@ class Pcg32 {
   }
   /// Uniform in [0, 1), never 1.
   float next_float() { return static_cast<float>(next_u32() >> 8) * 0x1p-24f; }
-  double next_double() {
-    uint64_t a = next_u32(), b = next_u32();
-    return static_cast<double>(((a << 32) | b) >> 11) * 0x1p-53;
-  }
   Vec2 next_2d() {
     float a = next_float();
     return {a, next_float()};

@@ -179,15 +179,6 @@ void Scene::intersect_packet(std::span<const Ray> rays, std::span<std::optional<
   }
 }
 
-uint32_t Scene::occluded_packet(std::span<const Ray> rays) const {
-  if (rays.size() > kPacketSize)
-    throw std::invalid_argument("Scene::occluded_packet: at most 8 rays");
-  alignas(32) int valid[kPacketSize];
-  RTCRay8 r;  // RTC_ALIGN(32) in Embree's header
-  fill_ray8(r, valid, rays);
-  return occluded_lanes(r, (1u << rays.size()) - 1);
-}
-
 void Scene::fill_hit(SurfaceHit& h, uint32_t prim, float b1, float b2, float t_hit) const {
   const TriangleData& t = tris_[prim];
   const float b0 = 1 - b1 - b2;

@@ -93,16 +93,14 @@ class Scene {
   static constexpr size_t kPacketSize = 8;
   void intersect_packet(std::span<const Ray> rays, std::span<std::optional<SurfaceHit>> hits,
                         bool coherent = true) const;
-  /// occluded() for up to kPacketSize rays traced as one packet (rtcOccluded8, incoherent):
-  /// bit i of the result is set when ray i is blocked.
-  uint32_t occluded_packet(std::span<const Ray> rays) const;
   /// intersect_packet on rays already in Embree's packet layout, for the lanes in `mask`
   /// (their tnear, mask, flags and time set by the caller), writing the hit of packet lane k to
   /// lane first + k of `hits` (the lanes of rays not traced are left as they are).
   void intersect_lanes(RTCRayHit8& rays, uint32_t mask, HitLanes& hits, bool coherent,
                        size_t first = 0) const;
-  /// occluded_packet on rays already in Embree's packet layout (lanes in `mask`; tnear, mask,
-  /// flags and time set by the caller). Bit k of the result: lane k is blocked.
+  /// occluded() for the rays of an Embree packet (rtcOccluded8, incoherent), lanes in `mask`
+  /// (their tnear, mask, flags and time set by the caller, e.g. by fill_ray8). Bit k of the
+  /// result: lane k is blocked.
   uint32_t occluded_lanes(RTCRay8& rays, uint32_t mask) const;
   /// For tests: packets are traced ray by ray (rtcIntersect1 / rtcOccluded1), so that a
   /// packet's hits are exactly those of intersect() and occluded().
@@ -120,7 +118,6 @@ class Scene {
     return spawn_to(hit, target.p, target.ng, target.p_error.x);
   }
 
-  const Material& material(const SurfaceHit& hit) const { return data_.materials[hit.material]; }
   Bsdf bsdf(const SurfaceHit& hit) const;
   /// What shading reads of a material, resolved once: its BSDF without texture, its
   /// emission (zero when it emits nothing) and its base-colour texture (-1: none).

@@ -417,13 +417,6 @@ double Lightmaps::bytes_per_texel() const {
   return n ? bytes / double(n) : 0.0;
 }
 
-bool Lightmaps::has_back(size_t mesh) const {
-  const LightmapGrid& g = grids_[mesh];
-  for (const Color& c : g.value[2])
-    if (!is_black(c)) return true;
-  return false;
-}
-
 Image Lightmaps::image(size_t mesh) const {
   const LightmapGrid& g = grids_[mesh];
   Image im;

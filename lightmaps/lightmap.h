@@ -93,7 +93,6 @@ class Lightmaps {
   /// dilated, 0 empty).
   Image image(size_t mesh) const;
   /// True when any texel of the mesh received light on its back side.
-  bool has_back(size_t mesh) const;
 
  private:
   LightmapOptions options_;

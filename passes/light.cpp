@@ -13,12 +13,6 @@ namespace caustic {
 
 namespace {
 
-float shading_correction(Vec3 wo, Vec3 wi, Vec3 ng, Vec3 ns) {
-  float num = std::fabs(dot(wo, ns)) * std::fabs(dot(wi, ng));
-  float den = std::fabs(dot(wo, ng)) * std::fabs(dot(wi, ns));
-  return den > 0 ? num / den : 0.0f;
-}
-
 /// Connects a surface vertex to the camera; returns the splat if visible and non-zero.
 void connect_surface(const Scene& scene, const PerspectiveCamera& camera, const SurfaceHit& hit,
                      const Shading& sh, Vec3 wo, Color beta, RayCounts& rays,

@@ -17,6 +17,7 @@
 #include "lightmaps/lightmap.h"
 #include "passes/irradiance_cache.h"
 #include "photon/density.h"
+#include "photon/shoot.h"
 
 namespace caustic {
 
@@ -75,8 +76,8 @@ inline constexpr float kDefaultSearchRadiusFraction = 0.05f;
 
 /// Largest image side accepted, in pixels.
 inline constexpr int kMaxImageSide = 16384;
-/// Largest photon target of any map.
-inline constexpr uint64_t kMaxPhotons = uint64_t(1) << 31;
+/// Largest photon target of any map (photon/shoot.h).
+inline constexpr uint64_t kMaxPhotons = kMaxPhotonTarget;
 
 /// Lightmaps as rendering reads them: LightmapOptions with a 1-texel box filter.
 inline LightmapOptions default_render_lightmap() {

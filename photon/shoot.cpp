@@ -78,12 +78,6 @@ std::string format_count(uint64_t n) {
   return buf;
 }
 
-float shading_correction(Vec3 wo, Vec3 wi, Vec3 ng, Vec3 ns) {
-  float num = std::fabs(dot(wo, ns)) * std::fabs(dot(wi, ng));
-  float den = std::fabs(dot(wo, ng)) * std::fabs(dot(wi, ns));
-  return den > 0 ? num / den : 0.0f;
-}
-
 /// What one batch of photon paths produced. Powers are path fluxes, not yet divided by the
 /// number of emitted paths; ends[j] is the photon count after path j of the batch.
 struct BatchOut {

@@ -10,24 +10,16 @@ namespace {
 
 using std::invalid_argument;
 
-bool is_pm(Method m) { return m == Method::Pm || m == Method::PmDirect || m == Method::Lightmap; }
+bool is_pm(Method m) { return uses_photon_maps(m); }
 
-/// "40000", "40k", "1.5M" into a count in [lo, hi].
+/// A count ("40000", "40k", "1.5M": passes/options.h's parse_count) in [lo, hi], with the
+/// parameter's name in the error.
 uint64_t parse_count(const std::string& name, const std::string& v, double lo, double hi) {
-  double scale = 1;
-  std::string digits = v;
-  if (!digits.empty() && (digits.back() == 'k' || digits.back() == 'K'))
-    scale = 1e3, digits.pop_back();
-  else if (!digits.empty() && digits.back() == 'M')
-    scale = 1e6, digits.pop_back();
-  char* end = nullptr;
-  double x = digits.empty() ? NAN : std::strtod(digits.c_str(), &end) * scale;
-  if (digits.empty() || *end != 0 || !std::isfinite(x) || x != std::floor(x) || x < lo || x > hi)
-    throw invalid_argument(name + ": expected a whole number in [" +
-                           std::to_string(static_cast<long long>(lo)) + ", " +
-                           std::to_string(static_cast<long long>(hi)) +
-                           "] (k and M suffixes allowed), got '" + v + "'");
-  return static_cast<uint64_t>(x);
+  try {
+    return caustic::parse_count(v, static_cast<uint64_t>(lo), static_cast<uint64_t>(hi));
+  } catch (const invalid_argument& e) {
+    throw invalid_argument(name + ": " + e.what());
+  }
 }
 
 double parse_real(const std::string& name, const std::string& v, double lo, double hi) {
@@ -60,10 +52,10 @@ void apply_param(RenderOptions& o, const std::string& name, const std::string& v
   PhotonMappingOptions& pm = o.pm;
   if (name == "photons") {
     need(is_pm(m), name, "pm, pm-direct and lightmap", m);
-    pm.global_photons = parse_count(name, value, 1, double(kMaxPhotonTarget));
+    pm.global_photons = parse_count(name, value, 1, double(kMaxPhotons));
   } else if (name == "caustic-photons") {
     need(is_pm(m), name, "pm, pm-direct and lightmap", m);
-    pm.caustic_photons = parse_count(name, value, 0, double(kMaxPhotonTarget));
+    pm.caustic_photons = parse_count(name, value, 0, double(kMaxPhotons));
   } else if (name == "k") {
     need(is_pm(m), name, "pm, pm-direct and lightmap", m);
     pm.k = static_cast<uint32_t>(parse_count(name, value, 1, 100000));
@@ -95,9 +87,10 @@ void apply_param(RenderOptions& o, const std::string& name, const std::string& v
     o.termination = Termination::Fractional;
     o.fractional_threshold = static_cast<float>(parse_real(name, value, 1e-9, 1 - 1e-6));
   } else if (name == "rr-depth") {
-    o.rr_depth = static_cast<int>(parse_count(name, value, 1, 100000));
+    o.rr_depth = static_cast<int>(parse_count(name, value, 1, kMaxPathDepth));
   } else if (name == "max-depth") {
-    o.max_depth = static_cast<int>(parse_count(name, value, 1, 100000));
+    o.max_depth = value == "-1" ? kMaxPathDepth
+                                : static_cast<int>(parse_count(name, value, 1, kMaxPathDepth));
   } else {
     std::string names;
     for (const std::string& n : param_names()) names += (names.empty() ? "" : ", ") + n;

@@ -91,10 +91,6 @@ std::string fixed(double x, int digits) {
 
 }  // namespace
 
-std::string budget_text(BudgetKind kind, double budget) {
-  return fixed(budget, 4) + (kind == BudgetKind::Seconds ? " s" : " spp");
-}
-
 void StudySpec::validate() const {
   if (variants.empty()) throw invalid_argument("no methods to study");
   if (budgets.empty()) throw invalid_argument("no budgets");

@@ -101,7 +101,4 @@ StudyResult run_study(const StudySpec& spec);
 /// Sets Row::pareto over all rows (the accuracy-cost front: MSE against seconds).
 void mark_pareto(std::vector<Row>& rows);
 
-/// "Budget" with its unit, e.g. "2 s" or "16 spp".
-std::string budget_text(BudgetKind kind, double budget);
-
 }  // namespace caustic::study
