@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(caustic LANGUAGES CXX)
+project(caustic VERSION 0.9.0 LANGUAGES CXX)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -30,10 +30,13 @@ find_package(OpenEXR REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(nlohmann_json REQUIRED)
 # stb (Debian's libstb: compiled stb_image and stb_image_write) for PNG and other 8-bit files.
-# Not OpenImageIO: its library pulls in about 260 shared libraries, whose loading and symbol
-# binding took 0.25 s of every caustic run (70 % of a small render's process time).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+# OpenImageIO (every other image format, the TextureSystem) only in a plugin opened with dlopen
+# where it is used (core/oiio.h): its library pulls in about 260 shared libraries, whose loading
+# costs every process that links it (docs/architecture.md). pkg-config, not its CMake config,
+# which needs openimageio-tools and names a missing include folder (shared dependencies.md).
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
 # One static library per folder; a folder with no sources yet is an interface library.
 function(caustic_library name folder)
@@ -47,10 +50,31 @@ function(caustic_library name folder)
   endif()
 endfunction()
 
+# The version text (core/version.h): the project version and the git commit, rewritten at
+# build time by cmake/version.cmake whenever the commit changes.
+set(CAUSTIC_VERSION_CPP ${CMAKE_BINARY_DIR}/generated/version.cpp)
+add_custom_target(caustic_version_text
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUT=${CAUSTIC_VERSION_CPP}
+          -DVERSION=${PROJECT_VERSION} -P ${CMAKE_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${CAUSTIC_VERSION_CPP}
+  COMMENT "caustic version text")
+add_library(caustic_version STATIC ${CAUSTIC_VERSION_CPP})
+add_dependencies(caustic_version caustic_version_text)
+target_include_directories(caustic_version PUBLIC ${CMAKE_SOURCE_DIR})
+
 # core/: math, sampling, BSDFs, lights, camera, film, image I/O, Embree, threading, stats.
 caustic_library(caustic_core core embree TBB::tbb OpenEXR::OpenEXR PkgConfig::STB
-                nlohmann_json::nlohmann_json)
+                nlohmann_json::nlohmann_json caustic_version)
 target_include_directories(caustic_core PUBLIC ${CMAKE_SOURCE_DIR})
+# oiio/: the OpenImageIO plugin, libcaustic_oiio.so beside the command (installed in
+# lib/caustic); core/oiio.cpp opens it.
+add_library(caustic_oiio MODULE oiio/plugin.cpp)
+target_include_directories(caustic_oiio PRIVATE ${CMAKE_SOURCE_DIR})
+target_link_libraries(caustic_oiio PRIVATE PkgConfig::OIIO)
+set_target_properties(caustic_oiio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
+                      CXX_VISIBILITY_PRESET hidden)
+target_compile_definitions(caustic_core PRIVATE
+  CAUSTIC_OIIO_PLUGIN="${CMAKE_BINARY_DIR}/libcaustic_oiio.so")
 # photon/: the shooting pass and the photon maps (depends on core only).
 caustic_library(caustic_photon photon caustic_core flann::flann_cpp)
 # lightmaps/: atlas, texel baking, filtering.
@@ -69,6 +93,19 @@ target_link_libraries(caustic PRIVATE caustic_passes caustic_scenes caustic_stud
 target_compile_definitions(caustic PRIVATE
   CAUSTIC_DEFAULT_SCENE="${CMAKE_SOURCE_DIR}/scenes/cornell-box/cornell-box.gltf")
 set_target_properties(caustic PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+add_dependencies(caustic caustic_oiio)
+
+# cmake --install build --prefix P: P/bin/caustic, P/lib/caustic/libcaustic_oiio.so, and under P/share/caustic the shipped scenes
+# (the installed command's default scene: ../share/caustic/scenes from its own folder), the
+# docs and the README.
+include(GNUInstallDirs)
+install(TARGETS caustic RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS caustic_oiio LIBRARY DESTINATION lib/caustic)
+install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/caustic/scenes
+        FILES_MATCHING PATTERN "*.gltf" PATTERN "*.glb" PATTERN "*.bin" PATTERN "*.png"
+        PATTERN "*.jpg" PATTERN "*.md")
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/caustic/docs)
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/caustic)
 
 if(CAUSTIC_BUILD_TESTS)
   enable_testing()

@@ -6,7 +6,9 @@
 
 #include "app/common.h"
 #include "core/image_io.h"
+#include "core/version.h"
 #include "lightmaps/lightmap.h"
+#include "lightmaps/surface_texels.h"
 #include "passes/lightmap.h"
 #include "photon/shoot.h"
 #include "scenes/bake_writer.h"
@@ -36,11 +38,52 @@ Image png_image(const Lightmaps& maps, size_t mesh, float& scale) {
   return im;
 }
 
+/// The lightmap coordinates of every triangle, and each mesh's file names (empty for a mesh
+/// with no texels: all mirror or glass).
+BakeOutput bake_output(const Lightmaps& maps, BakeMode mode) {
+  BakeOutput out;
+  out.mode = mode;
+  const LightmapAtlas& atlas = maps.atlas();
+  out.tri_uv1.resize(atlas.tri_texel.size());
+  for (size_t i = 0; i < atlas.tri_texel.size(); ++i) {
+    const MeshAtlas& m = atlas.meshes[atlas.tri_mesh[i]];
+    if (atlas.tri_chart[i] == kNoChart || m.width == 0) continue;  // no texels: no TEXCOORD_1
+    for (int k = 0; k < 3; ++k)
+      out.tri_uv1[i][size_t(k)] = {atlas.tri_texel[i][size_t(k)].x / float(m.width),
+                                   atlas.tri_texel[i][size_t(k)].y / float(m.height)};
+  }
+  for (size_t m = 0; m < atlas.meshes.size(); ++m) {
+    BakedLightmap lm;
+    if (atlas.meshes[m].width > 0) {
+      const std::string stem = lightmap_file_stem(m, atlas.meshes[m].name);
+      lm.png = stem + (mode == BakeMode::Unlit ? "-lit.png" : ".png");
+      lm.exr = stem + ".exr";
+    }
+    out.meshes.push_back(lm);
+  }
+  return out;
+}
+
+/// Writes each mesh's EXR (irradiance, exact) and PNG (what engines read) into `dir`.
+void write_lightmap_files(const Lightmaps& maps, const SceneData& scene, const fs::path& dir,
+                          const Image::Metadata& meta, BakeOutput& out) {
+  for (size_t m = 0; m < out.meshes.size(); ++m) {
+    BakedLightmap& lm = out.meshes[m];
+    if (lm.png.empty()) continue;
+    Image exr = maps.image(m);
+    exr.metadata = meta;
+    exr.metadata.push_back({"caustic:mesh", maps.atlas().meshes[m].name});
+    write_exr((dir / lm.exr).string(), exr);
+    write_png((dir / lm.png).string(), out.mode == BakeMode::Unlit ? lit_texels(maps, scene, m)
+                                                                   : png_image(maps, m, lm.scale));
+  }
+}
+
 }  // namespace
 
 std::vector<std::string_view> bake_flag_names() {
-  return join({{"--output", "--photons", "--max-depth", "--seed", "--sampler", "--threads",
-                "--traversal", "--stats", "--quiet"},
+  return join({{"--output", "--bake-mode", "--photons", "--max-depth", "--seed", "--sampler",
+                "--threads", "--traversal", "--stats", "--quiet", "--verbose"},
                lightmap_flag_names()});
 }
 
@@ -51,7 +94,8 @@ int cmd_bake(const std::vector<std::string>& argv) {
     std::fputs(cli::format_help(
                    "caustic bake [SCENE] -o OUT.gltf [options]",
                    "Shoots the global photon map of SCENE into one lightmap per mesh and writes a "
-                   "copy\nof the scene with the lightmaps attached (TEXCOORD_1, PNG + EXR images).",
+                   "copy\nof the scene with the lightmaps bound through its materials (TEXCOORD_1, "
+                   "MOZ_lightmap or\nKHR_materials_unlit, PNG + EXR images).",
                    specs)
                    .c_str(),
                stdout);
@@ -67,6 +111,8 @@ int cmd_bake(const std::vector<std::string>& argv) {
   shoot.quiet = common.quiet;
   shoot.record_hits = true;
   const LightmapOptions lo = parse_lightmap_options(args, default_render_lightmap().filter_radius);
+  const BakeMode mode =
+      parse_choice("--bake-mode", args.text("--bake-mode", "lightmap"), parse_bake_mode);
   const std::string output = args.text("--output", "baked.gltf");
   check_writable_destination("--output", output, ".gltf");
   auto stats_path = args.get("--stats");
@@ -87,42 +133,36 @@ int cmd_bake(const std::vector<std::string>& argv) {
   Lightmaps maps =
       prepare_lightmaps(scene.data(), lo, stats, shoot.quiet);  // texel areas before tracing
   ShootResult shot = shoot_photons(scene, shoot);
-  if (!shot.global.note.empty())
+  if (!shot.global.note.empty() && !common.quiet)
     std::fprintf(stderr, "caustic: note: %s\n", shot.global.note.c_str());
   stats.add_seconds("photons: global", shot.global.seconds);
   bake_lightmaps(maps, shot.global, stats);
 
   Timer write_timer;
-  const fs::path dir = fs::path(output).parent_path();
-  BakeOutput out;
-  const LightmapAtlas& atlas = maps.atlas();
-  out.tri_uv1.resize(atlas.tri_texel.size());
-  for (size_t i = 0; i < atlas.tri_texel.size(); ++i) {
-    const MeshAtlas& m = atlas.meshes[atlas.tri_mesh[i]];
-    if (atlas.tri_chart[i] == kNoChart || m.width == 0) continue;  // no texels: no TEXCOORD_1
-    for (int k = 0; k < 3; ++k)
-      out.tri_uv1[i][size_t(k)] = {atlas.tri_texel[i][size_t(k)].x / float(m.width),
-                                   atlas.tri_texel[i][size_t(k)].y / float(m.height)};
-  }
-  for (size_t m = 0; m < atlas.meshes.size(); ++m) {
-    BakedLightmap lm;  // empty for a mesh with no texels (all mirror or glass)
-    if (atlas.meshes[m].width > 0) {
-      const std::string stem = lightmap_file_stem(m, atlas.meshes[m].name);
-      lm.png = stem + ".png";
-      lm.exr = stem + ".exr";
-      write_exr((dir / lm.exr).string(), maps.image(m));
-      write_png((dir / lm.png).string(), png_image(maps, m, lm.scale));
-    }
-    out.meshes.push_back(lm);
-  }
+  BakeOutput out = bake_output(maps, mode);
+  out.generator = version_string();
+  Image::Metadata meta = output_metadata("bake", argv, common);
+  meta.push_back({"caustic:method", "bake"});
+  meta.push_back({"caustic:photons", std::to_string(shot.global.emitted) + " emitted"});
+  write_lightmap_files(maps, scene.data(), fs::path(output).parent_path(), meta, out);
+  const size_t lightmap_count =
+      static_cast<size_t>(std::count_if(out.meshes.begin(), out.meshes.end(),
+                                        [](const BakedLightmap& lm) { return !lm.png.empty(); }));
   write_baked_gltf(scene_path, scene.data(), out, output);
   stats.add_seconds("write", write_timer.seconds());
   stats.add_text("scene", scene_path);
   stats.add_text("traversal", std::string(traversal_name(common.traversal)));
   stats.add_text("output", output);
+  stats.add_text("bake_mode", bake_mode_name(mode));
   stats.add("photons.global.emitted", static_cast<double>(shot.global.emitted), "photons",
             "photons emitted");
-  stats.print(stderr);
+  char line[256];
+  std::snprintf(line, sizeof line, "bake (%s), %s photons stored, %zu lightmaps, %s texels, %.3g s",
+                bake_mode_name(mode),
+                si_rate(static_cast<double>(shot.global.photons.size()), "").c_str(),
+                lightmap_count, si_rate(static_cast<double>(maps.texels()), "").c_str(),
+                stats.total_seconds());
+  report(common, stats, {line, "wrote " + output + " and its lightmaps beside it"});
   if (stats_path) stats.write_json(*stats_path);
   return 0;
 }

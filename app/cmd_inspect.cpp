@@ -1,8 +1,11 @@
 // caustic inspect: the scene's inventory, the light path classes it produces and the camera
 // sees, and what `auto` decides for each map and pass of photon mapping.
+#include <cctype>
 #include <cstdio>
+#include <filesystem>
 
 #include "app/common.h"
+#include "core/image_io.h"
 #include "scenes/loader.h"
 
 namespace caustic::app {
@@ -13,16 +16,54 @@ std::vector<std::string_view> inspect_flag_names() {
                map_mode_flag_names()});
 }
 
+namespace {
+
+/// `caustic inspect OUT.exr`: the image's size, channels and metadata (what made it).
+int inspect_image(const cli::Args& args, const std::vector<std::string_view>& flags) {
+  const std::string& path = args.positionals()[0];
+  for (std::string_view f : flags)
+    if (args.has(std::string(f)))
+      throw cli::UsageError(std::string(f) + ": inspect of an image (" + path +
+                            ") takes no flags; they apply to scenes");
+  Image image;
+  try {
+    image = read_image(path);
+  } catch (const std::runtime_error& e) {
+    throw cli::UsageError(e.what());
+  }
+  std::string channels;
+  for (const std::string& c : image.channels) channels += (channels.empty() ? "" : " ") + c;
+  std::printf("image: %s\n  size: %d x %d px, %zu channels (%s)\n", path.c_str(), image.width,
+              image.height, image.channels.size(), channels.c_str());
+  for (const auto& [name, value] : image.metadata)
+    if (name.rfind("caustic:", 0) == 0) std::printf("  %s: %s\n", name.c_str() + 8, value.c_str());
+  return 0;
+}
+
+bool is_image_path(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".exr" || ext == ".png" || ext == ".tif" || ext == ".tiff" || ext == ".jpg" ||
+         ext == ".jpeg" || ext == ".hdr";
+}
+
+}  // namespace
+
 int cmd_inspect(const std::vector<std::string>& argv) {
   const auto specs = command_flags("inspect", inspect_flag_names());
   cli::Args args(specs, argv, 1);
+  if (!args.flag("--help") && !args.positionals().empty() && is_image_path(args.positionals()[0]))
+    return inspect_image(args, inspect_flag_names());
   if (args.flag("--help")) {
     std::fputs(
         cli::format_help(
-            "caustic inspect [SCENE] [options]",
+            "caustic inspect [SCENE] [options]\n       caustic inspect IMAGE.exr",
             "Prints SCENE's inventory, which of Heckbert's light path classes it produces and "
             "the\ncamera sees (from its materials and a short pilot of photons and eye rays), and "
-            "what\n`auto` decides for each map and pass of photon mapping.",
+            "what\n`auto` decides for each map and pass of photon mapping. Given an image that "
+            "caustic "
+            "wrote,\nprints its size, channels and what made it (method, flags, seed, spp, "
+            "passes, scene,\nrender seconds, version).",
             specs)
             .c_str(),
         stdout);

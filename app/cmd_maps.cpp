@@ -20,12 +20,13 @@ namespace {
 
 struct Output {
   fs::path dir;
-  bool quiet;
+  bool verbose;  // one line per picture written
   void image(const std::string& name, const Image& img, bool normalize_preview) const {
     write_exr((dir / (name + ".exr")).string(), img);
     write_png((dir / (name + ".png")).string(),
               normalize_preview ? normalized_for_display(img) : img);
-    if (!quiet) std::fprintf(stderr, "wrote %s.exr and .png\n", (dir / name).string().c_str());
+    if (verbose)
+      std::fprintf(stderr, "caustic: wrote %s.exr and .png\n", (dir / name).string().c_str());
   }
 };
 
@@ -151,7 +152,8 @@ int cmd_maps(const std::vector<std::string>& argv) {
   ShootResult shot = shoot_photons(scene, shoot);
   const BakeStats baked = bake_lightmaps(lightmaps, shot.global, stats);
   for (const PhotonSet* s : {&shot.global, &shot.caustic, &shot.shadow})
-    if (!s->note.empty()) std::fprintf(stderr, "caustic: note: %s\n", s->note.c_str());
+    if (!s->note.empty() && !common.quiet)
+      std::fprintf(stderr, "caustic: note: %s\n", s->note.c_str());
 
   auto build = [](PhotonSet& set, double& seconds) {
     Timer t;
@@ -165,7 +167,7 @@ int cmd_maps(const std::vector<std::string>& argv) {
   PhotonMap shadow = build(shot.shadow, shadow_build);
 
   fs::create_directories(out_dir);
-  Output out{out_dir, common.quiet};
+  Output out{out_dir, common.verbose};
   PerspectiveCamera camera(loaded.camera, loaded.size.width, loaded.size.height);
   Timer views;
   view.estimate = est;
@@ -203,8 +205,11 @@ int cmd_maps(const std::vector<std::string>& argv) {
   j["shooting_stats"] = shot.stats.to_json();
   j["traversal"] = std::string(traversal_name(common.traversal));
   write_text_atomic((out_dir / "maps.json").string(), j.dump(2) + "\n");
-  std::fprintf(stderr, "maps: global %zu, caustic %zu, shadow %zu photons stored; pictures in %s\n",
-               global.size(), caustic.size(), shadow.size(), out_dir.string().c_str());
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "maps: global %zu, caustic %zu, shadow %zu photons stored; pictures in %s",
+                global.size(), caustic.size(), shadow.size(), out_dir.string().c_str());
+  report(common, shot.stats, {line});
   return 0;
 }
 

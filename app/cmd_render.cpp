@@ -1,6 +1,8 @@
 // caustic render: flags into RenderOptions, then load, plan, render, write.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <optional>
 
 #include "app/common.h"
 #include "core/image_io.h"
@@ -77,11 +79,57 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   return opt;
 }
 
+/// The files render writes and how it filters textures, checked before any work.
+struct Outputs {
+  std::string image;
+  std::optional<std::string> preview, stats;
+  bool footprint_textures = true;  // --texture-filter footprint
+};
+
+Outputs parse_outputs(const cli::Args& args) {
+  Outputs o;
+  o.image = args.text("--output", "render.exr");
+  check_image_destination("--output", o.image);
+  if (std::filesystem::path(o.image).extension() != ".exr" && args.has("--aov"))
+    throw UsageError("--aov: layers need an OpenEXR output (-o OUT.exr), not '" + o.image + "'");
+  o.preview = args.get("--preview");
+  if (o.preview) check_writable_destination("--preview", *o.preview, ".png");
+  o.stats = args.get("--stats");
+  if (o.stats) check_writable_destination("--stats", *o.stats, ".json");
+  const std::string filter = args.text("--texture-filter", "footprint");
+  if (filter != "footprint" && filter != "bilinear")
+    throw UsageError("--texture-filter: expected footprint or bilinear, got '" + filter + "'");
+  o.footprint_textures = filter == "footprint";
+  return o;
+}
+
+/// The image's metadata: what made it (output_metadata) and the render's own figures.
+std::vector<std::pair<std::string, std::string>> render_metadata(
+    const std::vector<std::string>& argv, const CommonOptions& common, const RenderOptions& opt,
+    const RenderResult& result) {
+  auto meta = output_metadata("render", argv, common);
+  char seconds[32];
+  std::snprintf(seconds, sizeof seconds, "%.3f", result.stats.seconds("render"));
+  std::string passes;
+  const nlohmann::json times = result.stats.to_json()["pass_seconds"];
+  for (const auto& [name, s] : times.items()) {
+    char b[160];
+    std::snprintf(b, sizeof b, "%s%s %.3f s", passes.empty() ? "" : "; ", name.c_str(),
+                  s.get<double>());
+    passes += b;
+  }
+  meta.insert(meta.end(), {{"caustic:method", std::string(method_name(opt.method))},
+                           {"caustic:spp", std::to_string(result.samples_per_pixel)},
+                           {"caustic:passes", passes},
+                           {"caustic:render_seconds", seconds}});
+  return meta;
+}
+
 }  // namespace
 
 std::vector<std::string_view> render_flag_names() {
   return join({{"--output", "--method", "--spp", "--time", "--max-depth", "--rr-depth",
-                "--termination", "--fractional-threshold", "--strategy"},
+                "--termination", "--fractional-threshold", "--strategy", "--texture-filter"},
                common_flag_names(),
                {"--preview", "--stats", "--aov"},
                pm_flag_names(),
@@ -95,7 +143,9 @@ int cmd_render(const std::vector<std::string>& argv) {
   if (args.flag("--help")) {
     std::fputs(cli::format_help(
                    "caustic render [SCENE] [options]",
-                   "Renders SCENE (default: the shipped Cornell box) into an OpenEXR image.", specs)
+                   "Renders SCENE (default: the shipped Cornell box) into an image: OpenEXR by "
+                   "default, any\nformat OpenImageIO writes by the extension of -o.",
+                   specs)
                    .c_str(),
                stdout);
     return 0;
@@ -105,14 +155,14 @@ int cmd_render(const std::vector<std::string>& argv) {
   const MapModes map_modes = parse_map_modes(args, opt.method);
   if (map_modes.lightmaps == Mode::Off && opt.pm.gather_source == GatherSource::Lightmap)
     throw UsageError("--lightmaps off: --gather-source lightmap reads the lightmaps");
-  const std::string output = args.text("--output", "render.exr");
-  check_writable_destination("--output", output, ".exr");
-  auto preview = args.get("--preview");
-  if (preview) check_writable_destination("--preview", *preview, ".png");
-  auto stats_path = args.get("--stats");
-  if (stats_path) check_writable_destination("--stats", *stats_path, ".json");
+  const Outputs outputs = parse_outputs(args);
+  const std::string& output = outputs.image;
+  const auto& preview = outputs.preview;
+  const auto& stats_path = outputs.stats;
 
   LoadedScene loaded = load_scene(common);
+  if (outputs.footprint_textures)
+    loaded.scene->filter_textures(loaded.camera, loaded.size.height, opt.spp);
   const Scene& scene = *loaded.scene;
   if (scene.lights().empty())
     std::fprintf(stderr,
@@ -138,11 +188,15 @@ int cmd_render(const std::vector<std::string>& argv) {
 
   Timer write_timer;
   Image image = result.film.develop();
-  write_exr(output, image);
+  image.metadata = render_metadata(argv, common, opt, result);
+  write_image(output, image);
   if (preview) write_png(*preview, image);
   result.stats.add_seconds("write", write_timer.seconds());
   result.stats.add_text("output", output);
-  result.stats.print(stderr);
+  report(common, result.stats,
+         {render_summary(result.stats), "wrote " + output +
+                                            (preview ? " and " + *preview : std::string()) +
+                                            (stats_path ? " and " + *stats_path : std::string())});
   if (stats_path) result.stats.write_json(*stats_path);
   return 0;
 }

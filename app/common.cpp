@@ -4,10 +4,13 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <tuple>
 
+#include "core/image_io.h"
 #include "core/stats.h"
+#include "core/version.h"
 #include "scenes/loader.h"
 
 namespace caustic::app {
@@ -49,6 +52,20 @@ void check_writable_destination(const std::string& flag, const std::string& path
   }
 }
 
+void check_image_destination(const std::string& flag, const std::string& path) {
+  const std::string ext = extension_of(path);
+  bool known = false;
+  try {
+    known = can_write_image(path);
+  } catch (const std::runtime_error& e) {
+    throw UsageError(flag + ": '" + path + "': " + e.what());
+  }
+  if (!known)
+    throw UsageError(flag + ": '" + path + "': no image format is known by the extension '" + ext +
+                     "' (.exr, .png, .jpg, .tif, .hdr, or any other OpenImageIO writes)");
+  check_writable_destination(flag, path, ext);
+}
+
 void check_output_folder(const std::string& flag, const std::string& dir) {
   std::error_code ec;
   const fs::path parent = folder_of(fs::path(dir).lexically_normal().string());
@@ -66,12 +83,21 @@ void check_output_folder(const std::string& flag, const std::string& dir) {
 }
 
 std::string default_scene() {
-  std::string compiled = CAUSTIC_DEFAULT_SCENE;
-  if (fs::exists(compiled)) return compiled;
+  // An installed command (P/bin/caustic) reads P/share/caustic/scenes; a build tree's reads the
+  // source tree it was configured from.
+  const fs::path scene = "scenes/cornell-box/cornell-box.gltf";
   std::error_code ec;
-  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  fs::path rel = exe.parent_path().parent_path() / "scenes/cornell-box/cornell-box.gltf";
-  if (!ec && fs::exists(rel)) return rel.string();
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path installed = exe.parent_path().parent_path() / "share/caustic" / scene;
+    if (fs::exists(installed, ec)) return installed.string();
+  }
+  const std::string compiled = CAUSTIC_DEFAULT_SCENE;
+  if (fs::exists(compiled, ec)) return compiled;
+  if (!ec) {
+    const fs::path beside = exe.parent_path().parent_path() / scene;
+    if (fs::exists(beside, ec)) return beside.string();
+  }
   return compiled;
 }
 
@@ -108,6 +134,50 @@ LoadedScene load_scene(const CommonOptions& common, int default_width) {
   out.scene = std::make_unique<Scene>(std::move(data), common.traversal);
   out.seconds = timer.seconds();
   return out;
+}
+
+void report(const CommonOptions& common, const Stats& stats,
+            const std::vector<std::string>& summary) {
+  if (common.quiet) return;
+  for (const std::string& line : summary) std::fprintf(stderr, "caustic: %s\n", line.c_str());
+  if (common.verbose) stats.print(stderr);
+}
+
+std::vector<std::pair<std::string, std::string>> output_metadata(
+    const std::string& command, const std::vector<std::string>& argv, const CommonOptions& common) {
+  std::string line = "caustic " + command;
+  for (const std::string& a : argv) {
+    const bool plain = !a.empty() && a.find_first_of(" \t'\"\\$") == std::string::npos;
+    line += " " + (plain ? a : "'" + a + "'");
+  }
+  std::error_code ec;
+  const fs::path scene = fs::absolute(common.scene, ec);
+  return {{"caustic:version", version_string()},
+          {"caustic:command", line},
+          {"caustic:scene", ec ? common.scene : scene.lexically_normal().string()},
+          {"caustic:seed", std::to_string(common.seed)}};
+}
+
+std::string si_rate(double value, const std::string& unit) {
+  static const char* kPrefixes[] = {"", "k", "M", "G", "T"};
+  int p = 0;
+  while (p < 4 && std::fabs(value) >= 1000) value /= 1000, ++p;
+  char b[64];
+  std::snprintf(b, sizeof b, unit.empty() ? "%.3g%s%s" : "%.3g %s%s", value, kPrefixes[p],
+                unit.c_str());
+  return b;
+}
+
+std::string render_summary(const Stats& stats) {
+  char b[256];
+  const double spp = stats.value("samples_per_pixel").value_or(0);
+  std::snprintf(b, sizeof b, "%s, %g x %g px, %g %s, %.3g s (render %.3g s), %s",
+                stats.text("method").value_or("?").c_str(), stats.value("width").value_or(0),
+                stats.value("height").value_or(0), spp,
+                stats.text("method") == "light" ? "light paths/px" : "spp", stats.total_seconds(),
+                stats.seconds("render"),
+                si_rate(stats.value("rays_per_second").value_or(0), "rays/s").c_str());
+  return b;
 }
 
 LightmapOptions parse_lightmap_options(const cli::Args& args, int filter) {
@@ -190,7 +260,7 @@ PhotonMappingOptions parse_pm_options(const cli::Args& args) {
 
 int cmd_flags(const std::vector<std::string>& argv) {
   if (argv.size() != 1)
-    throw UsageError("flags: expected one command (render, maps, bake, inspect or study)");
+    throw UsageError("flags: expected one command (render, maps, bake, inspect, study or compare)");
   const std::string& c = argv[0];
   std::vector<std::string_view> names;
   if (c == "render")
@@ -203,6 +273,8 @@ int cmd_flags(const std::vector<std::string>& argv) {
     names = inspect_flag_names();
   else if (c == "study")
     names = study_flag_names();
+  else if (c == "compare")
+    names = compare_flag_names();
   else
     throw UsageError("flags: unknown command '" + c + "'");
   std::fputs(markdown_flags(c, names).c_str(), stdout);

@@ -28,6 +28,8 @@ inline constexpr int kExitFailure = 1;
 /// never fails only when it is done.
 void check_writable_destination(const std::string& flag, const std::string& path,
                                 const std::string& ext);
+/// check_writable_destination for an image of any format write_image writes (by extension).
+void check_image_destination(const std::string& flag, const std::string& path);
 /// Usage error unless `dir` can be made a writable output folder (its parent exists; it is
 /// a folder or does not exist yet).
 void check_output_folder(const std::string& flag, const std::string& dir);
@@ -60,6 +62,21 @@ struct LoadedScene {
   double seconds = 0;  // loading and BVH build
 };
 LoadedScene load_scene(const CommonOptions& common, int default_width = 512);
+
+/// What a subcommand prints on stderr once it is done: nothing with -q, the summary lines
+/// (each prefixed "caustic: ") by default, and the summary then the full statistics block with
+/// -v.
+void report(const CommonOptions& common, const Stats& stats,
+            const std::vector<std::string>& summary);
+/// One line of a render's figures: "pm, 512 x 512 px, 16 spp, 13.6 s, 9.8 Mrays/s".
+std::string render_summary(const Stats& stats);
+/// A rate with an SI prefix and its unit: "9.8 Mrays/s".
+std::string si_rate(double value, const std::string& unit);
+
+/// The metadata every output image carries (caustic:version, caustic:command, caustic:scene,
+/// caustic:seed), from the subcommand's name and arguments.
+std::vector<std::pair<std::string, std::string>> output_metadata(
+    const std::string& command, const std::vector<std::string>& argv, const CommonOptions& common);
 
 /// Runs a parser of names, turning its std::invalid_argument into a usage error for `flag`.
 template <typename Parse>
@@ -101,6 +118,7 @@ int cmd_maps(const std::vector<std::string>& argv);
 int cmd_bake(const std::vector<std::string>& argv);
 int cmd_study(const std::vector<std::string>& argv);
 int cmd_inspect(const std::vector<std::string>& argv);
+int cmd_compare(const std::vector<std::string>& argv);
 /// `caustic flags COMMAND`: that command's flags as the README's Markdown table.
 int cmd_flags(const std::vector<std::string>& argv);
 /// The flag names of each subcommand, in help order (without --help).
@@ -109,5 +127,6 @@ std::vector<std::string_view> maps_flag_names();
 std::vector<std::string_view> bake_flag_names();
 std::vector<std::string_view> inspect_flag_names();
 std::vector<std::string_view> study_flag_names();
+std::vector<std::string_view> compare_flag_names();
 
 }  // namespace caustic::app

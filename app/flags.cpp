@@ -20,11 +20,9 @@ std::string num(double v) {
 }
 std::string num(uint64_t v) { return std::to_string(v); }
 
-std::vector<FlagDef> make_table() {
+/// The flags of every subcommand that renders, its outputs, the method and its sampling.
+std::vector<FlagDef> general_flags() {
   const RenderOptions r;
-  const PhotonMappingOptions& pm = r.pm;
-  const LightmapOptions lm = default_render_lightmap();
-  const AnalysisOptions ao;
   std::string methods;
   for (const MethodInfo& m : caustic::methods())
     methods +=
@@ -55,18 +53,28 @@ std::vector<FlagDef> make_table() {
        "Embree ray traversal: robust (watertight at shared edges) or fast (Embree's default "
        "mode, about 20% cheaper rays, a few rays slip through edges; docs/architecture.md)",
        "robust"},
-      {"--quiet", "-q", "", "no progress bars and no summary on stderr", ""},
+      {"--quiet", "-q", "",
+       "print nothing on success: no progress bars, no summary (warnings about the input "
+       "still go to stderr)",
+       ""},
+      {"--verbose", "-v", "",
+       "everything on stderr: the summary, notes and the full statistics block (what --stats "
+       "writes as JSON)",
+       ""},
       // ---- outputs
       {"--output",
        "-o",
        "OUT.exr",
-       "output image: 32-bit float linear OpenEXR",
+       "output image, its format from the extension: .exr (32-bit float linear OpenEXR with "
+       "every layer and the run's metadata), .png, .jpg (8-bit sRGB, clamped), .tif, .hdr "
+       "(float linear), or any other format OpenImageIO writes",
        "render.exr",
        {{"bake", "baked.gltf", "bake writes a scene (OUT.gltf), its lightmaps beside it"}}},
       {"--out",
        "",
        "DIR",
-       "output folder (created; its parent must exist)",
+       "where the output goes: maps and study write a folder (created; its parent must exist), "
+       "compare its false-colour difference image (DIFF.png, or any format -o takes)",
        "",
        {{"study", "study", ""}}},
       {"--preview", "", "OUT.png", "also an 8-bit sRGB PNG preview (clamped; not for measuring)",
@@ -109,6 +117,21 @@ std::vector<FlagDef> make_table() {
        "path: direct light by light and BSDF sampling with MIS, light sampling only, or BSDF "
        "sampling only (misses point lights)",
        std::string(strategy_name(r.strategy))},
+      {"--texture-filter", "", "footprint|bilinear",
+       "texture lookups: footprint (OpenImageIO's TextureSystem, MIP-mapped and anisotropic "
+       "over a pixel's footprint at the hit; docs/textures.md) or bilinear (the finest level "
+       "only; aliases at a distance unless many samples per pixel average it)",
+       "footprint"},
+  };
+}
+
+/// The photon-mapping, map, lightmap, bake, inspect and study flags.
+std::vector<FlagDef> photon_and_tool_flags() {
+  const RenderOptions r;
+  const PhotonMappingOptions& pm = r.pm;
+  const LightmapOptions lm = default_render_lightmap();
+  const AnalysisOptions ao;
+  return {
       // ---- photon mapping
       {"--photons",
        "",
@@ -182,6 +205,13 @@ std::vector<FlagDef> make_table() {
        "lightmap box filter radius in texels within each chart, 0..8",
        std::to_string(lm.filter_radius),
        {{"maps", "0", "the dumps show the raw texels"}}},
+      // ---- bake
+      {"--bake-mode", "", "lightmap|unlit",
+       "how the baked light reaches viewers: lightmap (each material gains a MOZ_lightmap "
+       "texture on TEXCOORD_1, which the engine multiplies by the albedo: three.js-based "
+       "engines) or unlit (KHR_materials_unlit materials whose base colour texture holds "
+       "emission + albedo x irradiance / pi: any viewer, no view-dependent shading)",
+       "lightmap"},
       // ---- inspect
       {"--eye-rays", "", "N", "pilot camera rays, 1..16777216 (k, M allowed)",
        num(uint64_t(ao.eye_rays))},
@@ -206,8 +236,9 @@ std::vector<FlagDef> make_table() {
       {"--repeats", "", "R",
        "independent renders per method and budget, repeat r with seed S + r, 2..10000", "4"},
       {"--reference", "", "REF.exr",
-       "reference image of the study's size (linear EXR; a variance.R/G/B layer, as caustic "
-       "render --aov variance writes, gives its noise)",
+       "reference image of the study's size, linear values in any format caustic reads (EXR, "
+       "TIFF, HDR, ...: OpenEXR, stb_image or OpenImageIO); an EXR's variance.R/G/B layer, as "
+       "caustic render --aov variance writes, gives its noise",
        ""},
       {"--analytic", "", "V",
        "exact radiance of every pixel in W m^-2 sr^-1, >= 0 (e.g. 20 for scenes/furnace-0.95)", ""},
@@ -221,6 +252,13 @@ std::vector<FlagDef> make_table() {
        "none"},
       {"--help", "-h", "", "print this help", ""},
   };
+}
+
+std::vector<FlagDef> make_table() {
+  std::vector<FlagDef> t = general_flags();
+  const std::vector<FlagDef> more = photon_and_tool_flags();
+  t.insert(t.end(), more.begin(), more.end());
+  return t;
 }
 
 }  // namespace
@@ -276,7 +314,7 @@ std::string markdown_flags(std::string_view command, const std::vector<std::stri
 const std::vector<std::string_view>& common_flag_names() {
   static const std::vector<std::string_view> names = {"--width",     "--height",  "--camera",
                                                       "--seed",      "--sampler", "--threads",
-                                                      "--traversal", "--quiet"};
+                                                      "--traversal", "--quiet",   "--verbose"};
   return names;
 }
 
@@ -297,6 +335,8 @@ CommonOptions parse_common(const cli::Args& args) {
   c.threads = static_cast<int>(args.integer("--threads", 0, 0, 1024));
   c.traversal = parse_choice("--traversal", args.text("--traversal", "robust"), parse_traversal);
   c.quiet = args.flag("--quiet");
+  c.verbose = args.flag("--verbose");
+  if (c.quiet && c.verbose) throw UsageError("--quiet and --verbose exclude each other");
   return c;
 }
 

@@ -52,7 +52,7 @@ std::vector<cli::FlagSpec> command_flags(std::string_view command,
 std::string markdown_flags(std::string_view command, const std::vector<std::string_view>& names);
 
 /// The flags every subcommand that renders or analyses a scene takes (--width, --height,
-/// --camera, --seed, --sampler, --threads, --traversal, --quiet), in help order.
+/// --camera, --seed, --sampler, --threads, --traversal, --quiet, --verbose), in help order.
 const std::vector<std::string_view>& common_flag_names();
 /// Concatenation of flag-name lists.
 std::vector<std::string_view> join(std::initializer_list<std::vector<std::string_view>> lists);
@@ -66,7 +66,8 @@ struct CommonOptions {
   SamplerKind sampler = SamplerKind::Sobol;
   int threads = 0;  // 0 = one per core
   Traversal traversal = Traversal::Robust;
-  bool quiet = false;
+  bool quiet = false;    // -q: nothing on stderr on success (warnings about the input still)
+  bool verbose = false;  // -v: the full statistics block too
 };
 CommonOptions parse_common(const cli::Args& args);
 

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "app/common.h"
+#include "core/version.h"
 #include "scenes/loader.h"
 
 namespace caustic {
@@ -18,24 +19,32 @@ const char* kTopHelp =
     "usage: caustic <command> [options]\n"
     "\n"
     "commands:\n"
-    "  render [SCENE]   render a scene to an OpenEXR image (see caustic render --help)\n"
+    "  render [SCENE]   render a scene to an image: OpenEXR, or any format by the extension\n"
+    "                   of -o (see caustic render --help)\n"
     "  maps [SCENE]     shoot the photon maps and write pictures of them (see caustic maps "
     "--help)\n"
     "  bake [SCENE]     bake lightmaps and write the scene with them attached (see caustic bake "
     "--help)\n"
     "  study [SCENE]    bias, variance and efficiency of methods on a scene (see caustic study "
     "--help)\n"
-    "  inspect [SCENE]  the scene's inventory, its light path classes and the maps they need\n"
+    "  inspect [SCENE]  the scene's inventory, its light path classes and the maps they need;\n"
+    "                   inspect IMAGE.exr: what made an image caustic wrote\n"
+    "  compare A B      how two images differ: MSE, relative MSE, means, largest differences\n"
     "  flags COMMAND    COMMAND's flags as a Markdown table (the README's)\n"
     "\n"
     "SCENE is a .gltf or .glb file; without it, the shipped default scene\n"
-    "(scenes/cornell-box) is used. caustic --help prints this text.\n";
+    "(scenes/cornell-box) is used. caustic --help prints this text, caustic --version\n"
+    "the version and the git commit it was built from.\n";
 
 int run(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
     std::fputs(kTopHelp, args.empty() ? stderr : stdout);
     return args.empty() ? kExitUsage : 0;
+  }
+  if (args[0] == "--version") {
+    std::printf("%s\n", version_string());
+    return 0;
   }
   std::string command = args[0];
   args.erase(args.begin());
@@ -44,9 +53,11 @@ int run(int argc, char** argv) {
   if (command == "bake") return cmd_bake(args);
   if (command == "study") return cmd_study(args);
   if (command == "inspect") return cmd_inspect(args);
+  if (command == "compare") return cmd_compare(args);
   if (command == "flags") return cmd_flags(args);
   throw UsageError("unknown command '" + command +
-                   "' (expected: render, maps, inspect, bake, study or flags; see caustic --help)");
+                   "' (expected: render, maps, inspect, bake, study, compare or flags; see caustic "
+                   "--help)");
 }
 
 }  // namespace

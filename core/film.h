@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/math.h"
@@ -27,6 +28,10 @@ struct Image {
   int width = 0, height = 0;
   std::vector<std::string> channels;  // e.g. R G B albedo.R ...
   std::vector<float> pixels;          // width * height * channels.size()
+  /// Named texts that describe the image (caustic:method, caustic:version, ...): written as
+  /// string attributes of the EXR header (and as metadata in other formats), read back.
+  using Metadata = std::vector<std::pair<std::string, std::string>>;
+  Metadata metadata;
   float at(int x, int y, int c) const {
     return pixels[(static_cast<size_t>(y) * width + x) * channels.size() + c];
   }

@@ -5,6 +5,7 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfTestFile.h>
 #include <OpenEXR/ImfThreading.h>
 #include <stb_image.h>
@@ -19,6 +20,8 @@
 #include <mutex>
 #include <stdexcept>
 #include <thread>
+
+#include "core/oiio.h"
 
 namespace caustic {
 
@@ -107,6 +110,9 @@ Image read_exr(const std::string& path) {
   }
   file.setFrameBuffer(fb);
   file.readPixels(dw.min.y, dw.max.y);
+  for (auto it = file.header().begin(); it != file.header().end(); ++it)
+    if (const auto* a = dynamic_cast<const Imf::StringAttribute*>(&it.attribute()))
+      img.metadata.emplace_back(it.name(), a->value());
   return img;
 }
 
@@ -164,6 +170,8 @@ void write_exr(const std::string& path, const Image& image) {
   write_atomic(path, [&](const std::string& tmp) {
     Imf::Header header(image.width, image.height);
     header.compression() = Imf::ZIP_COMPRESSION;
+    for (const auto& [name, value] : image.metadata)
+      header.insert(name, Imf::StringAttribute(value));
     Imf::FrameBuffer fb;
     const size_t xs = sizeof(float) * n, ys = xs * static_cast<size_t>(image.width);
     for (size_t c = 0; c < n; ++c) {
@@ -196,6 +204,38 @@ void write_png(const std::string& path, const Image& image) {
   });
 }
 
+void write_image(const std::string& path, const Image& image) {
+  const std::string ext = lower_extension(path);
+  if (ext == ".exr") return write_exr(path, image);
+  if (ext == ".png") return write_png(path, image);
+  const OiioApi& api = oiio();
+  write_atomic(path, [&](const std::string& tmp) { api.write(tmp, image); });
+}
+
+bool can_write_image(const std::string& path) {
+  const std::string ext = lower_extension(path);
+  return ext == ".exr" || ext == ".png" || (!ext.empty() && oiio().can_write(path));
+}
+
+namespace {
+
+/// A one- or two-channel (grey) image as R G B (+ A), so that Image::rgb reads it.
+Image grey_as_rgb(Image img) {
+  if (img.channels.empty() || img.channels.size() > 2 || img.channels[0] == "R") return img;
+  const size_t n = img.channels.size(), m = n + 2;
+  std::vector<float> px(img.pixels.size() / n * m);
+  for (size_t i = 0; i < img.pixels.size() / n; ++i) {
+    for (size_t c = 0; c < 3; ++c) px[i * m + c] = img.pixels[i * n];
+    if (n == 2) px[i * m + 3] = img.pixels[i * n + 1];
+  }
+  img.pixels = std::move(px);
+  img.channels = n == 2 ? std::vector<std::string>{"R", "G", "B", "A"}
+                        : std::vector<std::string>{"R", "G", "B"};
+  return img;
+}
+
+}  // namespace
+
 Image read_image(const std::string& path) {
   if (!fs::is_regular_file(path))
     throw std::runtime_error(path + ": cannot read image: no such file");
@@ -206,7 +246,9 @@ Image read_image(const std::string& path) {
       throw std::runtime_error(path + ": cannot read image: " + e.what());
     }
   }
-  return read_stb(path);
+  int w = 0, h = 0, n = 0;
+  if (stbi_info(path.c_str(), &w, &h, &n)) return read_stb(path);
+  return grey_as_rgb(oiio().read(path));
 }
 
 }  // namespace caustic

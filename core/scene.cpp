@@ -1,5 +1,6 @@
 #include "core/scene.h"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +16,11 @@ namespace {
 void embree_error(void*, RTCError code, const char* str) {
   std::fprintf(stderr, "caustic: error: embree: %s (code %d)\n", str ? str : "",
                static_cast<int>(code));
+}
+
+Scene::ShadingMaterial shading_of(const Material& m) {
+  return {Bsdf::from_material(m), m.is_emissive() ? m.emission : Color(), m.base_color_texture,
+          m.base_color_texture >= 0 || m.metallic_roughness_texture >= 0};
 }
 
 constexpr float gamma_bound(int n) {
@@ -65,6 +71,7 @@ Scene::Scene(SceneData data, Traversal traversal) : data_(std::move(data)) {
         t.has_normals && !(len > 0 && data_.normals[t.v[0]] == d.ng &&
                            data_.normals[t.v[1]] == d.ng && data_.normals[t.v[2]] == d.ng);
     d.has_uvs = t.has_uvs;
+    d.has_colors = t.has_colors & !data_.colors.empty();
     tris_.push_back(d);
     HitTriangle& h = hit_tris_.emplace_back();
     h.p0 = d.p0;
@@ -80,9 +87,7 @@ Scene::Scene(SceneData data, Traversal traversal) : data_(std::move(data)) {
     for (uint32_t v : t.v) bounds_.expand(data_.positions[v]);
   }
   for (const PunctualLight& l : data_.lights) bounds_.expand(l.position);
-  for (const Material& m : data_.materials)
-    shading_.push_back(
-        {Bsdf::from_material(m), m.is_emissive() ? m.emission : Color(), m.base_color_texture});
+  for (const Material& m : data_.materials) shading_.push_back(shading_of(m));
 
   RTCDevice dev = device();
   rtc_scene_ = rtcNewScene(dev);
@@ -393,10 +398,69 @@ bool Scene::occluded(const Ray& ray) const {
 }
 
 Bsdf Scene::bsdf(const SurfaceHit& hit) const {
-  const ShadingMaterial& sm = shading_[hit.material];
-  if (sm.texture < 0 || !tris_[hit.prim].has_uvs) return sm.bsdf;
-  return Bsdf::from_material(data_.materials[hit.material],
-                             data_.textures[sm.texture].lookup(hit.uv));
+  if (!textured(hit.material, hit.prim)) return shading_[hit.material].bsdf;
+  const Material& m = data_.materials[hit.material];
+  const TriangleData& t = tris_[hit.prim];
+  std::pair<Vec2, Vec2> footprint;
+  if (footprint_ && t.has_uvs) footprint = uv_footprint(hit);
+  // One texture's value at the hit, through its KHR_texture_transform.
+  auto sample = [&](int index, const UvTransform& uv) {
+    const Texture& texture = data_.textures[size_t(index)];
+    const Vec2 at = uv.point(hit.uv);
+    if (!footprint_ || !texture.filtered()) return texture.lookup(at);
+    return texture.lookup(at, uv.vector(footprint.first), uv.vector(footprint.second));
+  };
+  Color base(1.0f);
+  if (m.base_color_texture >= 0 && t.has_uvs) base = sample(m.base_color_texture, m.base_color_uv);
+  if (t.has_colors) {
+    const float b1 = hit.bary.x, b2 = hit.bary.y;
+    base = base * (data_.colors[t.v[0]] * (1 - b1 - b2) + data_.colors[t.v[1]] * b1 +
+                   data_.colors[t.v[2]] * b2);
+  }
+  if (m.metallic_roughness_texture < 0 || !t.has_uvs) return Bsdf::from_material(m, base);
+  Material varied = m;  // G scales the roughness, B the metallic factor
+  const Color mr = sample(m.metallic_roughness_texture, m.metallic_roughness_uv);
+  varied.metallic = m.metallic * mr.z;
+  varied.roughness = m.roughness * mr.y;
+  Bsdf b = Bsdf::from_material(varied, base);
+  return b;
+}
+
+void Scene::filter_textures(const Camera& camera, int height, uint64_t spp) {
+  if (height < 1 || spp < 1)
+    throw std::invalid_argument("filter_textures: height and spp must be positive");
+  // A pixel at unit distance is 2 tan(yfov / 2) / height wide (square pixels).
+  const float pixel = 2 * std::tan(camera.yfov / 2) / float(height);
+  const float scale = pixel * std::max(0.125f, 1 / std::sqrt(float(spp)));
+  footprint_ = Footprint{camera.position, camera.right * scale, camera.up * scale};
+  for (Texture& t : data_.textures) t.make_filtered();
+}
+
+std::pair<Vec2, Vec2> Scene::uv_footprint(const SurfaceHit& hit) const {
+  const TriangleData& t = tris_[hit.prim];
+  if (!footprint_ || !t.has_uvs) return {};
+  // The pixel's two axes at the hit's distance, carried along the view ray onto the surface.
+  Vec3 d = hit.p - footprint_->eye;
+  const float dist = length(d);
+  if (!(dist > 0)) return {};
+  d = d / dist;
+  float dn = dot(d, t.ng);
+  if (std::fabs(dn) < 1e-3f) dn = std::copysign(1e-3f, dn);  // grazing: OIIO caps the anisotropy
+  auto onto_surface = [&](Vec3 o) { return o - d * (dot(o, t.ng) / dn); };
+  const Vec3 dpdx = onto_surface(footprint_->right * dist),
+             dpdy = onto_surface(footprint_->up * dist);
+  // Surface offsets to texture offsets: barycentric changes (least squares on the edges), then
+  // the triangle's TEXCOORD_0 edges.
+  const float a = dot(t.e1, t.e1), b = dot(t.e1, t.e2), c = dot(t.e2, t.e2), det = a * c - b * b;
+  if (!(std::fabs(det) > 0)) return {};
+  const Vec2 uv0 = data_.uvs[t.v[0]], uv1 = data_.uvs[t.v[1]], uv2 = data_.uvs[t.v[2]];
+  const Vec2 du1{uv1.x - uv0.x, uv1.y - uv0.y}, du2{uv2.x - uv0.x, uv2.y - uv0.y};
+  auto to_uv = [&](Vec3 o) {
+    const float p = dot(o, t.e1), q = dot(o, t.e2);
+    const float b1 = (c * p - b * q) / det, b2 = (a * q - b * p) / det;
+    return Vec2{b1 * du1.x + b2 * du2.x, b1 * du1.y + b2 * du2.y};
+  };
+  return {to_uv(dpdx), to_uv(dpdy)};
 }
 
 }  // namespace caustic

@@ -8,6 +8,7 @@
 #include <optional>
 #include <span>
 #include <string_view>
+#include <utility>
 
 #include "core/bsdf.h"
 #include "core/lights.h"
@@ -52,6 +53,7 @@ struct TriangleData {
   uint32_t v[3];
   bool has_normals = false;  // vertex normals to interpolate (false when all three equal ng)
   bool has_uvs = false;
+  bool has_colors = false;  // COLOR_0 multiplies the base colour
 };
 
 /// Spawns rays off surfaces without self-intersection or leaks at any scene scale: the
@@ -119,18 +121,31 @@ class Scene {
   }
 
   Bsdf bsdf(const SurfaceHit& hit) const;
+  /// From now on, texture lookups are filtered over a pixel's footprint at the hit (OIIO's
+  /// MIP-mapped anisotropic filter; docs/textures.md): the footprint of a pixel of `camera`
+  /// (an image `height` pixels high) at the hit point as the camera sees it, the approximation
+  /// pbrt-v4 makes for every ray, scaled by max(1/8, 1/sqrt(spp)) since the pixel's samples
+  /// integrate over the pixel too. Builds the MIP-mapped textures (loading the OpenImageIO
+  /// plugin) when the scene has textures; without it, lookups are bilinear at the finest level.
+  /// Throws std::runtime_error when the textures cannot be made.
+  void filter_textures(const Camera& camera, int height, uint64_t spp);
+  /// The texture-space derivatives (duv/dx, duv/dy) of a pixel's footprint at `hit`, as
+  /// filter_textures defines it; zero before it is called or without TEXCOORD_0.
+  std::pair<Vec2, Vec2> uv_footprint(const SurfaceHit& hit) const;
   /// What shading reads of a material, resolved once: its BSDF without texture, its
-  /// emission (zero when it emits nothing) and its base-colour texture (-1: none).
+  /// emission (zero when it emits nothing), its base-colour texture (-1: none) and whether any
+  /// of its textures (base colour, metallic-roughness) varies over the surface.
   struct ShadingMaterial {
     Bsdf bsdf;
     Color emission;
     int texture = -1;
+    bool textured = false;
   };
   const ShadingMaterial& shading_material(uint32_t material) const { return shading_[material]; }
-  /// Whether a hit on `prim` with material `material` needs bsdf() (a texture to look up);
-  /// when not, its BSDF is shading_material(material).bsdf.
+  /// Whether a hit on `prim` with material `material` needs bsdf() (a texture to look up, or
+  /// vertex colours); when not, its BSDF is shading_material(material).bsdf.
   bool textured(uint32_t material, uint32_t prim) const {
-    return shading_[material].texture >= 0 && tris_[prim].has_uvs;
+    return (shading_[material].textured && tris_[prim].has_uvs) || tris_[prim].has_colors;
   }
   /// Emitted radiance leaving the hit point toward wo (front face only).
   Color emitted(const SurfaceHit& hit, Vec3 wo) const { return emitted(hit.material, hit.ng, wo); }
@@ -181,6 +196,10 @@ class Scene {
   Bounds bounds_;
   RTCScene rtc_scene_ = nullptr;
   bool single_ray_lanes_ = false;
+  struct Footprint {
+    Vec3 eye, right, up;  // camera position; image axes scaled to a pixel at unit distance
+  };
+  std::optional<Footprint> footprint_;
 };
 
 // ---- inline definitions (on every path vertex) ---------------------------------------

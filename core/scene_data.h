@@ -19,6 +19,7 @@ struct Camera {
   Vec3 right, up, forward;  // world-space unit vectors: +X, +Y and -Z of the node
   float yfov = 0.8f;        // vertical field of view, radians
   float aspect = 0;         // glTF aspectRatio; 0 when the file gives none
+  int gltf_camera = -1;     // index into the file's cameras (-1: built in code)
 };
 
 enum class PunctualKind : uint8_t { Point, Spot, Directional };
@@ -31,6 +32,7 @@ struct PunctualLight {
   Color intensity;           // point/spot: W sr^-1; directional: irradiance W m^-2
   float inner_cone = 0;      // spot: radians
   float outer_cone = kPi / 4;
+  int gltf_light = -1;  // index into the file's KHR_lights_punctual lights (-1: built in code)
 };
 
 struct Triangle {
@@ -38,8 +40,9 @@ struct Triangle {
   uint32_t material = 0;
   bool has_normals = false;
   bool has_uvs = false;
-  bool has_uv1 = false;  // TEXCOORD_1 (lightmap atlas coordinates) in uv1s
-  uint32_t mesh = 0;     // index into SceneData::meshes (0 when the scene has none)
+  bool has_uv1 = false;     // TEXCOORD_1 (lightmap atlas coordinates) in uv1s
+  uint32_t mesh = 0;        // index into SceneData::meshes (0 when the scene has none)
+  bool has_colors = false;  // COLOR_0 in colors (multiplies the base colour)
 };
 
 /// One placed mesh: a glTF node's mesh, transformed to world space (a mesh referenced by two
@@ -56,6 +59,7 @@ struct SceneData {
   std::vector<Vec3> normals;  // same size as positions (unused entries zero)
   std::vector<Vec2> uvs;      // same size as positions (unused entries zero)
   std::vector<Vec2> uv1s;  // TEXCOORD_1; same size as positions, or empty when no primitive has it
+  std::vector<Color> colors;  // COLOR_0 (linear RGB); same size as positions, or empty
   std::vector<Triangle> triangles;
   std::vector<MeshInstance>
       meshes;  // by Triangle::mesh; may be empty (then all triangles are mesh 0)

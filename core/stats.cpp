@@ -33,6 +33,24 @@ double Stats::seconds(const std::string& pass) const {
   return 0;
 }
 
+double Stats::total_seconds() const {
+  double total = 0;
+  for (const auto& pass : passes_) total += pass.second;
+  return total;
+}
+
+std::optional<double> Stats::value(const std::string& key) const {
+  for (auto it = entries_.rbegin(); it != entries_.rend(); ++it)
+    if (it->key == key && !it->is_text) return it->value;
+  return std::nullopt;
+}
+
+std::optional<std::string> Stats::text(const std::string& key) const {
+  for (auto it = entries_.rbegin(); it != entries_.rend(); ++it)
+    if (it->key == key && it->is_text) return it->text;
+  return std::nullopt;
+}
+
 void Stats::merge(const Stats& other) {
   entries_.insert(entries_.end(), other.entries_.begin(), other.entries_.end());
   for (const auto& [name, s] : other.passes_) add_seconds(name, s);

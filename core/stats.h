@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,11 @@ class Stats {
   /// Seconds spent in a named pass (accumulates).
   void add_seconds(const std::string& pass, double seconds);
   double seconds(const std::string& pass) const;
+  /// Seconds of all passes together.
+  double total_seconds() const;
+  /// The last figure or text stored under `key`, if any.
+  std::optional<double> value(const std::string& key) const;
+  std::optional<std::string> text(const std::string& key) const;
   /// Appends another run's figures and pass times (pass times of the same name add up).
   void merge(const Stats& other);
 

@@ -1,6 +1,9 @@
 #include "core/texture.h"
 
 #include <cmath>
+#include <filesystem>
+
+#include "core/oiio.h"
 
 namespace caustic {
 
@@ -20,6 +23,17 @@ Color Texture::lookup(Vec2 uv) const {
   auto at = [&](int i, int j) { return texels[static_cast<size_t>(j) * width + i]; };
   return (at(x0, y0) * (1 - tx) + at(x1, y0) * tx) * (1 - ty) +
          (at(x0, y1) * (1 - tx) + at(x1, y1) * tx) * ty;
+}
+
+Color Texture::lookup(Vec2 uv, Vec2 duv_dx, Vec2 duv_dy) const {
+  if (!mip_ || !std::isfinite(uv.x) || !std::isfinite(uv.y)) return lookup(uv);
+  return mip_->lookup(uv, duv_dx, duv_dy);
+}
+
+void Texture::make_filtered() {
+  if (mip_ || width <= 0 || height <= 0) return;
+  mip_ = oiio().make_texture(name, width, height, texels,
+                             std::filesystem::temp_directory_path().string());
 }
 
 }  // namespace caustic

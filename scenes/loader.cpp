@@ -33,9 +33,24 @@ namespace fs = std::filesystem;
 using Json = nlohmann::json;
 using Bytes = std::vector<unsigned char>;
 
-constexpr std::array<const char*, 4> kSupportedExtensions = {
-    "KHR_lights_punctual", "KHR_materials_transmission", "KHR_materials_ior",
-    "KHR_materials_emissive_strength"};
+constexpr std::array<const char*, 6> kSupportedExtensions = {
+    "KHR_lights_punctual",   "KHR_materials_transmission",
+    "KHR_materials_ior",     "KHR_materials_emissive_strength",
+    "KHR_texture_transform", "KHR_mesh_quantization"};
+
+/// What is used instead of an optional extension the renderer does not support (one warning
+/// each; docs/scene-conventions.md lists them).
+std::string extension_fallback(const std::string& name) {
+  if (name == "KHR_draco_mesh_compression" || name == "EXT_meshopt_compression")
+    return "the file's uncompressed accessors are read";
+  if (name == "KHR_texture_basisu" || name == "EXT_texture_webp" || name == "EXT_texture_avif")
+    return "each texture's fallback source image is read";
+  if (name == "KHR_materials_unlit") return "the material's metallic-roughness model is rendered";
+  if (name.rfind("KHR_materials_", 0) == 0)
+    return "the core metallic-roughness material is rendered without it";
+  if (name == "KHR_materials_variants") return "the default materials are rendered";
+  return "it is ignored";
+}
 
 // ------------------------------------------------------------------------------------------
 // Messages
@@ -201,12 +216,20 @@ void check_asset(const Report& report, const Json& doc) {
     report.error(kWhat, "asset.version is " + quote(version->get<std::string>()));
 }
 
+bool supported_extension(const std::string& name) {
+  return std::any_of(kSupportedExtensions.begin(), kSupportedExtensions.end(),
+                     [&](const char* s) { return name == s; });
+}
+
 void check_required_extensions(const Report& report, const Json& doc) {
   for (const Json& ext : member_array(doc, "extensionsRequired")) {
     std::string name = ext.is_string() ? ext.get<std::string>() : ext.dump();
-    bool known = std::any_of(kSupportedExtensions.begin(), kSupportedExtensions.end(),
-                             [&](const char* s) { return name == s; });
-    if (!known) {
+    if (name == "KHR_draco_mesh_compression")
+      report.error("extensionsRequired",
+                   "extension KHR_draco_mesh_compression is required by the file but not "
+                   "supported: Debian's tinygltf is built without Draco (decompress it first, "
+                   "e.g. gltf-transform copy IN OUT)");
+    if (!supported_extension(name)) {
       std::string list;
       for (const char* s : kSupportedExtensions)
         list += (list.empty() ? "" : ", ") + std::string(s);
@@ -438,6 +461,19 @@ void check_json(const Report& report, const Json& doc, const fs::path& dir,
   }
 }
 
+/// One warning for each extension the file uses but does not require and the renderer does not
+/// support, naming the fallback.
+void warn_optional_extensions(Report& report, const Json& doc) {
+  const Json& required = member_array(doc, "extensionsRequired");
+  for (const Json& ext : member_array(doc, "extensionsUsed")) {
+    if (!ext.is_string() || supported_extension(ext.get<std::string>())) continue;
+    if (std::find(required.begin(), required.end(), ext) != required.end()) continue;
+    const std::string name = ext.get<std::string>();
+    report.warn("extensionsUsed",
+                "extension " + name + " is not supported; " + extension_fallback(name));
+  }
+}
+
 // ------------------------------------------------------------------------------------------
 // Stage 2: tinygltf
 
@@ -495,6 +531,37 @@ const AccessorRule kTexcoord1Rule{
     {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
      TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT},
     true};
+// KHR_mesh_quantization: integer positions, normals and texture coordinates.
+const AccessorRule kQuantizedPositionRule{
+    "POSITION",
+    TINYGLTF_TYPE_VEC3,
+    {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_BYTE,
+     TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_COMPONENT_TYPE_SHORT,
+     TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT},
+    false};
+const AccessorRule kQuantizedNormalRule{
+    "NORMAL",
+    TINYGLTF_TYPE_VEC3,
+    {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_BYTE, TINYGLTF_COMPONENT_TYPE_SHORT},
+    true};
+const AccessorRule kQuantizedTexcoordRule{
+    "TEXCOORD_0",
+    TINYGLTF_TYPE_VEC2,
+    {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_BYTE,
+     TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_COMPONENT_TYPE_SHORT,
+     TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT},
+    false};
+const AccessorRule kColorRule{"COLOR_0",
+                              TINYGLTF_TYPE_VEC3,  // or VEC4 (read_colors)
+                              {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+                               TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT},
+                              true};
+
+bool uses_extension(const tinygltf::Model& model, const char* name) {
+  return std::find(model.extensionsUsed.begin(), model.extensionsUsed.end(), name) !=
+         model.extensionsUsed.end();
+}
+
 const AccessorRule kIndexRule{
     "indices",
     TINYGLTF_TYPE_SCALAR,
@@ -729,6 +796,7 @@ struct LocalPrimitive {
   std::vector<Vec3> normals;  // empty: none
   std::vector<Vec2> uvs;      // empty: none
   std::vector<Vec2> uv1s;     // TEXCOORD_1 (lightmap atlas); empty: none
+  std::vector<Color> colors;  // COLOR_0; empty: none
   std::vector<std::array<uint32_t, 3>> triangles;
   int material = -1;  // glTF material index, -1: none
 };
@@ -746,8 +814,8 @@ std::optional<int> attribute(const tinygltf::Primitive& prim, const char* name) 
 }
 
 std::vector<Vec3> read_positions(const tinygltf::Model& model, const Report& report,
-                                 const std::string& element, int index) {
-  AccessorValues v = read_accessor(model, report, element, index, kPositionRule);
+                                 const std::string& element, int index, const AccessorRule& rule) {
+  AccessorValues v = read_accessor(model, report, element, index, rule);
   std::vector<Vec3> positions(v.count);
   for (size_t i = 0; i < v.count; ++i) {
     positions[i] = v.vec3(i);
@@ -767,8 +835,9 @@ void check_count(const Report& report, const std::string& element, const char* r
 
 /// The primitive's normals, or none (with a warning) if any is not a finite non-zero vector.
 std::vector<Vec3> read_normals(const tinygltf::Model& model, Report& report,
-                               const std::string& element, int index, size_t vertices) {
-  AccessorValues v = read_accessor(model, report, element, index, kNormalRule);
+                               const std::string& element, int index, size_t vertices,
+                               const AccessorRule& rule) {
+  AccessorValues v = read_accessor(model, report, element, index, rule);
   check_count(report, element, "NORMAL", v.count, vertices);
   std::vector<Vec3> normals(v.count);
   for (size_t i = 0; i < v.count; ++i) {
@@ -797,6 +866,25 @@ std::vector<Vec2> read_uvs(const tinygltf::Model& model, const Report& report,
                    std::string(rule.role) + " of vertex " + std::to_string(i) + " is not finite");
   }
   return uvs;
+}
+
+/// COLOR_0: linear RGB (an alpha channel is read and dropped).
+std::vector<Color> read_colors(const tinygltf::Model& model, const Report& report,
+                               const std::string& element, int index, size_t vertices) {
+  AccessorRule rule = kColorRule;
+  if (index >= 0 && size_t(index) < model.accessors.size() &&
+      model.accessors[size_t(index)].type == TINYGLTF_TYPE_VEC4)
+    rule.type = TINYGLTF_TYPE_VEC4;
+  AccessorValues v = read_accessor(model, report, element, index, rule);
+  check_count(report, element, "COLOR_0", v.count, vertices);
+  std::vector<Color> colors(v.count);
+  for (size_t i = 0; i < v.count; ++i) {
+    colors[i] = v.vec3(i);
+    if (!is_finite(colors[i]) || min_component(colors[i]) < 0)
+      report.error(element, "COLOR_0 of vertex " + std::to_string(i) + " is not a colour " +
+                                vec_text(colors[i]));
+  }
+  return colors;
 }
 
 std::vector<std::array<uint32_t, 3>> read_triangles(const tinygltf::Model& model,
@@ -850,13 +938,22 @@ std::optional<LocalPrimitive> decode_primitive(const tinygltf::Model& model, Rep
   p.mesh = mesh;
   p.primitive = index;
   p.material = prim.material;
-  p.positions = read_positions(model, report, element, *position);
+  const bool quantized = uses_extension(model, "KHR_mesh_quantization");
+  p.positions = read_positions(model, report, element, *position,
+                               quantized ? kQuantizedPositionRule : kPositionRule);
   if (auto normal = attribute(prim, "NORMAL"))
-    p.normals = read_normals(model, report, element, *normal, p.positions.size());
+    p.normals = read_normals(model, report, element, *normal, p.positions.size(),
+                             quantized ? kQuantizedNormalRule : kNormalRule);
   if (auto uv = attribute(prim, "TEXCOORD_0"))
-    p.uvs = read_uvs(model, report, element, *uv, p.positions.size());
-  if (auto uv1 = attribute(prim, "TEXCOORD_1"))
-    p.uv1s = read_uvs(model, report, element, *uv1, p.positions.size(), kTexcoord1Rule);
+    p.uvs = read_uvs(model, report, element, *uv, p.positions.size(),
+                     quantized ? kQuantizedTexcoordRule : kTexcoordRule);
+  if (auto uv1 = attribute(prim, "TEXCOORD_1")) {
+    AccessorRule rule = quantized ? kQuantizedTexcoordRule : kTexcoord1Rule;
+    rule.role = "TEXCOORD_1";
+    p.uv1s = read_uvs(model, report, element, *uv1, p.positions.size(), rule);
+  }
+  if (auto color = attribute(prim, "COLOR_0"))
+    p.colors = read_colors(model, report, element, *color, p.positions.size());
   p.triangles = read_triangles(model, report, element, prim.indices, p.positions.size());
   return p;
 }
@@ -891,6 +988,36 @@ Color checked_color(const Report& report, const std::string& element, const char
   return {float(v[0]), float(v[1]), float(v[2])};
 }
 
+/// KHR_texture_transform of a texture reference (identity without it).
+UvTransform uv_transform(const tinygltf::ExtensionMap& extensions, const Report& report,
+                         const std::string& element) {
+  UvTransform t;
+  auto it = extensions.find("KHR_texture_transform");
+  if (it == extensions.end() || !it->second.IsObject()) return t;
+  const tinygltf::Value& v = it->second;
+  auto pair = [&](const char* key, double fallback) -> std::array<double, 2> {
+    if (!v.Has(key)) return {fallback, fallback};
+    const tinygltf::Value& a = v.Get(key);
+    if (!a.IsArray() || a.ArrayLen() != 2 || !a.Get(0).IsNumber() || !a.Get(1).IsNumber())
+      report.error(element, std::string("KHR_texture_transform.") + key + " must be 2 numbers");
+    return {a.Get(0).GetNumberAsDouble(), a.Get(1).GetNumberAsDouble()};
+  };
+  const auto offset = pair("offset", 0), scale = pair("scale", 1);
+  double rotation = 0;
+  if (v.Has("rotation")) {
+    if (!v.Get("rotation").IsNumber())
+      report.error(element, "KHR_texture_transform.rotation is not a number");
+    rotation = v.Get("rotation").GetNumberAsDouble();
+  }
+  for (double x : {offset[0], offset[1], scale[0], scale[1], rotation})
+    if (!std::isfinite(x)) report.error(element, "KHR_texture_transform has a non-finite number");
+  const double c = std::cos(rotation), s = std::sin(rotation);
+  // translation x rotation x scale, as the extension defines it
+  t = {{float(c * scale[0]), float(s * scale[1]), float(offset[0]), float(-s * scale[0]),
+        float(c * scale[1]), float(offset[1])}};
+  return t;
+}
+
 MaterialKind classify(double transmission, double metallic, double roughness) {
   if (transmission > 0 && roughness == 0) return MaterialKind::Dielectric;
   if (metallic == 1 && roughness == 0) return MaterialKind::Mirror;
@@ -902,9 +1029,10 @@ float srgb_to_linear(float c) {
   return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
 }
 
-/// RGB texels of a decoded image (8- or 16-bit, 1-4 channels), converted from sRGB to linear.
+/// RGB texels of a decoded image (8- or 16-bit, 1-4 channels), converted from sRGB to linear
+/// when `srgb` (colour textures; data textures such as metallic-roughness are linear).
 std::vector<Color> linear_texels(const tinygltf::Image& im, const Report& report,
-                                 const std::string& element) {
+                                 const std::string& element, bool srgb) {
   if (im.component < 1 || im.component > 4 || (im.bits != 8 && im.bits != 16))
     report.error(element, "has " + std::to_string(im.component) + " channels of " +
                               std::to_string(im.bits) + " bits; expected 1-4 of 8 or 16");
@@ -914,13 +1042,14 @@ std::vector<Color> linear_texels(const tinygltf::Image& im, const Report& report
     report.error(element, "decoded data has " + std::to_string(im.image.size()) +
                               " bytes, expected " + std::to_string(pixels * channels * bytes));
   std::array<float, 256> lut;
-  for (int i = 0; i < 256; ++i) lut[size_t(i)] = srgb_to_linear(float(i) / 255.0f);
+  for (int i = 0; i < 256; ++i)
+    lut[size_t(i)] = srgb ? srgb_to_linear(float(i) / 255.0f) : float(i) / 255.0f;
   auto channel = [&](size_t pixel, size_t c) {
     size_t at = (pixel * channels + (channels >= 3 ? c : 0)) * bytes;  // grey: channel 0
     if (bytes == 1) return lut[im.image[at]];
     uint16_t v;
     std::memcpy(&v, &im.image[at], 2);
-    return srgb_to_linear(float(v) / 65535.0f);
+    return srgb ? srgb_to_linear(float(v) / 65535.0f) : float(v) / 65535.0f;
   };
   std::vector<Color> texels(pixels);
   for (size_t i = 0; i < pixels; ++i) texels[i] = {channel(i, 0), channel(i, 1), channel(i, 2)};
@@ -928,9 +1057,9 @@ std::vector<Color> linear_texels(const tinygltf::Image& im, const Report& report
 }
 
 Texture decode_texture(const tinygltf::Model& model, const Report& report,
-                       const std::string& material, int index) {
+                       const std::string& material, int index, bool srgb, const char* role) {
   if (index < 0 || size_t(index) >= model.textures.size())
-    report.error(material, "baseColorTexture " + std::to_string(index) +
+    report.error(material, std::string(role) + " " + std::to_string(index) +
                                " does not exist (the file has " +
                                std::to_string(model.textures.size()) + " textures)");
   const tinygltf::Texture& tex = model.textures[size_t(index)];
@@ -947,7 +1076,7 @@ Texture decode_texture(const tinygltf::Model& model, const Report& report,
   t.name = im.name.empty() ? (external ? im.uri : "image " + std::to_string(tex.source)) : im.name;
   t.width = im.width;
   t.height = im.height;
-  t.texels = linear_texels(im, report, element);
+  t.texels = linear_texels(im, report, element, srgb);
   return t;
 }
 
@@ -1016,6 +1145,7 @@ Camera make_camera(const tinygltf::Camera& cam, int camera_index, const tinygltf
   c.forward = *forward;
   c.yfov = float(p.yfov);
   c.aspect = float(p.aspectRatio);
+  c.gltf_camera = camera_index;
   return c;
 }
 
@@ -1041,6 +1171,7 @@ std::optional<PunctualLight> make_light(const tinygltf::Light& l, int index, con
   checked_factor(report, element, "intensity", l.intensity, 0, 1e30);
   PunctualLight light;
   light.name = l.name.empty() ? "light " + std::to_string(index) : l.name;
+  light.gltf_light = index;
   light.intensity = color * float(l.intensity);
   if (is_black(light.intensity)) {
     report.warn(element, "has zero power (color x intensity = 0); the light is skipped");
@@ -1104,6 +1235,10 @@ class SceneBuilder {
       m.name = "default";
       scene_.materials.push_back(m);
     }
+    const auto first_derived = uint32_t(scene_.materials.size());
+    scene_.materials.insert(scene_.materials.end(), derived_.begin(), derived_.end());
+    for (Triangle& t : scene_.triangles)
+      if (t.material >= kDerived) t.material = t.material - kDerived + first_derived;
     if (scene_.cameras.empty())
       report_.error("no camera", "the default scene has no perspective camera node");
     scene_.background = background(s);
@@ -1175,34 +1310,88 @@ class SceneBuilder {
       report_.warn(element,
                    "transmission with roughness > 0 is not supported; the material is "
                    "rendered as opaque glossy");
-    warn_unsupported_textures(g, element);
-    if (pbr.baseColorTexture.index >= 0) m.base_color_texture = base_color_texture(g, element);
+    if (g.normalTexture.index >= 0)
+      report_.warn(element, "normalTexture is not supported; ignored (vertex normals are used)");
+    if (pbr.baseColorTexture.index >= 0) {
+      m.base_color_texture = texture(pbr.baseColorTexture, true, element, "baseColorTexture");
+      m.base_color_uv = uv_transform(pbr.baseColorTexture.extensions, report_, element);
+    }
+    if (pbr.metallicRoughnessTexture.index >= 0) metallic_roughness(m, pbr, element);
+    if (g.emissiveTexture.index >= 0 && m.is_emissive()) {
+      const int slot = texture(g.emissiveTexture, true, element, "emissiveTexture");
+      if (slot >= 0)
+        emissive_[index] = {slot, uv_transform(g.emissiveTexture.extensions, report_, element)};
+    }
     return m;
   }
 
-  void warn_unsupported_textures(const tinygltf::Material& g, const std::string& element) {
-    if (g.pbrMetallicRoughness.metallicRoughnessTexture.index >= 0)
-      report_.warn(element, "metallicRoughnessTexture is not supported; ignored");
-    if (g.normalTexture.index >= 0)
-      report_.warn(element, "normalTexture is not supported; ignored");
-    if (g.emissiveTexture.index >= 0)
-      report_.warn(element, "emissiveTexture is not supported; ignored");
+  /// metallicRoughnessTexture: G scales the roughness, B the metallic factor. A material whose
+  /// texture can make it other than the class of its factors is glossy.
+  void metallic_roughness(Material& m, const tinygltf::PbrMetallicRoughness& pbr,
+                          const std::string& element) {
+    const int slot =
+        texture(pbr.metallicRoughnessTexture, false, element, "metallicRoughnessTexture");
+    if (slot < 0) return;
+    m.metallic_roughness_texture = slot;
+    m.metallic_roughness_uv =
+        uv_transform(pbr.metallicRoughnessTexture.extensions, report_, element);
+    float min_g = 1, min_b = 1;
+    for (const Color& t : scene_.textures[size_t(slot)].texels)
+      min_g = std::min(min_g, t.y), min_b = std::min(min_b, t.z);
+    if ((m.kind == MaterialKind::Lambertian && min_g < 1) ||
+        (m.kind == MaterialKind::Mirror && min_b < 1))
+      m.kind = MaterialKind::Glossy;
   }
 
-  int base_color_texture(const tinygltf::Material& g, const std::string& element) {
-    const tinygltf::TextureInfo& info = g.pbrMetallicRoughness.baseColorTexture;
-    if (info.texCoord != 0) {
-      report_.warn(element, "baseColorTexture uses TEXCOORD_" + std::to_string(info.texCoord) +
+  /// The scene texture of a texture reference (decoded once per glTF texture and colour
+  /// space), or -1 with a warning when it reads other coordinates than TEXCOORD_0.
+  int texture(const tinygltf::TextureInfo& info, bool srgb, const std::string& element,
+              const char* role) {
+    int texcoord = info.texCoord;
+    if (auto t = info.extensions.find("KHR_texture_transform");
+        t != info.extensions.end() && t->second.IsObject() && t->second.Has("texCoord") &&
+        t->second.Get("texCoord").IsNumber())
+      texcoord = t->second.Get("texCoord").GetNumberAsInt();
+    if (texcoord != 0) {
+      report_.warn(element, std::string(role) + " uses TEXCOORD_" + std::to_string(texcoord) +
                                 "; only TEXCOORD_0 is supported, so the texture is ignored");
       return -1;
     }
-    auto it = texture_slots_.find(info.index);
+    const auto key = std::make_pair(info.index, srgb);
+    auto it = texture_slots_.find(key);
     if (it != texture_slots_.end()) return it->second;
     warn_unsupported_wrap(info.index);
-    scene_.textures.push_back(decode_texture(model_, report_, element, info.index));
+    scene_.textures.push_back(decode_texture(model_, report_, element, info.index, srgb, role));
     int slot = int(scene_.textures.size() - 1);
-    texture_slots_[info.index] = slot;
+    texture_slots_[key] = slot;
     return slot;
+  }
+
+  /// The material of one triangle: its own, or, for a material with an emissive texture, a
+  /// copy emitting the texture's mean over the triangle (its power right, the detail within
+  /// the triangle lost), numbered after the file's materials (see build()).
+  uint32_t emissive_texture_material(uint32_t material, uint32_t base,
+                                     const std::array<uint32_t, 3>& v, bool has_uvs) {
+    auto it = emissive_.find(int(material));
+    if (it == emissive_.end() || !has_uvs) return material;
+    const Texture& tex = scene_.textures[size_t(it->second.texture)];
+    const Vec2 a = scene_.uvs[base + v[0]], b = scene_.uvs[base + v[1]],
+               c = scene_.uvs[base + v[2]];
+    Color sum;
+    int n = 0;
+    constexpr int kSteps = 6;  // points of a triangular grid, interior and edges
+    for (int i = 0; i <= kSteps; ++i)
+      for (int j = 0; i + j <= kSteps; ++j, ++n) {
+        const float u = float(i) / kSteps, w = float(j) / kSteps;
+        const Vec2 p{a.x + u * (b.x - a.x) + w * (c.x - a.x),
+                     a.y + u * (b.y - a.y) + w * (c.y - a.y)};
+        sum += tex.lookup(it->second.uv.point(p));
+      }
+    Material m = scene_.materials[material];
+    m.emission = m.emission * (sum / float(n));
+    m.source = int(material);
+    derived_.push_back(m);
+    return kDerived + uint32_t(derived_.size() - 1);
   }
 
   void warn_unsupported_wrap(int texture) {
@@ -1328,6 +1517,7 @@ class SceneBuilder {
       for (size_t i = 0; i < positions.size(); ++i)
         scene_.uv1s.push_back(p.uv1s.empty() ? Vec2() : p.uv1s[i]);
     }
+    append_colors(p, base, positions.size());
     bool flip = determinant3(world) < 0;
     double threshold = kDegenerateRelative * size_squared(positions);
     uint32_t material = material_slot(p.material);
@@ -1340,16 +1530,26 @@ class SceneBuilder {
         continue;
       }
       scene_.triangles.push_back({{base + v[0], base + v[1], base + v[2]},
-                                  material,
+                                  emissive_texture_material(material, base, v, !p.uvs.empty()),
                                   !normals.empty(),
                                   !p.uvs.empty(),
                                   !p.uv1s.empty(),
-                                  uint32_t(scene_.meshes.size() - 1)});
+                                  uint32_t(scene_.meshes.size() - 1),
+                                  !p.colors.empty()});
     }
     if (skipped > 0)
       report_.warn(element, std::to_string(skipped) + " zero-area triangle" +
                                 (skipped > 1 ? "s" : "") + " of " +
                                 std::to_string(p.triangles.size()) + " skipped");
+  }
+
+  /// COLOR_0 of a primitive's vertices (white where it has none), once any primitive has some:
+  /// as TEXCOORD_1, all vertices have colours or none do.
+  void append_colors(const LocalPrimitive& p, uint32_t base, size_t count) {
+    if (p.colors.empty() && scene_.colors.empty()) return;
+    scene_.colors.resize(base, Color(1.0f));
+    for (size_t i = 0; i < count; ++i)
+      scene_.colors.push_back(p.colors.empty() ? Color(1.0f) : p.colors[i]);
   }
 
   void add_camera(const tinygltf::Node& node, const Mat4& world, const std::string& element) {
@@ -1380,7 +1580,14 @@ class SceneBuilder {
   SceneData scene_;
   int scene_index_ = 0;
   int default_material_ = -1;
-  std::map<int, int> texture_slots_;                                // glTF texture -> slot
+  std::map<std::pair<int, bool>, int> texture_slots_;  // (glTF texture, sRGB) -> slot
+  struct EmissiveTexture {
+    int texture;
+    UvTransform uv;
+  };
+  std::map<int, EmissiveTexture> emissive_;       // by glTF material
+  static constexpr uint32_t kDerived = 1u << 29;  // provisional numbers of derived materials
+  std::vector<Material> derived_;
   std::vector<std::optional<std::vector<LocalPrimitive>>> meshes_;  // decoded once each
 };
 
@@ -1396,6 +1603,7 @@ SceneData load_gltf(const std::string& path) {
                  : Json::parse(bytes.begin(), bytes.end(), nullptr, false);
   bool json_valid = !doc.is_discarded() && (glb.has_value() || !is_glb(bytes));
   if (json_valid) check_json(report, doc, dir, glb);
+  if (json_valid) warn_optional_extensions(report, doc);
   tinygltf::Model model = parse_with_tinygltf(report, bytes, dir, json_valid);
   SceneData scene = SceneBuilder(model, report).build();
   report.print_warnings();

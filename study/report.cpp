@@ -84,7 +84,7 @@ Color ramp(double t) {
 }
 
 Image to_image(const Rgb& rgb, double exposure) {
-  Image img{rgb.width, rgb.height, {"R", "G", "B"}, {}};
+  Image img{rgb.width, rgb.height, {"R", "G", "B"}, {}, {}};
   img.pixels.reserve(rgb.v.size());
   for (double v : rgb.v) img.pixels.push_back(static_cast<float>(v * exposure));
   return img;
@@ -104,7 +104,7 @@ ErrorScale error_scale(const StudyResult& r) {
 }
 
 Image error_image(const Row& row, int width, int height, ErrorScale s) {
-  Image img{width, height, {"R", "G", "B"}, {}};
+  Image img{width, height, {"R", "G", "B"}, {}, {}};
   for (double e : row.error_map) {
     double t = e > s.lo ? std::log10(e / s.lo) / std::log10(s.hi / s.lo) : 0.0;
     Color c = ramp(t);

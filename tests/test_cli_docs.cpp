@@ -10,7 +10,7 @@
 namespace caustic {
 namespace {
 
-const char* kCommands[] = {"render", "maps", "bake", "inspect", "study"};
+const char* kCommands[] = {"render", "maps", "bake", "inspect", "study", "compare"};
 
 std::string readme_block(const std::string& readme, const std::string& command) {
   const std::string open = "<!-- flags: " + command + " -->\n", close = "<!-- /flags -->";
@@ -27,7 +27,7 @@ TEST(CliDocs, ReadmeFlagTablesAreGenerated) {
     auto r = test::run_caustic({"flags", c}, tmp.path());
     ASSERT_EQ(r.status, 0) << c << ": " << r.err;
     const std::string table = test::slurp(tmp.path() / "stdout");
-    EXPECT_GT(table.size(), 100u) << c;
+    EXPECT_GT(table.size(), 50u) << c;
     EXPECT_EQ(readme_block(readme, c), table)
         << "README.md's table for " << c << " is not what `caustic flags " << c
         << "` prints; run scripts/update-readme-flags";
@@ -56,7 +56,7 @@ TEST(CliDocs, HelpListsTheTableFlagsWithTheirDefaults) {
             << c << " --help: " << flag << " lacks its default " << plain;
       }
     }
-    EXPECT_GT(rows, 5) << c;
+    EXPECT_GT(rows, std::string(c) == "compare" ? 1 : 5) << c;
   }
 }
 

@@ -87,7 +87,7 @@ TEST_F(CliMaps, DiffuseSceneHasAnEmptyCausticMapAndSaysWhy) {
   EXPECT_EQ(j["traversal"], "fast");
   EXPECT_EQ(j["maps"]["caustic"]["stored"].get<long>(), 0);
   EXPECT_FALSE(j["maps"]["caustic"]["note"].get<std::string>().empty());
-  EXPECT_NE(r.err.find("caustic"), std::string::npos) << "the note reaches stderr";
+  EXPECT_EQ(r.err, "") << "-q prints nothing: the note is in maps.json";
 }
 
 TEST_F(CliMaps, BadFlagsFailWithOneLine) {

@@ -45,7 +45,7 @@ TEST_F(CliRender, EveryMethodWritesAnExrWithLayers) {
     EXPECT_EQ(stats["samples_per_pixel"]["value"].get<double>(), 2);
     EXPECT_GT(stats["rays"]["value"].get<double>(), 0);
     EXPECT_GT(stats["pass_seconds"]["render"].get<double>(), 0);
-    EXPECT_NE(r.err.find("rays per second"), std::string::npos) << "stats on stderr";
+    EXPECT_EQ(r.err, "") << "-q prints nothing (the stats are in the JSON)";
     // No temporary files are left beside the outputs.
     for (const auto& e : fs::directory_iterator(dir_))
       EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos) << e.path();

@@ -409,11 +409,12 @@ TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
                         0,
                         kPi / 4});
   lit.background = Color(0.2f, 0.3f, 0.4f);  // an environment light, seen through the open front
-  lit.textures.push_back({"checker",
-                          2,
-                          2,
-                          {Color(0.9f, 0.2f, 0.2f), Color(0.2f, 0.9f, 0.2f),
-                           Color(0.2f, 0.2f, 0.9f), Color(0.9f, 0.9f, 0.9f)}});
+  Texture checker;
+  checker.name = "checker";
+  checker.width = checker.height = 2;
+  checker.texels = {Color(0.9f, 0.2f, 0.2f), Color(0.2f, 0.9f, 0.2f), Color(0.2f, 0.2f, 0.9f),
+                    Color(0.9f, 0.9f, 0.9f)};
+  lit.textures.push_back(checker);
   for (Material& m : lit.materials) m.base_color_texture = 0;
   for (size_t i = 0; i < lit.positions.size(); ++i)
     lit.uvs[i] = {lit.positions[i].x * 3.1f, lit.positions[i].z * 2.3f + lit.positions[i].y};
