@@ -77,10 +77,14 @@ TEST(BakeEngines, ValidatorFindsNothingWrongInEveryBake) {
   }
   const Validation bad = validate(dir.path() / "bad.gltf");
   ASSERT_GE(bad.errors, 1) << bad.text;
-  for (const char* scene : {"cornell-diffuse", "cornell-box", "glossy"})
+  // The shipped scenes (diffuse walls, glass, mirrors, glossy plates) and Blender's export
+  // (textures in the binary chunk, a texture transform, vertex colours, an emissive texture).
+  for (const char* src :
+       {"scenes/cornell-diffuse/cornell-diffuse.gltf", "scenes/cornell-box/cornell-box.gltf",
+        "scenes/glossy/glossy.gltf", "scenes/foreign/blender.glb"})
     for (const char* mode : {"lightmap", "unlit"}) {
-      const fs::path out = dir.path() / (std::string(scene) + "-" + mode + ".gltf");
-      const std::string src = "scenes/" + std::string(scene) + "/" + scene + ".gltf";
+      const std::string scene = fs::path(src).stem().string();
+      const fs::path out = dir.path() / (scene + "-" + mode + ".gltf");
       auto r = run_caustic({"bake", src, "-o", out.string(), "--bake-mode", mode, "--photons",
                             "50k", "--lightmap-texels", "8k", "-q"},
                            dir.path());
