@@ -33,6 +33,10 @@ struct Material {
   /// glTF metallicRoughnessTexture (linear; G scales roughness, B metallic), or -1.
   int metallic_roughness_texture = -1;
   UvTransform metallic_roughness_uv;
+  /// glTF normalTexture (linear, tangent space: R +u, G up = -v, B out), its scale, or -1.
+  int normal_texture = -1;
+  UvTransform normal_uv;
+  float normal_scale = 1;
   /// The glTF material this one was made from (-1: itself). The loader makes one material per
   /// triangle of an emissive-textured material, its emission the texture's mean over the
   /// triangle.

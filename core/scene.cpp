@@ -20,7 +20,7 @@ void embree_error(void*, RTCError code, const char* str) {
 
 Scene::ShadingMaterial shading_of(const Material& m) {
   return {Bsdf::from_material(m), m.is_emissive() ? m.emission : Color(), m.base_color_texture,
-          m.base_color_texture >= 0 || m.metallic_roughness_texture >= 0};
+          m.base_color_texture >= 0 || m.metallic_roughness_texture >= 0, m.normal_texture};
 }
 
 constexpr float gamma_bound(int n) {
@@ -88,6 +88,7 @@ Scene::Scene(SceneData data, Traversal traversal) : data_(std::move(data)) {
   }
   for (const PunctualLight& l : data_.lights) bounds_.expand(l.position);
   for (const Material& m : data_.materials) shading_.push_back(shading_of(m));
+  for (const Material& m : data_.materials) normal_maps_ |= m.normal_texture >= 0;
 
   RTCDevice dev = device();
   rtc_scene_ = rtcNewScene(dev);
@@ -209,9 +210,43 @@ void Scene::fill_hit(SurfaceHit& h, uint32_t prim, float b1, float b2, float t_h
   if (t.has_uvs) {
     Vec2 a = data_.uvs[t.v[0]], b = data_.uvs[t.v[1]], c = data_.uvs[t.v[2]];
     h.uv = {a.x * b0 + b.x * b1 + c.x * b2, a.y * b0 + b.y * b1 + c.y * b2};
+    if (normal_maps_ && shading_[t.material].normal_texture >= 0) h.ns = normal_mapped(h);
   } else {
     h.uv = {};
   }
+}
+
+void Scene::normal_map_lanes(uint32_t mask, HitLanes& h, size_t first) const {
+  for (size_t k = 0; k < Scene::kPacketSize; ++k) {
+    const size_t lane = first + k;
+    if (!(mask >> k & 1u) || !(h.valid >> lane & 1u)) continue;
+    if (shading_[h.material[lane]].normal_texture < 0 || !tris_[h.prim[lane]].has_uvs) continue;
+    const Vec3 ns = normal_mapped(h.get(lane));
+    h.nsx[lane] = ns.x, h.nsy[lane] = ns.y, h.nsz[lane] = ns.z;
+  }
+}
+
+Vec3 Scene::normal_mapped(const SurfaceHit& h) const {
+  const Material& m = data_.materials[h.material];
+  const TriangleData& t = tris_[h.prim];
+  const Vec2 uv0 = m.normal_uv.point(data_.uvs[t.v[0]]), uv1 = m.normal_uv.point(data_.uvs[t.v[1]]),
+             uv2 = m.normal_uv.point(data_.uvs[t.v[2]]);
+  const Vec2 d1{uv1.x - uv0.x, uv1.y - uv0.y}, d2{uv2.x - uv0.x, uv2.y - uv0.y};
+  const float det = d1.x * d2.y - d1.y * d2.x;
+  if (!(std::fabs(det) > 1e-20f)) return h.ns;
+  const Vec3 dpdu = (t.e1 * d2.y - t.e2 * d1.y) / det, dpdv = (t.e2 * d1.x - t.e1 * d2.x) / det;
+  const Vec3 n = h.ns;
+  Vec3 tangent = dpdu - n * dot(n, dpdu);
+  if (!(length(tangent) > 0)) return h.ns;
+  tangent = normalize(tangent);
+  Vec3 up = -dpdv - n * dot(n, -dpdv) - tangent * dot(tangent, -dpdv);  // glTF: G points to -v
+  up = length(up) > 0 ? normalize(up) : cross(n, tangent);
+  const Color c = data_.textures[size_t(m.normal_texture)].lookup(m.normal_uv.point(h.uv));
+  const Vec3 local{(2 * c.x - 1) * m.normal_scale, (2 * c.y - 1) * m.normal_scale, 2 * c.z - 1};
+  const Vec3 ns = tangent * local.x + up * local.y + n * local.z;
+  const float len = length(ns);
+  if (!(len > 0) || !std::isfinite(len) || dot(ns, h.ng) <= 0) return h.ns;
+  return ns / len;
 }
 
 void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h, size_t first) const {
@@ -293,6 +328,7 @@ void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h, size_t f
       store(h.v + first + o, splat(0.0f), keep);
     }
   }
+  if (normal_maps_) normal_map_lanes(mask, h, first);
 }
 
 void Scene::trace_lanes(RTCRayHit8& rh, uint32_t mask, bool coherent) const {

@@ -140,6 +140,7 @@ class Scene {
     Color emission;
     int texture = -1;
     bool textured = false;
+    int normal_texture = -1;  // shading normals from a normal map (-1: none)
   };
   const ShadingMaterial& shading_material(uint32_t material) const { return shading_[material]; }
   /// Whether a hit on `prim` with material `material` needs bsdf() (a texture to look up, or
@@ -169,6 +170,11 @@ class Scene {
   /// written where it is to be kept (a copy of a record just written, read back in wider
   /// pieces than it was written in, stalls store forwarding).
   void fill_hit(SurfaceHit& h, uint32_t prim, float b1, float b2, float t) const;
+  /// The shading normal of a hit on a normal-mapped material (glTF's tangent space, the
+  /// tangent along the triangle's TEXCOORD_0 u, the bitangent along -v), on ng's side.
+  Vec3 normal_mapped(const SurfaceHit& h) const;
+  /// normal_mapped for the lanes of `mask` (packet lane k = hits lane first + k) that hit.
+  void normal_map_lanes(uint32_t mask, HitLanes& h, size_t first) const;
   /// The one way packets are traced: the lanes in `mask` of rh (hit records reset first), a
   /// lone ray through rtcIntersect1 as intersect() does, else rtcIntersect8.
   void trace_lanes(RTCRayHit8& rh, uint32_t mask, bool coherent) const;
@@ -196,6 +202,7 @@ class Scene {
   Bounds bounds_;
   RTCScene rtc_scene_ = nullptr;
   bool single_ray_lanes_ = false;
+  bool normal_maps_ = false;  // some material has a normal texture
   struct Footprint {
     Vec3 eye, right, up;  // camera position; image axes scaled to a pixel at unit distance
   };

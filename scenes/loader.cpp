@@ -1310,8 +1310,7 @@ class SceneBuilder {
       report_.warn(element,
                    "transmission with roughness > 0 is not supported; the material is "
                    "rendered as opaque glossy");
-    if (g.normalTexture.index >= 0)
-      report_.warn(element, "normalTexture is not supported; ignored (vertex normals are used)");
+    if (g.normalTexture.index >= 0) normal_texture(m, g.normalTexture, element);
     if (pbr.baseColorTexture.index >= 0) {
       m.base_color_texture = texture(pbr.baseColorTexture, true, element, "baseColorTexture");
       m.base_color_uv = uv_transform(pbr.baseColorTexture.extensions, report_, element);
@@ -1341,6 +1340,21 @@ class SceneBuilder {
     if ((m.kind == MaterialKind::Lambertian && min_g < 1) ||
         (m.kind == MaterialKind::Mirror && min_b < 1))
       m.kind = MaterialKind::Glossy;
+  }
+
+  /// normalTexture (linear): the tangent-space shading normal, its x and y times `scale`.
+  void normal_texture(Material& m, const tinygltf::NormalTextureInfo& n,
+                      const std::string& element) {
+    tinygltf::TextureInfo info;
+    info.index = n.index;
+    info.texCoord = n.texCoord;
+    info.extensions = n.extensions;
+    const int slot = texture(info, false, element, "normalTexture");
+    if (slot < 0) return;
+    if (!std::isfinite(n.scale)) report_.error(element, "normalTexture.scale is not finite");
+    m.normal_texture = slot;
+    m.normal_uv = uv_transform(n.extensions, report_, element);
+    m.normal_scale = float(n.scale);
   }
 
   /// The scene texture of a texture reference (decoded once per glTF texture and colour

@@ -768,6 +768,49 @@ TEST_F(LoaderTest, BaseColorTexturesAreDecodedAndLinearised) {
   expect_near(t.texels[3], Color(0.2158605f), 1e-5f);  // sRGB 128 -> linear
 }
 
+TEST_F(LoaderTest, NormalTexturesAreLinearWithTheirScaleAndTransform) {
+  // One image read as a base colour (sRGB) and as a normal map (linear): two scene textures;
+  // the normal map keeps its scale and KHR_texture_transform, and loads without a warning.
+  MiniGltf g;
+  g.doc()["extensionsUsed"] = {"KHR_texture_transform"};
+  g.doc()["images"] = {{{"uri", "data:image/bmp;base64," + base64(bmp_2x2())}}};
+  g.doc()["textures"] = {{{"source", 0}}};
+  const Json transform = {{"KHR_texture_transform", {{"scale", {2, 3}}}}};
+  g.doc()["materials"] = {
+      {{"pbrMetallicRoughness",
+        {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0}, {"roughnessFactor", 1}}},
+       {"normalTexture", {{"index", 0}, {"scale", 0.5}, {"extensions", transform}}}},
+      {{"normalTexture", {{"index", 0}, {"texCoord", 1}}}}};
+  Json prims = Json::array();
+  for (int m = 0; m < 2; ++m) {
+    Json p = triangle_primitive(g)[0];
+    p["attributes"]["TEXCOORD_0"] =
+        g.accessor(g.view(raw_bytes(std::vector<float>{0, 0, 1, 0, 0, 1})), 5126, "VEC2", 3);
+    p["material"] = m;
+    prims.push_back(p);
+  }
+  g.node({{"mesh", g.mesh(prims)}});
+  g.camera_node();
+  Loaded l = load_capturing(g.write(dir_, "normal-map"));
+  const SceneData& s = l.scene;
+  ASSERT_EQ(s.textures.size(), 2u);
+  const Material& m = s.materials[0];
+  ASSERT_GE(m.normal_texture, 0);
+  EXPECT_NE(m.normal_texture, m.base_color_texture);
+  EXPECT_FLOAT_EQ(m.normal_scale, 0.5f);
+  const Vec2 uv = m.normal_uv.point({0.25f, 0.5f});
+  EXPECT_FLOAT_EQ(uv.x, 0.5f);
+  EXPECT_FLOAT_EQ(uv.y, 1.5f);
+  const Texture& t = s.textures[size_t(m.normal_texture)];
+  expect_near(t.texels[3], Color(128 / 255.0f), 1e-6f);  // as stored, not linearised
+  expect_near(s.textures[size_t(m.base_color_texture)].texels[3], Color(0.2158605f), 1e-5f);
+  // A normal map on TEXCOORD_1 is the one warning, and the vertex normals stay.
+  EXPECT_EQ(s.materials[1].normal_texture, -1);
+  EXPECT_NE(l.warnings.find("material 1"), std::string::npos) << l.warnings;
+  EXPECT_NE(l.warnings.find("normalTexture"), std::string::npos) << l.warnings;
+  EXPECT_EQ(std::count(l.warnings.begin(), l.warnings.end(), '\n'), 1) << l.warnings;
+}
+
 TEST_F(LoaderTest, UndecodableTextureIsAnErrorNamingTheImage) {
   MiniGltf g;
   g.doc()["images"] = {{{"uri", "data:image/png;base64," + base64("definitely not a PNG")}}};

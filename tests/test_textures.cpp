@@ -1,8 +1,10 @@
-// Texture filtering through OpenImageIO's TextureSystem: the footprint a hit gets is the
-// pixel's (analytic on a plane, facing and tilted), a filtered lookup averages the texels under
-// its footprint and reads single texels with none, and on a checkerboard plane seen at grazing
-// angles the MIP-mapped image at 1 and 4 samples per pixel is closer to a 1024-sample reference
-// than the bilinear one (the measurement of docs/textures.md; 16 spp is printed, not asserted).
+// Textures. Normal maps tilt the shading normal as glTF's tangent space says (scalar and
+// four-lane hit records alike). Filtering through OpenImageIO's TextureSystem: the footprint a hit
+// gets is the pixel's (analytic on a plane, facing and tilted), a filtered lookup averages the
+// texels under its footprint and reads single texels with none, and on a checkerboard plane seen at
+// grazing angles the MIP-mapped image at 1 and 4 samples per pixel is closer to a 1024-sample
+// reference than the bilinear one (the measurement of docs/textures.md; 16 spp is printed, not
+// asserted).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -89,6 +91,62 @@ TEST(Textures, FilteredLookupAveragesItsFootprint) {
   }
 }
 
+TEST(Textures, NormalMapTiltsTheShadingNormal) {
+  // A 2 m quad in the z = 0 plane facing +z; TEXCOORD_0 u runs along +x, v along -y (glTF's v
+  // points down the image, so world +y is the texture's up, where a normal map's G points).
+  // A directional light straight down -z: raycast (first hits, scalar hit records) and path
+  // at depth 1 (the four-lane hit records) both give albedo / pi x E x cos(ns, light).
+  struct Case {
+    Color texel;
+    float scale;
+    Vec3 ns;
+  };
+  const float s30 = 0.5f, c30 = std::sqrt(3.0f) / 2;
+  for (const Case& c :
+       {Case{Color(0.5f, 0.5f, 1.0f), 1, {0, 0, 1}},
+        Case{Color(0.5f + 0.5f * s30, 0.5f, 0.5f + 0.5f * c30), 1, {s30, 0, c30}},
+        Case{Color(0.5f, 0.5f + 0.5f * s30, 0.5f + 0.5f * c30), 1, {0, s30, c30}},
+        Case{Color(0.5f + 0.25f * s30, 0.5f, 0.5f + 0.5f * c30), 2, {s30, 0, c30}}}) {
+    SceneData data;
+    Material m = test::lambert(Color(0.6f));
+    m.normal_texture = 0;
+    m.normal_scale = c.scale;
+    data.materials.push_back(m);
+    Texture t;
+    t.name = "normals";
+    t.width = t.height = 1;
+    t.texels = {c.texel};
+    data.textures.push_back(t);
+    test::add_quad(data, {-1, -1, 0}, {2, 0, 0}, {0, 2, 0}, 0);
+    const Vec2 uv[4] = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};
+    for (int k = 0; k < 4; ++k) data.uvs[size_t(k)] = uv[k];
+    for (Triangle& tri : data.triangles) tri.has_uvs = true;
+    PunctualLight sun;
+    sun.kind = PunctualKind::Directional;
+    sun.direction = {0, 0, -1};
+    sun.intensity = Color(2.0f);
+    data.lights.push_back(sun);
+    const Camera cam = test::camera_at({0.1f, 0.2f, 3}, {0.1f, 0.2f, 0}, 0.1f);
+    data.cameras = {cam};
+    Scene scene(std::move(data));
+    auto hit = scene.intersect({cam.position, cam.forward, kInf});
+    ASSERT_TRUE(hit);
+    EXPECT_NEAR(hit->ns.x, c.ns.x, 1e-4f) << c.texel.x << " " << c.texel.y;
+    EXPECT_NEAR(hit->ns.y, c.ns.y, 1e-4f) << c.texel.x << " " << c.texel.y;
+    EXPECT_NEAR(hit->ns.z, c.ns.z, 1e-4f) << c.texel.x << " " << c.texel.y;
+    const double expected = 0.6 * kInvPi * 2 * c.ns.z;
+    for (Method method : {Method::Raycast, Method::Path}) {
+      RenderOptions o;
+      o.method = method;
+      o.max_depth = 1;
+      o.spp = 4;
+      const Film f = test::render_scene(scene, cam, 4, 4, o).film;
+      EXPECT_NEAR(test::image_mean(f, 0), expected, 1e-3 * expected)
+          << method_name(method) << " " << c.texel.x << " " << c.texel.y;
+    }
+  }
+}
+
 double mse(const Film& a, const Film& b) {
   double s = 0;
   for (int y = 0; y < a.height(); ++y)
@@ -132,7 +190,9 @@ TEST(Textures, MipMappingBeatsBilinearAtGrazingAngles) {
         "grazing checkerboard, %u spp against 1024 spp bilinear: MSE footprint %.4g, "
         "bilinear %.4g (ratio %.3f)\n",
         spp, mip, bilinear, mip / bilinear);
-    if (spp <= 4) EXPECT_LT(mip, 0.5 * bilinear) << spp << " spp";
+    if (spp <= 4) {
+      EXPECT_LT(mip, 0.5 * bilinear) << spp << " spp";
+    }
   }
 }
 
