@@ -200,10 +200,10 @@ int cmd_study(const std::vector<std::string>& argv) {
     std::fprintf(stderr, "%s", study::summary_table(result).c_str());
     std::fprintf(stderr, "reference: %s; its noise %.4g (W m^-2 sr^-1)^2\n",
                  result.reference_info.description.c_str(), result.reference_info.noise);
+    std::fprintf(
+        stderr, "study: %zu renders in %.1f s; wrote %s/study.csv, study.json, report.html\n",
+        result.rows.size() * static_cast<size_t>(spec.repeats), result.total_seconds, out.c_str());
   }
-  std::fprintf(
-      stderr, "study: %zu renders in %.1f s; wrote %s/study.csv, study.json, report.html\n",
-      result.rows.size() * static_cast<size_t>(spec.repeats), result.total_seconds, out.c_str());
   return 0;
 }
 

@@ -73,7 +73,9 @@ TEST_F(CliOutputs, QuietPrintsNothingDefaultIsShortVerboseIsComplete) {
        {std::vector<std::string>{"bake", "scenes/cornell-diffuse/cornell-diffuse.gltf", "-o",
                                  path("baked.gltf"), "--photons", "20k", "-q"},
         {"maps", "--out", path("maps"), "--photons", "5k", "--caustic-photons", "5k",
-         "--shadow-photons", "5k", "-q", "--width", "16", "--height", "16"}}) {
+         "--shadow-photons", "5k", "-q", "--width", "16", "--height", "16"},
+        {"study", "scenes/furnace-0.5/furnace-0.5.gltf", "--methods", "path", "--spp-budgets", "1",
+         "--repeats", "2", "--analytic", "2", "--width", "8", "--out", path("study"), "-q"}}) {
     auto r = run(quiet_run);
     EXPECT_EQ(r.status, 0) << quiet_run[0] << ": " << r.err;
     EXPECT_EQ(r.err, "") << quiet_run[0];
@@ -128,15 +130,16 @@ TEST_F(CliOutputs, OutputFormatFollowsTheExtension) {
       for (int x = 0; x < 16; ++x)
         for (int c = 0; c < 3; ++c) {
           const float want = exr.rgb(x, y)[c], got = img.rgb(x, y)[c];
-          if (n == "a.tif")  // float linear: the same numbers
+          if (n == "a.tif") {  // float linear: the same numbers
             ASSERT_EQ(got, want) << x << " " << y;
-          else if (n == "a.hdr")  // RGBE: 8-bit mantissas with a shared exponent
+          } else if (n == "a.hdr") {  // RGBE: 8-bit mantissas with a shared exponent
             ASSERT_NEAR(
                 got, want,
                 0.01f * std::max({exr.rgb(x, y).x, exr.rgb(x, y).y, exr.rgb(x, y).z, 1e-6f}))
                 << x << " " << y;
-          else if (n == "a.png")  // 8-bit sRGB, clamped
+          } else if (n == "a.png") {  // 8-bit sRGB, clamped
             ASSERT_NEAR(got, linear_to_srgb(want), 0.5f / 255 + 1e-6f) << x << " " << y;
+          }
         }
   }
   const auto [status, info] = [&] {
