@@ -1,7 +1,8 @@
 // Files written by other tools (scenes/foreign: Blender 3.4's glTF exporter, rewritten by
 // glTF-Transform) load without a warning and render as they must: the floor under the file's
 // point light has the radiance its light and checker texture give (KHR_lights_punctual units,
-// sRGB texture decoding, KHR_texture_transform), every rewrite (.glb, data URIs, weld,
+// sRGB texture decoding, KHR_texture_transform), a normal-mapped plane has the radiance its
+// tilted normals give under the file's sun, every rewrite (.glb, data URIs, weld,
 // KHR_mesh_quantization) renders as the original does, and the Draco rewrite, which Debian's
 // tinygltf cannot decode, is one clear error.
 #include <gtest/gtest.h>
@@ -24,7 +25,7 @@ std::string foreign(const std::string& name) {
 TEST(ForeignScenes, BlenderExportLoadsWithEveryFeatureAndNoWarning) {
   test::TempDir dir("caustic-foreign");
   for (const char* name : {"blender.gltf", "blender.glb", "blender-embedded.gltf",
-                           "blender-welded.glb", "blender-quantized.glb"}) {
+                           "blender-welded.glb", "blender-quantized.glb", "blender-normal.glb"}) {
     auto r = test::run_caustic(
         {"inspect", foreign(name), "--eye-rays", "256", "--pilot-photons", "256"}, dir.path());
     EXPECT_EQ(r.status, 0) << name << ": " << r.err;
@@ -72,6 +73,39 @@ TEST(ForeignScenes, FloorUnderTheLightHasTheRadianceItsLightAndTextureGive) {
     for (int c = 0; c < 3; ++c)
       EXPECT_NEAR(test::block_mean(film, 3, 3, 3, 3, c), expected, 0.01 * expected)
           << "dx " << probe.dx << " channel " << c;
+  }
+}
+
+TEST(ForeignScenes, BlenderNormalMapTiltsTheShadingAsItsSunSees) {
+  // blender-normal.glb (make_blender_normal_map.py): a plane facing up, albedo 0.5, its normal
+  // map tilting the left half of the view 30 degrees toward +u and the right half 30 degrees
+  // toward +v (Blender's tangent space: G along its +v, glTF's -v), under a sun whose light
+  // comes from L = (sin 30 cos 30, sin 30 sin 30, cos 30) in (u, v, up). Seen from the file's
+  // camera straight above: albedo / pi x E x cos(ns, L), cos 0.9665 on the left, 0.875 on the
+  // right. Without the map both would be 0.866; R flipped gives 0.533 on the left, G flipped
+  // 0.625 on the right, R and G swapped the halves' values traded: each is caught. Tolerance
+  // 1%: the map's 8-bit texels move the cosines by under 0.5%.
+  const Scene scene(load_gltf(foreign("blender-normal.glb")));
+  ASSERT_EQ(scene.data().lights.size(), 1u);
+  const PunctualLight& sun = scene.data().lights[0];
+  ASSERT_EQ(sun.kind, PunctualKind::Directional);
+  ASSERT_EQ(scene.data().materials.size(), 1u);
+  ASSERT_GE(scene.data().materials[0].normal_texture, 0);
+  const double s = 0.5, c = std::sqrt(3.0) / 2, lambert = 0.5 * kInvPi * sun.intensity.x;
+  const double left = s * s * c + c * c, right = s * s * s + c * c;
+  for (Method method : {Method::Raycast, Method::Path}) {
+    RenderOptions o;
+    o.method = method;
+    o.max_depth = 1;  // path: direct light only, through the four-lane hit records
+    o.spp = 16;
+    const Film film = test::render_scene(scene, scene.data().cameras[0], 32, 32, o).film;
+    for (int ch = 0; ch < 3; ++ch) {
+      EXPECT_NEAR(test::block_mean(film, 3, 8, 10, 16, ch), left * lambert, 0.01 * left * lambert)
+          << method_name(method) << " left half, channel " << ch;
+      EXPECT_NEAR(test::block_mean(film, 19, 8, 10, 16, ch), right * lambert,
+                  0.01 * right * lambert)
+          << method_name(method) << " right half, channel " << ch;
+    }
   }
 }
 
