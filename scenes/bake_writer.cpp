@@ -7,6 +7,7 @@
 #include <tiny_gltf.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -211,16 +212,40 @@ class BakedScene {
     }
   }
 
+  /// The glTF light of `l`: the source's own, or, for a light the source held as metadata (an
+  /// earlier bake's), one made from what was loaded.
+  static Json light_json(const PunctualLight& l, const Json* lights) {
+    if (lights && l.gltf_light >= 0 && size_t(l.gltf_light) < lights->size())
+      return (*lights)[size_t(l.gltf_light)];
+    const float peak = max_component(l.intensity);
+    Json j = {{"type", l.kind == PunctualKind::Spot          ? "spot"
+                       : l.kind == PunctualKind::Directional ? "directional"
+                                                             : "point"},
+              {"intensity", peak},
+              {"color", {l.intensity.x / peak, l.intensity.y / peak, l.intensity.z / peak}}};
+    if (!l.name.empty()) j["name"] = l.name;
+    if (l.kind == PunctualKind::Spot)
+      j["spot"] = {{"innerConeAngle", l.inner_cone}, {"outerConeAngle", l.outer_cone}};
+    return j;
+  }
+
   void add_lights() {
     const Json* lights = nullptr;
     if (auto e = src_.doc.find("extensions"); e != src_.doc.end() && e->is_object())
       if (auto k = e->find("KHR_lights_punctual"); k != e->end() && k->is_object())
         lights = &array_of(*k, "lights");
     for (const PunctualLight& l : scene_.lights) {
-      if (!lights || l.gltf_light < 0 || size_t(l.gltf_light) >= lights->size()) continue;
       Json node = placed_node(l.name, l.position, l.direction, Vec3(0, 1, 0));
+      if (bake_.mode == BakeMode::Lightmap) {
+        // Its light, direct and shadowed, is in the lightmaps: an engine that also lit the
+        // lightmapped materials with it would count it twice (and without the baked shadows).
+        // It stays as metadata, which Caustic's loader reads back as a light.
+        node["light"] = light_json(l, lights);
+        baked_lights_.push_back(std::move(node));
+        continue;
+      }
       Json& ext = out_["extensions"]["KHR_lights_punctual"]["lights"];
-      ext.push_back((*lights)[size_t(l.gltf_light)]);
+      ext.push_back(light_json(l, lights));
       node["extensions"]["KHR_lights_punctual"] = {{"light", ext.size() - 1}};
       root(node);
     }
@@ -380,14 +405,56 @@ class BakedScene {
     if (g.lit && !unlit) a.uv1.insert(a.uv1.end(), {lm.x, lm.y});
   }
 
+  /// The glTF TANGENT of a vertex of triangle ti whose normal is n: the tangent space Caustic
+  /// renders normal maps in (Scene::normal_mapped): the triangle's direction of increasing
+  /// TEXCOORD_0 u made orthogonal to n, w = 1 when cross(n, tangent) points to the image's up
+  /// (decreasing v), else -1. Written so that engines need not generate their own.
+  std::array<float, 4> tangent(uint32_t ti, Vec3 n) const {
+    const Triangle& t = scene_.triangles[ti];
+    const Vec3 p0 = scene_.positions[t.v[0]];
+    const Vec3 e1 = scene_.positions[t.v[1]] - p0, e2 = scene_.positions[t.v[2]] - p0;
+    const Vec2 a = scene_.uvs[t.v[0]], b = scene_.uvs[t.v[1]], c = scene_.uvs[t.v[2]];
+    const Vec2 d1{b.x - a.x, b.y - a.y}, d2{c.x - a.x, c.y - a.y};
+    const float det = d1.x * d2.y - d1.y * d2.x;
+    Vec3 dpdu = std::fabs(det) > 1e-20f ? (e1 * d2.y - e2 * d1.y) / det : e1;
+    Vec3 dpdv = std::fabs(det) > 1e-20f ? (e2 * d1.x - e1 * d2.x) / det : e2;
+    Vec3 tan = dpdu - n * dot(n, dpdu);
+    if (!(length(tan) > 0) || !std::isfinite(length(tan))) {  // any direction in the plane
+      tan = std::fabs(n.x) < 0.9f ? cross(n, Vec3(1, 0, 0)) : cross(n, Vec3(0, 1, 0));
+      dpdv = -cross(n, tan);
+    }
+    tan = normalize(tan);
+    return {tan.x, tan.y, tan.z, dot(cross(n, tan), -dpdv) >= 0 ? 1.0f : -1.0f};
+  }
+
   Json primitive(const Group& g, const std::vector<uint32_t>& tris, size_t m, int texture) {
     Attributes a;
     for (uint32_t ti : tris)
       for (int k = 0; k < 3; ++k) append_vertex(g, ti, k, a);
-    const auto& [pos, nrm, uv0, uv1, rgb] = a;
-    Json prim = {{"mode", 4}, {"material", material(g.material, m, g.lit, texture)}};
+    auto& [pos, nrm, uv0, uv1, rgb] = a;
+    const int mat = material(g.material, m, g.lit, texture);
+    Json prim = {{"mode", 4}, {"material", mat}};
+    // A normal map needs a tangent space (and TANGENT a NORMAL): written from the triangles,
+    // on the source's own texture coordinates.
+    std::vector<float> tangents;
+    if (g.uv0 && out_["materials"][size_t(mat)].contains("normalTexture")) {
+      size_t vertex = 0;
+      for (uint32_t ti : tris) {
+        const Triangle& t = scene_.triangles[ti];
+        const Vec3 p0 = scene_.positions[t.v[0]];
+        const Vec3 ng =
+            normalize(cross(scene_.positions[t.v[1]] - p0, scene_.positions[t.v[2]] - p0));
+        for (int k = 0; k < 3; ++k, ++vertex) {
+          if (!g.normals) nrm.insert(nrm.end(), {ng.x, ng.y, ng.z});
+          const Vec3 n{nrm[3 * vertex], nrm[3 * vertex + 1], nrm[3 * vertex + 2]};
+          const auto tan = tangent(ti, n);
+          tangents.insert(tangents.end(), tan.begin(), tan.end());
+        }
+      }
+    }
     prim["attributes"]["POSITION"] = add_accessor(pos, "VEC3", 3, true);
     if (!nrm.empty()) prim["attributes"]["NORMAL"] = add_accessor(nrm, "VEC3", 3, false);
+    if (!tangents.empty()) prim["attributes"]["TANGENT"] = add_accessor(tangents, "VEC4", 4, false);
     if (!uv0.empty()) prim["attributes"]["TEXCOORD_0"] = add_accessor(uv0, "VEC2", 2, false);
     if (!uv1.empty()) prim["attributes"]["TEXCOORD_1"] = add_accessor(uv1, "VEC2", 2, false);
     if (!rgb.empty()) prim["attributes"]["COLOR_0"] = add_accessor(rgb, "VEC3", 3, false);
@@ -475,6 +542,9 @@ class BakedScene {
       if (first.contains("extras")) out_["scenes"][0]["extras"] = first["extras"];  // background
       if (first.contains("name")) out_["scenes"][0]["name"] = first["name"];
     }
+    Json& extras = out_["scenes"][0]["extras"];
+    if (!baked_lights_.empty() && (extras.is_null() || extras.is_object()))
+      extras["caustic_baked_lights"] = baked_lights_;
     // extensionsUsed: every extension the output names; required: the source's that remain.
     std::set<std::string> used;
     collect_extensions(out_, used);
@@ -506,6 +576,7 @@ class BakedScene {
   Json out_ = {{"scenes", Json::array({Json::object()})}};
   std::vector<unsigned char> bin_;
   int lightmap_sampler_ = -1;
+  Json baked_lights_ = Json::array();  // lightmap mode: the punctual lights, as metadata
   std::map<std::tuple<uint32_t, long>, int> materials_;
   std::map<int, int> texture_map_, image_map_, sampler_map_;
 };

@@ -2,7 +2,9 @@
 // bake), as a file the Khronos glTF Validator passes with no error, warning or info about what
 // it writes: every mesh instance becomes a world-space mesh with TEXCOORD_1 (its lightmap atlas
 // coordinates) on a node of its own; cameras and lights keep their world placement on nodes of
-// their own; nothing unused is left behind. See docs/lightmaps.md ("The bake output").
+// their own (in lightmap mode the punctual lights, whose light the lightmaps hold, become scene
+// extras.caustic_baked_lights, which the loader reads back); nothing unused is left behind. See
+// docs/lightmaps.md ("Output").
 #pragma once
 
 #include <array>

@@ -1230,6 +1230,7 @@ class SceneBuilder {
     const tinygltf::Scene& s = default_scene();
     std::vector<char> on_path(model_.nodes.size(), 0);
     for (int node : s.nodes) visit(node, Mat4(), on_path, "scene " + std::to_string(scene_index_));
+    add_baked_lights(s);
     if (default_material_ >= 0) {
       Material m;
       m.name = "default";
@@ -1254,6 +1255,63 @@ class SceneBuilder {
                                  " does not exist (the file has " +
                                  std::to_string(model_.scenes.size()) + " scenes)");
     return model_.scenes[size_t(scene_index_)];
+  }
+
+  /// The punctual lights a lightmap-mode `caustic bake` took out of the file because its
+  /// lightmaps hold their light (scene extras.caustic_baked_lights: per light its node's name,
+  /// translation and rotation and its KHR_lights_punctual object; scenes/bake_writer.cpp):
+  /// lights again, so that the baked file renders as its source.
+  void add_baked_lights(const tinygltf::Scene& s) {
+    if (!s.extras.IsObject() || !s.extras.Has("caustic_baked_lights")) return;
+    const tinygltf::Value& list = s.extras.Get("caustic_baked_lights");
+    const std::string where =
+        "scene " + std::to_string(scene_index_) + " extras.caustic_baked_lights";
+    if (!list.IsArray()) report_.error(where, "must be an array");
+    for (int i = 0; i < int(list.ArrayLen()); ++i) {
+      const std::string element = where + "[" + std::to_string(i) + "]";
+      const tinygltf::Value& e = list.Get(i);
+      if (!e.IsObject() || !e.Has("light") || !e.Get("light").IsObject())
+        report_.error(element, "needs a \"light\" object");
+      auto numbers = [&](const tinygltf::Value& o, const char* key) {
+        std::vector<double> out;
+        if (!o.Has(key)) return out;
+        const tinygltf::Value& v = o.Get(key);
+        if (!v.IsArray()) report_.error(element, std::string(key) + " is not an array of numbers");
+        for (int k = 0; k < int(v.ArrayLen()); ++k) {
+          if (!v.Get(k).IsNumber())
+            report_.error(element, std::string(key) + " is not an array of numbers");
+          out.push_back(v.Get(k).GetNumberAsDouble());
+        }
+        return out;
+      };
+      auto number = [&](const tinygltf::Value& o, const char* key, double fallback) {
+        if (!o.Has(key)) return fallback;
+        if (!o.Get(key).IsNumber()) report_.error(element, std::string(key) + " is not a number");
+        return o.Get(key).GetNumberAsDouble();
+      };
+      tinygltf::Node node;
+      node.translation = numbers(e, "translation");
+      node.rotation = numbers(e, "rotation");
+      const tinygltf::Value& v = e.Get("light");
+      tinygltf::Light l;
+      if (v.Has("name") && v.Get("name").IsString()) l.name = v.Get("name").Get<std::string>();
+      if (e.Has("name") && e.Get("name").IsString()) l.name = e.Get("name").Get<std::string>();
+      l.type = v.Has("type") && v.Get("type").IsString() ? v.Get("type").Get<std::string>() : "";
+      if (l.type != "point" && l.type != "spot" && l.type != "directional")
+        report_.error(element,
+                      "light type " + quote(l.type) + " is not point, spot or directional");
+      l.intensity = number(v, "intensity", 1);
+      l.color = numbers(v, "color");
+      if (v.Has("spot")) {
+        l.spot.innerConeAngle = number(v.Get("spot"), "innerConeAngle", 0);
+        l.spot.outerConeAngle = number(v.Get("spot"), "outerConeAngle", kPi / 4);
+      }
+      const Mat4 world = node_transform(node, report_, element);
+      if (auto light = make_light(l, i, world, report_)) {
+        light->gltf_light = -1;
+        scene_.lights.push_back(*light);
+      }
+    }
   }
 
   Color background(const tinygltf::Scene& s) const {

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
 
@@ -36,7 +37,12 @@ std::pair<int, std::string> shell(const std::string& command) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
 
-std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string quoted(const fs::path& p) {
+  std::string q = "'";  // appended, not "'" + ...: GCC 12 warns falsely (-Wrestrict) on that
+  q += p.string();
+  q += '\'';
+  return q;
+}
 
 struct Validation {
   int errors = -1, warnings = -1, infos = -1;
@@ -55,6 +61,28 @@ Validation validate(const fs::path& gltf) {
     v.infos = std::stoi(m[3]);
   }
   return v;
+}
+
+/// The diffuse Cornell box with its ceiling panel dark and a point light (KHR_lights_punctual)
+/// under the ceiling instead, written into `dir`: a scene whose light engines would also light
+/// the baked materials with, were it left in the baked file.
+fs::path point_lit_box(const fs::path& dir) {
+  const fs::path src = fs::path(CAUSTIC_SOURCE_DIR) / "scenes/cornell-diffuse";
+  fs::copy_file(src / "cornell-diffuse.bin", dir / "cornell-diffuse.bin",
+                fs::copy_options::overwrite_existing);
+  nlohmann::json doc = nlohmann::json::parse(test::slurp(src / "cornell-diffuse.gltf"));
+  for (auto& m : doc["materials"])
+    if (m["name"] == "light") m.erase("emissiveFactor"), m.erase("extensions");
+  doc["extensionsUsed"] = {"KHR_lights_punctual"};
+  doc["extensions"]["KHR_lights_punctual"]["lights"] = {
+      {{"type", "point"}, {"intensity", 2.0}, {"color", {1, 0.9, 0.8}}, {"name", "bulb"}}};
+  doc["nodes"].push_back({{"name", "bulb"},
+                          {"translation", {0, 1.7, 0}},
+                          {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
+  doc["scenes"][doc.value("scene", 0)]["nodes"].push_back(doc["nodes"].size() - 1);
+  const fs::path out = dir / "point-lit.gltf";
+  std::ofstream(out) << doc.dump();
+  return out;
 }
 
 TEST(BakeEngines, TestDependenciesAreInstalled) {
@@ -77,11 +105,15 @@ TEST(BakeEngines, ValidatorFindsNothingWrongInEveryBake) {
   }
   const Validation bad = validate(dir.path() / "bad.gltf");
   ASSERT_GE(bad.errors, 1) << bad.text;
-  // The shipped scenes (diffuse walls, glass, mirrors, glossy plates) and Blender's export
-  // (textures in the binary chunk, a texture transform, vertex colours, an emissive texture).
-  for (const char* src :
-       {"scenes/cornell-diffuse/cornell-diffuse.gltf", "scenes/cornell-box/cornell-box.gltf",
-        "scenes/glossy/glossy.gltf", "scenes/foreign/blender.glb"})
+  // The shipped scenes (diffuse walls, glass, mirrors, glossy plates), Blender's export
+  // (textures in the binary chunk, a texture transform, vertex colours, an emissive texture),
+  // Blender's normal-mapped plane (the output needs TANGENT) and the box lit by a point light.
+  const std::string point_lit = point_lit_box(dir.path()).string();
+  for (const std::string& src :
+       {std::string("scenes/cornell-diffuse/cornell-diffuse.gltf"),
+        std::string("scenes/cornell-box/cornell-box.gltf"),
+        std::string("scenes/glossy/glossy.gltf"), std::string("scenes/foreign/blender.glb"),
+        std::string("scenes/foreign/blender-normal.glb"), point_lit})
     for (const char* mode : {"lightmap", "unlit"}) {
       const std::string scene = fs::path(src).stem().string();
       const fs::path out = dir.path() / (scene + "-" + mode + ".gltf");
@@ -197,46 +229,56 @@ std::string ratios_text(const Comparison& c) {
 }
 
 TEST(BakeEngines, ThreeJsShowsTheBakedLightAsCausticRendersIt) {
-  // The diffuse Cornell box, baked and rendered by caustic's lightmap method from the same
-  // photon count; three.js sees the camera, the materials and the lightmaps of the baked file.
+  // The diffuse Cornell box (lit by its emissive ceiling panel) and the same box lit by a point
+  // light, baked and rendered by caustic's lightmap method from the same photon count; three.js
+  // sees the camera, the materials, the lightmaps and the lights of the baked file.
   test::TempDir dir("caustic-three");
   const int w = 96, h = 96;
-  const std::string scene = "scenes/cornell-diffuse/cornell-diffuse.gltf";
   const std::vector<std::string> photons = {"--photons", "1M", "--lightmap-texels", "16k"};
   auto with = [&](std::vector<std::string> a) {
     a.insert(a.end(), photons.begin(), photons.end());
     a.push_back("-q");
     return a;
   };
-  auto r = run_caustic(
-      with({"render", scene, "-o", (dir.path() / "ref.exr").string(), "--method", "lightmap",
-            "--width", std::to_string(w), "--height", std::to_string(h), "--spp", "16"}),
-      dir.path());
-  ASSERT_EQ(r.status, 0) << r.err;
-  Image ref = read_image((dir.path() / "ref.exr").string());
-  for (float& v : ref.pixels) v = std::min(v, 1.0f);  // what an 8-bit display shows
-
-  for (const char* mode : {"lightmap", "unlit"}) {
-    const fs::path baked = dir.path() / (std::string(mode) + ".gltf");
-    r = run_caustic(with({"bake", scene, "-o", baked.string(), "--bake-mode", mode}), dir.path());
+  for (const std::string& scene : {std::string("scenes/cornell-diffuse/cornell-diffuse.gltf"),
+                                   point_lit_box(dir.path()).string()}) {
+    const std::string name = fs::path(scene).stem().string();
+    const fs::path ref_path = dir.path() / (name + "-ref.exr");
+    auto r = run_caustic(
+        with({"render", scene, "-o", ref_path.string(), "--method", "lightmap", "--width",
+              std::to_string(w), "--height", std::to_string(h), "--spp", "16"}),
+        dir.path());
     ASSERT_EQ(r.status, 0) << r.err;
-    const Image three = three_render(baked, w, h, dir.path());
-    ASSERT_EQ(three.width, w);
-    ASSERT_EQ(three.height, h);
-    const Comparison c = compare(three, ref, 4);
-    // Tolerances, from what was measured (mean 0.979 lightmap, 1.005 unlit; worst region 9-10%
-    // at 16k and at 64k texels alike). Mean: three.js's standard material takes the specular
-    // lobe's share (F0 = 0.04 at roughness 1) out of the diffuse light, so a lightmapped
-    // surface is about 2% darker than a Lambertian one; the unlit texture is the Lambertian
-    // value itself; 8-bit quantisation and the two bakes' photon noise add under 1%.
-    // Regions: the lightmap holds direct light too, blurred over its texels and filter, where
-    // the lightmap method traces shadow rays per pixel: contact shadows at the boxes' feet
-    // come out brighter (up to 10% over a region), the rest within 5%.
-    const bool lightmap = std::string(mode) == "lightmap";
-    std::printf("three.js %s / caustic lightmap: mean %.4f, worst region %.4f off; regions %s\n",
-                mode, c.mean_ratio, c.worst_region, ratios_text(c).c_str());
-    EXPECT_NEAR(c.mean_ratio, lightmap ? 0.975 : 1.0, 0.03) << mode;
-    EXPECT_LT(c.worst_region, 0.15) << mode;
+    Image ref = read_image(ref_path.string());
+    for (float& v : ref.pixels) v = std::min(v, 1.0f);  // what an 8-bit display shows
+
+    for (const char* mode : {"lightmap", "unlit"}) {
+      const fs::path baked = dir.path() / (name + "-" + mode + ".gltf");
+      r = run_caustic(with({"bake", scene, "-o", baked.string(), "--bake-mode", mode}), dir.path());
+      ASSERT_EQ(r.status, 0) << r.err;
+      const Image three = three_render(baked, w, h, dir.path());
+      ASSERT_EQ(three.width, w);
+      ASSERT_EQ(three.height, h);
+      const Comparison c = compare(three, ref, 4);
+      // Tolerances, from what was measured (mean 0.979 lightmap, 1.005 unlit on the panel-lit
+      // box; 0.977 and 1.00 on the point-lit one; worst region 9-10% at 16k and at 64k texels
+      // alike). Mean: three.js's standard material takes the specular lobe's share (F0 = 0.04
+      // at roughness 1) out of the diffuse light, so a lightmapped surface is about 2% darker
+      // than a Lambertian one; the unlit texture is the Lambertian value itself; 8-bit
+      // quantisation and the two bakes' photon noise add under 1%. Had the bake left the point
+      // light in the file, three.js would add its direct light to the lightmaps' (which hold
+      // it already): 1.46 was measured so. Regions: the lightmap holds direct light too,
+      // blurred over its texels and filter, where the lightmap method traces shadow rays per
+      // pixel: contact shadows at the boxes' feet come out brighter (up to 10% over a region),
+      // the rest within 5%.
+      const bool lightmap = std::string(mode) == "lightmap";
+      std::printf(
+          "%s: three.js %s / caustic lightmap: mean %.4f, worst region %.4f off; "
+          "regions %s\n",
+          name.c_str(), mode, c.mean_ratio, c.worst_region, ratios_text(c).c_str());
+      EXPECT_NEAR(c.mean_ratio, lightmap ? 0.975 : 1.0, 0.03) << name << " " << mode;
+      EXPECT_LT(c.worst_region, 0.15) << name << " " << mode;
+    }
   }
 }
 

@@ -628,6 +628,51 @@ TEST_F(LightmapCli, SpecularMeshesGetNoTexels) {
     EXPECT_TRUE(fs::exists(out_.path() / image["uri"].get<std::string>())) << image["uri"];
 }
 
+// A punctual light's light is in the lightmaps: lightmap mode takes it out of the file's lights
+// (engines would add it again) into scene extras.caustic_baked_lights, which the loader reads
+// back as the same light, and a bake of the baked file keeps it so; unlit mode keeps it a light.
+TEST_F(LightmapCli, BakedPunctualLightsBecomeMetadataThatLoadsBack) {
+  const std::string scene = test::scene_path("glossy");
+  const SceneData original = load_gltf(scene);
+  ASSERT_EQ(original.lights.size(), 1u);
+  const PunctualLight& light = original.lights[0];
+  auto bake = [&](const std::string& src, const std::string& name, const char* mode) {
+    const std::string gltf = (out_.path() / name).string();
+    test::CommandResult r =
+        test::run_caustic({"bake", src, "-o", gltf, "--bake-mode", mode, "--photons", "20000",
+                           "--lightmap-texels", "4096", "-q"},
+                          cap_.path());
+    EXPECT_EQ(r.status, 0) << r.err;
+    return gltf;
+  };
+  const std::string first = bake(scene, "baked.gltf", "lightmap");
+  const std::string again = bake(first, "again.gltf", "lightmap");
+  for (const std::string& gltf : {first, again}) {
+    nlohmann::json doc = nlohmann::json::parse(test::slurp(gltf));
+    EXPECT_FALSE(doc.contains("extensions") && doc["extensions"].contains("KHR_lights_punctual"))
+        << gltf;
+    for (const auto& node : doc["nodes"]) EXPECT_FALSE(node.contains("extensions")) << node;
+    const auto& baked = doc["scenes"][0]["extras"]["caustic_baked_lights"];
+    ASSERT_EQ(baked.size(), 1u) << gltf;
+    EXPECT_EQ(baked[0]["light"]["type"], "point");
+    testing::internal::CaptureStderr();
+    const SceneData loaded = load_gltf(gltf);
+    testing::internal::GetCapturedStderr();
+    ASSERT_EQ(loaded.lights.size(), 1u) << gltf;
+    const PunctualLight& l = loaded.lights[0];
+    EXPECT_EQ(l.kind, light.kind);
+    EXPECT_EQ(l.name, light.name);
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(l.position[c], light.position[c], 1e-6f) << gltf;
+      EXPECT_NEAR(l.intensity[c], light.intensity[c], 1e-6f * light.intensity[c]) << gltf;
+    }
+  }
+  nlohmann::json unlit = nlohmann::json::parse(test::slurp(bake(scene, "unlit.gltf", "unlit")));
+  EXPECT_EQ(unlit["extensions"]["KHR_lights_punctual"]["lights"].size(), 1u);
+  EXPECT_FALSE(unlit["scenes"][0].contains("extras") &&
+               unlit["scenes"][0]["extras"].contains("caustic_baked_lights"));
+}
+
 TEST_F(LightmapCli, MapsWritesOneLightmapPerMesh) {
   test::CommandResult r = test::run_caustic(
       {"maps", test::scene_path("cornell-diffuse"), "--out", (out_.path() / "m").string(),
