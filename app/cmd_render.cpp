@@ -89,6 +89,22 @@ std::vector<std::string_view> render_flag_names() {
                lightmap_flag_names()});
 }
 
+RenderRequest parse_render(const cli::Args& args) {
+  RenderRequest r;
+  r.common = parse_common(args);
+  r.options = parse_render_options(args, r.common);
+  r.map_modes = parse_map_modes(args, r.options.method);
+  if (r.map_modes.lightmaps == Mode::Off && r.options.pm.gather_source == GatherSource::Lightmap)
+    throw UsageError("--lightmaps off: --gather-source lightmap reads the lightmaps");
+  r.output = args.text("--output", "render.exr");
+  check_writable_destination("--output", r.output, ".exr");
+  r.preview = args.get("--preview");
+  if (r.preview) check_writable_destination("--preview", *r.preview, ".png");
+  r.stats = args.get("--stats");
+  if (r.stats) check_writable_destination("--stats", *r.stats, ".json");
+  return r;
+}
+
 int cmd_render(const std::vector<std::string>& argv) {
   const auto specs = command_flags("render", render_flag_names());
   cli::Args args(specs, argv, 1);
@@ -100,19 +116,20 @@ int cmd_render(const std::vector<std::string>& argv) {
                stdout);
     return 0;
   }
-  const CommonOptions common = parse_common(args);
-  RenderOptions opt = parse_render_options(args, common);
-  const MapModes map_modes = parse_map_modes(args, opt.method);
-  if (map_modes.lightmaps == Mode::Off && opt.pm.gather_source == GatherSource::Lightmap)
-    throw UsageError("--lightmaps off: --gather-source lightmap reads the lightmaps");
-  const std::string output = args.text("--output", "render.exr");
-  check_writable_destination("--output", output, ".exr");
-  auto preview = args.get("--preview");
-  if (preview) check_writable_destination("--preview", *preview, ".png");
-  auto stats_path = args.get("--stats");
-  if (stats_path) check_writable_destination("--stats", *stats_path, ".json");
+  const RenderRequest request = parse_render(args);
+  const CommonOptions& common = request.common;
+  RenderOptions opt = request.options;
+  const MapModes& map_modes = request.map_modes;
+  const std::string& output = request.output;
+  const auto& preview = request.preview;
+  const auto& stats_path = request.stats;
 
   LoadedScene loaded = load_scene(common);
+  try {  // before any work: an image too large for this machine fails at once
+    Film::check_memory(loaded.size.width, loaded.size.height, opt.layers);
+  } catch (const std::runtime_error& e) {
+    throw UsageError(e.what());
+  }
   const Scene& scene = *loaded.scene;
   if (scene.lights().empty())
     std::fprintf(stderr,

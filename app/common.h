@@ -17,6 +17,7 @@
 #include "passes/analysis.h"
 #include "passes/pass.h"
 #include "passes/plan.h"
+#include "study/study.h"
 
 namespace caustic::app {
 
@@ -96,9 +97,27 @@ PhotonMappingOptions parse_pm_options(const cli::Args& args);
 const std::vector<std::string_view>& pm_flag_names();
 
 // Subcommands: each takes the arguments after its name and returns the exit status.
+/// What render's flags ask for, checked (destinations too) before any file is read.
+struct RenderRequest {
+  CommonOptions common;
+  RenderOptions options;
+  MapModes map_modes;
+  std::string output;
+  std::optional<std::string> preview, stats;
+};
+RenderRequest parse_render(const cli::Args& args);
+
 int cmd_render(const std::vector<std::string>& argv);
 int cmd_maps(const std::vector<std::string>& argv);
 int cmd_bake(const std::vector<std::string>& argv);
+/// What study's flags ask for, checked before any render.
+struct StudyRequest {
+  CommonOptions common;
+  study::StudySpec spec;
+  std::string out;
+};
+StudyRequest parse_study(const cli::Args& args);
+
 int cmd_study(const std::vector<std::string>& argv);
 int cmd_inspect(const std::vector<std::string>& argv);
 /// `caustic flags COMMAND`: that command's flags as the README's Markdown table.

@@ -80,7 +80,7 @@ struct Bsdf {
   std::optional<BsdfSample> sample(Vec3 wo, Sampler& sampler, uint32_t dim,
                                    Transport mode = Transport::Radiance) const {
     float u_lobe = 0.5f;
-    Vec2 u(0.5f, 0.5f);
+    Vec2 u{0.5f, 0.5f};
     if (uses_lobe_choice()) {
       sampler.seek(dim + dims::kBsdfLobe);
       u_lobe = sampler.next_1d();

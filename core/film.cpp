@@ -2,8 +2,31 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <string>
+
+#include "core/memory.h"
 
 namespace caustic {
+
+uint64_t Film::bytes_needed(int width, int height, const FilmLayers& l) {
+  const uint64_t pixels = static_cast<uint64_t>(width) * static_cast<uint64_t>(height);
+  uint64_t per_pixel = sizeof(Pixel);
+  if (l.albedo || l.normal || l.depth) per_pixel += sizeof(Aux);
+  const int components = l.direct + l.specular + l.caustic + l.indirect + l.cache;
+  per_pixel += components * sizeof(Sum) + (l.cache ? sizeof(double) : 0);
+  const int channels = 3 + 3 * l.albedo + 3 * l.normal + l.depth + 3 * l.variance + 3 * components;
+  per_pixel += 2 * static_cast<uint64_t>(channels) * sizeof(float);  // the image, and the writer's
+  return pixels * per_pixel;
+}
+
+void Film::check_memory(int width, int height, const FilmLayers& layers) {
+  const uint64_t need = bytes_needed(width, height, layers);
+  const std::optional<uint64_t> have = available_memory_bytes();
+  if (have && need > *have)
+    throw std::runtime_error("a " + std::to_string(width) + " x " + std::to_string(height) +
+                             " film needs " + bytes_text(need) + " of memory; " +
+                             bytes_text(*have) + " are available");
+}
 
 Film::Film(int width, int height, FilmLayers layers)
     : width_(width),

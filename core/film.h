@@ -77,6 +77,13 @@ class Film {
     return pixels_[static_cast<size_t>(y) * width_ + x].count;
   }
 
+  /// Bytes a film of this size and these layers needs, with the image develop() makes and
+  /// the copy an image writer keeps.
+  static uint64_t bytes_needed(int width, int height, const FilmLayers& layers);
+  /// Throws std::runtime_error ("a 16384 x 16384 film needs 30.1 GB of memory; 23.5 GB are
+  /// available") when bytes_needed exceeds the memory available (core/memory.h).
+  static void check_memory(int width, int height, const FilmLayers& layers);
+
   Color value(int x, int y) const;
   /// Variance of the pixel's mean (sample variance / count), per channel.
   Color variance_of_mean(int x, int y) const;

@@ -125,27 +125,38 @@ struct Bounds {
   Vec3 extent() const { return hi - lo; }
 };
 
-/// Column-major 4x4 matrix (glTF's layout), used for node transforms.
+/// A point in double precision: world coordinates as the loader composes them, before they
+/// become render-space floats (docs/scene-conventions.md, "Render space").
+struct Vec3d {
+  double x = 0, y = 0, z = 0;
+};
+inline Vec3d operator-(Vec3d a, Vec3d b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+inline Vec3 to_float(Vec3d a) {
+  return {static_cast<float>(a.x), static_cast<float>(a.y), static_cast<float>(a.z)};
+}
+
+/// Column-major 4x4 matrix (glTF's layout) in double precision, used for node transforms: a
+/// node 1e5 m from the origin keeps its millimetres until the loader moves it to render space.
 struct Mat4 {
-  float m[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
-  float& at(int row, int col) { return m[col * 4 + row]; }
-  float at(int row, int col) const { return m[col * 4 + row]; }
-  Vec3 point(Vec3 p) const {
+  double m[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  double& at(int row, int col) { return m[col * 4 + row]; }
+  double at(int row, int col) const { return m[col * 4 + row]; }
+  Vec3d point_d(Vec3 p) const {
     return {at(0, 0) * p.x + at(0, 1) * p.y + at(0, 2) * p.z + at(0, 3),
             at(1, 0) * p.x + at(1, 1) * p.y + at(1, 2) * p.z + at(1, 3),
             at(2, 0) * p.x + at(2, 1) * p.y + at(2, 2) * p.z + at(2, 3)};
   }
   Vec3 vector(Vec3 v) const {
-    return {at(0, 0) * v.x + at(0, 1) * v.y + at(0, 2) * v.z,
-            at(1, 0) * v.x + at(1, 1) * v.y + at(1, 2) * v.z,
-            at(2, 0) * v.x + at(2, 1) * v.y + at(2, 2) * v.z};
+    return {static_cast<float>(at(0, 0) * v.x + at(0, 1) * v.y + at(0, 2) * v.z),
+            static_cast<float>(at(1, 0) * v.x + at(1, 1) * v.y + at(1, 2) * v.z),
+            static_cast<float>(at(2, 0) * v.x + at(2, 1) * v.y + at(2, 2) * v.z)};
   }
 };
 Mat4 operator*(const Mat4& a, const Mat4& b);
 /// Inverse transpose of the upper 3x3, for transforming normals; also the determinant's sign.
 Mat4 normal_matrix(const Mat4& a);
-float determinant3(const Mat4& a);
-/// glTF TRS: translation, rotation quaternion (x, y, z, w), scale.
-Mat4 trs(Vec3 t, const float q[4], Vec3 s);
+double determinant3(const Mat4& a);
+/// glTF TRS: translation, unit rotation quaternion (x, y, z, w), scale.
+Mat4 trs(const double t[3], const double q[4], const double s[3]);
 
 }  // namespace caustic

@@ -51,6 +51,20 @@ inline auto survives(F q, F u) {
   return (q > F{}) & (u < q);
 }
 
+/// The most ideal specular bounces in a row a walk may make: light in a lossless dielectric
+/// whose facets trap it by total internal reflection (a glass cube with the camera inside)
+/// bounces for ever at survival 1 and never reaches an emitter, so its contribution is 0
+/// however long it is followed. A walk ends after this many delta bounces in a row; a walk that
+/// would escape after more is vanishingly rare (each bounce of a real chain loses energy).
+inline constexpr int kMaxSpecularChain = 1024;
+
+/// Counts a walk's delta bounces in a row (reset by any other bounce); true when the walk
+/// has made kMaxSpecularChain of them and must end.
+inline bool specular_chain_ends(int& run, bool delta) {
+  run = delta ? run + 1 : 0;
+  return run >= kMaxSpecularChain;
+}
+
 /// Russian roulette for a radiance walk after a bounce: its worth is the throughput's largest
 /// channel times eta_scale. `draw_u()` gives the roulette number and is called only when the
 /// walk can survive at all (q > 0). The new throughput (beta / q), or nullopt when the walk

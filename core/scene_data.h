@@ -64,6 +64,13 @@ struct SceneData {
   std::vector<PunctualLight> lights;
   std::vector<Camera> cameras;  // depth-first order from the default scene's nodes
   Color background{0, 0, 0};
+  /// World coordinates of the render-space origin: every position above is relative to it
+  /// (the loader moves scenes far from the world origin next to it; docs/scene-conventions.md).
+  Vec3d origin;
 };
+
+/// The largest |coordinate| the loader accepts in render space, in metres: far below Embree's
+/// range (about 1.8e18), with room for squared distances in float.
+inline constexpr double kMaxCoordinate = 1e15;
 
 }  // namespace caustic

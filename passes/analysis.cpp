@@ -184,7 +184,10 @@ class Analyser {
         v.p = hit->p;
         v.n = dot(wo, ns) >= 0 ? ns : -ns;
         const float cos_view = std::max(std::fabs(dot(wo, v.n)), 0.2f);
-        v.radius = std::max(travelled * cell_angle / cos_view, 1e-4f * diagonal_);
+        // A pixel's footprint, at least 1e-4 and at most 5 % of the scene's diagonal (a
+        // 179-degree view has footprints of metres, which would make every photon "seen").
+        v.radius = std::clamp(travelled * cell_angle / cos_view, 1e-4f * diagonal_,
+                              kDefaultSearchRadiusFraction * diagonal_);
         v.via_specular = depth > 0;
         v.lambertian_lit = b.kind == MaterialKind::Lambertian && !is_black(b.color);
         ++(depth == 0 ? f.eye_diffuse : f.eye_diffuse_via_specular);
@@ -397,6 +400,31 @@ std::string Decision::line() const {
          (mode == Mode::Auto ? "" : " (--" + std::string(mode_name(mode)) + ")");
 }
 
+namespace {
+
+/// Pilot photons of any class that land where the camera sees (directly or through S).
+uint64_t seen_total(const PilotFigures& f) {
+  return f.direct_seen_any + f.indirect_seen_any + f.caustic_seen_any;
+}
+
+/// The rule for skipping a photon map (docs/analysis.md): an effect is skipped only when none
+/// of at least kEvidencePhotons pilot photons landing where the camera sees belongs to it.
+/// Its share of the light arriving there is then below 3 / kEvidencePhotons = 1 % with 95 %
+/// confidence (the rule of three for a binomial count of 0). With fewer photons in view (a
+/// narrow field of view, a camera far away) the pilot cannot tell, and the map is kept.
+constexpr uint64_t kEvidencePhotons = 300;
+bool enough_evidence(const PilotFigures& f) { return seen_total(f) >= kEvidencePhotons; }
+
+std::string thin_evidence(const PilotFigures& f, const char* kind) {
+  return "kept on thin evidence: no " + std::string(kind) +
+         " pilot photon landed where the camera "
+         "sees, but only " +
+         std::to_string(seen_total(f)) + " pilot photons of any kind did (" +
+         std::to_string(kEvidencePhotons) + " are needed to rule it out)";
+}
+
+}  // namespace
+
 Decisions decide(const std::optional<SceneAnalysis>& analysis, const MapModes& modes,
                  const MethodNeeds& needs) {
   Decisions d;
@@ -433,10 +461,15 @@ Decisions decide(const std::optional<SceneAnalysis>& analysis, const MapModes& m
         if (!a->specular_surfaces) return {false, "scene has no ideal specular surface"};
         if (!a->diffuse_surfaces)
           return {false, "scene has no diffuse surface to receive caustics"};
+        if (!a->caustics_seen && !enough_evidence(a->pilot))
+          return {true, thin_evidence(a->pilot, "caustic")};
         if (!a->caustics_seen)
           return {false, "no L S+ D path reaches a visible surface (0 of " +
                              std::to_string(a->pilot.caustic_stored) +
-                             " pilot caustic photons land where the camera sees)"};
+                             " pilot caustic photons land where the camera sees, while " +
+                             std::to_string(seen_total(a->pilot)) +
+                             " pilot photons do: below 1 % of the light there, at 95 % "
+                             "confidence)"};
         return {true, std::to_string(a->pilot.caustic_seen_any) + " of " +
                           std::to_string(a->pilot.caustic_stored) +
                           " pilot caustic photons land where the camera sees"};
@@ -444,11 +477,16 @@ Decisions decide(const std::optional<SceneAnalysis>& analysis, const MapModes& m
   set(d.global_map, "global map", modes.global_map, maps, guarded([&]() -> R {
         if (!a->diffuse_surfaces)
           return {false, "scene has no diffuse surface with a non-black colour (no indirect pass)"};
+        if (!a->indirect_seen && !enough_evidence(a->pilot))
+          return {true, thin_evidence(a->pilot, "indirect")};
         if (!a->indirect_seen)
           return {false, "no L D D path reaches a visible surface (0 of " +
                              std::to_string(a->pilot.indirect_stored) +
                              " pilot photons with a diffuse bounce before land where the camera "
-                             "sees; no indirect pass)"};
+                             "sees, while " +
+                             std::to_string(seen_total(a->pilot)) +
+                             " pilot photons do: below 1 % of the light there, at 95 % "
+                             "confidence; no indirect pass)"};
         return {true, std::to_string(a->pilot.indirect_seen_any) + " of " +
                           std::to_string(a->pilot.indirect_stored) +
                           " pilot indirect photons land where the camera sees"};

@@ -1,6 +1,7 @@
 #include "passes/final_gather.h"
 
 #include <algorithm>
+#include <initializer_list>
 #include <vector>
 
 #include "passes/lightmap.h"
@@ -16,7 +17,39 @@ PhotonQuery& thread_query() {
   return q;
 }
 
-Color FinalGather::global_radiance(const SurfaceHit& hit, const Shading& sh, Vec3 wo) const {
+Color visible_estimate(const Scene& scene, const PhotonMap& map, const SurfaceHit& hit,
+                       const Shading& sh, Vec3 wo, const EstimateOptions& est, RayCounts& rays) {
+  PhotonQuery& q = thread_query();
+  const std::span<const Neighbor> nearest = q.knn(map, hit.p, 1, est.max_radius);
+  if (nearest.empty()) return {};
+  const Photon& p = map[nearest[0].index];
+  Vec3 n = p.surface_normal();
+  if (dot(n, p.incoming()) < 0) n = -n;
+  if (!photon_visible(scene, hit, sh.frame.n, p.position, n, rays)) return {};
+  return radiance_estimate(map, q, hit.p, sh.frame.n, wo, sh.bsdf, sh.frame, est);
+}
+
+bool photon_visible(const Scene& scene, const SurfaceHit& x, Vec3 nx, Vec3 p, Vec3 n,
+                    RayCounts& rays) {
+  // Both ends are lifted off their surfaces, along the normals on the side the light is on,
+  // by 1e-3 of their distance (at least their floating-point error bounds): a query point and
+  // a photon on one plane (the common case) would otherwise be joined by a segment that runs
+  // along the plane within its rounding error and hits it.
+  const float dist = length(p - x.p);
+  if (!(dist > 0)) return true;  // the same point
+  const float err_x = max_component(x.p_error) + max_component(vabs(x.p)) * 0x1p-21f;
+  const float err_p = max_component(vabs(p)) * 0x1p-21f;
+  const float lift = std::max({1e-3f * dist, 4 * err_x, 4 * err_p});
+  const Vec3 a = x.p + nx * lift, b = p + n * lift;
+  const Vec3 d = b - a;
+  const float len = length(d);
+  if (!(len > 0)) return true;
+  ++rays.gather;
+  return !scene.occluded(Ray{a, d / len, len * (1 - 1e-4f)});
+}
+
+Color FinalGather::global_radiance(const SurfaceHit& hit, const Shading& sh, Vec3 wo,
+                                   RayCounts& rays) const {
   if (sh.bsdf.kind == MaterialKind::Lambertian) {
     if (is_black(sh.bsdf.color)) return {};
     if (po_.gather_source == GatherSource::Lightmap && maps_.lightmaps)
@@ -24,11 +57,13 @@ Color FinalGather::global_radiance(const SurfaceHit& hit, const Shading& sh, Vec
           .value_or(Color());
     // No radiance photon whose estimate covers y: no photon arrives near y at the local
     // density's scale (behind a wall, in a closed-off room): zero, not a wider search.
-    std::optional<Color> e = maps_.radiance.lookup(hit.p, sh.frame.n);
+    const PhotonMap& rp = maps_.radiance.map();
+    std::optional<Color> e = maps_.radiance.lookup_visible(hit.p, sh.frame.n, [&](uint32_t i) {
+      return photon_visible(scene_, hit, sh.frame.n, rp[i].position, rp[i].surface_normal(), rays);
+    });
     return e ? sh.bsdf.color * kInvPi * *e : Color();
   }
-  return radiance_estimate(maps_.global, thread_query(), hit.p, sh.frame.n, wo, sh.bsdf, sh.frame,
-                           maps_.global_est);
+  return visible_estimate(scene_, maps_.global, hit, sh, wo, maps_.global_est, rays);
 }
 
 FinalGather::Hit FinalGather::trace(const SurfaceHit& from, Vec3 wi, Pcg32& rng,
@@ -46,7 +81,7 @@ FinalGather::Hit FinalGather::trace(const SurfaceHit& from, Vec3 wi, Pcg32& rng,
     Vec3 wo = -ray.d;
     Shading sh = shade(scene_, *hit, wo);
     if (!sh.bsdf.is_delta()) {
-      out.radiance = beta * global_radiance(*hit, sh, wo);
+      out.radiance = beta * global_radiance(*hit, sh, wo, rays);
       return out;
     }
     if (depth + 1 >= limit) return out;

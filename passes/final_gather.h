@@ -30,6 +30,21 @@ struct PhotonMaps {
 /// Per-thread query buffers of the photon-mapping passes (no allocation once warm).
 PhotonQuery& thread_query();
 
+/// Whether the photon (or radiance photon) at `p`, stored on a surface facing `n` (turned to
+/// the side its light arrived from), is visible from the surface point `x` (whose normal on
+/// the side it is seen from is `nx`): one shadow ray between the two ends, each lifted off its
+/// surface. Photon
+/// maps are searched in 3D, so a wall thinner than the search radius lets light through
+/// ("light leaks"); this is the test that stops it (docs/pm.md, "Leaks").
+bool photon_visible(const Scene& scene, const SurfaceHit& x, Vec3 nx, Vec3 p, Vec3 n,
+                    RayCounts& rays);
+
+/// radiance_estimate (photon/density.h) at a surface point, or zero when the map's nearest
+/// photon to it is not visible from it (photon_visible): the estimate would be light leaking
+/// through a wall.
+Color visible_estimate(const Scene& scene, const PhotonMap& map, const SurfaceHit& hit,
+                       const Shading& sh, Vec3 wo, const EstimateOptions& est, RayCounts& rays);
+
 class FinalGather {
  public:
   /// `maps` must outlive the gatherer; max_depth and rr_depth bound the specular chains.
@@ -41,7 +56,7 @@ class FinalGather {
   /// global map (direct photons included: at y the map must give everything). Lambertian:
   /// albedo / pi x the covering radiance photon's irradiance (or the lightmap's); glossy: a
   /// radiance estimate.
-  Color global_radiance(const SurfaceHit& hit, const Shading& sh, Vec3 wo) const;
+  Color global_radiance(const SurfaceHit& hit, const Shading& sh, Vec3 wo, RayCounts& rays) const;
 
   struct Hit {
     Color radiance;

@@ -63,6 +63,7 @@ void light_trace(const EstimatorContext& ctx, const PerspectiveCamera& camera, S
 
   Color beta = e->weight;
   Ray ray = e->ray;
+  int delta_run = 0;  // ideal specular bounces in a row (specular_chain_ends)
   for (int depth = 1; depth <= ctx.options.max_depth; ++depth) {
     ++rays.bounce;
     auto hit = scene.intersect(ray);
@@ -88,6 +89,7 @@ void light_trace(const EstimatorContext& ctx, const PerspectiveCamera& camera, S
     } else {
       beta *= w;
     }
+    if (specular_chain_ends(delta_run, ws->s.delta)) break;
     ray = Scene::spawn(*hit, wi);
   }
 }

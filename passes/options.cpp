@@ -12,19 +12,22 @@ namespace {
 using std::invalid_argument;
 
 constexpr std::array<MethodInfo, 7> kMethods = {{
-    {Method::Raycast, "raycast", "L D E: emission and direct light at the first hit", false, false},
-    {Method::Whitted, "whitted", "L [D] S* E: direct light, recursion through ideal specular",
+    {Method::Raycast, "raycast", "L D E: emission and direct light at the first hit", false, false,
      false, false},
+    {Method::Whitted, "whitted", "L [D] S* E: direct light, recursion through ideal specular",
+     false, false, false, false},
     {Method::Path, "path", "L (S|D)* E: path tracing, light and BSDF sampling with MIS", false,
-     false},
-    {Method::Light, "light", "L (S|D)* E from the lights: light tracing, splatted", false, false},
+     false, true, true},
+    {Method::Light, "light", "L (S|D)* E from the lights: light tracing, splatted", false, false,
+     false, true},
     {Method::Pm, "pm",
      "two-pass photon mapping: caustic map, final gathering onto the global map, irradiance "
      "cache",
-     true, true},
+     true, true, true, false},
     {Method::PmDirect, "pm-direct", "photon mapping with the global map read at the first hit",
+     true, false, true, false},
+    {Method::Lightmap, "lightmap", "pm-direct with indirect light from lightmaps", true, false,
      true, false},
-    {Method::Lightmap, "lightmap", "pm-direct with indirect light from lightmaps", true, false},
 }};
 
 }  // namespace

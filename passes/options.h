@@ -30,6 +30,12 @@ struct MethodInfo {
   std::string_view summary;  // one line, in Heckbert's notation where it helps
   bool photon_maps;          // shoots caustic / global / shadow maps (and runs the analysis)
   bool irradiance_cache;     // final gathering with Ward's cache
+  /// Solves the whole equation L (S|D)* E, every path class the camera can see (raycast and
+  /// whitted do not by design; the light tracer misses L ... S E).
+  bool complete;
+  /// Unbiased for a fixed sample count (its error is all variance, which its per-pixel
+  /// variance shows); the others are consistent at best.
+  bool unbiased;
 };
 /// Every method, in the order help texts list them.
 std::span<const MethodInfo> methods();

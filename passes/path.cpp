@@ -25,6 +25,7 @@ Color path_li_one(const Scene& scene, const RenderOptions& o, const CameraSample
   bool prev_delta = true;  // the last bounce was ideal specular (the camera counts as one)
   float prev_pdf = 0;      // the last BSDF sample's density
   Vec3 prev_p;             // the vertex it left
+  int delta_run = 0;       // ideal specular bounces in a row (specular_chain_ends)
   Ray ray = c.ray;
   std::optional<SurfaceHit> hit = c.traced ? c.hit : scene.intersect(ray);
   for (int depth = 0;; ++depth) {
@@ -54,7 +55,7 @@ Color path_li_one(const Scene& scene, const RenderOptions& o, const CameraSample
     const auto next = continue_path(sh, wo, sampler, dim, depth, o.rr_depth, beta, eta_scale,
                                     o.termination, o.fractional_threshold);
     if (!is_black(direct)) l += direct;
-    if (!next) return l;
+    if (!next || specular_chain_ends(delta_run, next->delta)) return l;
     beta = next->beta;
     eta_scale = next->eta_scale;
     prev_delta = next->delta;

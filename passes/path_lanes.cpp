@@ -44,6 +44,7 @@ struct PathLanes {
   alignas(16) float beta_x[kLanes], beta_y[kLanes], beta_z[kLanes];
   alignas(16) float prev_pdf[kLanes], prev_px[kLanes], prev_py[kLanes], prev_pz[kLanes];
   alignas(16) float eta_scale[kLanes];  // continue_path's eta_scale (Russian roulette in glass)
+  int delta_run[kLanes];                // ideal specular bounces in a row (specular_chain_ends)
   uint32_t prev_delta = 0;              // bit k: path k's last bounce was an ideal specular one
   Color beta(size_t k) const { return {beta_x[k], beta_y[k], beta_z[k]}; }
   void set_beta(size_t k, Color b) { beta_x[k] = b.x, beta_y[k] = b.y, beta_z[k] = b.z; }
@@ -222,6 +223,7 @@ void LaneEngine::start() {
   for (size_t k = 0; k < n; ++k) {
     path.set_beta(k, Color(1.0f));
     path.eta_scale[k] = 1;
+    path.delta_run[k] = 0;
     path.prev_pdf[k] = path.prev_px[k] = path.prev_py[k] = path.prev_pz[k] = 0;
     sample_of_[k] = static_cast<uint8_t>(k);
   }
@@ -403,6 +405,7 @@ void LaneEngine::lambert_step(size_t g, int depth) {
   simd::store(next.tfar + l, simd::splat(kInf));
   const uint32_t go = simd::bits_of(m) << g;
   path.prev_delta &= ~go;
+  for (uint32_t b = go; b != 0; b &= b - 1) path.delta_run[std::countr_zero(b)] = 0;
   nexts_ |= go;
 }
 
@@ -484,7 +487,7 @@ void LaneEngine::one_path_step(int depth) {
     const auto bs = q.sh.bsdf.sample(q.sh.frame.to_local(q.wo), u.lobe, u.dir, Transport::Radiance);
     auto next = continue_path(q.sh, q.wo, bs, u.roulette, depth, o_.rr_depth, q.beta,
                               path.eta_scale[k], o_.termination, o_.fractional_threshold);
-    if (!next) continue;
+    if (!next || specular_chain_ends(path.delta_run[k], next->delta)) continue;
     path.set_beta(k, next->beta);
     path.eta_scale[k] = next->eta_scale;
     path.prev_delta = next->delta ? path.prev_delta | bit : path.prev_delta & ~bit;
@@ -531,6 +534,7 @@ void LaneEngine::compact() {
     copy_ray_lane(ray(k), k % kPacket, ray(live), live % kPacket);
     path.set_beta(live, path.beta(k));
     path.eta_scale[live] = path.eta_scale[k];
+    path.delta_run[live] = path.delta_run[k];
     path.prev_pdf[live] = path.prev_pdf[k];
     path.prev_px[live] = path.prev_px[k], path.prev_py[live] = path.prev_py[k],
     path.prev_pz[live] = path.prev_pz[k];

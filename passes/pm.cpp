@@ -98,11 +98,18 @@ struct PhotonMapping::Impl {
   /// pm-direct: the global map's estimate at the first hit without its direct photons (next-
   /// event estimation has them) and without its caustic photons (the caustic map has them):
   /// the k nearest non-direct photons fix the radius; the caustic ones among them are skipped.
-  Color global_indirect_only(const SurfaceHit& hit, const Shading& sh, Vec3 wo) const {
+  Color global_indirect_only(const SurfaceHit& hit, const Shading& sh, Vec3 wo,
+                             RayCounts& rays) const {
     EstimateOptions o = maps.global_est;
     o.exclude_direct = true;
     GatherResult g = gather_photons(maps.global, thread_query(), hit.p, sh.frame.n, o);
     if (g.photons.empty()) return {};
+    {  // no light leaks: the nearest photon must be visible (final_gather.h, photon_visible)
+      const Photon& p = maps.global[g.photons[0].index];
+      Vec3 n = p.surface_normal();
+      if (dot(n, p.incoming()) < 0) n = -n;
+      if (!photon_visible(scene, hit, sh.frame.n, p.position, n, rays)) return {};
+    }
     Vec3 wo_l = sh.frame.to_local(wo);
     Color sum;
     for (const Neighbor& nb : g.photons) {
@@ -116,10 +123,9 @@ struct PhotonMapping::Impl {
     return is_finite(l) ? l : Color();
   }
 
-  Color caustic_radiance(const SurfaceHit& hit, const Shading& sh, Vec3 wo) const {
+  Color caustic_radiance(const SurfaceHit& hit, const Shading& sh, Vec3 wo, RayCounts& rays) const {
     if (maps.caustic.empty()) return {};
-    return radiance_estimate(maps.caustic, thread_query(), hit.p, sh.frame.n, wo, sh.bsdf, sh.frame,
-                             maps.caustic_est);
+    return visible_estimate(scene, maps.caustic, hit, sh, wo, maps.caustic_est, rays);
   }
 
   /// The indirect term at the first non-specular hit x times the path's throughput beta
@@ -131,9 +137,9 @@ struct PhotonMapping::Impl {
     if (lightmap_method) {          // Lambertian: the lightmap; glossy: pm-direct's estimate
       std::optional<Color> l =
           lightmap_radiance(*maps.lightmaps, hit, sh, wo, LightmapLayer::Indirect);
-      return beta * (l ? *l : global_indirect_only(hit, sh, wo));
+      return beta * (l ? *l : global_indirect_only(hit, sh, wo, rays));
     }
-    if (direct_only) return beta * global_indirect_only(hit, sh, wo);
+    if (direct_only) return beta * global_indirect_only(hit, sh, wo, rays);
     Pcg32 rng(sample_seed(options.seed, id.x | (uint64_t(id.y) << 32), id.index, uint64_t(depth)));
     if (!lambert) return beta * gather.glossy(hit, sh, wo, rng, rays);
     if (is_black(sh.bsdf.color)) return {};
@@ -156,6 +162,7 @@ struct PhotonMapping::Impl {
     bool prev_delta = true, via_specular = false;
     float prev_pdf = 0;
     Vec3 prev_p;
+    int delta_run = 0;  // ideal specular bounces in a row (specular_chain_ends)
     auto add = [&](Color c, Color& component) {
       total += c;
       (via_specular ? out.specular : component) += c;
@@ -187,7 +194,7 @@ struct PhotonMapping::Impl {
         const bool lambert = sh.bsdf.kind == MaterialKind::Lambertian;
         add(beta * nee(*hit, sh, wo, sampler, dim, !lambert, po.shadow_map, rays), out.direct);
         if (!lambert) add(beta * bsdf_emission(*hit, sh, wo, sampler, dim, rays), out.direct);
-        add(beta * caustic_radiance(*hit, sh, wo), out.caustic);
+        add(beta * caustic_radiance(*hit, sh, wo, rays), out.caustic);
         add(indirect(*hit, sh, wo, beta, lambert, id, depth, rays, out), out.indirect);
         break;
       }
@@ -197,7 +204,7 @@ struct PhotonMapping::Impl {
       if (!sh.bsdf.is_delta())
         add(beta * nee(*hit, sh, wo, sampler, dim, true, false, rays), out.direct);
       auto next = continue_path(sh, wo, sampler, dim, depth, options.rr_depth, beta, eta_scale);
-      if (!next) break;
+      if (!next || specular_chain_ends(delta_run, next->delta)) break;
       beta = next->beta;
       eta_scale = next->eta_scale;
       prev_delta = next->delta;

@@ -230,6 +230,7 @@ class Driver {
 RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
                     const RenderOptions& options) {
   options.validate();
+  Film::check_memory(camera.width(), camera.height(), options.layers);
   RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}};
   Timer timer;
   std::string label(method_name(options.method));

@@ -267,6 +267,47 @@ std::optional<uint32_t> RadiancePhotons::nearest(Vec3 x, Vec3 n) const {
   return c.best;
 }
 
+/// The k nearest photons whose normal faces n and whose disc contains the query point.
+class NearestCoveringK final : public PhotonCollector {
+ public:
+  NearestCoveringK(const PhotonMap& map, const std::vector<float>& radius2, Vec3 n, float threshold,
+                   float max2)
+      : map_(map), radius2_(radius2), n_(n), threshold_(threshold) {
+    worst2 = std::nextafter(max2, kInf);
+  }
+  void add(uint32_t i, float d2) override {
+    if (!(d2 <= radius2_[i])) return;
+    if (!(dot(map_[i].surface_normal(), n_) >= threshold_)) return;
+    size_t j = count < best.size() ? count++ : best.size() - 1;
+    for (; j > 0 && (d2 < dist2[j - 1] || (d2 == dist2[j - 1] && i < best[j - 1])); --j) {
+      best[j] = best[j - 1];
+      dist2[j] = dist2[j - 1];
+    }
+    best[j] = i;
+    dist2[j] = d2;
+    if (count == best.size()) worst2 = dist2.back();
+  }
+  std::array<uint32_t, RadiancePhotons::kVisibleCandidates> best{};
+  std::array<float, RadiancePhotons::kVisibleCandidates> dist2{};
+  size_t count = 0;
+
+ private:
+  const PhotonMap& map_;
+  const std::vector<float>& radius2_;
+  Vec3 n_;
+  float threshold_;
+};
+
+std::array<uint32_t, RadiancePhotons::kVisibleCandidates> RadiancePhotons::nearest_candidates(
+    Vec3 x, Vec3 n, size_t& count) const {
+  count = 0;
+  if (map_.empty()) return {};
+  NearestCoveringK c(map_, radius2_, n, normal_threshold_, max_radius_ * max_radius_);
+  PhotonQuery::search(map_, x, c);
+  count = c.count;
+  return c.best;
+}
+
 std::optional<Color> RadiancePhotons::lookup(Vec3 x, Vec3 n) const {
   const std::optional<uint32_t> i = nearest(x, n);
   if (!i) return std::nullopt;

@@ -12,6 +12,7 @@
 // kMinRadiusFraction * max_radius (all photons at one point: no division by zero).
 #pragma once
 
+#include <array>
 #include <optional>
 #include <span>
 #include <string_view>
@@ -115,8 +116,23 @@ class RadiancePhotons {
   std::optional<uint32_t> nearest(Vec3 x, Vec3 n) const;
   /// Its irradiance, or nullopt.
   std::optional<Color> lookup(Vec3 x, Vec3 n) const;
+  /// The irradiance of the nearest of the (up to kVisibleCandidates) nearest covering radiance
+  /// photons for which `visible(index)` holds, or nullopt: a photon on the far side of a wall
+  /// does not light x (light leaks through walls thinner than the search radius).
+  static constexpr size_t kVisibleCandidates = 4;
+  template <typename Visible>
+  std::optional<Color> lookup_visible(Vec3 x, Vec3 n, Visible visible) const {
+    size_t count = 0;
+    const std::array<uint32_t, kVisibleCandidates> c = nearest_candidates(x, n, count);
+    for (size_t i = 0; i < count; ++i)
+      if (visible(c[i])) return e_[c[i]];
+    return std::nullopt;
+  }
 
  private:
+  /// The up to kVisibleCandidates nearest covering radiance photons, nearest first.
+  std::array<uint32_t, kVisibleCandidates> nearest_candidates(Vec3 x, Vec3 n, size_t& count) const;
+
   PhotonMap map_;
   std::vector<Color> e_;
   std::vector<float> radius2_;

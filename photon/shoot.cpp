@@ -140,6 +140,7 @@ class PathTracer {
     const float emitted_power = max_component(beta);
     Ray ray = e.ray;
     uint32_t specular = 0;      // ideal specular bounces so far
+    int delta_run = 0;          // ideal specular bounces in a row (specular_chain_ends)
     bool diffuse_seen = false;  // a D bounce happened before
     for (int depth = 1; depth <= o_.max_depth; ++depth) {
       ++out.rays;
@@ -156,7 +157,9 @@ class PathTracer {
         }
         uint8_t flags =
             (depth == 1 ? photon_flags::kDirect : 0) | (caustic ? photon_flags::kCaustic : 0);
-        if (!store(*hit, wo, beta, flags, specular, out)) return;
+        if (keeps(s, depth) &&
+            !store(*hit, wo, beta * (1 / store_probability_), flags, specular, out))
+          return;
         diffuse_seen = true;
       }
       if (depth >= o_.max_depth) return;
@@ -199,6 +202,7 @@ class PathTracer {
         return;
       }
       if (b.is_delta()) ++specular;
+      if (specular_chain_ends(delta_run, b.is_delta())) return;
       ray = Scene::spawn(*hit, wi);
     }
   }
@@ -218,10 +222,25 @@ class PathTracer {
     }
   }
 
+  /// Whether the hit at `depth` stores its photon: always, unless the map thins its photons
+  /// (set_store_probability), when the bounce's spare number decides.
+  bool keeps(Sampler& s, int depth) const {
+    if (!(store_probability_ < 1)) return true;
+    s.seek(dims::bounce(static_cast<uint32_t>(depth)) + dims::kSpare);
+    return s.next_1d() < store_probability_;
+  }
+
   const Scene& scene_;
   const ShootOptions& o_;
   MapKind kind_;
   bool record_hits_;
+  float store_probability_ = 1;
+
+ public:
+  /// Global map: each D hit stores its photon with probability p (power / p), so that long
+  /// paths (albedo near 1) do not fill the map with the few, strongly correlated paths of its
+  /// first wave. Set between waves only.
+  void set_store_probability(float p) { store_probability_ = p; }
 };
 
 void record_stats(Stats& st, MapKind kind, const PhotonSet& set, uint64_t target, uint64_t rays,
@@ -240,6 +259,20 @@ void record_stats(Stats& st, MapKind kind, const PhotonSet& set, uint64_t target
     st.add(k + ".emitted_per_second", set.emitted / set.seconds, "photons/s", l + " emission rate");
   if (!set.note.empty()) st.add_text(k + ".note", set.note, l + " note");
   st.add_seconds(std::string("photons: ") + map_name(kind), set.seconds);
+}
+
+/// Photons a path stores on average, measured on kProbePaths paths of their own sequence (not
+/// stored): long paths (albedo near 1) store hundreds, which thins the global map and sizes
+/// the first wave.
+constexpr uint32_t kProbePaths = 256;
+double probe_photons_per_path(const Scene& scene, const ShootOptions& o, MapKind kind,
+                              const PathTracer& tracer, uint64_t& rays) {
+  std::unique_ptr<Sampler> s =
+      make_sampler(o.sampler, splitmix64(map_seed(o.seed, kind) ^ 0x70726f6265ULL), kPhotonBatch);
+  BatchOut out;
+  for (uint32_t i = 0; i < kProbePaths; ++i) tracer.trace(*s, i, out);
+  rays += out.rays;
+  return static_cast<double>(out.photons.size()) / kProbePaths;
 }
 
 PhotonSet shoot_map(const Scene& scene, const ShootOptions& o, MapKind kind, uint64_t target,
@@ -263,10 +296,19 @@ PhotonSet shoot_map(const Scene& scene, const ShootOptions& o, MapKind kind, uin
                     o.quiet);
 
   uint64_t next_batch = 0, emitted = 0;
+  // The probe sets the global map's thinning and sizes the first wave.
+  const double per_path = probe_photons_per_path(scene, o, kind, tracer, rays);
+  float store_probability = 1;
+  if (kind == MapKind::Global && o.max_stored_per_path > 0 && per_path > o.max_stored_per_path) {
+    store_probability = static_cast<float>(o.max_stored_per_path / per_path);
+    tracer.set_store_probability(store_probability);
+  }
   bool reached = false, starved_early = false;
   // Wave sizes depend only on what earlier waves stored (never on the thread count), and the
   // stop is at a path, not at a wave boundary: the result is the same for any grouping.
-  uint64_t wave = std::clamp<uint64_t>((target + kPhotonBatch - 1) / kPhotonBatch, 1, 4);
+  const double stored_per_path = std::max(per_path * store_probability, 0.25);
+  uint64_t wave = static_cast<uint64_t>(std::clamp(
+      std::ceil(1.1 * static_cast<double>(target) / (stored_per_path * kPhotonBatch)), 1.0, 4.0));
   std::vector<BatchOut> outs;
   while (next_batch < total_batches) {
     wave = std::min(wave, total_batches - next_batch);
@@ -348,6 +390,9 @@ PhotonSet shoot_map(const Scene& scene, const ShootOptions& o, MapKind kind, uin
   }
   set.seconds = timer.seconds();
   record_stats(stats, kind, set, target, rays, nonfinite);
+  if (store_probability < 1)
+    stats.add(std::string("photons.") + map_name(kind) + ".store_probability", store_probability,
+              "", std::string(map_name(kind)) + " map: photons kept per D hit (thinning)");
   return set;
 }
 
@@ -360,6 +405,8 @@ void validate(const ShootOptions& o) {
     throw std::invalid_argument("max_emitted " + std::to_string(o.max_emitted) + " exceeds " +
                                 std::to_string(kMaxEmitted));
   if (o.max_depth < 1) throw std::invalid_argument("max_depth must be at least 1");
+  if (!(o.max_stored_per_path >= 0) || !std::isfinite(o.max_stored_per_path))
+    throw std::invalid_argument("max_stored_per_path must be finite and >= 0");
   if (!(o.fractional_threshold > 0 && o.fractional_threshold < 1))
     throw std::invalid_argument("fractional_threshold must lie in (0, 1)");
   sampler_kind_name(o.sampler);  // throws for an invalid kind

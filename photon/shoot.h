@@ -19,6 +19,10 @@
 
 namespace caustic {
 
+/// The global map keeps at most this many photons per emitted path on average: where paths
+/// are longer (albedo near 1), each D hit stores with probability kStoredPerPath / (photons
+/// per path of the first wave), its power divided by that probability (unbiased).
+inline constexpr double kStoredPerPath = 16;
 struct ShootOptions {
   /// Targets of STORED photons per map; 0 = the map is not built. Emission stops after the
   /// first photon path at which the map holds at least its target, so a map ends with at
@@ -30,6 +34,10 @@ struct ShootOptions {
   /// Fractional: a path stops when max_component(power) / max_component(emitted power) falls
   /// below this; must lie in (0, 1).
   float fractional_threshold = 0.01f;
+  /// The global map's thinning (kStoredPerPath): paths that would store more photons than this
+  /// on average keep each with probability max_stored_per_path / (photons per path). 0: keep
+  /// every photon.
+  double max_stored_per_path = kStoredPerPath;
   /// Surface hits per path, at least 1 (the shadow map: surfaces crossed per emitted ray).
   int max_depth = kMaxPathDepth;
   SamplerKind sampler = SamplerKind::Sobol;

@@ -23,6 +23,8 @@
 #include <regex>
 #include <sstream>
 #include <string_view>
+#include <tuple>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -954,7 +956,7 @@ Texture decode_texture(const tinygltf::Model& model, const Report& report,
 // ------------------------------------------------------------------------------------------
 // Stage 3d: transforms, cameras, lights
 
-Mat4 node_transform(const tinygltf::Node& node, const Report& report, const std::string& element) {
+Mat4 node_transform(const tinygltf::Node& node, Report& report, const std::string& element) {
   auto check = [&](const std::vector<double>& v, size_t n, const char* what) {
     if (!v.empty() && v.size() != n)
       report.error(element, std::string(what) + " must have " + std::to_string(n) + " numbers");
@@ -964,26 +966,27 @@ Mat4 node_transform(const tinygltf::Node& node, const Report& report, const std:
   check(node.matrix, 16, "matrix");
   if (!node.matrix.empty()) {
     Mat4 m;
-    for (int i = 0; i < 16; ++i) m.m[i] = float(node.matrix[size_t(i)]);
-    if (std::fabs(m.at(3, 0)) + std::fabs(m.at(3, 1)) + std::fabs(m.at(3, 2)) > 1e-6f ||
-        std::fabs(m.at(3, 3) - 1) > 1e-6f)
+    for (int i = 0; i < 16; ++i) m.m[i] = node.matrix[size_t(i)];
+    if (std::fabs(m.at(3, 0)) + std::fabs(m.at(3, 1)) + std::fabs(m.at(3, 2)) > 1e-6 ||
+        std::fabs(m.at(3, 3) - 1) > 1e-6)
       report.error(element, "matrix is not affine (its last row must be 0 0 0 1)");
     return m;
   }
   check(node.translation, 3, "translation");
   check(node.rotation, 4, "rotation");
   check(node.scale, 3, "scale");
-  Vec3 t, s(1.0f);
-  float q[4] = {0, 0, 0, 1};
-  if (!node.translation.empty())
-    t = {float(node.translation[0]), float(node.translation[1]), float(node.translation[2])};
-  if (!node.scale.empty()) s = {float(node.scale[0]), float(node.scale[1]), float(node.scale[2])};
+  double t[3] = {0, 0, 0}, s[3] = {1, 1, 1}, q[4] = {0, 0, 0, 1};
+  for (size_t i = 0; i < node.translation.size(); ++i) t[i] = node.translation[i];
+  for (size_t i = 0; i < node.scale.size(); ++i) s[i] = node.scale[i];
   if (!node.rotation.empty()) {
     double len =
         std::sqrt(node.rotation[0] * node.rotation[0] + node.rotation[1] * node.rotation[1] +
                   node.rotation[2] * node.rotation[2] + node.rotation[3] * node.rotation[3]);
     if (len == 0) report.error(element, "rotation quaternion is zero");
-    for (int i = 0; i < 4; ++i) q[i] = float(node.rotation[size_t(i)] / len);
+    if (std::fabs(len - 1) > 1e-5)
+      report.warn(element, "rotation quaternion has length " + num(len) +
+                               ", not 1 (glTF requires unit quaternions); it is normalised");
+    for (int i = 0; i < 4; ++i) q[i] = node.rotation[size_t(i)] / len;
   }
   return trs(t, q, s);
 }
@@ -1010,7 +1013,7 @@ Camera make_camera(const tinygltf::Camera& cam, int camera_index, const tinygltf
   if (!up) report.error(element, "camera transform is singular");
   Camera c;
   c.name = node.name.empty() ? "camera " + std::to_string(camera_index) : node.name;
-  c.position = world.point({0, 0, 0});
+  c.position = to_float(world.point_d({0, 0, 0}));  // (moved to render space later)
   c.right = *right;
   c.up = *up;
   c.forward = *forward;
@@ -1049,7 +1052,7 @@ std::optional<PunctualLight> make_light(const tinygltf::Light& l, int index, con
   light.kind = l.type == "spot"          ? PunctualKind::Spot
                : l.type == "directional" ? PunctualKind::Directional
                                          : PunctualKind::Point;
-  light.position = world.point({0, 0, 0});
+  light.position = to_float(world.point_d({0, 0, 0}));  // (moved to render space later)
   std::optional<Vec3> dir = direction(world.vector({0, 0, -1}));
   if (!dir && light.kind != PunctualKind::Point)
     report.error(element, "the node's transform is singular, so the light has no direction");
@@ -1068,21 +1071,30 @@ std::optional<PunctualLight> make_light(const tinygltf::Light& l, int index, con
 // ------------------------------------------------------------------------------------------
 // Stage 3e: the scene walk
 
-struct DVec3 {
-  double x, y, z;
-};
-DVec3 operator-(DVec3 a, DVec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+using DVec3 = Vec3d;
 double dlength(DVec3 a) { return std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z); }
 DVec3 dcross(DVec3 a, DVec3 b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 /// The affine map in double, so that collinear points stay collinear to ~1e-16.
-DVec3 apply(const Mat4& m, Vec3 p) {
-  auto row = [&](int r) {
-    return double(m.at(r, 0)) * p.x + double(m.at(r, 1)) * p.y + double(m.at(r, 2)) * p.z +
-           double(m.at(r, 3));
-  };
-  return {row(0), row(1), row(2)};
+DVec3 apply(const Mat4& m, Vec3 p) { return m.point_d(p); }
+
+/// The render-space origin (docs/scene-conventions.md, "Render space"): the centre of the
+/// world bounds of everything placed (vertices, cameras, point and spot lights), rounded to a
+/// multiple of a power-of-two grid of at least 8 times the scene's size. A scene within a few
+/// sizes of the world origin keeps origin 0 (its floats unchanged); one far away is moved
+/// next to it, so that its coordinates keep the precision they have in the file.
+DVec3 render_origin(const std::vector<DVec3>& points) {
+  if (points.empty()) return {};
+  DVec3 lo{kInf, kInf, kInf}, hi{-kInf, -kInf, -kInf};
+  for (const DVec3& q : points) {
+    lo = {std::min(lo.x, q.x), std::min(lo.y, q.y), std::min(lo.z, q.z)};
+    hi = {std::max(hi.x, q.x), std::max(hi.y, q.y), std::max(hi.z, q.z)};
+  }
+  const double size = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, 1e-30});
+  const double grid = 8 * std::exp2(std::ceil(std::log2(size)));
+  auto snap = [&](double a, double b) { return grid * std::round(0.5 * (a + b) / grid); };
+  return {snap(lo.x, hi.x), snap(lo.y, hi.y), snap(lo.z, hi.z)};
 }
 
 /// Twice-area threshold for "zero area", relative to the square of the primitive's size.
@@ -1106,6 +1118,8 @@ class SceneBuilder {
     }
     if (scene_.cameras.empty())
       report_.error("no camera", "the default scene has no perspective camera node");
+    drop_coincident_triangles();
+    place_in_render_space();
     scene_.background = background(s);
     return std::move(scene_);
   }
@@ -1317,8 +1331,8 @@ class SceneBuilder {
       report_.error(element, "the scene has more than 2^32 vertices");
     auto base = uint32_t(scene_.positions.size());
     for (size_t i = 0; i < positions.size(); ++i) {
-      scene_.positions.push_back(
-          {float(positions[i].x), float(positions[i].y), float(positions[i].z)});
+      scene_.positions.emplace_back();  // set in place_in_render_space()
+      world_.push_back(positions[i]);
       scene_.normals.push_back(normals.empty() ? Vec3() : normals[i]);
       scene_.uvs.push_back(p.uvs.empty() ? Vec2() : p.uvs[i]);
     }
@@ -1364,6 +1378,8 @@ class SceneBuilder {
       return;
     }
     scene_.cameras.push_back(make_camera(cam, node.camera, node, world, report_, element));
+    placed_.push_back(
+        {Placed::Camera, scene_.cameras.size() - 1, world.point_d({0, 0, 0}), element});
   }
 
   void add_light(int index, const Mat4& world, const std::string& element) {
@@ -1371,13 +1387,91 @@ class SceneBuilder {
       report_.error(element, "KHR_lights_punctual light " + std::to_string(index) +
                                  " does not exist (the file has " +
                                  std::to_string(model_.lights.size()) + " lights)");
-    if (auto light = make_light(model_.lights[size_t(index)], index, world, report_))
+    if (auto light = make_light(model_.lights[size_t(index)], index, world, report_)) {
       scene_.lights.push_back(*light);
+      if (light->kind != PunctualKind::Directional)
+        placed_.push_back(
+            {Placed::Light, scene_.lights.size() - 1, world.point_d({0, 0, 0}), element});
+    }
   }
+
+  /// Moves everything to render space (render_origin) and checks that every coordinate lies
+  /// within kMaxCoordinate of the origin there.
+  void place_in_render_space() {
+    std::vector<DVec3> all = world_;
+    for (const Placed& p : placed_) all.push_back(p.world);
+    const DVec3 origin = render_origin(all);
+    scene_.origin = origin;
+    auto check = [&](DVec3 r, const std::string& what) {
+      const double m = std::max({std::fabs(r.x), std::fabs(r.y), std::fabs(r.z)});
+      if (!(m <= kMaxCoordinate))
+        report_.error(what, "lies " + num(m) + " m from the scene's centre, beyond the limit of " +
+                                num(kMaxCoordinate) + " m (docs/scene-conventions.md)");
+    };
+    for (size_t i = 0; i < world_.size(); ++i) {
+      const DVec3 r = world_[i] - origin;
+      check(r, "vertex " + std::to_string(i));
+      scene_.positions[i] = to_float(r);
+    }
+    for (const Placed& p : placed_) {
+      const DVec3 r = p.world - origin;
+      check(r, p.element);
+      (p.kind == Placed::Camera ? scene_.cameras[p.index].position
+                                : scene_.lights[p.index].position) = to_float(r);
+    }
+  }
+
+  /// Coincident faces of different materials (two triangles with the same three vertex
+  /// positions, in any order) make which material a ray meets depend on its direction, so
+  /// methods that trace in opposite directions would disagree. The first one in file order is
+  /// kept, with a warning. (Coincident faces of one material are left alone: either answers.)
+  void drop_coincident_triangles() {
+    using Key = std::array<double, 10>;  // nine coordinates and the material
+    struct KeyHash {
+      size_t operator()(const Key& k) const {
+        size_t h = 0;
+        for (double d : k) h = h * 1000003u ^ std::hash<double>()(d);
+        return h;
+      }
+    };
+    std::unordered_map<Key, uint32_t, KeyHash> first_material;  // by geometry
+    std::vector<Triangle> kept;
+    kept.reserve(scene_.triangles.size());
+    size_t dropped = 0;
+    for (const Triangle& t : scene_.triangles) {
+      std::array<DVec3, 3> v = {world_[t.v[0]], world_[t.v[1]], world_[t.v[2]]};
+      std::sort(v.begin(), v.end(), [](const DVec3& a, const DVec3& b) {
+        return std::tie(a.x, a.y, a.z) < std::tie(b.x, b.y, b.z);
+      });
+      Key k = {v[0].x, v[0].y, v[0].z, v[1].x, v[1].y, v[1].z, v[2].x, v[2].y, v[2].z, 0};
+      auto [it, inserted] = first_material.emplace(k, t.material);
+      if (!inserted && it->second != t.material) {
+        ++dropped;
+        continue;
+      }
+      kept.push_back(t);
+    }
+    if (dropped == 0) return;
+    scene_.triangles = std::move(kept);
+    report_.warn("meshes", std::to_string(dropped) + " triangle" + (dropped > 1 ? "s" : "") +
+                               " coincide with earlier ones of another material (the same three "
+                               "vertices) and are ignored: which of two coincident faces a ray "
+                               "meets is ill-posed");
+  }
+
+  /// A camera or a punctual light, with its world position in double.
+  struct Placed {
+    enum Kind { Camera, Light } kind;
+    size_t index;
+    DVec3 world;
+    std::string element;
+  };
 
   const tinygltf::Model& model_;
   Report& report_;
   SceneData scene_;
+  std::vector<DVec3> world_;  // vertex positions in world space, by SceneData index
+  std::vector<Placed> placed_;
   int scene_index_ = 0;
   int default_material_ = -1;
   std::map<int, int> texture_slots_;                                // glTF texture -> slot

@@ -125,6 +125,26 @@ class Gltf:
         return self.node(name, translation=list(position),
                          extensions={"KHR_lights_punctual": {"light": len(ext["lights"]) - 1}})
 
+    def spot_light(self, name, position, rotation, color, intensity, outer):
+        ext = self.doc.setdefault("extensions", {}).setdefault("KHR_lights_punctual",
+                                                               {"lights": []})
+        ext["lights"].append({"name": name, "type": "spot", "color": list(color),
+                              "intensity": intensity,
+                              "spot": {"innerConeAngle": 0.0, "outerConeAngle": outer}})
+        self.extensions_used.add("KHR_lights_punctual")
+        return self.node(name, translation=list(position), rotation=list(rotation),
+                         extensions={"KHR_lights_punctual": {"light": len(ext["lights"]) - 1}})
+
+    def wrap(self, name, **transform):
+        """Moves every root node under one new root node with the given transform."""
+        roots = self.doc["scenes"][0]["nodes"]
+        self.doc["nodes"].append(dict(name=name, children=list(roots), **transform))
+        self.doc["scenes"][0]["nodes"] = [len(self.doc["nodes"]) - 1]
+
+    def expect(self, **what):
+        """What every method must satisfy on this scene (the HardCases tests read it)."""
+        self.doc["asset"]["extras"]["expect"] = what
+
     # -- output -----------------------------------------------------------------------------
     def write(self, folder):
         os.makedirs(folder, exist_ok=True)
@@ -527,6 +547,324 @@ def bad_inputs():
     write_json("zero-power-light.gltf", doc)
 
 
+# ------------------------------------------------------------------------------------------
+# The hard-case corpus (scenes/hard/<name>/): scenes that break renderers, each with what every
+# method must satisfy in asset.extras.expect, read by tests/test_hard_cases.cpp:
+#   kind "exact":     every pixel's radiance is `value` (W m^-2 sr^-1);
+#   kind "black":     every pixel is exactly 0;
+#   kind "invariant": the image equals that of scenes/<reference> rendered the same way;
+#   kind "agree":     the unbiased methods agree with each other (no exact answer known);
+#   kind "finite":    exit 0 and finite, non-negative pixels only;
+#   kind "error":     exit 2 with one line containing `message`.
+# `flags` adds render flags; `methods` limits the claim to those methods, `exclude` takes
+# methods out of it (they must still exit 0 with finite pixels); `note` says why the case is
+# hard, and why a method is excluded.
+
+HARD = os.path.join(ROOT, "scenes", "hard")
+
+
+def hard_write(g):
+    g.write(os.path.join(HARD, g.name))
+
+
+def furnace_doc(name, albedo, note):
+    g = Gltf(name, note)
+    m = g.material("furnace", (albedo,) * 3, metallic=0.0, roughness=1.0, emissive=(1.0, 1.0, 1.0))
+    points, tris = uv_sphere(40, 20, inward=True)
+    prim = {"attributes": {"POSITION": g.vec3s(points)}, "mode": 4,
+            "indices": g.indices(tris), "material": m}
+    g.node("sphere", mesh=g.mesh("sphere", [prim]))
+    g.camera("camera", (0.0, 0.0, 0.0), 1.2)
+    return g
+
+
+def cornell_box_doc(name, note):
+    """The default scene's Cornell box (glass and mirror spheres), to be moved or scaled."""
+    g = Gltf(name, note)
+    mats = cornell_room(g)
+    glass = g.material("glass", (1.0, 1.0, 1.0), metallic=0.0, roughness=0.0, transmission=1.0,
+                       ior=1.5)
+    mirror = g.material("mirror", (0.9, 0.9, 0.9), metallic=1.0, roughness=0.0)
+    points, tris = uv_sphere(32, 16)
+    pos, nrm, idx = g.vec3s(points), g.vec3s(points), g.indices(tris)
+    for name_, material, t in (("mirror_sphere", mirror, [-0.45, 0.35, -0.35]),
+                               ("glass_sphere", glass, [0.45, 0.35, 0.3])):
+        prim = {"attributes": {"POSITION": pos, "NORMAL": nrm}, "mode": 4, "indices": idx,
+                "material": material}
+        g.node(name_, translation=t, scale=[0.35] * 3, mesh=g.mesh(name_, [prim]))
+    cornell_light_and_camera(g, mats)
+    return g
+
+
+def quad(g, corners, material, normal):
+    return g.primitive(corners, [(0, 1, 2), (0, 2, 3)], material, [normal] * 4)
+
+
+def floor_room(g, note_light=None):
+    """A grey floor (4 m square) and a back wall, with a camera looking down at the floor."""
+    grey = g.material("grey", (0.5, 0.5, 0.5))
+    floor = quad(g, [(-2, 0, 2), (2, 0, 2), (2, 0, -2), (-2, 0, -2)], grey, (0, 1, 0))
+    wall = quad(g, [(-2, 0, -2), (2, 0, -2), (2, 3, -2), (-2, 3, -2)], grey, (0, 0, 1))
+    g.node("room", mesh=g.mesh("room", [floor, wall]))
+    eye, target = (0.0, 1.6, 2.4), (0.0, 0.0, -0.2)
+    g.camera("camera", eye, math.radians(45), look_at_rotation(eye, target))
+    return grey
+
+
+def hard_cases():
+    # Paths average 1/(1-a) bounces here, so the tests' power is bought dearly: a z-test able
+    # to see a 2 % error at a = 0.99 and a 5 % one at a = 0.999 (the capped roulette was 9 %
+    # and 78 % off), photon mapping within twice that.
+    for a, tol, photons in ((0.99, "2", "200k"), (0.999, "5", "50k")):
+        g = furnace_doc("furnace-%g" % a, a, "albedo %g: a capped roulette (0.95) has infinite "
+                        "variance here; exact radiance 1/(1-a)" % a)
+        g.expect(kind="exact", value=round(1 / (1 - a), 6), flags=["--photons", photons],
+                 tolerance=int(tol) / 100,
+                 note="unbiased methods: a z-test with the power to see a %s %% error; photon "
+                 "mapping within twice that" % tol)
+        hard_write(g)
+
+    for name, transform, note in (
+            ("cornell-far-3e4", {"translation": [3e4, 0.0, 0.0]},
+             "the default box 3e4 m from the origin (float grid 2 mm)"),
+            ("cornell-far-1e5", {"translation": [1e5, 1e5, 0.0]},
+             "the default box 1e5 m from the origin (float grid 8 mm): photons stack on the grid"),
+            ("cornell-tiny", {"scale": [1e-3] * 3}, "the default box scaled by 1e-3"),
+            ("cornell-huge", {"scale": [1e3] * 3}, "the default box scaled by 1e3"),
+            ("cornell-mirrored", {"scale": [-1.0, 1.0, 1.0]},
+             "the default box and camera under a negative scale: the same image"),
+            ("cornell-unnormalised", {"rotation": [0.0, 0.0, 0.0, 3.0]},
+             "a non-normalised identity quaternion (the loader normalises it)")):
+        g = cornell_box_doc(name, note)
+        g.wrap("moved", **transform)
+        g.expect(kind="invariant", reference="cornell-box", note=note)
+        hard_write(g)
+
+    for name, where in (("huge-camera", "camera"), ("huge-light", "light")):
+        g = Gltf(name, "a %s at x = 1e19 m (beyond Embree's range)" % where)
+        grey = floor_room(g)
+        if where == "camera":
+            g.doc["nodes"][-1]["translation"] = [1e19, 1.6, 2.4]
+            g.point_light("lamp", (0.0, 2.0, 0.0), (1.0, 1.0, 1.0), 10.0)
+        else:
+            g.point_light("lamp", (1e19, 2.0, 0.0), (1.0, 1.0, 1.0), 10.0)
+        g.expect(kind="error", message="beyond", note="coordinates past the loader's limit")
+        hard_write(g)
+
+    # Slivers: the floor as a fan of triangles of aspect ~1e6, against the same floor as 2.
+    for name, slivers in (("slivers", True), ("slivers-reference", False)):
+        g = Gltf(name, "a floor of sliver triangles (aspect 1e6)" if slivers else
+                 "the sliver floor as two triangles")
+        grey = g.material("grey", (0.5, 0.5, 0.5))
+        light = g.material("light", (0.0, 0.0, 0.0), emissive=(1.0, 1.0, 1.0), strength=10.0)
+        if slivers:
+            n = 64
+            pts = [(-2.0, 0.0, 2.0)] + [(-2.0 + 4.0 * i / n, 0.0, -2.0) for i in range(n + 1)]
+            pts += [(2.0, 0.0, -2.0 + 4.0 * i / n) for i in range(1, n + 1)]
+            tris = [(0, i + 1, i) for i in range(1, len(pts) - 1)]
+            # plus near-degenerate slivers along one edge: 1e-6 m wide, 1 m long
+            base = len(pts)
+            for i in range(16):
+                x = -1.5 + 0.2 * i
+                pts += [(x, 0.0, 1.0), (x + 1e-6, 0.0, 1.0), (x, 0.0, 0.0)]
+                tris.append((base + 3 * i, base + 3 * i + 1, base + 3 * i + 2))
+            floor = g.primitive(pts, [(t[0], t[2], t[1]) for t in tris], grey, [(0, 1, 0)] * len(pts))
+        else:
+            floor = quad(g, [(-2, 0, 2), (2, 0, 2), (2, 0, -2), (-2, 0, -2)], grey, (0, 1, 0))
+        lamp = quad(g, [(-0.3, 1.5, -0.3), (0.3, 1.5, -0.3), (0.3, 1.5, 0.3), (-0.3, 1.5, 0.3)],
+                    light, (0, -1, 0))
+        g.node("floor", mesh=g.mesh("floor", [floor]))
+        g.node("lamp", mesh=g.mesh("lamp", [lamp]))
+        eye, target = (0.0, 1.2, 2.5), (0.0, 0.0, 0.0)
+        g.camera("camera", eye, math.radians(50), look_at_rotation(eye, target))
+        if slivers:
+            g.expect(kind="invariant", reference="hard/slivers-reference",
+                     note="slivers must not change the image (the extra slivers overlap the fan: "
+                          "coincident faces of one material)")
+        else:
+            g.expect(kind="agree")
+        hard_write(g)
+
+    for name, height in (("point-light-1e-6", 1e-6), ("point-light-1e-2", 1e-2)):
+        g = Gltf(name, "a point light %g m above the floor" % height)
+        floor_room(g)
+        g.point_light("lamp", (0.0, height, 0.0), (1.0, 1.0, 1.0), 5.0)
+        if height < 1e-3:
+            g.expect(kind="invariant", methods=["light"], reference="hard/point-light-1e-2",
+                     note="the micro-spot under the lamp holds nearly all of the floor's direct "
+                          "light: the light tracer finds it, eye-path methods sample it with "
+                          "probability ~ (h / pixel)^2 (docs/hard-cases.md)")
+        else:
+            g.expect(kind="finite", note="the reference of point-light-1e-6")
+        hard_write(g)
+
+    g = Gltf("sealed-box", "an area light sealed inside a closed box on the floor")
+    grey = floor_room(g)
+    light = g.material("light", (0.0, 0.0, 0.0), emissive=(1.0, 1.0, 1.0), strength=50.0)
+    white = g.material("white", (0.8, 0.8, 0.8))
+    g.node("box", translation=[0.0, 0.4, 0.0], scale=[0.8] * 3, mesh=closed_box(g, white))
+    g.node("inner_lamp", mesh=g.mesh("inner_lamp", [quad(
+        g, [(-0.1, 0.6, -0.1), (0.1, 0.6, -0.1), (0.1, 0.6, 0.1), (-0.1, 0.6, 0.1)], light,
+        (0, -1, 0))]))
+    g.expect(kind="black", exclude=["lightmap"],
+             note="no light leaves the box: photons inside must not be found outside (the "
+                  "lightmap method still leaks at texel scale where a texel straddles a wall: "
+                  "docs/lightmaps.md)")
+    hard_write(g)
+
+    g = Gltf("camera-in-glass", "the camera inside a glass block, looking at a lit floor")
+    grey = floor_room(g)
+    glass = g.material("glass", (1.0, 1.0, 1.0), metallic=0.0, roughness=0.0, transmission=1.0,
+                       ior=1.5)
+    g.node("block", translation=[0.0, 1.6, 2.4], scale=[0.6] * 3, mesh=closed_box(g, glass))
+    g.point_light("lamp", (0.5, 2.0, 0.0), (1.0, 1.0, 1.0), 10.0)
+    g.expect(kind="finite", note="every eye path starts inside glass (L ... S E)")
+    hard_write(g)
+
+    g = Gltf("tir-block", "a glass slab seen edge-on: light inside it is totally reflected")
+    grey = floor_room(g)
+    glass = g.material("glass", (1.0, 1.0, 1.0), metallic=0.0, roughness=0.0, transmission=1.0,
+                       ior=1.5)
+    g.node("slab", translation=[0.0, 0.3, 0.0], scale=[1.6, 0.2, 1.0], mesh=closed_box(g, glass))
+    light = g.material("light", (0.0, 0.0, 0.0), emissive=(1.0, 0.9, 0.8), strength=8.0)
+    g.node("lamp", mesh=g.mesh("lamp", [quad(
+        g, [(-0.4, 2.5, -0.4), (0.4, 2.5, -0.4), (0.4, 2.5, 0.4), (-0.4, 2.5, 0.4)], light,
+        (0, -1, 0))]))
+    g.expect(kind="agree", note="total internal reflection in the slab")
+    hard_write(g)
+
+    for r in (0.001, 1.0):
+        g = Gltf("glossy-grazing-%g" % r, "a GGX plane (roughness %g) seen at 89 degrees" % r)
+        m = g.material("plane", (0.9, 0.9, 0.9), metallic=1.0, roughness=r)
+        plane = quad(g, [(-50, 0, 50), (50, 0, 50), (50, 0, -50), (-50, 0, -50)], m, (0, 1, 0))
+        g.node("plane", mesh=g.mesh("plane", [plane]))
+        light = g.material("light", (0.0, 0.0, 0.0), emissive=(1.0, 1.0, 1.0), strength=2.0)
+        g.node("lamp", mesh=g.mesh("lamp", [quad(
+            g, [(-5, 3, -40), (5, 3, -40), (5, 3, -30), (-5, 3, -30)], light, (0, -1, 0))]))
+        eye = (0.0, 0.3, 10.0)
+        g.camera("camera", eye, math.radians(20), look_at_rotation(eye, (0.0, 0.0, -7.2)))
+        g.expect(kind="agree" if r >= 1 else "finite", note="grazing angles on GGX")
+        hard_write(g)
+
+    for name, fov in (("fov-1e-4", 1e-4), ("fov-179", math.radians(179))):
+        g = cornell_box_doc(name, "the default box seen with a vertical field of view of %g rad" % fov)
+        cam = g.doc["cameras"][0]["perspective"]
+        cam["yfov"] = fov
+        g.doc["nodes"][-1]["translation"] = [0.0, 1.0, 0.9] if fov > 3 else [0.0, 0.35, 3.9]
+        if fov < 1:  # aim at the glass sphere's caustic on the floor
+            g.doc["nodes"][-1]["rotation"] = look_at_rotation((0.0, 0.35, 3.9), (0.45, 0.0, 0.3))
+        g.expect(kind="agree", bound=0.15 if fov < 1 else 0.05,
+                 note="the analysis must not skip the maps on thin evidence" +
+                      ("; a 1e-4 rad view spans a few mm of a caustic, which the caustic map "
+                       "(k = 50 of 10k photons) blurs" if fov < 1 else ""))
+        hard_write(g)
+
+    g = Gltf("photons-one-point", "a spot light of cone 1e-6 rad: every photon lands on one point")
+    floor_room(g)
+    g.spot_light("pin", (0.0, 1.0, 0.0), x_rotation(-math.pi / 2), (1.0, 1.0, 1.0), 1e6, 1e-6)
+    g.expect(kind="finite", note="photons piled on one point")
+    hard_write(g)
+
+    g = Gltf("no-lights", "a floor and a wall, no light")
+    floor_room(g)
+    g.expect(kind="black", note="no light: black, with a warning")
+    hard_write(g)
+
+    g = Gltf("black-materials", "black materials under a visible area light")
+    black = g.material("black", (0.0, 0.0, 0.0))
+    g.node("room", mesh=g.mesh("room", [quad(
+        g, [(-2, 0, 2), (2, 0, 2), (2, 0, -2), (-2, 0, -2)], black, (0, 1, 0))]))
+    light = g.material("light", (0.0, 0.0, 0.0), emissive=(1.0, 1.0, 1.0), strength=3.0)
+    g.node("lamp", mesh=g.mesh("lamp", [quad(
+        g, [(-0.5, 1.0, -1.5), (0.5, 1.0, -1.5), (0.5, 2.0, -1.5), (-0.5, 2.0, -1.5)], light,
+        (0, 0, 1))]))
+    g.camera("camera", (0.0, 1.5, 2.5), math.radians(45))
+    g.expect(kind="invariant", reference="raycast", note="only the emitter itself is seen")
+    hard_write(g)
+
+    g = Gltf("coincident-faces", "two coplanar quads of different materials on one floor")
+    red = g.material("red", (0.8, 0.1, 0.1))
+    blue = g.material("blue", (0.1, 0.1, 0.8))
+    corners = [(-1, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)]
+    g.node("a", mesh=g.mesh("a", [quad(g, corners, red, (0, 1, 0))]))
+    g.node("b", mesh=g.mesh("b", [quad(g, corners, blue, (0, 1, 0))]))
+    g.point_light("lamp", (0.0, 1.5, 0.0), (1.0, 1.0, 1.0), 5.0)
+    eye = (0.0, 1.5, 2.0)
+    g.camera("camera", eye, math.radians(50), look_at_rotation(eye, (0.0, 0.0, 0.0)))
+    g.expect(kind="agree", note="the loader keeps the first of coincident faces and warns")
+    hard_write(g)
+
+    # Glass of ior 1 bends nothing and reflects nothing: the box without the glass sphere.
+    for name, keep_glass in (("glass-ior-1", True), ("glass-ior-1-reference", False)):
+        g = cornell_box_doc(name, "the default box, its glass sphere of ior 1" if keep_glass
+                            else "the default box without its glass sphere")
+        glass = next(m for m in g.doc["materials"] if m["name"] == "glass")
+        glass["extensions"]["KHR_materials_ior"]["ior"] = 1.0
+        if not keep_glass:
+            index = next(i for i, n in enumerate(g.doc["nodes"]) if n["name"] == "glass_sphere")
+            g.doc["scenes"][0]["nodes"].remove(index)
+        if keep_glass:
+            g.expect(kind="invariant", reference="hard/glass-ior-1-reference",
+                     exclude=["raycast", "whitted"],
+                     note="an interface of ior 1 must not change the image (raycast shades the "
+                          "sphere's surface; Whitted's shadow rays stop at glass)")
+        else:
+            g.expect(kind="finite", note="the reference of glass-ior-1")
+        hard_write(g)
+
+    g = cornell_box_doc("light-1mm", "the default box lit by a 1 mm square light of the same power")
+    g.doc["nodes"][next(i for i, n in enumerate(g.doc["nodes"]) if n["name"] == "light")][
+        "scale"] = [0.002, 1.0, 0.002]
+    lamp = next(m for m in g.doc["materials"] if m["name"] == "light")
+    lamp["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"] *= (0.5 / 0.001) ** 2
+    g.expect(kind="finite",
+             note="seen directly and through the spheres, a 1 mm light is found by the light "
+                  "tracer's connections only: eye paths hit it too rarely to test a mean at this "
+                  "size (light-1mm-diffuse tests the room it lights)")
+    hard_write(g)
+
+    g = Gltf("light-1mm-diffuse", "the diffuse Cornell box lit by a 1 mm square light of the "
+             "same power, seen from the floor view (the light out of frame)")
+    mats = cornell_room(g)
+    box = open_box(g, mats["white"])
+    g.node("short_box", translation=[0.35, 0.3, 0.35], rotation=y_rotation(-math.radians(17)),
+           scale=[0.6, 0.6, 0.6], mesh=box)
+    cornell_light_and_camera(g, mats)
+    g.doc["nodes"][-2]["scale"] = [0.002, 1.0, 0.002]  # the light's node
+    g.doc["nodes"][-1].update(translation=list(FLOOR_EYE),
+                              rotation=list(look_at_rotation(FLOOR_EYE, FLOOR_TARGET)))
+    lamp = next(m for m in g.doc["materials"] if m["name"] == "light")
+    lamp["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"] *= (0.5 / 0.001) ** 2
+    g.expect(kind="agree", bound=0.05, note="a tiny bright light: every method agrees with path")
+    hard_write(g)
+
+    g = cornell_box_doc("k-exceeds-photons", "the default box with 64 photons and k = 1000")
+    g.expect(kind="finite", flags=["--photons", "64", "--caustic-photons", "16", "--k", "1000",
+                                   "--caustic-k", "500"],
+             note="density estimates with fewer photons than k stay finite")
+    hard_write(g)
+
+    g = cornell_box_doc("image-1x1", "the default box rendered to one pixel")
+    g.expect(kind="finite", flags=["--width", "1", "--height", "1"], note="a 1x1 image")
+    hard_write(g)
+
+
+def closed_box(g, material):
+    """A unit cube, all six faces, outward normals."""
+    faces = [
+        ([(.5, -.5, -.5), (.5, .5, -.5), (.5, .5, .5), (.5, -.5, .5)], (1, 0, 0)),
+        ([(-.5, -.5, .5), (-.5, .5, .5), (-.5, .5, -.5), (-.5, -.5, -.5)], (-1, 0, 0)),
+        ([(-.5, .5, .5), (.5, .5, .5), (.5, .5, -.5), (-.5, .5, -.5)], (0, 1, 0)),
+        ([(-.5, -.5, -.5), (.5, -.5, -.5), (.5, -.5, .5), (-.5, -.5, .5)], (0, -1, 0)),
+        ([(-.5, -.5, .5), (.5, -.5, .5), (.5, .5, .5), (-.5, .5, .5)], (0, 0, 1)),
+        ([(-.5, .5, -.5), (.5, .5, -.5), (.5, -.5, -.5), (-.5, -.5, -.5)], (0, 0, -1)),
+    ]
+    positions = [p for c, _ in faces for p in c]
+    normals = [n for _, n in faces for _ in range(4)]
+    tris = [t for k in range(0, 24, 4) for t in ((k, k + 1, k + 2), (k, k + 2, k + 3))]
+    return g.mesh("closed_box", [g.primitive(positions, tris, material, normals)])
+
+
 def main():
     cornell_box()
     cornell_diffuse()
@@ -535,6 +873,7 @@ def main():
     furnace_glass()
     glossy()
     veach_mis()
+    hard_cases()
     bad_inputs()
 
 

@@ -111,7 +111,17 @@ TEST(Analysis, HiddenCausticIsSkippedVisibleOneKept) {
   {
     Scene scene(glass_room(test::camera_at({-1.0f, 1.2f, -1.0f}, {-1.6f, 0.0f, -1.6f}, 0.5f)));
     PerspectiveCamera camera(scene.data().cameras.front(), 48, 48);
-    SceneAnalysis a = analyse_scene(scene, camera, quick_options());
+    // With the default pilot only ~35 of its photons land in this corner view: too few to rule
+    // the caustic out (docs/analysis.md), so the map is kept, and says so.
+    SceneAnalysis thin = analyse_scene(scene, camera, quick_options());
+    const Decision kept = decide(thin, {}, pm_needs()).caustic_map;
+    EXPECT_TRUE(kept.run) << kept.line();
+    EXPECT_NE(kept.reason.find("thin evidence"), std::string::npos) << kept.line();
+    // A pilot 16 times larger lands enough photons there to decide.
+    AnalysisOptions more = quick_options();
+    more.global_photons *= 16;
+    SceneAnalysis a = analyse_scene(scene, camera, more);
+    ASSERT_GE(a.pilot.direct_seen_any + a.pilot.indirect_seen_any, 300u);
     EXPECT_GT(a.pilot.caustic_stored, 1000u) << "the glass must make caustic photons";
     EXPECT_EQ(a.pilot.eye_specular_first, 0u);
     EXPECT_FALSE(find_class(a, "L S+ D E").present) << find_class(a, "L S+ D E").evidence;

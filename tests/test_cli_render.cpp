@@ -115,5 +115,20 @@ TEST_F(CliRender, CameraByNameAndAspect) {
   EXPECT_EQ(img.height, 10);  // the default scene's camera has aspectRatio 1
 }
 
+// The largest image accepted (16384 x 16384, 80 bytes a film pixel) either renders or fails at
+// once, before any work, with one line naming the memory it needs. CAUSTIC_MEMORY_LIMIT stands
+// in for a machine with 1 GB available.
+TEST_F(CliRender, ImageTooLargeForMemoryFailsAtOnce) {
+  ASSERT_EQ(setenv("CAUSTIC_MEMORY_LIMIT", "1000000000", 1), 0);
+  auto r = run({"render", "-o", path("big.exr"), "--width", "16384", "--height", "16384", "-q"});
+  unsetenv("CAUSTIC_MEMORY_LIMIT");
+  EXPECT_EQ(r.status, 2) << r.err;
+  const auto lines = r.err_lines();
+  ASSERT_EQ(lines.size(), 1u) << r.err;
+  EXPECT_NE(lines[0].find("a 16384 x 16384 film needs "), std::string::npos) << lines[0];
+  EXPECT_NE(lines[0].find(" GB of memory; 1.0 GB are available"), std::string::npos) << lines[0];
+  EXPECT_FALSE(fs::exists(path("big.exr")));
+}
+
 }  // namespace
 }  // namespace caustic

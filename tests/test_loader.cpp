@@ -701,13 +701,13 @@ TEST_F(LoaderTest, MaterialsFollowTheConventionsTable) {
        {"pbrMetallicRoughness", pbr(0, 0.2)},
        {"extensions", {{"KHR_materials_transmission", {{"transmissionFactor", 0.5}}}}}},
   };
-  Json prims = Json::array();
+  // One triangle per material, each moved along x: coincident faces of different materials
+  // would be dropped as ill-posed (CoincidentFacesOfAnotherMaterialAreDropped).
   for (int m = -1; m < 7; ++m) {
     Json p = triangle_primitive(g)[0];
     if (m >= 0) p["material"] = m;
-    prims.push_back(p);
+    g.node({{"mesh", g.mesh(Json::array({p}))}, {"translation", {2.0 * (m + 1), 0, 0}}});
   }
-  g.node({{"mesh", g.mesh(prims)}});
   g.camera_node();
   Loaded l = load_capturing(g.write(dir_, "materials"));
   const SceneData& s = l.scene;
@@ -729,6 +729,25 @@ TEST_F(LoaderTest, MaterialsFollowTheConventionsTable) {
   expect_near(fallback.base_color, Color(0.8f), 0);
   EXPECT_EQ(s.triangles[0].material, 7u);
   EXPECT_EQ(s.triangles[3].material, 2u);
+}
+
+// Two faces on the same three vertices with different materials: which one a ray meets
+// would depend on its direction (the methods disagreed: path 0.202, light 0.159). The first in
+// file order is kept, the other dropped with one warning; the same material twice is kept.
+TEST_F(LoaderTest, CoincidentFacesOfAnotherMaterialAreDropped) {
+  MiniGltf g;
+  g.doc()["materials"] = Json::array({{{"name", "red"}}, {{"name", "blue"}}});
+  Json red = triangle_primitive(g)[0];
+  red["material"] = 0;
+  Json blue = red;
+  blue["material"] = 1;
+  g.node({{"mesh", g.mesh(Json::array({red, blue, red}))}});
+  g.camera_node();
+  Loaded l = load_capturing(g.write(dir_, "coincident"));
+  ASSERT_EQ(l.scene.triangles.size(), 2u);
+  EXPECT_EQ(l.scene.triangles[0].material, 0u);
+  EXPECT_EQ(l.scene.triangles[1].material, 0u);
+  EXPECT_NE(l.warnings.find("1 triangle coincide"), std::string::npos) << l.warnings;
 }
 
 /// A 2x2 24-bit BMP: top row red, green; bottom row blue, grey 128.

@@ -650,17 +650,31 @@ TEST(PhotonHardCases, LightThatSeesNothing) {
 
 // Albedo 0.99 furnace box (every wall emits 1 and reflects 0.99): Russian roulette ends the
 // paths (mean 100 hits); the stored power matches Phi (1 - a^D) / (1 - a) for D = max_depth
-// (z-test, per-path count variance a / (1 - a)^2, alpha = 0.01 per run, two runs); with
+// (z-test, per-path count variance a / (1 - a)^2, alpha = 0.01 per run, three runs); with
 // max_depth = 64 no path exceeds 64 photons and many reach exactly 64. All powers finite.
+// The first two runs keep every photon (max_stored_per_path 0), so that the paths can be
+// told apart by their kDirect photons; the third thins them to 16 per path on average.
 TEST(PhotonHardCases, AlbedoNinetyNine) {
   Scene scene(furnace_box(0.99f));
   const double phi = average(scene.lights().total_power()), a = 0.99;
-  const double alpha = test::sidak(kAlpha, 2);
-  for (int depth : {1024, 64}) {
+  const double alpha = test::sidak(kAlpha, 3);
+  for (int depth : {1024, 64, -1}) {
     ShootOptions o = quiet_options();
     o.global_photons = 1500000;
-    o.max_depth = depth;
+    o.max_depth = depth > 0 ? depth : 1024;
+    o.max_stored_per_path = depth > 0 ? 0 : kStoredPerPath;
     ShootResult r = shoot_photons(scene, o);
+    if (depth < 0) {
+      // Thinned: each of the N hits of a path stores with probability p, power / p, so a
+      // path's total has variance E[N] (1 - p) / p + Var N.
+      const double en = (1 - std::pow(a, 1024)) / (1 - a), p = kStoredPerPath / en;
+      const double se = std::sqrt((en * (1 - p) / p + a / ((1 - a) * (1 - a))) / r.global.emitted);
+      const double total = mean_power(r.global.photons) / phi;
+      EXPECT_GT(test::z_two_sided_p((total - en) / se), alpha)
+          << "thinned: total " << total << ", expected " << en << " +- " << se;
+      EXPECT_GT(r.global.emitted, 1500000 / (2 * kStoredPerPath)) << "thinning emits more paths";
+      continue;
+    }
     ASSERT_TRUE(all_finite(r.global));
     std::vector<int> k = bounce_indices(r.global.photons);
     int longest = *std::max_element(k.begin(), k.end());

@@ -254,12 +254,8 @@ Material glass() {
 // Two rooms sharing a zero-thickness wall at x = 0, the light in the left one: everything
 // the camera sees in the right room is exactly black (path renders 0). The floors are one
 // plane, so photons of the lit floor lie within reach of dark-floor points at the wall's foot
-// (Jensen's light leak): the dark view's mean, relative to the mirrored view of the lit room,
-// must stay below 2.5% (pm) and 1.5% (pm-direct) at 50k photons and fall by at least 25%
-// at 400k, the leak shrinking with the estimates' radius (measured: pm 1.8% -> 0.63%,
-// pm-direct 0.68% -> 0.42%).
-// Able to fail: without the radius check on radiance photons (docs/pm.md) pm leaks 2.7% at
-// both photon counts.
+// (Jensen's light leak); the estimates read only photons visible from the point, so the dark
+// view stays black (below 1e-4 of the lit room's mean).
 TEST(PmHard, WallBetweenRoomsLeakBound) {
   SceneData d;
   d.materials = {test::lambert(Color(0.7f)), test::lambert(Color(0.0f), Color(20.0f))};
@@ -285,9 +281,11 @@ TEST(PmHard, WallBetweenRoomsLeakBound) {
         "light leak through the wall, %s photons: pm %.3f%%, pm-direct %.3f%% of the lit room\n",
         i == 0 ? "50k" : "400k", 100 * leak[i][0], 100 * leak[i][1]);
   }
-  EXPECT_LT(leak[0][0], 0.025);
-  EXPECT_LT(leak[0][1], 0.015);
-  for (int m = 0; m < 2; ++m) EXPECT_LT(leak[1][m], 0.75 * leak[0][m]) << (m ? "pm-direct" : "pm");
+  // With the visibility test of the photons an estimate reads (final_gather.h, photon_visible)
+  // the leak is gone: measured pm 0 and pm-direct 5.5e-6 at both counts. The bound is 1e-4 of
+  // the lit room: without the test, pm leaked 1.8 % (50k) and 0.63 % (400k).
+  for (int i = 0; i < 2; ++i)
+    for (int m = 0; m < 2; ++m) EXPECT_LT(leak[i][m], 1e-4) << (m ? "pm-direct" : "pm") << i;
 }
 
 // A small emissive cube inside a glass sphere lights the room only through the glass: next-
