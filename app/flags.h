@@ -34,7 +34,7 @@ struct FlagDef {
   std::string value_name;    // "N"; empty for switches
   std::string meaning;       // what it does, with its range and unit
   std::string default_text;  // empty: no default (required, a switch, or "none")
-  std::vector<DefaultOverride> overrides;
+  std::vector<DefaultOverride> overrides = {};
   /// The default for `command`: an override's, else default_text.
   std::string default_for(std::string_view command) const;
 };

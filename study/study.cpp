@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -158,6 +159,11 @@ StudyResult run_study(const StudySpec& spec) {
       spec.reference.amount > 0 ? spec.reference.amount : 20 * largest(spec.budgets);
   const bool render_ref = spec.reference.kind == ReferenceSpec::Kind::Render;
 
+  // A reference file is read before any render, so that a bad one fails at once.
+  std::optional<Reference> file_ref;
+  if (spec.reference.kind == ReferenceSpec::Kind::File)
+    file_ref = reference_from_file(spec.reference.file, width, height);
+
   // Progress in budget units (seconds, or samples per pixel as a proxy for time).
   double units = render_ref ? ref_amount : 0;
   for (double b : spec.budgets)
@@ -180,7 +186,7 @@ StudyResult run_study(const StudySpec& spec) {
     info.description =
         "analytic: " + fixed(spec.reference.value, 6) + " W m^-2 sr^-1 in every pixel (no noise)";
   } else if (spec.reference.kind == ReferenceSpec::Kind::File) {
-    ref = reference_from_file(spec.reference.file, width, height);
+    ref = std::move(*file_ref);
     info.kind = "file";
     info.noise_known = ref.noise_known;
     info.description = spec.reference.file +

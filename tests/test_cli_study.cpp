@@ -2,6 +2,8 @@
 // `caustic: error:` line and no output folder; a tiny study writes csv, json and html.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "cli_util.h"
 
 namespace caustic {
@@ -62,6 +64,38 @@ TEST(CliStudy, BadFlagsExitTwoWithOneLine) {
     ASSERT_EQ(lines.size(), 1u) << joined << r.err;
     EXPECT_EQ(lines[0].rfind("caustic: error: ", 0), 0u) << lines[0];
     EXPECT_FALSE(test::fs::exists(cap.path() / "out")) << joined;
+  }
+}
+
+// A reference that cannot serve (another size, a truncated EXR) fails before any render:
+// one line naming the file, exit 2, no output folder.
+TEST(CliStudy, BadReferenceFailsBeforeRendering) {
+  TempDir cap("caustic-cli-study");
+  const std::string small = (cap.path() / "small.exr").string();
+  ASSERT_EQ(run_caustic({"render", "scenes/furnace-0.5/furnace-0.5.gltf", "--width", "8",
+                         "--height", "8", "--spp", "1", "-q", "-o", small},
+                        cap.path())
+                .status,
+            0);
+  const std::string bytes = test::slurp(small);
+  const std::string truncated = (cap.path() / "truncated.exr").string();
+  {
+    std::ofstream f(truncated, std::ios::binary);
+    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+  }
+  for (const auto& [ref, message] : {std::pair{small, std::string("is 8x8 pixels, the study "
+                                                                  "renders 16x16")},
+                                     std::pair{truncated, std::string("cannot read image")}}) {
+    auto r = run_caustic(
+        {"study", "scenes/furnace-0.5/furnace-0.5.gltf", "--width", "16", "--height", "16",
+         "--budgets", "30", "--reference", ref, "--out", (cap.path() / "out").string()},
+        cap.path());
+    EXPECT_EQ(r.status, 2) << r.err;
+    auto lines = r.err_lines();
+    ASSERT_EQ(lines.size(), 1u) << r.err;
+    EXPECT_NE(lines[0].find(ref), std::string::npos) << lines[0];
+    EXPECT_NE(lines[0].find(message), std::string::npos) << lines[0];
+    EXPECT_FALSE(test::fs::exists(cap.path() / "out"));
   }
 }
 
