@@ -79,37 +79,13 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   return opt;
 }
 
-/// The files render writes and how it filters textures, checked before any work.
-struct Outputs {
-  std::string image;
-  std::optional<std::string> preview, stats;
-  bool footprint_textures = true;  // --texture-filter footprint
-};
-
-Outputs parse_outputs(const cli::Args& args) {
-  Outputs o;
-  o.image = args.text("--output", "render.exr");
-  check_image_destination("--output", o.image);
-  if (std::filesystem::path(o.image).extension() != ".exr" && args.has("--aov"))
-    throw UsageError("--aov: layers need an OpenEXR output (-o OUT.exr), not '" + o.image + "'");
-  o.preview = args.get("--preview");
-  if (o.preview) check_writable_destination("--preview", *o.preview, ".png");
-  o.stats = args.get("--stats");
-  if (o.stats) check_writable_destination("--stats", *o.stats, ".json");
-  const std::string filter = args.text("--texture-filter", "footprint");
-  if (filter != "footprint" && filter != "bilinear")
-    throw UsageError("--texture-filter: expected footprint or bilinear, got '" + filter + "'");
-  o.footprint_textures = filter == "footprint";
-  return o;
-}
-
 /// The image's metadata: what made it (output_metadata) and the render's own figures.
 std::vector<std::pair<std::string, std::string>> render_metadata(
     const std::vector<std::string>& argv, const CommonOptions& common, const RenderOptions& opt,
     const RenderResult& result) {
   auto meta = output_metadata("render", argv, common);
   char seconds[32];
-  std::snprintf(seconds, sizeof seconds, "%.3f", result.stats.seconds("render"));
+  std::snprintf(seconds, sizeof seconds, "%.4g", result.stats.seconds("render"));
   std::string passes;
   const nlohmann::json times = result.stats.to_json()["pass_seconds"];
   for (const auto& [name, s] : times.items()) {
@@ -137,6 +113,28 @@ std::vector<std::string_view> render_flag_names() {
                lightmap_flag_names()});
 }
 
+RenderRequest parse_render(const cli::Args& args) {
+  RenderRequest r;
+  r.common = parse_common(args);
+  r.options = parse_render_options(args, r.common);
+  r.map_modes = parse_map_modes(args, r.options.method);
+  if (r.map_modes.lightmaps == Mode::Off && r.options.pm.gather_source == GatherSource::Lightmap)
+    throw UsageError("--lightmaps off: --gather-source lightmap reads the lightmaps");
+  r.output = args.text("--output", "render.exr");
+  check_image_destination("--output", r.output);
+  if (std::filesystem::path(r.output).extension() != ".exr" && args.has("--aov"))
+    throw UsageError("--aov: layers need an OpenEXR output (-o OUT.exr), not '" + r.output + "'");
+  r.preview = args.get("--preview");
+  if (r.preview) check_writable_destination("--preview", *r.preview, ".png");
+  r.stats = args.get("--stats");
+  if (r.stats) check_writable_destination("--stats", *r.stats, ".json");
+  const std::string filter = args.text("--texture-filter", "footprint");
+  if (filter != "footprint" && filter != "bilinear")
+    throw UsageError("--texture-filter: expected footprint or bilinear, got '" + filter + "'");
+  r.footprint_textures = filter == "footprint";
+  return r;
+}
+
 int cmd_render(const std::vector<std::string>& argv) {
   const auto specs = command_flags("render", render_flag_names());
   cli::Args args(specs, argv, 1);
@@ -150,18 +148,21 @@ int cmd_render(const std::vector<std::string>& argv) {
                stdout);
     return 0;
   }
-  const CommonOptions common = parse_common(args);
-  RenderOptions opt = parse_render_options(args, common);
-  const MapModes map_modes = parse_map_modes(args, opt.method);
-  if (map_modes.lightmaps == Mode::Off && opt.pm.gather_source == GatherSource::Lightmap)
-    throw UsageError("--lightmaps off: --gather-source lightmap reads the lightmaps");
-  const Outputs outputs = parse_outputs(args);
-  const std::string& output = outputs.image;
-  const auto& preview = outputs.preview;
-  const auto& stats_path = outputs.stats;
+  const RenderRequest request = parse_render(args);
+  const CommonOptions& common = request.common;
+  RenderOptions opt = request.options;
+  const MapModes& map_modes = request.map_modes;
+  const std::string& output = request.output;
+  const auto& preview = request.preview;
+  const auto& stats_path = request.stats;
 
   LoadedScene loaded = load_scene(common);
-  if (outputs.footprint_textures)
+  try {  // before any work: an image too large for this machine fails at once
+    Film::check_memory(loaded.size.width, loaded.size.height, opt.layers);
+  } catch (const std::runtime_error& e) {
+    throw UsageError(e.what());
+  }
+  if (request.footprint_textures)
     loaded.scene->filter_textures(loaded.camera, loaded.size.height, opt.spp);
   const Scene& scene = *loaded.scene;
   if (scene.lights().empty())

@@ -124,7 +124,9 @@ std::array<double, 4> quaternion(Vec3 x, Vec3 y, Vec3 z) {
 }
 
 /// A node placed at `position` with local -Z along `forward` (and +Y along `up` when given).
-Json placed_node(const std::string& name, Vec3 position, Vec3 forward, Vec3 up) {
+/// A node at world position `position` (double: a scene far from the origin keeps its
+/// millimetres), its -z along `forward` and its y toward `up`.
+Json placed_node(const std::string& name, Vec3d position, Vec3 forward, Vec3 up) {
   const Vec3 z = -normalize(forward);
   Vec3 y = up - dot(up, z) * z;
   if (!(length(y) > 1e-6f)) y = std::fabs(z.y) < 0.9f ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
@@ -206,7 +208,7 @@ class BakedScene {
       if (p.contains("zfar") &&
           !(p["zfar"].is_number() && p["zfar"].get<double>() > p["znear"].get<double>()))
         p.erase("zfar");
-      Json node = placed_node(c.name, c.position, c.forward, c.up);
+      Json node = placed_node(c.name, world(c.position), c.forward, c.up);
       node["camera"] = push("cameras", cam);
       root(node);
     }
@@ -235,7 +237,7 @@ class BakedScene {
       if (auto k = e->find("KHR_lights_punctual"); k != e->end() && k->is_object())
         lights = &array_of(*k, "lights");
     for (const PunctualLight& l : scene_.lights) {
-      Json node = placed_node(l.name, l.position, l.direction, Vec3(0, 1, 0));
+      Json node = placed_node(l.name, world(l.position), l.direction, Vec3(0, 1, 0));
       if (bake_.mode == BakeMode::Lightmap) {
         // Its light, direct and shadowed, is in the lightmaps: an engine that also lit the
         // lightmapped materials with it would count it twice (and without the baked shadows).
@@ -249,6 +251,12 @@ class BakedScene {
       node["extensions"]["KHR_lights_punctual"] = {{"light", ext.size() - 1}};
       root(node);
     }
+  }
+
+  /// World coordinates of a render-space point.
+  Vec3d world(Vec3 p) const {
+    return {scene_.origin.x + double(p.x), scene_.origin.y + double(p.y),
+            scene_.origin.z + double(p.z)};
   }
 
   void root(Json node) { out_["scenes"][0]["nodes"].push_back(push("nodes", std::move(node))); }
@@ -369,6 +377,9 @@ class BakedScene {
     for (const Group& g : order)
       mesh["primitives"].push_back(primitive(g, groups[g.key()], m, texture));
     Json node = {{"name", name}, {"mesh", push("meshes", mesh)}};
+    // The loader's render space (positions relative to SceneData::origin) back to the world.
+    const Vec3d o = scene_.origin;
+    if (o.x != 0 || o.y != 0 || o.z != 0) node["translation"] = {o.x, o.y, o.z};
     if (has_map) {
       Json info = lightmap_info(m, texture);
       node["extras"]["caustic_lightmap"] = info;

@@ -673,6 +673,41 @@ TEST_F(LightmapCli, BakedPunctualLightsBecomeMetadataThatLoadsBack) {
                unlit["scenes"][0]["extras"].contains("caustic_baked_lights"));
 }
 
+// A scene far from the world origin (the loader moves it to render space): the baked file puts
+// it back where it was, the node translations holding the origin in double.
+TEST_F(LightmapCli, BakeOfAFarSceneKeepsItsWorldPlacement) {
+  const std::string scene =
+      std::string(CAUSTIC_SOURCE_DIR) + "/scenes/hard/cornell-far-1e5/cornell-far-1e5.gltf";
+  const SceneData original = load_gltf(scene);
+  ASSERT_GT(std::fabs(original.origin.x), 1e4) << "the case is far from the origin";
+  const std::string gltf = (out_.path() / "far.gltf").string();
+  test::CommandResult r = test::run_caustic(
+      {"bake", scene, "-o", gltf, "--photons", "20000", "--lightmap-texels", "4096", "-q"},
+      cap_.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  testing::internal::CaptureStderr();
+  const SceneData baked = load_gltf(gltf);
+  testing::internal::GetCapturedStderr();
+  EXPECT_EQ(baked.origin.x, original.origin.x);
+  EXPECT_EQ(baked.origin.y, original.origin.y);
+  EXPECT_EQ(baked.origin.z, original.origin.z);
+  ASSERT_EQ(baked.triangles.size(), original.triangles.size());
+  ASSERT_EQ(baked.cameras.size(), original.cameras.size());
+  for (int c = 0; c < 3; ++c)
+    EXPECT_NEAR(baked.cameras[0].position[c], original.cameras[0].position[c], 1e-5f);
+  // Same triangles in the same order (the writer groups by material within each mesh, as the
+  // source's primitives were): compare their render-space centroids.
+  double worst = 0;
+  for (size_t i = 0; i < baked.triangles.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      Vec3 a, b;
+      for (uint32_t v : original.triangles[i].v) a = a + original.positions[v];
+      for (uint32_t v : baked.triangles[i].v) b = b + baked.positions[v];
+      worst = std::max(worst, double(std::fabs(a[k] - b[k])) / 3);
+    }
+  EXPECT_LT(worst, 1e-5) << "metres";
+}
+
 TEST_F(LightmapCli, MapsWritesOneLightmapPerMesh) {
   test::CommandResult r = test::run_caustic(
       {"maps", test::scene_path("cornell-diffuse"), "--out", (out_.path() / "m").string(),
