@@ -1,6 +1,7 @@
 // The scene analysis and the auto|on|off plan: which path classes a scene produces, what
 // `auto` skips, and that skipping loses no light (statistical comparisons against `on`).
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <array>
 #include <cmath>
@@ -91,18 +92,113 @@ TEST(Analysis, DefaultSceneKeepsTheCausticMap) {
   EXPECT_TRUE(d.specular_recursion.run);
 }
 
+/// Every figure of the pilot by name (all but `seconds`, the one timing), for comparisons that
+/// print what differs. The static_assert below fails to compile when PilotFigures gains a
+/// field: add it here.
+std::vector<std::pair<const char*, double>> pilot_figures(const PilotFigures& f) {
+  static_assert(sizeof(PilotFigures) == 31 * sizeof(uint64_t),
+                "PilotFigures changed: list the new field in pilot_figures()");
+  auto d = [](uint64_t v) { return static_cast<double>(v); };
+  return {{"eye_rays", d(f.eye_rays)},
+          {"eye_background", d(f.eye_background)},
+          {"eye_emitter", d(f.eye_emitter)},
+          {"eye_emitter_via_specular", d(f.eye_emitter_via_specular)},
+          {"eye_specular_first", d(f.eye_specular_first)},
+          {"eye_diffuse", d(f.eye_diffuse)},
+          {"eye_diffuse_via_specular", d(f.eye_diffuse_via_specular)},
+          {"eye_lambertian_lit", d(f.eye_lambertian_lit)},
+          {"eye_glossy", d(f.eye_glossy)},
+          {"global_emitted", d(f.global_emitted)},
+          {"global_stored", d(f.global_stored)},
+          {"caustic_emitted", d(f.caustic_emitted)},
+          {"caustic_stored", d(f.caustic_stored)},
+          {"shadow_emitted", d(f.shadow_emitted)},
+          {"shadow_stored", d(f.shadow_stored)},
+          {"direct_seen", d(f.direct_seen)},
+          {"indirect_seen", d(f.indirect_seen)},
+          {"caustic_seen", d(f.caustic_seen)},
+          {"direct_seen_via_specular", d(f.direct_seen_via_specular)},
+          {"indirect_seen_via_specular", d(f.indirect_seen_via_specular)},
+          {"caustic_seen_via_specular", d(f.caustic_seen_via_specular)},
+          {"direct_seen_any", d(f.direct_seen_any)},
+          {"indirect_seen_any", d(f.indirect_seen_any)},
+          {"caustic_seen_any", d(f.caustic_seen_any)},
+          {"direct_stored", d(f.direct_stored)},
+          {"indirect_stored", d(f.indirect_stored)},
+          {"shadow_points", d(f.shadow_points)},
+          {"shadow_unanimous", d(f.shadow_unanimous)},
+          {"shadow_ray_cost_us", f.shadow_ray_cost_us},
+          {"shadow_vote_cost_us", f.shadow_vote_cost_us}};
+}
+
+/// Expects two analyses (and pm's decisions from them) to agree in every figure, flag, path
+/// class and decision; the report `caustic inspect` prints, timing aside, must be the same
+/// text. Returns how many pilot figures differ (for the check that a test can fail).
+int expect_same_analysis(const SceneAnalysis& a, const SceneAnalysis& b, const std::string& what,
+                         bool expect_equal = true) {
+  const auto fa = pilot_figures(a.pilot), fb = pilot_figures(b.pilot);
+  int differ = 0;
+  for (size_t i = 0; i < fa.size(); ++i) {
+    differ += fa[i].second != fb[i].second;
+    if (expect_equal) EXPECT_EQ(fa[i].second, fb[i].second) << what << ": pilot." << fa[i].first;
+  }
+  if (!expect_equal) return differ;
+  EXPECT_EQ(a.specular_surfaces, b.specular_surfaces) << what;
+  EXPECT_EQ(a.diffuse_surfaces, b.diffuse_surfaces) << what;
+  EXPECT_EQ(a.glossy_surfaces, b.glossy_surfaces) << what;
+  EXPECT_EQ(a.specular_seen, b.specular_seen) << what;
+  EXPECT_EQ(a.caustics_seen, b.caustics_seen) << what;
+  EXPECT_EQ(a.indirect_seen, b.indirect_seen) << what;
+  EXPECT_EQ(a.lambertian_seen, b.lambertian_seen) << what;
+  EXPECT_EQ(a.glossy_seen, b.glossy_seen) << what;
+  EXPECT_EQ(a.shadow_map_saving_us, b.shadow_map_saving_us) << what;
+  EXPECT_EQ(format_inventory(a.inventory, "s"), format_inventory(b.inventory, "s")) << what;
+  EXPECT_GE(a.classes.size(), 7u) << what;
+  EXPECT_EQ(a.classes.size(), b.classes.size()) << what;
+  for (size_t i = 0; i < std::min(a.classes.size(), b.classes.size()); ++i) {
+    EXPECT_EQ(a.classes[i].notation, b.classes[i].notation) << what;
+    EXPECT_EQ(a.classes[i].present, b.classes[i].present) << what << ": " << a.classes[i].notation;
+    EXPECT_EQ(a.classes[i].evidence, b.classes[i].evidence)
+        << what << ": " << a.classes[i].notation;
+  }
+  for (const MethodNeeds& needs : {pm_needs(), [] {
+                                     MethodNeeds n;
+                                     n.method = "lightmap";
+                                     n.photon_maps = n.lightmaps = true;
+                                     return n;
+                                   }()}) {
+    const Decisions da = decide(a, {}, needs), db = decide(b, {}, needs);
+    const auto la = da.all(), lb = db.all();
+    for (size_t i = 0; i < la.size(); ++i) {
+      EXPECT_EQ(la[i]->run, lb[i]->run) << what << ": " << la[i]->line();
+      EXPECT_EQ(la[i]->line(), lb[i]->line()) << what;
+    }
+  }
+  SceneAnalysis ta = a, tb = b;
+  ta.pilot.seconds = tb.pilot.seconds = 0;  // the one timing, never part of a decision
+  EXPECT_EQ(format_analysis(ta), format_analysis(tb)) << what;
+  return differ;
+}
+
+// The analysis is a pure function of the scene, the camera and the seed: every pilot figure,
+// flag, path class (with its evidence) and decision is the same over two runs and at 1 and 2
+// threads. A different seed changes the pilot's figures (so the comparison can fail).
 TEST(Analysis, IsDeterministic) {
   SceneData data = load_gltf(test::scene_path("cornell-box"));
   Camera cam = data.cameras.front();
   Scene scene(std::move(data));
   PerspectiveCamera camera(cam, 64, 64);
-  SceneAnalysis a = analyse_scene(scene, camera, quick_options(7)),
-                b = analyse_scene(scene, camera, quick_options(7));
-  EXPECT_EQ(a.pilot.caustic_seen_any, b.pilot.caustic_seen_any);
-  EXPECT_EQ(a.pilot.indirect_seen_any, b.pilot.indirect_seen_any);
-  EXPECT_EQ(a.pilot.shadow_unanimous, b.pilot.shadow_unanimous);
-  EXPECT_EQ(decide(a, {}, pm_needs()).shadow_map.line(),
-            decide(b, {}, pm_needs()).shadow_map.line());
+  auto run = [&](int threads, uint64_t seed) {
+    tbb::global_control c(tbb::global_control::max_allowed_parallelism, threads);
+    return analyse_scene(scene, camera, quick_options(seed));
+  };
+  const SceneAnalysis a = run(2, 7);
+  EXPECT_GT(a.pilot.caustic_stored, 0u);
+  EXPECT_GT(a.pilot.shadow_points, 0u);
+  expect_same_analysis(a, run(2, 7), "two runs at 2 threads");
+  expect_same_analysis(a, run(1, 7), "1 thread against 2");
+  EXPECT_GT(expect_same_analysis(a, run(2, 8), "another seed", false), 5)
+      << "a different seed must change the pilot's figures";
 }
 
 // The camera sees neither the glass nor its caustic: the caustic map is skipped. The same
