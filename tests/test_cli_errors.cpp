@@ -72,7 +72,7 @@ class CliTest : public ::testing::Test {
     }
     EXPECT_TRUE(found) << "no matching warning in stderr:\n" << run.err;
     EXPECT_TRUE(fs::exists(output())) << "no image written";
-    EXPECT_FALSE(run.err.find("caustic: error: ") != std::string::npos) << run.err;
+    EXPECT_EQ(run.err.find("caustic: error: "), std::string::npos) << run.err;
   }
 
   fs::path out_dir_, capture_dir_;

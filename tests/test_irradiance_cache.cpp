@@ -918,7 +918,10 @@ TEST(IrradianceCacheHard, ZeroAndInfiniteDistances) {
   CacheRecord rec = make_record(Vec3(0.0f), frame, g, 0.01f, default_options());
   EXPECT_FLOAT_EQ(rec.r, 0.015f);
   EXPECT_TRUE(is_finite(rec.e));
-  for (int a = 0; a < 3; ++a) EXPECT_TRUE(is_finite(rec.grad_t[a]) && is_finite(rec.grad_r[a]));
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_TRUE(is_finite(rec.grad_t[a])) << "translation gradient " << a;
+    EXPECT_TRUE(is_finite(rec.grad_r[a])) << "rotation gradient " << a;
+  }
   // Without a footprint: zero distances give a tiny positive radius, gradients finite.
   for (float fp : {0.0f, -1.0f, kInf, std::nanf("")}) {
     CacheRecord r0 = make_record(Vec3(0.0f), frame, g, fp, default_options());
@@ -987,7 +990,10 @@ TEST(IrradianceCacheHard, GrazingAndDegenerateGathers) {
     CacheRecord rec = make_record(Vec3(1e4f, -1e4f, 3), frame, g, 1e-3f, default_options());
     EXPECT_TRUE(is_finite(rec.e)) << m << "x" << n;
     EXPECT_GE(min_component(rec.e), 0);
-    for (int a = 0; a < 3; ++a) EXPECT_TRUE(is_finite(rec.grad_t[a]) && is_finite(rec.grad_r[a]));
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_TRUE(is_finite(rec.grad_t[a])) << "translation gradient " << a;
+      EXPECT_TRUE(is_finite(rec.grad_r[a])) << "rotation gradient " << a;
+    }
     IrradianceCache cache(unit_bounds(), default_options());
     cache.insert(std::span(&rec, 1));
     // Grazing queries: normals nearly perpendicular to the record's; finite or rejected.

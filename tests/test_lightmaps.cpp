@@ -117,7 +117,8 @@ TEST(LightmapAtlas, TexelAreasSumToTheMeshArea) {
       const LightmapGrid& g = maps.grids()[m];
       double texels = 0, regions = 0;
       for (size_t t = 0; t < g.area.size(); ++t) {
-        EXPECT_TRUE(std::isfinite(g.area[t]) && g.area[t] >= 0);
+        EXPECT_TRUE(std::isfinite(g.area[t])) << "texel " << t << ": " << g.area[t];
+        EXPECT_GE(g.area[t], 0) << "texel " << t;
         texels += g.area[t];
         if (g.state[t] == texel_state::kValid) regions += g.region_area[t];
       }
@@ -128,8 +129,11 @@ TEST(LightmapAtlas, TexelAreasSumToTheMeshArea) {
     for (size_t i = 0; i < s.triangles.size(); ++i) {
       const MeshAtlas& ma = maps.atlas().meshes[maps.atlas().tri_mesh[i]];
       for (Vec2 p : maps.atlas().tri_texel[i]) {
-        EXPECT_TRUE(p.x >= 1 && p.x <= ma.width - 1 && p.y >= 1 && p.y <= ma.height - 1)
-            << "triangle " << i << " leaves its chart's padding";
+        // Inside the chart's one-texel padding.
+        EXPECT_GE(p.x, 1) << "triangle " << i;
+        EXPECT_LE(p.x, ma.width - 1) << "triangle " << i;
+        EXPECT_GE(p.y, 1) << "triangle " << i;
+        EXPECT_LE(p.y, ma.height - 1) << "triangle " << i;
       }
     }
   }
@@ -505,7 +509,8 @@ TEST(LightmapRender, ShippedScenesAndFurnaces) {
     for (int y = 0; y < 16; ++y)
       for (int x = 0; x < 16; ++x) {
         Color v = r.film.value(x, y);
-        ASSERT_TRUE(is_finite(v) && min_component(v) >= 0) << name;
+        ASSERT_TRUE(is_finite(v)) << name << " pixel " << x << "," << y;
+        ASSERT_GE(min_component(v), 0) << name << " pixel " << x << "," << y;
         sum += luminance(v);
       }
     EXPECT_GT(sum, 0) << name;
@@ -556,8 +561,10 @@ TEST_F(LightmapCli, BakeWritesASceneThatLoadsWithTexcoord1) {
   for (const Triangle& t : baked.triangles) {
     ASSERT_TRUE(t.has_uv1);
     for (uint32_t v : t.v) {
-      EXPECT_TRUE(baked.uv1s[v].x >= 0 && baked.uv1s[v].x <= 1 && baked.uv1s[v].y >= 0 &&
-                  baked.uv1s[v].y <= 1);
+      EXPECT_GE(baked.uv1s[v].x, 0) << "vertex " << v;
+      EXPECT_LE(baked.uv1s[v].x, 1) << "vertex " << v;
+      EXPECT_GE(baked.uv1s[v].y, 0) << "vertex " << v;
+      EXPECT_LE(baked.uv1s[v].y, 1) << "vertex " << v;
     }
   }
   ASSERT_EQ(baked.cameras.size(), original.cameras.size());

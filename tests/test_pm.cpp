@@ -64,7 +64,8 @@ void expect_finite(const RenderResult& r, const std::string& what) {
   for (int y = 0; y < r.film.height(); ++y)
     for (int x = 0; x < r.film.width(); ++x) {
       Color v = r.film.value(x, y);
-      ASSERT_TRUE(is_finite(v) && min_component(v) >= 0) << what << " pixel " << x << "," << y;
+      ASSERT_TRUE(is_finite(v)) << what << " pixel " << x << "," << y;
+      ASSERT_GE(min_component(v), 0) << what << " pixel " << x << "," << y;
     }
   EXPECT_EQ(stat(r, "nonfinite_samples"), 0) << what;
 }
