@@ -2,14 +2,18 @@
 // - furnace scenes: `path` and `light` agree with 1/(1-a) (one-sample t-tests over seeds);
 // - diffuse Cornell box: `path` and `light` agree per block (Welch t-tests, Sidak-corrected);
 // - diffuse Cornell box and the default scene against Mitsuba 3 (tests/data/refs): block
-//   means by chi-square and largest-|z| tests, with the reference's own noise in the errors;
+//   means by a chi-square over blocks and a largest-|z| test, with our pixels' variance and the
+//   reference's own noise in the errors and the channels' correlation in the chi-square;
+//   calibrated over 20 seeds (docs/testing.md);
 // - Russian roulette through glass judged by beta x eta_scale.
 // Each test states its significance and fails for a factor-of-two (or far smaller) error.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -133,116 +137,303 @@ TEST(CornellDiffuse, PathAndLightAgreePerBlock) {
   EXPECT_GT(tested, 40);
 }
 
-/// How a render compares with a reference image block by block: per channel, the chi-square
-/// of the blocks' z-scores (our block mean minus the reference's, over the standard error from
-/// our pixels' variance estimates and the reference's own noise) and its p-value, and the
-/// largest |z| with its p-value Sidak-corrected over all blocks and channels.
-struct BlockComparison {
-  std::array<double, 3> chi2{}, chi2_p{};
-  int blocks = 0;
-  double max_z = 0, max_z_p = 1;
-  double mean_rel_se =
-      0;  // a block's standard error over its mean, averaged: the test's resolution
+/// `path` rendered as `parts` independent sub-renders of spp / parts samples each
+/// (independent sampler, seeds seed x 1000 + k), pooled per pixel: the mean, the variance of
+/// the mean per channel (from the films' own variance estimates: exactly what one film of all
+/// the samples would hold) and the covariance of the mean between channels as the sub-renders'
+/// pixel means estimate it (the film keeps no cross-channel products). The independent sampler,
+/// as the references used: with QMC the per-pixel variance estimate would overstate the error.
+struct PooledRender {
+  int width = 0, height = 0;
+  uint32_t spp = 0;
+  std::vector<std::array<double, 3>> mean, var;  // var: of the mean, per channel
+  std::vector<std::array<double, 6>> sub_cov;    // of the mean, RR GG BB RG RB GB
 };
 
-BlockComparison compare_blocks(const Film& film, const Image& ref, double ref_noise, int b) {
+constexpr int kPair[6][2] = {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}};
+
+PooledRender render_pooled(const SceneData& data, int width, int height, uint32_t spp,
+                           uint64_t seed, int parts) {
+  Camera cam = data.cameras.front();
+  Scene scene{SceneData(data)};
+  const size_t n = static_cast<size_t>(width) * height;
+  const double m = static_cast<double>(spp / parts), total = m * parts;
+  std::vector<std::array<double, 3>> sum(n), sum2(n);
+  std::vector<std::array<double, 6>> products(n);  // sums over sub-renders of mean products
+  for (int k = 0; k < parts; ++k) {
+    RenderOptions opt;
+    opt.method = Method::Path;
+    opt.spp = spp / parts;
+    opt.seed = seed * 1000 + k;
+    opt.sampler = SamplerKind::Independent;
+    RenderResult res = test::render_scene(scene, cam, width, height, opt);
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x) {
+        const size_t i = static_cast<size_t>(y) * width + x;
+        const Color v = res.film.value(x, y), var = res.film.variance_of_mean(x, y);
+        for (int c = 0; c < 3; ++c) {
+          sum[i][c] += m * v[c];
+          // The sub-render's sum of squares, from its sample variance (var x m) and mean.
+          sum2[i][c] += (m - 1) * m * var[c] + m * double(v[c]) * v[c];
+        }
+        for (int j = 0; j < 6; ++j) products[i][j] += double(v[kPair[j][0]]) * v[kPair[j][1]];
+      }
+  }
+  PooledRender r;
+  r.width = width, r.height = height, r.spp = static_cast<uint32_t>(total);
+  r.mean.resize(n);
+  r.var.resize(n);
+  r.sub_cov.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    for (int c = 0; c < 3; ++c) {
+      r.mean[i][c] = sum[i][c] / total;
+      const double var = (sum2[i][c] - total * r.mean[i][c] * r.mean[i][c]) / (total - 1);
+      r.var[i][c] = std::max(var, 0.0) / total;
+    }
+    // The sub-means' sample covariance over `parts` estimates the mean's covariance.
+    for (int j = 0; j < 6; ++j)
+      r.sub_cov[i][j] = (products[i][j] - parts * r.mean[i][kPair[j][0]] * r.mean[i][kPair[j][1]]) /
+                        (parts - 1) / parts;
+  }
+  return r;
+}
+
+/// How a render compares with a reference image in blocks of b x b pixels. Per block and
+/// channel the z-score of the difference of the block means: over the standard error from
+/// our pixels' variance of the mean, summed, plus the reference's. The reference's noise is one
+/// figure, its RMSE against the exact image over all pixels and channels (`noise`); it is spread
+/// over pixels and channels in proportion to our per-sample variance (Mitsuba's `path` and ours
+/// are the same kind of estimator, so their noise has the same shape; `ref_scale` is the factor
+/// that matches the figure, 1 when the two renderers are equally noisy per sample). A flat
+/// figure instead would overstate the noise of dark channels tenfold: blue on the red and green
+/// walls, whose z-scores then all but vanish (blue's chi-square was 150-176 over 256 blocks on
+/// every seed, p = 1).
+///
+/// The block's statistic is s = z_R^2 + z_G^2 + z_B^2. The channels' errors are correlated (the
+/// same paths carry all three), so s is not chi-square with 3 degrees of freedom but a sum of
+/// the correlation matrix's eigenvalues times chi-square(1) variables: mean tr(R), variance
+/// 2 tr(R^2). It is matched to g x chi-square(h) with g = tr(R^2) / tr(R), h = tr(R)^2 / tr(R^2)
+/// (Satterthwaite; exact for uncorrelated channels, g = 1, h = 3, and for identical ones, g = 3,
+/// h = 1), and so is the sum over blocks (means and variances add). R comes from the
+/// sub-renders' pixel means, pooled over the block. (The Mahalanobis distance would use R's
+/// inverse: where the channels are nearly proportional it amplifies the tiny colour-ratio noise
+/// of R's estimate and any 0.1% difference in how two renderers turn colours into RGB.)
+/// Two tests: the sum over blocks (its p-value from the matched chi-square), for errors spread
+/// over the image, and the largest |z| of any block and channel, for an error in one block
+/// (Sidak over all blocks and channels: by Sidak's inequality conservative for correlated
+/// normal z-scores, so the correlation between channels cannot make it fail more often than
+/// alpha; the matched chi-square, exact in its first two moments, underestimates the far tail
+/// that a largest-of-256 test reads). `p` is the smaller p-value, Sidak-corrected for the two.
+struct BlockComparison {
+  double sum = 0, sum_p = 1, sum_dof = 0;  // sum over blocks, its p-value and h
+  int blocks = 0;
+  double max_z = 0, max_p = 1;  // largest |z|, its p-value over all blocks and channels
+  int max_block = -1;
+  double p = 1;
+  double ref_scale = 0;
+  double mean_rel_se = 0;  // a block's standard error over its mean, averaged: the resolution
+  std::array<double, 3> channel_sum{};  // per channel sum of z^2 over blocks (diagnostics)
+};
+
+BlockComparison compare_blocks(const PooledRender& ours, const Image& ref, double noise,
+                               double ref_spp, int b) {
   BlockComparison r;
-  double rel = 0;
+  const size_t n_pix = ours.var.size();
+  // The reference's per-pixel variance: ours per sample (x spp) times ref_factor, chosen so
+  // that its mean over pixels and channels is noise^2.
+  double per_sample = 0;
+  for (size_t i = 0; i < n_pix; ++i)
+    for (int c = 0; c < 3; ++c) per_sample += ours.var[i][c] * ours.spp;
+  per_sample /= 3.0 * n_pix;
+  const double ref_factor = per_sample > 0 ? noise * noise / per_sample : 0;
+  r.ref_scale = ref_factor * ref_spp;
+  double rel = 0, mean_total = 0, var_total = 0;
   int rel_n = 0;
+  int tests = 0;
   for (int by = 0; by + b <= ref.height; by += b)
     for (int bx = 0; bx + b <= ref.width; bx += b) {
-      ++r.blocks;
-      for (int c = 0; c < 3; ++c) {
-        double ours = 0, theirs = 0, var = 0;
-        for (int y = by; y < by + b; ++y)
-          for (int x = bx; x < bx + b; ++x) {
-            ours += film.value(x, y)[c];
-            var += film.variance_of_mean(x, y)[c];
-            theirs += ref.at(x, y, c);
+      double diff[3] = {0, 0, 0}, var[3] = {0, 0, 0}, theirs[3] = {0, 0, 0};
+      double sub[6] = {0, 0, 0, 0, 0, 0};
+      for (int y = by; y < by + b; ++y)
+        for (int x = bx; x < bx + b; ++x) {
+          const size_t i = static_cast<size_t>(y) * ours.width + x;
+          for (int c = 0; c < 3; ++c) {
+            diff[c] += ours.mean[i][c] - ref.at(x, y, c);
+            var[c] += ours.var[i][c];
+            theirs[c] += ref.at(x, y, c);
           }
-        const double n = static_cast<double>(b) * b;
-        const double se = std::sqrt(var / (n * n) + ref_noise * ref_noise / n);
-        const double z = (ours - theirs) / n / se;
-        r.chi2[c] += z * z;
-        r.max_z = std::max(r.max_z, std::fabs(z));
-        if (theirs > 0) rel += se / (theirs / n), ++rel_n;
+          for (int j = 0; j < 6; ++j) sub[j] += ours.sub_cov[i][j];
+        }
+      const double n = static_cast<double>(b) * b;
+      double s = 0, tr = 0, tr2 = 0;  // the block's statistic, tr(R), tr(R^2)
+      bool has[3] = {false, false, false};
+      for (int c = 0; c < 3; ++c) {
+        const double v = var[c] * (1 + ref_factor * ours.spp) / (n * n), d = diff[c] / n;
+        if (v == 0) {
+          // Exactly 0 in ours with no variance: the reference must be 0 there too.
+          EXPECT_EQ(d, 0) << "block at " << bx << "," << by << " channel " << c
+                          << ": no noise to explain the difference";
+          continue;
+        }
+        has[c] = true;
+        const double z2 = d * d / v;
+        s += z2;
+        ++tests;
+        if (std::sqrt(z2) > r.max_z) r.max_z = std::sqrt(z2), r.max_block = r.blocks;
+        r.channel_sum[c] += z2;
+        tr += 1, tr2 += 1;
+        if (theirs[c] > 0) rel += std::sqrt(v) / (theirs[c] / n), ++rel_n;
       }
+      for (int j = 3; j < 6; ++j) {
+        const int p = kPair[j][0], q = kPair[j][1];
+        const double d = std::sqrt(sub[p] * sub[q]);
+        if (!has[p] || !has[q] || !(d > 0)) continue;
+        const double rho = std::clamp(sub[j] / d, -1.0, 1.0);
+        tr2 += 2 * rho * rho;  // tr(R^2) = sum of all squared entries
+      }
+      ++r.blocks;
+      if (tr == 0) continue;
+      r.sum += s;
+      mean_total += tr;
+      var_total += 2 * tr2;
     }
-  for (int c = 0; c < 3; ++c) r.chi2_p[c] = test::chi2_survival(r.chi2[c], r.blocks);
-  r.max_z_p = 1 - std::pow(1 - test::z_two_sided_p(r.max_z), 3.0 * r.blocks);
+  if (mean_total > 0) {
+    const double g = var_total / (2 * mean_total);
+    r.sum_dof = 2 * mean_total * mean_total / var_total;
+    r.sum_p = test::chi2_survival(r.sum / g, r.sum_dof);
+  }
+  r.max_p = 1 - std::pow(1 - test::z_two_sided_p(r.max_z), static_cast<double>(tests));
+  r.p = 1 - std::pow(1 - std::min(r.sum_p, r.max_p), 2.0);
   r.mean_rel_se = rel_n ? rel / rel_n : 0;
   return r;
 }
 
-/// `path` (independent samples, as the reference used: the per-pixel variance estimate is
-/// then an unbiased estimate of the squared error; with QMC it would overstate it) against a
-/// reference of the same scene in blocks of b x b pixels.
-BlockComparison path_against(const SceneData& data, const Image& ref, double ref_noise,
-                             uint32_t spp, uint64_t seed, int b) {
-  Camera cam = data.cameras.front();
-  Scene scene{SceneData(data)};
-  RenderOptions opt;
-  opt.method = Method::Path;
-  opt.spp = spp;
-  opt.seed = seed;
-  opt.sampler = SamplerKind::Independent;
-  RenderResult res = render_scene(scene, cam, ref.width, ref.height, opt);
-  return compare_blocks(res.film, ref, ref_noise, b);
+/// A reference: the image, its noise figure and its samples per pixel.
+struct Reference {
+  Image image;
+  double noise = 0, spp = 0;
+};
+
+BlockComparison path_against(const SceneData& data, const Reference& ref, uint32_t spp,
+                             uint64_t seed, int b, int parts = 4) {
+  return compare_blocks(render_pooled(data, ref.image.width, ref.image.height, spp, seed, parts),
+                        ref.image, ref.noise, ref.spp, b);
 }
 
-/// The chi-square per channel (alpha 0.01, Sidak over the 3) and the largest block |z| (alpha
-/// 0.01 over every block and channel) accept; `resolution`: a block's standard error is below
-/// that fraction of its mean, on average.
+/// The comparison accepts at kAlpha; `resolution`: a block's standard error is below that
+/// fraction of its mean, on average (power).
 void expect_agreement(const BlockComparison& r, double resolution) {
-  const double alpha = test::sidak(kAlpha, 3);
-  for (int c = 0; c < 3; ++c)
-    EXPECT_GT(r.chi2_p[c], alpha) << "channel " << c << ": chi-square " << r.chi2[c] << " over "
-                                  << r.blocks << " blocks";
-  EXPECT_GT(r.max_z_p, kAlpha) << "largest block |z| " << r.max_z;
+  EXPECT_GT(r.p, kAlpha) << "sum of block statistics " << r.sum << " (p = " << r.sum_p
+                         << "), largest |z| " << r.max_z << " in block " << r.max_block
+                         << " (p = " << r.max_p << " over " << r.blocks
+                         << " blocks); per channel sum of z^2: " << r.channel_sum[0] << ", "
+                         << r.channel_sum[1] << ", " << r.channel_sum[2];
   EXPECT_LT(r.mean_rel_se, resolution) << "too noisy to be a test";
 }
 
-TEST(CornellDiffuse, PathMatchesMitsubaReference) {
-  // Reference: 256x256, 7680 spp, own RMSE 0.0030 (refs/README.md). Blocks of 16x16: 256
-  // blocks, a block's standard error 1.8% of its mean; the chi-square pools them. Over seeds
-  // 1-5 and 77 the chi-square p-values were 0.14-0.79 (red), 0.70-1 (green), 1 (blue: the
-  // one noise figure of the reference overstates its blue noise, so blue is tested leniently)
-  // and the largest-|z| p-values 0.33-0.96.
+/// The cornell-diffuse reference (refs/README.md: 256x256, 7680 spp, own RMSE 0.0030).
+Reference cornell_diffuse_reference() {
   const std::string dir = std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/cornell-diffuse/";
-  const Image ref = read_image(dir + "cornell-diffuse.exr");
-  ASSERT_GE(ref.channels.size(), 3u);
-  expect_agreement(path_against(load_gltf(dir + "cornell-diffuse.gltf"), ref, 0.0030, 32, 77, 16),
-                   0.025);
+  Reference r{read_image(dir + "cornell-diffuse.exr"), 0.0030, 7680};
+  EXPECT_GE(r.image.channels.size(), 3u);
+  return r;
 }
 
-// The default scene, glass and mirror spheres included, against a Mitsuba render of it
-// (tests/data/refs/cornell-box-64.json: 64x64, 65536 spp, made by bench/mitsuba_reference.py):
+/// The default scene's reference (tests/data/refs/cornell-box-64.json: 64x64, 65536 spp, made
+/// by bench/mitsuba_reference.py), with its noise figure and spp from the JSON.
+Reference cornell_box_reference() {
+  const std::string dir = std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/";
+  std::ifstream meta_file(dir + "cornell-box-64.json");
+  EXPECT_TRUE(meta_file) << "missing " << dir << "cornell-box-64.json";
+  const nlohmann::json meta = nlohmann::json::parse(meta_file);
+  Reference r{read_image(dir + "cornell-box-64.exr"), meta["noise_rmse"].get<double>(),
+              meta["spp"].get<double>()};
+  EXPECT_GE(r.image.channels.size(), 3u);
+  return r;
+}
+
+SceneData cornell_diffuse_scene() {
+  return load_gltf(std::string(CAUSTIC_SOURCE_DIR) +
+                   "/tests/data/refs/cornell-diffuse/cornell-diffuse.gltf");
+}
+
+// The shared reference's image carries no variance layer, only its noise figure (see
+// compare_blocks). 256x256 at 32 spp (4 sub-renders of 8) in blocks of 16x16: 256 blocks, a
+// block's standard error 1.8% of its mean. Seed 1 is not a chosen seed: over seeds 1-20 the
+// p-values are uniform (docs/testing.md; MitsubaCalibration below), and a 1% error in the MIS
+// weight gives p = 0.
+TEST(CornellDiffuse, PathMatchesMitsubaReference) {
+  const BlockComparison r =
+      path_against(cornell_diffuse_scene(), cornell_diffuse_reference(), 32, 1, 16);
+  std::printf("cornell-diffuse: p %.4f (sum %.4f, largest %.4f), reference noise scale %.3f\n", r.p,
+              r.sum_p, r.max_p, r.ref_scale);
+  expect_agreement(r, 0.025);
+}
+
+// The default scene, glass and mirror spheres included, against a Mitsuba render of it:
 // ideal reflection, refraction with Fresnel and total internal reflection, and the caustic
 // under the glass sphere, as an independent renderer computes them. The same comparison
 // rejects the scene with the mirror's reflectance lowered from 0.9 to 0.85: it can fail.
-// Caveat: light reaching the ceiling and floor through the spheres (L S+ D paths, found only
-// when a BSDF sample happens to hit the light through them) makes the path tracer's block
-// means heavy-tailed: most renders come out a little low, with too small a variance
-// estimate, so these p-values are not calibrated. Measured over seeds 1-5 and 78 at this
-// configuration: chi-square p-values 0.005-0.77 (red), all above the threshold 0.0033;
-// largest-|z| p-values 0.004-0.92, one (seed 3, z = -3.9) below the threshold 0.01. Seed 78
-// gives 0.19 and 0.045. At 256 spp in 8x8 blocks four of six seeds failed, always low.
+// 1024 spp (4 sub-renders of 256) in blocks of 16x16. The light that reaches the ceiling and
+// floor through the spheres (L S+ D, found only when a BSDF sample hits the light through them)
+// makes the block means skewed, but at this sample count the test is calibrated: over seeds
+// 1-20 none fell below alpha and the p-values are uniform (docs/testing.md).
 TEST(CornellBox, PathMatchesMitsubaReference) {
-  const std::string dir = std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/";
-  std::ifstream meta_file(dir + "cornell-box-64.json");
-  ASSERT_TRUE(meta_file) << "missing " << dir << "cornell-box-64.json";
-  const double noise = nlohmann::json::parse(meta_file)["noise_rmse"].get<double>();
-  const Image ref = read_image(dir + "cornell-box-64.exr");
+  const Reference ref = cornell_box_reference();
   SceneData data = load_gltf(test::scene_path("cornell-box"));
-  expect_agreement(path_against(data, ref, noise, 1024, 78, 16), 0.01);
+  const BlockComparison r = path_against(data, ref, 1024, 1, 16);
+  std::printf("cornell-box: p %.4f (sum %.4f, largest %.4f), reference noise scale %.3f\n", r.p,
+              r.sum_p, r.max_p, r.ref_scale);
+  expect_agreement(r, 0.01);
   bool found = false;
   for (Material& m : data.materials)
     if (m.kind == MaterialKind::Mirror) m.base_color = Color(0.85f), found = true;
   ASSERT_TRUE(found);
-  const BlockComparison dimmer = path_against(data, ref, noise, 1024, 78, 16);
-  EXPECT_LT(std::min({dimmer.chi2_p[0], dimmer.chi2_p[1], dimmer.chi2_p[2], dimmer.max_z_p}),
-            kAlpha)
+  EXPECT_LT(path_against(data, ref, 1024, 1, 16).p, kAlpha)
       << "a mirror 5% too dark went unnoticed";
+}
+
+// Calibration of the two comparisons above (about 20 x their time, so not part of the suite:
+// run with --gtest_also_run_disabled_tests --gtest_filter='MitsubaCalibration.*'): over seeds
+// 1..20 it prints every p-value and expects them uniform, as calibrated p-values are
+// (Kolmogorov-Smirnov, alpha 0.01) with at most 2 of the 20 below kAlpha (binomial: P(X >= 3)
+// = 0.001 at the stated alpha). docs/testing.md has the measured table.
+double ks_uniform_p(std::vector<double> p) {
+  std::sort(p.begin(), p.end());
+  const double n = static_cast<double>(p.size());
+  double d = 0;
+  for (size_t i = 0; i < p.size(); ++i) d = std::max({d, (i + 1) / n - p[i], p[i] - i / n});
+  // Asymptotic Kolmogorov distribution with Stephens' small-sample correction.
+  const double t = (std::sqrt(n) + 0.12 + 0.11 / std::sqrt(n)) * d;
+  double q = 0;
+  for (int j = 1; j < 100; ++j) q += 2 * (j % 2 ? 1 : -1) * std::exp(-2.0 * j * j * t * t);
+  return std::clamp(q, 0.0, 1.0);
+}
+
+void calibrate(const char* what, const SceneData& data, const Reference& ref, uint32_t spp, int b) {
+  std::vector<double> ps;
+  int fails = 0;
+  for (uint64_t seed = 1; seed <= 20; ++seed) {
+    const BlockComparison r = path_against(data, ref, spp, seed, b);
+    std::printf(
+        "%s seed %2llu: p %.4f (sum %.1f, %.1f dof: p %.4f; largest |z|: block %d, %.2f: p %.4f); "
+        "per channel sum of z^2 %.1f, %.1f, %.1f over %d blocks\n",
+        what, static_cast<unsigned long long>(seed), r.p, r.sum, r.sum_dof, r.sum_p, r.max_block,
+        r.max_z, r.max_p, r.channel_sum[0], r.channel_sum[1], r.channel_sum[2], r.blocks);
+    std::fflush(stdout);
+    ps.push_back(r.p);
+    fails += r.p <= kAlpha;
+  }
+  const double ks = ks_uniform_p(ps);
+  std::printf("%s: %d of 20 below %.2f; Kolmogorov-Smirnov p %.3f\n", what, fails, kAlpha, ks);
+  EXPECT_LE(fails, 2) << what;
+  EXPECT_GT(ks, 0.01) << what;
+}
+
+TEST(MitsubaCalibration, DISABLED_TwentySeeds) {
+  calibrate("cornell-diffuse", cornell_diffuse_scene(), cornell_diffuse_reference(), 32, 16);
+  calibrate("cornell-box", load_gltf(test::scene_path("cornell-box")), cornell_box_reference(),
+            1024, 16);
 }
 
 TEST(Determinism, SameSeedSameImageAcrossThreadCounts) {
@@ -506,7 +697,9 @@ TEST(AllMethods, FiniteOnEveryShippedScene) {
       for (int y = 0; y < 24; ++y)
         for (int x = 0; x < 24; ++x) {
           Color v = r.film.value(x, y);
-          ASSERT_TRUE(is_finite(v) && min_component(v) >= 0) << name << " " << method_name(m);
+          ASSERT_TRUE(is_finite(v)) << name << " " << method_name(m) << " pixel " << x << "," << y;
+          ASSERT_GE(min_component(v), 0)
+              << name << " " << method_name(m) << " pixel " << x << "," << y;
           sum += average(v);
         }
       EXPECT_GT(sum, 0) << name << " " << method_name(m) << " rendered black";
