@@ -229,7 +229,8 @@ Color seen(const Scene& scene, const Lightmaps& maps, Vec3 o, Vec3 d, LightmapLa
 // lightmap is stored per side). The floor, ceiling and side walls run under the wall in one
 // chart, so the texels straddling it mix both rooms: in the dark room's inside corner the
 // lightmap reads light within two texels of the wall only (exactly zero beyond), and the dark
-// floor's mean stays under 1.5% of the lit floor's (measured 0.6% at 30.5 texels/m).
+// floor's mean stays under 1.5% of the lit floor's (measured 0.6% at 30.5 texels/m). A fixed
+// bound: the leak is the bias of texels that straddle the wall, not noise.
 TEST(Lightmaps, NoLeakThroughWallsAndBoundedAtTheInsideCorner) {
   Scene scene(two_rooms());
   ShootResult shot = shoot(scene, 200000);
@@ -449,7 +450,10 @@ TEST(Lightmaps, BakeIsIdenticalAtOneAndTwoThreads) {
 // The lightmap method and pm's lightmap gather source against a 1024-spp path render of the
 // diffuse Cornell box (32x32, 16 spp): the lightmap method's relMSE falls as photons grow and
 // ends below 0.004; the gather source's stays below 0.003 (the path reference's own relMSE
-// is about 4e-4).
+// is about 4e-4). Fixed bounds: both methods are biased (density estimation, texel
+// resolution), so there is no equality to test at an alpha; the bounds sit above the spread
+// over seeds: over render seeds 3-6 (path reference 99-102) the lightmap method's relMSE went
+// 0.0037-0.0041 -> 0.0015-0.0019 -> 0.0010-0.0014, the gather source's 0.0015-0.0017.
 TEST(LightmapRender, LightmapMethodAndGatherSourceApproachPath) {
   Scene scene(load_gltf(test::scene_path("cornell-diffuse")));
   const Camera& cam = scene.data().cameras[0];

@@ -1,14 +1,20 @@
-// Photon mapping (`pm`, `pm-direct`) against exact answers and against long `path` renders:
+// Photon mapping (`pm`, `pm-direct`) against exact answers, Mitsuba's references and `path`:
 // - furnaces (a = 0.5, 0.95): within a bias bound of 1/(1-a) that tightens as photons grow
 //   (99% t-intervals over 6 seeds: the photon maps' own noise is part of the error);
-// - diffuse Cornell box and the default scene: relative MSE against a 4096-spp `path`
-//   render below a threshold, and decreasing as photons and gather rays grow;
+// - diffuse Cornell box and the default scene: relative MSE against Mitsuba's references
+//   (tests/data/refs) below a threshold, and decreasing as photons and gather rays grow;
 // - the irradiance cache against brute-force gathering: small difference, far fewer gathers;
 // - hard cases: a wall between a lit and a dark room (light leaks), a light inside a glass
 //   sphere, total internal reflection (the glass furnace), a tiny very bright light,
 //   albedo 0.99; determinism across thread counts; the components; the command line.
-// Thresholds were set from measured values with a margin (docs/pm.md lists them); each test
-// fails for an error of a few percent, and the "able to fail" notes say what breaks it.
+// Why most bounds here are fixed: pm is biased at any finite photon count (density estimation
+// blurs, the irradiance cache and the shadow map approximate), so "pm equals the exact answer"
+// is no null hypothesis a test could accept at a stated alpha. What the tests bound is the
+// size of that bias together with pm's noise: where the truth is known and seeds are cheap, a
+// 99% t-interval over seeds must lie within the bound (furnaces, glass furnace); elsewhere
+// the bound was set above the values measured over four seeds (the test's and three others:
+// docs/pm.md lists them), so that it rests on no chosen seed. Each test fails for an error of
+// a few percent, and the "able to fail" notes say what breaks it.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -17,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_util.h"
+#include "core/image_io.h"
 #include "render_util.h"
 #include "scene_builder.h"
 #include "stats.h"
@@ -127,7 +134,7 @@ TEST(PmFurnace, DirectVariantNinetyFive) {
 }
 
 // ---------------------------------------------------------------------------------------
-// Against long path renders
+// Against the Mitsuba references
 
 struct Ladder {
   uint64_t photons;
@@ -135,44 +142,86 @@ struct Ladder {
 };
 constexpr Ladder kLadder[] = {{20000, 2, 8}, {80000, 4, 16}, {320000, 8, 32}};
 
-// relMSE of pm (64 spp, cache on) against a 4096-spp path render of the same 32x32 view.
-// The path reference's own relMSE is about 1e-4 (its 256-spp relMSE is 1.2e-3 / 16), small
-// beside the thresholds. Each rung must improve on the last (photon bias and gather noise
-// fall, next-event noise is the same: the same sampler dimensions).
-void check_ladder(const std::string& name, double final_threshold) {
+/// A Mitsuba reference (tests/data/refs) box-filtered down to w x w: with a box pixel filter a
+/// pixel of the small image is exactly the mean of the pixels it covers, so this is the
+/// reference at w x w with (its width / w)^2 times its samples per pixel.
+Image reference_at(const std::string& file, int w) {
+  const Image big = read_image(std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/" + file);
+  const int f = big.width / w;
+  EXPECT_EQ(big.width, f * w);
+  EXPECT_EQ(big.height, f * w);
+  Image r;
+  r.width = r.height = w;
+  r.channels = {"R", "G", "B"};
+  r.pixels.assign(static_cast<size_t>(w) * w * 3, 0.0f);
+  for (int y = 0; y < w; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c) {
+        double sum = 0;
+        for (int j = 0; j < f; ++j)
+          for (int i = 0; i < f; ++i) sum += big.at(x * f + i, y * f + j, c);
+        r.pixels[(static_cast<size_t>(y) * w + x) * 3 + c] = static_cast<float>(sum / (f * f));
+      }
+  return r;
+}
+
+// relMSE of pm (64 spp, cache on, 32x32) against Mitsuba's reference of the same view
+// (cornell-diffuse: 256x256 at 7680 spp, cornell-box: 64x64 at 65536 spp, both box-filtered
+// down to 32x32: 491520 and 262144 spp a pixel; their own relMSE below 1e-5). Each rung must
+// improve on the last (photon bias and gather noise fall, next-event noise is the same: the
+// same sampler dimensions).
+// Why fixed bounds: pm is biased at any finite photon count (density estimation blurs, the
+// cache interpolates), so "pm equals the reference" is no null hypothesis to test at an alpha;
+// the final relMSE is bounded instead, above its spread over seeds. (Against a 4096-spp path
+// render of its own, as this test was, the default scene's relMSE went 0.0015-0.0046 over four
+// seeds, the reference's caustic noise included, and the bound 0.0045 held on three of them.)
+// The last rung's image mean must also be within `mean_tolerance` of the reference's: a
+// missing caustic map (L S+ D) darkens the default scene by 2.4-3.2% but moves its relMSE
+// only to 0.0034-0.0044, within the spread.
+void check_ladder(const std::string& name, const Image& ref, double final_threshold,
+                  double mean_tolerance) {
   Loaded s = load(name);
   constexpr int kW = 32;
-  RenderOptions ro;
-  ro.method = Method::Path;
-  ro.spp = 4096;
-  ro.seed = 999;
-  RenderResult ref = render_scene(*s.scene, s.cam, kW, kW, ro);
-  double prev = 1e30, ref_mean = film_mean(ref.film);
+  double prev = 1e30, ref_mean = 0, mean = 0;
+  for (int y = 0; y < kW; ++y)
+    for (int x = 0; x < kW; ++x) ref_mean += average(ref.rgb(x, y)) / (kW * kW);
   for (const Ladder& l : kLadder) {
     RenderOptions o = pm_options(l.photons, l.theta, l.phi, 64, 3);
     RenderResult r = render_scene(*s.scene, s.cam, kW, kW, o);
     expect_finite(r, name);
-    double e = relative_mse(r.film, ref.film);
-    std::printf("%s: %6llu photons, %ux%u gather: relMSE %.5f, mean %.4f (path %.4f)\n",
+    double e = relative_mse(r.film, ref);
+    std::printf("%s: %6llu photons, %ux%u gather: relMSE %.5f, mean %.4f (reference %.4f)\n",
                 name.c_str(), static_cast<unsigned long long>(l.photons), l.theta, l.phi, e,
                 film_mean(r.film), ref_mean);
     EXPECT_LT(e, prev) << name << ": relMSE did not decrease at " << l.photons << " photons";
     prev = e;
+    mean = film_mean(r.film);
   }
   EXPECT_LT(prev, final_threshold) << name;
+  EXPECT_NEAR(mean / ref_mean, 1.0, mean_tolerance)
+      << name << ": mean " << mean << ", reference " << ref_mean;
 }
 
-// Measured final relMSE: 0.00066 (cornell-diffuse), 0.0028 (cornell-box). Able to fail:
-// dropping the caustic map (the glass sphere's caustic) makes the default scene's 0.0052.
-TEST(PmVsPath, CornellDiffuseLadder) { check_ladder("cornell-diffuse", 0.0015); }
-TEST(PmVsPath, DefaultSceneLadder) { check_ladder("cornell-box", 0.0045); }
+// Measured over pm seeds 3-6, the last rung: relMSE 0.00049-0.00056 and mean 0.1-1.3% low
+// (cornell-diffuse), relMSE 0.00057-0.0031 and mean -0.6% to +0.4% (cornell-box). Able to
+// fail: without the caustic map the default scene's mean is 2.4-3.2% low (seeds 3, 4).
+TEST(PmVsMitsuba, CornellDiffuseLadder) {
+  check_ladder("cornell-diffuse", reference_at("cornell-diffuse/cornell-diffuse.exr", 32), 0.001,
+               0.02);
+}
+TEST(PmVsMitsuba, DefaultSceneLadder) {
+  check_ladder("cornell-box", reference_at("cornell-box-64.exr", 32), 0.0045, 0.015);
+}
 
 // ---------------------------------------------------------------------------------------
 // Irradiance cache
 
 // Same seed, cache on and off at 96x96: the image-level relMSE between them must stay below
 // 2e-3 (the brute-force image's own gather noise is part of it) and the means within 1%;
-// the cache must trace under 15% of the gather rays brute force needs.
+// the cache must trace under 15% of the gather rays brute force needs. Fixed bounds: the
+// cache's difference from brute force is its interpolation error, not noise; over seeds
+// 11-14 the relMSE was 0.00080-0.00087, the means 0.04-0.16% apart, 10.0-10.2% of the
+// gather rays traced, 95.5-95.7% interpolated.
 TEST(PmCache, CloseToBruteForceWithFarFewerGathers) {
   Loaded s = load("cornell-box");
   constexpr int kW = 96;
@@ -294,7 +343,11 @@ TEST(PmHard, WallBetweenRoomsLeakBound) {
 // A small emissive cube inside a glass sphere lights the room only through the glass: next-
 // event estimation is always shadowed, everything comes from the caustic and global maps.
 // Finite and stable: two seeds agree within 5%, and pm's mean is within 10% of a light-
-// traced reference (light tracing handles L S+ D paths well; path tracing does not).
+// traced reference (light tracing handles L S+ D paths well; path tracing does not). Fixed
+// bounds: the first is a stability bound (an estimator that blows up through the glass
+// differs by far more), the second bounds pm's bias through the caustic map. Over seed
+// pairs (1, 2) to (4, 5) the two seeds differed by 0.3-1.6% and pm was 1.2-3.2% below light
+// tracing.
 TEST(PmHard, LightInsideGlassSphere) {
   SceneData d;
   d.materials = {test::lambert(Color(0.7f)), test::lambert(Color(0.0f), Color(200.0f)), glass()};
@@ -357,7 +410,9 @@ TEST(PmHard, TotalInternalReflectionGlassFurnace) {
 }
 
 // A 1 cm square light of the Cornell light's power (radiance 2500 x 20): next-event
-// estimation sees a near point light, photons leave from one spot. pm within 5% of path.
+// estimation sees a near point light, photons leave from one spot. pm within 5% of path: a
+// bias bound (pm's estimate of so concentrated a source is biased low); over seeds 4-7 pm was
+// 2.0-2.6% below path.
 TEST(PmHard, TinyVeryBrightLight) {
   SceneData d;
   d.materials = {test::lambert(Color(0.7f)), test::lambert(Color(0.63f, 0.065f, 0.05f)),
@@ -381,7 +436,8 @@ TEST(PmHard, TinyVeryBrightLight) {
 }
 
 // A closed cube, emission 1, albedo 0.99: L = 1/(1-a) = 100 everywhere; photon paths
-// average 100 bounces. Finite, and within 4% of 100 (edges bias the estimate slightly low).
+// average 100 bounces. Finite, and within 4% of 100: a bias bound (edges bias the estimate
+// low); over seeds 6-9 pm gave 98.2-99.4.
 TEST(PmHard, AlbedoNinetyNine) {
   SceneData d;
   d.materials = {test::lambert(Color(0.99f), Color(1.0f))};
@@ -456,6 +512,8 @@ TEST(PmLayers, ComponentsAddUpToTheImage) {
 }
 
 // The shadow map skips most shadow rays in the Cornell box at a negligible image change.
+// Fixed bounds: the shadow map approximates visibility (a bias, the same seed on and off), the
+// test bounds it; measured 90.5% skipped, relMSE 6e-5, means 0.05% apart.
 TEST(PmShadowMap, SkipsMostShadowRays) {
   Loaded s = load("cornell-diffuse");
   RenderOptions o = pm_options(100000, 4, 16, 16, 12);
