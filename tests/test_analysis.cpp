@@ -140,7 +140,9 @@ int expect_same_analysis(const SceneAnalysis& a, const SceneAnalysis& b, const s
   int differ = 0;
   for (size_t i = 0; i < fa.size(); ++i) {
     differ += fa[i].second != fb[i].second;
-    if (expect_equal) EXPECT_EQ(fa[i].second, fb[i].second) << what << ": pilot." << fa[i].first;
+    if (expect_equal) {
+      EXPECT_EQ(fa[i].second, fb[i].second) << what << ": pilot." << fa[i].first;
+    }
   }
   if (!expect_equal) return differ;
   EXPECT_EQ(a.specular_surfaces, b.specular_surfaces) << what;
