@@ -104,8 +104,9 @@ class GatherCollector final : public PhotonCollector {
   uint8_t reject_;
 };
 
-/// The nearest photon whose stored normal faces n (dot >= threshold) and whose disc (squared
-/// radius `radius2[index]`) contains the query point.
+/// The K nearest photons whose stored normal faces n (dot >= threshold) and whose disc (squared
+/// radius `radius2[index]`) contains the query point, nearest first (ties: lower index first).
+template <size_t K>
 class NearestCovering final : public PhotonCollector {
  public:
   NearestCovering(const PhotonMap& map, const std::vector<float>& radius2, Vec3 n, float threshold,
@@ -116,10 +117,18 @@ class NearestCovering final : public PhotonCollector {
   void add(uint32_t i, float d2) override {
     if (!(d2 <= radius2_[i])) return;
     if (!(dot(map_[i].surface_normal(), n_) >= threshold_)) return;
-    best = i;
-    worst2 = d2;  // the tree reports only photons closer than worst2
+    size_t j = count < K ? count++ : K - 1;
+    for (; j > 0 && (d2 < dist2[j - 1] || (d2 == dist2[j - 1] && i < best[j - 1])); --j) {
+      best[j] = best[j - 1];
+      dist2[j] = dist2[j - 1];
+    }
+    best[j] = i;
+    dist2[j] = d2;
+    if (count == K) worst2 = dist2.back();  // the tree reports only photons closer than worst2
   }
-  std::optional<uint32_t> best;
+  std::array<uint32_t, K> best{};
+  std::array<float, K> dist2{};
+  size_t count = 0;
 
  private:
   const PhotonMap& map_;
@@ -262,50 +271,19 @@ RadiancePhotons RadiancePhotons::build(const PhotonMap& global, float fraction,
 
 std::optional<uint32_t> RadiancePhotons::nearest(Vec3 x, Vec3 n) const {
   if (map_.empty()) return std::nullopt;
-  NearestCovering c(map_, radius2_, n, normal_threshold_, max_radius_ * max_radius_);
+  NearestCovering<1> c(map_, radius2_, n, normal_threshold_, max_radius_ * max_radius_);
   PhotonQuery::search(map_, x, c);
-  return c.best;
+  if (c.count == 0) return std::nullopt;
+  return c.best[0];
 }
 
-/// The k nearest photons whose normal faces n and whose disc contains the query point.
-class NearestCoveringK final : public PhotonCollector {
- public:
-  NearestCoveringK(const PhotonMap& map, const std::vector<float>& radius2, Vec3 n, float threshold,
-                   float max2)
-      : map_(map), radius2_(radius2), n_(n), threshold_(threshold) {
-    worst2 = std::nextafter(max2, kInf);
-  }
-  void add(uint32_t i, float d2) override {
-    if (!(d2 <= radius2_[i])) return;
-    if (!(dot(map_[i].surface_normal(), n_) >= threshold_)) return;
-    size_t j = count < best.size() ? count++ : best.size() - 1;
-    for (; j > 0 && (d2 < dist2[j - 1] || (d2 == dist2[j - 1] && i < best[j - 1])); --j) {
-      best[j] = best[j - 1];
-      dist2[j] = dist2[j - 1];
-    }
-    best[j] = i;
-    dist2[j] = d2;
-    if (count == best.size()) worst2 = dist2.back();
-  }
-  std::array<uint32_t, RadiancePhotons::kVisibleCandidates> best{};
-  std::array<float, RadiancePhotons::kVisibleCandidates> dist2{};
-  size_t count = 0;
-
- private:
-  const PhotonMap& map_;
-  const std::vector<float>& radius2_;
-  Vec3 n_;
-  float threshold_;
-};
-
-std::array<uint32_t, RadiancePhotons::kVisibleCandidates> RadiancePhotons::nearest_candidates(
-    Vec3 x, Vec3 n, size_t& count) const {
-  count = 0;
+RadiancePhotons::Nearest<RadiancePhotons::kVisibleCandidates> RadiancePhotons::nearest_candidates(
+    Vec3 x, Vec3 n) const {
   if (map_.empty()) return {};
-  NearestCoveringK c(map_, radius2_, n, normal_threshold_, max_radius_ * max_radius_);
+  NearestCovering<kVisibleCandidates> c(map_, radius2_, n, normal_threshold_,
+                                        max_radius_ * max_radius_);
   PhotonQuery::search(map_, x, c);
-  count = c.count;
-  return c.best;
+  return {c.best, c.count};
 }
 
 std::optional<Color> RadiancePhotons::lookup(Vec3 x, Vec3 n) const {

@@ -122,16 +122,22 @@ class RadiancePhotons {
   static constexpr size_t kVisibleCandidates = 4;
   template <typename Visible>
   std::optional<Color> lookup_visible(Vec3 x, Vec3 n, Visible visible) const {
-    size_t count = 0;
-    const std::array<uint32_t, kVisibleCandidates> c = nearest_candidates(x, n, count);
-    for (size_t i = 0; i < count; ++i)
-      if (visible(c[i])) return e_[c[i]];
+    for (uint32_t i : nearest_candidates(x, n))
+      if (visible(i)) return e_[i];
     return std::nullopt;
   }
 
  private:
-  /// The up to kVisibleCandidates nearest covering radiance photons, nearest first.
-  std::array<uint32_t, kVisibleCandidates> nearest_candidates(Vec3 x, Vec3 n, size_t& count) const;
+  /// Up to K photon indices, nearest first.
+  template <size_t K>
+  struct Nearest {
+    std::array<uint32_t, K> index{};
+    size_t count = 0;
+    const uint32_t* begin() const { return index.data(); }
+    const uint32_t* end() const { return index.data() + count; }
+  };
+  /// The up to kVisibleCandidates nearest covering radiance photons.
+  Nearest<kVisibleCandidates> nearest_candidates(Vec3 x, Vec3 n) const;
 
   PhotonMap map_;
   std::vector<Color> e_;
