@@ -12,6 +12,9 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(CAUSTIC_NATIVE "Build for this CPU (-march=native); the default is portable x86-64-v2" OFF)
 option(CAUSTIC_BUILD_TESTS "Build the test suite" ON)
 option(CAUSTIC_BUILD_BENCH "Build the benchmarks" ON)
+option(CAUSTIC_FUZZ "Build the libFuzzer harnesses in fuzz/ (needs clang)" OFF)
+set(CAUSTIC_SANITIZE "" CACHE STRING
+    "Sanitizers to build with, e.g. address,undefined (empty: none)")
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-unused-parameter)
 # No fused multiply-add contraction: the path tracer's four-lane code must round exactly as its
@@ -21,6 +24,19 @@ if(CAUSTIC_NATIVE)
   add_compile_options(-march=native)
 elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   add_compile_options(-march=x86-64-v2)
+endif()
+
+if(CAUSTIC_SANITIZE)
+  # Every report is an error: UBSan stops at its first finding as ASan does.
+  add_compile_options(-fsanitize=${CAUSTIC_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${CAUSTIC_SANITIZE})
+endif()
+if(CAUSTIC_FUZZ AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "CAUSTIC_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+endif()
+if(CAUSTIC_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(embree 3 REQUIRED)
@@ -76,4 +92,7 @@ if(CAUSTIC_BUILD_TESTS)
 endif()
 if(CAUSTIC_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(CAUSTIC_FUZZ)
+  add_subdirectory(fuzz)
 endif()

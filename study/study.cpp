@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -45,7 +46,21 @@ int channel_index(const Image& img, const std::string& name) {
   return -1;
 }
 
+/// True when the file starts with OpenEXR's magic number.
+bool is_exr_file(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  unsigned char magic[4] = {};
+  f.read(reinterpret_cast<char*>(magic), 4);
+  return f.gcount() == 4 && magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 &&
+         magic[3] == 0x01;
+}
+
 Reference reference_from_file(const std::string& path, int width, int height) {
+  // Radiance needs floating point: an 8-bit image (PNG, JPEG) is display-referred and clipped.
+  if (!is_exr_file(path))
+    throw invalid_argument(path +
+                           ": the reference must be an OpenEXR image (it holds radiance, "
+                           "W m^-2 sr^-1; an 8-bit image is display-referred)");
   Image img;
   try {
     img = read_image(path);

@@ -67,8 +67,8 @@ TEST(CliStudy, BadFlagsExitTwoWithOneLine) {
   }
 }
 
-// A reference that cannot serve (another size, a truncated EXR) fails before any render:
-// one line naming the file, exit 2, no output folder.
+// A reference that cannot serve (another size, a truncated EXR, an 8-bit PNG) fails before any
+// render: one line naming the file, exit 2, no output folder.
 TEST(CliStudy, BadReferenceFailsBeforeRendering) {
   TempDir cap("caustic-cli-study");
   const std::string small = (cap.path() / "small.exr").string();
@@ -83,9 +83,17 @@ TEST(CliStudy, BadReferenceFailsBeforeRendering) {
     std::ofstream f(truncated, std::ios::binary);
     f.write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
   }
-  for (const auto& [ref, message] : {std::pair{small, std::string("is 8x8 pixels, the study "
-                                                                  "renders 16x16")},
-                                     std::pair{truncated, std::string("cannot read image")}}) {
+  const std::string png = (cap.path() / "reference.png").string();
+  ASSERT_EQ(run_caustic(
+                {"render", "scenes/furnace-0.5/furnace-0.5.gltf", "--width", "16", "--height", "16",
+                 "--spp", "1", "-q", "-o", (cap.path() / "x.exr").string(), "--preview", png},
+                cap.path())
+                .status,
+            0);
+  for (const auto& [ref, message] :
+       {std::pair{small, std::string("is 8x8 pixels, the study renders 16x16")},
+        std::pair{truncated, std::string("cannot read image")},
+        std::pair{png, std::string("must be an OpenEXR image")}}) {
     auto r = run_caustic(
         {"study", "scenes/furnace-0.5/furnace-0.5.gltf", "--width", "16", "--height", "16",
          "--budgets", "30", "--reference", ref, "--out", (cap.path() / "out").string()},
