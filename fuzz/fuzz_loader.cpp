@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -19,9 +20,10 @@ namespace {
 /// of its own so that a buffer's relative URI resolves to nothing we ship.
 const std::string& scratch_path() {
   static const std::string path = [] {
-    char dir[] = "/tmp/caustic-fuzz-loader-XXXXXX";
-    if (!mkdtemp(dir)) std::abort();
-    return std::string(dir) + "/input.gltf";
+    std::string dir =
+        (std::filesystem::temp_directory_path() / "caustic-fuzz-loader-XXXXXX").string();
+    if (!mkdtemp(dir.data())) std::abort();
+    return dir + "/input.gltf";
   }();
   return path;
 }

@@ -85,8 +85,9 @@ std::string loglog(const std::string& title, const std::string& x_label, const s
         y_lo = std::min(y_lo, s.y[i]), y_hi = std::max(y_hi, s.y[i]);
       }
   if (!(x_hi > 0)) x_lo = 1, x_hi = 10, y_lo = 1, y_hi = 10;
-  auto [xa, xb] = log_range(x_lo, x_hi);
-  auto [ya, yb] = log_range(y_lo, y_hi);
+  // (plain variables: clang 14 cannot capture structured bindings in the lambdas below)
+  const std::pair<double, double> xr = log_range(x_lo, x_hi), yr = log_range(y_lo, y_hi);
+  const double xa = xr.first, xb = xr.second, ya = yr.first, yb = yr.second;
   const double pw = kW - kLeft - kRight, ph = kH - kTop - kBottom;
   auto px = [&](double x) { return kLeft + (std::log10(x) - xa) / (xb - xa) * pw; };
   auto py = [&](double y) { return kTop + ph - (std::log10(y) - ya) / (yb - ya) * ph; };
