@@ -236,9 +236,10 @@ std::vector<FlagDef> photon_and_tool_flags() {
       {"--repeats", "", "R",
        "independent renders per method and budget, repeat r with seed S + r, 2..10000", "4"},
       {"--reference", "", "REF.exr",
-       "reference image of the study's size, linear values in any format caustic reads (EXR, "
-       "TIFF, HDR, ...: OpenEXR, stb_image or OpenImageIO); an EXR's variance.R/G/B layer, as "
-       "caustic render --aov variance writes, gives its noise",
+       "reference image of the study's size, linear floating-point values in any format caustic "
+       "reads (EXR, float TIFF, HDR, ...: OpenEXR, stb_image or OpenImageIO; 8- and 16-bit "
+       "images are refused); an EXR's variance.R/G/B layer, as caustic render --aov variance "
+       "writes, gives its noise",
        ""},
       {"--analytic", "", "V",
        "exact radiance of every pixel in W m^-2 sr^-1, >= 0 (e.g. 20 for scenes/furnace-0.95)", ""},

@@ -32,6 +32,9 @@ struct Image {
   /// string attributes of the EXR header (and as metadata in other formats), read back.
   using Metadata = std::vector<std::pair<std::string, std::string>>;
   Metadata metadata;
+  /// Read from a file that stores floating-point values (OpenEXR, Radiance HDR, float TIFF):
+  /// radiance as rendered, not an 8- or 16-bit display-referred picture.
+  bool floating_point = false;
   float at(int x, int y, int c) const {
     return pixels[(static_cast<size_t>(y) * width + x) * channels.size() + c];
   }

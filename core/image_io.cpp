@@ -95,8 +95,10 @@ Image read_exr(const std::string& path) {
   Image img;
   img.width = dw.max.x - dw.min.x + 1;
   img.height = dw.max.y - dw.min.y + 1;
-  for (auto it = file.header().channels().begin(); it != file.header().channels().end(); ++it)
+  for (auto it = file.header().channels().begin(); it != file.header().channels().end(); ++it) {
     img.channels.push_back(it.name());
+    img.floating_point |= it.channel().type != Imf::UINT;  // HALF or FLOAT
+  }
   std::stable_sort(img.channels.begin(), img.channels.end(), channel_before);
   const size_t n = img.channels.size();
   img.pixels.assign(static_cast<size_t>(img.width) * img.height * n, 0.0f);
@@ -130,6 +132,7 @@ Image read_stb(const std::string& path) {
     stbi_image_free(data);
   };
   if (stbi_is_hdr(path.c_str())) {
+    img.floating_point = true;
     if (float* d = stbi_loadf(path.c_str(), &w, &h, &n, 0)) fill(d, 1.0f);
   } else if (stbi_is_16_bit(path.c_str())) {
     if (stbi_us* d = stbi_load_16(path.c_str(), &w, &h, &n, 0)) fill(d, 65535.0f);

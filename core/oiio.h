@@ -28,7 +28,7 @@ class OiioTexture {
 
 /// The plugin's functions. Each throws std::runtime_error naming the file on failure.
 struct OiioApi {
-  static constexpr int kAbi = 1;  // raised whenever this struct changes
+  static constexpr int kAbi = 2;  // raised whenever this struct (or Image) changes
   int abi = kAbi;
   /// Writes R G B of `image` (channels 0..2) into any format OIIO writes, chosen by the
   /// extension of `path`; display formats (8-bit: png, jpg, ...) get the sRGB curve (clamped),

@@ -93,6 +93,7 @@ Image read(const std::string& path) {
   for (const OIIO::ParamValue& p : spec.extra_attribs)
     if (p.type() == OIIO::TypeDesc::STRING)
       img.metadata.emplace_back(p.name().string(), p.get_string());
+  img.floating_point = spec.format.is_floating_point();
   return img;
 }
 

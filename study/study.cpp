@@ -52,6 +52,13 @@ Reference reference_from_file(const std::string& path, int width, int height) {
   } catch (const std::runtime_error& e) {
     throw invalid_argument(std::string("reference: ") + e.what());
   }
+  // Radiance needs floating point: an 8- or 16-bit image (PNG, JPEG) is display-referred and
+  // clipped.
+  if (!img.floating_point)
+    throw invalid_argument(path +
+                           ": the reference must be an OpenEXR image or another floating-point "
+                           "format OpenImageIO reads (TIFF, HDR, ...): it holds radiance, W m^-2 "
+                           "sr^-1; an 8- or 16-bit image is display-referred");
   if (img.width != width || img.height != height)
     throw invalid_argument(path + ": the reference is " + std::to_string(img.width) + "x" +
                            std::to_string(img.height) + " pixels, the study renders " +
