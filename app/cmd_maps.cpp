@@ -5,10 +5,12 @@
 #include <nlohmann/json.hpp>
 
 #include "app/common.h"
+#include "core/digest.h"
 #include "core/image_io.h"
 #include "lightmaps/lightmap.h"
 #include "passes/lightmap.h"
 #include "photon/dump.h"
+#include "photon/map_file.h"
 #include "photon/shoot.h"
 
 namespace caustic::app {
@@ -104,7 +106,8 @@ std::vector<std::string_view> maps_flag_names() {
       {{"--out", "--photons", "--caustic-photons", "--shadow-photons", "--max-emitted",
         "--termination", "--max-depth", "--k", "--caustic-k", "--max-radius", "--filter", "--spp"},
        common_flag_names(),
-       lightmap_flag_names()});
+       lightmap_flag_names(),
+       {"--save"}});
 }
 
 int cmd_maps(const std::vector<std::string>& argv) {
@@ -121,9 +124,11 @@ int cmd_maps(const std::vector<std::string>& argv) {
         stdout);
     return 0;
   }
-  if (!args.has("--out")) throw UsageError("--out DIR is required");
+  const auto save = args.get("--save");
+  if (!args.has("--out") && !save) throw UsageError("--out DIR (or --save FILE) is required");
   const fs::path out_dir = args.text("--out", "");
-  check_output_folder("--out", out_dir.string());
+  if (!out_dir.empty()) check_output_folder("--out", out_dir.string());
+  if (save) check_writable_destination("--save", *save, ".cmap");
   const CommonOptions common = parse_common(args);
   ShootOptions shoot = parse_shoot_options(args, common);
   const PhotonMappingOptions pm;
@@ -149,6 +154,20 @@ int cmd_maps(const std::vector<std::string>& argv) {
   Lightmaps lightmaps = prepare_lightmaps(scene.data(), lightmap_opts, stats, common.quiet);
   const double atlas_seconds = atlas_timer.seconds();
   ShootResult shot = shoot_photons(scene, shoot);
+  if (save) {  // before the maps take the photons (docs/farm.md)
+    MapFile file;
+    file.scene = scene_digest(scene.data(), false);
+    file.shoot = shoot;
+    file.global = shot.global;
+    file.caustic = shot.caustic;
+    file.shadow = shot.shadow;
+    const uint64_t sum = write_map_file(*save, file);
+    std::fprintf(stderr,
+                 "maps: wrote %s (global %zu, caustic %zu, shadow %zu photons; checksum %s)\n",
+                 save->c_str(), shot.global.photons.size(), shot.caustic.photons.size(),
+                 shot.shadow.photons.size(), hex64(sum).c_str());
+    if (out_dir.empty()) return 0;
+  }
   const BakeStats baked = bake_lightmaps(lightmaps, shot.global, stats);
   for (const PhotonSet* s : {&shot.global, &shot.caustic, &shot.shadow})
     if (!s->note.empty()) std::fprintf(stderr, "caustic: note: %s\n", s->note.c_str());

@@ -3,7 +3,9 @@
 #include <cstdio>
 
 #include "app/common.h"
+#include "app/farm.h"
 #include "core/image_io.h"
+#include "core/partial.h"
 #include "passes/pass.h"
 
 namespace caustic::app {
@@ -74,6 +76,7 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   opt.pm = parse_pm_options(args);
   if (args.has("--gather-source") && opt.method != Method::Pm)
     throw UsageError("--gather-source applies to --method pm only");
+  parse_partial_flags(args, opt);  // --crop, --sample-range (docs/farm.md)
   return opt;
 }
 
@@ -86,7 +89,8 @@ std::vector<std::string_view> render_flag_names() {
                {"--preview", "--stats", "--aov"},
                pm_flag_names(),
                map_mode_flag_names(),
-               lightmap_flag_names()});
+               lightmap_flag_names(),
+               {"--crop", "--sample-range", "--load-maps"}});
 }
 
 RenderRequest parse_render(const cli::Args& args) {
@@ -131,6 +135,8 @@ int cmd_render(const std::vector<std::string>& argv) {
     throw UsageError(e.what());
   }
   const Scene& scene = *loaded.scene;
+  check_crop(opt, loaded.size.width, loaded.size.height);
+  load_maps_flag(args, scene, opt);
   if (scene.lights().empty())
     std::fprintf(stderr,
                  "caustic: warning: %s: the scene has no light of non-zero power; the image "
@@ -145,6 +151,7 @@ int cmd_render(const std::vector<std::string>& argv) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
+  check_loaded_maps(args.text("--load-maps", ""), opt);
   RenderResult result = render(scene, camera, opt);
   result.stats.merge(plan_stats);
   result.stats.add_seconds("load", loaded.seconds);
@@ -155,7 +162,12 @@ int cmd_render(const std::vector<std::string>& argv) {
 
   Timer write_timer;
   Image image = result.film.develop();
-  write_exr(output, image);
+  if (opt.partial())  // a part of a split render: what caustic merge needs (core/partial.h)
+    write_partial_exr(output, result.film,
+                      partial_info(args, scene, opt, loaded.size.width, loaded.size.height,
+                                   result.film.splat_paths()));
+  else
+    write_exr(output, image);
   if (preview) write_png(*preview, image);
   result.stats.add_seconds("write", write_timer.seconds());
   result.stats.add_text("output", output);

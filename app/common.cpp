@@ -190,7 +190,7 @@ PhotonMappingOptions parse_pm_options(const cli::Args& args) {
 
 int cmd_flags(const std::vector<std::string>& argv) {
   if (argv.size() != 1)
-    throw UsageError("flags: expected one command (render, maps, bake, inspect or study)");
+    throw UsageError("flags: expected one command (render, maps, merge, bake, inspect or study)");
   const std::string& c = argv[0];
   std::vector<std::string_view> names;
   if (c == "render")
@@ -203,6 +203,8 @@ int cmd_flags(const std::vector<std::string>& argv) {
     names = inspect_flag_names();
   else if (c == "study")
     names = study_flag_names();
+  else if (c == "merge")
+    names = merge_flag_names();
   else
     throw UsageError("flags: unknown command '" + c + "'");
   std::fputs(markdown_flags(c, names).c_str(), stdout);

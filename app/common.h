@@ -120,6 +120,7 @@ StudyRequest parse_study(const cli::Args& args);
 
 int cmd_study(const std::vector<std::string>& argv);
 int cmd_inspect(const std::vector<std::string>& argv);
+int cmd_merge(const std::vector<std::string>& argv);
 /// `caustic flags COMMAND`: that command's flags as the README's Markdown table.
 int cmd_flags(const std::vector<std::string>& argv);
 /// The flag names of each subcommand, in help order (without --help).
@@ -127,6 +128,7 @@ std::vector<std::string_view> render_flag_names();
 std::vector<std::string_view> maps_flag_names();
 std::vector<std::string_view> bake_flag_names();
 std::vector<std::string_view> inspect_flag_names();
+std::vector<std::string_view> merge_flag_names();
 std::vector<std::string_view> study_flag_names();
 
 }  // namespace caustic::app

@@ -62,7 +62,8 @@ std::vector<FlagDef> make_table() {
        "OUT.exr",
        "output image: 32-bit float linear OpenEXR",
        "render.exr",
-       {{"bake", "baked.gltf", "bake writes a scene (OUT.gltf), its lightmaps beside it"}}},
+       {{"bake", "baked.gltf", "bake writes a scene (OUT.gltf), its lightmaps beside it"},
+        {"merge", "merged.exr", ""}}},
       {"--out",
        "",
        "DIR",
@@ -77,6 +78,23 @@ std::vector<FlagDef> make_table() {
        "extra EXR layers, comma separated: albedo, normal, depth, variance (of each pixel's "
        "mean); photon-mapping methods also direct, specular, caustic, indirect, cache",
        "none"},
+      // ---- farm rendering (docs/farm.md)
+      {"--crop", "", "x0,y0,x1,y1",
+       "render only this pixel window of the frame (x1, y1 exclusive) into a partial EXR for "
+       "caustic merge (display window: the whole frame; data window: the crop)",
+       "the whole frame"},
+      {"--sample-range", "", "A:B",
+       "render only samples A..B-1 of each pixel (of --spp in all), seeded as in the whole "
+       "render, into a partial EXR for caustic merge",
+       "all samples"},
+      {"--load-maps", "", "FILE",
+       "render with the photon maps of FILE (caustic maps --save) instead of shooting them; "
+       "the file fixes the photon counts",
+       "shoot them"},
+      {"--save", "", "FILE",
+       "also write the shot photons (global, caustic, shadow) to FILE for caustic render "
+       "--load-maps; with --save, --out is optional",
+       ""},
       // ---- the method and its sampling
       {"--method", "", "NAME", methods, std::string(method_name(r.method))},
       {"--spp",

@@ -26,6 +26,7 @@ const char* kTopHelp =
     "  study [SCENE]    bias, variance and efficiency of methods on a scene (see caustic study "
     "--help)\n"
     "  inspect [SCENE]  the scene's inventory, its light path classes and the maps they need\n"
+    "  merge PART...    merge the partial EXRs of a split render (see caustic merge --help)\n"
     "  flags COMMAND    COMMAND's flags as a Markdown table (the README's)\n"
     "\n"
     "SCENE is a .gltf or .glb file; without it, the shipped default scene\n"
@@ -44,9 +45,11 @@ int run(int argc, char** argv) {
   if (command == "bake") return cmd_bake(args);
   if (command == "study") return cmd_study(args);
   if (command == "inspect") return cmd_inspect(args);
+  if (command == "merge") return cmd_merge(args);
   if (command == "flags") return cmd_flags(args);
-  throw UsageError("unknown command '" + command +
-                   "' (expected: render, maps, inspect, bake, study or flags; see caustic --help)");
+  throw UsageError(
+      "unknown command '" + command +
+      "' (expected: render, maps, merge, inspect, bake, study or flags; see caustic --help)");
 }
 
 }  // namespace

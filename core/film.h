@@ -84,16 +84,31 @@ class Film {
   /// available") when bytes_needed exceeds the memory available (core/memory.h).
   static void check_memory(int width, int height, const FilmLayers& layers);
 
+  /// A pixel's accumulators, as a partial render stores them exactly and `caustic merge`
+  /// adds them back (core/partial.h).
+  struct Pixel {
+    double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0}, splat[3] = {0, 0, 0};
+    uint64_t count = 0;
+  };
+  const Pixel& pixel(int x, int y) const { return pixels_[static_cast<size_t>(y) * width_ + x]; }
+  /// Adds another film's accumulators of the same pixel (a part of a split render).
+  void add_pixel(int x, int y, const Pixel& p) {
+    Pixel& px = pixels_[static_cast<size_t>(y) * width_ + x];
+    for (int c = 0; c < 3; ++c) {
+      px.sum[c] += p.sum[c];
+      px.sum2[c] += p.sum2[c];
+      px.splat[c] += p.splat[c];
+    }
+    px.count += p.count;
+  }
+  double splat_paths() const { return splat_paths_; }
+
   Color value(int x, int y) const;
   /// Variance of the pixel's mean (sample variance / count), per channel.
   Color variance_of_mean(int x, int y) const;
   Image develop() const;
 
  private:
-  struct Pixel {
-    double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0}, splat[3] = {0, 0, 0};
-    uint64_t count = 0;
-  };
   struct Aux {
     double albedo[3] = {0, 0, 0}, normal[3] = {0, 0, 0}, depth = 0;
     uint64_t count = 0;

@@ -142,6 +142,11 @@ Image read_stb(const std::string& path) {
 
 }  // namespace
 
+void write_file_atomic(const std::string& path,
+                       const std::function<void(const std::string& tmp)>& write) {
+  write_atomic(path, write);
+}
+
 float linear_to_srgb(float v) {
   v = clamp(v, 0.0f, 1.0f);
   return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;

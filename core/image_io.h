@@ -3,6 +3,7 @@
 // destination only when complete, so no partial output is ever left.
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include "core/film.h"
@@ -16,6 +17,10 @@ void write_png(const std::string& path, const Image& image);
 /// Reads an image (all channels as float; R G B A first, then each layer's channels, so that
 /// Image::rgb is channels 0..2; 8/16-bit files scaled to [0, 1]). Throws std::runtime_error.
 Image read_image(const std::string& path);
+/// Runs write(tmp) on a temporary file beside `path`, then renames it over `path`; on any
+/// failure the temporary file is removed and the error (std::runtime_error) names `path`.
+void write_file_atomic(const std::string& path,
+                       const std::function<void(const std::string& tmp)>& write);
 /// sRGB transfer curve of a linear value in [0, 1].
 float linear_to_srgb(float v);
 

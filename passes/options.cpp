@@ -194,6 +194,12 @@ void RenderOptions::validate() const {
     throw invalid_argument("fractional_threshold must lie in (0, 1)");
   sampler_kind_name(sampler);  // throws for an invalid kind
   if (uses_photon_maps(method)) pm.validate();
+  if (sample_end > 0 && !(sample_begin < sample_end && sample_end <= spp))
+    throw invalid_argument("sample range must satisfy begin < end <= spp");
+  if (partial() && time_budget > 0)
+    throw invalid_argument("a partial render (crop or sample range) needs spp, not a time budget");
+  if (!crop.empty() && method == Method::Light)
+    throw invalid_argument("light tracing splats anywhere in the frame: it cannot render a crop");
 }
 
 }  // namespace caustic

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
@@ -17,6 +18,7 @@
 #include "lightmaps/lightmap.h"
 #include "passes/irradiance_cache.h"
 #include "photon/density.h"
+#include "photon/map_file.h"
 #include "photon/shoot.h"
 
 namespace caustic {
@@ -127,7 +129,18 @@ struct PhotonMappingOptions {
   /// sample, next-event estimation with MIS); rougher ones are gathered (BSDF-sampled,
   /// uncached).
   float glossy_roughness = 0.2f;
+  /// Photons shot earlier (`--load-maps`, photon/map_file.h), used instead of shooting; the
+  /// caller has checked that they fit (scene, seed, sampler, depth, the maps this render uses).
+  std::shared_ptr<const MapFile> loaded_maps;
   void validate() const;  // throws std::invalid_argument naming the field
+};
+
+/// A pixel window [x0, x1) x [y0, y1) of the frame; an empty one (the default) is the whole
+/// frame.
+struct PixelWindow {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+  bool operator==(const PixelWindow&) const = default;
 };
 
 struct RenderOptions {
@@ -148,7 +161,13 @@ struct RenderOptions {
   FilmLayers layers;
   bool quiet = false;       // no progress bar
   PhotonMappingOptions pm;  // photon-mapping methods only
-  void validate() const;    // throws std::invalid_argument naming the field
+  /// A part of a split render (docs/farm.md): only the pixels of `crop` (empty: all), and
+  /// only samples [sample_begin, sample_end) of each (0, 0: all spp). spp stays the whole
+  /// render's count, so each sample is seeded as in the whole render.
+  PixelWindow crop;
+  uint64_t sample_begin = 0, sample_end = 0;
+  bool partial() const { return !crop.empty() || sample_end > 0; }
+  void validate() const;  // throws std::invalid_argument naming the field
 };
 
 }  // namespace caustic

@@ -242,6 +242,9 @@ struct PhotonMapping::Impl {
   /// baked from the global photons, and the kD-trees.
   void shoot(Stats& stats) {
     const bool bake = wants_lightmaps(options.method, po);
+    if (bake && po.loaded_maps)
+      throw std::invalid_argument(
+          "lightmaps cannot be baked from loaded photon maps (a map file holds no hit records)");
     if (bake) maps.lightmaps = prepare_lightmaps(scene.data(), po.lightmap, stats, options.quiet);
     ShootOptions so;
     so.global_photons = po.global_map ? po.global_photons : 0;
@@ -253,8 +256,16 @@ struct PhotonMapping::Impl {
     so.quiet = options.quiet;
     so.record_hits = bake;
     Timer shoot_timer;
-    ShootResult shot = shoot_photons(scene, so);
-    stats.add_seconds("pm: photon shooting", shoot_timer.seconds());
+    ShootResult shot;
+    if (po.loaded_maps) {  // shot earlier (--load-maps): the same photons, in the same order
+      if (po.global_map) shot.global = po.loaded_maps->global;
+      if (po.caustic_map) shot.caustic = po.loaded_maps->caustic;
+      if (po.shadow_map) shot.shadow = po.loaded_maps->shadow;
+      stats.add_seconds("pm: photon maps loaded", shoot_timer.seconds());
+    } else {
+      shot = shoot_photons(scene, so);
+      stats.add_seconds("pm: photon shooting", shoot_timer.seconds());
+    }
     auto map_stats = [&](const char* name, const PhotonSet& set) {
       std::string k = std::string("pm.") + name;
       stats.add(k + ".emitted", static_cast<double>(set.emitted), "photons",

@@ -26,12 +26,24 @@ struct Tile {
   int x0, y0, x1, y1;
 };
 
-std::vector<Tile> make_tiles(int w, int h) {
+/// The tiles covering `window` (a crop, or the whole frame), on the frame's tile grid.
+std::vector<Tile> make_tiles(PixelWindow window) {
   std::vector<Tile> tiles;
-  for (int y = 0; y < h; y += kTile)
-    for (int x = 0; x < w; x += kTile)
-      tiles.push_back({x, y, std::min(x + kTile, w), std::min(y + kTile, h)});
+  for (int y = window.y0; y < window.y1; y += kTile)
+    for (int x = window.x0; x < window.x1; x += kTile)
+      tiles.push_back({x, y, std::min(x + kTile, window.x1), std::min(y + kTile, window.y1)});
   return tiles;
+}
+
+PixelWindow render_window(const PerspectiveCamera& camera, const RenderOptions& options) {
+  const PixelWindow& c = options.crop;
+  if (c.empty()) return {0, 0, camera.width(), camera.height()};
+  if (c.x0 < 0 || c.y0 < 0 || c.x1 > camera.width() || c.y1 > camera.height())
+    throw std::invalid_argument("crop " + std::to_string(c.x0) + "," + std::to_string(c.y0) + "," +
+                                std::to_string(c.x1) + "," + std::to_string(c.y1) +
+                                " lies outside the " + std::to_string(camera.width()) + " x " +
+                                std::to_string(camera.height()) + " frame");
+  return c;
 }
 
 }  // namespace
@@ -82,7 +94,7 @@ class Driver {
         camera_(camera),
         options_(options),
         ctx_{scene, options, pm},
-        tiles_(make_tiles(camera.width(), camera.height())),
+        tiles_(make_tiles(render_window(camera, options))),
         proto_(make_sampler(options.sampler, options.seed, std::max<uint32_t>(options.spp, 1))),
         samplers_([this] { return proto_->clone(); }) {}
 
@@ -230,6 +242,7 @@ class Driver {
 RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
                     const RenderOptions& options) {
   options.validate();
+  render_window(camera, options);  // a crop outside the frame fails before any work
   Film::check_memory(camera.width(), camera.height(), options.layers);
   RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}};
   Timer timer;
@@ -258,10 +271,14 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
     progress.finish();
     result.samples_per_pixel = done;
   } else {
-    Progress progress(label, static_cast<double>(options.spp) * driver.tile_count(), options.quiet);
-    driver.run_round({0, options.spp}, result.film, progress);
+    // A sample range renders samples [begin, end) as the whole render does (same seeds).
+    const uint64_t begin = options.sample_end > 0 ? options.sample_begin : 0;
+    const uint64_t end = options.sample_end > 0 ? options.sample_end : options.spp;
+    const auto count = static_cast<uint32_t>(end - begin);
+    Progress progress(label, static_cast<double>(count) * driver.tile_count(), options.quiet);
+    driver.run_round({begin, count}, result.film, progress);
     progress.finish();
-    result.samples_per_pixel = options.spp;
+    result.samples_per_pixel = count;
   }
   if (options.method == Method::Light)
     result.film.set_splat_scale(static_cast<double>(result.samples_per_pixel) * camera.width() *

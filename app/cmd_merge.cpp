@@ -1,0 +1,147 @@
+// caustic merge: the partial EXRs of a split render (crops, sample ranges, or both) into the
+// image the whole render makes, after checking that they belong together and cover the frame
+// and every sample exactly once (docs/farm.md).
+#include <algorithm>
+#include <cstdio>
+#include <map>
+#include <tuple>
+
+#include "app/common.h"
+#include "core/image_io.h"
+#include "core/partial.h"
+
+namespace caustic::app {
+
+using cli::UsageError;
+
+namespace {
+
+std::string range_text(uint64_t a, uint64_t b) {
+  return std::to_string(a) + ":" + std::to_string(b);
+}
+
+std::string crop_text(const PartialInfo& p) {
+  return std::to_string(p.x0) + "," + std::to_string(p.y0) + "," + std::to_string(p.x1) + "," +
+         std::to_string(p.y1);
+}
+
+/// Usage error unless `b` belongs to the same render as `a`.
+void check_same(const std::string& fa, const PartialInfo& a, const std::string& fb,
+                const PartialInfo& b) {
+  auto differ = [&](const std::string& what, const std::string& va, const std::string& vb) {
+    if (va != vb)
+      throw UsageError("merge: " + fb + " is not a part of the render of " + fa + ": " + what +
+                       " " + vb + " against " + va);
+  };
+  differ("scene digest", a.scene, b.scene);
+  differ("method", a.method, b.method);
+  differ("seed", std::to_string(a.seed), std::to_string(b.seed));
+  differ("frame", std::to_string(a.width) + "x" + std::to_string(a.height),
+         std::to_string(b.width) + "x" + std::to_string(b.height));
+  differ("samples per pixel", std::to_string(a.samples_total), std::to_string(b.samples_total));
+  differ("flags '", a.flags + "'", b.flags + "'");
+  differ("variance layer", a.variance ? "on" : "off", b.variance ? "on" : "off");
+}
+
+}  // namespace
+
+std::vector<std::string_view> merge_flag_names() { return {"--output", "--quiet"}; }
+
+int cmd_merge(const std::vector<std::string>& argv) {
+  const auto specs = command_flags("merge", merge_flag_names());
+  cli::Args args(specs, argv, 1000000);
+  if (args.flag("--help")) {
+    std::fputs(cli::format_help("caustic merge PART.exr PART.exr ... [-o OUT.exr]",
+                                "Merges the partial EXRs of a split render (caustic render --crop "
+                                "or --sample-range)\ninto the image the whole render makes.",
+                                specs)
+                   .c_str(),
+               stdout);
+    return 0;
+  }
+  const std::vector<std::string>& files = args.positionals();
+  if (files.size() < 2)
+    throw UsageError("merge: expected at least two partial renders, got " +
+                     std::to_string(files.size()) + " (one part is not a split render)");
+  const std::string output = args.text("--output", "merged.exr");
+  check_writable_destination("--output", output, ".exr");
+
+  std::vector<Partial> parts;
+  for (const std::string& f : files) {
+    try {
+      parts.push_back(read_partial_exr(f));
+    } catch (const std::runtime_error& e) {
+      throw UsageError(std::string("merge: ") + e.what());
+    }
+    if (parts.size() > 1) check_same(files[0], parts[0].info, f, parts.back().info);
+  }
+  const PartialInfo& first = parts[0].info;
+
+  // Parts of one crop must cover its samples [0, total) once; crops must tile the frame.
+  std::map<std::tuple<int, int, int, int>, std::vector<size_t>> crops;
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const PartialInfo& p = parts[i].info;
+    crops[{p.y0, p.x0, p.y1, p.x1}].push_back(i);
+  }
+  for (auto& [key, list] : crops) {
+    std::sort(list.begin(), list.end(), [&](size_t a, size_t b) {
+      return parts[a].info.sample_begin < parts[b].info.sample_begin;
+    });
+    uint64_t next = 0;
+    size_t prev = list[0];
+    for (size_t i : list) {
+      const PartialInfo& p = parts[i].info;
+      if (p.sample_begin < next)
+        throw UsageError("merge: " + files[prev] + " and " + files[i] + " overlap: samples " +
+                         range_text(parts[prev].info.sample_begin, next) + " and " +
+                         range_text(p.sample_begin, p.sample_end) + " of crop " + crop_text(p));
+      if (p.sample_begin > next)
+        throw UsageError("merge: samples " + range_text(next, p.sample_begin) + " of crop " +
+                         crop_text(p) + " are missing (no part renders them)");
+      next = p.sample_end;
+      prev = i;
+    }
+    if (next != first.samples_total)
+      throw UsageError("merge: samples " + range_text(next, first.samples_total) + " of crop " +
+                       crop_text(parts[prev].info) + " are missing (no part renders them)");
+  }
+  uint64_t area = 0;
+  for (auto a = crops.begin(); a != crops.end(); ++a) {
+    const PartialInfo& pa = parts[a->second[0]].info;
+    area += static_cast<uint64_t>(pa.x1 - pa.x0) * (pa.y1 - pa.y0);
+    for (auto b = std::next(a); b != crops.end(); ++b) {
+      const PartialInfo& pb = parts[b->second[0]].info;
+      if (pa.x0 < pb.x1 && pb.x0 < pa.x1 && pa.y0 < pb.y1 && pb.y0 < pa.y1)
+        throw UsageError("merge: crops " + crop_text(pa) + " (" + files[a->second[0]] + ") and " +
+                         crop_text(pb) + " (" + files[b->second[0]] + ") overlap");
+    }
+  }
+  const uint64_t frame = static_cast<uint64_t>(first.width) * first.height;
+  if (area != frame)
+    throw UsageError("merge: the crops cover " + std::to_string(area) + " of the frame's " +
+                     std::to_string(frame) + " pixels; some are missing");
+
+  FilmLayers layers;
+  layers.variance = first.variance;
+  Film film(first.width, first.height, layers);
+  double splat_paths = 0;
+  for (size_t i : crops.begin()->second) splat_paths += parts[i].info.splat_paths;
+  for (const auto& [key, list] : crops)  // in sample order: the sums do not depend on the
+    for (size_t i : list) {              // order of the command line
+      const Partial& part = parts[i];
+      const PartialInfo& p = part.info;
+      const int w = p.x1 - p.x0;
+      for (int y = p.y0; y < p.y1; ++y)
+        for (int x = p.x0; x < p.x1; ++x)
+          film.add_pixel(x, y, part.pixels[static_cast<size_t>(y - p.y0) * w + (x - p.x0)]);
+    }
+  if (splat_paths > 0) film.set_splat_scale(splat_paths);
+  write_exr(output, film.develop());
+  if (!args.flag("--quiet"))
+    std::fprintf(stderr, "merge: %zu parts (%zu crops) of a %d x %d %s render, %llu spp -> %s\n",
+                 parts.size(), crops.size(), first.width, first.height, first.method.c_str(),
+                 static_cast<unsigned long long>(first.samples_total), output.c_str());
+  return 0;
+}
+
+}  // namespace caustic::app
