@@ -1,0 +1,88 @@
+#!/usr/bin/env bash
+# Renders a scene on a Slurm cluster (docs/farm.md): one job shoots the photon maps (pm
+# methods), a job array renders sample ranges (or crops) of the frame, one task each, and a
+# job that depends on the array merges the parts. Every job runs the same caustic binary on
+# a shared file system.
+#
+# usage: scripts/slurm-render.sh SCENE OUT.exr [options] [-- caustic render flags...]
+#   --parts N        array tasks (default 4)
+#   --split samples|crops  split by sample range (default) or by horizontal bands of rows
+#   --spp N          samples per pixel of the whole render (default 16)
+#   --method NAME    caustic render --method (default pm)
+#   --width W --height H  frame size (required for --split crops; default 512 x 512)
+#   --work DIR       shared folder for the maps and parts (default OUT.parts)
+#   --caustic PATH   the caustic binary (default: caustic on PATH)
+#   --sbatch "ARGS"  extra sbatch arguments (partition, account, time limit)
+#   --maps "FLAGS"   caustic maps flags for the shooting job (photon counts; give --seed,
+#                    --sampler and --max-depth there too when the render flags set them)
+#   --wait           wait for the merge job to finish (sbatch --wait)
+# Prints the job ids. The merged image equals the single-process render with the same flags.
+set -euo pipefail
+
+die() { echo "slurm-render: error: $*" >&2; exit 2; }
+[[ $# -ge 2 ]] || die "usage: scripts/slurm-render.sh SCENE OUT.exr [options] [-- render flags]"
+scene=$1 out=$2
+shift 2
+parts=4 split=samples spp=16 method=pm width=512 height=512 work="" caustic=caustic
+extra_sbatch="" maps_flags="" wait=""
+render_flags=()
+while [[ $# -gt 0 ]]; do
+  case $1 in
+    --parts) parts=$2; shift 2 ;;
+    --split) split=$2; shift 2 ;;
+    --spp) spp=$2; shift 2 ;;
+    --method) method=$2; shift 2 ;;
+    --width) width=$2; shift 2 ;;
+    --height) height=$2; shift 2 ;;
+    --work) work=$2; shift 2 ;;
+    --caustic) caustic=$2; shift 2 ;;
+    --sbatch) extra_sbatch=$2; shift 2 ;;
+    --maps) maps_flags=$2; shift 2 ;;
+    --wait) wait=--wait; shift ;;
+    --) shift; render_flags=("$@"); break ;;
+    *) die "unknown option '$1'" ;;
+  esac
+done
+[[ $parts =~ ^[0-9]+$ && $parts -ge 2 ]] || die "--parts: expected an integer >= 2, got '$parts'"
+[[ $spp =~ ^[0-9]+$ && $spp -ge 1 ]] || die "--spp: expected a positive integer, got '$spp'"
+[[ $split == samples || $split == crops ]] || die "--split: expected samples or crops"
+[[ $split == crops || $spp -ge $parts ]] || die "--parts $parts exceeds --spp $spp"
+[[ -f $scene ]] || die "$scene: no such scene"
+command -v sbatch > /dev/null || die "sbatch not found (is Slurm installed?)"
+work=${work:-$out.parts}
+mkdir -p "$work"
+scene=$(realpath "$scene") work=$(realpath "$work")
+out=$(realpath -m "$out")
+
+q() { printf '%q ' "$@"; }
+common=$(q "$caustic" render "$scene" --method "$method" --spp "$spp" --width "$width" \
+  --height "$height" -q "${render_flags[@]}")
+
+deps=""
+case $method in
+  pm | pm-direct | lightmap)
+    # Shoot once; every task gathers from the same maps (--load-maps).
+    shoot=$(sbatch --parsable $extra_sbatch --job-name=caustic-maps --output="$work/maps.log" \
+      --wrap "$(q "$caustic" maps "$scene" --save "$work/maps.cmap" -q) $maps_flags")
+    echo "maps job: $shoot"
+    deps="--dependency=afterok:$shoot"
+    common+=" --load-maps $(q "$work/maps.cmap")"
+    ;;
+esac
+
+# Task i of N: samples [i*spp/N, (i+1)*spp/N), or rows [i*H/N, (i+1)*H/N).
+task='i=$SLURM_ARRAY_TASK_ID; n='"$parts"'
+if [[ '"$split"' == samples ]]; then
+  a=$(( i * '"$spp"' / n )); b=$(( (i + 1) * '"$spp"' / n )); part="--sample-range $a:$b"
+else
+  a=$(( i * '"$height"' / n )); b=$(( (i + 1) * '"$height"' / n )); part="--crop 0,$a,'"$width"',$b"
+fi
+exec '"$common"' $part -o '"$(q "$work")"'/part-$i.exr'
+array=$(sbatch --parsable $extra_sbatch $deps --array=0-$((parts - 1)) --job-name=caustic-part \
+  --output="$work/part-%a.log" --wrap "bash -c $(q "$task")")
+echo "render array: $array"
+files=()
+for ((i = 0; i < parts; i++)); do files+=("$work/part-$i.exr"); done
+merge=$(sbatch --parsable $wait $extra_sbatch --dependency=afterok:$array --job-name=caustic-merge \
+  --output="$work/merge.log" --wrap "$(q "$caustic" merge "${files[@]}" -o "$out")")
+echo "merge job: $merge -> $out"
