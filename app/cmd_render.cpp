@@ -5,7 +5,9 @@
 #include <optional>
 
 #include "app/common.h"
+#include "app/farm.h"
 #include "core/image_io.h"
+#include "core/partial.h"
 #include "passes/pass.h"
 
 namespace caustic::app {
@@ -76,6 +78,7 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   opt.pm = parse_pm_options(args);
   if (args.has("--gather-source") && opt.method != Method::Pm)
     throw UsageError("--gather-source applies to --method pm only");
+  parse_partial_flags(args, opt);  // --crop, --sample-range (docs/farm.md)
   return opt;
 }
 
@@ -110,7 +113,8 @@ std::vector<std::string_view> render_flag_names() {
                {"--preview", "--stats", "--aov"},
                pm_flag_names(),
                map_mode_flag_names(),
-               lightmap_flag_names()});
+               lightmap_flag_names(),
+               {"--crop", "--sample-range", "--load-maps"}});
 }
 
 RenderRequest parse_render(const cli::Args& args) {
@@ -124,6 +128,11 @@ RenderRequest parse_render(const cli::Args& args) {
   check_image_destination("--output", r.output);
   if (std::filesystem::path(r.output).extension() != ".exr" && args.has("--aov"))
     throw UsageError("--aov: layers need an OpenEXR output (-o OUT.exr), not '" + r.output + "'");
+  if (std::filesystem::path(r.output).extension() != ".exr" && r.options.partial())
+    throw UsageError(
+        "--crop/--sample-range: a partial render is an OpenEXR file (-o PART.exr), "
+        "not '" +
+        r.output + "'");
   r.preview = args.get("--preview");
   if (r.preview) check_writable_destination("--preview", *r.preview, ".png");
   r.stats = args.get("--stats");
@@ -165,6 +174,8 @@ int cmd_render(const std::vector<std::string>& argv) {
   if (request.footprint_textures)
     loaded.scene->filter_textures(loaded.camera, loaded.size.height, opt.spp);
   const Scene& scene = *loaded.scene;
+  check_crop(opt, loaded.size.width, loaded.size.height);
+  load_maps_flag(args, scene, opt);
   if (scene.lights().empty())
     std::fprintf(stderr,
                  "caustic: warning: %s: the scene has no light of non-zero power; the image "
@@ -179,6 +190,7 @@ int cmd_render(const std::vector<std::string>& argv) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
+  check_loaded_maps(args.text("--load-maps", ""), opt);
   RenderResult result = render(scene, camera, opt);
   result.stats.merge(plan_stats);
   result.stats.add_seconds("load", loaded.seconds);
@@ -189,8 +201,14 @@ int cmd_render(const std::vector<std::string>& argv) {
 
   Timer write_timer;
   Image image = result.film.develop();
-  image.metadata = render_metadata(argv, common, opt, result);
-  write_image(output, image);
+  if (opt.partial()) {  // a part of a split render: what caustic merge needs (core/partial.h)
+    write_partial_exr(output, result.film,
+                      partial_info(args, scene, opt, loaded.size.width, loaded.size.height,
+                                   result.film.splat_paths()));
+  } else {
+    image.metadata = render_metadata(argv, common, opt, result);
+    write_image(output, image);
+  }
   if (preview) write_png(*preview, image);
   result.stats.add_seconds("write", write_timer.seconds());
   result.stats.add_text("output", output);

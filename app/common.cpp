@@ -143,17 +143,21 @@ void report(const CommonOptions& common, const Stats& stats,
   if (common.verbose) stats.print(stderr);
 }
 
-std::vector<std::pair<std::string, std::string>> output_metadata(
-    const std::string& command, const std::vector<std::string>& argv, const CommonOptions& common) {
+std::string command_line(const std::string& command, const std::vector<std::string>& argv) {
   std::string line = "caustic " + command;
   for (const std::string& a : argv) {
     const bool plain = !a.empty() && a.find_first_of(" \t'\"\\$") == std::string::npos;
     line += " " + (plain ? a : "'" + a + "'");
   }
+  return line;
+}
+
+std::vector<std::pair<std::string, std::string>> output_metadata(
+    const std::string& command, const std::vector<std::string>& argv, const CommonOptions& common) {
   std::error_code ec;
   const fs::path scene = fs::absolute(common.scene, ec);
   return {{"caustic:version", version_string()},
-          {"caustic:command", line},
+          {"caustic:command", command_line(command, argv)},
           {"caustic:scene", ec ? common.scene : scene.lexically_normal().string()},
           {"caustic:seed", std::to_string(common.seed)}};
 }
@@ -260,7 +264,8 @@ PhotonMappingOptions parse_pm_options(const cli::Args& args) {
 
 int cmd_flags(const std::vector<std::string>& argv) {
   if (argv.size() != 1)
-    throw UsageError("flags: expected one command (render, maps, bake, inspect, study or compare)");
+    throw UsageError(
+        "flags: expected one command (render, maps, merge, bake, inspect, study or compare)");
   const std::string& c = argv[0];
   std::vector<std::string_view> names;
   if (c == "render")
@@ -275,6 +280,8 @@ int cmd_flags(const std::vector<std::string>& argv) {
     names = study_flag_names();
   else if (c == "compare")
     names = compare_flag_names();
+  else if (c == "merge")
+    names = merge_flag_names();
   else
     throw UsageError("flags: unknown command '" + c + "'");
   std::fputs(markdown_flags(c, names).c_str(), stdout);

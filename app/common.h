@@ -74,6 +74,8 @@ std::string render_summary(const Stats& stats);
 /// A rate with an SI prefix and its unit: "9.8 Mrays/s".
 std::string si_rate(double value, const std::string& unit);
 
+/// "caustic COMMAND ARGS...", each argument quoted where a shell would need it.
+std::string command_line(const std::string& command, const std::vector<std::string>& argv);
 /// The metadata every output image carries (caustic:version, caustic:command, caustic:scene,
 /// caustic:seed), from the subcommand's name and arguments.
 std::vector<std::pair<std::string, std::string>> output_metadata(
@@ -139,6 +141,7 @@ StudyRequest parse_study(const cli::Args& args);
 int cmd_study(const std::vector<std::string>& argv);
 int cmd_inspect(const std::vector<std::string>& argv);
 int cmd_compare(const std::vector<std::string>& argv);
+int cmd_merge(const std::vector<std::string>& argv);
 /// `caustic flags COMMAND`: that command's flags as the README's Markdown table.
 int cmd_flags(const std::vector<std::string>& argv);
 /// The flag names of each subcommand, in help order (without --help).
@@ -146,6 +149,7 @@ std::vector<std::string_view> render_flag_names();
 std::vector<std::string_view> maps_flag_names();
 std::vector<std::string_view> bake_flag_names();
 std::vector<std::string_view> inspect_flag_names();
+std::vector<std::string_view> merge_flag_names();
 std::vector<std::string_view> study_flag_names();
 std::vector<std::string_view> compare_flag_names();
 

@@ -30,6 +30,7 @@ const char* kTopHelp =
     "  inspect [SCENE]  the scene's inventory, its light path classes and the maps they need;\n"
     "                   inspect IMAGE.exr: what made an image caustic wrote\n"
     "  compare A B      how two images differ: MSE, relative MSE, means, largest differences\n"
+    "  merge PART...    merge the partial EXRs of a split render (see caustic merge --help)\n"
     "  flags COMMAND    COMMAND's flags as a Markdown table (the README's)\n"
     "\n"
     "SCENE is a .gltf or .glb file; without it, the shipped default scene\n"
@@ -54,10 +55,11 @@ int run(int argc, char** argv) {
   if (command == "study") return cmd_study(args);
   if (command == "inspect") return cmd_inspect(args);
   if (command == "compare") return cmd_compare(args);
+  if (command == "merge") return cmd_merge(args);
   if (command == "flags") return cmd_flags(args);
   throw UsageError("unknown command '" + command +
-                   "' (expected: render, maps, inspect, bake, study, compare or flags; see caustic "
-                   "--help)");
+                   "' (expected: render, maps, merge, inspect, bake, study, compare or flags; see "
+                   "caustic --help)");
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 // destination only when complete, so no partial output is ever left.
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include "core/film.h"
@@ -25,6 +26,10 @@ bool can_write_image(const std::string& path);
 /// files scaled to [0, 1], no transfer curve undone; grey files as R = G = B). Throws
 /// std::runtime_error.
 Image read_image(const std::string& path);
+/// Runs write(tmp) on a temporary file beside `path`, then renames it over `path`; on any
+/// failure the temporary file is removed and the error (std::runtime_error) names `path`.
+void write_file_atomic(const std::string& path,
+                       const std::function<void(const std::string& tmp)>& write);
 /// sRGB transfer curve of a linear value in [0, 1].
 float linear_to_srgb(float v);
 

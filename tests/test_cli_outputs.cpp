@@ -1,7 +1,8 @@
 // What the caustic command prints and writes: -q prints nothing, the default stderr is the
 // progress bars and a short summary (each map decision once), -v everything; images in any
 // format by the extension of -o; EXR headers that record what made the image (caustic inspect
-// prints them); caustic compare's figures and difference image; a TIFF study reference.
+// prints them), merged ones too; caustic compare's figures and difference image; a TIFF study
+// reference.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -112,6 +113,32 @@ TEST_F(CliOutputs, ExrHeaderRecordsWhatMadeItAndInspectPrintsIt) {
   auto flags = run({"inspect", path("m.exr"), "--method", "pm"});
   EXPECT_EQ(flags.status, 2);
   EXPECT_EQ(flags.err_lines().size(), 1u) << flags.err;
+}
+
+TEST_F(CliOutputs, MergedImageRecordsWhatMadeItInAnyFormat) {
+  const std::vector<std::string> base = {"render", "--method", "path", "--seed",   "5", "--spp",
+                                         "4",      "--width",  "12",   "--height", "8", "-q"};
+  ASSERT_EQ(run(with(base, {"--sample-range", "0:2", "-o", path("p0.exr")})).status, 0);
+  ASSERT_EQ(run(with(base, {"--sample-range", "2:4", "-o", path("p1.exr")})).status, 0);
+  auto r = run({"merge", path("p0.exr"), path("p1.exr"), "-o", path("m.exr"), "-q"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  const Image merged = read_image(path("m.exr"));
+  std::map<std::string, std::string> meta(merged.metadata.begin(), merged.metadata.end());
+  EXPECT_EQ(meta["caustic:method"], "path");
+  EXPECT_EQ(meta["caustic:seed"], "5");
+  EXPECT_EQ(meta["caustic:spp"], "4");
+  EXPECT_EQ(meta["caustic:parts"], "2");
+  EXPECT_EQ(meta["caustic:version"].rfind("caustic ", 0), 0u) << meta["caustic:version"];
+  EXPECT_EQ(meta["caustic:command"].rfind("caustic merge ", 0), 0u) << meta["caustic:command"];
+  ASSERT_EQ(run({"inspect", path("m.exr")}).status, 0);
+  EXPECT_NE(out().find("method: path"), std::string::npos) << out();
+  ASSERT_EQ(run({"merge", path("p0.exr"), path("p1.exr"), "-o", path("m.tif"), "-q"}).status, 0);
+  const Image tif = read_image(path("m.tif"));
+  ASSERT_EQ(tif.width, 12);
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 12; ++x)
+      for (int c = 0; c < 3; ++c) ASSERT_EQ(tif.rgb(x, y)[c], merged.rgb(x, y)[c]) << x << " " << y;
 }
 
 TEST_F(CliOutputs, OutputFormatFollowsTheExtension) {
