@@ -52,6 +52,13 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   opt.quiet = common.quiet;
   opt.spp = static_cast<uint32_t>(count_flag(args, "--spp", opt.spp, 1, 10000000));
   opt.time_budget = args.real("--time", 0, 1e-3, 1e7);
+  opt.passes = static_cast<uint32_t>(count_flag(args, "--passes", opt.passes, 1, 1000000));
+  if (auto a = args.get("--alpha")) {
+    opt.alpha = args.real("--alpha", opt.alpha, 0, 1);
+    if (!(opt.alpha > 0)) throw UsageError("--alpha: expected a number in (0, 1], got '" + *a + "'");
+  }
+  if ((args.has("--passes") || args.has("--alpha")) && !renders_in_passes(opt.method))
+    throw UsageError("--passes and --alpha apply to --method pm, pm-direct and sppm only");
   opt.max_depth = max_depth_flag(args);
   opt.rr_depth = static_cast<int>(args.integer("--rr-depth", opt.rr_depth, 1, kMaxPathDepth));
   opt.termination =
@@ -67,7 +74,7 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
     throw UsageError("--fractional-threshold needs --termination fractional");
   if (auto aov = args.get("--aov")) opt.layers = parse_layers(*aov);
   const bool photon_mapping = uses_photon_maps(opt.method);
-  if (opt.layers.any_component() && !photon_mapping)
+  if (opt.layers.any_component() && (!photon_mapping || opt.method == Method::Sppm))
     throw UsageError(
         "--aov: direct, specular, caustic, indirect and cache need --method pm, pm-direct or "
         "lightmap");
@@ -80,7 +87,8 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
 }  // namespace
 
 std::vector<std::string_view> render_flag_names() {
-  return join({{"--output", "--method", "--spp", "--time", "--max-depth", "--rr-depth",
+  return join({{"--output", "--method", "--spp", "--time", "--passes", "--alpha", "--max-depth",
+                "--rr-depth",
                 "--termination", "--fractional-threshold", "--strategy"},
                common_flag_names(),
                {"--preview", "--stats", "--aov"},

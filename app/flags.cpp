@@ -87,8 +87,17 @@ std::vector<FlagDef> make_table() {
        {{"maps", "4", "the views show the maps, not a converged image"}}},
       {"--time", "", "SECONDS",
        "render progressively until this wall-clock budget (seconds) is spent; overrides "
-       "--spp",
+       "--spp (pm, pm-direct, sppm: photon passes of --spp samples each run until it is spent, "
+       "photon shooting, maps and cache inside it) and --passes",
        "off"},
+      {"--passes", "", "N",
+       "pm, pm-direct, sppm: photon passes, 1..1000000, each with fresh photons, radii shrunk "
+       "by the progressive rule and --spp samples per pixel; the image is their mean (pm: 1 = "
+       "one-pass photon mapping)",
+       std::to_string(r.passes)},
+      {"--alpha", "", "A",
+       "pm, pm-direct, sppm: the progressive radius rule's alpha, in (0, 1] (1 keeps the radius)",
+       "2/3"},
       {"--max-depth", "", "D",
        "most scattering events per path, 1.." + max_depth +
            ", or -1: no limit (Russian roulette ends paths; a safety stop at " + max_depth +

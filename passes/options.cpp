@@ -11,7 +11,7 @@ namespace {
 
 using std::invalid_argument;
 
-constexpr std::array<MethodInfo, 7> kMethods = {{
+constexpr std::array<MethodInfo, 8> kMethods = {{
     {Method::Raycast, "raycast", "L D E: emission and direct light at the first hit", false, false,
      false, false},
     {Method::Whitted, "whitted", "L [D] S* E: direct light, recursion through ideal specular",
@@ -28,6 +28,10 @@ constexpr std::array<MethodInfo, 7> kMethods = {{
      true, false, true, false},
     {Method::Lightmap, "lightmap", "pm-direct with indirect light from lightmaps", true, false,
      true, false},
+    {Method::Sppm, "sppm",
+     "stochastic progressive photon mapping: visible points behind S chains, per-pixel radii "
+     "shrinking with every photon pass, next-event estimation",
+     true, false, true, false},
 }};
 
 }  // namespace
@@ -59,6 +63,10 @@ Method parse_method(std::string_view name) {
 std::string_view method_name(Method m) { return method_info(m).name; }
 
 bool uses_photon_maps(Method m) { return method_info(m).photon_maps; }
+
+bool renders_in_passes(Method m) {
+  return m == Method::Pm || m == Method::PmDirect || m == Method::Sppm;
+}
 
 Strategy parse_strategy(std::string_view name) {
   if (name == "mis") return Strategy::Mis;
@@ -193,6 +201,10 @@ void RenderOptions::validate() const {
       !(fractional_threshold > 0 && fractional_threshold < 1))
     throw invalid_argument("fractional_threshold must lie in (0, 1)");
   sampler_kind_name(sampler);  // throws for an invalid kind
+  if (passes < 1) throw invalid_argument("passes must be at least 1");
+  if (passes > 1 && !renders_in_passes(method))
+    throw invalid_argument("passes apply to methods pm, pm-direct and sppm only");
+  validate_alpha(alpha);
   if (uses_photon_maps(method)) pm.validate();
 }
 

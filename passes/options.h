@@ -17,11 +17,12 @@
 #include "lightmaps/lightmap.h"
 #include "passes/irradiance_cache.h"
 #include "photon/density.h"
+#include "photon/progressive.h"
 #include "photon/shoot.h"
 
 namespace caustic {
 
-enum class Method { Raycast, Whitted, Path, Light, Pm, PmDirect, Lightmap };
+enum class Method { Raycast, Whitted, Path, Light, Pm, PmDirect, Lightmap, Sppm };
 
 /// What each method is and what it can use.
 struct MethodInfo {
@@ -45,6 +46,9 @@ std::string_view method_name(Method m);
 /// "raycast, whitted, ... or lightmap" / "raycast | whitted | ...".
 std::string method_list(std::string_view separator, std::string_view last_separator);
 bool uses_photon_maps(Method m);
+/// Whether a method renders in photon passes (--passes, --alpha; under --time until the
+/// budget is spent): pm and pm-direct (progressive photon mapping, docs/pm.md) and sppm.
+bool renders_in_passes(Method m);
 
 /// How `path` samples direct light at non-ideal vertices: light sampling and BSDF sampling
 /// combined by the power heuristic (Mis), light sampling only (Light: emitters reached by a
@@ -134,6 +138,12 @@ struct RenderOptions {
   Method method = Method::Pm;
   uint32_t spp = 16;              // samples per pixel (light: light paths per pixel)
   double time_budget = 0;         // seconds; > 0 renders progressively until spent
+  /// Photon passes (renders_in_passes methods): each shoots fresh photons (seeds from the
+  /// pass index) and renders `spp` samples per pixel (sppm: visible points) with radii shrunk
+  /// by photon/progressive.h; the image is their running mean. 1 = one-pass pm. Under a time
+  /// budget passes run until it is spent and this is ignored.
+  uint32_t passes = 1;
+  double alpha = kDefaultAlpha;  // the progressive rule's alpha, in (0, 1]
   int max_depth = kMaxPathDepth;  // most scattering events per path (default: no limit but
                                   // the safety stop; Russian roulette ends paths)
   int rr_depth = 3;               // bounces before Russian roulette starts

@@ -9,6 +9,7 @@
 // docs/pm.md.
 #include "passes/pm.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -23,6 +24,7 @@
 #include "passes/shading.h"
 #include "photon/density.h"
 #include "photon/photon_map.h"
+#include "photon/progressive.h"
 #include "photon/shadow_vote.h"
 #include "photon/shoot.h"
 
@@ -36,6 +38,8 @@ struct PhotonMapping::Impl {
   bool direct_only = false;      // pm-direct and lightmap: no final gather, no cache
   bool lightmap_method = false;  // --method lightmap: indirect light from the lightmaps
   float glossy_alpha = 0;        // GGX alpha below which a glossy surface is followed like S
+  uint64_t pass = 0;             // progressive photon pass (1-based); 0: one-pass pm
+  float radiance_fraction = 0;   // share of global photons made radiance photons (this pass)
   PhotonMaps maps;
   FinalGather gather;
   std::optional<IrradianceCache> cache;
@@ -234,6 +238,23 @@ struct PhotonMapping::Impl {
     // +0.25/k.
     maps.radiance_est = maps.global_est;
     maps.radiance_est.filter = Filter::Box;
+    radiance_fraction = po.radiance_photon_fraction;
+    if (pass > 0) {
+      // Progressive pm (docs/pm.md): the k-nearest-neighbour radius shrinks by the
+      // closed-form schedule because k does (r^2 ~ k / density), and the radius limit with it,
+      // so that r -> 0 even once k has reached 1. More photons become radiance photons as k
+      // falls, so that their discs (set by k) still cover the surfaces between them.
+      const double scale = progressive_radius2_scale(pass, options.alpha);
+      const auto shrink = [&](EstimateOptions& e, size_t k) {
+        e.k = static_cast<size_t>(std::max(1.0, std::round(static_cast<double>(k) * scale)));
+        e.max_radius = static_cast<float>(maps.max_radius * std::sqrt(scale));
+      };
+      shrink(maps.global_est, po.k);
+      shrink(maps.caustic_est, po.caustic_k);
+      shrink(maps.radiance_est, po.k);
+      radiance_fraction =
+          static_cast<float>(std::min(1.0, po.radiance_photon_fraction / scale));
+    }
     maps.global_est.validate();
     maps.caustic_est.validate();
   }
@@ -291,7 +312,7 @@ struct PhotonMapping::Impl {
     Timer rp_timer;
     Progress progress("radiance photons", 1, options.quiet);
     maps.radiance =
-        RadiancePhotons::build(maps.global, po.radiance_photon_fraction, maps.radiance_est);
+        RadiancePhotons::build(maps.global, radiance_fraction, maps.radiance_est);
     progress.finish();
     stats.add_seconds("pm: radiance photons", rp_timer.seconds());
     stats.add("pm.radiance_photons", static_cast<double>(maps.radiance.size()), "photons",
@@ -308,9 +329,11 @@ struct PhotonMapping::Impl {
 };
 
 PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera,
-                             const RenderOptions& options, Stats& stats, Film* film)
+                             const RenderOptions& options, Stats& stats, Film* film,
+                             uint64_t pass)
     : impl_(std::make_unique<Impl>(scene, camera, options)) {
   Impl& m = *impl_;
+  m.pass = pass;
   m.po.validate();
   m.lightmap_method = options.method == Method::Lightmap;
   m.direct_only = options.method == Method::PmDirect || m.lightmap_method;

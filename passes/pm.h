@@ -38,8 +38,13 @@ class PhotonMapping {
   /// the irradiance-cache overture (pm with the cache on), each with a progress bar unless
   /// options.quiet. Adds the figures of each stage to `stats`; counts cache records in
   /// `film` (its cache layer) when given. Throws std::invalid_argument for invalid options.
+  ///
+  /// `pass` > 0 makes it photon pass `pass` (1-based) of progressive photon mapping: the
+  /// caller gives the pass's seed in options.seed (progressive_pass_seed), and every
+  /// estimate's k and search radius limit shrink by progressive_radius2_scale(pass,
+  /// options.alpha) (docs/pm.md, "Progressive pm"). Pass 1 is the one-pass estimator.
   PhotonMapping(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options,
-                Stats& stats, Film* film);
+                Stats& stats, Film* film, uint64_t pass = 0);
   ~PhotonMapping();
   PhotonMapping(const PhotonMapping&) = delete;
   PhotonMapping& operator=(const PhotonMapping&) = delete;

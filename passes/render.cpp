@@ -13,6 +13,8 @@
 #include "passes/estimators.h"
 #include "passes/pass.h"
 #include "passes/pm.h"
+#include "passes/sppm.h"
+#include "photon/progressive.h"
 
 namespace caustic {
 
@@ -52,6 +54,7 @@ PacketEstimator estimator_for(Method m) {
     case Method::Pm:
     case Method::PmDirect:
     case Method::Lightmap:
+    case Method::Sppm:
       return nullptr;
   }
   return nullptr;
@@ -193,6 +196,9 @@ class Driver {
       }
   }
 
+  /// The maps and cache the next rounds read (progressive pm: a new set per photon pass).
+  void set_pm(const PhotonMapping* pm) { ctx_.pm = pm; }
+
   RayCounts rays() const {
     return {camera_rays_.load(), bounce_rays_.load(), shadow_rays_.load(), gather_rays_.load(),
             skipped_.load()};
@@ -227,6 +233,60 @@ class Driver {
 
 }  // namespace
 
+namespace {
+
+/// Progressive pm (docs/pm.md): photon passes, each with fresh maps (seeds from the pass index,
+/// radii shrunk by photon/progressive.h), radiance photons and cache, and `spp` samples per
+/// pixel that continue the sample sequence; the film's mean over all samples is the running
+/// mean of the passes. Under a time budget the passes, shooting and cache included, run until
+/// it is spent (at least one). The first pass's stage figures go to `stats`.
+uint64_t render_pm_passes(const Scene& scene, const PerspectiveCamera& camera,
+                          const RenderOptions& options, Driver& driver,
+                          std::unique_ptr<PhotonMapping>& pm, RenderResult& result, Timer& timer) {
+  const bool timed = options.time_budget > 0;
+  const uint32_t spp = std::max<uint32_t>(options.spp, 1);
+  Progress progress(std::string(method_name(options.method)) + " passes",
+                    timed ? options.time_budget : static_cast<double>(options.passes),
+                    options.quiet);
+  RenderOptions pass_options = options;
+  Stats scratch;
+  uint64_t pass = 0;
+  double maps_seconds = 0, last = 0;
+  for (;;) {
+    Timer pass_timer;
+    ++pass;
+    pass_options.seed = progressive_pass_seed(options.seed, pass);
+    pass_options.quiet = options.quiet || pass > 1;
+    pm.reset();  // the previous pass's maps and cache go before the next ones are built
+    Timer maps_timer;
+    pm = std::make_unique<PhotonMapping>(scene, camera, pass_options,
+                                         pass == 1 ? result.stats : scratch, &result.film, pass);
+    maps_seconds += maps_timer.seconds();
+    driver.set_pm(pm.get());
+    Progress quiet_progress("", 1, true);
+    driver.run_round({(pass - 1) * spp, spp}, result.film, quiet_progress);
+    last = pass_timer.seconds();
+    if (timed) {
+      progress.set_fraction(timer.seconds() / options.time_budget);
+      if (options.time_budget - timer.seconds() < last) break;
+    } else {
+      progress.add(1);
+      if (pass >= options.passes) break;
+    }
+  }
+  progress.finish();
+  Stats& st = result.stats;
+  st.add("pm.passes", static_cast<double>(pass), "passes", "photon passes");
+  st.add("pm.alpha", options.alpha, "", "progressive alpha");
+  st.add("pm.last_radius_scale", std::sqrt(progressive_radius2_scale(pass, options.alpha)), "",
+         "last pass's search radius / the first's");
+  st.add_seconds("pm: maps and cache, all passes", maps_seconds);
+  st.add("pm.last_pass_seconds", last, "s", "time of the last photon pass");
+  return pass * spp;
+}
+
+}  // namespace
+
 RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
                     const RenderOptions& options) {
   options.validate();
@@ -234,14 +294,42 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
   RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}};
   Timer timer;
   std::string label(method_name(options.method));
+  if (options.method == Method::Sppm) {
+    result.stats.add_text("method", label);
+    SppmResult r = render_sppm(scene, camera, options, result.film, result.stats);
+    const double seconds = timer.seconds();
+    result.samples_per_pixel = r.samples_per_pixel;
+    result.rays = r.rays;
+    Stats& st = result.stats;
+    st.add("width", camera.width(), "px");
+    st.add("height", camera.height(), "px");
+    st.add("samples_per_pixel", static_cast<double>(result.samples_per_pixel), "samples/px",
+           "visible points per pixel, all passes");
+    st.add("rays", static_cast<double>(result.rays.total()), "rays", "rays traced (eye passes)");
+    st.add("camera_rays", static_cast<double>(result.rays.camera), "rays", "camera rays");
+    st.add("bounce_rays", static_cast<double>(result.rays.bounce), "rays", "bounce rays");
+    st.add("shadow_rays", static_cast<double>(result.rays.shadow), "rays",
+           "shadow/connection rays");
+    st.add("rays_per_second", seconds > 0 ? result.rays.total() / seconds : 0.0, "rays/s",
+           "rays per second (eye passes)");
+    st.add("nonfinite_samples", static_cast<double>(r.nonfinite), "samples",
+           "non-finite samples dropped");
+    st.add_seconds("render", seconds);
+    return result;
+  }
   const bool photon_mapping = uses_photon_maps(options.method);
+  const bool in_passes =
+      photon_mapping && renders_in_passes(options.method) &&
+      (options.passes > 1 || options.time_budget > 0);
   if (photon_mapping) result.stats.add_text("method", label);  // first, as for every method
   std::unique_ptr<PhotonMapping> pm;
-  if (photon_mapping)
+  if (photon_mapping && !in_passes)
     pm = std::make_unique<PhotonMapping>(scene, camera, options, result.stats, &result.film);
   Driver driver(scene, camera, options, pm.get());
   Timer image_timer;
-  if (options.time_budget > 0) {
+  if (in_passes) {
+    result.samples_per_pixel = render_pm_passes(scene, camera, options, driver, pm, result, timer);
+  } else if (options.time_budget > 0) {
     Progress progress(label, options.time_budget, options.quiet);
     uint64_t done = 0;
     uint32_t chunk = 1;

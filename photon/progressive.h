@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
+#include <string>
 
 namespace caustic {
 
@@ -31,6 +32,19 @@ inline double progressive_radius2_scale(uint64_t pass, double alpha) {
   if (pass <= 1 || alpha == 1) return 1.0;
   const double i = static_cast<double>(pass);
   return std::exp(std::lgamma(i + alpha) - std::lgamma(1 + alpha) - std::lgamma(i + 1));
+}
+
+/// The seed of photon pass `pass` (1-based): the render's seed for the first pass (one pass is
+/// the one-pass estimator exactly), a hash of (seed, pass) for the others.
+inline uint64_t progressive_pass_seed(uint64_t seed, uint64_t pass) {
+  if (pass <= 1) return seed;
+  auto mix = [](uint64_t x) {
+    x += 0x9e3779b97f4a7c15ULL;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+    return x ^ (x >> 31);
+  };
+  return mix(seed ^ mix(0x7061737300000000ULL + pass));
 }
 
 /// SPPM's statistics of one visible point (Hachisuka and Jensen 2009): photons counted so far

@@ -157,6 +157,25 @@ TEST_F(CliTest, ZeroSamplesPerPixel) {
   expect_usage_error(run_caustic(args, capture_dir_), {"--spp"});
 }
 
+// Progressive photon mapping's flags: --passes 1..1000000, --alpha in (0, 1], both for the
+// methods that render in passes only.
+TEST_F(CliTest, ProgressiveFlags) {
+  for (const char* m : {"pm", "sppm"}) {
+    expect_usage_error(render(kGoodScene, {"--method", m, "--passes", "0"}), {"--passes"});
+    expect_usage_error(render(kGoodScene, {"--method", m, "--passes", "-2"}), {"--passes"});
+    expect_usage_error(render(kGoodScene, {"--method", m, "--alpha", "0"}), {"--alpha", "(0, 1]"});
+    expect_usage_error(render(kGoodScene, {"--method", m, "--alpha", "1.5"}), {"--alpha"});
+    expect_usage_error(render(kGoodScene, {"--method", m, "--alpha", "-0.1"}), {"--alpha"});
+    expect_usage_error(render(kGoodScene, {"--method", m, "--alpha", "nan"}), {"--alpha"});
+    expect_usage_error(render(kGoodScene, {"--method", m, "--alpha", "x"}), {"--alpha"});
+  }
+  expect_usage_error(render(kGoodScene, {"--method", "path", "--passes", "4"}),
+                     {"--passes", "pm, pm-direct and sppm"});
+  expect_usage_error(render(kGoodScene, {"--method", "lightmap", "--alpha", "0.5"}),
+                     {"--alpha", "pm, pm-direct and sppm"});
+  expect_usage_error(render(kGoodScene, {"--method", "sppm", "--aov", "caustic"}), {"--aov"});
+}
+
 TEST_F(CliTest, NegativeWidth) {
   std::vector<std::string> args = {"render", kGoodScene, "-o", output(), "--width",
                                    "-3",     "--height", "16", "--spp",  "1"};

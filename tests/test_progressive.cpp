@@ -1,7 +1,17 @@
-// The progressive photon-mapping rules (photon/progressive.h) against hand-computed values.
+// The progressive photon-mapping rules (photon/progressive.h) against hand-computed values,
+// and the two renderers built on them, progressive pm (--passes, --alpha) and sppm: alpha = 1
+// averaging to the one-pass expectation, the furnaces' exact answer, thread-count invariance,
+// memory flat across passes.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
 
 #include "photon/progressive.h"
+#include "render_util.h"
+#include "stats.h"
 
 namespace caustic {
 namespace {
@@ -57,6 +67,169 @@ TEST(ProgressiveStats, UpdateByHand) {
   progressive_update(f, 7, flux1, 1.0);
   EXPECT_DOUBLE_EQ(f.r2, 1);
   EXPECT_DOUBLE_EQ(f.tau[1], 6);
+}
+
+// ---------------------------------------------------------------------------------------
+// Renders
+
+struct Loaded {
+  Camera cam;
+  std::unique_ptr<Scene> scene;
+};
+Loaded load(const std::string& name) {
+  SceneData data = load_gltf(test::scene_path(name));
+  Camera cam = data.cameras.front();
+  return {cam, std::make_unique<Scene>(std::move(data))};
+}
+
+double film_mean(const Film& f) {
+  double s = 0;
+  for (int c = 0; c < 3; ++c) s += test::image_mean(f, c) / 3;
+  return s;
+}
+
+double stat(const RenderResult& r, const std::string& key) {
+  auto j = r.stats.to_json();
+  return j.contains(key) ? j[key]["value"].get<double>() : -1.0;
+}
+
+RenderOptions progressive_options(Method m, uint64_t photons, uint32_t passes, uint32_t spp,
+                                  uint64_t seed) {
+  RenderOptions o;
+  o.method = m;
+  o.spp = spp;
+  o.seed = seed;
+  o.passes = passes;
+  o.pm.global_photons = photons;
+  o.pm.caustic_photons = 0;  // the test scenes have no ideal specular surface
+  o.pm.caustic_map = false;
+  o.pm.gather_theta = 2;
+  o.pm.gather_phi = 8;
+  return o;
+}
+
+TEST(ProgressivePassSeed, FirstPassKeepsTheSeed) {
+  EXPECT_EQ(progressive_pass_seed(7, 1), 7u);
+  EXPECT_NE(progressive_pass_seed(7, 2), 7u);
+  EXPECT_NE(progressive_pass_seed(7, 2), progressive_pass_seed(7, 3));
+  EXPECT_NE(progressive_pass_seed(7, 2), progressive_pass_seed(8, 2));
+}
+
+// alpha = 1 keeps the radius: 8 passes are 8 independent one-pass estimates, so their mean has
+// the one-pass estimator's expectation (its bias stays: 1000 photons and k = 100 blur the
+// diffuse Cornell box a lot) and an eighth of its variance. 12 one-pass runs (seeds 101..112)
+// against 12 eight-pass runs (seeds 1..12, independent of the first): Welch's t-test of equal
+// means at p > 0.001, and the variance ratio must exceed 1 (if it is 8, as it should be,
+// F(11, 11) < 1/8 has probability 6e-4). Able to fail: passes that reused the first pass's
+// photons (one seed for every pass) keep the full variance and fail the second check.
+TEST(ProgressivePm, AlphaOneAveragesToTheOnePassExpectation) {
+  Loaded s = load("cornell-diffuse");
+  std::vector<double> one, eight;
+  for (uint64_t seed = 1; seed <= 12; ++seed) {
+    RenderOptions a = progressive_options(Method::PmDirect, 1000, 1, 2, 100 + seed);
+    a.pm.k = 100;
+    one.push_back(film_mean(test::render_scene(*s.scene, s.cam, 8, 8, a).film));
+    RenderOptions b = progressive_options(Method::PmDirect, 1000, 8, 2, seed);
+    b.pm.k = 100;
+    b.alpha = 1;
+    RenderResult r = test::render_scene(*s.scene, s.cam, 8, 8, b);
+    EXPECT_EQ(stat(r, "pm.passes"), 8);
+    EXPECT_EQ(stat(r, "pm.last_radius_scale"), 1);
+    eight.push_back(film_mean(r.film));
+  }
+  const test::MeanVar x = test::mean_var(one), y = test::mean_var(eight);
+  std::printf("one pass: %.5f +- %.5f (sd %.5f); 8 passes, alpha 1: %.5f +- %.5f (sd %.5f)\n",
+              x.mean, x.standard_error(), std::sqrt(x.var), y.mean, y.standard_error(),
+              std::sqrt(y.var));
+  EXPECT_GT(test::welch_t_test(one, eight), 0.001);
+  EXPECT_GT(x.var, y.var) << "the passes' mean did not reduce the variance";
+}
+
+// Furnace: every estimate must reach the exact 1/(1-a) as passes grow. Six seeds; the error
+// of the mean over seeds plus its 99% t-interval half-width (4.03 standard errors, 5 dof)
+// must lie below `bound` (relative), set from the measured values in docs/pm.md with a
+// margin of about 2x. Able to fail: counting the direct photons at sppm's visible points
+// (next-event estimation has them) adds 1/(1/(1-a)) of the answer: +50% at a = 0.5.
+void check_progressive_furnace(const std::string& name, double albedo, Method m,
+                               uint64_t photons, uint32_t passes, uint32_t spp, double bound) {
+  Loaded s = load(name);
+  const double exact = 1.0 / (1.0 - albedo);
+  std::vector<double> means;
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    RenderOptions o = progressive_options(m, photons, passes, spp, seed);
+    o.pm.irradiance_cache = false;
+    RenderResult r = test::render_scene(*s.scene, s.cam, 8, 8, o);
+    means.push_back(film_mean(r.film));
+  }
+  const test::MeanVar mv = test::mean_var(means);
+  const double reach = (std::fabs(mv.mean - exact) + 4.03 * mv.standard_error()) / exact;
+  std::printf("%s %s %u passes x %llu photons: mean %.4f (exact %.4f) +- %.4f, reach %.2f%% "
+              "(bound %.2f%%)\n",
+              name.c_str(), std::string(method_name(m)).c_str(), passes,
+              static_cast<unsigned long long>(photons), mv.mean, exact, mv.standard_error(),
+              100 * reach, 100 * bound);
+  EXPECT_LT(reach, bound) << name << " " << method_name(m);
+}
+
+TEST(SppmFurnace, Half) { check_progressive_furnace("furnace-0.5", 0.5, Method::Sppm, 4000, 8, 2, 0.03); }
+TEST(SppmFurnace, NinetyFive) {
+  check_progressive_furnace("furnace-0.95", 0.95, Method::Sppm, 20000, 8, 2, 0.05);
+}
+TEST(ProgressivePmFurnace, Half) {
+  check_progressive_furnace("furnace-0.5", 0.5, Method::Pm, 2000, 6, 2, 0.03);
+}
+TEST(ProgressivePmFurnace, NinetyFive) {
+  check_progressive_furnace("furnace-0.95", 0.95, Method::Pm, 10000, 6, 2, 0.05);
+}
+
+// Bit-identical images with 1 and 2 threads, for both progressive methods (the cache on, for
+// pm: its records are rebuilt every pass).
+TEST(Progressive, SameImageAtAnyThreadCount) {
+  Loaded s = load("cornell-diffuse");
+  for (Method m : {Method::Pm, Method::Sppm}) {
+    RenderOptions o = progressive_options(m, 2000, 3, 2, 5);
+    std::vector<Color> images[2];
+    for (int t = 0; t < 2; ++t) {
+      tbb::global_control c(tbb::global_control::max_allowed_parallelism, t + 1);
+      RenderResult r = test::render_scene(*s.scene, s.cam, 12, 12, o);
+      for (int y = 0; y < 12; ++y)
+        for (int x = 0; x < 12; ++x) images[t].push_back(r.film.value(x, y));
+    }
+    for (size_t i = 0; i < images[0].size(); ++i)
+      for (int c = 0; c < 3; ++c)
+        ASSERT_EQ(images[0][i][c], images[1][i][c]) << method_name(m) << " pixel " << i;
+  }
+}
+
+// sppm's memory: visible points and pixel statistics are allocated once, and each pass's
+// photon map is freed before the next: 2 and 12 passes use the same bytes (up to the few
+// photons by which passes' stored counts differ: a pass stops after the path that reaches
+// its target). Able to fail: keeping every pass's photons grows it 6x.
+TEST(Sppm, MemoryIsFlatAcrossPasses) {
+  Loaded s = load("cornell-diffuse");
+  double bytes[2];
+  int i = 0;
+  for (uint32_t passes : {2u, 12u}) {
+    RenderResult r = test::render_scene(*s.scene, s.cam, 8, 8,
+                                        progressive_options(Method::Sppm, 2000, passes, 1, 3));
+    EXPECT_EQ(stat(r, "sppm.passes"), passes);
+    bytes[i++] = stat(r, "sppm.bytes");
+  }
+  EXPECT_GT(bytes[0], 0);
+  EXPECT_LT(bytes[1], 1.05 * bytes[0]) << bytes[0] << " bytes after 2 passes, " << bytes[1]
+                                       << " after 12";
+}
+
+// sppm's radii shrink with the passes (N grows by alpha M per pass) and stay fixed at
+// alpha = 1.
+TEST(Sppm, RadiusShrinksUnlessAlphaIsOne) {
+  Loaded s = load("cornell-diffuse");
+  RenderOptions o = progressive_options(Method::Sppm, 2000, 4, 1, 3);
+  RenderResult r = test::render_scene(*s.scene, s.cam, 8, 8, o);
+  EXPECT_LT(stat(r, "sppm.mean_radius"), 0.9 * stat(r, "sppm.first_radius"));
+  o.alpha = 1;
+  r = test::render_scene(*s.scene, s.cam, 8, 8, o);
+  EXPECT_DOUBLE_EQ(stat(r, "sppm.mean_radius"), stat(r, "sppm.first_radius"));
 }
 
 }  // namespace

@@ -1,0 +1,336 @@
+// Stochastic progressive photon mapping (see passes/sppm.h and docs/pm.md).
+//
+// Per pass i (1-based):
+//  1. eye pass: each pixel's samples (sample indices (i - 1) spp .. i spp - 1) follow S chains
+//     (and glossy lobes below the glossy threshold, as pm does) to their first non-specular
+//     vertex; emission found on the way and next-event estimation there add to the pixel's
+//     direct sum; the vertex, its throughput and its BSDF become a visible point;
+//  2. photon pass: shoot_photons (photon/shoot.h) with the pass's seed stores the global map's
+//     photons; direct ones (first hits, which next-event estimation counts) are dropped, the
+//     rest go into a kD-tree (photon/photon_map.h);
+//  3. per pixel: every photon within the pixel's radius R of one of its visible points, on
+//     the visible point's front side and on a surface facing the same way, adds
+//     beta f_r Phi to the pass's flux; M and the flux, averaged over the pixel's visible
+//     points, update (N, tau, R) by progressive_update.
+// The pixel's radiance after P passes is direct_sum / (P spp) + tau / (pi R^2 P): each pass's
+// photon powers are already divided by the paths it emitted.
+#include "passes/sppm.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "core/progress.h"
+#include "passes/final_gather.h"
+#include "passes/shading.h"
+#include "photon/density.h"
+#include "photon/photon_map.h"
+#include "photon/progressive.h"
+#include "photon/shoot.h"
+
+namespace caustic {
+
+namespace {
+
+/// A photon counts at a visible point only if its surface's normal (turned to the side it
+/// arrived from) is within acos(0.9) = 25.8 degrees of the point's: the density estimates'
+/// rule (photon/density.h), which keeps light on the far side of a thin wall or around a
+/// corner out of the point's disc.
+constexpr float kNormalThreshold = 0.9f;
+
+struct VisiblePoint {
+  Shading sh;
+  Vec3 p, wo;
+  Color beta;  // throughput from the camera to the point
+  bool valid = false;
+};
+
+struct PixelState {
+  ProgressiveStats stats;
+  double direct[3] = {0, 0, 0};
+};
+
+class Sppm {
+ public:
+  Sppm(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options)
+      : scene_(scene),
+        camera_(camera),
+        options_(options),
+        po_(options.pm),
+        spp_(std::max<uint32_t>(options.spp, 1)),
+        glossy_alpha_(po_.glossy_roughness * po_.glossy_roughness),
+        width_(camera.width()),
+        height_(camera.height()),
+        pixels_(static_cast<size_t>(width_) * height_),
+        points_(pixels_.size() * spp_),
+        proto_(make_sampler(options.sampler, options.seed, spp_)),
+        samplers_([this] { return proto_->clone(); }) {
+    r1_ = po_.max_radius > 0 ? po_.max_radius : default_search_radius(scene.bounds());
+    for (PixelState& px : pixels_) px.stats.r2 = static_cast<double>(r1_) * r1_;
+  }
+
+  /// One pass; returns its photon count (stored, after dropping direct photons).
+  uint64_t run_pass(uint64_t pass, Stats& pass_stats) {
+    eye_pass(pass);
+    ShootOptions so;
+    so.global_photons = po_.global_map ? po_.global_photons : 0;
+    so.max_depth = options_.max_depth;
+    so.sampler = options_.sampler;
+    so.seed = progressive_pass_seed(options_.seed, pass);
+    so.quiet = true;
+    Timer shoot_timer;
+    ShootResult shot = shoot_photons(scene_, so);
+    shoot_seconds_ += shoot_timer.seconds();
+    emitted_ += shot.global.emitted;
+    if (pass == 1 && !shot.global.note.empty()) {
+      pass_stats.add_text("sppm.note", shot.global.note, "photon pass: note");
+      if (!options_.quiet) std::fprintf(stderr, "caustic: note: %s\n", shot.global.note.c_str());
+    }
+    std::vector<Photon> photons = std::move(shot.global.photons);
+    photons.erase(std::remove_if(photons.begin(), photons.end(),
+                                 [](const Photon& p) { return p.flags & photon_flags::kDirect; }),
+                  photons.end());
+    const uint64_t stored = photons.size();
+    Timer gather_timer;
+    PhotonMap map(std::move(photons));
+    bytes_ = std::max<uint64_t>(bytes_, map.size() * sizeof(Photon) + map.index_bytes());
+    gather(map);
+    gather_seconds_ += gather_timer.seconds();
+    return stored;
+  }
+
+  /// Adds each pixel's estimate after `passes` passes to the film.
+  void develop(Film& film, uint64_t passes) const {
+    for (int y = 0; y < height_; ++y)
+      for (int x = 0; x < width_; ++x) {
+        const PixelState& px = pixels_[static_cast<size_t>(y) * width_ + x];
+        const double d = 1.0 / (static_cast<double>(passes) * spp_);
+        const double area = kPi * px.stats.r2 * static_cast<double>(passes);
+        Color l;
+        for (int c = 0; c < 3; ++c)
+          l[c] = static_cast<float>(px.direct[c] * d + (area > 0 ? px.stats.tau[c] / area : 0));
+        if (!is_finite(l) || min_component(l) < 0) {
+          ++nonfinite_;
+          l = Color();
+        }
+        film.add(x, y, l);
+      }
+  }
+
+  void add_stats(Stats& st, uint64_t passes) const {
+    st.add("sppm.passes", static_cast<double>(passes), "passes", "photon passes");
+    st.add("sppm.alpha", options_.alpha, "", "progressive alpha");
+    st.add("sppm.first_radius", r1_, "m", "first search radius");
+    double r2 = 0;
+    for (const PixelState& px : pixels_) r2 += px.stats.r2;
+    st.add("sppm.mean_radius", pixels_.empty() ? 0.0 : std::sqrt(r2 / pixels_.size()), "m",
+           "RMS pixel radius after the last pass");
+    st.add("sppm.photons_emitted", static_cast<double>(emitted_), "photons",
+           "photon paths emitted, all passes");
+    st.add("sppm.bytes", static_cast<double>(memory_bytes()), "bytes",
+           "visible points, pixel statistics and the largest pass's photon map");
+    st.add_seconds("sppm: photon shooting", shoot_seconds_);
+    st.add_seconds("sppm: photon gathering", gather_seconds_);
+    st.add_seconds("sppm: eye passes", eye_seconds_);
+  }
+
+  uint64_t memory_bytes() const {
+    return points_.capacity() * sizeof(VisiblePoint) + pixels_.capacity() * sizeof(PixelState) +
+           bytes_;
+  }
+  uint64_t nonfinite() const { return nonfinite_ + bad_samples_; }
+  RayCounts rays() const { return rays_; }
+
+ private:
+  void eye_pass(uint64_t pass) {
+    Timer timer;
+    tbb::enumerable_thread_specific<RayCounts> counts;
+    tbb::enumerable_thread_specific<uint64_t> bad(0);
+    tbb::parallel_for(tbb::blocked_range<int>(0, height_), [&](const tbb::blocked_range<int>& r) {
+      Sampler& sampler = *samplers_.local();
+      RayCounts& rays = counts.local();
+      for (int y = r.begin(); y != r.end(); ++y)
+        for (int x = 0; x < width_; ++x) {
+          const size_t pi = static_cast<size_t>(y) * width_ + x;
+          for (uint32_t s = 0; s < spp_; ++s) {
+            const uint64_t index = (pass - 1) * spp_ + s;
+            sampler.start(static_cast<uint32_t>(x), static_cast<uint32_t>(y), index);
+            sampler.seek(dims::kPixel);
+            const Vec2 j = sampler.next_2d();
+            Ray ray = camera_.generate({x + j.x, y + j.y});
+            ++rays.camera;
+            VisiblePoint& vp = points_[pi * spp_ + s];
+            Color d = trace_eye(ray, sampler, rays, vp);
+            if (!is_finite(d) || min_component(d) < 0 ||
+                (vp.valid && (!is_finite(vp.beta) || min_component(vp.beta) < 0))) {
+              ++bad.local();
+              d = Color();
+              vp.valid = false;
+            }
+            for (int c = 0; c < 3; ++c) pixels_[pi].direct[c] += d[c];
+          }
+        }
+    });
+    for (const RayCounts& c : counts) rays_ += c;
+    for (uint64_t b : bad) bad_samples_ += b;
+    eye_seconds_ += timer.seconds();
+  }
+
+  /// The eye path to its visible point: emission on the way and next-event estimation there
+  /// (returned), the point itself in vp (vp.valid false when the path ended before one).
+  Color trace_eye(Ray ray, Sampler& sampler, RayCounts& rays, VisiblePoint& vp) const {
+    vp.valid = false;
+    const LightSet& lights = scene_.lights();
+    Color total, beta(1.0f);
+    float eta_scale = 1, prev_pdf = 0;
+    bool prev_delta = true;
+    Vec3 prev_p;
+    int delta_run = 0;
+    for (int depth = 0;; ++depth) {
+      auto hit = scene_.intersect(ray);
+      if (depth > 0) ++rays.bounce;
+      if (!hit) {
+        const Color bg = scene_.background();
+        if (!is_black(bg))
+          total += beta * bg * emission_weight(Strategy::Mis, prev_delta, prev_pdf, [&] {
+                     return lights.pdf_li_environment();
+                   });
+        return total;
+      }
+      const Vec3 wo = -ray.d;
+      const Color le = scene_.emitted(*hit, wo);
+      if (!is_black(le))
+        total += beta * le * emission_weight(Strategy::Mis, prev_delta, prev_pdf, [&] {
+                   return lights.pdf_li_area(prev_p, hit->prim, hit->p, hit->ng);
+                 });
+      if (depth >= options_.max_depth) return total;
+      Shading sh = shade(scene_, *hit, wo);
+      const uint32_t dim = dims::bounce(static_cast<uint32_t>(depth));
+      if (!sh.bsdf.is_delta() && !near_specular(sh.bsdf, glossy_alpha_)) {
+        // The visible point. Light sampling alone (no MIS): the path ends here, so emission a
+        // BSDF sample would find is never counted twice.
+        total += beta * direct_light(scene_, *hit, sh, wo, sampler, dim, false, rays);
+        vp.sh = sh;
+        vp.p = hit->p;
+        vp.wo = wo;
+        vp.beta = beta;
+        vp.valid = !is_black(beta);
+        return total;
+      }
+      if (!po_.specular_recursion) return total;
+      if (!sh.bsdf.is_delta())
+        total += beta * direct_light(scene_, *hit, sh, wo, sampler, dim, true, rays);
+      auto next = continue_path(sh, wo, sampler, dim, depth, options_.rr_depth, beta, eta_scale);
+      if (!next || specular_chain_ends(delta_run, next->delta)) return total;
+      beta = next->beta;
+      eta_scale = next->eta_scale;
+      prev_delta = next->delta;
+      prev_pdf = next->pdf;
+      prev_p = hit->p;
+      ray = Scene::spawn(*hit, next->wi);
+    }
+  }
+
+  /// Folds the pass's photons into every pixel's statistics.
+  void gather(const PhotonMap& map) {
+    const double alpha = options_.alpha;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels_.size(), 64),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        PhotonQuery& q = thread_query();
+                        for (size_t pi = r.begin(); pi != r.end(); ++pi) {
+                          PixelState& px = pixels_[pi];
+                          const float radius = static_cast<float>(std::sqrt(px.stats.r2));
+                          double m = 0, flux[3] = {0, 0, 0};
+                          for (uint32_t s = 0; s < spp_; ++s) {
+                            const VisiblePoint& vp = points_[pi * spp_ + s];
+                            if (!vp.valid || map.empty()) continue;
+                            const Vec3 n = vp.sh.frame.n;
+                            const Vec3 wo_l = vp.sh.frame.to_local(vp.wo);
+                            Color sum;
+                            for (const Neighbor& nb : q.radius(map, vp.p, radius)) {
+                              const Photon& ph = map[nb.index];
+                              const Vec3 wi = ph.incoming();
+                              if (!(dot(wi, vp.sh.ng) > 0)) continue;  // the back side
+                              Vec3 np = ph.surface_normal();
+                              if (dot(np, wi) < 0) np = -np;
+                              if (!(dot(np, n) >= kNormalThreshold)) continue;
+                              const Vec3 wi_l = vp.sh.frame.to_local(wi);
+                              m += 1;
+                              const Color f = vp.sh.bsdf.eval(wo_l, wi_l) /
+                                              std::max(std::fabs(wi_l.z), kMinCos);
+                              sum += f * ph.power;
+                            }
+                            const Color c = vp.beta * sum;
+                            if (!is_finite(c)) continue;
+                            for (int k = 0; k < 3; ++k) flux[k] += c[k];
+                          }
+                          for (double& f : flux) f /= spp_;
+                          progressive_update(px.stats, m / spp_, flux, alpha);
+                        }
+                      });
+  }
+
+  const Scene& scene_;
+  const PerspectiveCamera& camera_;
+  const RenderOptions& options_;
+  const PhotonMappingOptions& po_;
+  uint32_t spp_;
+  float glossy_alpha_;
+  int width_, height_;
+  std::vector<PixelState> pixels_;
+  std::vector<VisiblePoint> points_;
+  std::unique_ptr<Sampler> proto_;
+  tbb::enumerable_thread_specific<std::unique_ptr<Sampler>> samplers_;
+  float r1_ = 0;
+  RayCounts rays_;
+  uint64_t emitted_ = 0, bytes_ = 0, bad_samples_ = 0;
+  mutable uint64_t nonfinite_ = 0;
+  double shoot_seconds_ = 0, gather_seconds_ = 0, eye_seconds_ = 0;
+};
+
+}  // namespace
+
+SppmResult render_sppm(const Scene& scene, const PerspectiveCamera& camera,
+                       const RenderOptions& options, Film& film, Stats& stats) {
+  options.pm.validate();
+  Timer timer;
+  Sppm sppm(scene, camera, options);
+  const bool timed = options.time_budget > 0;
+  Progress progress("sppm", timed ? options.time_budget : static_cast<double>(options.passes),
+                    options.quiet);
+  uint64_t pass = 0, photons = 0;
+  double last = 0;
+  for (;;) {
+    Timer pass_timer;
+    ++pass;
+    photons += sppm.run_pass(pass, stats);
+    last = pass_timer.seconds();
+    if (timed) {
+      progress.set_fraction(timer.seconds() / options.time_budget);
+      if (options.time_budget - timer.seconds() < last) break;
+    } else {
+      progress.add(1);
+      if (pass >= options.passes) break;
+    }
+  }
+  progress.finish();
+  sppm.develop(film, pass);
+  sppm.add_stats(stats, pass);
+  stats.add("sppm.photons_gathered", static_cast<double>(photons), "photons",
+            "non-direct photons stored, all passes");
+  stats.add("sppm.last_pass_seconds", last, "s", "time of the last pass");
+  SppmResult r;
+  r.passes = pass;
+  r.samples_per_pixel = pass * std::max<uint32_t>(options.spp, 1);
+  r.rays = sppm.rays();
+  r.nonfinite = sppm.nonfinite();
+  return r;
+}
+
+}  // namespace caustic
