@@ -147,8 +147,8 @@ TEST(ProgressivePm, AlphaOneAveragesToTheOnePassExpectation) {
 
 // Furnace: every estimate must reach the exact 1/(1-a) as passes grow. Six seeds; the error
 // of the mean over seeds plus its 99% t-interval half-width (4.03 standard errors, 5 dof)
-// must lie below `bound` (relative), set from the measured values in docs/pm.md with a
-// margin of about 2x. Able to fail: counting the direct photons at sppm's visible points
+// must lie below `bound` (relative), about twice the measured reach (docs/pm.md: sppm 1.18%
+// and 1.41%, pm 0.65% and 1.49% at a = 0.5 and 0.95). Able to fail: counting the direct photons at sppm's visible points
 // (next-event estimation has them) adds 1/(1/(1-a)) of the answer: +50% at a = 0.5.
 void check_progressive_furnace(const std::string& name, double albedo, Method m,
                                uint64_t photons, uint32_t passes, uint32_t spp, double bound) {
@@ -171,15 +171,15 @@ void check_progressive_furnace(const std::string& name, double albedo, Method m,
   EXPECT_LT(reach, bound) << name << " " << method_name(m);
 }
 
-TEST(SppmFurnace, Half) { check_progressive_furnace("furnace-0.5", 0.5, Method::Sppm, 4000, 8, 2, 0.03); }
+TEST(SppmFurnace, Half) { check_progressive_furnace("furnace-0.5", 0.5, Method::Sppm, 4000, 8, 2, 0.025); }
 TEST(SppmFurnace, NinetyFive) {
-  check_progressive_furnace("furnace-0.95", 0.95, Method::Sppm, 20000, 8, 2, 0.05);
+  check_progressive_furnace("furnace-0.95", 0.95, Method::Sppm, 20000, 8, 2, 0.03);
 }
 TEST(ProgressivePmFurnace, Half) {
-  check_progressive_furnace("furnace-0.5", 0.5, Method::Pm, 2000, 6, 2, 0.03);
+  check_progressive_furnace("furnace-0.5", 0.5, Method::Pm, 2000, 6, 2, 0.015);
 }
 TEST(ProgressivePmFurnace, NinetyFive) {
-  check_progressive_furnace("furnace-0.95", 0.95, Method::Pm, 10000, 6, 2, 0.05);
+  check_progressive_furnace("furnace-0.95", 0.95, Method::Pm, 10000, 6, 2, 0.03);
 }
 
 // Bit-identical images with 1 and 2 threads, for both progressive methods (the cache on, for
