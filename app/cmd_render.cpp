@@ -55,7 +55,8 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   opt.passes = static_cast<uint32_t>(count_flag(args, "--passes", opt.passes, 1, 1000000));
   if (auto a = args.get("--alpha")) {
     opt.alpha = args.real("--alpha", opt.alpha, 0, 1);
-    if (!(opt.alpha > 0)) throw UsageError("--alpha: expected a number in (0, 1], got '" + *a + "'");
+    if (!(opt.alpha > 0))
+      throw UsageError("--alpha: expected a number in (0, 1], got '" + *a + "'");
   }
   if ((args.has("--passes") || args.has("--alpha")) && !renders_in_passes(opt.method))
     throw UsageError("--passes and --alpha apply to --method pm, pm-direct and sppm only");
@@ -88,8 +89,7 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
 
 std::vector<std::string_view> render_flag_names() {
   return join({{"--output", "--method", "--spp", "--time", "--passes", "--alpha", "--max-depth",
-                "--rr-depth",
-                "--termination", "--fractional-threshold", "--strategy"},
+                "--rr-depth", "--termination", "--fractional-threshold", "--strategy"},
                common_flag_names(),
                {"--preview", "--stats", "--aov"},
                pm_flag_names(),

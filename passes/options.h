@@ -136,14 +136,14 @@ struct PhotonMappingOptions {
 
 struct RenderOptions {
   Method method = Method::Pm;
-  uint32_t spp = 16;              // samples per pixel (light: light paths per pixel)
-  double time_budget = 0;         // seconds; > 0 renders progressively until spent
+  uint32_t spp = 16;       // samples per pixel (light: light paths per pixel)
+  double time_budget = 0;  // seconds; > 0 renders progressively until spent
   /// Photon passes (renders_in_passes methods): each shoots fresh photons (seeds from the
   /// pass index) and renders `spp` samples per pixel (sppm: visible points) with radii shrunk
   /// by photon/progressive.h; the image is their running mean. 1 = one-pass pm. Under a time
   /// budget passes run until it is spent and this is ignored.
   uint32_t passes = 1;
-  double alpha = kDefaultAlpha;  // the progressive rule's alpha, in (0, 1]
+  double alpha = kDefaultAlpha;   // the progressive rule's alpha, in (0, 1]
   int max_depth = kMaxPathDepth;  // most scattering events per path (default: no limit but
                                   // the safety stop; Russian roulette ends paths)
   int rr_depth = 3;               // bounces before Russian roulette starts

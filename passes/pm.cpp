@@ -252,8 +252,7 @@ struct PhotonMapping::Impl {
       shrink(maps.global_est, po.k);
       shrink(maps.caustic_est, po.caustic_k);
       shrink(maps.radiance_est, po.k);
-      radiance_fraction =
-          static_cast<float>(std::min(1.0, po.radiance_photon_fraction / scale));
+      radiance_fraction = static_cast<float>(std::min(1.0, po.radiance_photon_fraction / scale));
     }
     maps.global_est.validate();
     maps.caustic_est.validate();
@@ -311,8 +310,7 @@ struct PhotonMapping::Impl {
     if (direct_only || !po.global_map || po.gather_source == GatherSource::Lightmap) return;
     Timer rp_timer;
     Progress progress("radiance photons", 1, options.quiet);
-    maps.radiance =
-        RadiancePhotons::build(maps.global, radiance_fraction, maps.radiance_est);
+    maps.radiance = RadiancePhotons::build(maps.global, radiance_fraction, maps.radiance_est);
     progress.finish();
     stats.add_seconds("pm: radiance photons", rp_timer.seconds());
     stats.add("pm.radiance_photons", static_cast<double>(maps.radiance.size()), "photons",
@@ -329,8 +327,7 @@ struct PhotonMapping::Impl {
 };
 
 PhotonMapping::PhotonMapping(const Scene& scene, const PerspectiveCamera& camera,
-                             const RenderOptions& options, Stats& stats, Film* film,
-                             uint64_t pass)
+                             const RenderOptions& options, Stats& stats, Film* film, uint64_t pass)
     : impl_(std::make_unique<Impl>(scene, camera, options)) {
   Impl& m = *impl_;
   m.pass = pass;

@@ -318,9 +318,8 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
     return result;
   }
   const bool photon_mapping = uses_photon_maps(options.method);
-  const bool in_passes =
-      photon_mapping && renders_in_passes(options.method) &&
-      (options.passes > 1 || options.time_budget > 0);
+  const bool in_passes = photon_mapping && renders_in_passes(options.method) &&
+                         (options.passes > 1 || options.time_budget > 0);
   if (photon_mapping) result.stats.add_text("method", label);  // first, as for every method
   std::unique_ptr<PhotonMapping> pm;
   if (photon_mapping && !in_passes)

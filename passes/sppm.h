@@ -17,7 +17,7 @@
 namespace caustic {
 
 struct SppmResult {
-  uint64_t passes = 0;           // photon passes run
+  uint64_t passes = 0;             // photon passes run
   uint64_t samples_per_pixel = 0;  // visible points per pixel, over all passes
   RayCounts rays;
   uint64_t nonfinite = 0;  // samples or pixels dropped for a non-finite value

@@ -148,10 +148,11 @@ TEST(ProgressivePm, AlphaOneAveragesToTheOnePassExpectation) {
 // Furnace: every estimate must reach the exact 1/(1-a) as passes grow. Six seeds; the error
 // of the mean over seeds plus its 99% t-interval half-width (4.03 standard errors, 5 dof)
 // must lie below `bound` (relative), about twice the measured reach (docs/pm.md: sppm 1.18%
-// and 1.41%, pm 0.65% and 1.49% at a = 0.5 and 0.95). Able to fail: counting the direct photons at sppm's visible points
-// (next-event estimation has them) adds 1/(1/(1-a)) of the answer: +50% at a = 0.5.
-void check_progressive_furnace(const std::string& name, double albedo, Method m,
-                               uint64_t photons, uint32_t passes, uint32_t spp, double bound) {
+// and 1.41%, pm 0.65% and 1.49% at a = 0.5 and 0.95). Able to fail: counting the direct photons at
+// sppm's visible points (next-event estimation has them) adds 1/(1/(1-a)) of the answer: +50% at a
+// = 0.5.
+void check_progressive_furnace(const std::string& name, double albedo, Method m, uint64_t photons,
+                               uint32_t passes, uint32_t spp, double bound) {
   Loaded s = load(name);
   const double exact = 1.0 / (1.0 - albedo);
   std::vector<double> means;
@@ -163,15 +164,18 @@ void check_progressive_furnace(const std::string& name, double albedo, Method m,
   }
   const test::MeanVar mv = test::mean_var(means);
   const double reach = (std::fabs(mv.mean - exact) + 4.03 * mv.standard_error()) / exact;
-  std::printf("%s %s %u passes x %llu photons: mean %.4f (exact %.4f) +- %.4f, reach %.2f%% "
-              "(bound %.2f%%)\n",
-              name.c_str(), std::string(method_name(m)).c_str(), passes,
-              static_cast<unsigned long long>(photons), mv.mean, exact, mv.standard_error(),
-              100 * reach, 100 * bound);
+  std::printf(
+      "%s %s %u passes x %llu photons: mean %.4f (exact %.4f) +- %.4f, reach %.2f%% "
+      "(bound %.2f%%)\n",
+      name.c_str(), std::string(method_name(m)).c_str(), passes,
+      static_cast<unsigned long long>(photons), mv.mean, exact, mv.standard_error(), 100 * reach,
+      100 * bound);
   EXPECT_LT(reach, bound) << name << " " << method_name(m);
 }
 
-TEST(SppmFurnace, Half) { check_progressive_furnace("furnace-0.5", 0.5, Method::Sppm, 4000, 8, 2, 0.025); }
+TEST(SppmFurnace, Half) {
+  check_progressive_furnace("furnace-0.5", 0.5, Method::Sppm, 4000, 8, 2, 0.025);
+}
 TEST(SppmFurnace, NinetyFive) {
   check_progressive_furnace("furnace-0.95", 0.95, Method::Sppm, 20000, 8, 2, 0.03);
 }
@@ -216,8 +220,8 @@ TEST(Sppm, MemoryIsFlatAcrossPasses) {
     bytes[i++] = stat(r, "sppm.bytes");
   }
   EXPECT_GT(bytes[0], 0);
-  EXPECT_LT(bytes[1], 1.05 * bytes[0]) << bytes[0] << " bytes after 2 passes, " << bytes[1]
-                                       << " after 12";
+  EXPECT_LT(bytes[1], 1.05 * bytes[0])
+      << bytes[0] << " bytes after 2 passes, " << bytes[1] << " after 12";
 }
 
 // sppm's radii shrink with the passes (N grows by alpha M per pass) and stay fixed at
