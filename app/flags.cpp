@@ -88,13 +88,14 @@ std::vector<FlagDef> make_table() {
       {"--time", "", "SECONDS",
        "render progressively until this wall-clock budget (seconds) is spent; overrides "
        "--spp (pm, pm-direct, sppm: photon passes of --spp samples each run until it is spent, "
-       "photon shooting, maps and cache inside it) and --passes",
+       "photon shooting, maps and cache inside it)",
        "off"},
       {"--passes", "", "N",
        "pm, pm-direct, sppm: photon passes, 1..1000000, each with fresh photons, radii shrunk "
        "by the progressive rule and --spp samples per pixel; the image is their mean (pm: 1 = "
-       "one-pass photon mapping)",
-       std::to_string(r.passes)},
+       "one-pass photon mapping). With --time: at most N passes, then pm and pm-direct render "
+       "eye samples with the last maps until the budget is spent, sppm stops",
+       "1 (sppm: 8); with --time, until spent"},
       {"--alpha", "", "A",
        "pm, pm-direct, sppm: the progressive radius rule's alpha, in (0, 1] (1 keeps the radius)",
        "2/3"},

@@ -201,7 +201,6 @@ void RenderOptions::validate() const {
       !(fractional_threshold > 0 && fractional_threshold < 1))
     throw invalid_argument("fractional_threshold must lie in (0, 1)");
   sampler_kind_name(sampler);  // throws for an invalid kind
-  if (passes < 1) throw invalid_argument("passes must be at least 1");
   if (passes > 1 && !renders_in_passes(method))
     throw invalid_argument("passes apply to methods pm, pm-direct and sppm only");
   validate_alpha(alpha);

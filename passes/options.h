@@ -140,9 +140,11 @@ struct RenderOptions {
   double time_budget = 0;  // seconds; > 0 renders progressively until spent
   /// Photon passes (renders_in_passes methods): each shoots fresh photons (seeds from the
   /// pass index) and renders `spp` samples per pixel (sppm: visible points) with radii shrunk
-  /// by photon/progressive.h; the image is their running mean. 1 = one-pass pm. Under a time
-  /// budget passes run until it is spent and this is ignored.
-  uint32_t passes = 1;
+  /// by photon/progressive.h; the image is their running mean. 0 (the default): one pass, or
+  /// under a time budget as many as fit. 1 = one-pass pm. Under a time budget a nonzero value
+  /// caps the passes; pm and pm-direct then spend the rest on eye samples with the last
+  /// pass's maps (passes = 1: one-pass pm under --time), sppm stops.
+  uint32_t passes = 0;
   double alpha = kDefaultAlpha;   // the progressive rule's alpha, in (0, 1]
   int max_depth = kMaxPathDepth;  // most scattering events per path (default: no limit but
                                   // the safety stop; Russian roulette ends paths)

@@ -240,14 +240,21 @@ namespace {
 /// pixel that continue the sample sequence; the film's mean over all samples is the running
 /// mean of the passes. Under a time budget the passes, shooting and cache included, run until
 /// it is spent (at least one). The first pass's stage figures go to `stats`.
-uint64_t render_pm_passes(const Scene& scene, const PerspectiveCamera& camera,
-                          const RenderOptions& options, Driver& driver,
-                          std::unique_ptr<PhotonMapping>& pm, RenderResult& result, Timer& timer) {
+struct PassesRun {
+  uint64_t samples_per_pixel = 0;
+  double last_pass_seconds = 0;
+};
+
+PassesRun render_pm_passes(const Scene& scene, const PerspectiveCamera& camera,
+                           const RenderOptions& options, Driver& driver,
+                           std::unique_ptr<PhotonMapping>& pm, RenderResult& result, Timer& timer) {
   const bool timed = options.time_budget > 0;
   const uint32_t spp = std::max<uint32_t>(options.spp, 1);
+  // Untimed: options.passes (0: 1). Timed: until the budget is spent, at most options.passes
+  // when set.
+  const uint64_t max_passes = options.passes > 0 ? options.passes : (timed ? UINT64_MAX : 1);
   Progress progress(std::string(method_name(options.method)) + " passes",
-                    timed ? options.time_budget : static_cast<double>(options.passes),
-                    options.quiet);
+                    timed ? options.time_budget : static_cast<double>(max_passes), options.quiet);
   RenderOptions pass_options = options;
   Stats scratch;
   uint64_t pass = 0;
@@ -266,12 +273,12 @@ uint64_t render_pm_passes(const Scene& scene, const PerspectiveCamera& camera,
     Progress quiet_progress("", 1, true);
     driver.run_round({(pass - 1) * spp, spp}, result.film, quiet_progress);
     last = pass_timer.seconds();
+    if (pass >= max_passes) break;
     if (timed) {
       progress.set_fraction(timer.seconds() / options.time_budget);
       if (options.time_budget - timer.seconds() < last) break;
     } else {
       progress.add(1);
-      if (pass >= options.passes) break;
     }
   }
   progress.finish();
@@ -282,7 +289,7 @@ uint64_t render_pm_passes(const Scene& scene, const PerspectiveCamera& camera,
          "last pass's search radius / the first's");
   st.add_seconds("pm: maps and cache, all passes", maps_seconds);
   st.add("pm.last_pass_seconds", last, "s", "time of the last photon pass");
-  return pass * spp;
+  return {pass * spp, last};
 }
 
 }  // namespace
@@ -318,32 +325,44 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
     return result;
   }
   const bool photon_mapping = uses_photon_maps(options.method);
+  // Photon passes: --passes above 1, or --time without --passes 1 (one-pass pm under --time).
   const bool in_passes = photon_mapping && renders_in_passes(options.method) &&
-                         (options.passes > 1 || options.time_budget > 0);
+                         (options.passes > 1 || (options.time_budget > 0 && options.passes != 1));
   if (photon_mapping) result.stats.add_text("method", label);  // first, as for every method
   std::unique_ptr<PhotonMapping> pm;
   if (photon_mapping && !in_passes)
     pm = std::make_unique<PhotonMapping>(scene, camera, options, result.stats, &result.film);
   Driver driver(scene, camera, options, pm.get());
   Timer image_timer;
-  if (in_passes) {
-    result.samples_per_pixel = render_pm_passes(scene, camera, options, driver, pm, result, timer);
-  } else if (options.time_budget > 0) {
+  // Eye samples from sample index `done` on until the budget is spent (per_spp: the expected
+  // seconds of one sample per pixel, 0 if unknown: then at least one round runs).
+  auto timed_rounds = [&](uint64_t done, double per_spp) {
+    if (options.time_budget - timer.seconds() < per_spp) return done;
     Progress progress(label, options.time_budget, options.quiet);
-    uint64_t done = 0;
     uint32_t chunk = 1;
     for (;;) {
       Timer round_timer;
       driver.run_round({done, chunk}, result.film, progress);
       done += chunk;
-      double elapsed = timer.seconds(), per_spp = round_timer.seconds() / chunk;
+      double elapsed = timer.seconds();
+      per_spp = round_timer.seconds() / chunk;
       progress.set_fraction(elapsed / options.time_budget);
       double left = options.time_budget - elapsed;
       if (left < per_spp) break;
       chunk = static_cast<uint32_t>(std::clamp(std::floor(left / per_spp), 1.0, 2.0 * chunk));
     }
     progress.finish();
-    result.samples_per_pixel = done;
+    return done;
+  };
+  if (in_passes) {
+    const PassesRun run = render_pm_passes(scene, camera, options, driver, pm, result, timer);
+    result.samples_per_pixel = run.samples_per_pixel;
+    // --passes N under --time: the last maps render eye samples for the rest of the budget.
+    if (options.time_budget > 0 && options.passes > 1)
+      result.samples_per_pixel = timed_rounds(
+          run.samples_per_pixel, run.last_pass_seconds / std::max<uint32_t>(options.spp, 1));
+  } else if (options.time_budget > 0) {
+    result.samples_per_pixel = timed_rounds(0, 0);
   } else {
     Progress progress(label, static_cast<double>(options.spp) * driver.tile_count(), options.quiet);
     driver.run_round({0, options.spp}, result.film, progress);
@@ -359,6 +378,7 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
   if (pm) {
     st.add_seconds("pm: gathering (image pass)", image_timer.seconds());
     pm->add_image_stats(st, result.rays, driver.pm_counters());
+    if (!in_passes) st.add("pm.passes", 1, "passes", "photon passes");
   } else {
     st.add_text("method", label);
     if (options.method == Method::Path) {

@@ -21,9 +21,11 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <memory>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "core/progress.h"
@@ -44,15 +46,26 @@ namespace {
 /// corner out of the point's disc.
 constexpr float kNormalThreshold = 0.9f;
 
+/// The first radius (docs/pm.md, "The first radius"): at least this many pixel widths at the
+/// visible points' distance (0.5: the disc spans the pixel's footprint), so that where
+/// photons are dense one pass blurs no further than the pixel itself does; and at least the
+/// distance of the kFirstPhotons-th nearest photon of the first pass, so that where they are
+/// sparse the first estimate has that many photons. Measured on cornell-box and
+/// hard/fov-1e-4 (docs/pm.md).
+constexpr double kFootprintRadius = 0.5;
+constexpr uint32_t kFirstPhotons = 20;
+
 struct VisiblePoint {
   Shading sh;
   Vec3 p, wo;
-  Color beta;  // throughput from the camera to the point
+  Color beta;          // throughput from the camera to the point
+  float distance = 0;  // eye-path length from the camera to the point (through S chains)
   bool valid = false;
 };
 
 struct PixelState {
-  ProgressiveStats stats;
+  ProgressiveStats stats;  // r2 = 0 until the pixel's first visible point (first_radius)
+  double r1 = 0;           // the first radius
   double direct[3] = {0, 0, 0};
 };
 
@@ -71,8 +84,7 @@ class Sppm {
         points_(pixels_.size() * spp_),
         proto_(make_sampler(options.sampler, options.seed, spp_)),
         samplers_([this] { return proto_->clone(); }) {
-    r1_ = po_.max_radius > 0 ? po_.max_radius : default_search_radius(scene.bounds());
-    for (PixelState& px : pixels_) px.stats.r2 = static_cast<double>(r1_) * r1_;
+    r_bound_ = po_.max_radius > 0 ? po_.max_radius : default_search_radius(scene.bounds());
   }
 
   /// One pass; returns its photon count (stored, after dropping direct photons).
@@ -126,11 +138,18 @@ class Sppm {
   void add_stats(Stats& st, uint64_t passes) const {
     st.add("sppm.passes", static_cast<double>(passes), "passes", "photon passes");
     st.add("sppm.alpha", options_.alpha, "", "progressive alpha");
-    st.add("sppm.first_radius", r1_, "m", "first search radius");
-    double r2 = 0;
-    for (const PixelState& px : pixels_) r2 += px.stats.r2;
-    st.add("sppm.mean_radius", pixels_.empty() ? 0.0 : std::sqrt(r2 / pixels_.size()), "m",
-           "RMS pixel radius after the last pass");
+    double r2 = 0, r1 = 0;
+    for (const PixelState& px : pixels_) {
+      r2 += px.stats.r2;
+      r1 += px.r1 * px.r1;
+    }
+    const double n = pixels_.empty() ? 1.0 : static_cast<double>(pixels_.size());
+    st.add("sppm.radius_bound", r_bound_, "m",
+           "first radius bound (--max-radius or 5% of diagonal)");
+    st.add("sppm.first_radius", std::sqrt(r1 / n), "m", "RMS pixel first radius");
+    st.add("sppm.mean_radius", std::sqrt(r2 / n), "m", "RMS pixel radius after the last pass");
+    st.add("sppm.footprint_pixels", static_cast<double>(footprint_pixels_.load()) / n, "",
+           "share of pixels whose first radius is set by the pixel footprint");
     st.add("sppm.photons_emitted", static_cast<double>(emitted_), "photons",
            "photon paths emitted, all passes");
     st.add("sppm.bytes", static_cast<double>(memory_bytes()), "bytes",
@@ -192,9 +211,11 @@ class Sppm {
     bool prev_delta = true;
     Vec3 prev_p;
     int delta_run = 0;
+    float distance = 0;
     for (int depth = 0;; ++depth) {
       auto hit = scene_.intersect(ray);
       if (depth > 0) ++rays.bounce;
+      if (hit) distance += hit->t;
       if (!hit) {
         const Color bg = scene_.background();
         if (!is_black(bg))
@@ -220,6 +241,7 @@ class Sppm {
         vp.p = hit->p;
         vp.wo = wo;
         vp.beta = beta;
+        vp.distance = distance;
         vp.valid = !is_black(beta);
         return total;
       }
@@ -245,6 +267,8 @@ class Sppm {
                         PhotonQuery& q = thread_query();
                         for (size_t pi = r.begin(); pi != r.end(); ++pi) {
                           PixelState& px = pixels_[pi];
+                          if (px.stats.r2 == 0) first_radius(pi, map, q);
+                          if (px.stats.r2 == 0) continue;  // no visible point yet
                           const float radius = static_cast<float>(std::sqrt(px.stats.r2));
                           double m = 0, flux[3] = {0, 0, 0};
                           for (uint32_t s = 0; s < spp_; ++s) {
@@ -276,6 +300,34 @@ class Sppm {
                       });
   }
 
+  /// Sets pixel pi's first radius in the first pass in which it has a visible point: the
+  /// larger of kFootprintRadius pixel widths at its visible points' mean eye-path length and
+  /// the mean distance of their kFirstPhotons-th nearest photon in this pass's map (r_bound_
+  /// where fewer lie within it), bounded by r_bound_ (--max-radius or 5 % of the scene
+  /// diagonal). Leaves r2 at 0 without a visible point.
+  void first_radius(size_t pi, const PhotonMap& map, PhotonQuery& q) {
+    double distance = 0, knn = 0;
+    int n = 0;
+    for (uint32_t s = 0; s < spp_; ++s) {
+      const VisiblePoint& vp = points_[pi * spp_ + s];
+      if (!vp.valid) continue;
+      ++n;
+      distance += vp.distance;
+      const auto nb =
+          map.empty() ? std::span<const Neighbor>() : q.knn(map, vp.p, kFirstPhotons, r_bound_);
+      knn += nb.size() < kFirstPhotons ? r_bound_ : std::sqrt(static_cast<double>(nb.back().dist2));
+    }
+    if (n == 0) return;
+    const int x = static_cast<int>(pi % width_), y = static_cast<int>(pi / width_);
+    const Vec3 d0 = camera_.generate({x + 0.5f, y + 0.5f}).d;
+    const Vec3 d1 = camera_.generate({x + 1.5f, y + 0.5f}).d;
+    const double footprint = kFootprintRadius * (distance / n) * length(d1 - d0);
+    const double r = std::min<double>(r_bound_, std::max(footprint, knn / n));
+    pixels_[pi].stats.r2 = r * r;
+    pixels_[pi].r1 = r;
+    if (footprint >= knn / n) ++footprint_pixels_;
+  }
+
   const Scene& scene_;
   const PerspectiveCamera& camera_;
   const RenderOptions& options_;
@@ -287,7 +339,8 @@ class Sppm {
   std::vector<VisiblePoint> points_;
   std::unique_ptr<Sampler> proto_;
   tbb::enumerable_thread_specific<std::unique_ptr<Sampler>> samplers_;
-  float r1_ = 0;
+  float r_bound_ = 0;
+  std::atomic<uint64_t> footprint_pixels_{0};
   RayCounts rays_;
   uint64_t emitted_ = 0, bytes_ = 0, bad_samples_ = 0;
   mutable uint64_t nonfinite_ = 0;
@@ -302,7 +355,11 @@ SppmResult render_sppm(const Scene& scene, const PerspectiveCamera& camera,
   Timer timer;
   Sppm sppm(scene, camera, options);
   const bool timed = options.time_budget > 0;
-  Progress progress("sppm", timed ? options.time_budget : static_cast<double>(options.passes),
+  // Untimed: options.passes (0: kSppmDefaultPasses). Timed: until the budget is spent, at most
+  // options.passes when set.
+  const uint64_t max_passes =
+      options.passes > 0 ? options.passes : (timed ? UINT64_MAX : kSppmDefaultPasses);
+  Progress progress("sppm", timed ? options.time_budget : static_cast<double>(max_passes),
                     options.quiet);
   uint64_t pass = 0, photons = 0;
   double last = 0;
@@ -311,12 +368,12 @@ SppmResult render_sppm(const Scene& scene, const PerspectiveCamera& camera,
     ++pass;
     photons += sppm.run_pass(pass, stats);
     last = pass_timer.seconds();
+    if (pass >= max_passes) break;
     if (timed) {
       progress.set_fraction(timer.seconds() / options.time_budget);
       if (options.time_budget - timer.seconds() < last) break;
     } else {
       progress.add(1);
-      if (pass >= options.passes) break;
     }
   }
   progress.finish();

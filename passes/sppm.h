@@ -16,6 +16,11 @@
 
 namespace caustic {
 
+/// Photon passes without --passes or --time: one pass of sppm is a single photon map's
+/// density estimate with radii set from the first pass (docs/pm.md); eight let the per-pixel
+/// radii shrink and average eight maps' noise (measured on scenes/hard/fov-1e-4).
+inline constexpr uint32_t kSppmDefaultPasses = 8;
+
 struct SppmResult {
   uint64_t passes = 0;             // photon passes run
   uint64_t samples_per_pixel = 0;  // visible points per pixel, over all passes
@@ -23,7 +28,8 @@ struct SppmResult {
   uint64_t nonfinite = 0;  // samples or pixels dropped for a non-finite value
 };
 
-/// Runs options.passes passes (or, with a time budget, as many as fit, at least one) and adds
+/// Runs options.passes passes (0: kSppmDefaultPasses; with a time budget, as many as fit, at
+/// least one, at most options.passes when set) and adds
 /// each pixel's estimate to `film` once. Deterministic per seed at any thread count: every
 /// pixel's statistics are updated from its own visible points and an exact radius query on
 /// the pass's photons. Memory does not grow with the pass count. Adds its figures to stats.

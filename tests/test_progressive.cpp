@@ -236,5 +236,51 @@ TEST(Sppm, RadiusShrinksUnlessAlphaIsOne) {
   EXPECT_DOUBLE_EQ(stat(r, "sppm.mean_radius"), stat(r, "sppm.first_radius"));
 }
 
+// sppm's first radius (docs/pm.md, "The first radius"): min(bound, max(half a pixel width at
+// the visible point, the 20th-nearest photon's distance)). At 4x4 pixels of cornell-diffuse a
+// pixel spans about a quarter of the box, so the footprint term wins (and the bound clamps it)
+// nearly everywhere; at 64x64 with 40k photons the k-nearest term wins somewhere. A bound of
+// 1 mm clamps every pixel to it. Able to fail: the old rule (the bound everywhere) gives
+// footprint share 0 and first radius = bound in the 64x64 case.
+TEST(Sppm, FirstRadiusFromFootprintAndPhotons) {
+  Loaded s = load("cornell-diffuse");
+  RenderOptions o = progressive_options(Method::Sppm, 4000, 1, 1, 3);
+  RenderResult r = test::render_scene(*s.scene, s.cam, 4, 4, o);
+  EXPECT_GT(stat(r, "sppm.footprint_pixels"), 0.9);
+  EXPECT_LE(stat(r, "sppm.first_radius"), stat(r, "sppm.radius_bound") * (1 + 1e-6));
+  o.pm.global_photons = 40000;
+  r = test::render_scene(*s.scene, s.cam, 64, 64, o);
+  EXPECT_LT(stat(r, "sppm.footprint_pixels"), 0.9);
+  EXPECT_LT(stat(r, "sppm.first_radius"), 0.8 * stat(r, "sppm.radius_bound"));
+  o.pm.max_radius = 1e-3f;
+  r = test::render_scene(*s.scene, s.cam, 8, 8, o);
+  EXPECT_NEAR(stat(r, "sppm.first_radius"), 1e-3, 1e-9);
+}
+
+// Passes without --passes: sppm runs kSppmDefaultPasses, pm one; under a time budget
+// --passes caps them (pm: 1 = one-pass pm, which then renders eye samples for the rest of
+// the budget). Able to fail: a cap ignored under --time runs more passes in 1.5 s.
+TEST(Progressive, DefaultPassesAndTheCapUnderTime) {
+  Loaded s = load("cornell-diffuse");
+  RenderOptions o = progressive_options(Method::Sppm, 1000, 0, 1, 3);
+  RenderResult r = test::render_scene(*s.scene, s.cam, 8, 8, o);
+  EXPECT_EQ(stat(r, "sppm.passes"), 8);
+  o.method = Method::Pm;
+  r = test::render_scene(*s.scene, s.cam, 8, 8, o);
+  EXPECT_EQ(stat(r, "pm.passes"), 1);
+  o.time_budget = 1.5;
+  o.passes = 1;
+  r = test::render_scene(*s.scene, s.cam, 8, 8, o);
+  EXPECT_EQ(stat(r, "pm.passes"), 1);
+  EXPECT_GT(r.samples_per_pixel, 1u) << "one-pass pm under --time renders more eye samples";
+  o.passes = 2;
+  r = test::render_scene(*s.scene, s.cam, 8, 8, o);
+  EXPECT_EQ(stat(r, "pm.passes"), 2);
+  EXPECT_GT(r.samples_per_pixel, 2u);
+  o.method = Method::Sppm;
+  r = test::render_scene(*s.scene, s.cam, 8, 8, o);
+  EXPECT_EQ(stat(r, "sppm.passes"), 2);
+}
+
 }  // namespace
 }  // namespace caustic
