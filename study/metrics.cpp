@@ -1,5 +1,6 @@
 #include "study/metrics.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -106,6 +107,23 @@ std::vector<double> per_pixel_mse(const std::vector<Rgb>& repeats, const Referen
   std::vector<double> out(ref.image.pixels());
   for (size_t p = 0; p < out.size(); ++p) out[p] = pixel_terms(repeats, ref, p).mse;
   return out;
+}
+
+double loglog_slope(const std::vector<double>& x, const std::vector<double>& y) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int n = 0;
+  for (size_t i = 0; i < std::min(x.size(), y.size()); ++i) {
+    if (!(x[i] > 0 && y[i] > 0) || !std::isfinite(x[i]) || !std::isfinite(y[i])) continue;
+    const double lx = std::log(x[i]), ly = std::log(y[i]);
+    sx += lx;
+    sy += ly;
+    sxx += lx * lx;
+    sxy += lx * ly;
+    ++n;
+  }
+  const double d = n * sxx - sx * sx;
+  if (n < 2 || !(d > 1e-12 * n * n)) return std::nan("");
+  return (n * sxy - sx * sy) / d;
 }
 
 }  // namespace caustic::study

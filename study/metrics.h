@@ -43,6 +43,12 @@ struct ErrorFigures {
 
 inline constexpr double kRelativeEpsilon = 1e-2;  // radiance², keeps dark pixels finite
 
+/// The least-squares slope of log(y) against log(x) over the points with x > 0 and y > 0
+/// (MSE against seconds: -1 for an unbiased estimator at a fixed cost per sample, about
+/// -2/3 for progressive photon mapping at alpha = 2/3, 0 once bias dominates). NaN with fewer
+/// than two such points or a single x.
+double loglog_slope(const std::vector<double>& x, const std::vector<double>& y);
+
 /// `repeats` must hold at least 2 images of the reference's size. Throws std::invalid_argument.
 ErrorFigures error_figures(const std::vector<Rgb>& repeats, const Reference& ref);
 

@@ -41,9 +41,9 @@ void need(bool ok, const std::string& name, const std::string& methods, Method m
 
 const std::vector<std::string>& param_names() {
   static const std::vector<std::string> names = {
-      "photons",        "caustic-photons",      "k",        "gather-rays",
-      "cache-accuracy", "irradiance-cache",     "sampler",  "termination",
-      "strategy",       "fractional-threshold", "rr-depth", "max-depth"};
+      "photons",          "caustic-photons", "k",           "gather-rays", "cache-accuracy",
+      "irradiance-cache", "sampler",         "termination", "strategy",    "fractional-threshold",
+      "rr-depth",         "max-depth",       "passes",      "alpha"};
   return names;
 }
 
@@ -86,6 +86,14 @@ void apply_param(RenderOptions& o, const std::string& name, const std::string& v
     need(m == Method::Path, name, "path", m);
     o.termination = Termination::Fractional;
     o.fractional_threshold = static_cast<float>(parse_real(name, value, 1e-9, 1 - 1e-6));
+  } else if (name == "passes") {
+    need(renders_in_passes(m), name, "pm, pm-direct and sppm", m);
+    o.passes = static_cast<uint32_t>(parse_count(name, value, 1, 1000000));
+  } else if (name == "alpha") {
+    need(renders_in_passes(m), name, "pm, pm-direct and sppm", m);
+    o.alpha = parse_real(name, value, 0, 1);
+    if (!(o.alpha > 0))
+      throw invalid_argument(name + ": expected a number in (0, 1], got '" + value + "'");
   } else if (name == "rr-depth") {
     o.rr_depth = static_cast<int>(parse_count(name, value, 1, kMaxPathDepth));
   } else if (name == "max-depth") {

@@ -23,6 +23,26 @@ StudySpec sweep(const std::string& name, const std::string& title, const std::st
   return s;
 }
 
+/// One-pass pm (--passes 1: one set of maps, eye samples until the budget is spent),
+/// progressive pm and sppm (photon passes until the budget is spent), equal time.
+StudySpec progressive(const std::string& name, const std::string& title, const std::string& scene) {
+  StudySpec s;
+  s.preset = name;
+  s.title = title;
+  s.scene = scene;
+  RenderOptions one;
+  one.method = Method::Pm;
+  apply_param(one, "passes", "1");
+  s.variants.push_back({"pm passes=1", "passes", "1", one, {}});
+  for (Variant& v : make_variants({Method::Pm, Method::Sppm}, RenderOptions{}, "", {}))
+    s.variants.push_back(v);
+  s.width = s.height = 32;
+  s.budget_kind = BudgetKind::Seconds;
+  s.budgets = {1, 2, 4, 8};
+  s.repeats = 4;
+  return s;
+}
+
 }  // namespace
 
 const std::vector<PresetInfo>& presets() {
@@ -39,6 +59,11 @@ const std::vector<PresetInfo>& presets() {
       {"photon-count", "pm on the diffuse Cornell box as the global map grows: bias falls"},
       {"irradiance-cache",
        "pm on the diffuse Cornell box: irradiance-cache accuracy a vs error and time"},
+      {"progressive",
+       "one-pass pm vs progressive pm vs sppm on the Cornell box's caustics, equal time: MSE "
+       "slopes"},
+      {"progressive-furnace",
+       "one-pass pm vs progressive pm vs sppm on the a = 0.95 furnace (exact 20), equal time"},
   };
   return list;
 }
@@ -109,6 +134,19 @@ StudySpec preset(const std::string& name, const std::string& dir) {
     s.budgets = {4};
     s.repeats = 6;
     s.reference.amount = 4096;
+  } else if (name == "progressive") {
+    s = progressive(name,
+                    "Accuracy that time buys: one-pass pm, progressive pm and sppm (Cornell box "
+                    "with glass and mirror spheres)",
+                    scene_file(dir, "cornell-box"));
+    s.reference.amount = 160;  // path, seconds: 20 x the largest budget
+  } else if (name == "progressive-furnace") {
+    s = progressive(name,
+                    "Accuracy that time buys: one-pass pm, progressive pm and sppm (furnace "
+                    "a = 0.95)",
+                    scene_file(dir, "furnace-0.95"));
+    s.reference.kind = ReferenceSpec::Kind::Analytic;
+    s.reference.value = 20;  // 1 / (1 - 0.95)
   } else {
     std::string names;
     for (const PresetInfo& p : presets()) names += (names.empty() ? "" : ", ") + p.name;

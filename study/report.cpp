@@ -120,6 +120,21 @@ double exposure_of(const StudyResult& r) {
 
 }  // namespace
 
+std::vector<Slope> time_slopes(const StudyResult& r) {
+  std::vector<Slope> out;
+  for (const std::string& v : variant_order(r)) {
+    std::vector<double> t, mse, bias2;
+    for (const Row& row : r.rows)
+      if (row.variant == v) {
+        t.push_back(row.seconds);
+        mse.push_back(row.err.mse);
+        bias2.push_back(row.err.bias2);
+      }
+    out.push_back({v, loglog_slope(t, mse), loglog_slope(t, bias2), static_cast<int>(t.size())});
+  }
+  return out;
+}
+
 const std::vector<std::string>& figure_names() {
   static const std::vector<std::string> names = {"error-vs-time", "efficiency-vs-time",
                                                  "bias-variance", "pass-times"};
@@ -221,6 +236,14 @@ nlohmann::json to_json(const StudyResult& r) {
                     {"pass_seconds", passes}});
   }
   j["rows"] = rows;
+  json slopes = json::array();
+  const auto finite_or_null = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
+  for (const Slope& sl : time_slopes(r))
+    slopes.push_back({{"variant", sl.variant},
+                      {"mse_vs_seconds", finite_or_null(sl.mse)},
+                      {"bias2_vs_seconds", finite_or_null(sl.bias2)},
+                      {"budgets", sl.budgets}});
+  j["loglog_slopes"] = slopes;
   return j;
 }
 
@@ -281,6 +304,11 @@ std::string to_html(const StudyResult& r) {
        "other configuration is both faster and more accurate). Points with MSE &le; 0 (pure noise) "
        "cannot be "
        "drawn on log axes.</figcaption></figure>\n";
+  h << "<p>Log-log slope of MSE (and bias&sup2;) against seconds per render, least squares over "
+       "the budgets:";
+  for (const Slope& sl : time_slopes(r))
+    h << " " << escape(sl.variant) << " " << num(sl.mse, 3) << " (" << num(sl.bias2, 3) << ");";
+  h << "</p>\n";
   h << "<figure id=\"efficiency-vs-time\">\n"
     << svg::loglog("Efficiency 1 / (MSE x time)", "seconds per render (wall time)",
                    std::string("efficiency 1/(") + kRadiance2 + " s)", eff)
@@ -407,6 +435,12 @@ std::string summary_table(const StudyResult& r) {
   }
   s << "MSE, bias2, variance, residual in " << kRadiance2 << "; efficiency in 1/(" << kRadiance2
     << " s)\n";
+  s << "log-log slope against seconds per render (least squares over the budgets):\n";
+  for (const Slope& sl : time_slopes(r)) {
+    std::snprintf(line, sizeof line, "  %-30s MSE %7.3f   bias2 %7.3f   (%d budgets)\n",
+                  sl.variant.c_str(), sl.mse, sl.bias2, sl.budgets);
+    s << line;
+  }
   return s.str();
 }
 

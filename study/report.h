@@ -22,7 +22,17 @@ std::string to_html(const StudyResult& result);
 /// must exist). Throws std::runtime_error.
 void write_report(const std::string& dir, const StudyResult& result);
 
-/// A human-readable table of the rows, for stderr.
+/// Per variant: the log-log slopes of MSE and of bias² against the mean seconds per render,
+/// least-squares over its budgets (study/metrics.h loglog_slope; NaN when fewer than two
+/// budgets have a positive figure).
+struct Slope {
+  std::string variant;
+  double mse = 0, bias2 = 0;
+  int budgets = 0;
+};
+std::vector<Slope> time_slopes(const StudyResult& result);
+
+/// A human-readable table of the rows and the variants' slopes, for stderr.
 std::string summary_table(const StudyResult& result);
 
 }  // namespace caustic::study

@@ -68,17 +68,46 @@ TEST(StudyMetrics, RecoverKnownBiasAndVarianceWithReferenceNoise) {
   EXPECT_LT(std::fabs(g.bias2_z), zc) << g.bias2 << " ± " << g.bias2_stderr;
 }
 
-/// Least-squares slope of log y against log x.
-double loglog_slope(const std::vector<double>& x, const std::vector<double>& y) {
-  double mx = 0, my = 0;
-  for (size_t i = 0; i < x.size(); ++i)
-    mx += std::log(x[i]) / x.size(), my += std::log(y[i]) / y.size();
-  double sxy = 0, sxx = 0;
-  for (size_t i = 0; i < x.size(); ++i) {
-    sxy += (std::log(x[i]) - mx) * (std::log(y[i]) - my);
-    sxx += (std::log(x[i]) - mx) * (std::log(x[i]) - mx);
+using study::loglog_slope;
+
+// The study's slope fit (study/metrics.h) on hand-made points: y = 3 x^-2/3 exactly, a
+// two-point line, points skipped for x or y <= 0, and NaN without two usable points. Able to
+// fail: a fit on x and y, not their logs, gives a slope of about -0.27 on the first set.
+TEST(StudyMetrics, LoglogSlopeOnKnownPoints) {
+  std::vector<double> x = {1, 2, 4, 8}, y;
+  for (double v : x) y.push_back(3 * std::pow(v, -2.0 / 3.0));
+  EXPECT_NEAR(loglog_slope(x, y), -2.0 / 3.0, 1e-12);
+  EXPECT_NEAR(loglog_slope({1, 10}, {5, 50}), 1.0, 1e-12);
+  EXPECT_NEAR(loglog_slope({1, 2, 4, 8}, {1, 0, 1, -3}), 0.0, 1e-12);
+  EXPECT_TRUE(std::isnan(loglog_slope({1, 2}, {1, 0})));
+  EXPECT_TRUE(std::isnan(loglog_slope({2, 2, 2}, {1, 2, 3})));
+  EXPECT_TRUE(std::isnan(loglog_slope({}, {})));
+}
+
+// Per-variant slopes of MSE and bias² against seconds, from the rows (study/report.h).
+TEST(StudyReport, TimeSlopesPerVariant) {
+  study::StudyResult r;
+  for (double t : {1.0, 2.0, 4.0}) {
+    study::Row a;
+    a.variant = "one";
+    a.seconds = t;
+    a.err.mse = 0.5;  // flat: bias dominates
+    a.err.bias2 = 0.5;
+    r.rows.push_back(a);
+    study::Row b = a;
+    b.variant = "two";
+    b.err.mse = 2 / t;
+    b.err.bias2 = 1 / (t * t);
+    r.rows.push_back(b);
   }
-  return sxy / sxx;
+  const auto slopes = study::time_slopes(r);
+  ASSERT_EQ(slopes.size(), 2u);
+  EXPECT_EQ(slopes[0].variant, "one");
+  EXPECT_NEAR(slopes[0].mse, 0.0, 1e-12);
+  EXPECT_NEAR(slopes[1].mse, -1.0, 1e-12);
+  EXPECT_NEAR(slopes[1].bias2, -2.0, 1e-12);
+  EXPECT_EQ(slopes[1].budgets, 3);
+  EXPECT_NE(study::summary_table(r).find("log-log slope"), std::string::npos);
 }
 
 // path on the a = 0.5 furnace (exact radiance 2), independent sampler so that the 1/N law is
@@ -284,6 +313,16 @@ TEST(StudyParams, ValidateNamesValuesAndMethods) {
   EXPECT_THROW(study::apply_param(o, "termination", "sometimes"), std::invalid_argument);
   EXPECT_THROW(study::make_variants({Method::Path}, o, "sampler", {"sobol", "sobol"}),
                std::invalid_argument);
+  o.method = Method::Sppm;
+  study::apply_param(o, "passes", "3");
+  EXPECT_EQ(o.passes, 3u);
+  study::apply_param(o, "alpha", "0.5");
+  EXPECT_EQ(o.alpha, 0.5);
+  EXPECT_THROW(study::apply_param(o, "alpha", "0"), std::invalid_argument);
+  EXPECT_THROW(study::apply_param(o, "alpha", "1.5"), std::invalid_argument);
+  EXPECT_THROW(study::apply_param(o, "passes", "0"), std::invalid_argument);
+  o.method = Method::Path;
+  EXPECT_THROW(study::apply_param(o, "passes", "2"), std::invalid_argument);
   for (const auto& p : study::presets())
     EXPECT_NO_THROW(study::preset(p.name, kScenes).validate()) << p.name;
 }
