@@ -57,6 +57,7 @@ constexpr uint32_t kFirstPhotons = 20;
 
 struct VisiblePoint {
   Shading sh;
+  SurfaceHit hit;  // for the leak test (photon_visible)
   Vec3 p, wo;
   Color beta;          // throughput from the camera to the point
   float distance = 0;  // eye-path length from the camera to the point (through S chains)
@@ -138,16 +139,21 @@ class Sppm {
   void add_stats(Stats& st, uint64_t passes) const {
     st.add("sppm.passes", static_cast<double>(passes), "passes", "photon passes");
     st.add("sppm.alpha", options_.alpha, "", "progressive alpha");
-    double r2 = 0, r1 = 0;
+    double r2 = 0, r1 = 0, with = 0;  // over the pixels that have a radius
     for (const PixelState& px : pixels_) {
+      if (!(px.r1 > 0)) continue;
       r2 += px.stats.r2;
       r1 += px.r1 * px.r1;
+      ++with;
     }
     const double n = pixels_.empty() ? 1.0 : static_cast<double>(pixels_.size());
+    if (with == 0) with = 1;
     st.add("sppm.radius_bound", r_bound_, "m",
            "first radius bound (--max-radius or 5% of diagonal)");
-    st.add("sppm.first_radius", std::sqrt(r1 / n), "m", "RMS pixel first radius");
-    st.add("sppm.mean_radius", std::sqrt(r2 / n), "m", "RMS pixel radius after the last pass");
+    st.add("sppm.first_radius", std::sqrt(r1 / with), "m",
+           "RMS first radius of the pixels with a visible point");
+    st.add("sppm.mean_radius", std::sqrt(r2 / with), "m",
+           "RMS pixel radius after the last pass (pixels with a visible point)");
     st.add("sppm.footprint_pixels", static_cast<double>(footprint_pixels_.load()) / n, "",
            "share of pixels whose first radius is set by the pixel footprint");
     st.add("sppm.photons_emitted", static_cast<double>(emitted_), "photons",
@@ -238,6 +244,7 @@ class Sppm {
         // BSDF sample would find is never counted twice.
         total += beta * direct_light(scene_, *hit, sh, wo, sampler, dim, false, rays);
         vp.sh = sh;
+        vp.hit = *hit;
         vp.p = hit->p;
         vp.wo = wo;
         vp.beta = beta;
@@ -262,9 +269,11 @@ class Sppm {
   /// Folds the pass's photons into every pixel's statistics.
   void gather(const PhotonMap& map) {
     const double alpha = options_.alpha;
+    tbb::enumerable_thread_specific<RayCounts> counts;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels_.size(), 64),
                       [&](const tbb::blocked_range<size_t>& r) {
                         PhotonQuery& q = thread_query();
+                        RayCounts& rays = counts.local();
                         for (size_t pi = r.begin(); pi != r.end(); ++pi) {
                           PixelState& px = pixels_[pi];
                           if (px.stats.r2 == 0) first_radius(pi, map, q);
@@ -277,6 +286,8 @@ class Sppm {
                             const Vec3 n = vp.sh.frame.n;
                             const Vec3 wo_l = vp.sh.frame.to_local(vp.wo);
                             Color sum;
+                            double mv = 0;
+                            bool first = true;
                             for (const Neighbor& nb : q.radius(map, vp.p, radius)) {
                               const Photon& ph = map[nb.index];
                               const Vec3 wi = ph.incoming();
@@ -284,20 +295,32 @@ class Sppm {
                               Vec3 np = ph.surface_normal();
                               if (dot(np, wi) < 0) np = -np;
                               if (!(dot(np, n) >= kNormalThreshold)) continue;
+                              if (first) {
+                                // No light leaks (pm's rule, final_gather.h): the nearest
+                                // accepted photon must be visible from the point, else the
+                                // point takes nothing from this pass. Able to fail:
+                                // hard/sealed-box (photons on the floor inside a box).
+                                first = false;
+                                if (!photon_visible(scene_, vp.hit, n, ph.position, np, rays))
+                                  break;
+                              }
                               const Vec3 wi_l = vp.sh.frame.to_local(wi);
-                              m += 1;
+                              mv += 1;
                               const Color f = vp.sh.bsdf.eval(wo_l, wi_l) /
                                               std::max(std::fabs(wi_l.z), kMinCos);
                               sum += f * ph.power;
                             }
+                            if (!first && mv == 0) continue;  // nearest photon hidden
                             const Color c = vp.beta * sum;
                             if (!is_finite(c)) continue;
+                            m += mv;
                             for (int k = 0; k < 3; ++k) flux[k] += c[k];
                           }
                           for (double& f : flux) f /= spp_;
                           progressive_update(px.stats, m / spp_, flux, alpha);
                         }
                       });
+    for (const RayCounts& c : counts) rays_ += c;
   }
 
   /// Sets pixel pi's first radius in the first pass in which it has a visible point: the
