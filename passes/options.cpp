@@ -209,8 +209,8 @@ void RenderOptions::validate() const {
     throw invalid_argument("sample range must satisfy begin < end <= spp");
   if (partial() && time_budget > 0)
     throw invalid_argument("a partial render (crop or sample range) needs spp, not a time budget");
-  if (pm.loaded_maps && (passes > 1 || (renders_in_passes(method) && time_budget > 0 &&
-                                          passes != 1)))
+  if (pm.loaded_maps &&
+      (passes > 1 || (renders_in_passes(method) && time_budget > 0 && passes != 1)))
     throw invalid_argument(
         "loaded photon maps are one pass's: progressive passes shoot their own (use --passes 1)");
   if (pm.loaded_maps && method == Method::Sppm)
