@@ -173,13 +173,17 @@ std::string si_rate(double value, const std::string& unit) {
 }
 
 std::string render_summary(const Stats& stats) {
-  char b[256];
+  char b[320];
   const double spp = stats.value("samples_per_pixel").value_or(0);
-  std::snprintf(b, sizeof b, "%s, %g x %g px, %g %s, %.3g s (render %.3g s), %s",
+  // Progressive photon mapping: its photon passes (one-pass pm says nothing more).
+  const double passes = stats.value("sppm.passes").value_or(stats.value("pm.passes").value_or(1));
+  char pass_text[48] = "";
+  if (passes > 1) std::snprintf(pass_text, sizeof pass_text, " in %g photon passes", passes);
+  std::snprintf(b, sizeof b, "%s, %g x %g px, %g %s%s, %.3g s (render %.3g s), %s",
                 stats.text("method").value_or("?").c_str(), stats.value("width").value_or(0),
                 stats.value("height").value_or(0), spp,
-                stats.text("method") == "light" ? "light paths/px" : "spp", stats.total_seconds(),
-                stats.seconds("render"),
+                stats.text("method") == "light" ? "light paths/px" : "spp", pass_text,
+                stats.total_seconds(), stats.seconds("render"),
                 si_rate(stats.value("rays_per_second").value_or(0), "rays/s").c_str());
   return b;
 }

@@ -113,6 +113,16 @@ TEST_F(CliOutputs, ExrHeaderRecordsWhatMadeItAndInspectPrintsIt) {
   auto flags = run({"inspect", path("m.exr"), "--method", "pm"});
   EXPECT_EQ(flags.status, 2);
   EXPECT_EQ(flags.err_lines().size(), 1u) << flags.err;
+
+  // Progressive photon mapping: its photon passes, in the header and in the summary line.
+  auto p = run(with({"render", "-o", path("s.exr"), "--method", "sppm", "--passes", "3"},
+                    {"--width", "12", "--height", "10", "--spp", "1", "--photons", "2k",
+                     "--caustic-photons", "1k"}));
+  ASSERT_EQ(p.status, 0) << p.err;
+  EXPECT_NE(p.err.find("sppm, 12 x 10 px, 3 spp in 3 photon passes"), std::string::npos) << p.err;
+  const Image sppm = read_image(path("s.exr"));
+  std::map<std::string, std::string> sm(sppm.metadata.begin(), sppm.metadata.end());
+  EXPECT_EQ(sm["caustic:photon_passes"], "3");
 }
 
 TEST_F(CliOutputs, MergedImageRecordsWhatMadeItInAnyFormat) {
