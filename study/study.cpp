@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -46,27 +45,20 @@ int channel_index(const Image& img, const std::string& name) {
   return -1;
 }
 
-/// True when the file starts with OpenEXR's magic number.
-bool is_exr_file(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  unsigned char magic[4] = {};
-  f.read(reinterpret_cast<char*>(magic), 4);
-  return f.gcount() == 4 && magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 &&
-         magic[3] == 0x01;
-}
-
 Reference reference_from_file(const std::string& path, int width, int height) {
-  // Radiance needs floating point: an 8-bit image (PNG, JPEG) is display-referred and clipped.
-  if (!is_exr_file(path))
-    throw invalid_argument(path +
-                           ": the reference must be an OpenEXR image (it holds radiance, "
-                           "W m^-2 sr^-1; an 8-bit image is display-referred)");
   Image img;
   try {
     img = read_image(path);
   } catch (const std::runtime_error& e) {
     throw invalid_argument(std::string("reference: ") + e.what());
   }
+  // Radiance needs floating point: an 8- or 16-bit image (PNG, JPEG) is display-referred and
+  // clipped.
+  if (!img.floating_point)
+    throw invalid_argument(path +
+                           ": the reference must be an OpenEXR image or another floating-point "
+                           "format OpenImageIO reads (TIFF, HDR, ...): it holds radiance, W m^-2 "
+                           "sr^-1; an 8- or 16-bit image is display-referred");
   if (img.width != width || img.height != height)
     throw invalid_argument(path + ": the reference is " + std::to_string(img.width) + "x" +
                            std::to_string(img.height) + " pixels, the study renders " +
