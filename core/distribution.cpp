@@ -36,44 +36,80 @@ Distribution1D::Pick Distribution1D::sample(float u) const {
   return {static_cast<uint32_t>(i), pmf_[i], std::min(std::max(r, 0.0f), 0x1.fffffep-1f)};
 }
 
-AliasTable::AliasTable(std::span<const double> weights) {
-  const size_t n = weights.size();
+namespace {
+
+/// An item's weight as the alias table counts it: negative or non-finite weights are zero.
+double usable_weight(double w) { return std::isfinite(w) && w > 0 ? w : 0.0; }
+
+double usable_total(std::span<const double> weights) {
   double total = 0;
-  for (double w : weights)
-    if (std::isfinite(w) && w > 0) total += w;
-  if (!(total > 0) || n == 0) return;
-  bins_.resize(n);
-  // Vose: scaled probabilities p_i n; bins below 1 are filled up by items above 1.
+  for (double w : weights) total += usable_weight(w);
+  return total;
+}
+
+/// The alias table's columns: per bin, its item's probability, the probability q of keeping
+/// the item, and the item the rest of the bin gives.
+struct AliasColumns {
+  std::vector<float> pmf;
+  std::vector<double> q;
+  std::vector<uint32_t> alias;
+};
+
+/// What Vose's pairing leaves over is 1 up to rounding: those bins keep their item. A
+/// zero-weight item left here by rounding must still never be picked: it gives its bin to
+/// any positive item.
+void settle_leftovers(AliasColumns& c, const std::vector<uint32_t>& small,
+                      const std::vector<uint32_t>& large) {
+  for (uint32_t i : large) c.q[i] = 1;
+  uint32_t positive = 0;
+  while (c.pmf[positive] == 0) ++positive;
+  for (uint32_t i : small) {
+    c.q[i] = c.pmf[i] > 0 ? 1 : 0;
+    c.alias[i] = positive;
+  }
+}
+
+/// Vose: scaled probabilities p_i n; bins below 1 are filled up by items above 1. Requires
+/// total > 0 (the sum of the usable weights).
+AliasColumns vose_columns(std::span<const double> weights, double total) {
+  const size_t n = weights.size();
+  AliasColumns c{std::vector<float>(n), std::vector<double>(n, 1.0), std::vector<uint32_t>(n, 0)};
   std::vector<double> scaled(n);
   std::vector<uint32_t> small, large;
   for (size_t i = 0; i < n; ++i) {
-    const double w = (std::isfinite(weights[i]) && weights[i] > 0) ? weights[i] : 0.0;
-    bins_[i].pmf = static_cast<float>(w / total);
+    const double w = usable_weight(weights[i]);
+    c.pmf[i] = static_cast<float>(w / total);
     scaled[i] = w / total * static_cast<double>(n);
     (scaled[i] < 1 ? small : large).push_back(static_cast<uint32_t>(i));
   }
   while (!small.empty() && !large.empty()) {
     const uint32_t s = small.back(), l = large.back();
     small.pop_back();
-    bins_[s].q = scaled[s];
-    bins_[s].alias = l;
+    c.q[s] = scaled[s];
+    c.alias[s] = l;
     scaled[l] -= 1 - scaled[s];
     if (scaled[l] < 1) {
       large.pop_back();
       small.push_back(l);
     }
   }
-  // What is left is 1 up to rounding: those bins keep their item. A zero-weight item left
-  // here by rounding must still never be picked: it gives its bin to any positive item.
-  for (uint32_t i : large) bins_[i].q = 1;
-  uint32_t positive = 0;
-  while (bins_[positive].pmf == 0) ++positive;
-  for (uint32_t i : small) {
-    bins_[i].q = bins_[i].pmf > 0 ? 1 : 0;
-    bins_[i].alias = positive;
+  settle_leftovers(c, small, large);
+  return c;
+}
+
+}  // namespace
+
+AliasTable::AliasTable(std::span<const double> weights) {
+  const double total = usable_total(weights);
+  if (!(total > 0) || weights.empty()) return;
+  const AliasColumns c = vose_columns(weights, total);
+  bins_.resize(weights.size());
+  for (size_t i = 0; i < bins_.size(); ++i) {
+    bins_[i].pmf = c.pmf[i];
+    bins_[i].q = c.q[i];
+    bins_[i].alias = c.q[i] >= 1 ? static_cast<uint32_t>(i) : c.alias[i];
   }
   for (Bin& b : bins_) {
-    if (b.q >= 1) b.alias = static_cast<uint32_t>(&b - bins_.data());
     b.alias_pmf = bins_[b.alias].pmf;
     b.inv_q = b.q > 0 ? 1 / b.q : 0;
     b.inv_rest = b.q < 1 ? 1 / (1 - b.q) : 0;
