@@ -75,53 +75,65 @@ Color Film::variance_of_mean(int x, int y) const {
   return c;
 }
 
-Image Film::develop() const {
-  Image img;
-  img.width = width_;
-  img.height = height_;
-  img.channels = {"R", "G", "B"};
-  if (layers_.albedo) img.channels.insert(img.channels.end(), {"albedo.R", "albedo.G", "albedo.B"});
-  if (layers_.normal) img.channels.insert(img.channels.end(), {"normal.X", "normal.Y", "normal.Z"});
-  if (layers_.depth) img.channels.push_back("depth.Z");
-  if (layers_.variance)
-    img.channels.insert(img.channels.end(), {"variance.R", "variance.G", "variance.B"});
+std::vector<std::string> Film::channel_names() const {
+  std::vector<std::string> names = {"R", "G", "B"};
+  if (layers_.albedo) names.insert(names.end(), {"albedo.R", "albedo.G", "albedo.B"});
+  if (layers_.normal) names.insert(names.end(), {"normal.X", "normal.Y", "normal.Z"});
+  if (layers_.depth) names.push_back("depth.Z");
+  if (layers_.variance) names.insert(names.end(), {"variance.R", "variance.G", "variance.B"});
   static const char* const kComponentNames[kFilmComponents] = {"direct", "specular", "caustic",
                                                                "indirect", ""};
   for (int i = 0; i + 1 < kFilmComponents; ++i)
     if (!components_[i].empty())
-      for (const char* c : {".R", ".G", ".B"})
-        img.channels.push_back(std::string(kComponentNames[i]) + c);
+      for (const char* c : {".R", ".G", ".B"}) names.push_back(std::string(kComponentNames[i]) + c);
   if (layers_.cache)
-    img.channels.insert(img.channels.end(),
-                        {"cache.interpolated", "cache.computed", "cache.records"});
+    names.insert(names.end(), {"cache.interpolated", "cache.computed", "cache.records"});
+  return names;
+}
+
+float* Film::develop_aux(size_t i, float* out) const {
+  if (aux_.empty()) return out;  // no albedo, normal or depth layer
+  const Aux& a = aux_[i];
+  const double inv = a.count ? 1.0 / a.count : 0.0;
+  if (layers_.albedo)
+    for (int c = 0; c < 3; ++c) *out++ = static_cast<float>(a.albedo[c] * inv);
+  if (layers_.normal)
+    for (int c = 0; c < 3; ++c) *out++ = static_cast<float>(a.normal[c] * inv);
+  if (layers_.depth) *out++ = static_cast<float>(a.depth * inv);
+  return out;
+}
+
+float* Film::develop_components(size_t i, float* out) const {
+  const uint64_t n = pixels_[i].count;
+  for (int l = 0; l < kFilmComponents; ++l) {
+    if (components_[l].empty()) continue;
+    const int channels = l + 1 < kFilmComponents ? 3 : 2;  // cache: two averaged fractions
+    for (int c = 0; c < channels; ++c)
+      *out++ = n ? static_cast<float>(components_[l][i].v[c] / n) : 0.0f;
+  }
+  if (layers_.cache) *out++ = static_cast<float>(cache_records_[i]);
+  return out;
+}
+
+Image Film::develop() const {
+  Image img;
+  img.width = width_;
+  img.height = height_;
+  img.channels = channel_names();
   const size_t nc = img.channels.size();
   img.pixels.assign(static_cast<size_t>(width_) * height_ * nc, 0.0f);
   for (int y = 0; y < height_; ++y)
     for (int x = 0; x < width_; ++x) {
-      float* out = &img.pixels[(static_cast<size_t>(y) * width_ + x) * nc];
-      Color v = value(x, y);
-      size_t k = 0;
-      for (int c = 0; c < 3; ++c) out[k++] = v[c];
-      const Aux* a = aux_.empty() ? nullptr : &aux_[static_cast<size_t>(y) * width_ + x];
-      double inv = (a && a->count) ? 1.0 / a->count : 0.0;
-      if (layers_.albedo)
-        for (int c = 0; c < 3; ++c) out[k++] = static_cast<float>(a->albedo[c] * inv);
-      if (layers_.normal)
-        for (int c = 0; c < 3; ++c) out[k++] = static_cast<float>(a->normal[c] * inv);
-      if (layers_.depth) out[k++] = static_cast<float>(a->depth * inv);
-      if (layers_.variance) {
-        Color var = variance_of_mean(x, y);
-        for (int c = 0; c < 3; ++c) out[k++] = var[c];
-      }
       const size_t i = static_cast<size_t>(y) * width_ + x;
-      const uint64_t n = pixels_[i].count;
-      for (int l = 0; l < kFilmComponents; ++l) {
-        if (components_[l].empty()) continue;
-        const int channels = l + 1 < kFilmComponents ? 3 : 2;  // cache: two averaged fractions
-        for (int c = 0; c < channels; ++c)
-          out[k++] = n ? static_cast<float>(components_[l][i].v[c] / n) : 0.0f;
+      float* out = &img.pixels[i * nc];
+      const Color v = value(x, y);
+      for (int c = 0; c < 3; ++c) *out++ = v[c];
+      out = develop_aux(i, out);
+      if (layers_.variance) {
+        const Color var = variance_of_mean(x, y);
+        for (int c = 0; c < 3; ++c) *out++ = var[c];
       }
-      if (layers_.cache) out[k++] = static_cast<float>(cache_records_[i]);
+      develop_components(i, out);
     }
   return img;
 }

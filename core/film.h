@@ -90,6 +90,12 @@ class Film {
   Image develop() const;
 
  private:
+  std::vector<std::string> channel_names() const;  // develop()'s channels, in order
+  /// Pixel i's averaged albedo, normal and depth channels, and its photon-mapping component
+  /// channels, written from `out` on in develop()'s order; each returns the end of what it
+  /// wrote.
+  float* develop_aux(size_t i, float* out) const;
+  float* develop_components(size_t i, float* out) const;
   struct Pixel {
     double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0}, splat[3] = {0, 0, 0};
     uint64_t count = 0;
