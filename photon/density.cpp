@@ -132,21 +132,35 @@ class NearestCovering final : public PhotonCollector {
 
 float gaussian_alpha() { return static_cast<float>(gaussian().alpha); }
 
+namespace {
+
+// The range rules of EstimateOptions; NaN fails each of them.
+bool finite_positive(float x) { return x > 0 && std::isfinite(x); }
+bool finite_at_least(float x, float lo) { return x >= lo && std::isfinite(x); }
+bool within(float x, float lo, float hi) { return x >= lo && x <= hi; }
+bool known_filter(Filter f) {
+  return f == Filter::Box || f == Filter::Cone || f == Filter::Gaussian;
+}
+
+}  // namespace
+
 void EstimateOptions::validate() const {
-  auto fail = [](const std::string& what) {
-    throw std::invalid_argument("EstimateOptions: " + what);
+  // In order: the first rule broken names the error.
+  const struct {
+    bool ok;
+    const char* problem;
+  } rules[] = {
+      {k >= 1, "k must be >= 1"},
+      {k <= (size_t{1} << 30), "k too large"},
+      {finite_positive(max_radius), "max_radius must be finite and > 0"},
+      {finite_positive(max_radius * max_radius), "max_radius^2 must be a finite, normal float"},
+      {finite_at_least(cone_k, 1), "cone_k must be >= 1"},
+      {within(normal_threshold, -1, 1), "normal_threshold must be in [-1, 1]"},
+      {finite_at_least(flatten, 1), "flatten must be >= 1"},
+      {known_filter(filter), "unknown filter"},
   };
-  if (k < 1) fail("k must be >= 1");
-  if (k > (size_t{1} << 30)) fail("k too large");
-  if (!(max_radius > 0) || !std::isfinite(max_radius)) fail("max_radius must be finite and > 0");
-  if (!(max_radius * max_radius > 0) || !std::isfinite(max_radius * max_radius))
-    fail("max_radius^2 must be a finite, normal float");
-  if (!(cone_k >= 1) || !std::isfinite(cone_k)) fail("cone_k must be >= 1");
-  if (!(normal_threshold >= -1 && normal_threshold <= 1))
-    fail("normal_threshold must be in [-1, 1]");
-  if (!(flatten >= 1) || !std::isfinite(flatten)) fail("flatten must be >= 1");
-  if (filter != Filter::Box && filter != Filter::Cone && filter != Filter::Gaussian)
-    fail("unknown filter");
+  for (const auto& rule : rules)
+    if (!rule.ok) throw std::invalid_argument(std::string("EstimateOptions: ") + rule.problem);
 }
 
 float filter_weight(const EstimateOptions& o, float d2, float r2) {
