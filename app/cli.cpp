@@ -1,5 +1,6 @@
 #include "app/cli.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -7,38 +8,66 @@
 
 namespace caustic::cli {
 
+namespace {
+
+/// A flag ("-o", "--spp", "--spp=4"), not a value: "-2" and "-.5" are negative numbers.
+bool is_flag_word(const std::string& a) {
+  return a.size() > 1 && a[0] == '-' &&
+         !(std::isdigit(static_cast<unsigned char>(a[1])) || a[1] == '.');
+}
+
+/// A flag as written: its name and, for "--name=value", the value after the first '='.
+struct FlagWord {
+  std::string name;
+  std::optional<std::string> value;
+};
+
+FlagWord split_flag_word(const std::string& a) {
+  if (auto eq = a.find('='); eq != std::string::npos && a.rfind("--", 0) == 0)
+    return {a.substr(0, eq), a.substr(eq + 1)};
+  return {a, std::nullopt};
+}
+
+/// The spec whose long or short name is `name` (the last one, should two share it).
+const FlagSpec& find_spec(const std::vector<FlagSpec>& specs, const std::string& name) {
+  const FlagSpec* spec = nullptr;
+  for (const FlagSpec& s : specs)
+    if (s.name == name || (!s.short_name.empty() && s.short_name == name)) spec = &s;
+  if (!spec) throw UsageError("unknown flag '" + name + "' (see --help)");
+  return *spec;
+}
+
+/// A flag's value: "1" for a switch, else its inline value or the next argument (`next`,
+/// nullptr at the end of the command line; uses_next says it was taken).
+struct FlagValue {
+  std::string text;
+  bool uses_next = false;
+};
+
+FlagValue flag_value(const FlagSpec& spec, const FlagWord& word, const std::string* next) {
+  if (spec.value_name.empty()) {
+    if (word.value) throw UsageError(spec.name + " takes no value");
+    return {std::string(1, '1')};  // (not "1": g++ 12 warns falsely, -Wrestrict)
+  }
+  if (word.value) return {*word.value};
+  if (!next) throw UsageError(spec.name + " needs a value (" + spec.value_name + ")");
+  return {*next, true};
+}
+
+}  // namespace
+
 Args::Args(const std::vector<FlagSpec>& specs, const std::vector<std::string>& argv,
            size_t max_positionals) {
   for (size_t i = 0; i < argv.size(); ++i) {
-    const std::string& a = argv[i];
-    if (a.size() > 1 && a[0] == '-' &&
-        !(a.size() > 1 && (std::isdigit(static_cast<unsigned char>(a[1])) || a[1] == '.'))) {
-      std::string name = a, inline_value;
-      bool has_inline = false;
-      if (auto eq = a.find('='); eq != std::string::npos && a.rfind("--", 0) == 0) {
-        name = a.substr(0, eq);
-        inline_value = a.substr(eq + 1);
-        has_inline = true;
-      }
-      const FlagSpec* spec = nullptr;
-      for (const FlagSpec& s : specs)
-        if (s.name == name || (!s.short_name.empty() && s.short_name == name)) spec = &s;
-      if (!spec) throw UsageError("unknown flag '" + name + "' (see --help)");
-      if (spec->value_name.empty()) {
-        if (has_inline) throw UsageError(spec->name + " takes no value");
-        values_[spec->name] = std::string(1, '1');  // (not = "1": g++ 12 warns falsely, -Wrestrict)
-        continue;
-      }
-      if (has_inline) {
-        values_[spec->name] = inline_value;
-      } else {
-        if (i + 1 >= argv.size())
-          throw UsageError(spec->name + " needs a value (" + spec->value_name + ")");
-        values_[spec->name] = argv[++i];
-      }
+    if (!is_flag_word(argv[i])) {
+      positionals_.push_back(argv[i]);
       continue;
     }
-    positionals_.push_back(a);
+    const FlagWord word = split_flag_word(argv[i]);
+    const FlagSpec& spec = find_spec(specs, word.name);
+    FlagValue value = flag_value(spec, word, i + 1 < argv.size() ? &argv[i + 1] : nullptr);
+    values_[spec.name] = std::move(value.text);
+    if (value.uses_next) ++i;
   }
   if (positionals_.size() > max_positionals)
     throw UsageError("unexpected argument '" + positionals_[max_positionals] + "'");
