@@ -1,5 +1,6 @@
 #include "study/params.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <tuple>
@@ -37,66 +38,94 @@ void need(bool ok, const std::string& name, const std::string& methods, Method m
                            std::string(method_name(m)));
 }
 
+bool pm_only(Method m) { return m == Method::Pm; }
+bool path_only(Method m) { return m == Method::Path; }
+
+bool parse_on_off(const std::string& name, const std::string& v) {
+  if (v != "on" && v != "off")
+    throw invalid_argument(name + ": expected on or off, got '" + v + "'");
+  return v == "on";
+}
+
+/// One parameter a study can sweep: the methods it applies to (every method when `applies` is
+/// null; `methods` names them for the error) and how it sets its value.
+struct Param {
+  const char* name;
+  bool (*applies)(Method);
+  const char* methods;
+  void (*set)(RenderOptions& o, const std::string& name, const std::string& value);
+};
+
+constexpr const char* kPhotonMethods = "pm, pm-direct and lightmap";
+
+/// Every parameter, in the order help texts list them.
+const std::vector<Param>& params() {
+  using O = RenderOptions;
+  using S = const std::string&;
+  static const std::vector<Param> table = {
+      {"photons", is_pm, kPhotonMethods,
+       [](O& o, S n, S v) { o.pm.global_photons = parse_count(n, v, 1, double(kMaxPhotons)); }},
+      {"caustic-photons", is_pm, kPhotonMethods,
+       [](O& o, S n, S v) { o.pm.caustic_photons = parse_count(n, v, 0, double(kMaxPhotons)); }},
+      {"k", is_pm, kPhotonMethods,
+       [](O& o, S n, S v) { o.pm.k = static_cast<uint32_t>(parse_count(n, v, 1, 100000)); }},
+      {"gather-rays", pm_only, "pm",
+       [](O& o, S n, S v) {
+         try {
+           std::tie(o.pm.gather_theta, o.pm.gather_phi) = parse_gather_rays(v);
+         } catch (const invalid_argument& e) {
+           throw invalid_argument(n + ": " + e.what());
+         }
+       }},
+      {"cache-accuracy", pm_only, "pm",
+       [](O& o, S n, S v) {
+         o.pm.cache.accuracy = static_cast<float>(parse_real(n, v, 1e-3, 10));
+       }},
+      {"irradiance-cache", pm_only, "pm",
+       [](O& o, S n, S v) { o.pm.irradiance_cache = parse_on_off(n, v); }},
+      {"sampler", nullptr, "", [](O& o, S, S v) { o.sampler = parse_sampler_kind(v); }},
+      {"termination", path_only, "path",
+       [](O& o, S, S v) { o.termination = parse_termination(v); }},
+      {"strategy", path_only, "path", [](O& o, S, S v) { o.strategy = parse_strategy(v); }},
+      {"fractional-threshold", path_only, "path",
+       [](O& o, S n, S v) {
+         o.termination = Termination::Fractional;
+         o.fractional_threshold = static_cast<float>(parse_real(n, v, 1e-9, 1 - 1e-6));
+       }},
+      {"rr-depth", nullptr, "",
+       [](O& o, S n, S v) { o.rr_depth = static_cast<int>(parse_count(n, v, 1, kMaxPathDepth)); }},
+      {"max-depth", nullptr, "",
+       [](O& o, S n, S v) {
+         o.max_depth =
+             v == "-1" ? kMaxPathDepth : static_cast<int>(parse_count(n, v, 1, kMaxPathDepth));
+       }},
+  };
+  return table;
+}
+
 }  // namespace
 
 const std::vector<std::string>& param_names() {
-  static const std::vector<std::string> names = {
-      "photons",        "caustic-photons",      "k",        "gather-rays",
-      "cache-accuracy", "irradiance-cache",     "sampler",  "termination",
-      "strategy",       "fractional-threshold", "rr-depth", "max-depth"};
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    for (const Param& p : params()) out.push_back(p.name);
+    return out;
+  }();
   return names;
 }
 
 void apply_param(RenderOptions& o, const std::string& name, const std::string& value) {
-  const Method m = o.method;
-  PhotonMappingOptions& pm = o.pm;
-  if (name == "photons") {
-    need(is_pm(m), name, "pm, pm-direct and lightmap", m);
-    pm.global_photons = parse_count(name, value, 1, double(kMaxPhotons));
-  } else if (name == "caustic-photons") {
-    need(is_pm(m), name, "pm, pm-direct and lightmap", m);
-    pm.caustic_photons = parse_count(name, value, 0, double(kMaxPhotons));
-  } else if (name == "k") {
-    need(is_pm(m), name, "pm, pm-direct and lightmap", m);
-    pm.k = static_cast<uint32_t>(parse_count(name, value, 1, 100000));
-  } else if (name == "gather-rays") {
-    need(m == Method::Pm, name, "pm", m);
-    try {
-      std::tie(pm.gather_theta, pm.gather_phi) = parse_gather_rays(value);
-    } catch (const invalid_argument& e) {
-      throw invalid_argument(name + ": " + e.what());
-    }
-  } else if (name == "cache-accuracy") {
-    need(m == Method::Pm, name, "pm", m);
-    pm.cache.accuracy = static_cast<float>(parse_real(name, value, 1e-3, 10));
-  } else if (name == "irradiance-cache") {
-    need(m == Method::Pm, name, "pm", m);
-    if (value != "on" && value != "off")
-      throw invalid_argument(name + ": expected on or off, got '" + value + "'");
-    pm.irradiance_cache = value == "on";
-  } else if (name == "sampler") {
-    o.sampler = parse_sampler_kind(value);
-  } else if (name == "termination") {
-    need(m == Method::Path, name, "path", m);
-    o.termination = parse_termination(value);
-  } else if (name == "strategy") {
-    need(m == Method::Path, name, "path", m);
-    o.strategy = parse_strategy(value);
-  } else if (name == "fractional-threshold") {
-    need(m == Method::Path, name, "path", m);
-    o.termination = Termination::Fractional;
-    o.fractional_threshold = static_cast<float>(parse_real(name, value, 1e-9, 1 - 1e-6));
-  } else if (name == "rr-depth") {
-    o.rr_depth = static_cast<int>(parse_count(name, value, 1, kMaxPathDepth));
-  } else if (name == "max-depth") {
-    o.max_depth = value == "-1" ? kMaxPathDepth
-                                : static_cast<int>(parse_count(name, value, 1, kMaxPathDepth));
-  } else {
+  const std::vector<Param>& table = params();
+  const auto p =
+      std::find_if(table.begin(), table.end(), [&](const Param& q) { return name == q.name; });
+  if (p == table.end()) {
     std::string names;
     for (const std::string& n : param_names()) names += (names.empty() ? "" : ", ") + n;
     throw invalid_argument("unknown parameter '" + name + "' (expected " + names + ")");
   }
-  if (is_pm(m)) pm.validate();
+  if (p->applies) need(p->applies(o.method), name, p->methods, o.method);
+  p->set(o, name, value);
+  if (is_pm(o.method)) o.pm.validate();
 }
 
 std::vector<Variant> make_variants(const std::vector<Method>& methods, const RenderOptions& base,
