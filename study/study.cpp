@@ -92,31 +92,45 @@ std::string fixed(double x, int digits) {
 
 }  // namespace
 
-void StudySpec::validate() const {
-  if (variants.empty()) throw invalid_argument("no methods to study");
+namespace {
+
+void check_budgets(const std::vector<double>& budgets, BudgetKind kind) {
   if (budgets.empty()) throw invalid_argument("no budgets");
   for (double b : budgets) {
     if (!(b > 0) || !std::isfinite(b)) throw invalid_argument("budgets must be positive");
-    if (budget_kind == BudgetKind::Samples && (b != std::floor(b) || b > 1e7))
+    if (kind == BudgetKind::Samples && (b != std::floor(b) || b > 1e7))
       throw invalid_argument("sample budgets must be whole numbers in [1, 10000000]");
   }
   for (size_t i = 0; i < budgets.size(); ++i)
     for (size_t j = 0; j < i; ++j)
       if (budgets[i] == budgets[j])
         throw invalid_argument("budget " + fixed(budgets[i], 6) + " is listed twice");
+}
+
+/// Both sides in 0..16384, and at least one of them given (the other from the aspect ratio).
+bool image_size_ok(int width, int height) {
+  const auto side_ok = [](int v) { return v >= 0 && v <= 16384; };
+  return side_ok(width) && side_ok(height) && (width || height);
+}
+
+void check_reference(const ReferenceSpec& r, BudgetKind kind) {
+  if (r.kind == ReferenceSpec::Kind::Analytic && !(std::isfinite(r.value) && r.value >= 0))
+    throw invalid_argument("the analytic value must be a finite radiance >= 0");
+  if (r.kind != ReferenceSpec::Kind::Render) return;
+  if (!(r.amount >= 0) || !std::isfinite(r.amount)) throw invalid_argument("bad reference budget");
+  if (kind == BudgetKind::Samples && r.amount != std::floor(r.amount))
+    throw invalid_argument("the reference's sample count must be a whole number");
+}
+
+}  // namespace
+
+void StudySpec::validate() const {
+  if (variants.empty()) throw invalid_argument("no methods to study");
+  check_budgets(budgets, budget_kind);
   if (repeats < 2 || repeats > 10000)
     throw invalid_argument("repeats must lie in [2, 10000] (variance needs two)");
-  if (width < 0 || width > 16384 || height < 0 || height > 16384 || (!width && !height))
-    throw invalid_argument("image size out of range");
-  if (reference.kind == ReferenceSpec::Kind::Analytic &&
-      !(std::isfinite(reference.value) && reference.value >= 0))
-    throw invalid_argument("the analytic value must be a finite radiance >= 0");
-  if (reference.kind == ReferenceSpec::Kind::Render) {
-    if (!(reference.amount >= 0) || !std::isfinite(reference.amount))
-      throw invalid_argument("bad reference budget");
-    if (budget_kind == BudgetKind::Samples && reference.amount != std::floor(reference.amount))
-      throw invalid_argument("the reference's sample count must be a whole number");
-  }
+  if (!image_size_ok(width, height)) throw invalid_argument("image size out of range");
+  check_reference(reference, budget_kind);
 }
 
 void mark_pareto(std::vector<Row>& rows) {
@@ -131,150 +145,253 @@ void mark_pareto(std::vector<Row>& rows) {
   }
 }
 
+namespace {
+
+/// The spec's camera: the one of that name (the last, should two share it), else the first.
+Camera study_camera(const SceneData& data, const StudySpec& spec) {
+  if (spec.camera.empty()) return data.cameras.front();
+  const Camera* cam = nullptr;
+  for (const Camera& c : data.cameras)
+    if (c.name == spec.camera) cam = &c;
+  if (!cam) throw invalid_argument("no camera named '" + spec.camera + "' in " + spec.scene);
+  return *cam;
+}
+
+struct ImageSize {
+  int width, height;
+};
+
+/// The spec's image size, a side it leaves at 0 from the other and the camera's aspect ratio.
+ImageSize study_size(const StudySpec& spec, const Camera& camera) {
+  const double aspect = camera.aspect > 0 ? camera.aspect : 1.0;
+  int width = spec.width, height = spec.height;
+  if (!height) height = std::max(1, static_cast<int>(std::lround(width / aspect)));
+  if (!width) width = std::max(1, static_cast<int>(std::lround(height * aspect)));
+  return {width, height};
+}
+
+bool renders_reference(const StudySpec& spec) {
+  return spec.reference.kind == ReferenceSpec::Kind::Render;
+}
+
+/// The rendered reference's budget: the spec's, else 20 x the largest budget.
+double reference_amount(const StudySpec& spec) {
+  return spec.reference.amount > 0 ? spec.reference.amount : 20 * largest(spec.budgets);
+}
+
+/// The study's progress bar, labelled "study done/renders", in budget units (seconds, or
+/// samples per pixel as a proxy for time).
+class StudyProgress {
+ public:
+  explicit StudyProgress(const StudySpec& spec)
+      : renders_(spec.budgets.size() * spec.variants.size() * spec.repeats +
+                 (renders_reference(spec) ? 1 : 0)),
+        progress_("study", units(spec), spec.quiet) {
+    progress_.set_label(label());
+  }
+  void render_done(double units) {
+    ++done_;
+    progress_.set_label(label());
+    progress_.add(units);
+  }
+  void finish() { progress_.finish(); }
+
+ private:
+  static double units(const StudySpec& spec) {
+    double units = renders_reference(spec) ? reference_amount(spec) : 0;
+    for (double b : spec.budgets)
+      units += b * spec.repeats * static_cast<double>(spec.variants.size());
+    return units;
+  }
+  std::string label() const {
+    return "study " + std::to_string(done_) + "/" + std::to_string(renders_);
+  }
+  size_t done_ = 0;
+  const size_t renders_;
+  Progress progress_;
+};
+
+struct StudyReference {
+  Reference ref;
+  ReferenceInfo info;
+};
+
+StudyReference analytic_reference(const ReferenceSpec& spec, int width, int height) {
+  StudyReference r;
+  r.ref.image = {width, height,
+                 std::vector<double>(static_cast<size_t>(width) * height * 3, spec.value)};
+  r.ref.variance.assign(r.ref.image.v.size(), 0.0);
+  r.info.kind = "analytic";
+  r.info.description =
+      "analytic: " + fixed(spec.value, 6) + " W m^-2 sr^-1 in every pixel (no noise)";
+  return r;
+}
+
+StudyReference file_reference(Reference ref, const std::string& file) {
+  StudyReference r{std::move(ref), {}};
+  r.info.kind = "file";
+  r.info.noise_known = r.ref.noise_known;
+  r.info.description = file + (r.ref.noise_known ? " (noise from its variance layer)"
+                                                 : " (no variance layer: its own noise is "
+                                                   "unknown and counts as error)");
+  return r;
+}
+
+/// path, MIS, Russian roulette. The independent sampler, so that the film's variance of the
+/// mean (sample variance / n) is an honest estimate of the reference's own noise (for a
+/// low-discrepancy sampler it overstates it).
+StudyReference rendered_reference(const Scene& scene, const PerspectiveCamera& camera,
+                                  const StudySpec& spec) {
+  RenderOptions o;
+  o.method = Method::Path;
+  o.sampler = SamplerKind::Independent;
+  o.seed = spec.seed + kReferenceSeedOffset;
+  o.quiet = true;
+  if (spec.budget_kind == BudgetKind::Seconds)
+    o.time_budget = reference_amount(spec);
+  else
+    o.spp = static_cast<uint32_t>(reference_amount(spec));
+  Timer t;
+  RenderResult rendered = render(scene, camera, o);
+  StudyReference r;
+  r.info.seconds = t.seconds();
+  r.info.spp = static_cast<double>(rendered.samples_per_pixel);
+  r.ref.image = film_rgb(rendered.film);
+  r.ref.variance = film_variance(rendered.film);
+  r.info.kind = "render";
+  r.info.description = "path (MIS, Russian roulette, independent sampler), " +
+                       fixed(r.info.spp, 8) + " spp in " + fixed(r.info.seconds, 4) + " s, seed " +
+                       std::to_string(o.seed);
+  return r;
+}
+
+/// The reference's own noise (the mean variance of its pixels) and its mean.
+void add_noise_and_mean(StudyReference& r) {
+  const std::vector<double>& variance = r.ref.variance;
+  for (size_t i = 0; i < variance.size(); ++i) {
+    r.info.noise += variance[i] / static_cast<double>(variance.size());
+    r.info.mean += r.ref.image.v[i] / static_cast<double>(variance.size());
+  }
+}
+
+/// One render of a variant: its wall time (the scene analysis and the whole render() call:
+/// shooting, caches, image pass), samples per pixel, pass times and image.
+struct Repeat {
+  double seconds = 0, spp = 0;
+  std::vector<PassTime> passes;
+  Rgb image;
+};
+
+/// Repeat r of a variant at a budget: seed + r, no layers.
+RenderOptions repeat_options(const Variant& variant, const StudySpec& spec, int r, double budget) {
+  RenderOptions o = variant.options;
+  o.seed = spec.seed + static_cast<uint64_t>(r);
+  o.quiet = true;
+  o.layers = FilmLayers{};
+  if (spec.budget_kind == BudgetKind::Seconds)
+    o.time_budget = budget;
+  else
+    o.spp = static_cast<uint32_t>(budget), o.time_budget = 0;
+  return o;
+}
+
+Repeat render_repeat(const Scene& scene, const PerspectiveCamera& camera, const MapModes& maps,
+                     RenderOptions o) {
+  Timer t;
+  // As `caustic render` does: the scene analysis decides the maps (auto|on|off), and its
+  // time counts as part of the render's.
+  Stats plan;
+  plan_maps(scene, camera, o, maps, plan);
+  RenderResult rr = render(scene, camera, o);
+  const double seconds = t.seconds();
+  rr.stats.merge(plan);
+  return {seconds, static_cast<double>(rr.samples_per_pixel), pass_times(rr.stats),
+          film_rgb(rr.film)};
+}
+
+/// Adds one repeat's pass times to the means over n repeats (passes in order of first
+/// appearance).
+void add_pass_means(std::vector<PassTime>& means, const std::vector<PassTime>& passes, int n) {
+  for (const PassTime& p : passes) {
+    auto it = std::find_if(means.begin(), means.end(),
+                           [&](const PassTime& q) { return q.name == p.name; });
+    if (it == means.end())
+      means.push_back({p.name, p.seconds / n});
+    else
+      it->seconds += p.seconds / n;
+  }
+}
+
+/// A variant's row at one budget: means over its repeats, and their error against the
+/// reference.
+Row measured_row(const Variant& variant, double budget, std::vector<Repeat> repeats,
+                 const Reference& ref) {
+  Row row;
+  row.variant = variant.label;
+  row.method = std::string(method_name(variant.options.method));
+  row.param = variant.param;
+  row.value = variant.value;
+  row.budget = budget;
+  const int n = static_cast<int>(repeats.size());
+  std::vector<Rgb> images;
+  row.seconds_min = INFINITY;
+  for (Repeat& r : repeats) {
+    row.seconds += r.seconds / n;
+    row.seconds_min = std::min(row.seconds_min, r.seconds);
+    row.seconds_max = std::max(row.seconds_max, r.seconds);
+    row.spp += r.spp / n;
+    add_pass_means(row.passes, r.passes, n);
+    images.push_back(std::move(r.image));
+  }
+  row.err = error_figures(images, ref);
+  row.efficiency = row.err.mse > 0 ? 1.0 / (row.err.mse * row.seconds) : 0.0;
+  row.error_map = per_pixel_mse(images, ref);
+  row.first_image = std::move(images.front());
+  return row;
+}
+
+}  // namespace
+
 StudyResult run_study(const StudySpec& spec) {
   spec.validate();
   Timer total;
   SceneData data = load_gltf(spec.scene);
-  const Camera* cam = &data.cameras.front();
-  if (!spec.camera.empty()) {
-    cam = nullptr;
-    for (const Camera& c : data.cameras)
-      if (c.name == spec.camera) cam = &c;
-    if (!cam) throw invalid_argument("no camera named '" + spec.camera + "' in " + spec.scene);
-  }
-  const Camera camera_data = *cam;
-  const double aspect = camera_data.aspect > 0 ? camera_data.aspect : 1.0;
-  int width = spec.width, height = spec.height;
-  if (!height) height = std::max(1, static_cast<int>(std::lround(width / aspect)));
-  if (!width) width = std::max(1, static_cast<int>(std::lround(height * aspect)));
+  const Camera camera_data = study_camera(data, spec);
+  const ImageSize size = study_size(spec, camera_data);
   Scene scene(std::move(data), spec.traversal);
-  PerspectiveCamera camera(camera_data, width, height);
+  PerspectiveCamera camera(camera_data, size.width, size.height);
 
   StudyResult result;
   result.spec = spec;
-  result.width = width;
-  result.height = height;
-  const bool seconds_mode = spec.budget_kind == BudgetKind::Seconds;
-  const double ref_amount =
-      spec.reference.amount > 0 ? spec.reference.amount : 20 * largest(spec.budgets);
-  const bool render_ref = spec.reference.kind == ReferenceSpec::Kind::Render;
-
+  result.width = size.width;
+  result.height = size.height;
   // A reference file is read before any render, so that a bad one fails at once.
   std::optional<Reference> file_ref;
   if (spec.reference.kind == ReferenceSpec::Kind::File)
-    file_ref = reference_from_file(spec.reference.file, width, height);
-
-  // Progress in budget units (seconds, or samples per pixel as a proxy for time).
-  double units = render_ref ? ref_amount : 0;
-  for (double b : spec.budgets)
-    units += b * spec.repeats * static_cast<double>(spec.variants.size());
-  const size_t renders =
-      spec.budgets.size() * spec.variants.size() * spec.repeats + (render_ref ? 1 : 0);
-  size_t done = 0;
-  Progress progress("study", units, spec.quiet);
-  auto label = [&] { return "study " + std::to_string(done) + "/" + std::to_string(renders); };
-  progress.set_label(label());
-
-  Reference ref;
-  ReferenceInfo& info = result.reference_info;
+    file_ref = reference_from_file(spec.reference.file, size.width, size.height);
+  StudyProgress progress(spec);
+  StudyReference ref;
   if (spec.reference.kind == ReferenceSpec::Kind::Analytic) {
-    ref.image = {
-        width, height,
-        std::vector<double>(static_cast<size_t>(width) * height * 3, spec.reference.value)};
-    ref.variance.assign(ref.image.v.size(), 0.0);
-    info.kind = "analytic";
-    info.description =
-        "analytic: " + fixed(spec.reference.value, 6) + " W m^-2 sr^-1 in every pixel (no noise)";
+    ref = analytic_reference(spec.reference, size.width, size.height);
   } else if (spec.reference.kind == ReferenceSpec::Kind::File) {
-    ref = std::move(*file_ref);
-    info.kind = "file";
-    info.noise_known = ref.noise_known;
-    info.description = spec.reference.file +
-                       (ref.noise_known ? " (noise from its variance layer)"
-                                        : " (no variance layer: its own noise is unknown and "
-                                          "counts as error)");
+    ref = file_reference(std::move(*file_ref), spec.reference.file);
   } else {
-    // path, MIS, Russian roulette. The independent sampler, so that the film's variance of
-    // the mean (sample variance / n) is an honest estimate of the reference's own noise (for
-    // a low-discrepancy sampler it overstates it).
-    RenderOptions o;
-    o.method = Method::Path;
-    o.sampler = SamplerKind::Independent;
-    o.seed = spec.seed + kReferenceSeedOffset;
-    o.quiet = true;
-    if (seconds_mode)
-      o.time_budget = ref_amount;
-    else
-      o.spp = static_cast<uint32_t>(ref_amount);
-    Timer t;
-    RenderResult r = render(scene, camera, o);
-    info.seconds = t.seconds();
-    info.spp = static_cast<double>(r.samples_per_pixel);
-    ref.image = film_rgb(r.film);
-    ref.variance = film_variance(r.film);
-    info.kind = "render";
-    info.description = "path (MIS, Russian roulette, independent sampler), " + fixed(info.spp, 8) +
-                       " spp in " + fixed(info.seconds, 4) + " s, seed " + std::to_string(o.seed);
-    ++done;
-    progress.set_label(label());
-    progress.add(ref_amount);
+    ref = rendered_reference(scene, camera, spec);
+    progress.render_done(reference_amount(spec));
   }
-  result.reference_image = ref.image;
-  for (size_t i = 0; i < ref.variance.size(); ++i) {
-    info.noise += ref.variance[i] / static_cast<double>(ref.variance.size());
-    info.mean += ref.image.v[i] / static_cast<double>(ref.variance.size());
-  }
+  add_noise_and_mean(ref);
+  result.reference_image = ref.ref.image;
+  result.reference_info = ref.info;
 
   for (const Variant& variant : spec.variants)
     for (double budget : spec.budgets) {
-      Row row;
-      row.variant = variant.label;
-      row.method = std::string(method_name(variant.options.method));
-      row.param = variant.param;
-      row.value = variant.value;
-      row.budget = budget;
-      std::vector<Rgb> images;
-      row.seconds_min = INFINITY;
+      std::vector<Repeat> repeats;
       for (int r = 0; r < spec.repeats; ++r) {
-        RenderOptions o = variant.options;
-        o.seed = spec.seed + static_cast<uint64_t>(r);
-        o.quiet = true;
-        o.layers = FilmLayers{};
-        if (seconds_mode)
-          o.time_budget = budget;
-        else
-          o.spp = static_cast<uint32_t>(budget), o.time_budget = 0;
-        Timer t;
-        // As `caustic render` does: the scene analysis decides the maps (auto|on|off), and
-        // its time counts as part of the render's.
-        Stats plan;
-        plan_maps(scene, camera, o, variant.maps, plan);
-        RenderResult rr = render(scene, camera, o);
-        const double s =
-            t.seconds();  // analysis + the whole render() call: shooting, caches, image pass
-        rr.stats.merge(plan);
-        row.seconds += s / spec.repeats;
-        row.seconds_min = std::min(row.seconds_min, s);
-        row.seconds_max = std::max(row.seconds_max, s);
-        row.spp += static_cast<double>(rr.samples_per_pixel) / spec.repeats;
-        for (const PassTime& p : pass_times(rr.stats)) {
-          auto it = std::find_if(row.passes.begin(), row.passes.end(),
-                                 [&](const PassTime& q) { return q.name == p.name; });
-          if (it == row.passes.end())
-            row.passes.push_back({p.name, p.seconds / spec.repeats});
-          else
-            it->seconds += p.seconds / spec.repeats;
-        }
-        images.push_back(film_rgb(rr.film));
-        ++done;
-        progress.set_label(label());
-        progress.add(budget);
+        repeats.push_back(
+            render_repeat(scene, camera, variant.maps, repeat_options(variant, spec, r, budget)));
+        progress.render_done(budget);
       }
-      row.err = error_figures(images, ref);
-      row.efficiency = row.err.mse > 0 ? 1.0 / (row.err.mse * row.seconds) : 0.0;
-      row.error_map = per_pixel_mse(images, ref);
-      row.first_image = std::move(images.front());
-      result.rows.push_back(std::move(row));
+      result.rows.push_back(measured_row(variant, budget, std::move(repeats), ref.ref));
     }
   progress.finish();
   mark_pareto(result.rows);
