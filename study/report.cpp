@@ -224,26 +224,28 @@ nlohmann::json to_json(const StudyResult& r) {
   return j;
 }
 
-std::string to_html(const StudyResult& r) {
+namespace {
+
+const char* kStyle =
+    "body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse}"
+    "td,th{border:1px solid #ccc;padding:3px 6px;text-align:right;font-size:12px}"
+    "th{background:#f4f4f4}img{image-rendering:pixelated;width:160px}figure{margin:1em 0}"
+    ".ramp{display:inline-block;width:240px;height:12px;vertical-align:middle;"
+    "background:linear-gradient(to right,#440154,#3b528b,#21918c,#5ec962,#fde725)}";
+
+std::string html_head(const StudySpec& sp) {
+  return "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" +
+         escape(sp.title) + "</title>\n<style>" + kStyle + "</style>\n</head>\n<body>\n";
+}
+
+/// The title, what was rendered how, the reference and how the figures are estimated.
+std::string html_intro(const StudyResult& r) {
   const StudySpec& sp = r.spec;
-  const auto variants = variant_order(r);
-  const std::string u = budget_unit(r);
   std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>"
-    << escape(sp.title)
-    << "</"
-       "title>\n<style>body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-"
-       "collapse:collapse}"
-       "td,th{border:1px solid #ccc;padding:3px "
-       "6px;text-align:right;font-size:12px}th{background:#f4f4f4}"
-       "img{image-rendering:pixelated;width:160px}figure{margin:1em 0}"
-       ".ramp{display:inline-block;width:240px;height:12px;vertical-align:middle;"
-       "background:linear-gradient(to "
-       "right,#440154,#3b528b,#21918c,#5ec962,#fde725)}</style>\n</head>\n<body>\n";
   h << "<h1>" << escape(sp.title.empty() ? "caustic study" : sp.title) << "</h1>\n<p>Scene <code>"
     << escape(sp.scene) << "</code>, " << r.width << "&times;" << r.height << " pixels, "
-    << (sp.budget_kind == BudgetKind::Seconds ? "equal time" : "equal samples") << " budgets (" << u
-    << "):";
+    << (sp.budget_kind == BudgetKind::Seconds ? "equal time" : "equal samples") << " budgets ("
+    << budget_unit(r) << "):";
   for (double b : sp.budgets) h << " " << num(b);
   h << "; " << sp.repeats << " repeats per method and budget (repeat r: seed " << sp.seed
     << " + r); " << traversal_name(sp.traversal) << " ray traversal. Study time "
@@ -253,15 +255,16 @@ std::string to_html(const StudyResult& r) {
     << (r.reference_info.noise_known ? ", subtracted from MSE and bias&sup2;" : ", unknown")
     << ".</p>\n"
     << "<p>Estimators (docs/study.md): MSE is measured from each repeat's squared error; "
-       "bias&sup2; from the mean "
-       "of the repeats, less the mean's own noise (variance / R) and the reference's; variance is "
-       "the unbiased "
-       "(R&minus;1) variance across repeats. MSE &minus; (bias&sup2; + variance) is printed as the "
-       "residual: it "
-       "is a check, not an assumption. Radiance is in W m^-2 sr^-1, squared errors in "
+       "bias&sup2; from the mean of the repeats, less the mean's own noise (variance / R) and "
+       "the reference's; variance is the unbiased (R&minus;1) variance across repeats. MSE "
+       "&minus; (bias&sup2; + variance) is printed as the residual: it is a check, not an "
+       "assumption. Radiance is in W m^-2 sr^-1, squared errors in "
     << kRadiance2 << ".</p>\n";
+  return h.str();
+}
 
-  // Figures.
+/// MSE and efficiency against time, one series per variant.
+std::string html_time_figures(const StudyResult& r, const std::vector<std::string>& variants) {
   std::vector<svg::Series> err, eff;
   for (const std::string& v : variants) {
     svg::Series a{v, {}, {}, {}}, b{v, {}, {}, {}};
@@ -273,60 +276,72 @@ std::string to_html(const StudyResult& r) {
     err.push_back(a);
     eff.push_back(b);
   }
+  std::ostringstream h;
   h << "<h2>Error versus time</h2>\n<figure id=\"error-vs-time\">\n"
     << svg::loglog("MSE versus time per render", "seconds per render (wall time)",
                    std::string("MSE ") + kRadiance2, err)
     << "<figcaption>Each point is one budget (mean over the repeats); filled points are on the "
-       "Pareto front (no "
-       "other configuration is both faster and more accurate). Points with MSE &le; 0 (pure noise) "
-       "cannot be "
-       "drawn on log axes.</figcaption></figure>\n";
+       "Pareto front (no other configuration is both faster and more accurate). Points with "
+       "MSE &le; 0 (pure noise) cannot be drawn on log axes.</figcaption></figure>\n";
   h << "<figure id=\"efficiency-vs-time\">\n"
     << svg::loglog("Efficiency 1 / (MSE x time)", "seconds per render (wall time)",
                    std::string("efficiency 1/(") + kRadiance2 + " s)", eff)
-    << "<figcaption>Higher is better; a consistent but biased method's efficiency falls once bias "
-       "dominates."
-       "</figcaption></figure>\n";
+    << "<figcaption>Higher is better; a consistent but biased method's efficiency falls once "
+       "bias dominates.</figcaption></figure>\n";
+  return h.str();
+}
+
+/// Bias² and variance as shares of each row's MSE, grouped by variant.
+std::string html_bias_variance(const StudyResult& r, const std::vector<std::string>& variants) {
   std::vector<svg::BarGroup> groups;
   for (const std::string& v : variants) {
     svg::BarGroup g{v, {}};
     for (const Row& row : r.rows)
       if (row.variant == v)
-        g.bars.push_back({num(row.budget) + " " + u,
+        g.bars.push_back({num(row.budget) + " " + budget_unit(r),
                           "MSE " + num(row.err.mse, 2),
                           {row.err.bias2, row.err.variance}});
     groups.push_back(g);
   }
+  std::ostringstream h;
   h << "<h2>Bias&sup2; and variance</h2>\n<figure id=\"bias-variance\">\n"
     << svg::share_bars("Bias² and variance, shares of the MSE, per budget", {"bias²", "variance"},
                        groups)
     << "<figcaption>Each bar is one budget; its MSE is written above it. A negative bias&sup2; "
-       "estimate (noise "
-       "around 0) is drawn as 0; the table gives each bias&sup2; with its standard "
-       "error.</figcaption></figure>\n";
+       "estimate (noise around 0) is drawn as 0; the table gives each bias&sup2; with its "
+       "standard error.</figcaption></figure>\n";
+  return h.str();
+}
+
+/// Seconds per pass of each variant at the largest budget.
+std::string html_pass_times(const StudyResult& r) {
   const auto names = pass_names(r);
   std::vector<svg::Bar> bars;
-  const double top = *std::max_element(sp.budgets.begin(), sp.budgets.end());
+  const double top = *std::max_element(r.spec.budgets.begin(), r.spec.budgets.end());
   for (const Row& row : r.rows)
     if (row.budget == top) {
       svg::Bar b{row.variant, "", {}};
       for (const std::string& n : names) b.parts.push_back(pass_seconds(row, n));
       bars.push_back(b);
     }
+  std::ostringstream h;
   h << "<h2>Time per pass</h2>\n<figure id=\"pass-times\">\n"
-    << svg::horizontal_bars("Seconds per pass at the largest budget (" + num(top) + " " + u + ")",
-                            "seconds (mean over the repeats)", names, bars)
+    << svg::horizontal_bars(
+           "Seconds per pass at the largest budget (" + num(top) + " " + budget_unit(r) + ")",
+           "seconds (mean over the repeats)", names, bars)
     << "<figcaption>From each render's stats (pass_seconds); '" << kRest
     << "' is the wall time of the call not inside a named pass (for path and light: the image "
-       "pass)."
-       "</figcaption></figure>\n";
+       "pass).</figcaption></figure>\n";
+  return h.str();
+}
 
-  // Table.
-  h << "<h2>Figures</h2>\n<table>\n<tr><th>variant</th><th>budget (" << u
-    << ")</th><th>seconds</th><th>spp</th><th>MSE</th><th>bias&sup2; &plusmn; "
-       "s.e.</th><th>z</th><th>variance</th>"
-       "<th>bias&sup2; + variance</th><th>residual</th><th>rel. "
-       "MSE</th><th>efficiency</th><th>Pareto</th></tr>\n";
+/// Every row's figures.
+std::string html_table(const StudyResult& r) {
+  std::ostringstream h;
+  h << "<h2>Figures</h2>\n<table>\n<tr><th>variant</th><th>budget (" << budget_unit(r)
+    << ")</th><th>seconds</th><th>spp</th><th>MSE</th><th>bias&sup2; &plusmn; s.e.</th>"
+       "<th>z</th><th>variance</th><th>bias&sup2; + variance</th><th>residual</th>"
+       "<th>rel. MSE</th><th>efficiency</th><th>Pareto</th></tr>\n";
   for (const Row& row : r.rows) {
     const ErrorFigures& e = row.err;
     h << "<tr><td style=\"text-align:left\">" << escape(row.variant) << "</td><td>"
@@ -340,35 +355,51 @@ std::string to_html(const StudyResult& r) {
   h << "</table>\n<p>MSE, bias&sup2;, variance and residual in " << kRadiance2
     << "; efficiency in 1/(" << kRadiance2
     << " s); z = bias&sup2; / its standard error (one-sided test of bias&sup2; = 0).</p>\n";
+  return h.str();
+}
 
-  // Images.
+/// A table of the rows' pictures (images/PREFIX-i.png), a variant per line, a budget per column.
+std::string html_image_table(const StudyResult& r, const std::vector<std::string>& variants,
+                             const std::string& prefix) {
+  std::ostringstream h;
+  h << "<table>\n<tr><th>variant</th>";
+  for (double b : r.spec.budgets) h << "<th>" << num(b) << " " << budget_unit(r) << "</th>";
+  h << "</tr>\n";
+  for (const std::string& v : variants) {
+    h << "<tr><td style=\"text-align:left\">" << escape(v) << "</td>";
+    for (size_t i = 0; i < r.rows.size(); ++i)
+      if (r.rows[i].variant == v)
+        h << "<td><img src=\"images/" << prefix << "-" << i << ".png\" alt=\"" << escape(v)
+          << "\"></td>";
+    h << "</tr>\n";
+  }
+  h << "</table>\n";
+  return h.str();
+}
+
+/// Repeat 0's images, and the per-pixel error maps with their colour scale.
+std::string html_images(const StudyResult& r, const std::vector<std::string>& variants) {
+  std::ostringstream h;
   h << "<h2>Images (repeat 0)</h2>\n<p>Exposure &times;" << num(exposure_of(r))
     << " (the reference's mean at 0.5), sRGB. Reference: <img src=\"images/reference.png\" "
        "alt=\"reference\"></p>\n";
-  auto image_table = [&](const std::string& prefix) {
-    h << "<table>\n<tr><th>variant</th>";
-    for (double b : sp.budgets) h << "<th>" << num(b) << " " << u << "</th>";
-    h << "</tr>\n";
-    for (const std::string& v : variants) {
-      h << "<tr><td style=\"text-align:left\">" << escape(v) << "</td>";
-      for (size_t i = 0; i < r.rows.size(); ++i)
-        if (r.rows[i].variant == v)
-          h << "<td><img src=\"images/" << prefix << "-" << i << ".png\" alt=\"" << escape(v)
-            << "\"></td>";
-      h << "</tr>\n";
-    }
-    h << "</table>\n";
-  };
-  image_table("image");
+  h << html_image_table(r, variants, "image");
   const ErrorScale es = error_scale(r);
   h << "<h2>Per-pixel error</h2>\n<p>False colour of each pixel's MSE (channels averaged, same "
-       "estimator as the "
-       "table), log scale: "
+       "estimator as the table), log scale: "
     << num(es.lo, 2) << " <span class=\"ramp\"></span> " << num(es.hi, 2) << " " << kRadiance2
     << "; darkest also for MSE &le; " << num(es.lo, 2) << ".</p>\n";
-  image_table("error");
-  h << "</body>\n</html>\n";
+  h << html_image_table(r, variants, "error");
   return h.str();
+}
+
+}  // namespace
+
+std::string to_html(const StudyResult& r) {
+  const auto variants = variant_order(r);
+  return html_head(r.spec) + html_intro(r) + html_time_figures(r, variants) +
+         html_bias_variance(r, variants) + html_pass_times(r) + html_table(r) +
+         html_images(r, variants) + "</body>\n</html>\n";
 }
 
 void write_report(const std::string& dir, const StudyResult& r) {
