@@ -75,58 +75,89 @@ std::string num(double x, int digits) {
   return s.str();
 }
 
-std::string loglog(const std::string& title, const std::string& x_label, const std::string& y_label,
-                   const std::vector<Series>& series) {
+namespace {
+
+/// A point a log-log plot can place: both coordinates positive and finite.
+bool on_log_axes(double x, double y) {
+  return x > 0 && y > 0 && std::isfinite(x) && std::isfinite(y);
+}
+
+/// A log-log plot's frame: decades [xa, xb] and [ya, yb] covering every placeable point (1 to
+/// 10 on both axes when there is none), and the map from values to SVG coordinates.
+struct LogFrame {
+  double xa, xb, ya, yb;
+  double pw = kW - kLeft - kRight, ph = kH - kTop - kBottom;
+  double px(double x) const { return kLeft + (std::log10(x) - xa) / (xb - xa) * pw; }
+  double py(double y) const { return kTop + ph - (std::log10(y) - ya) / (yb - ya) * ph; }
+};
+
+LogFrame log_frame(const std::vector<Series>& series) {
   double x_lo = INFINITY, x_hi = 0, y_lo = INFINITY, y_hi = 0;
   for (const Series& s : series)
     for (size_t i = 0; i < s.x.size(); ++i)
-      if (s.x[i] > 0 && s.y[i] > 0 && std::isfinite(s.x[i]) && std::isfinite(s.y[i])) {
+      if (on_log_axes(s.x[i], s.y[i])) {
         x_lo = std::min(x_lo, s.x[i]), x_hi = std::max(x_hi, s.x[i]);
         y_lo = std::min(y_lo, s.y[i]), y_hi = std::max(y_hi, s.y[i]);
       }
   if (!(x_hi > 0)) x_lo = 1, x_hi = 10, y_lo = 1, y_hi = 10;
   auto [xa, xb] = log_range(x_lo, x_hi);
   auto [ya, yb] = log_range(y_lo, y_hi);
-  const double pw = kW - kLeft - kRight, ph = kH - kTop - kBottom;
-  auto px = [&](double x) { return kLeft + (std::log10(x) - xa) / (xb - xa) * pw; };
-  auto py = [&](double y) { return kTop + ph - (std::log10(y) - ya) / (yb - ya) * ph; };
+  return {xa, xb, ya, yb};
+}
+
+/// The plot's box, a grid line and label per decade, and the axis labels.
+std::string log_axes(const LogFrame& f, const std::string& x_label, const std::string& y_label) {
   std::ostringstream s;
-  s << header(kW, kH, title);
-  s << "<rect x=\"" << kLeft << "\" y=\"" << kTop << "\" width=\"" << pw << "\" height=\"" << ph
+  s << "<rect x=\"" << kLeft << "\" y=\"" << kTop << "\" width=\"" << f.pw << "\" height=\"" << f.ph
     << "\" fill=\"none\" stroke=\"#444\"/>\n";
-  for (double d = xa; d <= xb; ++d) {
-    double x = kLeft + (d - xa) / (xb - xa) * pw;
-    s << "<line x1=\"" << x << "\" y1=\"" << kTop << "\" x2=\"" << x << "\" y2=\"" << kTop + ph
-      << "\" stroke=\"#ddd\"/><text x=\"" << x << "\" y=\"" << kTop + ph + 16
+  for (double d = f.xa; d <= f.xb; ++d) {
+    double x = kLeft + (d - f.xa) / (f.xb - f.xa) * f.pw;
+    s << "<line x1=\"" << x << "\" y1=\"" << kTop << "\" x2=\"" << x << "\" y2=\"" << kTop + f.ph
+      << "\" stroke=\"#ddd\"/><text x=\"" << x << "\" y=\"" << kTop + f.ph + 16
       << "\" text-anchor=\"middle\">" << num(std::pow(10.0, d)) << "</text>\n";
   }
-  for (double d = ya; d <= yb; ++d) {
-    double y = kTop + ph - (d - ya) / (yb - ya) * ph;
-    s << "<line x1=\"" << kLeft << "\" y1=\"" << y << "\" x2=\"" << kLeft + pw << "\" y2=\"" << y
+  for (double d = f.ya; d <= f.yb; ++d) {
+    double y = kTop + f.ph - (d - f.ya) / (f.yb - f.ya) * f.ph;
+    s << "<line x1=\"" << kLeft << "\" y1=\"" << y << "\" x2=\"" << kLeft + f.pw << "\" y2=\"" << y
       << "\" stroke=\"#ddd\"/><text x=\"" << kLeft - 6 << "\" y=\"" << y + 4
       << "\" text-anchor=\"end\">" << num(std::pow(10.0, d)) << "</text>\n";
   }
-  s << "<text x=\"" << kLeft + pw / 2 << "\" y=\"" << kH - 18 << "\" text-anchor=\"middle\">"
-    << escape(x_label) << "</text>\n<text transform=\"translate(16," << kTop + ph / 2
+  s << "<text x=\"" << kLeft + f.pw / 2 << "\" y=\"" << kH - 18 << "\" text-anchor=\"middle\">"
+    << escape(x_label) << "</text>\n<text transform=\"translate(16," << kTop + f.ph / 2
     << ") rotate(-90)\" text-anchor=\"middle\">" << escape(y_label) << "</text>\n";
+  return s.str();
+}
+
+/// Series k's line through its placeable points, and a circle on each (filled where marked).
+std::string log_series(const LogFrame& f, const Series& se, size_t k) {
+  std::ostringstream s, path;
+  for (size_t i = 0; i < se.x.size(); ++i)
+    if (on_log_axes(se.x[i], se.y[i]))
+      path << (path.tellp() > 0 ? " L" : "M") << f.px(se.x[i]) << " " << f.py(se.y[i]);
+  if (path.tellp() > 0)
+    s << "<path d=\"" << path.str() << "\" fill=\"none\" stroke=\"" << colour(k)
+      << "\" stroke-width=\"2\"/>\n";
+  for (size_t i = 0; i < se.x.size(); ++i)
+    if (on_log_axes(se.x[i], se.y[i])) {
+      bool m = i < se.mark.size() && se.mark[i];
+      s << "<circle cx=\"" << f.px(se.x[i]) << "\" cy=\"" << f.py(se.y[i]) << "\" r=\""
+        << (m ? 5 : 3) << "\" fill=\"" << (m ? colour(k) : "white") << "\" stroke=\"" << colour(k)
+        << "\" stroke-width=\"1.5\"/>\n";
+    }
+  return s.str();
+}
+
+}  // namespace
+
+std::string loglog(const std::string& title, const std::string& x_label, const std::string& y_label,
+                   const std::vector<Series>& series) {
+  const LogFrame f = log_frame(series);
+  std::ostringstream s;
+  s << header(kW, kH, title) << log_axes(f, x_label, y_label);
   std::vector<std::string> names;
   for (size_t k = 0; k < series.size(); ++k) {
-    const Series& se = series[k];
-    names.push_back(se.name);
-    std::ostringstream path;
-    for (size_t i = 0; i < se.x.size(); ++i)
-      if (se.x[i] > 0 && se.y[i] > 0 && std::isfinite(se.x[i]) && std::isfinite(se.y[i]))
-        path << (path.tellp() > 0 ? " L" : "M") << px(se.x[i]) << " " << py(se.y[i]);
-    if (path.tellp() > 0)
-      s << "<path d=\"" << path.str() << "\" fill=\"none\" stroke=\"" << colour(k)
-        << "\" stroke-width=\"2\"/>\n";
-    for (size_t i = 0; i < se.x.size(); ++i)
-      if (se.x[i] > 0 && se.y[i] > 0 && std::isfinite(se.x[i]) && std::isfinite(se.y[i])) {
-        bool m = i < se.mark.size() && se.mark[i];
-        s << "<circle cx=\"" << px(se.x[i]) << "\" cy=\"" << py(se.y[i]) << "\" r=\"" << (m ? 5 : 3)
-          << "\" fill=\"" << (m ? colour(k) : "white") << "\" stroke=\"" << colour(k)
-          << "\" stroke-width=\"1.5\"/>\n";
-      }
+    names.push_back(series[k].name);
+    s << log_series(f, series[k], k);
   }
   s << legend(names, kW - kRight + 12, kTop + 10, true) << "</svg>\n";
   return s.str();
