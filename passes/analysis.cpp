@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <tuple>
 
 #include "core/rng.h"
 #include "passes/options.h"
@@ -158,21 +159,19 @@ class Analyser {
       }
   }
 
+  /// Follows one pilot eye ray through S surfaces to its first D hit (a visible point), an
+  /// emitter or the background.
   void trace_eye(Ray ray, float cell_angle, Pcg32& rng, PilotFigures& f) {
     float travelled = 0;
     for (int depth = 0; depth < std::min(o_.max_depth, kMaxEyeChain); ++depth) {
       auto hit = scene_.intersect(ray);
       if (!hit) {
-        if (is_black(scene_.background()))
-          ++f.eye_background;
-        else
-          ++(depth == 0 ? f.eye_emitter : f.eye_emitter_via_specular);
+        count_miss(depth, f);
         return;
       }
       travelled += hit->t;
       const Vec3 wo = -ray.d;
-      if (!is_black(scene_.emitted(*hit, wo)))
-        ++(depth == 0 ? f.eye_emitter : f.eye_emitter_via_specular);
+      if (!is_black(scene_.emitted(*hit, wo))) count_emitter(depth, f);
       const Bsdf b = scene_.bsdf(*hit);
       Vec3 ng = hit->ng, ns = hit->ns;
       if (!b.has_transmission() && dot(wo, ng) < 0) {
@@ -180,32 +179,63 @@ class Analyser {
         ns = -ns;
       }
       if (!eye_specular(b)) {
-        VisiblePoint v;
-        v.p = hit->p;
-        v.n = dot(wo, ns) >= 0 ? ns : -ns;
-        const float cos_view = std::max(std::fabs(dot(wo, v.n)), 0.2f);
-        // A pixel's footprint, at least 1e-4 and at most 5 % of the scene's diagonal (a
-        // 179-degree view has footprints of metres, which would make every photon "seen").
-        v.radius = std::clamp(travelled * cell_angle / cos_view, 1e-4f * diagonal_,
-                              kDefaultSearchRadiusFraction * diagonal_);
-        v.via_specular = depth > 0;
-        v.lambertian_lit = b.kind == MaterialKind::Lambertian && !is_black(b.color);
-        ++(depth == 0 ? f.eye_diffuse : f.eye_diffuse_via_specular);
-        if (v.lambertian_lit) ++f.eye_lambertian_lit;
-        if (b.kind == MaterialKind::Glossy) ++f.eye_glossy;
-        visible_.push_back(v);
+        add_visible(visible_point(hit->p, ns, wo, b, travelled * cell_angle, depth), b, f);
         return;
       }
       if (depth == 0) ++f.eye_specular_first;
-      const Frame frame(ns);
-      float u_lobe = rng.next_float();
-      Vec2 u = rng.next_2d();
-      auto bs = b.sample(frame.to_local(wo), u_lobe, u, Transport::Radiance);
-      if (!bs || is_black(bs->weight)) return;
-      const Vec3 wi = frame.to_world(bs->wi);
-      if (!geometric_ok(wo, wi, ng, bs->transmission)) return;
-      ray = Scene::spawn(*hit, wi);
+      std::optional<Ray> next = specular_bounce(*hit, b, wo, ng, ns, rng);
+      if (!next) return;
+      ray = *next;
     }
+  }
+
+  static void count_emitter(int depth, PilotFigures& f) {
+    ++(depth == 0 ? f.eye_emitter : f.eye_emitter_via_specular);
+  }
+
+  void count_miss(int depth, PilotFigures& f) const {
+    if (is_black(scene_.background()))
+      ++f.eye_background;
+    else
+      count_emitter(depth, f);
+  }
+
+  /// The D point at p (shading normal ns, seen from wo after `depth` S bounces), with the
+  /// footprint of one pilot pixel: `footprint` (the distance travelled times the cell's angle)
+  /// over the cosine of the view, at least 1e-4 and at most 5 % of the scene's diagonal (a
+  /// 179-degree view has footprints of metres, which would make every photon "seen").
+  VisiblePoint visible_point(Vec3 p, Vec3 ns, Vec3 wo, const Bsdf& b, float footprint,
+                             int depth) const {
+    VisiblePoint v;
+    v.p = p;
+    v.n = dot(wo, ns) >= 0 ? ns : -ns;
+    const float cos_view = std::max(std::fabs(dot(wo, v.n)), 0.2f);
+    v.radius = std::clamp(footprint / cos_view, 1e-4f * diagonal_,
+                          kDefaultSearchRadiusFraction * diagonal_);
+    v.via_specular = depth > 0;
+    v.lambertian_lit = b.kind == MaterialKind::Lambertian && !is_black(b.color);
+    return v;
+  }
+
+  void add_visible(const VisiblePoint& v, const Bsdf& b, PilotFigures& f) {
+    ++(v.via_specular ? f.eye_diffuse_via_specular : f.eye_diffuse);
+    if (v.lambertian_lit) ++f.eye_lambertian_lit;
+    if (b.kind == MaterialKind::Glossy) ++f.eye_glossy;
+    visible_.push_back(v);
+  }
+
+  /// The eye ray's continuation at an S surface (one sampled branch), or nothing when the
+  /// sample fails or leaves through the wrong side.
+  static std::optional<Ray> specular_bounce(const SurfaceHit& hit, const Bsdf& b, Vec3 wo, Vec3 ng,
+                                            Vec3 ns, Pcg32& rng) {
+    const Frame frame(ns);
+    float u_lobe = rng.next_float();
+    Vec2 u = rng.next_2d();
+    auto bs = b.sample(frame.to_local(wo), u_lobe, u, Transport::Radiance);
+    if (!bs || is_black(bs->weight)) return std::nullopt;
+    const Vec3 wi = frame.to_world(bs->wi);
+    if (!geometric_ok(wo, wi, ng, bs->transmission)) return std::nullopt;
+    return Scene::spawn(hit, wi);
   }
 
   ShootOptions pilot_shoot_options() const {
@@ -425,108 +455,132 @@ std::string thin_evidence(const PilotFigures& f, const char* kind) {
 
 }  // namespace
 
+namespace {
+
+using Verdict = std::pair<bool, std::string>;  // runs, and why
+
+/// One map's or pass's decision: skipped when the method does not use it, as forced by an
+/// `on` or `off` mode, and by the rule `automatic` (called only then) for `auto`.
+template <class Rule>
+Decision decision(const char* name, Mode mode, bool used_by_method, const std::string& method,
+                  Rule automatic) {
+  Decision d;
+  d.name = name;
+  d.mode = mode;
+  if (!used_by_method) {
+    d.run = false;
+    d.reason = "not used by method " + method;
+  } else if (mode == Mode::On) {
+    d.run = true;
+    d.reason = "forced on";
+  } else if (mode == Mode::Off) {
+    d.run = false;
+    d.reason = "forced off";
+  } else {
+    std::tie(d.run, d.reason) = automatic();
+  }
+  return d;
+}
+
+/// A rule on the analysis, for `auto`; without an analysis (a caller that skipped it) the map
+/// is kept: never silently lose light.
+template <class Rule>
+auto guarded(const SceneAnalysis* a, Rule rule) {
+  return [=]() -> Verdict { return a ? rule(*a) : Verdict{true, "no scene analysis ran"}; };
+}
+
+Verdict caustic_map_rule(const SceneAnalysis& a) {
+  if (!a.specular_surfaces) return {false, "scene has no ideal specular surface"};
+  if (!a.diffuse_surfaces) return {false, "scene has no diffuse surface to receive caustics"};
+  if (!a.caustics_seen && !enough_evidence(a.pilot))
+    return {true, thin_evidence(a.pilot, "caustic")};
+  if (!a.caustics_seen)
+    return {false, "no L S+ D path reaches a visible surface (0 of " +
+                       std::to_string(a.pilot.caustic_stored) +
+                       " pilot caustic photons land where the camera sees, while " +
+                       std::to_string(seen_total(a.pilot)) +
+                       " pilot photons do: below 1 % of the light there, at 95 % confidence)"};
+  return {true, std::to_string(a.pilot.caustic_seen_any) + " of " +
+                    std::to_string(a.pilot.caustic_stored) +
+                    " pilot caustic photons land where the camera sees"};
+}
+
+Verdict global_map_rule(const SceneAnalysis& a) {
+  if (!a.diffuse_surfaces)
+    return {false, "scene has no diffuse surface with a non-black colour (no indirect pass)"};
+  if (!a.indirect_seen && !enough_evidence(a.pilot))
+    return {true, thin_evidence(a.pilot, "indirect")};
+  if (!a.indirect_seen)
+    return {false, "no L D D path reaches a visible surface (0 of " +
+                       std::to_string(a.pilot.indirect_stored) +
+                       " pilot photons with a diffuse bounce before land where the camera "
+                       "sees, while " +
+                       std::to_string(seen_total(a.pilot)) +
+                       " pilot photons do: below 1 % of the light there, at 95 % confidence; "
+                       "no indirect pass)"};
+  return {true, std::to_string(a.pilot.indirect_seen_any) + " of " +
+                    std::to_string(a.pilot.indirect_stored) +
+                    " pilot indirect photons land where the camera sees"};
+}
+
+Verdict shadow_map_rule(const SceneAnalysis& a) {
+  char b[200];
+  const PilotFigures& f = a.pilot;
+  std::snprintf(
+      b, sizeof b,
+      "votes unanimous at %s of visible points; modelled %.3f us per vote vs %.3f us per "
+      "shadow ray",
+      percent(static_cast<double>(f.shadow_unanimous), static_cast<double>(f.shadow_points))
+          .c_str(),
+      f.shadow_vote_cost_us, f.shadow_ray_cost_us);
+  if (a.shadow_map_saving_us > 0) return {true, std::string("it saves shadow-ray time: ") + b};
+  return {false, std::string("it would not save shadow-ray time: ") + b};
+}
+
+Verdict irradiance_cache_rule(const SceneAnalysis& a, bool global_map_runs) {
+  if (!global_map_runs) return {false, "no indirect pass (global map skipped)"};
+  if (!a.lambertian_seen) return {false, "the camera sees no non-black Lambertian surface"};
+  return {true, std::to_string(a.pilot.eye_lambertian_lit) + " of " +
+                    std::to_string(a.pilot.eye_rays) +
+                    " pilot eye rays end on non-black Lambertian surfaces"};
+}
+
+Verdict lightmaps_rule(const MethodNeeds& needs) {
+  if (needs.lightmaps) return {true, "method " + needs.method + " reads them"};
+  return {false, "method " + needs.method + " does not read them"};
+}
+
+Verdict specular_recursion_rule(const SceneAnalysis& a) {
+  if (!a.specular_surfaces && !a.glossy_surfaces)
+    return {false, "scene has no specular or glossy surface"};
+  if (!a.specular_seen)
+    return {false, "no pilot eye ray of " + std::to_string(a.pilot.eye_rays) +
+                       " hit an S (or near-S glossy) surface first"};
+  return {true, std::to_string(a.pilot.eye_specular_first) + " of " +
+                    std::to_string(a.pilot.eye_rays) +
+                    " pilot eye rays hit a specular surface first"};
+}
+
+}  // namespace
+
 Decisions decide(const std::optional<SceneAnalysis>& analysis, const MapModes& modes,
                  const MethodNeeds& needs) {
-  Decisions d;
-  auto set = [&](Decision& dec, const char* name, Mode mode, bool used_by_method, auto automatic) {
-    dec.name = name;
-    dec.mode = mode;
-    if (!used_by_method) {
-      dec.run = false;
-      dec.reason = "not used by method " + needs.method;
-      return;
-    }
-    if (mode == Mode::On) {
-      dec.run = true;
-      dec.reason = "forced on";
-      return;
-    }
-    if (mode == Mode::Off) {
-      dec.run = false;
-      dec.reason = "forced off";
-      return;
-    }
-    auto [run, reason] = automatic();
-    dec.run = run;
-    dec.reason = reason;
-  };
-  using R = std::pair<bool, std::string>;
   const SceneAnalysis* a = analysis ? &*analysis : nullptr;
   const bool maps = needs.photon_maps;
-  // `auto` without an analysis (a caller that skipped it) keeps the map: never silently lose light.
-  auto guarded = [&](auto rule) {
-    return [=]() -> R { return a ? rule() : R{true, "no scene analysis ran"}; };
-  };
-  set(d.caustic_map, "caustic map", modes.caustic_map, maps, guarded([&]() -> R {
-        if (!a->specular_surfaces) return {false, "scene has no ideal specular surface"};
-        if (!a->diffuse_surfaces)
-          return {false, "scene has no diffuse surface to receive caustics"};
-        if (!a->caustics_seen && !enough_evidence(a->pilot))
-          return {true, thin_evidence(a->pilot, "caustic")};
-        if (!a->caustics_seen)
-          return {false, "no L S+ D path reaches a visible surface (0 of " +
-                             std::to_string(a->pilot.caustic_stored) +
-                             " pilot caustic photons land where the camera sees, while " +
-                             std::to_string(seen_total(a->pilot)) +
-                             " pilot photons do: below 1 % of the light there, at 95 % "
-                             "confidence)"};
-        return {true, std::to_string(a->pilot.caustic_seen_any) + " of " +
-                          std::to_string(a->pilot.caustic_stored) +
-                          " pilot caustic photons land where the camera sees"};
-      }));
-  set(d.global_map, "global map", modes.global_map, maps, guarded([&]() -> R {
-        if (!a->diffuse_surfaces)
-          return {false, "scene has no diffuse surface with a non-black colour (no indirect pass)"};
-        if (!a->indirect_seen && !enough_evidence(a->pilot))
-          return {true, thin_evidence(a->pilot, "indirect")};
-        if (!a->indirect_seen)
-          return {false, "no L D D path reaches a visible surface (0 of " +
-                             std::to_string(a->pilot.indirect_stored) +
-                             " pilot photons with a diffuse bounce before land where the camera "
-                             "sees, while " +
-                             std::to_string(seen_total(a->pilot)) +
-                             " pilot photons do: below 1 % of the light there, at 95 % "
-                             "confidence; no indirect pass)"};
-        return {true, std::to_string(a->pilot.indirect_seen_any) + " of " +
-                          std::to_string(a->pilot.indirect_stored) +
-                          " pilot indirect photons land where the camera sees"};
-      }));
-  set(d.shadow_map, "shadow map", modes.shadow_map, maps, guarded([&]() -> R {
-        char b[200];
-        const PilotFigures& f = a->pilot;
-        std::snprintf(
-            b, sizeof b,
-            "votes unanimous at %s of visible points; modelled %.3f us per vote vs %.3f us per "
-            "shadow ray",
-            percent(static_cast<double>(f.shadow_unanimous), static_cast<double>(f.shadow_points))
-                .c_str(),
-            f.shadow_vote_cost_us, f.shadow_ray_cost_us);
-        if (a->shadow_map_saving_us > 0)
-          return {true, std::string("it saves shadow-ray time: ") + b};
-        return {false, std::string("it would not save shadow-ray time: ") + b};
-      }));
-  set(d.irradiance_cache, "irradiance cache", modes.irradiance_cache, needs.irradiance_cache,
-      guarded([&]() -> R {
-        if (!d.global_map.run) return {false, "no indirect pass (global map skipped)"};
-        if (!a->lambertian_seen) return {false, "the camera sees no non-black Lambertian surface"};
-        return {true, std::to_string(a->pilot.eye_lambertian_lit) + " of " +
-                          std::to_string(a->pilot.eye_rays) +
-                          " pilot eye rays end on non-black Lambertian surfaces"};
-      }));
-  set(d.lightmaps, "lightmaps", modes.lightmaps, needs.photon_maps, [&]() -> R {
-    if (needs.lightmaps) return {true, "method " + needs.method + " reads them"};
-    return {false, "method " + needs.method + " does not read them"};
-  });
-  set(d.specular_recursion, "specular recursion", Mode::Auto, maps, guarded([&]() -> R {
-        if (!a->specular_surfaces && !a->glossy_surfaces)
-          return {false, "scene has no specular or glossy surface"};
-        if (!a->specular_seen)
-          return {false, "no pilot eye ray of " + std::to_string(a->pilot.eye_rays) +
-                             " hit an S (or near-S glossy) surface first"};
-        return {true, std::to_string(a->pilot.eye_specular_first) + " of " +
-                          std::to_string(a->pilot.eye_rays) +
-                          " pilot eye rays hit a specular surface first"};
-      }));
+  const std::string& m = needs.method;
+  Decisions d;
+  d.caustic_map = decision("caustic map", modes.caustic_map, maps, m, guarded(a, caustic_map_rule));
+  d.global_map = decision("global map", modes.global_map, maps, m, guarded(a, global_map_rule));
+  d.shadow_map = decision("shadow map", modes.shadow_map, maps, m, guarded(a, shadow_map_rule));
+  const bool global_map_runs = d.global_map.run;
+  d.irradiance_cache = decision("irradiance cache", modes.irradiance_cache, needs.irradiance_cache,
+                                m, guarded(a, [=](const SceneAnalysis& s) {
+                                  return irradiance_cache_rule(s, global_map_runs);
+                                }));
+  d.lightmaps = decision("lightmaps", modes.lightmaps, needs.photon_maps, m,
+                         [&] { return lightmaps_rule(needs); });
+  d.specular_recursion =
+      decision("specular recursion", Mode::Auto, maps, m, guarded(a, specular_recursion_rule));
   return d;
 }
 
