@@ -133,158 +133,225 @@ std::vector<Vec3> stratified_gather_directions(int m, int n, std::span<const Vec
   return dirs;
 }
 
-// The strata geometry (not gather.local_dirs) enters the formulas: the gather is assumed to
-// come from stratified_gather_directions (one sample per stratum, index j * N + k).
-CacheRecord make_record(Vec3 p, const Frame& frame, const HemisphereGather& gather,
-                        float pixel_footprint, const CacheOptions& options) {
-  options.validate();
-  const int M = gather.m, N = gather.n;
-  if (M < 1 || N < 1) throw std::invalid_argument("make_record: gather m and n must be >= 1");
-  const size_t count = static_cast<size_t>(M) * static_cast<size_t>(N);
+namespace {
+
+void check_gather(const HemisphereGather& gather) {
+  if (gather.m < 1 || gather.n < 1)
+    throw std::invalid_argument("make_record: gather m and n must be >= 1");
+  const size_t count = static_cast<size_t>(gather.m) * static_cast<size_t>(gather.n);
   if (gather.radiance.size() != count || gather.distance.size() != count ||
       (!gather.local_dirs.empty() && gather.local_dirs.size() != count))
     throw std::invalid_argument("make_record: gather arrays must hold m * n entries");
+}
 
-  const bool have_footprint = std::isfinite(pixel_footprint) && pixel_footprint > 0;
-  const double r_lo = have_footprint ? double(options.min_pixels) * pixel_footprint : 0.0;
-  const double r_hi = have_footprint ? double(options.max_pixels) * pixel_footprint : kInf;
-  // Distances below this are raised to it in the translation gradient (zero distances).
-  const double grad_floor = have_footprint ? r_lo : 1e-30;
+/// A gather's samples as the formulas read them, stratum (j, k) at index j * N + k. Sanitised:
+/// radiance non-finite or negative -> 0; a NaN or +inf distance -> miss (inf); a distance <= 0
+/// (-inf included) -> 0 (a hit at the origin).
+struct GatherSamples {
+  int M, N;
+  std::vector<Color> L;
+  std::vector<double> dist;
+  size_t count() const { return L.size(); }
+  size_t at(int j, int k) const { return static_cast<size_t>(j) * N + k; }
+};
 
-  // Sanitised samples: radiance non-finite or negative -> 0; distance NaN/inf/negative-inf
-  // -> miss (inf); distance <= 0 -> 0 (a hit at the origin).
-  std::vector<Color> L(count);
-  std::vector<double> dist(count);
+GatherSamples sanitised_samples(const HemisphereGather& gather) {
+  const size_t count = static_cast<size_t>(gather.m) * static_cast<size_t>(gather.n);
+  GatherSamples s{gather.m, gather.n, std::vector<Color>(count), std::vector<double>(count)};
   for (size_t i = 0; i < count; ++i) {
     Color c = gather.radiance[i];
     for (int ch = 0; ch < 3; ++ch) {
       float v = c[ch];
       c[ch] = (std::isfinite(v) && v > 0) ? v : 0.0f;
     }
-    L[i] = c;
+    s.L[i] = c;
     float d = gather.distance[i];
-    dist[i] = std::isnan(d) || d == kInf ? kInf : std::max(0.0, double(d));
+    s.dist[i] = std::isnan(d) || d == kInf ? kInf : std::max(0.0, double(d));
   }
-  auto at = [N](int j, int k) { return static_cast<size_t>(j) * N + k; };
+  return s;
+}
 
-  CacheRecord rec;
-  rec.p = p;
-  rec.n = frame.n;
+/// Record radii clamped to [lo, hi] pixel footprints (no clamp without a usable footprint),
+/// and the floor distances are raised to in the translation gradient (zero distances).
+struct RadiusClamp {
+  double lo, hi, grad_floor;
+};
 
-  // Irradiance: E = pi / (M N) sum L_jk (each stratum has projected solid angle pi / (M N)).
+RadiusClamp radius_clamp(float pixel_footprint, const CacheOptions& options) {
+  const bool have_footprint = std::isfinite(pixel_footprint) && pixel_footprint > 0;
+  const double r_lo = have_footprint ? double(options.min_pixels) * pixel_footprint : 0.0;
+  const double r_hi = have_footprint ? double(options.max_pixels) * pixel_footprint : kInf;
+  return {r_lo, r_hi, have_footprint ? r_lo : 1e-30};
+}
+
+/// pi / (M N): each stratum's projected solid angle.
+double stratum_cell(const GatherSamples& s) { return kPiD / static_cast<double>(s.count()); }
+
+/// E = pi / (M N) sum L_jk, per channel, capped at the largest float.
+Color gather_irradiance(const GatherSamples& s) {
   double e[3] = {0, 0, 0};
-  for (size_t i = 0; i < count; ++i)
-    for (int ch = 0; ch < 3; ++ch) e[ch] += L[i][ch];
-  const double cell = kPiD / static_cast<double>(count);
+  for (size_t i = 0; i < s.count(); ++i)
+    for (int ch = 0; ch < 3; ++ch) e[ch] += s.L[i][ch];
+  const double cell = stratum_cell(s);
   constexpr double kMaxF = std::numeric_limits<float>::max();
-  rec.e = Color(float(std::min(e[0] * cell, kMaxF)), float(std::min(e[1] * cell, kMaxF)),
-                float(std::min(e[2] * cell, kMaxF)));
+  return Color(float(std::min(e[0] * cell, kMaxF)), float(std::min(e[1] * cell, kMaxF)),
+               float(std::min(e[2] * cell, kMaxF)));
+}
 
-  // Harmonic mean distance R = M N / sum 1/r_jk; misses add 0, zero distances make R = 0.
+/// Harmonic mean distance R = M N / sum 1/r_jk, clamped; misses add 0, zero distances make
+/// R = 0, which becomes the smallest normal float. Infinite only without a footprint and
+/// with every ray missing.
+float harmonic_radius(const GatherSamples& s, const RadiusClamp& clamp) {
   double inv_sum = 0;
-  for (double d : dist) {
+  for (double d : s.dist) {
     if (d == kInf) continue;
     inv_sum += d > 0 ? 1.0 / d : kInf;
   }
-  double R = inv_sum > 0 ? static_cast<double>(count) / inv_sum : kInf;  // all misses -> inf
-  R = std::clamp(R, r_lo, r_hi);
+  double R = inv_sum > 0 ? static_cast<double>(s.count()) / inv_sum : kInf;  // all misses -> inf
+  R = std::clamp(R, clamp.lo, clamp.hi);
   if (!(R > 0)) R = std::numeric_limits<float>::min();
-  rec.r = static_cast<float>(R);  // inf only without a footprint and with every ray missing
+  return static_cast<float>(R);
+}
 
-  // Cell geometry. theta boundaries: sin(theta_j-) = sqrt(j / M); phi boundaries 2 pi k / N.
-  std::vector<double> sin_b(M + 1), cos2_b(M + 1);
+/// The strata's theta boundaries: sin(theta_j-) = sqrt(j / M), cos^2(theta_j-) = (M - j) / M.
+struct ThetaBoundaries {
+  std::vector<double> sin_b, cos2_b;
+};
+
+ThetaBoundaries theta_boundaries(int M) {
+  ThetaBoundaries b{std::vector<double>(M + 1), std::vector<double>(M + 1)};
   for (int j = 0; j <= M; ++j) {
-    sin_b[j] = std::sqrt(static_cast<double>(j) / M);
-    cos2_b[j] = static_cast<double>(M - j) / M;
+    b.sin_b[j] = std::sqrt(static_cast<double>(j) / M);
+    b.cos2_b[j] = static_cast<double>(M - j) / M;
   }
-  // Exact integral of u(phi) = (cos phi, sin phi) over a phi cell: 2 sin(pi/N) u(phi_centre).
-  const double chord = 2 * std::sin(kPiD / N);
+  return b;
+}
 
-  // Rotation gradient (Ward and Heckbert 1992): grad_r = int L (n x w) dw
-  // = int L sin(theta) v(phi) dw with v(phi) = (-sin phi, cos phi, 0), the tangent direction
-  // at phi + pi/2. Ward and Heckbert's sum pi / (M N) sum_k v_k sum_j tan(theta_j) L_jk takes
-  // tan at one theta per stratum; here each stratum gets the exact mean of tan(theta) over it
-  // (exact when L is constant over the stratum, as the translation gradient assumes):
-  //   pi / (M N) T_j = int_cell sin^2(theta) dtheta / N = (1 / 2N) [theta - sin cos]_{j-}^{j+},
-  // so grad_r = sum_k v(phi_k) sum_j (pi / (M N)) T_j L_jk, phi_k the stratum centre. The
-  // centre's tan is biased low for fields that reach the horizon (-11 % at M = 16, -6 % at
-  // M = 64) and the sample's own tan has an infinite-variance tail: docs/irradiance-cache.md.
-  // Ward and Heckbert write -tan with their orientation of v; with v at phi + pi/2 and
-  // E(n') ~ E + (n x n').grad_r the sign is +.
-  double gr[2][3] = {{0, 0, 0}, {0, 0, 0}};
-  auto tan_primitive = [&](int b) {  // theta - sin(theta) cos(theta) at boundary b
-    return std::asin(std::min(sin_b[b], 1.0)) - sin_b[b] * std::sqrt(cos2_b[b]);
+/// A gradient's components along the frame's s and t axes, per colour channel.
+using LocalGradient = std::array<std::array<double, 3>, 2>;
+
+// Rotation gradient (Ward and Heckbert 1992): grad_r = int L (n x w) dw
+// = int L sin(theta) v(phi) dw with v(phi) = (-sin phi, cos phi, 0), the tangent direction
+// at phi + pi/2. Ward and Heckbert's sum pi / (M N) sum_k v_k sum_j tan(theta_j) L_jk takes
+// tan at one theta per stratum; here each stratum gets the exact mean of tan(theta) over it
+// (exact when L is constant over the stratum, as the translation gradient assumes):
+//   pi / (M N) T_j = int_cell sin^2(theta) dtheta / N = (1 / 2N) [theta - sin cos]_{j-}^{j+},
+// so grad_r = sum_k v(phi_k) sum_j (pi / (M N)) T_j L_jk, phi_k the stratum centre. The
+// centre's tan is biased low for fields that reach the horizon (-11 % at M = 16, -6 % at
+// M = 64) and the sample's own tan has an infinite-variance tail: docs/irradiance-cache.md.
+// Ward and Heckbert write -tan with their orientation of v; with v at phi + pi/2 and
+// E(n') ~ E + (n x n').grad_r the sign is +.
+LocalGradient rotation_gradient(const GatherSamples& s, const ThetaBoundaries& b) {
+  const int M = s.M, N = s.N;
+  const double cell = stratum_cell(s);
+  LocalGradient gr{};
+  auto tan_primitive = [&](int i) {  // theta - sin(theta) cos(theta) at boundary i
+    return std::asin(std::min(b.sin_b[i], 1.0)) - b.sin_b[i] * std::sqrt(b.cos2_b[i]);
   };
   for (int j = 0; j < M; ++j) {
     double f = cell * M * (tan_primitive(j + 1) - tan_primitive(j));  // pi / (M N) T_j
     for (int k = 0; k < N; ++k) {
       double phi_c = 2 * kPiD * (k + 0.5) / N;
       double vx = -std::sin(phi_c) * f, vy = std::cos(phi_c) * f;
-      const Color& l = L[at(j, k)];
+      const Color& l = s.L[s.at(j, k)];
       for (int ch = 0; ch < 3; ++ch) {
         gr[0][ch] += vx * l[ch];
         gr[1][ch] += vy * l[ch];
       }
     }
   }
+  return gr;
+}
 
-  // Translation gradient (Ward and Heckbert 1992), from the motion of the cell boundaries:
-  //   grad_t = sum_k [ U_k sum_{j=1}^{M-1} sin(theta_j-) cos^2(theta_j-) / min(r_jk, r_j-1,k)
-  //                                       * (L_jk - L_j-1,k)
-  //                  + v(phi_k-) sum_{j=0}^{M-1} (sin theta_j+ - sin theta_j-) / min(r_jk, r_j,k-1)
-  //                                       * (L_jk - L_j,k-1) ]
-  // with U_k = int u dphi over the phi cell (Ward-Heckbert: (2 pi / N) u(phi_k)), k - 1 taken
-  // mod N. The j = 0 boundary is the pole (sin = 0) and the j = M one the horizon (cos = 0):
-  // neither contributes. Pairs that both miss contribute 0 (1 / inf).
-  double gt[2][3] = {{0, 0, 0}, {0, 0, 0}};
-  auto inv_min_dist = [&](size_t a, size_t b) {
-    double r = std::min(dist[a], dist[b]);
-    if (r == kInf) return 0.0;
-    return 1.0 / std::max(r, grad_floor);
-  };
+/// 1 / min(r_a, r_b), the floor raising zero distances; 0 when both miss.
+double inv_min_dist(const GatherSamples& s, size_t a, size_t b, double grad_floor) {
+  double r = std::min(s.dist[a], s.dist[b]);
+  if (r == kInf) return 0.0;
+  return 1.0 / std::max(r, grad_floor);
+}
+
+/// Adds w (L_a - L_b) along the local direction (x, y) to g, per channel.
+void add_difference(LocalGradient& g, const GatherSamples& s, size_t a, size_t b, double x,
+                    double y, double w) {
+  for (int ch = 0; ch < 3; ++ch) {
+    double dl = double(s.L[a][ch]) - s.L[b][ch];
+    g[0][ch] += x * w * dl;
+    g[1][ch] += y * w * dl;
+  }
+}
+
+// Translation gradient (Ward and Heckbert 1992), from the motion of the cell boundaries:
+//   grad_t = sum_k [ U_k sum_{j=1}^{M-1} sin(theta_j-) cos^2(theta_j-) / min(r_jk, r_j-1,k)
+//                                       * (L_jk - L_j-1,k)
+//                  + v(phi_k-) sum_{j=0}^{M-1} (sin theta_j+ - sin theta_j-) / min(r_jk, r_j,k-1)
+//                                       * (L_jk - L_j,k-1) ]
+// with U_k = int u dphi over the phi cell (Ward-Heckbert: (2 pi / N) u(phi_k)), k - 1 taken
+// mod N. The j = 0 boundary is the pole (sin = 0) and the j = M one the horizon (cos = 0):
+// neither contributes. Pairs that both miss contribute 0 (1 / inf).
+LocalGradient translation_gradient(const GatherSamples& s, const ThetaBoundaries& b,
+                                   double grad_floor) {
+  const int M = s.M, N = s.N;
+  // Exact integral of u(phi) = (cos phi, sin phi) over a phi cell: 2 sin(pi/N) u(phi_centre).
+  const double chord = 2 * std::sin(kPiD / N);
+  LocalGradient gt{};
   for (int k = 0; k < N; ++k) {
     double phi_c = 2 * kPiD * (k + 0.5) / N, phi_b = 2 * kPiD * k / N;
     double ux = std::cos(phi_c) * chord, uy = std::sin(phi_c) * chord;
     double vx = -std::sin(phi_b), vy = std::cos(phi_b);
     int km1 = (k + N - 1) % N;
     for (int j = 1; j < M; ++j) {
-      double w = sin_b[j] * cos2_b[j] * inv_min_dist(at(j, k), at(j - 1, k));
-      if (w == 0) continue;
-      for (int ch = 0; ch < 3; ++ch) {
-        double dl = double(L[at(j, k)][ch]) - L[at(j - 1, k)][ch];
-        gt[0][ch] += ux * w * dl;
-        gt[1][ch] += uy * w * dl;
-      }
+      double w = b.sin_b[j] * b.cos2_b[j] * inv_min_dist(s, s.at(j, k), s.at(j - 1, k), grad_floor);
+      if (w != 0) add_difference(gt, s, s.at(j, k), s.at(j - 1, k), ux, uy, w);
     }
     if (km1 == k) continue;  // N = 1: no phi boundary
     for (int j = 0; j < M; ++j) {
-      double w = (sin_b[j + 1] - sin_b[j]) * inv_min_dist(at(j, k), at(j, km1));
-      if (w == 0) continue;
-      for (int ch = 0; ch < 3; ++ch) {
-        double dl = double(L[at(j, k)][ch]) - L[at(j, km1)][ch];
-        gt[0][ch] += vx * w * dl;
-        gt[1][ch] += vy * w * dl;
-      }
+      double w =
+          (b.sin_b[j + 1] - b.sin_b[j]) * inv_min_dist(s, s.at(j, k), s.at(j, km1), grad_floor);
+      if (w != 0) add_difference(gt, s, s.at(j, k), s.at(j, km1), vx, vy, w);
     }
   }
+  return gt;
+}
 
-  // Local (s, t) components to world space; a non-finite gradient (overflow from a
-  // zero distance without a footprint) is dropped.
-  auto to_world = [&](const double g[2][3], Color out[3]) {
-    bool ok = true;
-    for (int axis = 0; axis < 3; ++axis) {
-      for (int ch = 0; ch < 3; ++ch) {
-        double v = g[0][ch] * frame.s[axis] + g[1][ch] * frame.t[axis];
-        float f = static_cast<float>(v);
-        ok = ok && std::isfinite(f);
-        out[axis][ch] = f;
-      }
+/// Local (s, t) components to world space; a non-finite gradient (overflow from a zero
+/// distance without a footprint) is dropped.
+std::array<Color, 3> world_gradient(const LocalGradient& g, const Frame& frame) {
+  std::array<Color, 3> out;
+  bool ok = true;
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int ch = 0; ch < 3; ++ch) {
+      double v = g[0][ch] * frame.s[axis] + g[1][ch] * frame.t[axis];
+      float f = static_cast<float>(v);
+      ok = ok && std::isfinite(f);
+      out[axis][ch] = f;
     }
-    if (!ok)
-      for (int axis = 0; axis < 3; ++axis) out[axis] = Color(0.0f);
-  };
-  to_world(gr, rec.grad_r);
-  to_world(gt, rec.grad_t);
+  }
+  if (!ok)
+    for (int axis = 0; axis < 3; ++axis) out[axis] = Color(0.0f);
+  return out;
+}
+
+}  // namespace
+
+// The strata geometry (not gather.local_dirs) enters the formulas: the gather is assumed to
+// come from stratified_gather_directions (one sample per stratum, index j * N + k).
+CacheRecord make_record(Vec3 p, const Frame& frame, const HemisphereGather& gather,
+                        float pixel_footprint, const CacheOptions& options) {
+  options.validate();
+  check_gather(gather);
+  const GatherSamples samples = sanitised_samples(gather);
+  const RadiusClamp clamp = radius_clamp(pixel_footprint, options);
+  const ThetaBoundaries theta = theta_boundaries(samples.M);
+  CacheRecord rec;
+  rec.p = p;
+  rec.n = frame.n;
+  rec.e = gather_irradiance(samples);
+  rec.r = harmonic_radius(samples, clamp);
+  const std::array<Color, 3> grad_r = world_gradient(rotation_gradient(samples, theta), frame);
+  const std::array<Color, 3> grad_t =
+      world_gradient(translation_gradient(samples, theta, clamp.grad_floor), frame);
+  std::copy(grad_r.begin(), grad_r.end(), rec.grad_r);
+  std::copy(grad_t.begin(), grad_t.end(), rec.grad_t);
   return rec;
 }
 
@@ -437,10 +504,9 @@ std::optional<Color> IrradianceCache::interpolate_scan(Vec3 p, Vec3 n) const {
   return acc.result();
 }
 
-void IrradianceCache::insert(std::span<const CacheRecord> records) {
-  const float a = options_.accuracy;
-  std::vector<std::pair<uint32_t, float>> shrink;  // (record, new radius)
-  // Check the whole batch first, so that a bad record leaves the cache unchanged.
+namespace {
+
+void check_batch(std::span<const CacheRecord> records) {
   for (const CacheRecord& in : records) {
     if (!is_finite(in.p) || !is_finite(in.n))
       throw std::invalid_argument(
@@ -448,54 +514,88 @@ void IrradianceCache::insert(std::span<const CacheRecord> records) {
     if (!unit_normal(in.n))
       throw std::invalid_argument("IrradianceCache::insert: record normal must be non-zero");
   }
+}
+
+/// A checked record as the cache keeps it: unit normal, irradiance >= 0 and finite, gradients
+/// finite, radius > 0 (inf allowed).
+CacheRecord sanitised_record(const CacheRecord& in) {
+  CacheRecord rec = in;
+  rec.n = *unit_normal(in.n);
+  for (int ch = 0; ch < 3; ++ch)
+    rec.e[ch] = std::isfinite(rec.e[ch]) && rec.e[ch] > 0 ? rec.e[ch] : 0.0f;
+  for (int i = 0; i < 3; ++i) {
+    if (!is_finite(rec.grad_t[i])) rec.grad_t[i] = Color(0.0f);
+    if (!is_finite(rec.grad_r[i])) rec.grad_r[i] = Color(0.0f);
+  }
+  if (!(rec.r > 0)) rec.r = std::numeric_limits<float>::min();  // also NaN
+  return rec;
+}
+
+// Neighbour clamping (Krivanek et al. 2006): radii obey the triangle inequality
+// r_i <= r_j + |p_i - p_j|.
+
+/// 1. A new record's radius at p: min(r, r_j + d) over the records with r_j + d < r; a
+///    subtree is skipped when its cell is farther than r - (its min_r), r as lowered so far.
+///    The result is a minimum, so it does not depend on the visiting order.
+template <class NodeVec>
+float neighbour_clamped_radius(const NodeVec& nodes, const std::vector<CacheRecord>& records,
+                               Vec3 p, float r) {
+  walk(
+      nodes, p, [&](const auto& nd) { return r - nd.min_r; },
+      [&](uint32_t i) {
+        float d = length(p - records[i].p);
+        r = std::min(r, records[i].r + d);
+        return true;
+      });
+  return r;
+}
+
+/// 2. The existing radii a new record (p, r) lowers: (j, r + d) for the records with
+///    r + d < r_j (subtrees farther than (their max_r) - r skipped).
+template <class NodeVec>
+std::vector<std::pair<uint32_t, float>> shrunk_neighbours(const NodeVec& nodes,
+                                                          const std::vector<CacheRecord>& records,
+                                                          Vec3 p, float r) {
+  std::vector<std::pair<uint32_t, float>> shrink;  // (record, new radius)
+  walk(
+      nodes, p, [&](const auto& nd) { return nd.max_r - r; },
+      [&](uint32_t i) {
+        float shrunk = r + length(p - records[i].p);
+        if (shrunk < records[i].r) shrink.emplace_back(i, shrunk);
+        return true;
+      });
+  return shrink;
+}
+
+/// Moves record i from the node holding it to `target`.
+template <class NodeVec>
+void move_record(NodeVec& nodes, std::vector<uint32_t>& node_of, uint32_t i, uint32_t target) {
+  uint32_t old = node_of[i];
+  if (target == old) return;
+  auto& items = nodes[old].items;
+  items.erase(std::find(items.begin(), items.end(), i));
+  nodes[target].items.push_back(i);
+  node_of[i] = target;
+}
+
+}  // namespace
+
+void IrradianceCache::insert(std::span<const CacheRecord> records) {
+  const float a = options_.accuracy;
+  // Check the whole batch first, so that a bad record leaves the cache unchanged.
+  check_batch(records);
   records_.reserve(records_.size() + records.size());
   node_of_.reserve(node_of_.size() + records.size());
   for (const CacheRecord& in : records) {
-    CacheRecord rec = in;
-    rec.n = *unit_normal(in.n);
-    // Sanitise values: irradiance >= 0 and finite, gradients finite, radius > 0 (inf allowed).
-    for (int ch = 0; ch < 3; ++ch)
-      rec.e[ch] = std::isfinite(rec.e[ch]) && rec.e[ch] > 0 ? rec.e[ch] : 0.0f;
-    for (int i = 0; i < 3; ++i) {
-      if (!is_finite(rec.grad_t[i])) rec.grad_t[i] = Color(0.0f);
-      if (!is_finite(rec.grad_r[i])) rec.grad_r[i] = Color(0.0f);
-    }
-    if (!(rec.r > 0)) rec.r = std::numeric_limits<float>::min();  // also NaN
-
+    CacheRecord rec = sanitised_record(in);
     if (options_.neighbor_clamping && !records_.empty()) {
-      // Krivanek et al. 2006: radii obey the triangle inequality r_i <= r_j + |p_i - p_j|.
-      // 1. The new radius: r_new = min(r_new, r_j + d) over the records with r_j + d < r_new;
-      //    a subtree is skipped when its cell is farther than r_new - (its min_r). The result
-      //    is a minimum, so it does not depend on the visiting order.
-      walk(
-          nodes_, rec.p, [&](const Node& nd) { return rec.r - nd.min_r; },
-          [&](uint32_t i) {
-            float d = length(rec.p - records_[i].p);
-            rec.r = std::min(rec.r, records_[i].r + d);
-            return true;
-          });
-      // 2. The existing radii: r_j = min(r_j, r_new + d) for the records with r_new + d < r_j
-      //    (subtrees farther than (their max_r) - r_new skipped), each re-filed into the
-      //    (deeper) node that matches its new radius; that node is a descendant of the old
-      //    one, since both contain p_j.
-      shrink.clear();
-      walk(
-          nodes_, rec.p, [&](const Node& nd) { return nd.max_r - rec.r; },
-          [&](uint32_t i) {
-            float shrunk = rec.r + length(rec.p - records_[i].p);
-            if (shrunk < records_[i].r) shrink.emplace_back(i, shrunk);
-            return true;
-          });
-      for (auto [i, shrunk] : shrink) {
+      rec.r = neighbour_clamped_radius(nodes_, records_, rec.p, rec.r);
+      // Each shrunk record is re-filed into the (deeper) node that matches its new radius;
+      // that node is a descendant of the old one, since both contain p_j.
+      for (auto [i, shrunk] : shrunk_neighbours(nodes_, records_, rec.p, rec.r)) {
         records_[i].r = shrunk;
-        uint32_t target = file_node(nodes_, records_[i].p, shrunk, a);  // also lowers min_r
-        uint32_t old = node_of_[i];
-        if (target != old) {
-          auto& items = nodes_[old].items;
-          items.erase(std::find(items.begin(), items.end(), i));
-          nodes_[target].items.push_back(i);
-          node_of_[i] = target;
-        }
+        move_record(nodes_, node_of_, i,
+                    file_node(nodes_, records_[i].p, shrunk, a));  // also lowers min_r
       }
     }
     uint32_t index = static_cast<uint32_t>(records_.size());
