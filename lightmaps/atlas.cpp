@@ -198,134 +198,194 @@ std::pair<int, int> pack(std::vector<Chart>& charts) {
   return {width, y + shelf};
 }
 
-}  // namespace
+/// build_atlas's steps, in order: triangles to meshes, each mesh's layout (its TEXCOORD_1 or
+/// planar charts), the texel density and grid sizes, and the triangles' texel corners.
+class AtlasBuilder {
+ public:
+  AtlasBuilder(const SceneData& s, const AtlasOptions& o) : s_(s), o_(o) {}
 
-LightmapAtlas build_atlas(const SceneData& s, const AtlasOptions& o) {
-  o.validate();
-  LightmapAtlas atlas;
-  const size_t nt = s.triangles.size();
-  atlas.tri_mesh.assign(nt, 0);
-  atlas.tri_chart.assign(nt, 0);
-  atlas.tri_texel.assign(nt, {});
-  size_t mesh_count = s.meshes.size();
-  for (const Triangle& t : s.triangles) mesh_count = std::max<size_t>(mesh_count, t.mesh + 1);
-  atlas.meshes.resize(mesh_count);
-  for (size_t m = 0; m < mesh_count; ++m)
-    atlas.meshes[m].name = m < s.meshes.size() ? s.meshes[m].name : "mesh " + std::to_string(m);
-  double total_area = 0;
-  for (size_t i = 0; i < nt; ++i) {
-    MeshAtlas& m = atlas.meshes[s.triangles[i].mesh];
-    atlas.tri_mesh[i] = s.triangles[i].mesh;
-    if (s.materials[s.triangles[i].material].is_specular()) {  // no photon is ever stored there
-      atlas.tri_chart[i] = kNoChart;
-      continue;
+  LightmapAtlas build() {
+    const double total_area = assign_triangles();
+    choose_layouts();
+    atlas_.texels_per_meter = float(fit_density(total_area));
+    place_triangles();
+    return std::move(atlas_);
+  }
+
+ private:
+  /// The meshes (named), each triangle's mesh; a non-specular triangle joins its mesh's list
+  /// and area, an ideal specular one (no photon is ever stored there) gets no chart. Returns
+  /// the non-specular triangles' total area.
+  double assign_triangles() {
+    const size_t nt = s_.triangles.size();
+    atlas_.tri_mesh.assign(nt, 0);
+    atlas_.tri_chart.assign(nt, 0);
+    atlas_.tri_texel.assign(nt, {});
+    size_t mesh_count = s_.meshes.size();
+    for (const Triangle& t : s_.triangles) mesh_count = std::max<size_t>(mesh_count, t.mesh + 1);
+    atlas_.meshes.resize(mesh_count);
+    for (size_t m = 0; m < mesh_count; ++m)
+      atlas_.meshes[m].name =
+          m < s_.meshes.size() ? s_.meshes[m].name : "mesh " + std::to_string(m);
+    double total_area = 0;
+    for (size_t i = 0; i < nt; ++i) {
+      MeshAtlas& m = atlas_.meshes[s_.triangles[i].mesh];
+      atlas_.tri_mesh[i] = s_.triangles[i].mesh;
+      if (s_.materials[s_.triangles[i].material].is_specular()) {
+        atlas_.tri_chart[i] = kNoChart;
+        continue;
+      }
+      m.triangles.push_back(uint32_t(i));
+      double a = world_area(s_, s_.triangles[i]);
+      m.area += a;
+      total_area += a;
     }
-    m.triangles.push_back(uint32_t(i));
-    double a = world_area(s, s.triangles[i]);
-    m.area += a;
-    total_area += a;
+    return total_area;
   }
 
-  std::vector<double> uv_totals(mesh_count, 0);
-  for (size_t m = 0; m < mesh_count; ++m) {
-    MeshAtlas& ma = atlas.meshes[m];
-    if (ma.triangles.empty()) continue;
-    std::string why = uv1_problem(s, ma.triangles, uv_totals[m]);
-    ma.from_uv1 = why.empty();
-    if (!why.empty() && why != "no TEXCOORD_1")
-      ma.note = ma.name + ": " + why + "; automatic charts are used";
-  }
-  std::vector<std::vector<Chart>> charts(mesh_count);
-  for (size_t m = 0; m < mesh_count; ++m)
-    if (!atlas.meshes[m].from_uv1 && !atlas.meshes[m].triangles.empty())
-      charts[m] = planar_charts(s, atlas.meshes[m].triangles);
-
-  // Texel density: given, or the largest that keeps all grids within the budget.
-  double tpm = o.texels_per_meter > 0
-                   ? o.texels_per_meter
-                   : std::sqrt(double(o.texel_budget) / std::max(total_area, 1e-30));
-  std::vector<double> mesh_tpm(mesh_count);
-  for (int attempt = 0;; ++attempt) {
-    uint64_t texels = 0;
+  /// A mesh keeps a usable TEXCOORD_1; otherwise it gets planar charts (and a note says why,
+  /// when it had a TEXCOORD_1).
+  void choose_layouts() {
+    const size_t mesh_count = atlas_.meshes.size();
+    uv_totals_.assign(mesh_count, 0);
+    charts_.resize(mesh_count);
     for (size_t m = 0; m < mesh_count; ++m) {
-      MeshAtlas& ma = atlas.meshes[m];
+      MeshAtlas& ma = atlas_.meshes[m];
+      if (ma.triangles.empty()) continue;
+      std::string why = uv1_problem(s_, ma.triangles, uv_totals_[m]);
+      ma.from_uv1 = why.empty();
+      if (!why.empty() && why != "no TEXCOORD_1")
+        ma.note = ma.name + ": " + why + "; automatic charts are used";
+    }
+    for (size_t m = 0; m < mesh_count; ++m)
+      if (!atlas_.meshes[m].from_uv1 && !atlas_.meshes[m].triangles.empty())
+        charts_[m] = planar_charts(s_, atlas_.meshes[m].triangles);
+  }
+
+  /// Texel density: given, or the largest that keeps all grids within the budget. Sizes
+  /// every grid at the density returned.
+  double fit_density(double total_area) {
+    double tpm = o_.texels_per_meter > 0
+                     ? o_.texels_per_meter
+                     : std::sqrt(double(o_.texel_budget) / std::max(total_area, 1e-30));
+    mesh_tpm_.assign(atlas_.meshes.size(), 0);
+    for (int attempt = 0;; ++attempt) {
+      const uint64_t texels = size_grids(tpm);
+      if (o_.texels_per_meter > 0 || texels <= o_.texel_budget || attempt >= 12) return tpm;
+      tpm *= 0.99 * std::sqrt(double(o_.texel_budget) / double(texels));
+    }
+  }
+
+  /// Every mesh's grid at `tpm` texels per metre; returns their texels.
+  uint64_t size_grids(double tpm) {
+    uint64_t texels = 0;
+    for (size_t m = 0; m < atlas_.meshes.size(); ++m) {
+      MeshAtlas& ma = atlas_.meshes[m];
       if (ma.triangles.empty()) {
         ma.width = ma.height = 0;
         continue;
       }
-      double t = tpm;
-      if (ma.from_uv1) {
-        // The grid's side so that the texture's texels have about this density on the surface.
-        double side = t * std::sqrt(ma.area / uv_totals[m]);
-        ma.width = ma.height = int(std::clamp(std::ceil(side), 4.0, double(o.max_resolution)));
-        mesh_tpm[m] = ma.width * std::sqrt(uv_totals[m] / ma.area);
-      } else {
-        for (int shrink = 0;; ++shrink) {  // a grid above max_resolution lowers this mesh's density
-          size_charts(s, charts[m], t, o.padding);
-          auto [w, h] = pack(charts[m]);
-          ma.width = w;
-          ma.height = h;
-          if (w <= o.max_resolution && h <= o.max_resolution) break;
-          if (shrink > 30)  // charts at their one-texel minimum still do not fit
-            throw std::invalid_argument("lightmaps: mesh " + ma.name + ": " +
-                                        std::to_string(charts[m].size()) + " charts do not fit a " +
-                                        std::to_string(o.max_resolution) +
-                                        "-texel atlas; give the mesh a TEXCOORD_1 atlas");
-          t *= 0.9 * double(o.max_resolution) / std::max(w, h);
-        }
-        mesh_tpm[m] = t;
-      }
+      mesh_tpm_[m] = ma.from_uv1 ? size_uv1_grid(m, tpm) : size_chart_grid(m, tpm);
       texels += uint64_t(ma.width) * ma.height;
     }
-    if (o.texels_per_meter > 0 || texels <= o.texel_budget || attempt >= 12) break;
-    tpm *= 0.99 * std::sqrt(double(o.texel_budget) / double(texels));
+    return texels;
   }
-  atlas.texels_per_meter = float(tpm);
 
-  uint32_t chart_base = 0;
-  for (size_t m = 0; m < mesh_count; ++m) {
-    MeshAtlas& ma = atlas.meshes[m];
-    if (ma.triangles.empty()) continue;
-    if (ma.from_uv1) {
-      // Charts: triangles connected through shared vertices (a seam in TEXCOORD_1 is a split
-      // vertex).
-      UnionFind uf(ma.triangles.size());
-      std::map<uint32_t, uint32_t> vertex_tri;
-      for (size_t i = 0; i < ma.triangles.size(); ++i)
-        for (uint32_t v : s.triangles[ma.triangles[i]].v) {
-          auto [it, fresh] = vertex_tri.emplace(v, uint32_t(i));
-          if (!fresh) uf.join(it->second, uint32_t(i));
-        }
-      std::map<uint32_t, uint32_t> ids;
-      for (size_t i = 0; i < ma.triangles.size(); ++i) {
-        uint32_t ti = ma.triangles[i];
-        auto [it, fresh] = ids.emplace(uf.find(uint32_t(i)), uint32_t(ids.size()));
-        atlas.tri_chart[ti] = chart_base + it->second;
-        for (int k = 0; k < 3; ++k) {
-          Vec2 u = s.uv1s[s.triangles[ti].v[k]];
-          atlas.tri_texel[ti][k] = {clamp(u.x, 0, 1) * ma.width, clamp(u.y, 0, 1) * ma.height};
-        }
-      }
-      ma.charts = uint32_t(ids.size());
-    } else {
-      const double t = mesh_tpm[m];
-      for (size_t c = 0; c < charts[m].size(); ++c) {
-        const Chart& ch = charts[m][c];
-        for (uint32_t ti : ch.tris) {
-          atlas.tri_chart[ti] = chart_base + uint32_t(c);
-          for (int k = 0; k < 3; ++k) {
-            DVec d = dv(s.positions[s.triangles[ti].v[k]]) - ch.origin;
-            double x = (ddot(d, dv(ch.frame.s)) - ch.min_x) * t,
-                   y = (ddot(d, dv(ch.frame.t)) - ch.min_y) * t;
-            atlas.tri_texel[ti][k] = {float(ch.x0 + o.padding + x), float(ch.y0 + o.padding + y)};
-          }
-        }
-      }
-      ma.charts = uint32_t(charts[m].size());
-    }
-    chart_base += ma.charts;
+  /// A TEXCOORD_1 mesh's square grid: its side such that the texture's texels have about
+  /// `tpm` on the surface. Returns the density they have.
+  double size_uv1_grid(size_t m, double tpm) {
+    MeshAtlas& ma = atlas_.meshes[m];
+    double side = tpm * std::sqrt(ma.area / uv_totals_[m]);
+    ma.width = ma.height = int(std::clamp(std::ceil(side), 4.0, double(o_.max_resolution)));
+    return ma.width * std::sqrt(uv_totals_[m] / ma.area);
   }
-  return atlas;
+
+  /// A charted mesh's grid: its charts sized at `tpm` and packed; a grid above max_resolution
+  /// lowers this mesh's density until it fits. Returns the density used.
+  double size_chart_grid(size_t m, double tpm) {
+    MeshAtlas& ma = atlas_.meshes[m];
+    double t = tpm;
+    for (int shrink = 0;; ++shrink) {
+      size_charts(s_, charts_[m], t, o_.padding);
+      auto [w, h] = pack(charts_[m]);
+      ma.width = w;
+      ma.height = h;
+      if (w <= o_.max_resolution && h <= o_.max_resolution) return t;
+      if (shrink > 30)  // charts at their one-texel minimum still do not fit
+        throw std::invalid_argument("lightmaps: mesh " + ma.name + ": " +
+                                    std::to_string(charts_[m].size()) + " charts do not fit a " +
+                                    std::to_string(o_.max_resolution) +
+                                    "-texel atlas; give the mesh a TEXCOORD_1 atlas");
+      t *= 0.9 * double(o_.max_resolution) / std::max(w, h);
+    }
+  }
+
+  /// Every triangle's chart (numbered across meshes) and texel corners.
+  void place_triangles() {
+    uint32_t chart_base = 0;
+    for (size_t m = 0; m < atlas_.meshes.size(); ++m) {
+      MeshAtlas& ma = atlas_.meshes[m];
+      if (ma.triangles.empty()) continue;
+      ma.charts = ma.from_uv1 ? place_uv1_mesh(ma, chart_base) : place_charted_mesh(m, chart_base);
+      chart_base += ma.charts;
+    }
+  }
+
+  /// Charts: triangles connected through shared vertices (a seam in TEXCOORD_1 is a split
+  /// vertex); corners: TEXCOORD_1 times the grid's size. Returns the mesh's chart count.
+  uint32_t place_uv1_mesh(const MeshAtlas& ma, uint32_t chart_base) {
+    UnionFind uf(ma.triangles.size());
+    std::map<uint32_t, uint32_t> vertex_tri;
+    for (size_t i = 0; i < ma.triangles.size(); ++i)
+      for (uint32_t v : s_.triangles[ma.triangles[i]].v) {
+        auto [it, fresh] = vertex_tri.emplace(v, uint32_t(i));
+        if (!fresh) uf.join(it->second, uint32_t(i));
+      }
+    std::map<uint32_t, uint32_t> ids;
+    for (size_t i = 0; i < ma.triangles.size(); ++i) {
+      uint32_t ti = ma.triangles[i];
+      auto [it, fresh] = ids.emplace(uf.find(uint32_t(i)), uint32_t(ids.size()));
+      atlas_.tri_chart[ti] = chart_base + it->second;
+      for (int k = 0; k < 3; ++k) {
+        Vec2 u = s_.uv1s[s_.triangles[ti].v[k]];
+        atlas_.tri_texel[ti][k] = {clamp(u.x, 0, 1) * ma.width, clamp(u.y, 0, 1) * ma.height};
+      }
+    }
+    return uint32_t(ids.size());
+  }
+
+  /// Corners: each chart's plane coordinates at the mesh's density, moved to the chart's
+  /// place in the grid. Returns the mesh's chart count.
+  uint32_t place_charted_mesh(size_t m, uint32_t chart_base) {
+    const double t = mesh_tpm_[m];
+    for (size_t c = 0; c < charts_[m].size(); ++c) {
+      const Chart& ch = charts_[m][c];
+      for (uint32_t ti : ch.tris) {
+        atlas_.tri_chart[ti] = chart_base + uint32_t(c);
+        for (int k = 0; k < 3; ++k) {
+          DVec d = dv(s_.positions[s_.triangles[ti].v[k]]) - ch.origin;
+          double x = (ddot(d, dv(ch.frame.s)) - ch.min_x) * t,
+                 y = (ddot(d, dv(ch.frame.t)) - ch.min_y) * t;
+          atlas_.tri_texel[ti][k] = {float(ch.x0 + o_.padding + x), float(ch.y0 + o_.padding + y)};
+        }
+      }
+    }
+    return uint32_t(charts_[m].size());
+  }
+
+  const SceneData& s_;
+  const AtlasOptions& o_;
+  LightmapAtlas atlas_;
+  std::vector<double> uv_totals_;           // per mesh: its TEXCOORD_1 area
+  std::vector<std::vector<Chart>> charts_;  // per charted mesh
+  std::vector<double> mesh_tpm_;            // per mesh: the texel density its grid has
+};
+
+}  // namespace
+
+LightmapAtlas build_atlas(const SceneData& s, const AtlasOptions& o) {
+  o.validate();
+  return AtlasBuilder(s, o).build();
 }
 
 }  // namespace caustic
