@@ -611,7 +611,8 @@ def floor_room(g, note_light=None):
     return grey
 
 
-def hard_cases():
+def hard_furnaces():
+    """Furnaces of albedo 0.99 and 0.999: long paths, exact radiance 1/(1-a)."""
     # Paths average 1/(1-a) bounces here, so the tests' power is bought dearly: a z-test able
     # to see a 2 % error at a = 0.99 and a 5 % one at a = 0.999 (the capped roulette was 9 %
     # and 78 % off), photon mapping within twice that.
@@ -624,6 +625,10 @@ def hard_cases():
                  "mapping within twice that" % tol)
         hard_write(g)
 
+
+def hard_moved_boxes():
+    """The default box far from the origin, scaled, mirrored or under a non-normalised
+    rotation: the same image as the default box's."""
     for name, transform, note in (
             ("cornell-far-3e4", {"translation": [3e4, 0.0, 0.0]},
              "the default box 3e4 m from the origin (float grid 2 mm)"),
@@ -640,9 +645,12 @@ def hard_cases():
         g.expect(kind="invariant", reference="cornell-box", note=note)
         hard_write(g)
 
+
+def hard_huge_coordinates():
+    """A camera or a light beyond the loader's coordinate limit: an error."""
     for name, where in (("huge-camera", "camera"), ("huge-light", "light")):
         g = Gltf(name, "a %s at x = 1e19 m (beyond Embree's range)" % where)
-        grey = floor_room(g)
+        floor_room(g)
         if where == "camera":
             g.doc["nodes"][-1]["translation"] = [1e19, 1.6, 2.4]
             g.point_light("lamp", (0.0, 2.0, 0.0), (1.0, 1.0, 1.0), 10.0)
@@ -651,7 +659,9 @@ def hard_cases():
         g.expect(kind="error", message="beyond", note="coordinates past the loader's limit")
         hard_write(g)
 
-    # Slivers: the floor as a fan of triangles of aspect ~1e6, against the same floor as 2.
+
+def hard_slivers():
+    """The floor as a fan of triangles of aspect ~1e6, against the same floor as two."""
     for name, slivers in (("slivers", True), ("slivers-reference", False)):
         g = Gltf(name, "a floor of sliver triangles (aspect 1e6)" if slivers else
                  "the sliver floor as two triangles")
@@ -685,6 +695,9 @@ def hard_cases():
             g.expect(kind="agree")
         hard_write(g)
 
+
+def hard_point_lights():
+    """Point lights 1e-6 m and 1e-2 m above the floor."""
     for name, height in (("point-light-1e-6", 1e-6), ("point-light-1e-2", 1e-2)):
         g = Gltf(name, "a point light %g m above the floor" % height)
         floor_room(g)
@@ -698,8 +711,12 @@ def hard_cases():
             g.expect(kind="finite", note="the reference of point-light-1e-6")
         hard_write(g)
 
+
+def hard_closed_boxes():
+    """Closed boxes: a light sealed in one, the camera inside a glass one, total internal
+    reflection in a glass slab."""
     g = Gltf("sealed-box", "an area light sealed inside a closed box on the floor")
-    grey = floor_room(g)
+    floor_room(g)
     light = g.material("light", (0.0, 0.0, 0.0), emissive=(1.0, 1.0, 1.0), strength=50.0)
     white = g.material("white", (0.8, 0.8, 0.8))
     g.node("box", translation=[0.0, 0.4, 0.0], scale=[0.8] * 3, mesh=closed_box(g, white))
@@ -713,7 +730,7 @@ def hard_cases():
     hard_write(g)
 
     g = Gltf("camera-in-glass", "the camera inside a glass block, looking at a lit floor")
-    grey = floor_room(g)
+    floor_room(g)
     glass = g.material("glass", (1.0, 1.0, 1.0), metallic=0.0, roughness=0.0, transmission=1.0,
                        ior=1.5)
     g.node("block", translation=[0.0, 1.6, 2.4], scale=[0.6] * 3, mesh=closed_box(g, glass))
@@ -722,7 +739,7 @@ def hard_cases():
     hard_write(g)
 
     g = Gltf("tir-block", "a glass slab seen edge-on: light inside it is totally reflected")
-    grey = floor_room(g)
+    floor_room(g)
     glass = g.material("glass", (1.0, 1.0, 1.0), metallic=0.0, roughness=0.0, transmission=1.0,
                        ior=1.5)
     g.node("slab", translation=[0.0, 0.3, 0.0], scale=[1.6, 0.2, 1.0], mesh=closed_box(g, glass))
@@ -733,6 +750,9 @@ def hard_cases():
     g.expect(kind="agree", note="total internal reflection in the slab")
     hard_write(g)
 
+
+def hard_glossy_grazing():
+    """GGX planes (roughness 0.001 and 1) seen at a grazing angle."""
     for r in (0.001, 1.0):
         g = Gltf("glossy-grazing-%g" % r, "a GGX plane (roughness %g) seen at 89 degrees" % r)
         m = g.material("plane", (0.9, 0.9, 0.9), metallic=1.0, roughness=r)
@@ -746,6 +766,9 @@ def hard_cases():
         g.expect(kind="agree" if r >= 1 else "finite", note="grazing angles on GGX")
         hard_write(g)
 
+
+def hard_fields_of_view():
+    """The default box seen with vertical fields of view of 1e-4 rad and 179 degrees."""
     for name, fov in (("fov-1e-4", 1e-4), ("fov-179", math.radians(179))):
         g = cornell_box_doc(name, "the default box seen with a vertical field of view of %g rad" % fov)
         cam = g.doc["cameras"][0]["perspective"]
@@ -759,6 +782,9 @@ def hard_cases():
                        "(k = 50 of 10k photons) blurs" if fov < 1 else ""))
         hard_write(g)
 
+
+def hard_degenerate_lighting():
+    """Every photon on one point, no light at all, black materials."""
     g = Gltf("photons-one-point", "a spot light of cone 1e-6 rad: every photon lands on one point")
     floor_room(g)
     g.spot_light("pin", (0.0, 1.0, 0.0), x_rotation(-math.pi / 2), (1.0, 1.0, 1.0), 1e6, 1e-6)
@@ -782,6 +808,9 @@ def hard_cases():
     g.expect(kind="invariant", reference="raycast", note="only the emitter itself is seen")
     hard_write(g)
 
+
+def hard_coincident_faces():
+    """Coplanar faces of two materials on one floor."""
     g = Gltf("coincident-faces", "two coplanar quads of different materials on one floor")
     red = g.material("red", (0.8, 0.1, 0.1))
     blue = g.material("blue", (0.1, 0.1, 0.8))
@@ -794,7 +823,10 @@ def hard_cases():
     g.expect(kind="agree", note="the loader keeps the first of coincident faces and warns")
     hard_write(g)
 
-    # Glass of ior 1 bends nothing and reflects nothing: the box without the glass sphere.
+
+def hard_glass_ior_1():
+    """Glass of ior 1 bends nothing and reflects nothing: the default box with its glass
+    sphere at ior 1, against the box without the sphere."""
     for name, keep_glass in (("glass-ior-1", True), ("glass-ior-1-reference", False)):
         g = cornell_box_doc(name, "the default box, its glass sphere of ior 1" if keep_glass
                             else "the default box without its glass sphere")
@@ -812,6 +844,9 @@ def hard_cases():
             g.expect(kind="finite", note="the reference of glass-ior-1")
         hard_write(g)
 
+
+def hard_tiny_lights():
+    """The default and the diffuse box lit by a 1 mm square light of the same power."""
     g = cornell_box_doc("light-1mm", "the default box lit by a 1 mm square light of the same power")
     g.doc["nodes"][next(i for i, n in enumerate(g.doc["nodes"]) if n["name"] == "light")][
         "scale"] = [0.002, 1.0, 0.002]
@@ -838,6 +873,9 @@ def hard_cases():
     g.expect(kind="agree", bound=0.05, note="a tiny bright light: every method agrees with path")
     hard_write(g)
 
+
+def hard_tiny_budgets():
+    """Fewer photons than k, and a one-pixel image."""
     g = cornell_box_doc("k-exceeds-photons", "the default box with 64 photons and k = 1000")
     g.expect(kind="finite", flags=["--photons", "64", "--caustic-photons", "16", "--k", "1000",
                                    "--caustic-k", "500"],
@@ -847,6 +885,19 @@ def hard_cases():
     g = cornell_box_doc("image-1x1", "the default box rendered to one pixel")
     g.expect(kind="finite", flags=["--width", "1", "--height", "1"], note="a 1x1 image")
     hard_write(g)
+
+
+# The hard-case corpus (scenes/hard), one group of cases after another.
+HARD_CASE_GROUPS = (
+    hard_furnaces, hard_moved_boxes, hard_huge_coordinates, hard_slivers, hard_point_lights,
+    hard_closed_boxes, hard_glossy_grazing, hard_fields_of_view, hard_degenerate_lighting,
+    hard_coincident_faces, hard_glass_ior_1, hard_tiny_lights, hard_tiny_budgets,
+)
+
+
+def hard_cases():
+    for group in HARD_CASE_GROUPS:
+        group()
 
 
 def closed_box(g, material):
