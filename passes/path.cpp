@@ -20,19 +20,15 @@ Color path_li_one(const Scene& scene, const RenderOptions& o, const CameraSample
   sampler.start(c.id.x, c.id.y, c.id.index);
   const LightSet& lights = scene.lights();
   const bool mis = o.strategy == Strategy::Mis;
-  Color l, beta(1.0f);
-  float eta_scale = 1;     // product of eta^2 over the refractions (continue_path)
-  bool prev_delta = true;  // the last bounce was ideal specular (the camera counts as one)
-  float prev_pdf = 0;      // the last BSDF sample's density
-  Vec3 prev_p;             // the vertex it left
-  int delta_run = 0;       // ideal specular bounces in a row (specular_chain_ends)
+  Color l;
+  EyePathState st;  // throughput, eta^2 product and what the emission MIS weight needs
   Ray ray = c.ray;
   std::optional<SurfaceHit> hit = c.traced ? c.hit : scene.intersect(ray);
   for (int depth = 0;; ++depth) {
     if (!hit) {
       const Color bg = scene.background();
       if (!is_black(bg))
-        l += beta * bg * emission_weight(o.strategy, prev_delta, prev_pdf, [&] {
+        l += st.beta * bg * emission_weight(o.strategy, st.prev_delta, st.prev_pdf, [&] {
                return lights.pdf_li_environment();
              });
       return l;
@@ -40,8 +36,8 @@ Color path_li_one(const Scene& scene, const RenderOptions& o, const CameraSample
     const Vec3 wo = -ray.d;
     const Color le = scene.emitted(*hit, wo);
     if (!is_black(le))
-      l += beta * le * emission_weight(o.strategy, prev_delta, prev_pdf, [&] {
-             return lights.pdf_li_area(prev_p, hit->prim, hit->p, hit->ng);
+      l += st.beta * le * emission_weight(o.strategy, st.prev_delta, st.prev_pdf, [&] {
+             return lights.pdf_li_area(st.prev_p, hit->prim, hit->p, hit->ng);
            });
     if (depth >= o.max_depth) return l;
     const Shading sh = shade(scene, *hit, wo);
@@ -50,18 +46,14 @@ Color path_li_one(const Scene& scene, const RenderOptions& o, const CameraSample
     if (!sh.bsdf.is_delta() && o.strategy != Strategy::Bsdf)
       if (auto d = sample_direct_light(scene, *hit, sh, wo, sampler, dim, mis)) {
         ++rays.shadow;
-        if (!scene.occluded(d->shadow)) direct = beta * d->value;
+        if (!scene.occluded(d->shadow)) direct = st.beta * d->value;
       }
-    const auto next = continue_path(sh, wo, sampler, dim, depth, o.rr_depth, beta, eta_scale,
+    const auto next = continue_path(sh, wo, sampler, dim, depth, o.rr_depth, st.beta, st.eta_scale,
                                     o.termination, o.fractional_threshold);
     if (!is_black(direct)) l += direct;
-    if (!next || specular_chain_ends(delta_run, next->delta)) return l;
-    beta = next->beta;
-    eta_scale = next->eta_scale;
-    prev_delta = next->delta;
-    prev_pdf = next->pdf;
-    prev_p = hit->p;
-    ray = Scene::spawn(*hit, next->wi);
+    const auto spawned = st.advance(next, *hit);
+    if (!spawned) return l;
+    ray = *spawned;
     ++rays.bounce;
     hit = scene.intersect(ray);
   }

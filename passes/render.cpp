@@ -12,6 +12,7 @@
 #include "core/progress.h"
 #include "passes/estimators.h"
 #include "passes/pass.h"
+#include "passes/pass_loop.h"
 #include "passes/pm.h"
 #include "passes/sppm.h"
 #include "photon/progressive.h"
@@ -260,40 +261,26 @@ struct PassesRun {
 PassesRun render_pm_passes(const Scene& scene, const PerspectiveCamera& camera,
                            const RenderOptions& options, Driver& driver,
                            std::unique_ptr<PhotonMapping>& pm, RenderResult& result, Timer& timer) {
-  const bool timed = options.time_budget > 0;
   const uint32_t spp = std::max<uint32_t>(options.spp, 1);
-  // Untimed: options.passes (0: 1). Timed: until the budget is spent, at most options.passes
-  // when set.
-  const uint64_t max_passes = options.passes > 0 ? options.passes : (timed ? UINT64_MAX : 1);
-  Progress progress(std::string(method_name(options.method)) + " passes",
-                    timed ? options.time_budget : static_cast<double>(max_passes), options.quiet);
   RenderOptions pass_options = options;
   Stats scratch;
-  uint64_t pass = 0;
-  double maps_seconds = 0, last = 0;
-  for (;;) {
-    Timer pass_timer;
-    ++pass;
-    pass_options.seed = progressive_pass_seed(options.seed, pass);
-    pass_options.quiet = options.quiet || pass > 1;
-    pm.reset();  // the previous pass's maps and cache go before the next ones are built
-    Timer maps_timer;
-    pm = std::make_unique<PhotonMapping>(scene, camera, pass_options,
-                                         pass == 1 ? result.stats : scratch, &result.film, pass);
-    maps_seconds += maps_timer.seconds();
-    driver.set_pm(pm.get());
-    Progress quiet_progress("", 1, true);
-    driver.run_round({(pass - 1) * spp, spp}, result.film, quiet_progress);
-    last = pass_timer.seconds();
-    if (pass >= max_passes) break;
-    if (timed) {
-      progress.set_fraction(timer.seconds() / options.time_budget);
-      if (options.time_budget - timer.seconds() < last) break;
-    } else {
-      progress.add(1);
-    }
-  }
-  progress.finish();
+  double maps_seconds = 0;
+  const PassCount run = run_passes(
+      std::string(method_name(options.method)) + " passes", options.passes, 1, options.time_budget,
+      timer, options.quiet, [&](uint64_t pass) {
+        pass_options.seed = progressive_pass_seed(options.seed, pass);
+        pass_options.quiet = options.quiet || pass > 1;
+        pm.reset();  // the previous pass's maps and cache go before the next ones are built
+        Timer maps_timer;
+        pm = std::make_unique<PhotonMapping>(
+            scene, camera, pass_options, pass == 1 ? result.stats : scratch, &result.film, pass);
+        maps_seconds += maps_timer.seconds();
+        driver.set_pm(pm.get());
+        Progress quiet_progress("", 1, true);
+        driver.run_round({(pass - 1) * spp, spp}, result.film, quiet_progress);
+      });
+  const uint64_t pass = run.passes;
+  const double last = run.last_pass_seconds;
   Stats& st = result.stats;
   st.add("pm.passes", static_cast<double>(pass), "passes", "photon passes");
   st.add("pm.alpha", options.alpha, "", "progressive alpha");

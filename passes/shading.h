@@ -172,6 +172,31 @@ inline std::optional<Continuation> continue_path(
   return Continuation{ws->wi, beta, ws->s.pdf, ws->s.delta, eta_scale};
 }
 
+/// What an eye path carries from one vertex to the next: its throughput and eta^2 product (as
+/// continue_path takes them), what emission_weight needs at the next hit (whether the last
+/// bounce was ideal specular, its density, the vertex it left), and its run of ideal specular
+/// bounces (specular_chain_ends).
+struct EyePathState {
+  Color beta{1.0f};
+  float eta_scale = 1;
+  bool prev_delta = true;  // the camera counts as an ideal specular bounce
+  float prev_pdf = 0;
+  Vec3 prev_p;
+  int delta_run = 0;
+
+  /// Takes the bounce `next` (continue_path's) from `hit`: the ray to trace next, or nullopt
+  /// when the path ends there (no continuation, or too long a chain of ideal specular bounces).
+  std::optional<Ray> advance(const std::optional<Continuation>& next, const SurfaceHit& hit) {
+    if (!next || specular_chain_ends(delta_run, next->delta)) return std::nullopt;
+    beta = next->beta;
+    eta_scale = next->eta_scale;
+    prev_delta = next->delta;
+    prev_pdf = next->pdf;
+    prev_p = hit.p;
+    return Scene::spawn(hit, next->wi);
+  }
+};
+
 /// Whether continue_path at bounce `depth` reads its Russian-roulette number.
 inline bool plays_roulette(int depth, int rr_depth, Termination termination) {
   return termination == Termination::RussianRoulette && depth + 1 >= rr_depth;

@@ -30,6 +30,7 @@
 
 #include "core/progress.h"
 #include "passes/final_gather.h"
+#include "passes/pass_loop.h"
 #include "passes/shading.h"
 #include "photon/density.h"
 #include "photon/photon_map.h"
@@ -212,11 +213,8 @@ class Sppm {
   Color trace_eye(Ray ray, Sampler& sampler, RayCounts& rays, VisiblePoint& vp) const {
     vp.valid = false;
     const LightSet& lights = scene_.lights();
-    Color total, beta(1.0f);
-    float eta_scale = 1, prev_pdf = 0;
-    bool prev_delta = true;
-    Vec3 prev_p;
-    int delta_run = 0;
+    Color total;
+    EyePathState st;
     float distance = 0;
     for (int depth = 0;; ++depth) {
       auto hit = scene_.intersect(ray);
@@ -225,7 +223,7 @@ class Sppm {
       if (!hit) {
         const Color bg = scene_.background();
         if (!is_black(bg))
-          total += beta * bg * emission_weight(Strategy::Mis, prev_delta, prev_pdf, [&] {
+          total += st.beta * bg * emission_weight(Strategy::Mis, st.prev_delta, st.prev_pdf, [&] {
                      return lights.pdf_li_environment();
                    });
         return total;
@@ -233,8 +231,8 @@ class Sppm {
       const Vec3 wo = -ray.d;
       const Color le = scene_.emitted(*hit, wo);
       if (!is_black(le))
-        total += beta * le * emission_weight(Strategy::Mis, prev_delta, prev_pdf, [&] {
-                   return lights.pdf_li_area(prev_p, hit->prim, hit->p, hit->ng);
+        total += st.beta * le * emission_weight(Strategy::Mis, st.prev_delta, st.prev_pdf, [&] {
+                   return lights.pdf_li_area(st.prev_p, hit->prim, hit->p, hit->ng);
                  });
       if (depth >= options_.max_depth) return total;
       Shading sh = shade(scene_, *hit, wo);
@@ -242,27 +240,24 @@ class Sppm {
       if (!sh.bsdf.is_delta() && !near_specular(sh.bsdf, glossy_alpha_)) {
         // The visible point. Light sampling alone (no MIS): the path ends here, so emission a
         // BSDF sample would find is never counted twice.
-        total += beta * direct_light(scene_, *hit, sh, wo, sampler, dim, false, rays);
+        total += st.beta * direct_light(scene_, *hit, sh, wo, sampler, dim, false, rays);
         vp.sh = sh;
         vp.hit = *hit;
         vp.p = hit->p;
         vp.wo = wo;
-        vp.beta = beta;
+        vp.beta = st.beta;
         vp.distance = distance;
-        vp.valid = !is_black(beta);
+        vp.valid = !is_black(st.beta);
         return total;
       }
       if (!po_.specular_recursion) return total;
       if (!sh.bsdf.is_delta())
-        total += beta * direct_light(scene_, *hit, sh, wo, sampler, dim, true, rays);
-      auto next = continue_path(sh, wo, sampler, dim, depth, options_.rr_depth, beta, eta_scale);
-      if (!next || specular_chain_ends(delta_run, next->delta)) return total;
-      beta = next->beta;
-      eta_scale = next->eta_scale;
-      prev_delta = next->delta;
-      prev_pdf = next->pdf;
-      prev_p = hit->p;
-      ray = Scene::spawn(*hit, next->wi);
+        total += st.beta * direct_light(scene_, *hit, sh, wo, sampler, dim, true, rays);
+      auto next =
+          continue_path(sh, wo, sampler, dim, depth, options_.rr_depth, st.beta, st.eta_scale);
+      const auto spawned = st.advance(next, *hit);
+      if (!spawned) return total;
+      ray = *spawned;
     }
   }
 
@@ -377,29 +372,12 @@ SppmResult render_sppm(const Scene& scene, const PerspectiveCamera& camera,
   options.pm.validate();
   Timer timer;
   Sppm sppm(scene, camera, options);
-  const bool timed = options.time_budget > 0;
-  // Untimed: options.passes (0: kSppmDefaultPasses). Timed: until the budget is spent, at most
-  // options.passes when set.
-  const uint64_t max_passes =
-      options.passes > 0 ? options.passes : (timed ? UINT64_MAX : kSppmDefaultPasses);
-  Progress progress("sppm", timed ? options.time_budget : static_cast<double>(max_passes),
-                    options.quiet);
-  uint64_t pass = 0, photons = 0;
-  double last = 0;
-  for (;;) {
-    Timer pass_timer;
-    ++pass;
-    photons += sppm.run_pass(pass, stats);
-    last = pass_timer.seconds();
-    if (pass >= max_passes) break;
-    if (timed) {
-      progress.set_fraction(timer.seconds() / options.time_budget);
-      if (options.time_budget - timer.seconds() < last) break;
-    } else {
-      progress.add(1);
-    }
-  }
-  progress.finish();
+  uint64_t photons = 0;
+  const PassCount run =
+      run_passes("sppm", options.passes, kSppmDefaultPasses, options.time_budget, timer,
+                 options.quiet, [&](uint64_t pass) { photons += sppm.run_pass(pass, stats); });
+  const uint64_t pass = run.passes;
+  const double last = run.last_pass_seconds;
   sppm.develop(film, pass);
   sppm.add_stats(stats, pass);
   stats.add("sppm.photons_gathered", static_cast<double>(photons), "photons",

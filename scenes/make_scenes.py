@@ -253,19 +253,30 @@ def cornell_light_and_camera(g, mats):
     g.camera("camera", (0.0, 1.0, 3.9), math.radians(40))
 
 
-def open_box(g, material):
-    """Unit cube without its bottom face, as in the reference."""
-    faces = [
-        ([(.5, -.5, -.5), (.5, .5, -.5), (.5, .5, .5), (.5, -.5, .5)], (1, 0, 0)),
-        ([(-.5, -.5, .5), (-.5, .5, .5), (-.5, .5, -.5), (-.5, -.5, -.5)], (-1, 0, 0)),
-        ([(-.5, .5, .5), (.5, .5, .5), (.5, .5, -.5), (-.5, .5, -.5)], (0, 1, 0)),
-        ([(-.5, -.5, .5), (.5, -.5, .5), (.5, .5, .5), (-.5, .5, .5)], (0, 0, 1)),
-        ([(-.5, .5, -.5), (.5, .5, -.5), (.5, -.5, -.5), (-.5, -.5, -.5)], (0, 0, -1)),
-    ]
+# The faces of a unit cube centred at the origin: corners counter-clockwise seen from outside,
+# and the outward normal.
+CUBE_FACES = [
+    ([(.5, -.5, -.5), (.5, .5, -.5), (.5, .5, .5), (.5, -.5, .5)], (1, 0, 0)),
+    ([(-.5, -.5, .5), (-.5, .5, .5), (-.5, .5, -.5), (-.5, -.5, -.5)], (-1, 0, 0)),
+    ([(-.5, .5, .5), (.5, .5, .5), (.5, .5, -.5), (-.5, .5, -.5)], (0, 1, 0)),
+    ([(-.5, -.5, -.5), (.5, -.5, -.5), (.5, -.5, .5), (-.5, -.5, .5)], (0, -1, 0)),
+    ([(-.5, -.5, .5), (.5, -.5, .5), (.5, .5, .5), (-.5, .5, .5)], (0, 0, 1)),
+    ([(-.5, .5, -.5), (.5, .5, -.5), (.5, -.5, -.5), (-.5, -.5, -.5)], (0, 0, -1)),
+]
+
+
+def cube_primitive(g, material, faces):
+    """One primitive of quads (two triangles each) with flat normals."""
     positions = [p for c, _ in faces for p in c]
     normals = [n for _, n in faces for _ in range(4)]
-    tris = [t for k in range(0, 20, 4) for t in ((k, k + 1, k + 2), (k, k + 2, k + 3))]
-    return g.mesh("box", [g.primitive(positions, tris, material, normals)])
+    tris = [t for k in range(0, 4 * len(faces), 4) for t in ((k, k + 1, k + 2), (k, k + 2, k + 3))]
+    return g.primitive(positions, tris, material, normals)
+
+
+def open_box(g, material):
+    """Unit cube without its bottom face, as in the reference."""
+    faces = [f for f in CUBE_FACES if f[1] != (0, -1, 0)]
+    return g.mesh("box", [cube_primitive(g, material, faces)])
 
 
 FLOOR_EYE, FLOOR_TARGET = (0.0, 0.9, 2.2), (0.0, 0.45, 0.0)
@@ -903,18 +914,7 @@ def hard_cases():
 
 def closed_box(g, material):
     """A unit cube, all six faces, outward normals."""
-    faces = [
-        ([(.5, -.5, -.5), (.5, .5, -.5), (.5, .5, .5), (.5, -.5, .5)], (1, 0, 0)),
-        ([(-.5, -.5, .5), (-.5, .5, .5), (-.5, .5, -.5), (-.5, -.5, -.5)], (-1, 0, 0)),
-        ([(-.5, .5, .5), (.5, .5, .5), (.5, .5, -.5), (-.5, .5, -.5)], (0, 1, 0)),
-        ([(-.5, -.5, -.5), (.5, -.5, -.5), (.5, -.5, .5), (-.5, -.5, .5)], (0, -1, 0)),
-        ([(-.5, -.5, .5), (.5, -.5, .5), (.5, .5, .5), (-.5, .5, .5)], (0, 0, 1)),
-        ([(-.5, .5, -.5), (.5, .5, -.5), (.5, -.5, -.5), (-.5, -.5, -.5)], (0, 0, -1)),
-    ]
-    positions = [p for c, _ in faces for p in c]
-    normals = [n for _, n in faces for _ in range(4)]
-    tris = [t for k in range(0, 24, 4) for t in ((k, k + 1, k + 2), (k, k + 2, k + 3))]
-    return g.mesh("closed_box", [g.primitive(positions, tris, material, normals)])
+    return g.mesh("closed_box", [cube_primitive(g, material, CUBE_FACES)])
 
 
 def main():

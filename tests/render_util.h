@@ -40,4 +40,17 @@ inline double image_mean(const Film& film, int c) {
   return block_mean(film, 0, 0, film.width(), film.height(), c);
 }
 
+/// Mean over the pixels and the three channels.
+inline double film_mean(const Film& film) {
+  double s = 0;
+  for (int c = 0; c < 3; ++c) s += image_mean(film, c) / 3;
+  return s;
+}
+
+/// A render's statistic `key` (its "value" in the JSON stats), or -1 when it has none.
+inline double stat(const RenderResult& r, const std::string& key) {
+  auto j = r.stats.to_json();
+  return j.contains(key) ? j[key]["value"].get<double>() : -1.0;
+}
+
 }  // namespace caustic::test

@@ -56,16 +56,8 @@ RenderOptions pm_options(uint64_t photons, uint32_t theta, uint32_t phi, uint32_
   return o;
 }
 
-double film_mean(const Film& f) {
-  double s = 0;
-  for (int c = 0; c < 3; ++c) s += test::image_mean(f, c) / 3;
-  return s;
-}
-
-double stat(const RenderResult& r, const std::string& key) {
-  auto j = r.stats.to_json();
-  return j.contains(key) ? j[key]["value"].get<double>() : -1.0;
-}
+using test::film_mean;
+using test::stat;
 
 void expect_finite(const RenderResult& r, const std::string& what) {
   for (int y = 0; y < r.film.height(); ++y)

@@ -82,16 +82,8 @@ Loaded load(const std::string& name) {
   return {cam, std::make_unique<Scene>(std::move(data))};
 }
 
-double film_mean(const Film& f) {
-  double s = 0;
-  for (int c = 0; c < 3; ++c) s += test::image_mean(f, c) / 3;
-  return s;
-}
-
-double stat(const RenderResult& r, const std::string& key) {
-  auto j = r.stats.to_json();
-  return j.contains(key) ? j[key]["value"].get<double>() : -1.0;
-}
+using test::film_mean;
+using test::stat;
 
 RenderOptions progressive_options(Method m, uint64_t photons, uint32_t passes, uint32_t spp,
                                   uint64_t seed) {
