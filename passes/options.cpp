@@ -163,24 +163,68 @@ float default_search_radius(const Bounds& bounds) {
   return kDefaultSearchRadiusFraction * (std::isfinite(diagonal) && diagonal > 0 ? diagonal : 1.0f);
 }
 
-void PhotonMappingOptions::validate() const {
-  auto fail = [](const std::string& what) { throw invalid_argument(what); };
-  if (global_photons > kMaxPhotons) fail("photons must be in 0..2^31");
+namespace {
 
-  if (caustic_photons > kMaxPhotons) fail("caustic photons must be in 0..2^31");
-  if (shadow_photons > kMaxPhotons) fail("shadow photons must be in 0..2^31");
-  if (k < 1 || k > 100000) fail("k must be in 1..100000");
-  if (caustic_k < 1 || caustic_k > 100000) fail("caustic k must be in 1..100000");
-  if (shadow_k < 1 || shadow_k > 64) fail("shadow k must be in 1..64");
-  if (!(max_radius >= 0) || !std::isfinite(max_radius))
+void fail(const std::string& what) { throw invalid_argument(what); }
+
+/// PhotonMappingOptions::validate's first half: the photon counts and the neighbour counts.
+void validate_counts(const PhotonMappingOptions& o) {
+  if (o.global_photons > kMaxPhotons) fail("photons must be in 0..2^31");
+  if (o.caustic_photons > kMaxPhotons) fail("caustic photons must be in 0..2^31");
+  if (o.shadow_photons > kMaxPhotons) fail("shadow photons must be in 0..2^31");
+  if (o.k < 1 || o.k > 100000) fail("k must be in 1..100000");
+  if (o.caustic_k < 1 || o.caustic_k > 100000) fail("caustic k must be in 1..100000");
+  if (o.shadow_k < 1 || o.shadow_k > 64) fail("shadow k must be in 1..64");
+}
+
+/// Its second half: the density estimate (radius, filter, flattening), the radiance photons
+/// and the final gather.
+void validate_estimates(const PhotonMappingOptions& o) {
+  if (!(o.max_radius >= 0) || !std::isfinite(o.max_radius))
     fail("max radius must be finite and >= 0 (0 = from the scene)");
-  if (filter != Filter::Box && filter != Filter::Cone && filter != Filter::Gaussian)
+  if (o.filter != Filter::Box && o.filter != Filter::Cone && o.filter != Filter::Gaussian)
     fail("unknown filter");
-  if (!(flatten >= 1) || !std::isfinite(flatten)) fail("flatten must be >= 1");
-  if (!(radiance_photon_fraction > 0 && radiance_photon_fraction <= 1))
+  if (!(o.flatten >= 1) || !std::isfinite(o.flatten)) fail("flatten must be >= 1");
+  if (!(o.radiance_photon_fraction > 0 && o.radiance_photon_fraction <= 1))
     fail("radiance photon fraction must be in (0, 1]");
-  if (gather_theta < 1 || gather_phi < 1 || uint64_t(gather_theta) * gather_phi > 65536)
+  if (o.gather_theta < 1 || o.gather_phi < 1 || uint64_t(o.gather_theta) * o.gather_phi > 65536)
     fail("gather rays must be 1..65536 (M x N strata)");
+}
+
+/// RenderOptions::validate's first part: samples, budget, depths, termination, sampler.
+void validate_sampling(const RenderOptions& o) {
+  if (o.spp == 0 && o.time_budget <= 0) fail("spp must be at least 1");
+  if (!(o.time_budget >= 0) || !std::isfinite(o.time_budget))
+    fail("time budget must be finite and >= 0 seconds");
+  if (o.max_depth < 1 || o.max_depth > kMaxPathDepth)
+    fail("max depth must be in 1.." + std::to_string(kMaxPathDepth));
+  if (o.rr_depth < 1) fail("rr depth must be at least 1");
+  if (o.termination == Termination::Fractional &&
+      !(o.fractional_threshold > 0 && o.fractional_threshold < 1))
+    fail("fractional_threshold must lie in (0, 1)");
+  sampler_kind_name(o.sampler);  // throws for an invalid kind
+}
+
+/// Its last part: what partial renders (crop, sample range) and loaded photon maps allow.
+void validate_partial_and_loaded_maps(const RenderOptions& o) {
+  if (o.sample_end > 0 && !(o.sample_begin < o.sample_end && o.sample_end <= o.spp))
+    fail("sample range must satisfy begin < end <= spp");
+  if (o.partial() && o.time_budget > 0)
+    fail("a partial render (crop or sample range) needs spp, not a time budget");
+  if (o.pm.loaded_maps &&
+      (o.passes > 1 || (renders_in_passes(o.method) && o.time_budget > 0 && o.passes != 1)))
+    fail("loaded photon maps are one pass's: progressive passes shoot their own (use --passes 1)");
+  if (o.pm.loaded_maps && o.method == Method::Sppm)
+    fail("sppm shoots its own photons every pass: it cannot use loaded maps");
+  if (!o.crop.empty() && o.method == Method::Light)
+    fail("light tracing splats anywhere in the frame: it cannot render a crop");
+}
+
+}  // namespace
+
+void PhotonMappingOptions::validate() const {
+  validate_counts(*this);
+  validate_estimates(*this);
   cache.validate();
   if (!(glossy_roughness >= 0 && glossy_roughness <= 1))
     fail("glossy roughness threshold must be in [0, 1]");
@@ -191,32 +235,12 @@ void PhotonMappingOptions::validate() const {
 
 void RenderOptions::validate() const {
   method_info(method);  // throws for a value outside the enum
-  if (spp == 0 && time_budget <= 0) throw invalid_argument("spp must be at least 1");
-  if (!(time_budget >= 0) || !std::isfinite(time_budget))
-    throw invalid_argument("time budget must be finite and >= 0 seconds");
-  if (max_depth < 1 || max_depth > kMaxPathDepth)
-    throw invalid_argument("max depth must be in 1.." + std::to_string(kMaxPathDepth));
-  if (rr_depth < 1) throw invalid_argument("rr depth must be at least 1");
-  if (termination == Termination::Fractional &&
-      !(fractional_threshold > 0 && fractional_threshold < 1))
-    throw invalid_argument("fractional_threshold must lie in (0, 1)");
-  sampler_kind_name(sampler);  // throws for an invalid kind
+  validate_sampling(*this);
   if (passes > 1 && !renders_in_passes(method))
-    throw invalid_argument("passes apply to methods pm, pm-direct and sppm only");
+    fail("passes apply to methods pm, pm-direct and sppm only");
   validate_alpha(alpha);
   if (uses_photon_maps(method)) pm.validate();
-  if (sample_end > 0 && !(sample_begin < sample_end && sample_end <= spp))
-    throw invalid_argument("sample range must satisfy begin < end <= spp");
-  if (partial() && time_budget > 0)
-    throw invalid_argument("a partial render (crop or sample range) needs spp, not a time budget");
-  if (pm.loaded_maps &&
-      (passes > 1 || (renders_in_passes(method) && time_budget > 0 && passes != 1)))
-    throw invalid_argument(
-        "loaded photon maps are one pass's: progressive passes shoot their own (use --passes 1)");
-  if (pm.loaded_maps && method == Method::Sppm)
-    throw invalid_argument("sppm shoots its own photons every pass: it cannot use loaded maps");
-  if (!crop.empty() && method == Method::Light)
-    throw invalid_argument("light tracing splats anywhere in the frame: it cannot render a crop");
+  validate_partial_and_loaded_maps(*this);
 }
 
 }  // namespace caustic

@@ -266,6 +266,25 @@ struct PhotonMapping::Impl {
       throw std::invalid_argument(
           "lightmaps cannot be baked from loaded photon maps (a map file holds no hit records)");
     if (bake) maps.lightmaps = prepare_lightmaps(scene.data(), po.lightmap, stats, options.quiet);
+    ShootResult shot = shoot_or_load(bake, stats);
+    add_map_stats(shot, stats);
+    if (maps.lightmaps) bake_lightmaps(*maps.lightmaps, shot.global, stats);
+    build_trees(shot, stats);
+    stats.add("pm.max_radius", maps.max_radius, "m", "photon search radius limit");
+  }
+
+  /// The maps' photons: shot now, or those of --load-maps (the same photons, in the same
+  /// order). Hit records for the lightmaps when `record_hits`.
+  ShootResult shoot_or_load(bool record_hits, Stats& stats) const {
+    Timer shoot_timer;
+    ShootResult shot;
+    if (po.loaded_maps) {
+      if (po.global_map) shot.global = po.loaded_maps->global;
+      if (po.caustic_map) shot.caustic = po.loaded_maps->caustic;
+      if (po.shadow_map) shot.shadow = po.loaded_maps->shadow;
+      stats.add_seconds("pm: photon maps loaded", shoot_timer.seconds());
+      return shot;
+    }
     ShootOptions so;
     so.global_photons = po.global_map ? po.global_photons : 0;
     so.caustic_photons = po.caustic_map ? po.caustic_photons : 0;
@@ -274,18 +293,14 @@ struct PhotonMapping::Impl {
     so.sampler = options.sampler;
     so.seed = options.seed;
     so.quiet = options.quiet;
-    so.record_hits = bake;
-    Timer shoot_timer;
-    ShootResult shot;
-    if (po.loaded_maps) {  // shot earlier (--load-maps): the same photons, in the same order
-      if (po.global_map) shot.global = po.loaded_maps->global;
-      if (po.caustic_map) shot.caustic = po.loaded_maps->caustic;
-      if (po.shadow_map) shot.shadow = po.loaded_maps->shadow;
-      stats.add_seconds("pm: photon maps loaded", shoot_timer.seconds());
-    } else {
-      shot = shoot_photons(scene, so);
-      stats.add_seconds("pm: photon shooting", shoot_timer.seconds());
-    }
+    so.record_hits = record_hits;
+    shot = shoot_photons(scene, so);
+    stats.add_seconds("pm: photon shooting", shoot_timer.seconds());
+    return shot;
+  }
+
+  /// Each map's emitted and stored counts, and its note (also on stderr unless quiet).
+  void add_map_stats(const ShootResult& shot, Stats& stats) const {
     auto map_stats = [&](const char* name, const PhotonSet& set) {
       std::string k = std::string("pm.") + name;
       stats.add(k + ".emitted", static_cast<double>(set.emitted), "photons",
@@ -300,20 +315,19 @@ struct PhotonMapping::Impl {
     if (po.global_map) map_stats("global", shot.global);
     if (po.caustic_map) map_stats("caustic", shot.caustic);
     if (po.shadow_map) map_stats("shadow", shot.shadow);
+  }
 
-    if (maps.lightmaps) bake_lightmaps(*maps.lightmaps, shot.global, stats);
+  /// The three kD-trees, from the shot photons (moved out of `shot`).
+  void build_trees(ShootResult& shot, Stats& stats) {
     Timer tree_timer;
-    {
-      Progress progress("kd-trees", 3, options.quiet);
-      maps.global = PhotonMap(std::move(shot.global.photons));
-      progress.add(1);
-      maps.caustic = PhotonMap(std::move(shot.caustic.photons));
-      progress.add(1);
-      maps.shadow = PhotonMap(std::move(shot.shadow.photons));
-      progress.finish();
-    }
+    Progress progress("kd-trees", 3, options.quiet);
+    maps.global = PhotonMap(std::move(shot.global.photons));
+    progress.add(1);
+    maps.caustic = PhotonMap(std::move(shot.caustic.photons));
+    progress.add(1);
+    maps.shadow = PhotonMap(std::move(shot.shadow.photons));
+    progress.finish();
     stats.add_seconds("pm: kd-tree build", tree_timer.seconds());
-    stats.add("pm.max_radius", maps.max_radius, "m", "photon search radius limit");
   }
 
   /// Radiance photons for the final gather's Lambertian ends (pm gathering from photons).

@@ -263,59 +263,71 @@ class Sppm {
 
   /// Folds the pass's photons into every pixel's statistics.
   void gather(const PhotonMap& map) {
-    const double alpha = options_.alpha;
     tbb::enumerable_thread_specific<RayCounts> counts;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels_.size(), 64),
                       [&](const tbb::blocked_range<size_t>& r) {
                         PhotonQuery& q = thread_query();
                         RayCounts& rays = counts.local();
-                        for (size_t pi = r.begin(); pi != r.end(); ++pi) {
-                          PixelState& px = pixels_[pi];
-                          if (px.stats.r2 == 0) first_radius(pi, map, q);
-                          if (px.stats.r2 == 0) continue;  // no visible point yet
-                          const float radius = static_cast<float>(std::sqrt(px.stats.r2));
-                          double m = 0, flux[3] = {0, 0, 0};
-                          for (uint32_t s = 0; s < spp_; ++s) {
-                            const VisiblePoint& vp = points_[pi * spp_ + s];
-                            if (!vp.valid || map.empty()) continue;
-                            const Vec3 n = vp.sh.frame.n;
-                            const Vec3 wo_l = vp.sh.frame.to_local(vp.wo);
-                            Color sum;
-                            double mv = 0;
-                            bool first = true;
-                            for (const Neighbor& nb : q.radius(map, vp.p, radius)) {
-                              const Photon& ph = map[nb.index];
-                              const Vec3 wi = ph.incoming();
-                              if (!(dot(wi, vp.sh.ng) > 0)) continue;  // the back side
-                              Vec3 np = ph.surface_normal();
-                              if (dot(np, wi) < 0) np = -np;
-                              if (!(dot(np, n) >= kNormalThreshold)) continue;
-                              if (first) {
-                                // No light leaks (pm's rule, final_gather.h): the nearest
-                                // accepted photon must be visible from the point, else the
-                                // point takes nothing from this pass. Able to fail:
-                                // hard/sealed-box (photons on the floor inside a box).
-                                first = false;
-                                if (!photon_visible(scene_, vp.hit, n, ph.position, np, rays))
-                                  break;
-                              }
-                              const Vec3 wi_l = vp.sh.frame.to_local(wi);
-                              mv += 1;
-                              const Color f = vp.sh.bsdf.eval(wo_l, wi_l) /
-                                              std::max(std::fabs(wi_l.z), kMinCos);
-                              sum += f * ph.power;
-                            }
-                            if (!first && mv == 0) continue;  // nearest photon hidden
-                            const Color c = vp.beta * sum;
-                            if (!is_finite(c)) continue;
-                            m += mv;
-                            for (int k = 0; k < 3; ++k) flux[k] += c[k];
-                          }
-                          for (double& f : flux) f /= spp_;
-                          progressive_update(px.stats, m / spp_, flux, alpha);
-                        }
+                        for (size_t pi = r.begin(); pi != r.end(); ++pi)
+                          gather_pixel(pi, map, q, rays);
                       });
     for (const RayCounts& c : counts) rays_ += c;
+  }
+
+  /// Pixel pi's share of the pass: its visible points' photons within its radius, folded into
+  /// its statistics by the progressive update.
+  void gather_pixel(size_t pi, const PhotonMap& map, PhotonQuery& q, RayCounts& rays) {
+    PixelState& px = pixels_[pi];
+    if (px.stats.r2 == 0) first_radius(pi, map, q);
+    if (px.stats.r2 == 0) return;  // no visible point yet
+    const float radius = static_cast<float>(std::sqrt(px.stats.r2));
+    double m = 0, flux[3] = {0, 0, 0};
+    for (uint32_t s = 0; s < spp_; ++s) {
+      const VisiblePoint& vp = points_[pi * spp_ + s];
+      if (!vp.valid || map.empty()) continue;
+      const auto found = gather_point(vp, map, q, radius, rays);
+      if (!found) continue;
+      m += found->first;
+      for (int k = 0; k < 3; ++k) flux[k] += found->second[k];
+    }
+    for (double& f : flux) f /= spp_;
+    progressive_update(px.stats, m / spp_, flux, options_.alpha);
+  }
+
+  /// One visible point's photons within `radius`: how many it accepts and vp.beta times the sum
+  /// of f x power over them; nullopt when the point takes nothing from this pass (its nearest
+  /// accepted photon is hidden from it, or the sum is not finite).
+  std::optional<std::pair<double, Color>> gather_point(const VisiblePoint& vp, const PhotonMap& map,
+                                                       PhotonQuery& q, float radius,
+                                                       RayCounts& rays) const {
+    const Vec3 n = vp.sh.frame.n;
+    const Vec3 wo_l = vp.sh.frame.to_local(vp.wo);
+    Color sum;
+    double mv = 0;
+    bool first = true;
+    for (const Neighbor& nb : q.radius(map, vp.p, radius)) {
+      const Photon& ph = map[nb.index];
+      const Vec3 wi = ph.incoming();
+      if (!(dot(wi, vp.sh.ng) > 0)) continue;  // the back side
+      Vec3 np = ph.surface_normal();
+      if (dot(np, wi) < 0) np = -np;
+      if (!(dot(np, n) >= kNormalThreshold)) continue;
+      if (first) {
+        // No light leaks (pm's rule, final_gather.h): the nearest accepted photon must be
+        // visible from the point, else the point takes nothing from this pass. Able to fail:
+        // hard/sealed-box (photons on the floor inside a box).
+        first = false;
+        if (!photon_visible(scene_, vp.hit, n, ph.position, np, rays)) break;
+      }
+      const Vec3 wi_l = vp.sh.frame.to_local(wi);
+      mv += 1;
+      const Color f = vp.sh.bsdf.eval(wo_l, wi_l) / std::max(std::fabs(wi_l.z), kMinCos);
+      sum += f * ph.power;
+    }
+    if (!first && mv == 0) return std::nullopt;  // nearest photon hidden
+    const Color c = vp.beta * sum;
+    if (!is_finite(c)) return std::nullopt;
+    return std::pair{mv, c};
   }
 
   /// Sets pixel pi's first radius in the first pass in which it has a visible point: the
