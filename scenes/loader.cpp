@@ -293,67 +293,92 @@ void check_buffers(const Report& report, const Json& doc, const fs::path& dir,
   }
 }
 
+/// The byteStride of bufferView `v`, if it has one: a multiple of 4 in [4, 252].
+void check_byte_stride(const Report& report, const std::string& element, const Json& v) {
+  if (!v.contains("byteStride")) return;
+  const Json& s = v["byteStride"];
+  if (!is_count(s) || s.get<int64_t>() < 4 || s.get<int64_t>() > 252 || s.get<int64_t>() % 4)
+    report.error(element, "byteStride " + s.dump() + " is not a multiple of 4 in [4, 252]");
+}
+
+/// bufferView `v`'s buffer index, which must name one of `buffers`.
+size_t view_buffer(const Report& report, const std::string& element, const Json& v,
+                   const Json& buffers) {
+  if (!v.contains("buffer") || !is_count(v["buffer"]))
+    report.error(element, "buffer is missing or not an index");
+  size_t buffer = v["buffer"].get<size_t>();
+  if (buffer >= buffers.size())
+    report.error(element, "buffer " + std::to_string(buffer) + " does not exist (the file has " +
+                              std::to_string(buffers.size()) + " buffers)");
+  return buffer;
+}
+
+void check_buffer_view(const Report& report, const std::string& element, const Json& v,
+                       const Json& buffers) {
+  if (!v.is_object()) report.error(element, "is not a JSON object");
+  size_t buffer = view_buffer(report, element, v, buffers);
+  if (!v.contains("byteLength") || !is_count(v["byteLength"]) || v["byteLength"] == 0)
+    report.error(element, "byteLength is missing or not a positive integer");
+  if (v.contains("byteOffset") && !is_count(v["byteOffset"]))
+    report.error(element, "byteOffset is not a non-negative integer");
+  check_byte_stride(report, element, v);
+  uint64_t end = v.value("byteOffset", uint64_t(0)) + v["byteLength"].get<uint64_t>();
+  uint64_t size = buffers[buffer].value("byteLength", uint64_t(0));
+  if (end > size)
+    report.error(element, "byteOffset + byteLength = " + std::to_string(end) + " > buffer " +
+                              std::to_string(buffer) + " byteLength " + std::to_string(size));
+}
+
 void check_buffer_views(const Report& report, const Json& doc) {
   const Json& buffers = member_array(doc, "buffers");
   const Json& views = member_array(doc, "bufferViews");
-  for (size_t i = 0; i < views.size(); ++i) {
-    const Json& v = views[i];
-    std::string element = "bufferView " + std::to_string(i);
-    if (!v.is_object()) report.error(element, "is not a JSON object");
-    if (!v.contains("buffer") || !is_count(v["buffer"]))
-      report.error(element, "buffer is missing or not an index");
-    size_t buffer = v["buffer"].get<size_t>();
-    if (buffer >= buffers.size())
-      report.error(element, "buffer " + std::to_string(buffer) + " does not exist (the file has " +
-                                std::to_string(buffers.size()) + " buffers)");
-    if (!v.contains("byteLength") || !is_count(v["byteLength"]) || v["byteLength"] == 0)
-      report.error(element, "byteLength is missing or not a positive integer");
-    if (v.contains("byteOffset") && !is_count(v["byteOffset"]))
-      report.error(element, "byteOffset is not a non-negative integer");
-    if (v.contains("byteStride")) {
-      const Json& s = v["byteStride"];
-      if (!is_count(s) || s.get<int64_t>() < 4 || s.get<int64_t>() > 252 || s.get<int64_t>() % 4)
-        report.error(element, "byteStride " + s.dump() + " is not a multiple of 4 in [4, 252]");
-    }
-    uint64_t end = v.value("byteOffset", uint64_t(0)) + v["byteLength"].get<uint64_t>();
-    uint64_t size = buffers[buffer].value("byteLength", uint64_t(0));
-    if (end > size)
-      report.error(element, "byteOffset + byteLength = " + std::to_string(end) + " > buffer " +
-                                std::to_string(buffer) + " byteLength " + std::to_string(size));
-  }
+  for (size_t i = 0; i < views.size(); ++i)
+    check_buffer_view(report, "bufferView " + std::to_string(i), views[i], buffers);
+}
+
+/// An accessor's sparse member, if it has one: count, indices {bufferView, componentType} and
+/// values {bufferView}.
+void check_sparse(const Report& report, const std::string& element, const Json& a) {
+  if (!a.contains("sparse")) return;
+  const Json& s = a["sparse"];
+  bool ok = s.is_object() && s.contains("count") && is_count(s["count"]) && s.contains("indices") &&
+            s["indices"].is_object() && s["indices"].contains("bufferView") &&
+            s["indices"].contains("componentType") && s.contains("values") &&
+            s["values"].is_object() && s["values"].contains("bufferView");
+  if (!ok)
+    report.error(element,
+                 "sparse needs count, indices {bufferView, componentType} and "
+                 "values {bufferView}");
+}
+
+/// An accessor's type: one of SCALAR, VEC2-4, MAT2-4.
+void check_accessor_type(const Report& report, const std::string& element, const Json& a) {
+  static const std::array<const char*, 7> kTypes = {"SCALAR", "VEC2", "VEC3", "VEC4",
+                                                    "MAT2",   "MAT3", "MAT4"};
+  std::string type =
+      a.contains("type") && a["type"].is_string() ? a["type"].get<std::string>() : std::string();
+  if (std::none_of(kTypes.begin(), kTypes.end(), [&](const char* t) { return type == t; }))
+    report.error(element, "type " + quote(type) + " is not SCALAR, VEC2-4 or MAT2-4");
+}
+
+void check_accessor(const Report& report, const std::string& element, const Json& a) {
+  if (!a.is_object()) report.error(element, "is not a JSON object");
+  if (!a.contains("componentType") || !a["componentType"].is_number_integer() ||
+      a["componentType"] < TINYGLTF_COMPONENT_TYPE_BYTE ||
+      a["componentType"] > TINYGLTF_COMPONENT_TYPE_DOUBLE)
+    report.error(element, "componentType is missing or not a glTF component type");
+  if (!a.contains("count") || !is_count(a["count"]))
+    report.error(element, "count is missing or not a non-negative integer");
+  check_accessor_type(report, element, a);
+  if (a.contains("byteOffset") && !is_count(a["byteOffset"]))
+    report.error(element, "byteOffset is not a non-negative integer");
+  check_sparse(report, element, a);
 }
 
 void check_accessors(const Report& report, const Json& doc) {
-  static const std::array<const char*, 7> kTypes = {"SCALAR", "VEC2", "VEC3", "VEC4",
-                                                    "MAT2",   "MAT3", "MAT4"};
   const Json& accessors = member_array(doc, "accessors");
-  for (size_t i = 0; i < accessors.size(); ++i) {
-    const Json& a = accessors[i];
-    std::string element = "accessor " + std::to_string(i);
-    if (!a.is_object()) report.error(element, "is not a JSON object");
-    if (!a.contains("componentType") || !a["componentType"].is_number_integer() ||
-        a["componentType"] < TINYGLTF_COMPONENT_TYPE_BYTE ||
-        a["componentType"] > TINYGLTF_COMPONENT_TYPE_DOUBLE)
-      report.error(element, "componentType is missing or not a glTF component type");
-    if (!a.contains("count") || !is_count(a["count"]))
-      report.error(element, "count is missing or not a non-negative integer");
-    std::string type =
-        a.contains("type") && a["type"].is_string() ? a["type"].get<std::string>() : std::string();
-    if (std::none_of(kTypes.begin(), kTypes.end(), [&](const char* t) { return type == t; }))
-      report.error(element, "type " + quote(type) + " is not SCALAR, VEC2-4 or MAT2-4");
-    if (a.contains("byteOffset") && !is_count(a["byteOffset"]))
-      report.error(element, "byteOffset is not a non-negative integer");
-    if (!a.contains("sparse")) continue;
-    const Json& s = a["sparse"];
-    bool ok = s.is_object() && s.contains("count") && is_count(s["count"]) &&
-              s.contains("indices") && s["indices"].is_object() &&
-              s["indices"].contains("bufferView") && s["indices"].contains("componentType") &&
-              s.contains("values") && s["values"].is_object() && s["values"].contains("bufferView");
-    if (!ok)
-      report.error(element,
-                   "sparse needs count, indices {bufferView, componentType} and "
-                   "values {bufferView}");
-  }
+  for (size_t i = 0; i < accessors.size(); ++i)
+    check_accessor(report, "accessor " + std::to_string(i), accessors[i]);
 }
 
 void check_meshes(const Report& report, const Json& doc) {
@@ -1231,6 +1256,50 @@ DVec3 render_origin(const std::vector<DVec3>& points) {
 /// Twice-area threshold for "zero area", relative to the square of the primitive's size.
 constexpr double kDegenerateRelative = 1e-12;
 
+/// Member `key` of baked light entry `element` (scenes/bake_writer.cpp) as an array of numbers,
+/// empty when absent.
+std::vector<double> baked_numbers(const Report& report, const std::string& element,
+                                  const tinygltf::Value& o, const char* key) {
+  std::vector<double> out;
+  if (!o.Has(key)) return out;
+  const tinygltf::Value& v = o.Get(key);
+  if (!v.IsArray()) report.error(element, std::string(key) + " is not an array of numbers");
+  for (int k = 0; k < int(v.ArrayLen()); ++k) {
+    if (!v.Get(k).IsNumber())
+      report.error(element, std::string(key) + " is not an array of numbers");
+    out.push_back(v.Get(k).GetNumberAsDouble());
+  }
+  return out;
+}
+
+/// Member `key` of baked light entry `element` as a number, `fallback` when absent.
+double baked_number(const Report& report, const std::string& element, const tinygltf::Value& o,
+                    const char* key, double fallback) {
+  if (!o.Has(key)) return fallback;
+  if (!o.Get(key).IsNumber()) report.error(element, std::string(key) + " is not a number");
+  return o.Get(key).GetNumberAsDouble();
+}
+
+/// The KHR_lights_punctual light of baked light entry e (named by the entry's name, else its
+/// light's).
+tinygltf::Light baked_light(const Report& report, const std::string& element,
+                            const tinygltf::Value& e) {
+  const tinygltf::Value& v = e.Get("light");
+  tinygltf::Light l;
+  if (v.Has("name") && v.Get("name").IsString()) l.name = v.Get("name").Get<std::string>();
+  if (e.Has("name") && e.Get("name").IsString()) l.name = e.Get("name").Get<std::string>();
+  l.type = v.Has("type") && v.Get("type").IsString() ? v.Get("type").Get<std::string>() : "";
+  if (l.type != "point" && l.type != "spot" && l.type != "directional")
+    report.error(element, "light type " + quote(l.type) + " is not point, spot or directional");
+  l.intensity = baked_number(report, element, v, "intensity", 1);
+  l.color = baked_numbers(report, element, v, "color");
+  if (v.Has("spot")) {
+    l.spot.innerConeAngle = baked_number(report, element, v.Get("spot"), "innerConeAngle", 0);
+    l.spot.outerConeAngle = baked_number(report, element, v.Get("spot"), "outerConeAngle", kPi / 4);
+  }
+  return l;
+}
+
 class SceneBuilder {
  public:
   SceneBuilder(const tinygltf::Model& model, Report& report)
@@ -1286,40 +1355,10 @@ class SceneBuilder {
       const tinygltf::Value& e = list.Get(i);
       if (!e.IsObject() || !e.Has("light") || !e.Get("light").IsObject())
         report_.error(element, "needs a \"light\" object");
-      auto numbers = [&](const tinygltf::Value& o, const char* key) {
-        std::vector<double> out;
-        if (!o.Has(key)) return out;
-        const tinygltf::Value& v = o.Get(key);
-        if (!v.IsArray()) report_.error(element, std::string(key) + " is not an array of numbers");
-        for (int k = 0; k < int(v.ArrayLen()); ++k) {
-          if (!v.Get(k).IsNumber())
-            report_.error(element, std::string(key) + " is not an array of numbers");
-          out.push_back(v.Get(k).GetNumberAsDouble());
-        }
-        return out;
-      };
-      auto number = [&](const tinygltf::Value& o, const char* key, double fallback) {
-        if (!o.Has(key)) return fallback;
-        if (!o.Get(key).IsNumber()) report_.error(element, std::string(key) + " is not a number");
-        return o.Get(key).GetNumberAsDouble();
-      };
       tinygltf::Node node;
-      node.translation = numbers(e, "translation");
-      node.rotation = numbers(e, "rotation");
-      const tinygltf::Value& v = e.Get("light");
-      tinygltf::Light l;
-      if (v.Has("name") && v.Get("name").IsString()) l.name = v.Get("name").Get<std::string>();
-      if (e.Has("name") && e.Get("name").IsString()) l.name = e.Get("name").Get<std::string>();
-      l.type = v.Has("type") && v.Get("type").IsString() ? v.Get("type").Get<std::string>() : "";
-      if (l.type != "point" && l.type != "spot" && l.type != "directional")
-        report_.error(element,
-                      "light type " + quote(l.type) + " is not point, spot or directional");
-      l.intensity = number(v, "intensity", 1);
-      l.color = numbers(v, "color");
-      if (v.Has("spot")) {
-        l.spot.innerConeAngle = number(v.Get("spot"), "innerConeAngle", 0);
-        l.spot.outerConeAngle = number(v.Get("spot"), "outerConeAngle", kPi / 4);
-      }
+      node.translation = baked_numbers(report_, element, e, "translation");
+      node.rotation = baked_numbers(report_, element, e, "rotation");
+      const tinygltf::Light l = baked_light(report_, element, e);
       const Mat4 world = node_transform(node, report_, element);
       if (auto light = make_light(l, i, world, report_)) {
         light->gltf_light = -1;
