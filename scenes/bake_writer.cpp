@@ -548,11 +548,7 @@ class BakedScene {
           {{{"byteLength", bin_.size()},
             {"uri", "data:application/octet-stream;base64," + base64(bin_.data(), bin_.size())}}});
     out_["scene"] = 0;
-    if (auto s = src_.doc.find("scenes"); s != src_.doc.end() && s->is_array() && !s->empty()) {
-      const Json& first = (*s)[size_t(std::max(0, src_.doc.value("scene", 0)))];
-      if (first.contains("extras")) out_["scenes"][0]["extras"] = first["extras"];  // background
-      if (first.contains("name")) out_["scenes"][0]["name"] = first["name"];
-    }
+    copy_scene_extras();
     Json& extras = out_["scenes"][0]["extras"];
     if (!baked_lights_.empty() && (extras.is_null() || extras.is_object()))
       extras["caustic_baked_lights"] = baked_lights_;
@@ -560,12 +556,28 @@ class BakedScene {
     std::set<std::string> used;
     collect_extensions(out_, used);
     if (!used.empty()) out_["extensionsUsed"] = used;
+    Json required = required_extensions(src_.doc, used);
+    if (!required.empty()) out_["extensionsRequired"] = required;
+  }
+
+  /// The source's default scene's extras (its background) and name, on the output's scene.
+  void copy_scene_extras() {
+    auto s = src_.doc.find("scenes");
+    if (s == src_.doc.end() || !s->is_array() || s->empty()) return;
+    const Json& first = (*s)[size_t(std::max(0, src_.doc.value("scene", 0)))];
+    if (first.contains("extras")) out_["scenes"][0]["extras"] = first["extras"];  // background
+    if (first.contains("name")) out_["scenes"][0]["name"] = first["name"];
+  }
+
+  /// The source's required extensions that the output still uses, but for the geometry
+  /// compression ones (the geometry is written decoded).
+  static Json required_extensions(const Json& doc, const std::set<std::string>& used) {
     Json required = Json::array();
-    for (const Json& e : array_of(src_.doc, "extensionsRequired"))
+    for (const Json& e : array_of(doc, "extensionsRequired"))
       if (e.is_string() && used.count(e.get<std::string>()) &&
           !geometry_extension(e.get<std::string>()))
         required.push_back(e);
-    if (!required.empty()) out_["extensionsRequired"] = required;
+    return required;
   }
 
   static void collect_extensions(const Json& j, std::set<std::string>& used) {
