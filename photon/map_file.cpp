@@ -86,31 +86,51 @@ uint64_t write_map_file(const std::string& path, const MapFile& m) {
   return payload;
 }
 
-MapFile read_map_file(const std::string& path) {
-  auto fail = [&](const std::string& why) { return std::runtime_error(path + ": " + why); };
-  if (!std::filesystem::is_regular_file(path)) throw fail("no such photon-map file");
-  std::ifstream f(path, std::ios::binary);
+namespace {
+
+std::runtime_error map_error(const std::string& path, const std::string& why) {
+  return std::runtime_error(path + ": " + why);
+}
+
+/// The header of map file `f`, checked: magic, format version, length and checksum.
+std::vector<unsigned char> read_header(std::ifstream& f, const std::string& path) {
   std::vector<unsigned char> head(kHeaderBytes);
   f.read(reinterpret_cast<char*>(head.data()), static_cast<std::streamsize>(head.size()));
   const size_t got = static_cast<size_t>(f.gcount());
   if (got < sizeof kMagic + 4 || std::memcmp(head.data(), kMagic, sizeof kMagic) != 0)
-    throw fail("not a caustic photon-map file (written by caustic maps --save)");
+    throw map_error(path, "not a caustic photon-map file (written by caustic maps --save)");
   Reader r{head.data() + sizeof kMagic};
   const auto version = r.get<uint32_t>();
   if (version != kMapFileVersion)
-    throw fail("photon-map file of format version " + std::to_string(version) +
-               "; this caustic reads version " + std::to_string(kMapFileVersion) +
-               " (shoot the maps again)");
-  if (got < kHeaderBytes) throw fail("truncated photon-map file (its header is incomplete)");
+    throw map_error(path, "photon-map file of format version " + std::to_string(version) +
+                              "; this caustic reads version " + std::to_string(kMapFileVersion) +
+                              " (shoot the maps again)");
+  if (got < kHeaderBytes)
+    throw map_error(path, "truncated photon-map file (its header is incomplete)");
   Fnv64 h;
   h.bytes(head.data(), kHeaderBytes - 8);
   uint64_t stored_header_sum;
   std::memcpy(&stored_header_sum, head.data() + kHeaderBytes - 8, 8);
-  if (h.digest() != stored_header_sum) throw fail("corrupt photon-map file (header checksum)");
-  MapFile m;
+  if (h.digest() != stored_header_sum)
+    throw map_error(path, "corrupt photon-map file (header checksum)");
+  return head;
+}
+
+/// What a checked header says: the maps without their photons, each map's photon count and
+/// the photons' checksum.
+struct MapHeader {
+  MapFile maps;
+  uint64_t counts[3] = {0, 0, 0};
+  uint64_t payload = 0;
+};
+
+MapHeader parse_header(const std::vector<unsigned char>& head, const std::string& path) {
+  Reader r{head.data() + sizeof kMagic + 4};
+  MapHeader hd;
+  MapFile& m = hd.maps;
   m.scene = r.get<uint64_t>();
   if (r.get<uint32_t>() != sizeof(Photon))
-    throw fail("photon-map file with another photon record size");
+    throw map_error(path, "photon-map file with another photon record size");
   m.shoot.sampler = static_cast<SamplerKind>(r.get<uint32_t>());
   m.shoot.seed = r.get<uint64_t>();
   m.shoot.max_depth = r.get<int32_t>();
@@ -121,31 +141,44 @@ MapFile read_map_file(const std::string& path) {
   m.shoot.global_photons = r.get<uint64_t>();
   m.shoot.caustic_photons = r.get<uint64_t>();
   m.shoot.shadow_photons = r.get<uint64_t>();
-  PhotonSet* sets[3] = {&m.global, &m.caustic, &m.shadow};
-  for (PhotonSet* s : sets) s->emitted = r.get<uint64_t>();
-  uint64_t counts[3], total = 0;
-  for (uint64_t& c : counts) {
+  for (PhotonSet* s : {&m.global, &m.caustic, &m.shadow}) s->emitted = r.get<uint64_t>();
+  for (uint64_t& c : hd.counts) {
     c = r.get<uint64_t>();
-    if (c > kMaxPhotonTarget * 2) throw fail("corrupt photon-map file (photon count)");
-    total += c;
+    if (c > kMaxPhotonTarget * 2) throw map_error(path, "corrupt photon-map file (photon count)");
   }
-  const uint64_t payload = r.get<uint64_t>();
+  hd.payload = r.get<uint64_t>();
+  return hd;
+}
+
+/// The file must hold exactly the header and `total` photons.
+void check_file_size(const std::string& path, uint64_t total) {
   const uint64_t want = kHeaderBytes + total * sizeof(Photon);
   const uint64_t size = std::filesystem::file_size(path);
   if (size < want)
-    throw fail("truncated photon-map file (" + std::to_string(size) + " of " +
-               std::to_string(want) + " bytes)");
+    throw map_error(path, "truncated photon-map file (" + std::to_string(size) + " of " +
+                              std::to_string(want) + " bytes)");
   if (size > want)
-    throw fail("corrupt photon-map file (" + std::to_string(size - want) +
-               " bytes after the photons)");
+    throw map_error(path, "corrupt photon-map file (" + std::to_string(size - want) +
+                              " bytes after the photons)");
+}
+
+}  // namespace
+
+MapFile read_map_file(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) throw map_error(path, "no such photon-map file");
+  std::ifstream f(path, std::ios::binary);
+  MapHeader hd = parse_header(read_header(f, path), path);
+  MapFile m = std::move(hd.maps);
+  check_file_size(path, hd.counts[0] + hd.counts[1] + hd.counts[2]);
+  PhotonSet* sets[3] = {&m.global, &m.caustic, &m.shadow};
   for (int i = 0; i < 3; ++i) {
-    sets[i]->photons.resize(counts[i]);
+    sets[i]->photons.resize(hd.counts[i]);
     f.read(reinterpret_cast<char*>(sets[i]->photons.data()),
-           static_cast<std::streamsize>(counts[i] * sizeof(Photon)));
+           static_cast<std::streamsize>(hd.counts[i] * sizeof(Photon)));
   }
-  if (!f) throw fail("truncated photon-map file (read failed)");
+  if (!f) throw map_error(path, "truncated photon-map file (read failed)");
   m.checksum = payload_checksum(m);
-  if (m.checksum != payload) throw fail("corrupt photon-map file (photon checksum)");
+  if (m.checksum != hd.payload) throw map_error(path, "corrupt photon-map file (photon checksum)");
   return m;
 }
 
