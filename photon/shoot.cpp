@@ -133,6 +133,64 @@ class PathTracer {
     return true;
   }
 
+  /// The flags of a photon stored at a D hit at `depth`.
+  static uint8_t diffuse_flags(int depth, bool caustic) {
+    return (depth == 1 ? photon_flags::kDirect : 0) | (caustic ? photon_flags::kCaustic : 0);
+  }
+
+  struct Bounce {
+    Vec3 wi;
+    Color weight;  // BSDF sample weight with the adjoint shading-normal correction
+  };
+
+  /// The BSDF's next direction at `hit` (bounce dimension `dim`); nothing when sampling fails or
+  /// the direction crosses the geometric surface on the wrong side. The shading frame: two-sided
+  /// BSDFs turn toward wo; glass keeps the geometric side.
+  std::optional<Bounce> sample_bounce(Sampler& s, const SurfaceHit& hit, const Bsdf& b, Vec3 wo,
+                                      uint32_t dim) const {
+    Vec3 ng = hit.ng, ns = hit.ns;
+    if (!b.has_transmission() && dot(wo, ng) < 0) {
+      ng = -ng;
+      ns = -ns;
+    }
+    const Frame frame(ns);
+    auto bs = b.sample(frame.to_local(wo), s, dim, Transport::Importance);
+    if (!bs || is_black(bs->weight)) return std::nullopt;
+    const Vec3 wi = frame.to_world(bs->wi);
+    if (!geometric_ok(wo, wi, ng, bs->transmission)) return std::nullopt;
+    return Bounce{wi, bs->weight * shading_correction(wo, wi, ng, ns)};
+  }
+
+  /// The path power `beta` after a bounce of weight w, or nothing when the path ends there:
+  /// below the fractional threshold, killed by Russian roulette, or not finite (counted).
+  std::optional<Color> carried_power(Sampler& s, uint32_t dim, Color beta, Color w,
+                                     float emitted_power, BatchOut& out) const {
+    if (o_.termination == Termination::Fractional) {
+      beta *= w;
+      if (!(max_component(beta) >= o_.fractional_threshold * emitted_power)) {
+        if (!is_finite(beta)) ++out.nonfinite;
+        return std::nullopt;
+      }
+    } else {
+      // Survival with the sampled weight: power stays constant on grey surfaces.
+      if (!is_finite(w)) {
+        ++out.nonfinite;
+        return std::nullopt;
+      }
+      const auto factor = importance_roulette(w, [&] {
+        s.seek(dim + dims::kRoulette);
+        return s.next_1d();
+      });
+      if (!factor) return std::nullopt;
+      beta *= *factor;
+    }
+    if (!is_finite(beta)) {
+      ++out.nonfinite;
+      return std::nullopt;
+    }
+    return beta;
+  }
+
   /// Global and caustic maps: L (S|D)* with a photon at D hits.
   void trace_scatter(Sampler& s, const EmissionSample& e, BatchOut& out) const {
     const bool caustic_map = kind_ == MapKind::Caustic;
@@ -155,52 +213,21 @@ class PathTracer {
           if (caustic) store(*hit, wo, beta, photon_flags::kCaustic, specular, out);
           return;
         }
-        uint8_t flags =
-            (depth == 1 ? photon_flags::kDirect : 0) | (caustic ? photon_flags::kCaustic : 0);
-        if (keeps(s, depth) &&
-            !store(*hit, wo, beta * (1 / store_probability_), flags, specular, out))
+        if (keeps(s, depth) && !store(*hit, wo, beta * (1 / store_probability_),
+                                      diffuse_flags(depth, caustic), specular, out))
           return;
         diffuse_seen = true;
       }
       if (depth >= o_.max_depth) return;
 
-      // The shading frame: two-sided BSDFs turn toward wo; glass keeps the geometric side.
-      Vec3 ng = hit->ng, ns = hit->ns;
-      if (!b.has_transmission() && dot(wo, ng) < 0) {
-        ng = -ng;
-        ns = -ns;
-      }
-      const Frame frame(ns);
       const uint32_t dim = dims::bounce(static_cast<uint32_t>(depth));
-      auto bs = b.sample(frame.to_local(wo), s, dim, Transport::Importance);
-      if (!bs || is_black(bs->weight)) return;
-      const Vec3 wi = frame.to_world(bs->wi);
-      if (!geometric_ok(wo, wi, ng, bs->transmission)) return;
-      const Color w = bs->weight * shading_correction(wo, wi, ng, ns);
-
-      if (o_.termination == Termination::Fractional) {
-        beta *= w;
-        if (!(max_component(beta) >= o_.fractional_threshold * emitted_power)) {
-          if (!is_finite(beta)) ++out.nonfinite;
-          return;
-        }
-      } else {
-        // Survival with the sampled weight: power stays constant on grey surfaces.
-        if (!is_finite(w)) {
-          ++out.nonfinite;
-          return;
-        }
-        const auto factor = importance_roulette(w, [&] {
-          s.seek(dim + dims::kRoulette);
-          return s.next_1d();
-        });
-        if (!factor) return;
-        beta *= *factor;
-      }
-      if (!is_finite(beta)) {
-        ++out.nonfinite;
-        return;
-      }
+      const std::optional<Bounce> bounce = sample_bounce(s, *hit, b, wo, dim);
+      if (!bounce) return;
+      const std::optional<Color> next =
+          carried_power(s, dim, beta, bounce->weight, emitted_power, out);
+      if (!next) return;
+      beta = *next;
+      const Vec3 wi = bounce->wi;
       if (b.is_delta()) ++specular;
       if (specular_chain_ends(delta_run, b.is_delta())) return;
       ray = Scene::spawn(*hit, wi);
@@ -275,6 +302,93 @@ double probe_photons_per_path(const Scene& scene, const ShootOptions& o, MapKind
   return static_cast<double>(out.photons.size()) / kProbePaths;
 }
 
+/// The global map's thinning: the share of D hits that store a photon, so that a path stores
+/// max_stored_per_path on average (1: no thinning; the other maps never thin).
+float store_probability_for(const ShootOptions& o, MapKind kind, double per_path) {
+  if (kind == MapKind::Global && o.max_stored_per_path > 0 && per_path > o.max_stored_per_path)
+    return static_cast<float>(o.max_stored_per_path / per_path);
+  return 1;
+}
+
+/// Traces the paths of batches first .. first + wave - 1 (paths under `cap`), in parallel.
+std::vector<BatchOut> trace_wave(const PathTracer& tracer, const Sampler& proto, uint64_t first,
+                                 uint64_t wave, uint64_t cap) {
+  std::vector<BatchOut> outs(wave);
+  tbb::parallel_for(tbb::blocked_range<uint64_t>(0, wave, 1),
+                    [&](const tbb::blocked_range<uint64_t>& r) {
+                      std::unique_ptr<Sampler> sampler = proto.clone();
+                      for (uint64_t b = r.begin(); b != r.end(); ++b) {
+                        BatchOut& out = outs[b];
+                        const uint64_t begin = (first + b) * kPhotonBatch,
+                                       end = std::min(begin + kPhotonBatch, cap);
+                        out.ends.reserve(end - begin);
+                        for (uint64_t i = begin; i < end; ++i) {
+                          tracer.trace(*sampler, i, out);
+                          out.ends.push_back(out.photons.size());
+                        }
+                      }
+                    });
+  return outs;
+}
+
+/// How much of a batch a map holding `have` photons takes: all of it, or up to the first path
+/// that completes the target.
+struct BatchTake {
+  uint64_t photons = 0, paths = 0;
+  bool reached = false;
+};
+BatchTake batch_take(const BatchOut& out, uint64_t have, uint64_t target) {
+  BatchTake take{out.photons.size(), out.ends.size(), false};
+  if (have + take.photons >= target) {
+    auto it = std::lower_bound(out.ends.begin(), out.ends.end(), target - have);
+    take.paths = static_cast<uint64_t>(it - out.ends.begin()) + 1;
+    take.photons = *it;
+    take.reached = true;
+  }
+  return take;
+}
+
+/// Appends the first `take` photons (and hit records) of a batch to the map.
+void append_photons(PhotonSet& set, const BatchOut& out, uint64_t take) {
+  set.photons.insert(set.photons.end(), out.photons.begin(),
+                     out.photons.begin() + static_cast<ptrdiff_t>(take));
+  if (!out.hits.empty())
+    set.hits.insert(set.hits.end(), out.hits.begin(),
+                    out.hits.begin() + static_cast<ptrdiff_t>(take));
+}
+
+/// Next wave: enough batches for the rest of the target at the rate so far (+10%); twice the
+/// last wave while nothing is stored.
+uint64_t next_wave(double stored, uint64_t emitted, uint64_t target, uint64_t wave) {
+  if (stored > 0) {
+    const double rate = stored / emitted;  // photons per path
+    const double need = 1.1 * (target - stored) / (rate * kPhotonBatch);
+    return static_cast<uint64_t>(std::clamp(std::ceil(need), 1.0, 256.0));
+  }
+  return std::min<uint64_t>(2 * wave, 256);
+}
+
+/// Divides every photon's power by the emitted path count.
+void scale_power(std::vector<Photon>& photons, uint64_t emitted) {
+  if (emitted == 0) return;
+  const float scale = static_cast<float>(1.0 / static_cast<double>(emitted));
+  for (Photon& p : photons) p.power *= scale;
+}
+
+/// Why a map that did not reach its target stopped short.
+std::string shortfall_note(const std::string& name, MapKind kind, uint64_t stored, uint64_t emitted,
+                           uint64_t target, uint64_t cap, bool starved_early) {
+  if (stored * 100 >= target)
+    return name + ": " + format_count(stored) + " of " + format_count(target) +
+           " photons stored: the emission cap of " + format_count(cap) + " was reached";
+  std::string note = name + ": " + format_count(stored) + " photons stored from " +
+                     format_count(emitted) + " emitted: " + starved_reason(kind);
+  if (starved_early)
+    note += " (stopped early: at this rate the cap of " + format_count(cap) +
+            " emitted would store under 1% of " + format_count(target) + ")";
+  return note;
+}
+
 PhotonSet shoot_map(const Scene& scene, const ShootOptions& o, MapKind kind, uint64_t target,
                     Stats& stats) {
   PhotonSet set;
@@ -298,56 +412,28 @@ PhotonSet shoot_map(const Scene& scene, const ShootOptions& o, MapKind kind, uin
   uint64_t next_batch = 0, emitted = 0;
   // The probe sets the global map's thinning and sizes the first wave.
   const double per_path = probe_photons_per_path(scene, o, kind, tracer, rays);
-  float store_probability = 1;
-  if (kind == MapKind::Global && o.max_stored_per_path > 0 && per_path > o.max_stored_per_path) {
-    store_probability = static_cast<float>(o.max_stored_per_path / per_path);
-    tracer.set_store_probability(store_probability);
-  }
+  const float store_probability = store_probability_for(o, kind, per_path);
+  if (store_probability < 1) tracer.set_store_probability(store_probability);
   bool reached = false, starved_early = false;
   // Wave sizes depend only on what earlier waves stored (never on the thread count), and the
   // stop is at a path, not at a wave boundary: the result is the same for any grouping.
   const double stored_per_path = std::max(per_path * store_probability, 0.25);
   uint64_t wave = static_cast<uint64_t>(std::clamp(
       std::ceil(1.1 * static_cast<double>(target) / (stored_per_path * kPhotonBatch)), 1.0, 4.0));
-  std::vector<BatchOut> outs;
   while (next_batch < total_batches) {
     wave = std::min(wave, total_batches - next_batch);
-    outs.assign(wave, BatchOut{});
     const uint64_t first = next_batch;
-    tbb::parallel_for(tbb::blocked_range<uint64_t>(0, wave, 1),
-                      [&](const tbb::blocked_range<uint64_t>& r) {
-                        std::unique_ptr<Sampler> sampler = proto->clone();
-                        for (uint64_t b = r.begin(); b != r.end(); ++b) {
-                          BatchOut& out = outs[b];
-                          const uint64_t begin = (first + b) * kPhotonBatch,
-                                         end = std::min(begin + kPhotonBatch, cap);
-                          out.ends.reserve(end - begin);
-                          for (uint64_t i = begin; i < end; ++i) {
-                            tracer.trace(*sampler, i, out);
-                            out.ends.push_back(out.photons.size());
-                          }
-                        }
-                      });
+    std::vector<BatchOut> outs = trace_wave(tracer, *proto, first, wave, cap);
     // Merge in batch order, stopping after the first path that completes the target.
     for (uint64_t b = 0; b < wave && !reached; ++b) {
-      BatchOut& out = outs[b];
+      const BatchOut& out = outs[b];
       rays += out.rays;
       nonfinite += out.nonfinite;
-      const uint64_t have = set.photons.size();
-      uint64_t take = out.photons.size(), paths = out.ends.size();
-      if (have + take >= target) {
-        auto it = std::lower_bound(out.ends.begin(), out.ends.end(), target - have);
-        paths = static_cast<uint64_t>(it - out.ends.begin()) + 1;
-        take = *it;
-        reached = true;
-      }
-      set.photons.insert(set.photons.end(), out.photons.begin(),
-                         out.photons.begin() + static_cast<ptrdiff_t>(take));
-      if (!out.hits.empty())
-        set.hits.insert(set.hits.end(), out.hits.begin(),
-                        out.hits.begin() + static_cast<ptrdiff_t>(take));
-      emitted = (first + b) * kPhotonBatch + paths;
-      progress.add(static_cast<double>(take));
+      const BatchTake take = batch_take(out, set.photons.size(), target);
+      reached = take.reached;
+      append_photons(set, out, take.photons);
+      emitted = (first + b) * kPhotonBatch + take.paths;
+      progress.add(static_cast<double>(take.photons));
     }
     outs.clear();
     next_batch += wave;
@@ -359,35 +445,14 @@ PhotonSet shoot_map(const Scene& scene, const ShootOptions& o, MapKind kind, uin
       starved_early = true;
       break;
     }
-    // Next wave: enough batches for the rest of the target at the rate so far (+10%).
-    if (stored > 0) {
-      const double rate = stored / emitted;  // photons per path
-      const double need = 1.1 * (target - stored) / (rate * kPhotonBatch);
-      wave = static_cast<uint64_t>(std::clamp(std::ceil(need), 1.0, 256.0));
-    } else {
-      wave = std::min<uint64_t>(2 * wave, 256);
-    }
+    wave = next_wave(stored, emitted, target, wave);
   }
   progress.finish();
 
   set.emitted = emitted;
-  if (emitted > 0) {
-    const float scale = static_cast<float>(1.0 / static_cast<double>(emitted));
-    for (Photon& p : set.photons) p.power *= scale;
-  }
-  const uint64_t stored = set.photons.size();
-  if (!reached) {
-    if (stored * 100 < target) {
-      set.note = name + ": " + format_count(stored) + " photons stored from " +
-                 format_count(emitted) + " emitted: " + starved_reason(kind);
-      if (starved_early)
-        set.note += " (stopped early: at this rate the cap of " + format_count(cap) +
-                    " emitted would store under 1% of " + format_count(target) + ")";
-    } else {
-      set.note = name + ": " + format_count(stored) + " of " + format_count(target) +
-                 " photons stored: the emission cap of " + format_count(cap) + " was reached";
-    }
-  }
+  scale_power(set.photons, emitted);
+  if (!reached)
+    set.note = shortfall_note(name, kind, set.photons.size(), emitted, target, cap, starved_early);
   set.seconds = timer.seconds();
   record_stats(stats, kind, set, target, rays, nonfinite);
   if (store_probability < 1)
