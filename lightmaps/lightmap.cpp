@@ -101,6 +101,283 @@ Vec2 texel_point(const std::array<Vec2, 3>& t, float b1, float b2) {
   return {b0 * t[0].x + b1 * t[1].x + b2 * t[2].x, b0 * t[0].y + b1 * t[1].y + b2 * t[2].y};
 }
 
+/// Unit geometric normals (counter-clockwise) of the scene's triangles, (0, 0, 1) for degenerate
+/// ones.
+std::vector<Vec3> geometric_normals(const SceneData& scene) {
+  const size_t nt = scene.triangles.size();
+  std::vector<Vec3> ng(nt);
+  for (size_t i = 0; i < nt; ++i) {
+    const Triangle& t = scene.triangles[i];
+    Vec3 a = scene.positions[t.v[0]];
+    Vec3 c = cross(scene.positions[t.v[1]] - a, scene.positions[t.v[2]] - a);
+    float l = length(c);
+    ng[i] = l > 0 && std::isfinite(l) ? c / l : Vec3(0, 0, 1);
+  }
+  return ng;
+}
+
+/// A mesh's grid before coverage: no area, no owner, every texel its own target, empty.
+LightmapGrid empty_grid(const MeshAtlas& ma) {
+  LightmapGrid g;
+  g.width = ma.width;
+  g.height = ma.height;
+  const size_t n = size_t(g.width) * size_t(g.height);
+  g.area.assign(n, 0);
+  g.region_area.assign(n, 0);
+  g.owner.assign(n, -1);
+  g.target.resize(n);
+  for (size_t i = 0; i < n; ++i) g.target[i] = uint32_t(i);
+  g.state.assign(n, texel_state::kEmpty);
+  for (auto& v : g.value) v.assign(n, Color());
+  return g;
+}
+
+/// The mesh's triangles by chart (ascending, stable), so that each chart's coverage is summed on
+/// its own.
+std::vector<uint32_t> triangles_by_chart(const LightmapAtlas& atlas, const MeshAtlas& ma) {
+  std::vector<uint32_t> tris = ma.triangles;
+  std::stable_sort(tris.begin(), tris.end(),
+                   [&](uint32_t a, uint32_t b) { return atlas.tri_chart[a] < atlas.tri_chart[b]; });
+  return tris;
+}
+
+/// Pass 1: each texel's owner, the chart covering most of it (ties: the lower chart; -1: none).
+/// `tris` are sorted by chart.
+std::vector<int32_t> texel_owners(const LightmapGrid& g, const LightmapAtlas& atlas,
+                                  const std::vector<uint32_t>& tris) {
+  std::vector<int32_t> owner = g.owner;
+  std::vector<double> best(owner.size(), 0);
+  std::map<size_t, double> cover;
+  for (size_t i = 0; i < tris.size();) {
+    const uint32_t chart = atlas.tri_chart[tris[i]];
+    cover.clear();
+    for (; i < tris.size() && atlas.tri_chart[tris[i]] == chart; ++i)
+      for_each_piece(g, atlas.tri_texel[tris[i]],
+                     [&](size_t t, const Piece& p) { cover[t] += p.area; });
+    for (const auto& [t, a] : cover)
+      if (a > best[t]) {
+        best[t] = a;
+        owner[t] = int32_t(chart);
+      }
+  }
+  return owner;
+}
+
+/// World-space area (m^2) of triangle `ti`.
+double world_area(const SceneData& scene, uint32_t ti) {
+  return 0.5 * length(cross(scene.positions[scene.triangles[ti].v[1]] -
+                                scene.positions[scene.triangles[ti].v[0]],
+                            scene.positions[scene.triangles[ti].v[2]] -
+                                scene.positions[scene.triangles[ti].v[0]]));
+}
+
+/// Each chart's best-covered texel (by `own`, the lowest index on ties).
+std::map<int32_t, size_t> best_covered(const LightmapGrid& g, const std::vector<double>& own) {
+  std::map<int32_t, size_t> chart_best;
+  for (size_t t = 0; t < own.size(); ++t) {
+    if (g.owner[t] < 0) continue;
+    auto [it, fresh] = chart_best.emplace(g.owner[t], t);
+    if (!fresh && own[t] > own[it->second]) it->second = t;
+  }
+  return chart_best;
+}
+
+/// The best-covered valid texel of texel (x, y)'s chart within 3 texels (the nearest ring that
+/// has one), if any.
+std::optional<size_t> pool_target(const LightmapGrid& g, const std::vector<double>& own, int x,
+                                  int y) {
+  const size_t t = g.index(x, y);
+  std::optional<size_t> pick;
+  for (int r = 1; r <= 3 && !pick; ++r)
+    for (int dy = -r; dy <= r; ++dy)
+      for (int dx = -r; dx <= r; ++dx) {
+        int nx = x + dx, ny = y + dy;
+        if (nx < 0 || ny < 0 || nx >= g.width || ny >= g.height) continue;
+        size_t u = g.index(nx, ny);
+        if (g.owner[u] != g.owner[t] || g.state[u] != texel_state::kValid) continue;
+        if (!pick || own[u] > own[*pick]) pick = u;
+      }
+  return pick;
+}
+
+/// Validity: a texel covering at least min_coverage of itself (and each chart's best-covered
+/// texel) keeps its own estimate; the others pool with their best-covered valid neighbour.
+/// Then each valid texel's region area.
+void mark_validity(LightmapGrid& g, const std::vector<double>& own, double min_coverage) {
+  const size_t n = own.size();
+  std::map<int32_t, size_t> chart_best = best_covered(g, own);
+  for (size_t t = 0; t < n; ++t)
+    if (g.owner[t] >= 0 && (own[t] >= min_coverage || chart_best[g.owner[t]] == t))
+      g.state[t] = texel_state::kValid;
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) {
+      const size_t t = g.index(x, y);
+      if (g.owner[t] < 0 || g.state[t] == texel_state::kValid) continue;
+      if (std::optional<size_t> pick = pool_target(g, own, x, y)) {
+        g.state[t] = texel_state::kMerged;
+        g.target[t] = uint32_t(*pick);
+      } else {
+        g.state[t] = texel_state::kValid;  // an isolated sliver: its own (noisy) estimate
+      }
+    }
+  for (size_t t = 0; t < n; ++t)
+    if (g.owner[t] >= 0) g.region_area[g.target[t]] += g.area[t];
+}
+
+/// Adds photon `p`'s power to its texel's slot of 12 (side * 2 + layer, then RGB): the full
+/// layer always, the indirect one when the photon is neither direct nor caustic.
+void add_power(double* slot, const Photon& p, int side) {
+  const bool indirect = !(p.flags & (photon_flags::kDirect | photon_flags::kCaustic));
+  for (int c = 0; c < 3; ++c) {
+    slot[(side * 2 + 0) * 3 + c] += p.power[c];
+    if (indirect) slot[(side * 2 + 1) * 3 + c] += p.power[c];
+  }
+}
+
+/// Sums into `filtered` (12 per texel) the power of the valid texels of texel (x, y)'s chart
+/// within r texels; returns their region area.
+double filter_window(const LightmapGrid& g, const std::vector<double>& power,
+                     std::vector<double>& filtered, int x, int y, int r) {
+  const size_t t = g.index(x, y);
+  double a = 0;
+  for (int v = std::max(0, y - r); v <= std::min(g.height - 1, y + r); ++v)
+    for (int u = std::max(0, x - r); u <= std::min(g.width - 1, x + r); ++u) {
+      const size_t w = g.index(u, v);
+      if (g.state[w] != texel_state::kValid || g.owner[w] != g.owner[t]) continue;
+      a += g.region_area[w];
+      for (int k = 0; k < 12; ++k) filtered[t * 12 + size_t(k)] += power[w * 12 + size_t(k)];
+    }
+  return a;
+}
+
+/// Box filter within each chart: power and area summed over the valid texels in reach, rescaled
+/// so that dividing by the texel's own region area gives power / window area.
+std::vector<double> box_filter(const LightmapGrid& g, const std::vector<double>& power, int r) {
+  std::vector<double> filtered(power.size(), 0.0);
+  std::vector<double> area(g.area.size(), 0.0);
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) {
+      const size_t t = g.index(x, y);
+      if (g.state[t] != texel_state::kValid) continue;
+      area[t] = filter_window(g, power, filtered, x, y, r);
+    }
+  for (size_t t = 0; t < g.area.size(); ++t)
+    if (area[t] > 0)
+      for (int k = 0; k < 12; ++k) filtered[t * 12 + size_t(k)] *= g.region_area[t] / area[t];
+  return filtered;
+}
+
+/// The four irradiance layers of valid texel t: power (12 per texel) over its region area,
+/// non-finite values as black.
+void set_texel_irradiance(LightmapGrid& g, const std::vector<double>& power, size_t t) {
+  const double a = g.region_area[t];
+  for (int l = 0; l < 4; ++l) {
+    Color e;
+    if (a > 0)
+      for (int c = 0; c < 3; ++c) e[c] = float(power[t * 12 + size_t(l) * 3 + size_t(c)] / a);
+    g.value[l][t] = is_finite(e) ? e : Color();
+  }
+}
+
+/// Turns power into irradiance: an earlier bake's dilation undone, valid texels by their
+/// region area, merged ones copying their target.
+void set_irradiance(LightmapGrid& g, const std::vector<double>& power) {
+  const size_t n = g.area.size();
+  for (auto& v : g.value) std::fill(v.begin(), v.end(), Color());
+  for (size_t t = 0; t < n; ++t) {
+    if (g.state[t] == texel_state::kDilated) {  // an earlier bake's dilation
+      g.state[t] = texel_state::kEmpty;
+      g.owner[t] = -1;
+    }
+    if (g.state[t] != texel_state::kValid) continue;
+    set_texel_irradiance(g, power, t);
+  }
+  for (size_t t = 0; t < n; ++t)
+    if (g.state[t] == texel_state::kMerged)
+      for (auto& v : g.value) v[t] = v[g.target[t]];
+}
+
+/// A filled neighbour chart of an empty texel and how many of its 3x3 neighbours it fills.
+struct DilationChoice {
+  int32_t chart = -1;
+  int count = 0;
+};
+
+/// How many filled texels of chart `chart` lie in texel (x, y)'s 3x3 neighbourhood (`filled` and
+/// `owner`: the grid's state and owners before this dilation pass).
+int neighbours_of_chart(const LightmapGrid& g, const std::vector<uint8_t>& filled,
+                        const std::vector<int32_t>& owner, int x, int y, int32_t chart) {
+  int c = 0;
+  for (int ey = -1; ey <= 1; ++ey)
+    for (int ex = -1; ex <= 1; ++ex) {
+      int mx = x + ex, my = y + ey;
+      if (mx < 0 || my < 0 || mx >= g.width || my >= g.height) continue;
+      size_t w = g.index(mx, my);
+      if (filled[w] != texel_state::kEmpty && owner[w] == chart) ++c;
+    }
+  return c;
+}
+
+/// The chart with most filled neighbours of texel (x, y) (ties: the lower chart; -1: none).
+DilationChoice dilation_chart(const LightmapGrid& g, const std::vector<uint8_t>& before,
+                              const std::vector<int32_t>& owner, int x, int y) {
+  DilationChoice best;
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      int nx = x + dx, ny = y + dy;
+      if (nx < 0 || ny < 0 || nx >= g.width || ny >= g.height) continue;
+      size_t u = g.index(nx, ny);
+      if (before[u] == texel_state::kEmpty) continue;
+      int c = neighbours_of_chart(g, before, owner, x, y, owner[u]);
+      if (c > best.count || (c == best.count && owner[u] < best.chart)) {
+        best.count = c;
+        best.chart = owner[u];
+      }
+    }
+  return best;
+}
+
+/// Fills empty texel (x, y) with the mean of its neighbours of the chosen chart.
+void dilate_texel(LightmapGrid& g, const std::vector<uint8_t>& before,
+                  const std::vector<int32_t>& owner, int x, int y, DilationChoice choice) {
+  Color sum[4];
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      int nx = x + dx, ny = y + dy;
+      if (nx < 0 || ny < 0 || nx >= g.width || ny >= g.height) continue;
+      size_t u = g.index(nx, ny);
+      if (before[u] == texel_state::kEmpty || owner[u] != choice.chart) continue;
+      for (int l = 0; l < 4; ++l) sum[l] += g.value[l][u];
+    }
+  const size_t t = g.index(x, y);
+  for (int l = 0; l < 4; ++l) g.value[l][t] = sum[l] / float(choice.count);
+  g.owner[t] = choice.chart;
+  g.state[t] = texel_state::kDilated;
+}
+
+/// Bilinear interpolation over texel centres at texel point p, restricted to filled texels of
+/// `chart` and renormalised; nothing when the weights are degenerate.
+std::optional<Color> bilinear(const LightmapGrid& g, const std::vector<Color>& v, int32_t chart,
+                              Vec2 p) {
+  const float fx = p.x - 0.5f, fy = p.y - 0.5f;
+  const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
+  const float wx = fx - x0, wy = fy - y0;
+  Color sum;
+  float wsum = 0;
+  for (int dy = 0; dy <= 1; ++dy)
+    for (int dx = 0; dx <= 1; ++dx) {
+      int x = x0 + dx, y = y0 + dy;
+      if (x < 0 || y < 0 || x >= g.width || y >= g.height) continue;
+      size_t t = g.index(x, y);
+      if (g.owner[t] != chart || g.state[t] == texel_state::kEmpty) continue;
+      float w = (dx ? wx : 1 - wx) * (dy ? wy : 1 - wy);
+      sum += v[t] * w;
+      wsum += w;
+    }
+  if (wsum > 1e-6f) return sum / wsum;
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::optional<size_t> Lightmaps::home(const LightmapGrid& g, int32_t chart, Vec2 p) const {
@@ -127,61 +404,23 @@ std::optional<size_t> Lightmaps::home(const LightmapGrid& g, int32_t chart, Vec2
 Lightmaps::Lightmaps(const SceneData& scene, const LightmapOptions& options) : options_(options) {
   options.validate();
   atlas_ = build_atlas(scene, options.atlas);
-  const size_t nt = scene.triangles.size();
-  tri_ng_.resize(nt);
-  for (size_t i = 0; i < nt; ++i) {
-    const Triangle& t = scene.triangles[i];
-    Vec3 a = scene.positions[t.v[0]];
-    Vec3 c = cross(scene.positions[t.v[1]] - a, scene.positions[t.v[2]] - a);
-    float l = length(c);
-    tri_ng_[i] = l > 0 && std::isfinite(l) ? c / l : Vec3(0, 0, 1);
-  }
+  tri_ng_ = geometric_normals(scene);
   grids_.resize(atlas_.meshes.size());
   for (size_t m = 0; m < atlas_.meshes.size(); ++m) {
     const MeshAtlas& ma = atlas_.meshes[m];
     LightmapGrid& g = grids_[m];
-    g.width = ma.width;
-    g.height = ma.height;
-    const size_t n = size_t(g.width) * size_t(g.height);
-    g.area.assign(n, 0);
-    g.region_area.assign(n, 0);
-    g.owner.assign(n, -1);
-    g.target.resize(n);
-    for (size_t i = 0; i < n; ++i) g.target[i] = uint32_t(i);
-    g.state.assign(n, texel_state::kEmpty);
-    for (auto& v : g.value) v.assign(n, Color());
+    g = empty_grid(ma);
+    const size_t n = g.area.size();
     if (n == 0) continue;
 
-    // Triangles by chart (ascending), so that each chart's coverage is summed on its own.
-    std::vector<uint32_t> tris = ma.triangles;
-    std::stable_sort(tris.begin(), tris.end(), [&](uint32_t a, uint32_t b) {
-      return atlas_.tri_chart[a] < atlas_.tri_chart[b];
-    });
-    // Pass 1: a texel belongs to the chart covering most of it (ties: the lower chart).
-    std::vector<double> best(n, 0), own(n, 0);
-    std::map<size_t, double> cover;
-    for (size_t i = 0; i < tris.size();) {
-      const uint32_t chart = atlas_.tri_chart[tris[i]];
-      cover.clear();
-      for (; i < tris.size() && atlas_.tri_chart[tris[i]] == chart; ++i)
-        for_each_piece(g, atlas_.tri_texel[tris[i]],
-                       [&](size_t t, const Piece& p) { cover[t] += p.area; });
-      for (const auto& [t, a] : cover)
-        if (a > best[t]) {
-          best[t] = a;
-          g.owner[t] = int32_t(chart);
-        }
-    }
+    const std::vector<uint32_t> tris = triangles_by_chart(atlas_, ma);
+    g.owner = texel_owners(g, atlas_, tris);
     // Pass 2: surface area, each piece to the texel of its own chart that receives its photons.
-    std::vector<double> area(n, 0);
+    std::vector<double> area(n, 0), own(n, 0);
     for (uint32_t ti : tris) {
       const int32_t chart = int32_t(atlas_.tri_chart[ti]);
       const auto& tt = atlas_.tri_texel[ti];
-      const double ta = texel_area(tt),
-                   wa = 0.5 * length(cross(scene.positions[scene.triangles[ti].v[1]] -
-                                               scene.positions[scene.triangles[ti].v[0]],
-                                           scene.positions[scene.triangles[ti].v[2]] -
-                                               scene.positions[scene.triangles[ti].v[0]]));
+      const double ta = texel_area(tt), wa = world_area(scene, ti);
       if (!(ta > 0) || !(wa > 0)) continue;
       const double ratio = wa / ta;  // m^2 per texel^2 on this triangle (the map is affine)
       for_each_piece(g, tt, [&](size_t t, const Piece& p) {
@@ -194,41 +433,7 @@ Lightmaps::Lightmaps(const SceneData& scene, const LightmapOptions& options) : o
       });
     }
     for (size_t t = 0; t < n; ++t) g.area[t] = float(area[t]);
-
-    // Validity: a texel covering at least min_coverage of itself (and each chart's best-covered
-    // texel) keeps its own estimate; the others pool with their best-covered valid neighbour.
-    std::map<int32_t, size_t> chart_best;
-    for (size_t t = 0; t < n; ++t) {
-      if (g.owner[t] < 0) continue;
-      auto [it, fresh] = chart_best.emplace(g.owner[t], t);
-      if (!fresh && own[t] > own[it->second]) it->second = t;
-    }
-    for (size_t t = 0; t < n; ++t)
-      if (g.owner[t] >= 0 && (own[t] >= options.min_coverage || chart_best[g.owner[t]] == t))
-        g.state[t] = texel_state::kValid;
-    for (int y = 0; y < g.height; ++y)
-      for (int x = 0; x < g.width; ++x) {
-        const size_t t = g.index(x, y);
-        if (g.owner[t] < 0 || g.state[t] == texel_state::kValid) continue;
-        std::optional<size_t> pick;
-        for (int r = 1; r <= 3 && !pick; ++r)
-          for (int dy = -r; dy <= r; ++dy)
-            for (int dx = -r; dx <= r; ++dx) {
-              int nx = x + dx, ny = y + dy;
-              if (nx < 0 || ny < 0 || nx >= g.width || ny >= g.height) continue;
-              size_t u = g.index(nx, ny);
-              if (g.owner[u] != g.owner[t] || g.state[u] != texel_state::kValid) continue;
-              if (!pick || own[u] > own[*pick]) pick = u;
-            }
-        if (pick) {
-          g.state[t] = texel_state::kMerged;
-          g.target[t] = uint32_t(*pick);
-        } else {
-          g.state[t] = texel_state::kValid;  // an isolated sliver: its own (noisy) estimate
-        }
-      }
-    for (size_t t = 0; t < n; ++t)
-      if (g.owner[t] >= 0) g.region_area[g.target[t]] += g.area[t];
+    mark_validity(g, own, options.min_coverage);
   }
 }
 
@@ -260,64 +465,14 @@ BakeStats Lightmaps::bake(std::span<const Photon> photons, std::span<const Photo
     const size_t texel = g.target[*t];
     const Photon& p = photons[i];
     const int side = dot(p.direction.decode_unnormalized(), tri_ng_[h.prim]) >= 0 ? 0 : 1;
-    const bool indirect = !(p.flags & (photon_flags::kDirect | photon_flags::kCaustic));
-    double* slot = &power[m][texel * 12];
-    for (int c = 0; c < 3; ++c) {
-      slot[(side * 2 + 0) * 3 + c] += p.power[c];
-      if (indirect) slot[(side * 2 + 1) * 3 + c] += p.power[c];
-    }
+    add_power(&power[m][texel * 12], p, side);
     ++st.photons;
   }
   const int r = options_.filter_radius;
-  for (size_t m = 0; m < grids_.size() && r > 0; ++m) {
-    // Box filter within each chart: power and area summed over the valid texels in reach.
-    LightmapGrid& g = grids_[m];
-    std::vector<double> filtered(power[m].size(), 0.0);
-    std::vector<double> area(g.area.size(), 0.0);
-    for (int y = 0; y < g.height; ++y)
-      for (int x = 0; x < g.width; ++x) {
-        const size_t t = g.index(x, y);
-        if (g.state[t] != texel_state::kValid) continue;
-        double a = 0;
-        for (int v = std::max(0, y - r); v <= std::min(g.height - 1, y + r); ++v)
-          for (int u = std::max(0, x - r); u <= std::min(g.width - 1, x + r); ++u) {
-            const size_t w = g.index(u, v);
-            if (g.state[w] != texel_state::kValid || g.owner[w] != g.owner[t]) continue;
-            a += g.region_area[w];
-            for (int k = 0; k < 12; ++k)
-              filtered[t * 12 + size_t(k)] += power[m][w * 12 + size_t(k)];
-          }
-        area[t] = a;
-      }
-    // Rescaled so that dividing by the texel's own region area below gives power / window area.
-    for (size_t t = 0; t < g.area.size(); ++t)
-      if (area[t] > 0)
-        for (int k = 0; k < 12; ++k) filtered[t * 12 + size_t(k)] *= g.region_area[t] / area[t];
-    power[m] = std::move(filtered);
-  }
+  for (size_t m = 0; m < grids_.size() && r > 0; ++m) power[m] = box_filter(grids_[m], power[m], r);
   for (size_t m = 0; m < grids_.size(); ++m) {
-    LightmapGrid& g = grids_[m];
-    const size_t n = g.area.size();
-    for (auto& v : g.value) std::fill(v.begin(), v.end(), Color());
-    for (size_t t = 0; t < n; ++t) {
-      if (g.state[t] == texel_state::kDilated) {  // an earlier bake's dilation
-        g.state[t] = texel_state::kEmpty;
-        g.owner[t] = -1;
-      }
-      if (g.state[t] != texel_state::kValid) continue;
-      const double a = g.region_area[t];
-      for (int l = 0; l < 4; ++l) {
-        Color e;
-        if (a > 0)
-          for (int c = 0; c < 3; ++c)
-            e[c] = float(power[m][t * 12 + size_t(l) * 3 + size_t(c)] / a);
-        g.value[l][t] = is_finite(e) ? e : Color();
-      }
-    }
-    for (size_t t = 0; t < n; ++t)
-      if (g.state[t] == texel_state::kMerged)
-        for (auto& v : g.value) v[t] = v[g.target[t]];
-    dilate(g);
+    set_irradiance(grids_[m], power[m]);
+    dilate(grids_[m]);
   }
   st.seconds = timer.seconds();
   return st;
@@ -330,43 +485,10 @@ void Lightmaps::dilate(LightmapGrid& g) const {
     bool changed = false;
     for (int y = 0; y < g.height; ++y)
       for (int x = 0; x < g.width; ++x) {
-        const size_t t = g.index(x, y);
-        if (before[t] != texel_state::kEmpty) continue;
-        // The chart with most filled neighbours (ties: the lower chart), and their mean.
-        int32_t chart = -1;
-        int count = 0;
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            int nx = x + dx, ny = y + dy;
-            if (nx < 0 || ny < 0 || nx >= g.width || ny >= g.height) continue;
-            size_t u = g.index(nx, ny);
-            if (before[u] == texel_state::kEmpty) continue;
-            int c = 0;
-            for (int ey = -1; ey <= 1; ++ey)
-              for (int ex = -1; ex <= 1; ++ex) {
-                int mx = x + ex, my = y + ey;
-                if (mx < 0 || my < 0 || mx >= g.width || my >= g.height) continue;
-                size_t w = g.index(mx, my);
-                if (before[w] != texel_state::kEmpty && owner[w] == owner[u]) ++c;
-              }
-            if (c > count || (c == count && owner[u] < chart)) {
-              count = c;
-              chart = owner[u];
-            }
-          }
-        if (chart < 0) continue;
-        Color sum[4];
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            int nx = x + dx, ny = y + dy;
-            if (nx < 0 || ny < 0 || nx >= g.width || ny >= g.height) continue;
-            size_t u = g.index(nx, ny);
-            if (before[u] == texel_state::kEmpty || owner[u] != chart) continue;
-            for (int l = 0; l < 4; ++l) sum[l] += g.value[l][u];
-          }
-        for (int l = 0; l < 4; ++l) g.value[l][t] = sum[l] / float(count);
-        g.owner[t] = chart;
-        g.state[t] = texel_state::kDilated;
+        if (before[g.index(x, y)] != texel_state::kEmpty) continue;
+        const DilationChoice choice = dilation_chart(g, before, owner, x, y);
+        if (choice.chart < 0) continue;
+        dilate_texel(g, before, owner, x, y, choice);
         changed = true;
       }
     if (!changed) break;
@@ -383,23 +505,7 @@ Color Lightmaps::irradiance(uint32_t prim, float b1, float b2, Vec3 toward,
   const int side = dot(toward, tri_ng_[prim]) >= 0 ? 0 : 1;
   const std::vector<Color>& v = g.value[side * 2 + int(layer)];
   const Vec2 p = texel_point(atlas_.tri_texel[prim], clamp(b1, 0, 1), clamp(b2, 0, 1));
-  // Bilinear over texel centres, restricted to filled texels of this chart, renormalised.
-  const float fx = p.x - 0.5f, fy = p.y - 0.5f;
-  const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
-  const float wx = fx - x0, wy = fy - y0;
-  Color sum;
-  float wsum = 0;
-  for (int dy = 0; dy <= 1; ++dy)
-    for (int dx = 0; dx <= 1; ++dx) {
-      int x = x0 + dx, y = y0 + dy;
-      if (x < 0 || y < 0 || x >= g.width || y >= g.height) continue;
-      size_t t = g.index(x, y);
-      if (g.owner[t] != chart || g.state[t] == texel_state::kEmpty) continue;
-      float w = (dx ? wx : 1 - wx) * (dy ? wy : 1 - wy);
-      sum += v[t] * w;
-      wsum += w;
-    }
-  if (wsum > 1e-6f) return sum / wsum;
+  if (std::optional<Color> c = bilinear(g, v, chart, p)) return *c;
   // Degenerate weights (a point exactly between texels of other charts): the home texel.
   std::optional<size_t> t = home(g, chart, p);
   return t && g.state[*t] != texel_state::kEmpty ? v[*t] : Color();
