@@ -28,6 +28,103 @@ constexpr float gamma_bound(int n) {
   return (n * eps) / (1 - n * eps);
 }
 
+/// Triangle t's precomputed shading data.
+TriangleData triangle_data(const SceneData& data, const Triangle& t) {
+  TriangleData d;
+  d.p0 = data.positions[t.v[0]];
+  d.e1 = data.positions[t.v[1]] - d.p0;
+  d.e2 = data.positions[t.v[2]] - d.p0;
+  Vec3 c = cross(d.e1, d.e2);
+  float len = length(c);
+  d.area = 0.5f * len;
+  d.ng = len > 0 ? c / len : Vec3(0, 0, 1);
+  d.material = t.material;
+  d.v[0] = t.v[0];
+  d.v[1] = t.v[1];
+  d.v[2] = t.v[2];
+  // Vertex normals that all equal the face normal interpolate to it: shade such
+  // triangles (the walls of most scenes) as flat and skip the interpolation.
+  d.has_normals = t.has_normals && !(len > 0 && data.normals[t.v[0]] == d.ng &&
+                                     data.normals[t.v[1]] == d.ng && data.normals[t.v[2]] == d.ng);
+  d.has_uvs = t.has_uvs;
+  d.has_colors = t.has_colors & !data.colors.empty();
+  return d;
+}
+
+/// Attaches the triangles (with the scene's vertex positions) to Embree scene `scene` as one
+/// committed triangle geometry.
+void attach_triangles(RTCDevice dev, RTCScene scene, const std::vector<Vec3>& positions,
+                      const std::vector<TriangleData>& tris) {
+  RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+      geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), positions.size()));
+  for (size_t i = 0; i < positions.size(); ++i) {
+    vb[3 * i] = positions[i].x;
+    vb[3 * i + 1] = positions[i].y;
+    vb[3 * i + 2] = positions[i].z;
+  }
+  auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
+      geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), tris.size()));
+  for (size_t i = 0; i < tris.size(); ++i)
+    for (int k = 0; k < 3; ++k) ib[3 * i + k] = tris[i].v[k];
+  rtcSetGeometryBuildQuality(geom, RTC_BUILD_QUALITY_HIGH);
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(scene, geom);
+  rtcReleaseGeometry(geom);
+}
+
+/// Vertex attribute c (0..2) of four lanes' triangles (vertex indices v[j]), zero for lanes
+/// outside `lanes`.
+simd::V3 lane_attribute3(const std::vector<Vec3>& a, const uint32_t* const v[4], uint32_t lanes,
+                         int c) {
+  static const Vec3 kZero3{};
+  const Vec3* p[4];
+  for (size_t j = 0; j < 4; ++j) p[j] = lanes >> j & 1u ? &a[v[j][c]] : &kZero3;
+  return simd::gather(*p[0], *p[1], *p[2], *p[3]);
+}
+
+/// Coordinate x or y of vertex attribute c (0..2) of four lanes' triangles, zero for lanes
+/// outside `lanes`.
+simd::F4 lane_attribute2(const std::vector<Vec2>& a, const uint32_t* const v[4], uint32_t lanes,
+                         int c, bool y) {
+  static const Vec2 kZero2{};
+  const Vec2* p[4];
+  for (size_t j = 0; j < 4; ++j) p[j] = lanes >> j & 1u ? &a[v[j][c]] : &kZero2;
+  return y ? simd::F4{p[0]->y, p[1]->y, p[2]->y, p[3]->y}
+           : simd::F4{p[0]->x, p[1]->x, p[2]->x, p[3]->x};
+}
+
+/// Four lanes' shading normals: the interpolated vertex normals of the lanes in `normals`
+/// (unit, on g's side) where they have a finite positive length, else the geometric normal g.
+simd::V3 lane_shading_normals(const std::vector<Vec3>& a, const uint32_t* const v[4],
+                              uint32_t normals, simd::F4 b0, simd::F4 b1, simd::F4 b2, simd::V3 g) {
+  using namespace simd;
+  const V3 nn = lane_attribute3(a, v, normals, 0) * b0 + lane_attribute3(a, v, normals, 1) * b1 +
+                lane_attribute3(a, v, normals, 2) * b2;
+  const F4 len = sqrt(dot(nn, nn));
+  const V3 unit = div(nn, len);
+  const I4 use = mask_of(normals) & (len > 0) & is_finite(len);
+  return select(use, select(dot(unit, g) < 0, neg(unit), unit), g);
+}
+
+/// Stores four lanes' texture coordinates at u and v (the lanes in `keep`): interpolated for
+/// the lanes in `uvs`, zero for the others.
+void store_lane_uvs(float* u, float* v, const std::vector<Vec2>& a, const uint32_t* const vi[4],
+                    uint32_t uvs, simd::F4 b0, simd::F4 b1, simd::F4 b2, simd::I4 keep) {
+  using namespace simd;
+  if (uvs == 0) {
+    store(u, splat(0.0f), keep);
+    store(v, splat(0.0f), keep);
+    return;
+  }
+  const I4 with = mask_of(uvs);
+  for (bool y : {false, true}) {
+    const F4 t = lane_attribute2(a, vi, uvs, 0, y) * b0 + lane_attribute2(a, vi, uvs, 1, y) * b1 +
+                 lane_attribute2(a, vi, uvs, 2, y) * b2;
+    store(y ? v : u, with ? t : splat(0.0f), keep);
+  }
+}
+
 }  // namespace
 
 RTCDevice Scene::device() {
@@ -53,25 +150,7 @@ Scene::Scene(SceneData data, Traversal traversal) : data_(std::move(data)) {
   tris_.reserve(data_.triangles.size());
   hit_tris_.reserve(data_.triangles.size());
   for (const Triangle& t : data_.triangles) {
-    TriangleData d;
-    d.p0 = data_.positions[t.v[0]];
-    d.e1 = data_.positions[t.v[1]] - d.p0;
-    d.e2 = data_.positions[t.v[2]] - d.p0;
-    Vec3 c = cross(d.e1, d.e2);
-    float len = length(c);
-    d.area = 0.5f * len;
-    d.ng = len > 0 ? c / len : Vec3(0, 0, 1);
-    d.material = t.material;
-    d.v[0] = t.v[0];
-    d.v[1] = t.v[1];
-    d.v[2] = t.v[2];
-    // Vertex normals that all equal the face normal interpolate to it: shade such
-    // triangles (the walls of most scenes) as flat and skip the interpolation.
-    d.has_normals =
-        t.has_normals && !(len > 0 && data_.normals[t.v[0]] == d.ng &&
-                           data_.normals[t.v[1]] == d.ng && data_.normals[t.v[2]] == d.ng);
-    d.has_uvs = t.has_uvs;
-    d.has_colors = t.has_colors & !data_.colors.empty();
+    const TriangleData d = triangle_data(data_, t);
     tris_.push_back(d);
     HitTriangle& h = hit_tris_.emplace_back();
     h.p0 = d.p0;
@@ -95,25 +174,7 @@ Scene::Scene(SceneData data, Traversal traversal) : data_(std::move(data)) {
   rtcSetSceneFlags(rtc_scene_,
                    traversal == Traversal::Robust ? RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_NONE);
   rtcSetSceneBuildQuality(rtc_scene_, RTC_BUILD_QUALITY_HIGH);
-  if (!tris_.empty()) {
-    RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                           RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                           data_.positions.size()));
-    for (size_t i = 0; i < data_.positions.size(); ++i) {
-      vb[3 * i] = data_.positions[i].x;
-      vb[3 * i + 1] = data_.positions[i].y;
-      vb[3 * i + 2] = data_.positions[i].z;
-    }
-    auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
-        geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), tris_.size()));
-    for (size_t i = 0; i < tris_.size(); ++i)
-      for (int k = 0; k < 3; ++k) ib[3 * i + k] = tris_[i].v[k];
-    rtcSetGeometryBuildQuality(geom, RTC_BUILD_QUALITY_HIGH);
-    rtcCommitGeometry(geom);
-    rtcAttachGeometry(rtc_scene_, geom);
-    rtcReleaseGeometry(geom);
-  }
+  if (!tris_.empty()) attach_triangles(dev, rtc_scene_, data_.positions, tris_);
   rtcCommitScene(rtc_scene_);
   lights_ = std::make_unique<LightSet>(data_, tris_, bounds_);
 }
@@ -259,8 +320,6 @@ void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h, size_t f
     // Each lane's triangle record (a zero record for lanes without a hit), read straight
     // into vectors, so that no vector is loaded from narrower stores just made.
     static const HitTriangle kNone{};
-    static const Vec3 kZero3{};
-    static const Vec2 kZero2{};
     const HitTriangle* tri[4];
     uint32_t hit = 0, normals = 0, uvs = 0;
     for (size_t j = 0; j < 4; ++j) {
@@ -282,17 +341,8 @@ void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h, size_t f
     auto field = [&](Vec3 HitTriangle::*f) {
       return gather(tri[0]->*f, tri[1]->*f, tri[2]->*f, tri[3]->*f);
     };
-    // Vertex attribute c of each lane's triangle, zero for lanes without the attribute.
-    auto attribute3 = [&](const std::vector<Vec3>& a, uint32_t lanes, int c) {
-      const Vec3* v[4];
-      for (size_t j = 0; j < 4; ++j) v[j] = lanes >> j & 1u ? &a[tri[j]->v[c]] : &kZero3;
-      return gather(*v[0], *v[1], *v[2], *v[3]);
-    };
-    auto attribute2 = [&](const std::vector<Vec2>& a, uint32_t lanes, int c, bool y) {
-      const Vec2* v[4];
-      for (size_t j = 0; j < 4; ++j) v[j] = lanes >> j & 1u ? &a[tri[j]->v[c]] : &kZero2;
-      return y ? F4{v[0]->y, v[1]->y, v[2]->y, v[3]->y} : F4{v[0]->x, v[1]->x, v[2]->x, v[3]->x};
-    };
+    // Each lane's vertex indices, for the vertex attributes.
+    const uint32_t* const vertices[4] = {tri[0]->v, tri[1]->v, tri[2]->v, tri[3]->v};
     const I4 keep = mask_of(hit);
     h.valid = (h.valid & ~(m << (first + o))) | (hit << (first + o));
     if (hit == 0) continue;
@@ -304,29 +354,10 @@ void Scene::fill_hits(const RTCRayHit8& rh, uint32_t mask, HitLanes& h, size_t f
     store(h.err + first + o, max_component(abs(q0) + abs(q1) + abs(q2)) * gamma_bound(7), keep);
     const V3 g = field(&HitTriangle::ng);
     store(h.ngx + first + o, h.ngy + first + o, h.ngz + first + o, g, keep);
-    V3 ns = g;
-    if (normals != 0) {
-      const std::vector<Vec3>& a = data_.normals;
-      const V3 nn = attribute3(a, normals, 0) * b0 + attribute3(a, normals, 1) * b1 +
-                    attribute3(a, normals, 2) * b2;
-      const F4 len = sqrt(dot(nn, nn));
-      const V3 unit = div(nn, len);
-      const I4 use = mask_of(normals) & (len > 0) & is_finite(len);
-      ns = select(use, select(dot(unit, g) < 0, neg(unit), unit), g);
-    }
+    const V3 ns =
+        normals != 0 ? lane_shading_normals(data_.normals, vertices, normals, b0, b1, b2, g) : g;
     store(h.nsx + first + o, h.nsy + first + o, h.nsz + first + o, ns, keep);
-    if (uvs != 0) {
-      const std::vector<Vec2>& a = data_.uvs;
-      const I4 with = mask_of(uvs);
-      for (bool y : {false, true}) {
-        const F4 t = attribute2(a, uvs, 0, y) * b0 + attribute2(a, uvs, 1, y) * b1 +
-                     attribute2(a, uvs, 2, y) * b2;
-        store(y ? h.v + first + o : h.u + first + o, with ? t : splat(0.0f), keep);
-      }
-    } else {
-      store(h.u + first + o, splat(0.0f), keep);
-      store(h.v + first + o, splat(0.0f), keep);
-    }
+    store_lane_uvs(h.u + first + o, h.v + first + o, data_.uvs, vertices, uvs, b0, b1, b2, keep);
   }
   if (normal_maps_) normal_map_lanes(mask, h, first);
 }
