@@ -1,6 +1,7 @@
 // The caustic command: subcommands parse flags into options and call the library.
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "app/common.h"
@@ -37,6 +38,19 @@ const char* kTopHelp =
     "(scenes/cornell-box) is used. caustic --help prints this text, caustic --version\n"
     "the version and the git commit it was built from.\n";
 
+using Command = int (*)(const std::vector<std::string>&);
+
+/// The subcommand named `name`, or nullptr.
+Command find_command(const std::string& name) {
+  static const std::pair<const char*, Command> kCommands[] = {
+      {"render", cmd_render}, {"maps", cmd_maps},       {"bake", cmd_bake},
+      {"study", cmd_study},   {"inspect", cmd_inspect}, {"compare", cmd_compare},
+      {"merge", cmd_merge},   {"flags", cmd_flags}};
+  for (const auto& [n, command] : kCommands)
+    if (name == n) return command;
+  return nullptr;
+}
+
 int run(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
@@ -49,14 +63,7 @@ int run(int argc, char** argv) {
   }
   std::string command = args[0];
   args.erase(args.begin());
-  if (command == "render") return cmd_render(args);
-  if (command == "maps") return cmd_maps(args);
-  if (command == "bake") return cmd_bake(args);
-  if (command == "study") return cmd_study(args);
-  if (command == "inspect") return cmd_inspect(args);
-  if (command == "compare") return cmd_compare(args);
-  if (command == "merge") return cmd_merge(args);
-  if (command == "flags") return cmd_flags(args);
+  if (Command c = find_command(command)) return c(args);
   throw UsageError("unknown command '" + command +
                    "' (expected: render, maps, merge, inspect, bake, study, compare or flags; see "
                    "caustic --help)");
