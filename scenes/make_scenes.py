@@ -327,14 +327,9 @@ def cornell_box():
 
 def furnace(albedo):
     name = "furnace-%g" % albedo
-    g = Gltf(name, "closed sphere, albedo %g, emission 1, inward-facing: radiance 1/(1-a) = %g"
-             % (albedo, 1 / (1 - albedo)))
-    m = g.material("furnace", (albedo,) * 3, metallic=0.0, roughness=1.0, emissive=(1.0, 1.0, 1.0))
-    points, tris = uv_sphere(40, 20, inward=True)
-    prim = {"attributes": {"POSITION": g.vec3s(points)}, "mode": 4,
-            "indices": g.indices(tris), "material": m}
-    g.node("sphere", mesh=g.mesh("sphere", [prim]))
-    g.camera("camera", (0.0, 0.0, 0.0), 1.2)
+    g = furnace_doc(name, albedo,
+                    "closed sphere, albedo %g, emission 1, inward-facing: radiance 1/(1-a) = %g"
+                    % (albedo, 1 / (1 - albedo)))
     g.write(os.path.join(ROOT, "scenes", name))
 
 

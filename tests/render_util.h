@@ -2,6 +2,7 @@
 // point (the one `caustic render` uses), and reduce images to statistics.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,17 @@ inline RenderResult render_scene(const Scene& scene, const Camera& cam, int w, i
   opt.quiet = true;
   PerspectiveCamera camera(cam, w, h);
   return render(scene, camera, opt);
+}
+
+/// A shipped scene (scene_path) loaded, with its first camera.
+struct Loaded {
+  Camera cam;
+  std::unique_ptr<Scene> scene;
+};
+inline Loaded load(const std::string& name) {
+  SceneData data = load_gltf(scene_path(name));
+  Camera cam = data.cameras.front();
+  return {cam, std::make_unique<Scene>(std::move(data))};
 }
 
 /// Mean of channel c over a block of pixels.

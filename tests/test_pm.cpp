@@ -33,15 +33,8 @@ namespace {
 
 using test::render_scene;
 
-struct Loaded {
-  Camera cam;
-  std::unique_ptr<Scene> scene;
-};
-Loaded load(const std::string& name) {
-  SceneData data = load_gltf(test::scene_path(name));
-  Camera cam = data.cameras.front();
-  return {cam, std::make_unique<Scene>(std::move(data))};
-}
+using test::load;
+using test::Loaded;
 
 RenderOptions pm_options(uint64_t photons, uint32_t theta, uint32_t phi, uint32_t spp,
                          uint64_t seed) {

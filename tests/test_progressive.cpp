@@ -72,15 +72,8 @@ TEST(ProgressiveStats, UpdateByHand) {
 // ---------------------------------------------------------------------------------------
 // Renders
 
-struct Loaded {
-  Camera cam;
-  std::unique_ptr<Scene> scene;
-};
-Loaded load(const std::string& name) {
-  SceneData data = load_gltf(test::scene_path(name));
-  Camera cam = data.cameras.front();
-  return {cam, std::make_unique<Scene>(std::move(data))};
-}
+using test::load;
+using test::Loaded;
 
 using test::film_mean;
 using test::stat;
