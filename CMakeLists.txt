@@ -55,10 +55,13 @@ target_include_directories(caustic_core PUBLIC ${CMAKE_SOURCE_DIR})
 caustic_library(caustic_photon photon caustic_core flann::flann_cpp)
 # lightmaps/: atlas, texel baking, filtering.
 caustic_library(caustic_lightmaps lightmaps caustic_core caustic_photon)
+# radiosity/: elements on the lightmap texels, form factors, links, solvers.
+caustic_library(caustic_radiosity radiosity caustic_core caustic_lightmaps)
 # scenes/: the glTF loader and the scene analysis (its pilot shoots photons).
 caustic_library(caustic_scenes scenes caustic_core caustic_photon TinyGLTF::TinyGLTF)
 # passes/: one render pass per file.
-caustic_library(caustic_passes passes caustic_core caustic_photon caustic_lightmaps caustic_scenes)
+caustic_library(caustic_passes passes caustic_core caustic_photon caustic_lightmaps caustic_radiosity
+                caustic_scenes)
 # study/: the bias-and-variance suite (caustic study), driving passes through render().
 caustic_library(caustic_study study caustic_passes caustic_scenes)
 

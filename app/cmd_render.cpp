@@ -74,6 +74,8 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   opt.pm = parse_pm_options(args);
   if (args.has("--gather-source") && opt.method != Method::Pm)
     throw UsageError("--gather-source applies to --method pm only");
+  reject_radiosity_flags(args, opt.method == Method::Radiosity, "--method radiosity");
+  if (opt.method == Method::Radiosity) opt.radiosity = parse_radiosity_options(args);
   return opt;
 }
 
@@ -86,7 +88,8 @@ std::vector<std::string_view> render_flag_names() {
                {"--preview", "--stats", "--aov"},
                pm_flag_names(),
                map_mode_flag_names(),
-               lightmap_flag_names()});
+               lightmap_flag_names(),
+               radiosity_flag_names()});
 }
 
 int cmd_render(const std::vector<std::string>& argv) {
@@ -114,6 +117,10 @@ int cmd_render(const std::vector<std::string>& argv) {
 
   LoadedScene loaded = load_scene(common);
   const Scene& scene = *loaded.scene;
+  if (opt.method == Method::Radiosity && !radiosity::has_diffuse_surface(scene.data()))
+    throw UsageError(common.scene +
+                     ": the scene has no diffuse surface (every surface is an ideal mirror or "
+                     "glass), so radiosity has no patches");
   if (scene.lights().empty())
     std::fprintf(stderr,
                  "caustic: warning: %s: the scene has no light of non-zero power; the image "

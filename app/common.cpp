@@ -125,6 +125,56 @@ LightmapOptions parse_lightmap_options(const cli::Args& args, int filter) {
   return o;
 }
 
+RadiosityOptions parse_radiosity_options(const cli::Args& args) {
+  RadiosityOptions o;
+  o.solver =
+      parse_choice("--radiosity-solver",
+                   args.text("--radiosity-solver", std::string(radiosity::solver_name(o.solver))),
+                   radiosity::parse_solver);
+  if (auto t = args.get("--radiosity-tolerance")) {
+    char* end = nullptr;
+    const double v = std::strtod(t->c_str(), &end);
+    if (t->empty() || *end != 0 || !(v > 0) || !(v < 1))
+      throw UsageError("--radiosity-tolerance: expected a number in (0, 1), got '" + *t + "'");
+    o.tolerance = v;
+  }
+  o.max_iterations = static_cast<uint32_t>(
+      count_flag(args, "--radiosity-iterations", o.max_iterations, 1, 1000000));
+  o.time_budget = args.real("--radiosity-time", 0, 1e-3, 1e7);
+  if (auto h = args.get("--hierarchical")) {
+    if (*h != "on" && *h != "off")
+      throw UsageError("--hierarchical: expected on or off, got '" + *h + "'");
+    o.hierarchical = *h == "on";
+  }
+  if (auto r = args.get("--radiosity-refine")) {
+    char* end = nullptr;
+    const double v = std::strtod(r->c_str(), &end);
+    if (r->empty() || *end != 0 || !(v > 0) || !(v < 1))
+      throw UsageError("--radiosity-refine: expected a number in (0, 1), got '" + *r + "'");
+    o.refine = v;
+  }
+  if (auto d = args.get("--radiosity-direct")) {
+    if (*d != "trace" && *d != "lightmap")
+      throw UsageError("--radiosity-direct: expected trace or lightmap, got '" + *d + "'");
+    o.direct_from_lightmap = *d == "lightmap";
+  }
+  if (args.has("--lightmap-filter"))
+    throw UsageError("--lightmap-filter: radiosity lightmaps are not noisy and are never filtered");
+  o.lightmap = parse_lightmap_options(args, 0);
+  try {
+    o.validate();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  return o;
+}
+
+void reject_radiosity_flags(const cli::Args& args, bool used, const std::string& why) {
+  if (used) return;
+  for (std::string_view f : radiosity_flag_names())
+    if (args.has(std::string(f))) throw UsageError(std::string(f) + " applies to " + why + " only");
+}
+
 MapModes parse_map_modes(const cli::Args& args, Method method) {
   const bool maps = uses_photon_maps(method);
   MapModes m;

@@ -80,6 +80,20 @@ inline const std::vector<std::string_view>& lightmap_flag_names() {
   return n;
 }
 
+/// The radiosity flags (--radiosity-solver, --radiosity-tolerance, --radiosity-iterations,
+/// --radiosity-time, --hierarchical, --radiosity-refine, --radiosity-direct) and the lightmap
+/// density flags as validated options. --lightmap-filter is a usage error: radiosity values
+/// are not noisy.
+RadiosityOptions parse_radiosity_options(const cli::Args& args);
+inline const std::vector<std::string_view>& radiosity_flag_names() {
+  static const std::vector<std::string_view> n = {
+      "--radiosity-solver", "--radiosity-tolerance", "--radiosity-iterations", "--radiosity-time",
+      "--hierarchical",     "--radiosity-refine",    "--radiosity-direct"};
+  return n;
+}
+/// Usage error when a radiosity flag is given but `used` is false (`why`: what would use them).
+void reject_radiosity_flags(const cli::Args& args, bool used, const std::string& why);
+
 /// The `auto|on|off` map flags (--caustic-map, --global-map, --shadow-map,
 /// --irradiance-cache, --lightmaps), validated: an explicit on/off for a method that cannot
 /// use that map is a usage error.

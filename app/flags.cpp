@@ -25,6 +25,7 @@ std::vector<FlagDef> make_table() {
   const PhotonMappingOptions& pm = r.pm;
   const LightmapOptions lm = default_render_lightmap();
   const AnalysisOptions ao;
+  const RadiosityOptions ro;
   std::string methods;
   for (const MethodInfo& m : caustic::methods())
     methods +=
@@ -182,6 +183,37 @@ std::vector<FlagDef> make_table() {
        "lightmap box filter radius in texels within each chart, 0..8",
        std::to_string(lm.filter_radius),
        {{"maps", "0", "the dumps show the raw texels"}}},
+      // ---- radiosity (docs/radiosity.md)
+      {"--solver", "", "photons|radiosity",
+       "what fills the lightmaps: the global photon map, or a radiosity solution on the texels "
+       "(then the --radiosity-* flags and --hierarchical apply)",
+       "photons"},
+      {"--radiosity-solver", "", "jacobi|gauss-seidel|shooting",
+       "radiosity: Jacobi or Gauss-Seidel gathering, or Southwell shooting (progressive "
+       "refinement, with the ambient term when stopped early)",
+       std::string(radiosity::solver_name(ro.solver))},
+      {"--radiosity-tolerance", "", "R",
+       "radiosity: stop when the residual (unshot power over emitted power) is at most R, in "
+       "(0, 1)",
+       num(ro.tolerance)},
+      {"--radiosity-iterations", "", "N", "radiosity: most solver iterations per solve, 1..1000000",
+       num(uint64_t(ro.max_iterations))},
+      {"--radiosity-time", "", "SECONDS",
+       "radiosity: wall-clock budget of each solve in seconds, > 0 (it stops at the end of the "
+       "iteration that spends it)",
+       "none"},
+      {"--hierarchical", "", "on|off",
+       "radiosity: hierarchical links refined by the BF oracle with push-pull (Hanrahan et al. "
+       "1991), or off: the full matrix of all texel pairs (O(n^2))",
+       ro.hierarchical ? "on" : "off"},
+      {"--radiosity-refine", "", "EPS",
+       "radiosity: hierarchical links are split while they carry more than EPS of the emitted "
+       "power, in (0, 1)",
+       num(ro.refine)},
+      {"--radiosity-direct", "", "trace|lightmap",
+       "radiosity: direct light by next-event estimation at every pixel (trace) or read from the "
+       "lightmaps with the indirect light",
+       ro.direct_from_lightmap ? "lightmap" : "trace"},
       // ---- inspect
       {"--eye-rays", "", "N", "pilot camera rays, 1..16777216 (k, M allowed)",
        num(uint64_t(ao.eye_rays))},

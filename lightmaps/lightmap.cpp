@@ -323,6 +323,28 @@ BakeStats Lightmaps::bake(std::span<const Photon> photons, std::span<const Photo
   return st;
 }
 
+void Lightmaps::set_texels(const std::vector<std::array<std::vector<Color>, 4>>& values) {
+  if (values.size() != grids_.size())
+    throw std::invalid_argument("set_texels: one set of values per mesh is needed");
+  for (size_t m = 0; m < grids_.size(); ++m) {
+    LightmapGrid& g = grids_[m];
+    for (size_t l = 0; l < 4; ++l)
+      if (values[m][l].size() != g.area.size())
+        throw std::invalid_argument("set_texels: one value per texel is needed");
+    for (size_t t = 0; t < g.area.size(); ++t) {
+      if (g.state[t] == texel_state::kDilated) {  // an earlier bake's dilation
+        g.state[t] = texel_state::kEmpty;
+        g.owner[t] = -1;
+      }
+      for (size_t l = 0; l < 4; ++l) {
+        const Color v = values[m][l][t];
+        g.value[l][t] = g.state[t] != texel_state::kEmpty && is_finite(v) ? v : Color();
+      }
+    }
+    dilate(g);
+  }
+}
+
 void Lightmaps::dilate(LightmapGrid& g) const {
   for (int pass = 0; pass < options_.dilation; ++pass) {
     const std::vector<uint8_t> before = g.state;

@@ -6,6 +6,7 @@
 // that bilinear lookups read only texels of the query's own chart. See docs/lightmaps.md.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -77,6 +78,13 @@ class Lightmaps {
   /// turns power into irradiance and dilates. `hits` is parallel to `photons`. Replaces any
   /// earlier bake.
   BakeStats bake(std::span<const Photon> photons, std::span<const PhotonHit> hits);
+
+  /// Sets the texels from another solver than photon baking (radiosity): values[m][side * 2 +
+  /// layer] holds an irradiance (W/m^2) for every texel of mesh m's grid; the texels a chart
+  /// covers (valid or merged) keep their own value and the empty ones around charts are filled
+  /// by dilation, as after bake(). Replaces any earlier bake. Throws std::invalid_argument when
+  /// the sizes do not match the grids.
+  void set_texels(const std::vector<std::array<std::vector<Color>, 4>>& values);
 
   /// Bilinearly interpolated irradiance (W/m^2) at barycentrics (b1, b2) of triangle `prim`,
   /// on the side of the surface `toward` points to, from texels of that triangle's chart only.

@@ -13,11 +13,13 @@
 namespace caustic {
 
 class PhotonMapping;
+class Lightmaps;
 
 struct EstimatorContext {
   const Scene& scene;
   const RenderOptions& options;
-  const PhotonMapping* pm = nullptr;  // the maps and cache of pm / pm-direct (passes/pm.h)
+  const PhotonMapping* pm = nullptr;     // the maps and cache of pm / pm-direct (passes/pm.h)
+  const Lightmaps* radiosity = nullptr;  // radiosity's solution (passes/radiosity.h)
 };
 
 /// One camera sample: the sampler sample it is, its camera ray and that ray's closest hit
@@ -71,6 +73,12 @@ Color path_li_one(const Scene& scene, const RenderOptions& options, const Camera
 /// as packets too. Each sample's radiance is what path_li_one computes for it.
 void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler,
              RayCounts& rays);
+
+/// L [D] S* E as whitted, with the indirect diffuse light at each diffuse hit read from the
+/// radiosity lightmaps in ctx.radiosity (and the direct light too with
+/// RadiosityOptions::direct_from_lightmap; passes/radiosity.cpp).
+void radiosity_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler,
+                  RayCounts& rays);
 
 /// pm, pm-direct and lightmap: the per-sample estimator is PhotonMapping::li (passes/pm.h),
 /// because it also reports components for the film layers and counters.

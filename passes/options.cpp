@@ -11,7 +11,7 @@ namespace {
 
 using std::invalid_argument;
 
-constexpr std::array<MethodInfo, 7> kMethods = {{
+constexpr std::array<MethodInfo, 8> kMethods = {{
     {Method::Raycast, "raycast", "L D E: emission and direct light at the first hit", false, false},
     {Method::Whitted, "whitted", "L [D] S* E: direct light, recursion through ideal specular",
      false, false},
@@ -25,6 +25,9 @@ constexpr std::array<MethodInfo, 7> kMethods = {{
     {Method::PmDirect, "pm-direct", "photon mapping with the global map read at the first hit",
      true, false},
     {Method::Lightmap, "lightmap", "pm-direct with indirect light from lightmaps", true, false},
+    {Method::Radiosity, "radiosity",
+     "L [D] S* E with indirect diffuse light from a radiosity solution on the lightmap texels",
+     false, false},
 }};
 
 }  // namespace
@@ -191,6 +194,7 @@ void RenderOptions::validate() const {
     throw invalid_argument("fractional_threshold must lie in (0, 1)");
   sampler_kind_name(sampler);  // throws for an invalid kind
   if (uses_photon_maps(method)) pm.validate();
+  if (method == Method::Radiosity) radiosity.validate();
 }
 
 }  // namespace caustic

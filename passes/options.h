@@ -18,10 +18,11 @@
 #include "passes/irradiance_cache.h"
 #include "photon/density.h"
 #include "photon/shoot.h"
+#include "radiosity/radiosity.h"
 
 namespace caustic {
 
-enum class Method { Raycast, Whitted, Path, Light, Pm, PmDirect, Lightmap };
+enum class Method { Raycast, Whitted, Path, Light, Pm, PmDirect, Lightmap, Radiosity };
 
 /// What each method is and what it can use.
 struct MethodInfo {
@@ -86,6 +87,10 @@ inline LightmapOptions default_render_lightmap() {
   return o;
 }
 
+/// Radiosity (`radiosity`; docs/radiosity.md): its solver, stopping rules, links, and the
+/// atlas of its patches (the lightmap texels).
+using RadiosityOptions = radiosity::RadiosityOptions;
+
 /// Photon mapping (`pm`, `pm-direct`, `lightmap`; see docs/pm.md). A zero max_radius means
 /// "from the scene" (default_search_radius).
 struct PhotonMappingOptions {
@@ -140,9 +145,10 @@ struct RenderOptions {
   SamplerKind sampler = SamplerKind::Sobol;
   uint64_t seed = 0;
   FilmLayers layers;
-  bool quiet = false;       // no progress bar
-  PhotonMappingOptions pm;  // photon-mapping methods only
-  void validate() const;    // throws std::invalid_argument naming the field
+  bool quiet = false;          // no progress bar
+  PhotonMappingOptions pm;     // photon-mapping methods only
+  RadiosityOptions radiosity;  // radiosity only
+  void validate() const;       // throws std::invalid_argument naming the field
 };
 
 }  // namespace caustic

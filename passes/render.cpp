@@ -13,6 +13,7 @@
 #include "passes/estimators.h"
 #include "passes/pass.h"
 #include "passes/pm.h"
+#include "passes/radiosity.h"
 
 namespace caustic {
 
@@ -48,6 +49,8 @@ PacketEstimator estimator_for(Method m) {
       return whitted_li;
     case Method::Path:
       return path_li;
+    case Method::Radiosity:
+      return radiosity_li;
     case Method::Light:
     case Method::Pm:
     case Method::PmDirect:
@@ -77,11 +80,11 @@ struct Round {
 class Driver {
  public:
   Driver(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options,
-         const PhotonMapping* pm)
+         const PhotonMapping* pm, const Lightmaps* radiosity = nullptr)
       : scene_(scene),
         camera_(camera),
         options_(options),
-        ctx_{scene, options, pm},
+        ctx_{scene, options, pm, radiosity},
         tiles_(make_tiles(camera.width(), camera.height())),
         proto_(make_sampler(options.sampler, options.seed, std::max<uint32_t>(options.spp, 1))),
         samplers_([this] { return proto_->clone(); }) {}
@@ -234,11 +237,15 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
   Timer timer;
   std::string label(method_name(options.method));
   const bool photon_mapping = uses_photon_maps(options.method);
-  if (photon_mapping) result.stats.add_text("method", label);  // first, as for every method
+  const bool prepass = photon_mapping || options.method == Method::Radiosity;
+  if (prepass) result.stats.add_text("method", label);  // first, as for every method
   std::unique_ptr<PhotonMapping> pm;
   if (photon_mapping)
     pm = std::make_unique<PhotonMapping>(scene, camera, options, result.stats, &result.film);
-  Driver driver(scene, camera, options, pm.get());
+  std::optional<RadiosityLightmaps> rad;
+  if (options.method == Method::Radiosity)
+    rad = radiosity_lightmaps(scene, options.radiosity, result.stats, options.quiet);
+  Driver driver(scene, camera, options, pm.get(), rad ? &rad->maps : nullptr);
   Timer image_timer;
   if (options.time_budget > 0) {
     Progress progress(label, options.time_budget, options.quiet);
@@ -272,7 +279,7 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
     st.add_seconds("pm: gathering (image pass)", image_timer.seconds());
     pm->add_image_stats(st, result.rays, driver.pm_counters());
   } else {
-    st.add_text("method", label);
+    if (!prepass) st.add_text("method", label);
     if (options.method == Method::Path) {
       st.add_text("strategy", std::string(strategy_name(options.strategy)),
                   "direct-light strategy");

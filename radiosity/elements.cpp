@@ -1,0 +1,445 @@
+// Radiosity elements: cell trees over the lightmap charts (see radiosity/elements.h).
+#include "radiosity/elements.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+namespace caustic::radiosity {
+
+namespace {
+
+struct P2 {
+  double x = 0, y = 0;
+};
+struct D3 {
+  double x = 0, y = 0, z = 0;
+};
+D3 d3(Vec3 v) { return {v.x, v.y, v.z}; }
+Vec3 f3(D3 v) { return Vec3(float(v.x), float(v.y), float(v.z)); }
+D3 operator+(D3 a, D3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+D3 operator-(D3 a, D3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+D3 operator*(D3 a, double s) { return {a.x * s, a.y * s, a.z * s}; }
+double ddot(D3 a, D3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+D3 dcross(D3 a, D3 b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+double dlen(D3 a) { return std::sqrt(ddot(a, a)); }
+
+/// A polygon in texel space, part of one triangle.
+struct TexPiece {
+  std::array<P2, 10> v;
+  int n = 0;
+  uint32_t tri = 0;
+};
+
+double signed_area(const P2* v, int n) {
+  double a = 0;
+  for (int i = 0; i < n; ++i) {
+    const P2 p = v[i], q = v[(i + 1) % n];
+    a += p.x * q.y - q.x * p.y;
+  }
+  return 0.5 * a;
+}
+
+P2 centroid(const P2* v, int n) {
+  double a2 = 0, cx = 0, cy = 0;
+  for (int i = 0; i < n; ++i) {
+    const P2 p = v[i], q = v[(i + 1) % n];
+    const double c = p.x * q.y - q.x * p.y;
+    a2 += c;
+    cx += (p.x + q.x) * c;
+    cy += (p.y + q.y) * c;
+  }
+  if (a2 == 0) return v[0];
+  return {cx / (3 * a2), cy / (3 * a2)};
+}
+
+/// Sutherland-Hodgman clipping of a convex polygon to [x0, x1] x [y0, y1]; returns the
+/// corner count written to `out` (at most n + 4).
+int clip_rect(const TexPiece& in, double x0, double y0, double x1, double y1, TexPiece& out) {
+  std::array<P2, 10> a = in.v, b;
+  int n = in.n;
+  const double bound[4] = {x0, x1, y0, y1};
+  for (int side = 0; side < 4 && n > 0; ++side) {
+    const bool use_x = side < 2;
+    const double s = side % 2 == 0 ? 1.0 : -1.0, at = bound[side];
+    auto dist = [&](P2 p) { return s * ((use_x ? p.x : p.y) - at); };
+    int m = 0;
+    for (int i = 0; i < n && m < 9; ++i) {
+      const P2 p = a[size_t(i)], q = a[size_t((i + 1) % n)];
+      const double dp = dist(p), dq = dist(q);
+      if (dp >= 0) b[size_t(m++)] = p;
+      if ((dp >= 0) != (dq >= 0) && m < 10) {
+        const double t = dp / (dp - dq);
+        b[size_t(m++)] = {p.x + t * (q.x - p.x), p.y + t * (q.y - p.y)};
+      }
+    }
+    a = b;
+    n = m;
+  }
+  out.v = a;
+  out.n = n;
+  out.tri = in.tri;
+  return n;
+}
+
+/// Whether texel point p lies in the convex polygon (either winding; edges included).
+bool contains(const TexPiece& t, P2 p) {
+  int sign = 0;
+  for (int i = 0; i < t.n; ++i) {
+    const P2 a = t.v[size_t(i)], b = t.v[size_t((i + 1) % t.n)];
+    const double c = (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+    if (std::fabs(c) < 1e-12) continue;
+    const int s = c > 0 ? 1 : -1;
+    if (sign != 0 && s != sign) return false;
+    sign = s;
+  }
+  return true;
+}
+
+/// The affine map of one triangle from texel space to world space.
+struct TriMap {
+  P2 t0;
+  double m[2][2] = {{0, 0}, {0, 0}};  // texel offset -> barycentrics (b1, b2)
+  D3 w0, e1, e2;
+  double ratio = 0;  // world m^2 per texel^2
+  bool ok = false;
+  D3 world(P2 p) const {
+    const double dx = p.x - t0.x, dy = p.y - t0.y;
+    const double b1 = m[0][0] * dx + m[0][1] * dy, b2 = m[1][0] * dx + m[1][1] * dy;
+    return w0 + e1 * b1 + e2 * b2;
+  }
+  P2 barycentric(P2 p) const {
+    const double dx = p.x - t0.x, dy = p.y - t0.y;
+    return {m[0][0] * dx + m[0][1] * dy, m[1][0] * dx + m[1][1] * dy};
+  }
+};
+
+TriMap make_map(const SceneData& s, const LightmapAtlas& atlas, uint32_t tri) {
+  TriMap map;
+  const auto& t = atlas.tri_texel[tri];
+  const Triangle& tr = s.triangles[tri];
+  map.t0 = {t[0].x, t[0].y};
+  const double ax = double(t[1].x) - t[0].x, ay = double(t[1].y) - t[0].y;
+  const double bx = double(t[2].x) - t[0].x, by = double(t[2].y) - t[0].y;
+  const double det = ax * by - bx * ay;
+  map.w0 = d3(s.positions[tr.v[0]]);
+  map.e1 = d3(s.positions[tr.v[1]]) - map.w0;
+  map.e2 = d3(s.positions[tr.v[2]]) - map.w0;
+  const double world = 0.5 * dlen(dcross(map.e1, map.e2));
+  if (!(std::fabs(det) > 1e-18) || !(world > 0) || !std::isfinite(world)) return map;
+  map.m[0][0] = by / det;
+  map.m[0][1] = -bx / det;
+  map.m[1][0] = -ay / det;
+  map.m[1][1] = ax / det;
+  map.ratio = world / (0.5 * std::fabs(det));
+  map.ok = true;
+  return map;
+}
+
+struct Rect {
+  int x0, y0, x1, y1;
+};
+
+/// The representative point of a set of world pieces: their area centroid when it lies on
+/// one of them, else the centroid of the piece nearest to it.
+struct Rep {
+  D3 p;
+  Vec3 n;
+};
+
+bool inside(const Piece& pc, D3 p) {
+  const D3 n = d3(pc.normal);
+  const D3 a0 = d3(pc.v[0]);
+  if (std::fabs(ddot(p - a0, n)) > 1e-6 * (1 + dlen(a0))) return false;
+  for (uint32_t i = 0; i < pc.count; ++i) {
+    const D3 a = d3(pc.v[i]), b = d3(pc.v[(i + 1) % pc.count]);
+    if (ddot(dcross(b - a, p - a), n) < -1e-9 * (1 + ddot(b - a, b - a))) return false;
+  }
+  return true;
+}
+
+D3 piece_centroid(const Piece& pc) {
+  D3 sum;
+  double area = 0;
+  const D3 a = d3(pc.v[0]);
+  for (uint32_t i = 1; i + 1 < pc.count; ++i) {
+    const D3 b = d3(pc.v[i]), c = d3(pc.v[i + 1]);
+    const double t = 0.5 * dlen(dcross(b - a, c - a));
+    sum = sum + (a + b + c) * (t / 3);
+    area += t;
+  }
+  return area > 0 ? sum * (1 / area) : a;
+}
+
+Rep representative(std::span<const Piece> pieces) {
+  D3 sum;
+  double area = 0;
+  for (const Piece& pc : pieces) {
+    sum = sum + piece_centroid(pc) * pc.area;
+    area += pc.area;
+  }
+  const D3 c = area > 0 ? sum * (1 / area) : piece_centroid(pieces[0]);
+  double best = 1e300;
+  Rep rep{c, pieces[0].normal};
+  for (const Piece& pc : pieces) {
+    if (inside(pc, c)) return {c, pc.normal};
+    const D3 pcc = piece_centroid(pc);
+    const double d = ddot(pcc - c, pcc - c);
+    if (d < best) {
+      best = d;
+      rep = {pcc, pc.normal};
+    }
+  }
+  return rep;
+}
+
+float point_error(D3 p) {
+  const double m = std::max({std::fabs(p.x), std::fabs(p.y), std::fabs(p.z)});
+  return float(m * 0x1p-20 + 1e-12);
+}
+
+}  // namespace
+
+bool has_diffuse_surface(const SceneData& scene) {
+  for (const Triangle& t : scene.triangles)
+    if (t.material < scene.materials.size() && !scene.materials[t.material].is_specular())
+      return true;
+  return false;
+}
+
+struct Elements::Builder {
+  const Scene& scene;
+  const SceneData& data;
+  const LightmapAtlas& atlas;
+  int per_side;
+  Elements& out;
+  std::vector<TriMap> maps;
+  std::vector<Rep> reps;  // by cell
+  uint32_t mesh = 0, chart = 0;
+
+  Builder(const Scene& sc, const Lightmaps& lm, int ps, Elements& o)
+      : scene(sc), data(sc.data()), atlas(lm.atlas()), per_side(ps), out(o) {
+    maps.resize(data.triangles.size());
+    for (uint32_t t = 0; t < data.triangles.size(); ++t)
+      if (atlas.tri_chart[t] != kNoChart) maps[t] = make_map(data, atlas, t);
+  }
+
+  /// The chart's triangles clipped to rectangle r (texel space), parts of positive area.
+  std::vector<TexPiece> clip(const Rect& r, std::span<const uint32_t> tris) const {
+    std::vector<TexPiece> pieces;
+    for (uint32_t t : tris) {
+      TexPiece in, o;
+      in.tri = t;
+      in.n = 3;
+      for (int k = 0; k < 3; ++k)
+        in.v[size_t(k)] = {atlas.tri_texel[t][size_t(k)].x, atlas.tri_texel[t][size_t(k)].y};
+      if (clip_rect(in, r.x0, r.y0, r.x1, r.y1, o) >= 3 &&
+          std::fabs(signed_area(o.v.data(), o.n)) * maps[t].ratio > 1e-14)
+        pieces.push_back(o);
+    }
+    return pieces;
+  }
+
+  Piece world_piece(const TexPiece& tp) const {
+    const TriMap& m = maps[tp.tri];
+    Piece pc;
+    pc.triangle = tp.tri;
+    pc.count = uint32_t(std::min(tp.n, 7));
+    for (uint32_t i = 0; i < pc.count; ++i) pc.v[i] = f3(m.world(tp.v[i]));
+    pc.normal = scene.triangles()[tp.tri].ng;
+    pc.area = std::fabs(signed_area(tp.v.data(), tp.n)) * m.ratio;
+    return pc;
+  }
+
+  /// Reflectance and emitted exitance of the surface at texel point p of a triangle.
+  std::pair<Color, Color> material_at(uint32_t tri, P2 p) const {
+    const Triangle& t = data.triangles[tri];
+    SurfaceHit hit;
+    hit.prim = tri;
+    hit.material = t.material;
+    if (t.has_uvs) {
+      const P2 b = maps[tri].barycentric(p);
+      const Vec2 a = data.uvs[t.v[0]], u1 = data.uvs[t.v[1]], u2 = data.uvs[t.v[2]];
+      const float b0 = float(1 - b.x - b.y), b1 = float(b.x), b2 = float(b.y);
+      hit.uv = {a.x * b0 + u1.x * b1 + u2.x * b2, a.y * b0 + u1.y * b1 + u2.y * b2};
+    }
+    const Bsdf bsdf = scene.bsdf(hit);
+    return {bsdf.albedo_hint(Vec3(0, 0, 1)), data.materials[t.material].emission * kPi};
+  }
+
+  /// Leaf quadrature: one point per cell of a per_side^2 grid over the texel, weighted by the
+  /// area of the surface in it, at that surface's centroid (or, when the centroid falls outside
+  /// it, at the centroid of its largest triangle part).
+  void leaf_points(Cell& c, const std::vector<TexPiece>& tex) {
+    c.points_begin = uint32_t(out.points_.size());
+    const double step = 1.0 / per_side;
+    std::vector<std::pair<TexPiece, double>> parts;
+    for (int j = 0; j < per_side; ++j)
+      for (int i = 0; i < per_side; ++i) {
+        parts.clear();
+        double total = 0, cx = 0, cy = 0;
+        for (const TexPiece& tp : tex) {
+          TexPiece part;
+          const double x0 = c.x0 + i * step, y0 = c.y0 + j * step;
+          if (clip_rect(tp, x0, y0, x0 + step, y0 + step, part) < 3) continue;
+          const double a = std::fabs(signed_area(part.v.data(), part.n)) * maps[tp.tri].ratio;
+          if (!(a > 1e-14)) continue;
+          const P2 pc = centroid(part.v.data(), part.n);
+          total += a, cx += a * pc.x, cy += a * pc.y;
+          parts.emplace_back(part, a);
+        }
+        if (parts.empty()) continue;
+        const P2 mid{cx / total, cy / total};
+        const auto largest = std::max_element(parts.begin(), parts.end(),
+                                              [](auto& a, auto& b) { return a.second < b.second; });
+        const TexPiece* home = &largest->first;
+        P2 at = centroid(home->v.data(), home->n);
+        for (const auto& [part, a] : parts)
+          if (contains(part, mid)) home = &part, at = mid;
+        const D3 w = maps[home->tri].world(at);
+        out.points_.push_back(
+            {f3(w), scene.triangles()[home->tri].ng, float(total), point_error(w)});
+      }
+    if (out.points_.size() == c.points_begin) {  // slivers only: the representative point
+      const Rep& r = reps.back();
+      out.points_.push_back({f3(r.p), r.n, float(c.area), point_error(r.p)});
+    }
+    c.points_end = uint32_t(out.points_.size());
+  }
+
+  /// Creates the cell of rectangle r from its texel pieces and children.
+  int32_t make_cell(const Rect& r, const std::vector<TexPiece>& tex, int32_t c0, int32_t c1) {
+    Cell c;
+    c.mesh = mesh;
+    c.chart = chart;
+    c.x0 = r.x0, c.y0 = r.y0, c.x1 = r.x1, c.y1 = r.y1;
+    c.child = {c0, c1};
+    c.pieces_begin = uint32_t(out.pieces_.size());
+    D3 nsum;
+    for (const TexPiece& tp : tex) {
+      const Piece pc = world_piece(tp);
+      out.pieces_.push_back(pc);
+      c.area += pc.area;
+      nsum = nsum + d3(pc.normal) * pc.area;
+      for (uint32_t k = 0; k < pc.count; ++k) c.bounds.expand(pc.v[k]);
+      const auto [rho, emit] = material_at(tp.tri, centroid(tp.v.data(), tp.n));
+      c.reflectance += rho * float(pc.area);
+      c.emission += emit * float(pc.area);
+    }
+    c.pieces_end = uint32_t(out.pieces_.size());
+    const auto pieces = std::span(out.pieces_).subspan(c.pieces_begin);
+    c.reflectance = c.reflectance / float(c.area);
+    c.emission = c.emission / float(c.area);
+    const double nl = dlen(nsum);
+    c.normal = nl > 1e-12 * c.area ? f3(nsum * (1 / nl)) : Vec3();
+    c.plane_point = pieces[0].v[0];
+    for (const Piece& pc : pieces)
+      if (dot(pc.normal, c.normal) < 1 - 1e-5f ||
+          std::fabs(dot(pc.v[0] - c.plane_point, c.normal)) > 1e-5f * (1 + length(c.plane_point)))
+        c.planar = false;
+    const int32_t id = int32_t(out.cells_.size());
+    reps.push_back(representative(pieces));
+    out.cells_.push_back(c);
+    for (int32_t ch : {c0, c1})
+      if (ch >= 0) out.cells_[size_t(ch)].parent = id;
+    if (c0 < 0) {
+      ++out.leaves_;
+      leaf_points(out.cells_.back(), tex);
+    }
+    return id;
+  }
+
+  /// The cell tree of rectangle r over triangles `tris` of the current chart; -1 when empty.
+  int32_t build(const Rect& r, std::span<const uint32_t> tris) {
+    const std::vector<TexPiece> tex = clip(r, tris);
+    if (tex.empty()) return -1;
+    if (r.x1 - r.x0 == 1 && r.y1 - r.y0 == 1) return make_cell(r, tex, -1, -1);
+    std::vector<uint32_t> inside;
+    for (const TexPiece& tp : tex) inside.push_back(tp.tri);
+    Rect a = r, b = r;
+    if (r.x1 - r.x0 >= r.y1 - r.y0)
+      a.x1 = b.x0 = (r.x0 + r.x1) / 2;
+    else
+      a.y1 = b.y0 = (r.y0 + r.y1) / 2;
+    const int32_t ca = build(a, inside), cb = build(b, inside);
+    if (ca < 0 || cb < 0) return ca < 0 ? cb : ca;  // one child only: it stands for this cell
+    return make_cell(r, tex, ca, cb);
+  }
+
+  /// Points of internal cells: the representative points of their descendants four levels
+  /// down (or of the leaves, where a branch ends sooner), weighted by area.
+  void internal_points() {
+    std::vector<int32_t> frontier, next;
+    for (uint32_t ci = 0; ci < out.cells_.size(); ++ci) {
+      Cell& c = out.cells_[ci];
+      if (c.leaf()) continue;
+      frontier.assign(1, int32_t(ci));
+      for (int level = 0; level < 4; ++level) {
+        next.clear();
+        for (int32_t f : frontier) {
+          const Cell& fc = out.cells_[size_t(f)];
+          if (fc.leaf()) {
+            next.push_back(f);
+          } else {
+            next.push_back(fc.child[0]);
+            next.push_back(fc.child[1]);
+          }
+        }
+        frontier.swap(next);
+      }
+      c.points_begin = uint32_t(out.points_.size());
+      for (int32_t f : frontier) {
+        const Rep& r = reps[size_t(f)];
+        out.points_.push_back({f3(r.p), r.n, float(out.cells_[size_t(f)].area), point_error(r.p)});
+      }
+      c.points_end = uint32_t(out.points_.size());
+    }
+  }
+
+  void run() {
+    std::map<uint32_t, std::vector<uint32_t>> charts;  // chart -> its triangles, ascending
+    for (uint32_t t = 0; t < data.triangles.size(); ++t)
+      if (atlas.tri_chart[t] != kNoChart && maps[t].ok) charts[atlas.tri_chart[t]].push_back(t);
+    for (const auto& [id, tris] : charts) {
+      mesh = atlas.tri_mesh[tris[0]];
+      chart = id;
+      double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300;
+      for (uint32_t t : tris)
+        for (const Vec2& v : atlas.tri_texel[t]) {
+          lo_x = std::min(lo_x, double(v.x)), hi_x = std::max(hi_x, double(v.x));
+          lo_y = std::min(lo_y, double(v.y)), hi_y = std::max(hi_y, double(v.y));
+        }
+      const Rect r{int(std::floor(lo_x)), int(std::floor(lo_y)),
+                   std::max(int(std::ceil(hi_x)), int(std::floor(lo_x)) + 1),
+                   std::max(int(std::ceil(hi_y)), int(std::floor(lo_y)) + 1)};
+      const int32_t root = build(r, tris);
+      if (root >= 0) out.roots_.push_back(uint32_t(root));
+    }
+    internal_points();
+    for (Cell& c : out.cells_) {
+      D3 sum;
+      double w = 0;
+      for (uint32_t i = c.points_begin; i < c.points_end; ++i) {
+        sum = sum + d3(out.points_[i].p) * out.points_[i].weight;
+        w += out.points_[i].weight;
+      }
+      c.centroid = w > 0 ? f3(sum * (1 / w)) : out.points_[c.points_begin].p;
+    }
+    for (uint32_t r : out.roots_) out.total_area_ += out.cells_[r].area;
+  }
+};
+
+Elements::Elements(const Scene& scene, const Lightmaps& maps, int points_per_side) {
+  if (points_per_side < 1 || points_per_side > 4)
+    throw std::invalid_argument("radiosity: quadrature points per texel side must be in 1..4");
+  Builder(scene, maps, points_per_side, *this).run();
+  if (cells_.empty())
+    throw std::invalid_argument(
+        "the scene has no diffuse surface: every surface is an ideal mirror or glass, so "
+        "radiosity has no patches");
+}
+
+}  // namespace caustic::radiosity

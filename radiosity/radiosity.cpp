@@ -1,0 +1,241 @@
+// Radiosity into lightmaps: elements, links, solve, gather (see radiosity/radiosity.h).
+#include "radiosity/radiosity.h"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "core/progress.h"
+#include "core/stats.h"
+
+namespace caustic::radiosity {
+
+void RadiosityOptions::validate() const {
+  auto fail = [](const std::string& what) { throw std::invalid_argument(what); };
+  if (solver != SolverKind::Jacobi && solver != SolverKind::GaussSeidel &&
+      solver != SolverKind::Shooting)
+    fail("unknown radiosity solver");
+  if (!(tolerance > 0) || !std::isfinite(tolerance) || tolerance >= 1)
+    fail("radiosity tolerance must be in (0, 1)");
+  if (max_iterations < 1 || max_iterations > 1000000)
+    fail("radiosity iterations must be in 1..1000000");
+  if (!(time_budget >= 0) || !std::isfinite(time_budget))
+    fail("radiosity time budget must be finite and >= 0 seconds");
+  if (!(refine > 0) || !(refine < 1)) fail("radiosity refinement threshold must be in (0, 1)");
+  if (passes < 1 || passes > 16) fail("radiosity refinement passes must be in 1..16");
+  if (points_per_side < 1 || points_per_side > 4)
+    fail("radiosity quadrature points per texel side must be in 1..4");
+  lightmap.validate();
+}
+
+namespace {
+
+double mean(Color c) { return (double(c.x) + c.y + c.z) / 3.0; }
+
+/// Irradiance at a point (normal n, the side's) from the lights that are no patches: point,
+/// spot and directional lights, each with one shadow ray.
+Color punctual_irradiance(const Scene& scene, const Point& x, Vec3 n) {
+  Color e;
+  for (const Light& l : scene.lights().lights()) {
+    Vec3 wi;
+    Color li;
+    float dist = kInf;
+    if (l.kind == LightKind::Point || l.kind == LightKind::Spot) {
+      const Vec3 d = l.position - x.p;
+      const float d2 = length_squared(d);
+      if (!(d2 > 0)) continue;
+      dist = std::sqrt(d2);
+      wi = d / dist;
+      const float f =
+          l.kind == LightKind::Spot ? LightSet::spot_falloff(l, dot(-wi, l.direction)) : 1.0f;
+      li = l.intensity * (f / d2);
+    } else if (l.kind == LightKind::Directional) {
+      wi = -l.direction;
+      li = l.intensity;
+    } else {
+      continue;
+    }
+    const float c = dot(wi, n);
+    if (!(c > 0) || is_black(li)) continue;
+    const Vec3 o = offset_ray_origin(x.p, Vec3(x.error), x.n, wi);
+    const float tmax = std::isinf(dist) ? kInf : length(l.position - o) * (1 - 1e-4f);
+    if (!scene.occluded({o, wi, tmax})) e += li * c;
+  }
+  return e;
+}
+
+/// Punctual irradiance of every leaf cell's two sides (zero for other cells).
+std::vector<std::array<Color, 2>> punctual_light(const Scene& scene, const Elements& e) {
+  std::vector<std::array<Color, 2>> out(e.cells().size());
+  bool any = false;
+  for (const Light& l : scene.lights().lights())
+    any |=
+        l.kind == LightKind::Point || l.kind == LightKind::Spot || l.kind == LightKind::Directional;
+  if (!any) return out;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, e.cells().size(), 256), [&](const auto& r) {
+    for (size_t c = r.begin(); c != r.end(); ++c) {
+      if (!e.cells()[c].leaf()) continue;
+      for (uint32_t s = 0; s < 2; ++s) {
+        Color sum;
+        double w = 0;
+        for (const Point& x : e.points(uint32_t(c))) {
+          sum += punctual_irradiance(scene, x, Elements::facing(x.n, s)) * x.weight;
+          w += x.weight;
+        }
+        out[c][s] = w > 0 ? sum / float(w) : Color();
+      }
+    }
+  });
+  return out;
+}
+
+/// A link's per-leaf form factors are evaluated exactly when its receiver's radius exceeds
+/// this fraction of its distance from the source; below it, its mean and gradient over the
+/// receiver follow the form factor to within a few percent.
+constexpr float kExactLeaves = 0.25f;
+
+/// Emitted, absorbed and escaped power of the solution: what the leaves emit, what they
+/// absorb of the irradiance their links bring, and what leaves them toward no patch (one
+/// minus the sum of their form factors).
+void energy_balance(const System& sys, RadiosityReport& rep) {
+  const Elements& e = sys.elements();
+  rep.emitted = rep.absorbed = rep.escaped = 0;
+  for (uint32_t c = 0; c < e.cells().size(); ++c) {
+    if (!e.cells()[c].leaf()) continue;
+    for (uint32_t s = 0; s < 2; ++s) {
+      const uint32_t leaf = node_of(c, s);
+      const Gathered g = sys.gather(leaf);
+      const double area = sys.area(leaf);
+      rep.emitted += area * mean(sys.emission(leaf));
+      rep.absorbed += area * mean((Color(1.0f) - sys.reflectance(leaf)) * g.full);
+      rep.escaped += area * mean(sys.radiosity()[leaf]) * (1 - g.covered);
+    }
+  }
+}
+
+/// Which roots (nodes 2 r + side, Elements::roots() order) have light.
+std::vector<uint8_t> lit_roots(const Elements& e, const std::vector<double>& brightness) {
+  std::vector<uint8_t> lit;
+  for (uint32_t r : e.roots())
+    for (uint32_t s = 0; s < 2; ++s) lit.push_back(brightness[node_of(r, s)] > 0);
+  return lit;
+}
+
+/// Writes the gathered irradiance of every leaf into its texel of the lightmaps.
+void write_texels(const System& sys, const std::vector<std::array<Color, 2>>& punctual,
+                  Lightmaps& maps, Color ambient, RadiosityReport& rep) {
+  const Elements& e = sys.elements();
+  std::vector<std::array<std::vector<Color>, 4>> values(maps.grids().size());
+  for (size_t m = 0; m < values.size(); ++m)
+    for (auto& v : values[m]) v.assign(maps.grids()[m].area.size(), Color());
+  Timer timer;
+  std::vector<uint32_t> leaves;
+  for (uint32_t c = 0; c < e.cells().size(); ++c)
+    if (e.cells()[c].leaf()) leaves.push_back(c);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 64), [&](const auto& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) {
+      const Cell& c = e.cells()[leaves[i]];
+      const LightmapGrid& g = maps.grids()[c.mesh];
+      const size_t t = g.index(c.x0, c.y0);
+      if (g.owner[t] != int32_t(c.chart)) continue;  // another chart's texel (a shared one)
+      for (uint32_t s = 0; s < 2; ++s) {
+        const Gathered gl = sys.gather(node_of(leaves[i], s));
+        const Color full = gl.full + punctual[leaves[i]][s] + (gl.covered > 0 ? ambient : Color());
+        const Color direct = gl.direct + punctual[leaves[i]][s];
+        values[c.mesh][s * 2][t] = full;
+        values[c.mesh][s * 2 + 1][t] = vmax(full - direct, Color());
+      }
+    }
+  });
+  maps.set_texels(values);
+  rep.gather_seconds = timer.seconds();
+}
+
+void add_counts(RadiosityReport& rep, const LinkCounts& counts) {
+  rep.pairs += counts.pairs;
+  rep.rays += counts.rays;
+  rep.evaluations += counts.evaluations;
+}
+
+}  // namespace
+
+RadiosityReport solve_radiosity(const Scene& scene, Lightmaps& maps, const RadiosityOptions& o,
+                                bool quiet) {
+  o.validate();
+  RadiosityReport rep;
+  Timer timer;
+  const Elements e(scene, maps, o.points_per_side);
+  const std::vector<std::array<Color, 2>> punctual = punctual_light(scene, e);
+  std::vector<std::array<Color, 2>> injected(punctual.size());
+  for (size_t c = 0; c < punctual.size(); ++c)
+    for (int s = 0; s < 2; ++s)
+      injected[c][size_t(s)] = e.cells()[c].reflectance * punctual[c][size_t(s)];
+  rep.cells = e.cells().size();
+  rep.leaves = e.leaves();
+  rep.elements_seconds = timer.seconds();
+
+  SolveOptions so;
+  so.solver = o.solver;
+  so.max_iterations = o.max_iterations;
+  so.time_budget = o.time_budget;
+  so.quiet = quiet;
+  Timer link_timer;
+  LinkCounts counts;
+  std::vector<Link> links;
+  std::vector<uint8_t> lit;
+  if (o.hierarchical) {
+    const System seed(e, {}, injected);
+    const std::vector<double> brightness = seed.brightness();
+    lit = lit_roots(e, brightness);
+    const Oracle oracle{o.refine * seed.emitted_power(), &brightness};
+    links = link_lit_roots(scene, e, oracle, std::vector<uint8_t>(lit.size(), 0), lit, counts);
+  } else {
+    links = full_matrix_links(scene, e, counts);
+  }
+  add_counts(rep, counts);
+  rep.links_seconds += link_timer.seconds();
+  rep.links_per_pass.push_back(links.size());
+  std::unique_ptr<System> sys;
+  std::vector<Color> previous;
+  bool last = !o.hierarchical;
+  for (int pass = 1;; ++pass) {
+    link_timer = Timer();
+    sys = std::make_unique<System>(e, links, injected, kExactLeaves, &scene);
+    rep.links_seconds += link_timer.seconds();
+    if (!previous.empty() && o.solver != SolverKind::Shooting) sys->start_from(previous);
+    so.tolerance = last ? o.tolerance : std::max(o.tolerance, 1e-2);  // loose until the last
+    so.label = o.hierarchical ? "radiosity pass " + std::to_string(pass) : "radiosity";
+    Timer solve_timer;
+    rep.history = sys->solve(so);
+    rep.solve_seconds += solve_timer.seconds();
+    rep.iterations += rep.history.back().iteration;
+    rep.passes = uint32_t(pass);
+    if (last) break;
+    // Split the links the new radiosities make too coarse (within the pass budget), and link
+    // the roots light has newly reached (always: else their light would be lost).
+    link_timer = Timer();
+    const std::vector<double> brightness = sys->brightness();
+    const Oracle oracle{o.refine * sys->emitted_power(), &brightness};
+    LinkCounts more;
+    uint64_t changed = 0;
+    if (pass < o.passes) links = refine_links(scene, e, links, oracle, more, changed);
+    const std::vector<uint8_t> now = lit_roots(e, brightness);
+    const std::vector<Link> added = link_lit_roots(scene, e, oracle, lit, now, more);
+    links.insert(links.end(), added.begin(), added.end());
+    lit = now;
+    add_counts(rep, more);
+    rep.links_seconds += link_timer.seconds();
+    rep.links_per_pass.push_back(links.size());
+    last = added.empty() && (changed == 0 || pass + 1 >= o.passes);
+    previous = sys->radiosity();
+  }
+  rep.links = links.size();
+  rep.residual = rep.history.back().residual;
+  rep.ambient = sys->ambient();
+  energy_balance(*sys, rep);
+  write_texels(*sys, punctual, maps, rep.ambient, rep);
+  return rep;
+}
+
+}  // namespace caustic::radiosity

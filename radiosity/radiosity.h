@@ -1,0 +1,59 @@
+// Radiosity as a way to fill the lightmaps: elements from the lightmap texels, links (the full
+// matrix or hierarchical), a solver, then a gather at every texel, written into the lightmaps'
+// full layer (all irradiance) and indirect layer (without the light that came straight from an
+// emitter). Lights that are no patches (point, spot and directional lights, the constant
+// environment) enter as the exitance their first reflection adds. Ideal specular surfaces are
+// no patches: they block light, and what they would redirect is lost (the classical limit).
+// See docs/radiosity.md.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/scene.h"
+#include "lightmaps/lightmap.h"
+#include "radiosity/solver.h"
+
+namespace caustic::radiosity {
+
+struct RadiosityOptions {
+  SolverKind solver = SolverKind::Jacobi;
+  double tolerance = 1e-4;         // residual (unshot power over emitted power) to stop at
+  uint32_t max_iterations = 1000;  // iteration budget of each solve
+  double time_budget = 0;          // seconds per solve; 0 = none
+  bool hierarchical = true;        // hierarchical links (else the full leaf-to-leaf matrix)
+  /// The BF oracle's threshold: links are split while they carry more than this fraction of
+  /// the emitted power.
+  double refine = 1e-4;
+  /// Refinement passes of hierarchical radiosity: link, solve, re-link with the new radiosities
+  /// and solve again, this many times in all (1..16).
+  int passes = 3;
+  int points_per_side = 1;  // leaf quadrature: a points_per_side^2 grid over each texel (1..4)
+  /// Render: read direct light from the lightmaps too (else next-event estimation per pixel,
+  /// and only the indirect layer from the lightmaps).
+  bool direct_from_lightmap = false;
+  LightmapOptions lightmap;  // the atlas: texel density or budget
+  void validate() const;     // throws std::invalid_argument naming the field
+};
+
+/// What a radiosity solution cost and how it balances.
+struct RadiosityReport {
+  std::vector<Iteration> history;  // the last solve's iterations
+  std::vector<uint64_t> links_per_pass;
+  uint64_t cells = 0, leaves = 0, links = 0;
+  uint64_t pairs = 0, rays = 0, evaluations = 0;  // link estimation: node pairs, shadow rays,
+                                                  // point-to-node form factors
+  uint32_t passes = 0, iterations = 0;            // refinement passes, solver iterations in all
+  double elements_seconds = 0, links_seconds = 0, solve_seconds = 0, gather_seconds = 0;
+  double emitted = 0, absorbed = 0, escaped = 0;  // W (mean of R, G, B)
+  double residual = 0;                            // the last solve's
+  Color ambient;                                  // shooting's ambient irradiance, W/m^2
+};
+
+/// Solves radiosity on the texels of `maps` (built on scene.data()) and writes the
+/// irradiance of every texel into them. Throws std::invalid_argument for invalid options or a
+/// scene without a diffuse surface.
+RadiosityReport solve_radiosity(const Scene& scene, Lightmaps& maps, const RadiosityOptions& o,
+                                bool quiet);
+
+}  // namespace caustic::radiosity
