@@ -90,10 +90,12 @@ std::vector<std::array<Color, 2>> punctual_light(const Scene& scene, const Eleme
   return out;
 }
 
-/// A link's per-leaf form factors are evaluated exactly when its receiver's radius exceeds
-/// this fraction of its distance from the source; below it, its mean and gradient over the
-/// receiver follow the form factor to within a few percent.
-constexpr float kExactLeaves = 0.25f;
+/// Every link whose receiver is bigger than a texel gets exact per-leaf form factors (System's
+/// `exact` 0): the links of a leaf and of its ancestors then tile its hemisphere exactly, so the
+/// closed furnace is exact at every texel (measured 1e-6). The plane approximation of the form
+/// factor across receivers larger than a quarter of their distance (0.25) halves the factors'
+/// cost but was off by up to 3 % there. The factors are cached across refinement passes.
+constexpr float kExactLeaves = 0.0f;
 
 /// Emitted, absorbed and escaped power of the solution: what the leaves emit, what they
 /// absorb of the irradiance their links bring, and what leaves them toward no patch (one
@@ -197,11 +199,14 @@ RadiosityReport solve_radiosity(const Scene& scene, Lightmaps& maps, const Radio
   rep.links_seconds += link_timer.seconds();
   rep.links_per_pass.push_back(links.size());
   std::unique_ptr<System> sys;
+  FactorCache cache;
   std::vector<Color> previous;
   bool last = !o.hierarchical;
   for (int pass = 1;; ++pass) {
     link_timer = Timer();
-    sys = std::make_unique<System>(e, links, injected, kExactLeaves, &scene);
+    sys = std::make_unique<System>(e, links, injected, kExactLeaves, &scene, &cache);
+    rep.leaf_factors = sys->leaf_factors();
+    rep.leaf_factors_computed += sys->leaf_factors_computed();
     rep.links_seconds += link_timer.seconds();
     if (!previous.empty() && o.solver != SolverKind::Shooting) sys->start_from(previous);
     so.tolerance = last ? o.tolerance : std::max(o.tolerance, 1e-2);  // loose until the last

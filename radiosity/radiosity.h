@@ -43,7 +43,9 @@ struct RadiosityReport {
   uint64_t cells = 0, leaves = 0, links = 0;
   uint64_t pairs = 0, rays = 0, evaluations = 0;  // link estimation: node pairs, shadow rays,
                                                   // point-to-node form factors
-  uint32_t passes = 0, iterations = 0;            // refinement passes, solver iterations in all
+  uint64_t leaf_factors = 0;                      // exact per-leaf form factors of the last system
+  uint64_t leaf_factors_computed = 0;   // ... computed over all passes (the rest were cached)
+  uint32_t passes = 0, iterations = 0;  // refinement passes, solver iterations in all
   double elements_seconds = 0, links_seconds = 0, solve_seconds = 0, gather_seconds = 0;
   double emitted = 0, absorbed = 0, escaped = 0;  // W (mean of R, G, B)
   double residual = 0;                            // the last solve's

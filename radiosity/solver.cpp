@@ -40,6 +40,30 @@ namespace {
 double mean_abs(Color c) { return (std::fabs(c.x) + std::fabs(c.y) + std::fabs(c.z)) / 3.0; }
 double mean(Color c) { return (double(c.x) + c.y + c.z) / 3.0; }
 
+/// An RGB value in double, for sums of many small increments.
+struct Rgb64 {
+  double v[3] = {0, 0, 0};
+  Rgb64() = default;
+  explicit Rgb64(Color c) : v{c.x, c.y, c.z} {}
+  Rgb64& operator+=(const Rgb64& o) {
+    for (int k = 0; k < 3; ++k) v[k] += o.v[k];
+    return *this;
+  }
+  Rgb64 scaled(double s) const {
+    Rgb64 r;
+    for (int k = 0; k < 3; ++k) r.v[k] = v[k] * s;
+    return r;
+  }
+  /// this x rho x f, channel by channel.
+  Rgb64 times(Color rho, double f) const {
+    Rgb64 r;
+    for (int k = 0; k < 3; ++k) r.v[k] = v[k] * rho[k] * f;
+    return r;
+  }
+  double mean_times(Color c) const { return (v[0] * c.x + v[1] * c.y + v[2] * c.z) / 3.0; }
+  Color color() const { return Color(float(v[0]), float(v[1]), float(v[2])); }
+};
+
 /// An irradiance that varies linearly over space: c + (g[0] . x, g[1] . x, g[2] . x), in
 /// double so that the sums of many links' planes do not cancel away their digits.
 struct Linear {
@@ -70,7 +94,8 @@ struct Linear {
 }  // namespace
 
 System::System(const Elements& e, const std::vector<Link>& links,
-               const std::vector<std::array<Color, 2>>& injected, float exact, const Scene* scene)
+               const std::vector<std::array<Color, 2>>& injected, float exact, const Scene* scene,
+               FactorCache* cache)
     : e_(e) {
   const size_t n = e.nodes(), cells = e.cells().size();
   area_.resize(n);
@@ -135,7 +160,7 @@ System::System(const Elements& e, const std::vector<Link>& links,
     entries_[fill[l.q]++] = {l.p,          l.f_qp,    l.f_pq, l.g_qp, l.g_pq,
                              l.visibility, l.partial, kNone,  kNone};
   }
-  compute_factors(exact, scene);
+  compute_factors(exact, scene, cache);
   // Each entry learns where its partner's factors are (the direction it shoots in); then each
   // node's entries with factors go first.
   for (size_t k = 0; k < entries_.size(); ++k)
@@ -149,8 +174,9 @@ System::System(const Elements& e, const std::vector<Link>& links,
   }
 }
 
-void System::compute_factors(float exact, const Scene* scene) {
-  // Which entries get exact per-leaf factors, and where they go.
+void System::compute_factors(float exact, const Scene* scene, FactorCache* cache) {
+  // Which entries get exact per-leaf factors, and where they go; those an earlier system of
+  // the same elements computed come from the cache.
   std::vector<uint32_t> with, owner;
   for (uint32_t a = 0; a < nodes(); ++a) {
     const Cell& ac = e_.cells()[cell_of(a)];
@@ -163,7 +189,15 @@ void System::compute_factors(float exact, const Scene* scene) {
           length(qc.bounds.center() - ac.bounds.center()) - 0.5f * length(qc.bounds.extent());
       if (!(ra > exact * dist)) continue;
       en.factors = uint32_t(factors_.size());
-      factors_.resize(factors_.size() + count_[cell_of(a)]);
+      const uint32_t count = count_[cell_of(a)];
+      if (cache) {
+        const auto it = cache->factors.find(FactorCache::key(a, en.node));
+        if (it != cache->factors.end() && it->second.size() == count) {
+          factors_.insert(factors_.end(), it->second.begin(), it->second.end());
+          continue;
+        }
+      }
+      factors_.resize(factors_.size() + count);
       with.push_back(k);
       owner.push_back(a);
     }
@@ -203,6 +237,15 @@ void System::compute_factors(float exact, const Scene* scene) {
       }
     }
   });
+  computed_ = 0;
+  for (size_t i = 0; i < with.size(); ++i) {
+    const Entry& en = entries_[with[i]];
+    const uint32_t count = count_[cell_of(owner[i])];
+    computed_ += count;
+    if (cache)
+      cache->factors[FactorCache::key(owner[i], en.node)].assign(
+          factors_.begin() + en.factors, factors_.begin() + en.factors + count);
+  }
 }
 
 std::vector<double> System::brightness() const {
@@ -381,24 +424,28 @@ struct SolverRun {
   std::vector<uint32_t> version;
   std::vector<double> power;  // by node: mean(U send_rho), its share of the residual
   std::priority_queue<HeapEntry> heap;
+  // B and U accumulate in double: a patch receives one increment per shot of every source
+  // that sees it, tens of thousands of them, whose float rounding would add up to a residual
+  // far above the tolerance (measured 3e-5 of the emitted power in float).
+  std::vector<Rgb64> bd, ud;
 
   void touch(uint32_t n) {
-    power[n] = mean(s.u_[n] * send_rho[n]);
+    power[n] = ud[n].mean_times(send_rho[n]);
     heap.push({power[n], n, ++version[n]});
   }
 
   /// Adds d to node n's radiosity and unshot radiosity (nodes without links never shoot).
-  void add(uint32_t n, Color d) {
-    s.b_[n] += d;
+  void add(uint32_t n, const Rgb64& d) {
+    bd[n] += d;
     if (send[n] <= 0) return;
-    s.u_[n] += d;
+    ud[n] += d;
     touch(n);
   }
 
   /// Delivers unshot radiosity u through entry `en` (of the shooter) to node n's subtree, n
   /// being the entry's receiver or below it: each leaf receives u times its form factor.
   /// Returns the sum of A dB over the subtree's leaves.
-  Color deliver(uint32_t n, Color u, const System::Entry& en, uint32_t receiver) {
+  Rgb64 deliver(uint32_t n, const Rgb64& u, const System::Entry& en, uint32_t receiver) {
     const Cell& c = e.cells()[cell_of(n)];
     if (c.leaf()) {
       float f;
@@ -406,24 +453,24 @@ struct SolverRun {
         f = s.factors_[en.shoot_factors + s.rank_[cell_of(n)] - s.first_[cell_of(receiver)]];
       else
         f = en.shoot + dot(en.shoot_grad, c.centroid - e.cells()[cell_of(receiver)].centroid);
-      const Color db = s.rho_[n] * u * f;
+      const Rgb64 db = u.times(s.rho_[n], f);
       add(n, db);
-      return db * float(s.area_[n]);
+      return db.scaled(s.area_[n]);
     }
-    Color sum;
+    Rgb64 sum;
     for (int32_t ch : c.child) sum += deliver(node_of(uint32_t(ch), side_of(n)), u, en, receiver);
-    add(n, sum / float(s.area_[n]));
+    add(n, sum.scaled(1 / s.area_[n]));
     return sum;
   }
 
   void shoot(uint32_t n) {
-    const Color un = s.u_[n];
-    s.u_[n] = Color();
+    const Rgb64 un = ud[n];
+    ud[n] = Rgb64();
     touch(n);
     for (const System::Entry& en : s.entries(n)) {
-      const Color sum = deliver(en.node, un, en, en.node);
+      const Rgb64 sum = deliver(en.node, un, en, en.node);
       for (int32_t a = s.parent_[en.node]; a >= 0; a = s.parent_[size_t(a)])
-        add(uint32_t(a), sum / float(s.area_[size_t(a)]));
+        add(uint32_t(a), sum.scaled(1 / s.area_[size_t(a)]));
     }
   }
 
@@ -456,16 +503,16 @@ struct SolverRun {
       delivery(i);
       shooters += send[i] > 0;
     }
-    s.b_.assign(n, Color());
-    s.u_.assign(n, Color());
+    bd.assign(n, Rgb64());
+    ud.assign(n, Rgb64());
     for (uint32_t c = 0; c < e.cells().size(); ++c)  // all of E unshot at first
       if (e.cells()[c].leaf())
         for (uint32_t side = 0; side < 2; ++side) {
           const uint32_t leaf = node_of(c, side);
-          const Color d = s.emission_[leaf] * float(s.area_[leaf]);
-          add(leaf, s.emission_[leaf]);
+          const Rgb64 d(s.emission_[leaf]);
+          add(leaf, d);
           for (int32_t a = s.parent_[leaf]; a >= 0; a = s.parent_[size_t(a)])
-            add(uint32_t(a), d / float(s.area_[size_t(a)]));
+            add(uint32_t(a), d.scaled(s.area_[leaf] / s.area_[size_t(a)]));
         }
     for (uint32_t it = 1;; ++it) {
       for (uint32_t shot = 0; shot < shooters && !heap.empty();) {
@@ -480,6 +527,7 @@ struct SolverRun {
       for (uint32_t i = 0; i < n; ++i) unshot += power[i];
       if (record(it, unshot) || !(unshot > 0)) break;
     }
+    for (size_t i = 0; i < n; ++i) s.b_[i] = bd[i].color(), s.u_[i] = ud[i].color();
     ambient();
   }
 

@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include "radiosity/elements.h"
@@ -58,17 +59,27 @@ struct Gathered {
   double covered;  // sum of the form factors: the share of the hemisphere patches fill
 };
 
+/// Exact per-leaf form factors that earlier systems of the same elements computed, by link
+/// direction (receiver node, source node): hierarchical refinement keeps most links from one
+/// pass to the next, so each pass computes only the factors of its new links.
+struct FactorCache {
+  static uint64_t key(uint32_t receiver, uint32_t source) {
+    return uint64_t(receiver) << 32 | source;
+  }
+  std::unordered_map<uint64_t, std::vector<float>> factors;
+};
+
 /// The nodes' data and the links as adjacency lists.
 class System {
  public:
   /// `injected`: per cell, the exitance its front and back reflect of the lights that are no
   /// patches (point, spot, directional lights); empty: none. A link's per-leaf form factors
   /// are evaluated exactly when its receiver's radius exceeds `exact` times its distance from
-  /// the source; `scene` (may be null: the link's visibility then) traces the rays of partly
-  /// occluded ones.
+  /// the source (0: always); `scene` (may be null: the link's visibility then) traces the rays
+  /// of partly occluded ones. `cache` (may be null) supplies and keeps the per-leaf factors.
   System(const Elements& e, const std::vector<Link>& links,
-         const std::vector<std::array<Color, 2>>& injected = {}, float exact = 0.25f,
-         const Scene* scene = nullptr);
+         const std::vector<std::array<Color, 2>>& injected = {}, float exact = 0,
+         const Scene* scene = nullptr, FactorCache* cache = nullptr);
 
   struct Entry {
     uint32_t node;          // the other end of the link
@@ -98,8 +109,10 @@ class System {
   double emitted_power() const { return emitted_; }  // sum of A E over leaves (mean of R, G, B)
   /// Irradiance of what shooting left unshot, spread evenly (Cohen et al.'s ambient term).
   Color ambient() const { return ambient_; }
-  /// Exact per-leaf form factors stored.
+  /// Exact per-leaf form factors stored, and how many of them this system computed (the rest
+  /// came from the cache).
   size_t leaf_factors() const { return factors_.size(); }
+  size_t leaf_factors_computed() const { return computed_; }
   /// Replaces B by an earlier solution's (of the same nodes), to start from it.
   void start_from(const std::vector<Color>& b);
 
@@ -119,7 +132,7 @@ class System {
 
  private:
   friend struct SolverRun;
-  void compute_factors(float exact, const Scene* scene);
+  void compute_factors(float exact, const Scene* scene, FactorCache* cache);
 
   const Elements& e_;
   std::vector<double> area_;
@@ -131,6 +144,7 @@ class System {
   std::vector<uint32_t> leaves_;                // leaf cells in rank order
   std::vector<int32_t> parent_;                 // by node
   double emitted_ = 0;
+  size_t computed_ = 0;
   Color ambient_;
 };
 

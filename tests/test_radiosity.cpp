@@ -1,14 +1,21 @@
-// Radiosity: form factors against analytic values, reciprocity, energy balance, the closed
-// room's 1 / (1 - a), the solvers' agreement, and rendering against path tracing.
+// Radiosity (radiosity/): the point-to-polygon form factor against Monte Carlo, area form
+// factors of parallel and perpendicular squares against their closed forms as the texels
+// shrink, reciprocity, energy balance in a closed box, the closed room's 1 / (1 - a) at every
+// patch, the three solvers' agreement, the residual and unshot-energy history, hierarchical
+// link counts, and rendering against the path tracer.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include "core/rng.h"
+#include "core/warp.h"
+#include "passes/pass.h"
 #include "radiosity/elements.h"
 #include "radiosity/form_factor.h"
 #include "radiosity/links.h"
 #include "radiosity/radiosity.h"
 #include "radiosity/solver.h"
+#include "render_util.h"
 #include "scene_builder.h"
 #include "stats.h"
 
@@ -16,6 +23,8 @@ namespace caustic {
 namespace {
 
 using namespace radiosity;
+
+// ---- closed forms (Howell's catalogue of configuration factors)
 
 /// Form factor between two parallel, directly opposed rectangles a x b at distance c.
 double parallel_rectangles(double a, double b, double c) {
@@ -38,70 +47,67 @@ double perpendicular_rectangles(double w, double h, double l) {
          (M_PI * W);
 }
 
-struct TwoQuads {
+/// From a differential area to a parallel rectangle a x b at distance c, one corner of the
+/// rectangle straight above the area.
+double point_to_parallel_rectangle(double a, double b, double c) {
+  const double A = a / c, B = b / c, sa = std::sqrt(1 + A * A), sb = std::sqrt(1 + B * B);
+  return (A / sa * std::atan(B / sa) + B / sb * std::atan(A / sb)) / (2 * M_PI);
+}
+
+// ---- scenes
+
+struct Built {
   std::unique_ptr<Scene> scene;
   std::unique_ptr<Lightmaps> maps;
   std::unique_ptr<Elements> e;
 };
 
-TwoQuads two_quads(bool perpendicular, float texels_per_meter, int points) {
-  SceneData d;
-  d.materials.push_back(test::lambert(Color(0.5f)));
-  // Quad A: the unit square on the floor facing up; B facing down 1 m above, or standing on
-  // A's back edge facing +z.
-  test::add_quad(d, {0, 0, 0}, {0, 0, 1}, {1, 0, 0}, 0);
-  if (perpendicular)
-    test::add_quad(d, {0, 0, 0}, {1, 0, 0}, {0, 1, 0}, 0);
-  else
-    test::add_quad(d, {0, 1, 0}, {1, 0, 0}, {0, 0, 1}, 0);
-  d.triangles[2].mesh = d.triangles[3].mesh = 1;
-  d.meshes = {{"a"}, {"b"}};
-  TwoQuads t;
-  t.scene = std::make_unique<Scene>(std::move(d));
+Built build(SceneData d, float texels_per_meter, int points = 1) {
+  Built b;
+  b.scene = std::make_unique<Scene>(std::move(d));
   LightmapOptions lo;
   lo.atlas.texels_per_meter = texels_per_meter;
-  t.maps = std::make_unique<Lightmaps>(t.scene->data(), lo);
-  t.e = std::make_unique<Elements>(*t.scene, *t.maps, points);
-  return t;
+  b.maps = std::make_unique<Lightmaps>(b.scene->data(), lo);
+  b.e = std::make_unique<Elements>(*b.scene, *b.maps, points);
+  return b;
 }
 
-/// F_AB and F_BA from the full matrix's links between the two quads' facing sides.
-std::pair<double, double> quad_form_factors(const TwoQuads& t) {
-  LinkCounts counts;
-  const std::vector<Link> links = full_matrix_links(*t.scene, *t.e, counts);
+/// Rectangle A (1 x 1 on the floor, facing up) and B: parallel, facing down, `gap` above; or
+/// perpendicular, `h` high, standing on A's back edge and facing +z. Meshes 0 and 1.
+SceneData two_rectangles(bool perpendicular, float h = 1, float gap = 1) {
+  SceneData d;
+  d.materials.push_back(test::lambert(Color(0.5f)));
+  test::add_quad(d, {0, 0, 0}, {0, 0, 1}, {1, 0, 0}, 0);
+  if (perpendicular)
+    test::add_quad(d, {0, 0, 0}, {1, 0, 0}, {0, h, 0}, 0);
+  else
+    test::add_quad(d, {0, gap, 0}, {1, 0, 0}, {0, 0, 1}, 0);
+  d.triangles[2].mesh = d.triangles[3].mesh = 1;
+  d.meshes = {{"a"}, {"b"}};
+  return d;
+}
+
+/// The area-weighted form factors F_AB, F_BA between meshes 0 and 1 from a set of links (any
+/// level: each link's f is a mean over its receiver).
+std::pair<double, double> mesh_form_factors(const Elements& e, const std::vector<Link>& links) {
   double ga = 0, gb = 0, area_a = 0, area_b = 0;
   for (const Link& l : links) {
-    const Cell& p = t.e->cells()[cell_of(l.p)];
-    const Cell& q = t.e->cells()[cell_of(l.q)];
+    const Cell& p = e.cells()[cell_of(l.p)];
+    const Cell& q = e.cells()[cell_of(l.q)];
     if (p.mesh == q.mesh) continue;
-    const Cell& a = p.mesh == 0 ? p : q;
-    const Cell& b = p.mesh == 0 ? q : p;
-    const double f_ab = p.mesh == 0 ? l.f_pq : l.f_qp, f_ba = p.mesh == 0 ? l.f_qp : l.f_pq;
-    ga += a.area * f_ab;
-    gb += b.area * f_ba;
+    const bool pa = p.mesh == 0;
+    ga += (pa ? p : q).area * (pa ? l.f_pq : l.f_qp);
+    gb += (pa ? q : p).area * (pa ? l.f_qp : l.f_pq);
   }
-  for (const Cell& c : t.e->cells())
+  for (const Cell& c : e.cells())
     if (c.leaf()) (c.mesh == 0 ? area_a : area_b) += c.area;
   return {ga / area_a, gb / area_b};
 }
 
-TEST(FormFactor, Scratch) {
-  for (bool perp : {false, true})
-    for (float tpm : {4.0f, 8.0f, 16.0f})
-      for (int pts : {1, 2}) {
-        TwoQuads t = two_quads(perp, tpm, pts);
-        auto [fab, fba] = quad_form_factors(t);
-        const double exact =
-            perp ? perpendicular_rectangles(1, 1, 1) : parallel_rectangles(1, 1, 1);
-        std::printf("%s tpm %g pts %d: F_AB %.6f F_BA %.6f exact %.6f (leaves %zu)\n",
-                    perp ? "perp" : "par", tpm, pts, fab, fba, exact, t.e->leaves());
-      }
-}
-
-/// A closed cube room of side 1 m, every face Lambertian of albedo `albedo` facing inward, as
-/// one mesh per face; `emission` on every face (furnace) or on the ceiling only.
-std::unique_ptr<Scene> closed_room(float albedo, Color emission, bool furnace,
-                                   bool occluder = false) {
+/// A closed cube room of side 1 m, every face Lambertian of albedo `albedo` facing inward, one
+/// mesh per face; every face emits `emission` (the furnace) or only the ceiling does. With
+/// `occluder`, a floating cube of side 0.3 m in the middle, faces outward.
+SceneData closed_room(float albedo, Color emission, bool furnace, bool occluder = false) {
   SceneData d;
   d.materials.push_back(test::lambert(Color(albedo)));
   d.materials.push_back(test::lambert(Color(albedo), emission));
@@ -110,14 +116,14 @@ std::unique_ptr<Scene> closed_room(float albedo, Color emission, bool furnace,
     Vec3 p, a, b;
   };
   const F faces[6] = {{o, z, x}, {y, x, z}, {o, x, y},
-                      {z, y, x}, {o, y, z}, {x, z, y}};  // floor, ceiling, ...
+                      {z, y, x}, {o, y, z}, {x, z, y}};  // floor, ceiling, walls
   for (int f = 0; f < 6; ++f) {
     const uint32_t first = uint32_t(d.triangles.size());
     test::add_quad(d, faces[f].p, faces[f].a, faces[f].b, furnace || f == 1 ? 1 : 0);
     for (size_t t = first; t < d.triangles.size(); ++t) d.triangles[t].mesh = uint32_t(f);
     d.meshes.push_back({"face" + std::to_string(f)});
   }
-  if (occluder) {  // a floating cube of side 0.3 m, faces outward, in the room's middle
+  if (occluder) {
     const Vec3 c(0.35f, 0.35f, 0.35f);
     const float h = 0.3f;
     const F box[6] = {{c, x * h, z * h}, {c + y * h, z * h, x * h},
@@ -130,72 +136,456 @@ std::unique_ptr<Scene> closed_room(float albedo, Color emission, bool furnace,
     }
     d.meshes.push_back({"box"});
   }
-  return std::make_unique<Scene>(std::move(d));
+  d.cameras.push_back(test::camera_at({0.5f, 0.5f, 0.95f}, {0.5f, 0.45f, 0}, 1.2f));
+  return d;
 }
 
-TEST(Radiosity, ScratchRoom) {
-  for (int furnace : {0, 1, 2})
-    for (bool hier : {false, true})
+struct Solved {
+  std::unique_ptr<Scene> scene;
+  std::unique_ptr<Lightmaps> maps;
+  RadiosityReport report;
+};
+
+Solved solve(SceneData d, RadiosityOptions o) {
+  Solved s;
+  s.scene = std::make_unique<Scene>(std::move(d));
+  s.maps = std::make_unique<Lightmaps>(s.scene->data(), o.lightmap);
+  s.report = solve_radiosity(*s.scene, *s.maps, o, true);
+  return s;
+}
+
+/// The full irradiance of every chart-covered texel's front side, in grid order.
+std::vector<Color> front_texels(const Lightmaps& maps) {
+  std::vector<Color> v;
+  for (const LightmapGrid& g : maps.grids())
+    for (size_t t = 0; t < g.area.size(); ++t)
+      if (g.state[t] == texel_state::kValid) v.push_back(g.value[0][t]);
+  return v;
+}
+
+// ---- form factors
+
+// Lambert's contour integral from a point against a Monte Carlo estimate of the same projected
+// solid angle: the fraction of 200k cosine-distributed directions that hit the polygon is
+// binomial with mean F, and each configuration passes a two-sided z-test at alpha = 1e-3
+// (Sidak over the 8 configurations: family rate 0.8 %). Configurations cover a polygon wholly
+// above the horizon, one cut by it (clipping), one wholly below (exactly 0), a triangle and a
+// tilted pentagon.
+TEST(FormFactor, PointToPolygonMatchesMonteCarlo) {
+  // A convex pentagon in the tilted plane through (0, 1, 0) spanned by e1 and e2.
+  auto tilted_pentagon = [] {
+    const Vec3 o(0, 1, 0), e1 = normalize(Vec3(1, 0.2f, 0)), e2 = normalize(Vec3(0, 0.3f, 1));
+    std::vector<Vec3> v;
+    for (auto [u, w] :
+         {std::pair{0.0f, 0.0f}, {1.0f, 0.1f}, {1.4f, 0.9f}, {0.6f, 1.5f}, {-0.3f, 0.8f}})
+      v.push_back(o + e1 * u + e2 * w);
+    return v;
+  };
+  struct Config {
+    Vec3 x, n;
+    std::vector<Vec3> poly;
+  };
+  const std::vector<Vec3> square = {{-1, 1, -1}, {1, 1, -1}, {1, 1, 1}, {-1, 1, 1}};
+  const std::vector<Config> configs = {
+      {{0, 0, 0}, {0, 1, 0}, square},
+      {{0.3f, 0, 0.2f}, {0, 1, 0}, square},
+      {{0, 0, 0}, normalize(Vec3(1, 1, 0)), square},
+      {{0, 0, 0}, normalize(Vec3(1, 0.2f, 0)), square},  // mostly below the horizon: clipped
+      {{0, 0, 0}, {0, -1, 0}, square},                   // behind: 0
+      {{0, 0, 0}, {0, 1, 0}, {{0, 2, 0}, {1, 2, 0}, {0, 2, 1}}},
+      {{0, 0, 0}, normalize(Vec3(0.2f, 1, 0.1f)), tilted_pentagon()},
+      {{0, 0, 0}, {0, 0, 1}, {{-5, -5, 0.01f}, {5, -5, 0.01f}, {5, 5, 0.01f}, {-5, 5, 0.01f}}},
+  };
+  const double alpha = test::sidak(0.01, int(configs.size()));
+  const int n = 200000;
+  Pcg32 rng(17);
+  for (size_t c = 0; c < configs.size(); ++c) {
+    const Config& k = configs[c];
+    const double f = polygon_form_factor(k.x, k.n, k.poly);
+    // The polygon's plane and its inside test (it is convex and planar).
+    const Vec3 pn = normalize(cross(k.poly[1] - k.poly[0], k.poly[2] - k.poly[0]));
+    const Frame frame(k.n);
+    int hits = 0;
+    for (int i = 0; i < n; ++i) {
+      const Vec3 w = frame.to_world(warp::cosine_hemisphere({rng.next_float(), rng.next_float()}));
+      const float denom = dot(w, pn);
+      if (std::fabs(denom) < 1e-9f) continue;
+      const float t = dot(k.poly[0] - k.x, pn) / denom;
+      if (!(t > 0)) continue;
+      const Vec3 p = k.x + w * t;
+      bool in = true;
+      for (size_t j = 0; j < k.poly.size() && in; ++j)
+        in = dot(cross(k.poly[(j + 1) % k.poly.size()] - k.poly[j], p - k.poly[j]), pn) >= 0;
+      hits += in;
+    }
+    const double est = double(hits) / n;
+    std::printf("config %zu: contour %.6f, Monte Carlo %.6f\n", c, f, est);
+    if (f == 0) {
+      EXPECT_EQ(hits, 0) << c;
+      continue;
+    }
+    const double z = (est - f) / std::sqrt(f * (1 - f) / n);
+    EXPECT_GT(test::z_two_sided_p(z), alpha) << "config " << c << ": z = " << z;
+  }
+  // And against the closed form of a rectangle with a corner above the point: the two are
+  // exact formulas, so they agree up to the rounding of the float corners (bound 1e-6
+  // relative).
+  for (auto [a, b, h] : {std::tuple{1.0, 1.0, 1.0}, {2.0, 0.5, 0.3}, {0.1, 3.0, 2.0}}) {
+    const std::vector<Vec3> rect = {{0, 0, float(h)},
+                                    {float(a), 0, float(h)},
+                                    {float(a), float(b), float(h)},
+                                    {0, float(b), float(h)}};
+    const double f = polygon_form_factor({0, 0, 0}, {0, 0, 1}, rect);
+    EXPECT_NEAR(f, point_to_parallel_rectangle(a, b, h), 1e-6 * f) << a << " " << b << " " << h;
+  }
+}
+
+// From a point inside a closed cube the six faces tile the hemisphere: the form factors sum to
+// 1 wherever the point is and however it faces, up to rounding: the corners, the point and
+// its normal are floats (a unit normal's length is only float-accurate, ~6e-8), so the bound
+// is 1e-6 (measured at most 4e-8).
+TEST(FormFactor, ClosedCubeTilesTheHemisphere) {
+  Built b = build(closed_room(0.5f, Color(), false), 1);
+  Pcg32 rng(5);
+  for (int i = 0; i < 50; ++i) {
+    const Vec3 x(0.05f + 0.9f * rng.next_float(), 0.05f + 0.9f * rng.next_float(),
+                 0.05f + 0.9f * rng.next_float());
+    const Vec3 n = warp::uniform_sphere({rng.next_float(), rng.next_float()});
+    double sum = 0;
+    for (uint32_t r : b.e->roots()) sum += node_form_factor(*b.e, x, n, node_of(r, 0));
+    EXPECT_NEAR(sum, 1.0, 1e-6) << i;
+  }
+}
+
+// Area form factors of parallel and perpendicular unit squares (and of a 1 x 0.5 rectangle on
+// a unit square's edge) from the full matrix of texel links against the closed forms. The
+// point-to-patch rule integrates each receiver at one point per texel, so the error is a
+// discretisation error that must fall as the texels shrink: measured F_AB errors of 2e-3,
+// 5e-4, 1.2e-4 (parallel) and 5e-4, 1.2e-4, 3e-5 (perpendicular) at 4, 8, 16 texels per metre,
+// O(h^2). The test asks for a fall of at least 3x per halving and, at 16 texels per metre, a
+// relative error under 1e-3. Reciprocity A_A F_AB = A_B F_BA is checked on the unequal
+// rectangles, to the same 1e-3.
+TEST(FormFactor, SquaresMatchClosedFormsAsTexelsShrink) {
+  struct Case {
+    bool perpendicular;
+    float h;
+    double exact_ab;
+  };
+  const Case cases[] = {{false, 1, parallel_rectangles(1, 1, 1)},
+                        {true, 1, perpendicular_rectangles(1, 1, 1)},
+                        {true, 0.5f, perpendicular_rectangles(1, 0.5, 1)}};
+  for (const Case& c : cases) {
+    std::vector<double> errors;
+    for (float tpm : {4.0f, 8.0f, 16.0f}) {
+      Built b = build(two_rectangles(c.perpendicular, c.h), tpm);
+      LinkCounts counts;
+      const auto [fab, fba] = mesh_form_factors(*b.e, full_matrix_links(*b.scene, *b.e, counts));
+      errors.push_back(std::fabs(fab / c.exact_ab - 1));
+      std::printf(
+          "%s h %.1f, %g texels/m (%zu patches): F_AB %.6f (exact %.6f), F_BA %.6f "
+          "(exact %.6f)\n",
+          c.perpendicular ? "perpendicular" : "parallel", c.h, tpm, b.e->leaves(), fab, c.exact_ab,
+          fba, c.exact_ab / c.h);
+      if (tpm == 16) {
+        EXPECT_LT(errors.back(), 1e-3);
+        EXPECT_NEAR(fba * c.h, fab, 1e-3 * fab) << "reciprocity";
+        EXPECT_NEAR(fba / (c.exact_ab / c.h), 1.0, 1e-3);
+      }
+    }
+    EXPECT_LT(errors[1], errors[0] / 3);
+    EXPECT_LT(errors[2], errors[1] / 3);
+  }
+}
+
+// Reciprocity link by link, A_p f_pq = A_q f_qp, in the closed room with a floating occluder
+// (visibility by rays): each link's two form factors are estimated independently (at p's
+// quadrature points and at q's), so they differ by the quadrature error, which must fall as
+// the quadrature gets finer (1, 2, 3 points per texel side; measured 3.9 %, 1.0 %, 0.5 % mean
+// relative difference, area-weighted, over the full matrix's links). Summed over all links
+// the two sides agree to 2e-3 at every quadrature (measured 9.7e-4, 2e-5, 1e-5).
+TEST(FormFactor, ReciprocityOverEveryLink) {
+  std::vector<double> errors;
+  for (int points : {1, 2, 3}) {
+    Built b = build(closed_room(0.5f, Color(), false, true), 8, points);
+    LinkCounts counts;
+    const std::vector<Link> links = full_matrix_links(*b.scene, *b.e, counts);
+    double diff = 0, total = 0, sum_pq = 0, sum_qp = 0;
+    for (const Link& l : links) {
+      const double ap = b.e->cells()[cell_of(l.p)].area, aq = b.e->cells()[cell_of(l.q)].area;
+      const double x = ap * l.f_pq, y = aq * l.f_qp;
+      diff += std::fabs(x - y);
+      total += 0.5 * (x + y);
+      sum_pq += x;
+      sum_qp += y;
+    }
+    errors.push_back(diff / total);
+    std::printf(
+        "%d points per side, %zu links: mean |A_p f_pq - A_q f_qp| / mean = %.4f; sums "
+        "%.6f %.6f\n",
+        points, links.size(), diff / total, sum_pq, sum_qp);
+    EXPECT_NEAR(sum_pq / sum_qp, 1.0, 2e-3);
+  }
+  EXPECT_LT(errors[1], errors[0]);
+  EXPECT_LT(errors[2], errors[1]);
+  EXPECT_LT(errors[2], 0.01);
+}
+
+// ---- the system and its solvers
+
+/// Links of `e`: the full matrix, or hierarchical ones refined by the BF oracle against the
+/// emission alone (one pass, as solve_radiosity's first).
+std::vector<Link> make_links(const Scene& scene, const Elements& e, bool hierarchical,
+                             double refine = 1e-4) {
+  LinkCounts counts;
+  if (!hierarchical) return full_matrix_links(scene, e, counts);
+  const System seed(e, {});
+  const std::vector<double> b = seed.brightness();
+  std::vector<uint8_t> lit;
+  for (uint32_t r : e.roots())
+    for (uint32_t s = 0; s < 2; ++s) lit.push_back(b[node_of(r, s)] > 0);
+  // Every root counts as lit, so that every pair is linked (the oracle still weighs by B).
+  std::fill(lit.begin(), lit.end(), 1);
+  const Oracle oracle{refine * seed.emitted_power(), &b};
+  return link_lit_roots(scene, e, oracle, std::vector<uint8_t>(lit.size(), 0), lit, counts);
+}
+
+/// The true residual of a solution: sum over leaves of A |E + rho H(B - U) - B| (the gathering
+/// solvers have U = 0; shooting's B - U is what it has shot), and the largest reflectance.
+double true_residual(const System& sys) {
+  const Elements& e = sys.elements();
+  double r = 0;
+  for (uint32_t c = 0; c < e.cells().size(); ++c) {
+    if (!e.cells()[c].leaf()) continue;
+    for (uint32_t side = 0; side < 2; ++side) {
+      const uint32_t n = node_of(c, side);
+      const Color d =
+          sys.emission(n) + sys.reflectance(n) * sys.gather(n).full - sys.radiosity()[n];
+      r += sys.area(n) * (std::fabs(d.x) + std::fabs(d.y) + std::fabs(d.z)) / 3;
+    }
+  }
+  return r;
+}
+
+/// The norm of the iteration operator K (B = E + K B on the leaves) in the area-weighted L1
+/// norm: its largest column sum, sum_l A_l rho_l |dH_l / dB_m| / A_m over leaves l, for each
+/// leaf m (a link from an internal source shines with the area-weighted mean of its leaves).
+double operator_norm(const System& sys) {
+  const Elements& e = sys.elements();
+  std::vector<double> by_source(sys.nodes(), 0.0);
+  for (uint32_t c = 0; c < e.cells().size(); ++c) {
+    if (!e.cells()[c].leaf()) continue;
+    for (uint32_t side = 0; side < 2; ++side) {
+      const uint32_t l = node_of(c, side);
+      const double w = sys.area(l) * max_component(sys.reflectance(l));
+      for (int32_t x = int32_t(c); x >= 0; x = e.cells()[size_t(x)].parent) {
+        const uint32_t a = node_of(uint32_t(x), side);
+        for (const System::Entry& en : sys.entries(a))
+          by_source[en.node] += w * std::fabs(sys.factor(en, a, l)) / sys.area(en.node);
+      }
+    }
+  }
+  double norm = 0;
+  for (uint32_t c = 0; c < e.cells().size(); ++c) {
+    if (!e.cells()[c].leaf()) continue;
+    for (uint32_t side = 0; side < 2; ++side) {
+      double col = 0;
+      for (int32_t x = int32_t(c); x >= 0; x = e.cells()[size_t(x)].parent)
+        col += by_source[node_of(uint32_t(x), side)];
+      norm = std::max(norm, col);
+    }
+  }
+  return norm;
+}
+
+double leaf_l1(const System& a, const System& b) {
+  const Elements& e = a.elements();
+  double d = 0;
+  for (uint32_t c = 0; c < e.cells().size(); ++c) {
+    if (!e.cells()[c].leaf()) continue;
+    for (uint32_t side = 0; side < 2; ++side) {
+      const uint32_t n = node_of(c, side);
+      const Color x = a.radiosity()[n] - b.radiosity()[n];
+      d += a.area(n) * (std::fabs(x.x) + std::fabs(x.y) + std::fabs(x.z)) / 3;
+    }
+  }
+  return d;
+}
+
+// Jacobi, Gauss-Seidel and Southwell shooting on the same links (full matrix and hierarchical;
+// the room with a floating occluder, lit from the ceiling, albedo 0.7) converge to one solution.
+// The bound is the residual's: for B = E + K B with ||K|| < 1 in the area-weighted L1 norm
+// (computed from the links: about the albedo, as the form factors nearly tile each
+// hemisphere), any B' has ||B' - B|| <= ||r(B')|| / (1 - ||K||), so two solutions differ by at
+// most the sum of their true residuals (computed here from the links, not taken from the
+// solver) over 1 - ||K||. Each solver's reported final residual must be within its tolerance,
+// and the true one within a factor 2 of it.
+TEST(RadiositySolver, ThreeSolversAgree) {
+  for (bool hierarchical : {false, true}) {
+    Built b = build(closed_room(0.7f, Color(1.0f), false, true), 8);
+    const std::vector<Link> links = make_links(*b.scene, *b.e, hierarchical);
+    std::vector<std::unique_ptr<System>> systems;
+    std::vector<double> residuals;
+    for (SolverKind k : {SolverKind::Jacobi, SolverKind::GaussSeidel, SolverKind::Shooting}) {
+      systems.push_back(std::make_unique<System>(*b.e, links, std::vector<std::array<Color, 2>>{},
+                                                 0.0f, b.scene.get()));
+      SolveOptions so;
+      so.solver = k;
+      so.tolerance = 1e-6;
+      so.max_iterations = 100000;
+      so.quiet = true;
+      const std::vector<Iteration> h = systems.back()->solve(so);
+      ASSERT_FALSE(h.empty());
+      EXPECT_LE(h.back().residual, so.tolerance) << solver_name(k);
+      const double phi = systems.back()->emitted_power();
+      residuals.push_back(true_residual(*systems.back()));
+      std::printf("%s %s: %u iterations, reported residual %.2e, true %.2e\n",
+                  hierarchical ? "hierarchical" : "full matrix",
+                  std::string(solver_name(k)).c_str(), h.back().iteration, h.back().residual,
+                  residuals.back() / phi);
+      EXPECT_LE(residuals.back() / phi, 2 * so.tolerance) << solver_name(k);
+    }
+    const double norm = operator_norm(*systems[0]);
+    std::printf("  ||K|| = %.4f\n", norm);
+    ASSERT_LT(norm, 1.0);
+    for (size_t i = 0; i < 3; ++i)
+      for (size_t j = i + 1; j < 3; ++j) {
+        const double d = leaf_l1(*systems[i], *systems[j]);
+        const double bound = (residuals[i] + residuals[j]) / (1 - norm);
+        std::printf("  solvers %zu and %zu differ by %.3e W (bound %.3e W)\n", i, j, d, bound);
+        EXPECT_LE(d, bound) << i << " " << j;
+      }
+  }
+}
+
+// Each iteration reports its residual and unshot energy: the residual (unshot power over
+// emitted power) falls below the tolerance, the unshot energy is the residual times the
+// emitted power, and the iteration counter and clock advance. Jacobi's residual falls at
+// least geometrically with the room's albedo (0.5 here): each step multiplies the error by the
+// iteration matrix, of norm at most rho_max (x 1.05 for reciprocity); shooting's residual is
+// the unshot power left, which can only fall.
+TEST(RadiositySolver, HistoryReportsResidualAndUnshotEnergy) {
+  Built b = build(closed_room(0.5f, Color(1.0f), false, true), 8);
+  const std::vector<Link> links = make_links(*b.scene, *b.e, false);
+  for (SolverKind k : {SolverKind::Jacobi, SolverKind::GaussSeidel, SolverKind::Shooting}) {
+    System sys(*b.e, links, {}, 0.0f, b.scene.get());
+    SolveOptions so;
+    so.solver = k;
+    so.tolerance = 1e-6;
+    so.quiet = true;
+    const std::vector<Iteration> h = sys.solve(so);
+    ASSERT_GE(h.size(), 3u) << solver_name(k);
+    for (size_t i = 0; i < h.size(); ++i) {
+      EXPECT_EQ(h[i].iteration, i + 1);
+      EXPECT_NEAR(h[i].unshot, h[i].residual * sys.emitted_power(), 1e-9 * h[i].unshot + 1e-15);
+      if (i > 0) EXPECT_GE(h[i].seconds, h[i - 1].seconds);
+      if (i > 0 && k == SolverKind::Jacobi)
+        EXPECT_LE(h[i].residual, 0.5 * 1.05 * h[i - 1].residual);
+      if (i > 0 && k == SolverKind::Shooting) EXPECT_LE(h[i].residual, h[i - 1].residual);
+    }
+    EXPECT_LE(h.back().residual, so.tolerance);
+    EXPECT_GT(h[h.size() - 2].residual, so.tolerance);  // it stopped at the first below
+    // The iteration budget stops it too, and says so by a residual above the tolerance.
+    System capped(*b.e, links, {}, 0.0f, b.scene.get());
+    so.max_iterations = 2;
+    const std::vector<Iteration> c = capped.solve(so);
+    EXPECT_EQ(c.size(), 2u);
+    EXPECT_GT(c.back().residual, so.tolerance);
+  }
+}
+
+// ---- whole solutions (solve_radiosity)
+
+// Energy balance in closed boxes (the empty room lit from the ceiling, and with a floating
+// occluder), at the default settings: the power the patches emit equals what they absorb plus
+// what leaves them toward no patch, within 1e-3 of the emitted power, for the full matrix and
+// hierarchical links at two texel densities. The balance holds exactly for reciprocal form
+// factors at convergence; what remains is the quadrature's reciprocity error and, for
+// hierarchical links, the sources that shine with the mean radiosity of their leaves
+// (measured: full matrix 5e-7 and 7.7e-4, hierarchical up to 9.6e-4 with the occluder at 16
+// texels/m). The box is closed, so the escaped part is small too: under 2 % (the form
+// factors' shortfall from 1 where rays decide visibility; exactly 0 in the empty room).
+TEST(Radiosity, EnergyBalanceInAClosedBox) {
+  for (bool occluder : {false, true})
+    for (bool hierarchical : {false, true})
       for (float tpm : {8.0f, 16.0f}) {
-        auto scene = closed_room(0.5f, Color(1.0f), furnace == 1, furnace == 2);
+        if (!hierarchical && tpm > 8) continue;  // the full matrix grows as n^2
         RadiosityOptions o;
-        o.hierarchical = hier;
+        o.hierarchical = hierarchical;
         o.lightmap.atlas.texels_per_meter = tpm;
         o.tolerance = 1e-6;
-        Lightmaps maps(scene->data(), o.lightmap);
-        RadiosityReport r = solve_radiosity(*scene, maps, o, true);
-        double lo = 1e9, hi = 0;
-        for (const LightmapGrid& g : maps.grids())
-          for (size_t t = 0; t < g.area.size(); ++t)
-            if (g.state[t] == texel_state::kValid) {
-              lo = std::min<double>(lo, g.value[0][t].x);
-              hi = std::max<double>(hi, g.value[0][t].x);
-            }
+        const Solved s = solve(closed_room(0.5f, Color(1.0f), false, occluder), o);
+        const RadiosityReport& r = s.report;
+        const double imbalance = (r.emitted - r.absorbed - r.escaped) / r.emitted;
         std::printf(
-            "%s %s tpm %g: emitted %.5f absorbed %.5f escaped %.5f (rel %.2e) links %lu; "
-            "front irradiance %.5f..%.5f\n",
-            furnace == 1   ? "furnace"
-            : furnace == 2 ? "occluded"
-                           : "ceiling",
-            hier ? "hier" : "full", tpm, r.emitted, r.absorbed, r.escaped,
-            (r.emitted - r.absorbed - r.escaped) / r.emitted, (unsigned long)r.links, lo, hi);
+            "%s, %s, %g texels/m: emitted %.5f W, absorbed %.5f W, escaped %.5f W: "
+            "imbalance %.2e\n",
+            occluder ? "occluder" : "empty", hierarchical ? "hierarchical" : "full matrix", tpm,
+            r.emitted, r.absorbed, r.escaped, imbalance);
+        EXPECT_NEAR(r.emitted, kPi, 1e-4);
+        EXPECT_LT(std::fabs(imbalance), 1e-3);
+        EXPECT_LT(std::fabs(r.escaped), 0.02 * r.emitted);
       }
 }
 
-TEST(Radiosity, ScratchCoverage) {
-  for (bool hier : {false, true}) {
-    auto scene = closed_room(0.5f, Color(1.0f), false, true);
-    LightmapOptions lo;
-    lo.atlas.texels_per_meter = 8;
-    Lightmaps maps(scene->data(), lo);
-    Elements e(*scene, maps, 2);
-    LinkCounts counts;
-    std::vector<Link> links;
-    if (hier) {
-      System seed(e, {});
-      std::vector<double> b(e.nodes(), 1.0);
-      Oracle oracle{1e-4 * 3.14, &b};
-      std::vector<uint8_t> lit(2 * e.roots().size(), 1);
-      links = link_lit_roots(*scene, e, oracle, std::vector<uint8_t>(lit.size(), 0), lit, counts);
-    } else {
-      links = full_matrix_links(*scene, e, counts);
+// The furnace: a closed room whose every face emits E = pi (radiance 1) with albedo a has
+// B = E / (1 - a) everywhere, so every texel's irradiance is pi / (1 - a). Both the full
+// matrix and hierarchical links reach it at every patch to 1e-5: the links of a leaf and of
+// its ancestors tile the hemisphere of its point exactly, so only the tolerance 1e-7 and
+// float rounding remain (measured at most 1.3e-6).
+TEST(Radiosity, FurnaceRoomReachesOneOverOneMinusAlbedo) {
+  for (float albedo : {0.5f, 0.9f})
+    for (bool hierarchical : {false, true}) {
+      RadiosityOptions o;
+      o.hierarchical = hierarchical;
+      o.lightmap.atlas.texels_per_meter = 8;
+      o.tolerance = 1e-7;
+      o.max_iterations = 100000;
+      const Solved s = solve(closed_room(albedo, Color(1.0f), true), o);
+      const double exact = kPi / (1 - albedo);
+      double worst = 0, mean = 0;
+      const std::vector<Color> texels = front_texels(*s.maps);
+      for (const Color& c : texels) {
+        worst = std::max(worst, std::fabs(c.y / exact - 1));
+        mean += c.y / texels.size();
+      }
+      std::printf("furnace a = %.1f, %s: worst texel error %.2e, mean %.6f (exact %.6f)\n", albedo,
+                  hierarchical ? "hierarchical" : "full matrix", worst, mean, exact);
+      EXPECT_LT(worst, 1e-5);
+      EXPECT_NEAR(mean / exact, 1.0, 1e-5);
     }
-    System sys(e, links, {}, 0.0f, scene.get());
-    double lo_c = 9, hi_c = 0, sum = 0, area = 0;
-    int worst = -1;
-    for (uint32_t c = 0; c < e.cells().size(); ++c) {
-      if (!e.cells()[c].leaf()) continue;
-      const uint32_t side = e.cells()[c].mesh == 6 ? 0 : 0;
-      const Gathered g = sys.gather(node_of(c, side));
-      if (g.covered < lo_c) lo_c = g.covered, worst = int(c);
-      hi_c = std::max(hi_c, g.covered);
-      sum += g.covered * e.cells()[c].area;
-      area += e.cells()[c].area;
+}
+
+// The solvers agree through solve_radiosity too, texel by texel (tolerance 1e-6). With the
+// full matrix the links are the same for all three, so the texels agree to about the
+// tolerance: bound 1e-5 for the worst texel (measured 1.3e-6). Hierarchical refinement
+// re-links after each pass with that pass's radiosity, which differs between solvers within
+// the loose intermediate tolerance (1e-2), so the link sets may differ: bound 1e-3 for the
+// worst texel (measured 1.2e-4).
+TEST(Radiosity, SolversAgreeTexelByTexel) {
+  for (bool hierarchical : {false, true}) {
+    std::vector<std::vector<Color>> runs;
+    for (SolverKind k : {SolverKind::Jacobi, SolverKind::GaussSeidel, SolverKind::Shooting}) {
+      RadiosityOptions o;
+      o.solver = k;
+      o.hierarchical = hierarchical;
+      o.lightmap.atlas.texels_per_meter = 8;
+      o.tolerance = 1e-6;
+      runs.push_back(front_texels(*solve(closed_room(0.5f, Color(1.0f), false, true), o).maps));
     }
-    const Cell& w = e.cells()[size_t(worst)];
-    std::printf("%s: links %zu covered %.4f..%.4f mean %.4f; worst mesh %u at %g %g %g\n",
-                hier ? "hier" : "full", links.size(), lo_c, hi_c, sum / area, w.mesh, w.centroid.x,
-                w.centroid.y, w.centroid.z);
+    for (size_t i = 1; i < runs.size(); ++i) {
+      ASSERT_EQ(runs[i].size(), runs[0].size());
+      double worst = 0, diff = 0, sum = 0;
+      for (size_t t = 0; t < runs[0].size(); ++t) {
+        const double a = luminance(runs[0][t]), b = luminance(runs[i][t]);
+        worst = std::max(worst, std::fabs(a - b) / std::max(a, 1e-6));
+        diff += std::fabs(a - b);
+        sum += a;
+      }
+      std::printf("%s: jacobi vs %s: worst texel %.2e, mean %.2e\n",
+                  hierarchical ? "hierarchical" : "full matrix",
+                  i == 1 ? "gauss-seidel" : "shooting", worst, diff / sum);
+      EXPECT_LT(worst, hierarchical ? 1e-3 : 1e-5);
+    }
   }
 }
 
