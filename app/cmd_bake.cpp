@@ -1,13 +1,17 @@
-// caustic bake: shoot the global photon map into lightmaps and write a copy of the scene with
-// them attached (TEXCOORD_1 + images), for real-time engines. See docs/lightmaps.md.
+// caustic bake: fill lightmaps from the global photon map (--solver photons) or a radiosity
+// solution on their texels (--solver radiosity) and write a copy of the scene with them
+// attached (TEXCOORD_1 + images), for real-time engines. See docs/lightmaps.md and
+// docs/radiosity.md.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include "app/common.h"
 #include "core/image_io.h"
 #include "lightmaps/lightmap.h"
 #include "passes/lightmap.h"
+#include "passes/radiosity.h"
 #include "photon/shoot.h"
 #include "scenes/bake_writer.h"
 #include "scenes/loader.h"
@@ -39,9 +43,10 @@ Image png_image(const Lightmaps& maps, size_t mesh, float& scale) {
 }  // namespace
 
 std::vector<std::string_view> bake_flag_names() {
-  return join({{"--output", "--photons", "--max-depth", "--seed", "--sampler", "--threads",
-                "--traversal", "--stats", "--quiet"},
-               lightmap_flag_names()});
+  return join({{"--output", "--solver", "--photons", "--max-depth", "--seed", "--sampler",
+                "--threads", "--traversal", "--stats", "--quiet"},
+               lightmap_flag_names(),
+               bake_radiosity_flag_names()});
 }
 
 int cmd_bake(const std::vector<std::string>& argv) {
@@ -50,14 +55,20 @@ int cmd_bake(const std::vector<std::string>& argv) {
   if (args.flag("--help")) {
     std::fputs(cli::format_help(
                    "caustic bake [SCENE] -o OUT.gltf [options]",
-                   "Shoots the global photon map of SCENE into one lightmap per mesh and writes a "
-                   "copy\nof the scene with the lightmaps attached (TEXCOORD_1, PNG + EXR images).",
+                   "Fills one lightmap per mesh of SCENE from the global photon map, or from a "
+                   "radiosity\nsolution on the lightmap texels (--solver radiosity), and writes a "
+                   "copy of the scene\nwith the lightmaps attached (TEXCOORD_1, PNG + EXR images).",
                    specs)
                    .c_str(),
                stdout);
     return 0;
   }
   const CommonOptions common = parse_common(args);
+  const bool radiosity = parse_lightmap_solver(args) == LightmapSolver::Radiosity;
+  reject_radiosity_flags(args, radiosity, "--solver radiosity");
+  if (radiosity)
+    for (const char* f : {"--photons", "--max-depth", "--sampler"})
+      if (args.has(f)) throw UsageError(std::string(f) + " applies to --solver photons only");
   ShootOptions shoot;
   shoot.global_photons = count_flag(args, "--photons", kBakeDefaultPhotons, 0, kMaxPhotons);
   if (shoot.global_photons == 0) throw UsageError("--photons: bake needs at least 1 photon");
@@ -66,7 +77,10 @@ int cmd_bake(const std::vector<std::string>& argv) {
   shoot.seed = common.seed;
   shoot.quiet = common.quiet;
   shoot.record_hits = true;
-  const LightmapOptions lo = parse_lightmap_options(args, default_render_lightmap().filter_radius);
+  const LightmapOptions lo =
+      radiosity ? LightmapOptions()
+                : parse_lightmap_options(args, default_render_lightmap().filter_radius);
+  const RadiosityOptions ro = radiosity ? parse_radiosity_options(args) : RadiosityOptions();
   const std::string output = args.text("--output", "baked.gltf");
   check_writable_destination("--output", output, ".gltf");
   auto stats_path = args.get("--stats");
@@ -77,6 +91,7 @@ int cmd_bake(const std::vector<std::string>& argv) {
   const Scene& scene = *loaded.scene;
   const std::string& scene_path = common.scene;
   stats.add_seconds("load", loaded.seconds);
+  if (radiosity) require_diffuse_surface(scene, scene_path);
   if (scene.lights().empty())
     std::fprintf(stderr,
                  "caustic: warning: %s: the scene has no light of non-zero power; the lightmaps "
@@ -84,13 +99,20 @@ int cmd_bake(const std::vector<std::string>& argv) {
                  scene_path.c_str());
   ThreadLimit threads(common.threads);
 
-  Lightmaps maps =
-      prepare_lightmaps(scene.data(), lo, stats, shoot.quiet);  // texel areas before tracing
-  ShootResult shot = shoot_photons(scene, shoot);
-  if (!shot.global.note.empty())
-    std::fprintf(stderr, "caustic: note: %s\n", shot.global.note.c_str());
-  stats.add_seconds("photons: global", shot.global.seconds);
-  bake_lightmaps(maps, shot.global, stats);
+  std::optional<Lightmaps> filled;
+  uint64_t emitted = 0;
+  if (radiosity) {
+    filled = radiosity_lightmaps(scene, ro, stats, common.quiet).maps;
+  } else {
+    filled = prepare_lightmaps(scene.data(), lo, stats, shoot.quiet);  // texel areas first
+    ShootResult shot = shoot_photons(scene, shoot);
+    if (!shot.global.note.empty())
+      std::fprintf(stderr, "caustic: note: %s\n", shot.global.note.c_str());
+    stats.add_seconds("photons: global", shot.global.seconds);
+    bake_lightmaps(*filled, shot.global, stats);
+    emitted = shot.global.emitted;
+  }
+  const Lightmaps& maps = *filled;
 
   Timer write_timer;
   const fs::path dir = fs::path(output).parent_path();
@@ -120,8 +142,9 @@ int cmd_bake(const std::vector<std::string>& argv) {
   stats.add_text("scene", scene_path);
   stats.add_text("traversal", std::string(traversal_name(common.traversal)));
   stats.add_text("output", output);
-  stats.add("photons.global.emitted", static_cast<double>(shot.global.emitted), "photons",
-            "photons emitted");
+  stats.add_text("lightmaps.solver", radiosity ? "radiosity" : "photons", "lightmaps: solver");
+  if (!radiosity)
+    stats.add("photons.global.emitted", static_cast<double>(emitted), "photons", "photons emitted");
   stats.print(stderr);
   if (stats_path) stats.write_json(*stats_path);
   return 0;

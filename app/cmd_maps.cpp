@@ -1,15 +1,20 @@
 // caustic maps: shoot the photon maps of a scene and write pictures of each (EXR + PNG), PLY
-// point clouds, the lightmaps, and maps.json with counts, bytes and seconds.
+// point clouds, the lightmaps (baked from the global map, or solved by radiosity with
+// --solver radiosity, then with the residual of every iteration as a plot), and maps.json with
+// counts, bytes and seconds.
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "app/common.h"
 #include "core/image_io.h"
 #include "lightmaps/lightmap.h"
 #include "passes/lightmap.h"
+#include "passes/radiosity.h"
 #include "photon/dump.h"
 #include "photon/shoot.h"
+#include "study/svg.h"
 
 namespace caustic::app {
 
@@ -67,6 +72,53 @@ ShootOptions parse_shoot_options(const cli::Args& args, const CommonOptions& com
   return shoot;
 }
 
+/// The residual of every radiosity iteration, one line per refinement pass, as an SVG plot.
+std::string residual_plot(const radiosity::RadiosityReport& r) {
+  std::vector<study::svg::Series> series;
+  for (const radiosity::RadiosityReport::Pass& p : r.pass_history) {
+    study::svg::Series s;
+    s.name = "pass " + std::to_string(p.pass) + " (" + std::to_string(p.links) + " links)";
+    for (const radiosity::Iteration& it : p.history) {
+      s.x.push_back(it.iteration);
+      s.y.push_back(it.residual);
+      s.mark.push_back(false);
+    }
+    series.push_back(s);
+  }
+  return study::svg::loglog("Radiosity residual per iteration (unshot power / emitted power)",
+                            "iteration", "residual", series) +
+         "\n";
+}
+
+nlohmann::json radiosity_json(const radiosity::RadiosityReport& r, const RadiosityOptions& o) {
+  nlohmann::json passes = nlohmann::json::array();
+  for (const radiosity::RadiosityReport::Pass& p : r.pass_history) {
+    nlohmann::json its = nlohmann::json::array();
+    for (const radiosity::Iteration& it : p.history)
+      its.push_back({{"iteration", it.iteration},
+                     {"residual", it.residual},
+                     {"unshot_W", it.unshot},
+                     {"seconds", it.seconds}});
+    passes.push_back({{"pass", p.pass}, {"links", p.links}, {"iterations", its}});
+  }
+  return {{"solver", std::string(radiosity::solver_name(o.solver))},
+          {"links_kind", o.hierarchical ? "hierarchical" : "full matrix"},
+          {"patches", r.leaves},
+          {"cells", r.cells},
+          {"links", r.links},
+          {"residual", r.residual},
+          {"emitted_W", r.emitted},
+          {"absorbed_W", r.absorbed},
+          {"escaped_W", r.escaped},
+          {"seconds",
+           {{"elements", r.elements_seconds},
+            {"links", r.links_seconds},
+            {"solve", r.solve_seconds},
+            {"gather", r.gather_seconds}}},
+          {"history", passes},
+          {"plot", "residual.svg"}};
+}
+
 nlohmann::json lightmaps_json(const Lightmaps& lightmaps, const Output& out, const BakeStats& baked,
                               double atlas_seconds) {
   nlohmann::json files = nlohmann::json::array();
@@ -104,7 +156,9 @@ std::vector<std::string_view> maps_flag_names() {
       {{"--out", "--photons", "--caustic-photons", "--shadow-photons", "--max-emitted",
         "--termination", "--max-depth", "--k", "--caustic-k", "--max-radius", "--filter", "--spp"},
        common_flag_names(),
-       lightmap_flag_names()});
+       lightmap_flag_names(),
+       {"--solver"},
+       bake_radiosity_flag_names()});
 }
 
 int cmd_maps(const std::vector<std::string>& argv) {
@@ -115,7 +169,9 @@ int cmd_maps(const std::vector<std::string>& argv) {
         cli::format_help(
             "caustic maps [SCENE] --out DIR [options]",
             "Shoots the photon maps of SCENE and writes, into DIR, pictures of each map seen\n"
-            "from the camera (EXR + PNG), PLY point clouds, the lightmaps, and maps.json.",
+            "from the camera (EXR + PNG), PLY point clouds, the lightmaps, and maps.json.\n"
+            "With --solver radiosity the lightmaps are a radiosity solution, and residual.svg\n"
+            "plots its residual per iteration.",
             specs)
             .c_str(),
         stdout);
@@ -135,10 +191,16 @@ int cmd_maps(const std::vector<std::string>& argv) {
   ViewOptions view;
   view.spp = static_cast<int>(count_flag(args, "--spp", 4, 1, 10000000));
   view.seed = shoot.seed;
+  const bool use_radiosity = parse_lightmap_solver(args) == LightmapSolver::Radiosity;
+  reject_radiosity_flags(args, use_radiosity, "--solver radiosity");
   const LightmapOptions lightmap_opts = parse_lightmap_options(args, 0);
+  const RadiosityOptions radiosity_opts =
+      use_radiosity ? parse_radiosity_options(args) : RadiosityOptions();
+  if (use_radiosity) shoot.record_hits = false;  // the lightmaps come from radiosity
 
   LoadedScene loaded = load_scene(common);
   const Scene& scene = *loaded.scene;
+  if (use_radiosity) require_diffuse_surface(scene, common.scene);
   est.max_radius = max_radius_flag > 0 ? static_cast<float>(max_radius_flag)
                                        : default_search_radius(scene.bounds());
   ThreadLimit threads(common.threads);
@@ -146,10 +208,16 @@ int cmd_maps(const std::vector<std::string>& argv) {
   // Lightmaps (docs/lightmaps.md): texel areas before tracing, baked from the global map.
   Stats stats;
   Timer atlas_timer;
-  Lightmaps lightmaps = prepare_lightmaps(scene.data(), lightmap_opts, stats, common.quiet);
-  const double atlas_seconds = atlas_timer.seconds();
+  std::optional<RadiosityLightmaps> solved;
+  if (use_radiosity) solved = radiosity_lightmaps(scene, radiosity_opts, stats, common.quiet);
+  Lightmaps lightmaps = use_radiosity
+                            ? std::move(solved->maps)
+                            : prepare_lightmaps(scene.data(), lightmap_opts, stats, common.quiet);
+  const double atlas_seconds =
+      use_radiosity ? stats.seconds("lightmaps: atlas and texel areas") : atlas_timer.seconds();
   ShootResult shot = shoot_photons(scene, shoot);
-  const BakeStats baked = bake_lightmaps(lightmaps, shot.global, stats);
+  const BakeStats baked =
+      use_radiosity ? BakeStats() : bake_lightmaps(lightmaps, shot.global, stats);
   for (const PhotonSet* s : {&shot.global, &shot.caustic, &shot.shadow})
     if (!s->note.empty()) std::fprintf(stderr, "caustic: note: %s\n", s->note.c_str());
 
@@ -199,6 +267,13 @@ int cmd_maps(const std::vector<std::string>& argv) {
                {"caustic", map_json(shot.caustic, caustic, caustic_build)},
                {"shadow", map_json(shot.shadow, shadow, shadow_build)}};
   j["lightmaps"] = lightmaps_json(lightmaps, out, baked, atlas_seconds);
+  j["lightmaps"]["solver"] = use_radiosity ? "radiosity" : "photons";
+  if (use_radiosity) {
+    j["radiosity"] = radiosity_json(solved->report, radiosity_opts);
+    write_text_atomic((out_dir / "residual.svg").string(), residual_plot(solved->report));
+    if (!common.quiet)
+      std::fprintf(stderr, "wrote %s\n", (out_dir / "residual.svg").string().c_str());
+  }
   j["views_seconds"] = views.seconds();
   j["shooting_stats"] = shot.stats.to_json();
   j["traversal"] = std::string(traversal_name(common.traversal));

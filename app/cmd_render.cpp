@@ -117,10 +117,7 @@ int cmd_render(const std::vector<std::string>& argv) {
 
   LoadedScene loaded = load_scene(common);
   const Scene& scene = *loaded.scene;
-  if (opt.method == Method::Radiosity && !radiosity::has_diffuse_surface(scene.data()))
-    throw UsageError(common.scene +
-                     ": the scene has no diffuse surface (every surface is an ideal mirror or "
-                     "glass), so radiosity has no patches");
+  if (opt.method == Method::Radiosity) require_diffuse_surface(scene, common.scene);
   if (scene.lights().empty())
     std::fprintf(stderr,
                  "caustic: warning: %s: the scene has no light of non-zero power; the image "

@@ -175,6 +175,20 @@ void reject_radiosity_flags(const cli::Args& args, bool used, const std::string&
     if (args.has(std::string(f))) throw UsageError(std::string(f) + " applies to " + why + " only");
 }
 
+LightmapSolver parse_lightmap_solver(const cli::Args& args) {
+  const std::string v = args.text("--solver", "photons");
+  if (v == "photons") return LightmapSolver::Photons;
+  if (v == "radiosity") return LightmapSolver::Radiosity;
+  throw UsageError("--solver: expected photons or radiosity, got '" + v + "'");
+}
+
+void require_diffuse_surface(const Scene& scene, const std::string& scene_path) {
+  if (!radiosity::has_diffuse_surface(scene.data()))
+    throw UsageError(scene_path +
+                     ": the scene has no diffuse surface (every surface is an ideal mirror or "
+                     "glass), so radiosity has no patches");
+}
+
 MapModes parse_map_modes(const cli::Args& args, Method method) {
   const bool maps = uses_photon_maps(method);
   MapModes m;

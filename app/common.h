@@ -93,6 +93,18 @@ inline const std::vector<std::string_view>& radiosity_flag_names() {
 }
 /// Usage error when a radiosity flag is given but `used` is false (`why`: what would use them).
 void reject_radiosity_flags(const cli::Args& args, bool used, const std::string& why);
+/// The radiosity flags of bake and maps (all but --radiosity-direct, which is render's).
+inline const std::vector<std::string_view>& bake_radiosity_flag_names() {
+  static const std::vector<std::string_view> n = {"--radiosity-solver",     "--radiosity-tolerance",
+                                                  "--radiosity-iterations", "--radiosity-time",
+                                                  "--hierarchical",         "--radiosity-refine"};
+  return n;
+}
+/// What fills the lightmaps of bake and maps: --solver photons|radiosity.
+enum class LightmapSolver { Photons, Radiosity };
+LightmapSolver parse_lightmap_solver(const cli::Args& args);
+/// Usage error (naming the scene) unless some surface of the scene is a radiosity patch.
+void require_diffuse_surface(const Scene& scene, const std::string& scene_path);
 
 /// The `auto|on|off` map flags (--caustic-map, --global-map, --shadow-map,
 /// --irradiance-cache, --lightmaps), validated: an explicit on/off for a method that cannot

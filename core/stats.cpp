@@ -18,6 +18,11 @@ void Stats::add_text(const std::string& key, const std::string& value, const std
   entries_.push_back({key, label.empty() ? key : label, "", value, 0, true});
 }
 
+void Stats::add_json(const std::string& key, nlohmann::json value, const std::string& summary,
+                     const std::string& label) {
+  entries_.push_back({key, label.empty() ? key : label, "", summary, 0, true, std::move(value)});
+}
+
 void Stats::add_seconds(const std::string& pass, double seconds) {
   for (auto& [name, s] : passes_)
     if (name == pass) {
@@ -41,7 +46,9 @@ void Stats::merge(const Stats& other) {
 nlohmann::json Stats::to_json() const {
   nlohmann::json j = nlohmann::json::object();
   for (const Entry& e : entries_) {
-    if (e.is_text)
+    if (!e.json.is_null())
+      j[e.key] = e.json;
+    else if (e.is_text)
       j[e.key] = e.text;
     else
       j[e.key] = {{"value", e.value}, {"unit", e.unit}};

@@ -14,6 +14,10 @@ class Stats {
   void add(const std::string& key, double value, const std::string& unit,
            const std::string& label = "");
   void add_text(const std::string& key, const std::string& value, const std::string& label = "");
+  /// Structured data (e.g. a per-iteration history) stored in JSON under key; stderr shows
+  /// only `summary`.
+  void add_json(const std::string& key, nlohmann::json value, const std::string& summary,
+                const std::string& label = "");
   /// Seconds spent in a named pass (accumulates).
   void add_seconds(const std::string& pass, double seconds);
   double seconds(const std::string& pass) const;
@@ -30,6 +34,7 @@ class Stats {
     std::string key, label, unit, text;
     double value = 0;
     bool is_text = false;
+    nlohmann::json json;  // add_json's (is_text too: text is its summary)
   };
   std::vector<Entry> entries_;
   std::vector<std::pair<std::string, double>> passes_;

@@ -35,6 +35,25 @@ RadiosityLightmaps radiosity_lightmaps(const Scene& scene, const RadiosityOption
   stats.add("radiosity.form_factor_pairs", double(r.pairs), "pairs",
             "radiosity: node pairs estimated");
   stats.add("radiosity.shadow_rays", double(r.rays), "rays", "radiosity: shadow rays");
+  nlohmann::json history = nlohmann::json::array();
+  size_t iterations = 0;
+  for (const radiosity::RadiosityReport::Pass& p : r.pass_history) {
+    nlohmann::json its = nlohmann::json::array();
+    for (const radiosity::Iteration& it : p.history)
+      its.push_back({{"iteration", it.iteration},
+                     {"residual", it.residual},
+                     {"unshot_W", it.unshot},
+                     {"seconds", it.seconds}});
+    iterations += p.history.size();
+    history.push_back({{"pass", p.pass}, {"links", p.links}, {"iterations", its}});
+  }
+  stats.add_json("radiosity.history", history,
+                 std::to_string(iterations) + " iterations in " +
+                     std::to_string(r.pass_history.size()) +
+                     " solves (residual and unshot energy of each in the JSON stats)",
+                 "radiosity: history");
+  stats.add("radiosity.leaf_form_factors", double(r.leaf_factors), "factors",
+            "radiosity: exact per-leaf form factors");
   stats.add("radiosity.emitted", r.emitted, "W", "radiosity: emitted power");
   stats.add("radiosity.absorbed", r.absorbed, "W", "radiosity: absorbed power");
   stats.add("radiosity.escaped", r.escaped, "W", "radiosity: escaped power");

@@ -213,6 +213,7 @@ RadiosityReport solve_radiosity(const Scene& scene, Lightmaps& maps, const Radio
     so.label = o.hierarchical ? "radiosity pass " + std::to_string(pass) : "radiosity";
     Timer solve_timer;
     rep.history = sys->solve(so);
+    rep.pass_history.push_back({uint32_t(pass), links.size(), rep.history});
     rep.solve_seconds += solve_timer.seconds();
     rep.iterations += rep.history.back().iteration;
     rep.passes = uint32_t(pass);

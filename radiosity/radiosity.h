@@ -39,6 +39,13 @@ struct RadiosityOptions {
 /// What a radiosity solution cost and how it balances.
 struct RadiosityReport {
   std::vector<Iteration> history;  // the last solve's iterations
+  /// Every solve: its refinement pass (1, 2, ...), its links and its iterations.
+  struct Pass {
+    uint32_t pass = 0;
+    uint64_t links = 0;
+    std::vector<Iteration> history;
+  };
+  std::vector<Pass> pass_history;
   std::vector<uint64_t> links_per_pass;
   uint64_t cells = 0, leaves = 0, links = 0;
   uint64_t pairs = 0, rays = 0, evaluations = 0;  // link estimation: node pairs, shadow rays,

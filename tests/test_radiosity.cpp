@@ -6,7 +6,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
 
+#include "cli_util.h"
+#include "core/image_io.h"
 #include "core/rng.h"
 #include "core/warp.h"
 #include "passes/pass.h"
@@ -17,6 +21,7 @@
 #include "radiosity/solver.h"
 #include "render_util.h"
 #include "scene_builder.h"
+#include "scenes/loader.h"
 #include "stats.h"
 
 namespace caustic {
@@ -587,6 +592,188 @@ TEST(Radiosity, SolversAgreeTexelByTexel) {
       EXPECT_LT(worst, hierarchical ? 1e-3 : 1e-5);
     }
   }
+}
+
+// ---- the command line
+
+namespace fs = std::filesystem;
+
+class RadiosityCli : public ::testing::Test {
+ protected:
+  test::TempDir out_{"caustic-radiosity-out"}, cap_{"caustic-radiosity-cap"},
+      scenes_{"caustic-radiosity-scenes"};
+  /// cornell-diffuse with every material made an ideal mirror (the light still emits).
+  std::string mirror_scene() {
+    const fs::path src = test::scene_path("cornell-diffuse");
+    nlohmann::json doc = nlohmann::json::parse(test::slurp(src));
+    for (auto& m : doc["materials"]) {
+      m["pbrMetallicRoughness"]["metallicFactor"] = 1.0;
+      m["pbrMetallicRoughness"]["roughnessFactor"] = 0.0;
+    }
+    fs::copy_file(src.parent_path() / "cornell-diffuse.bin",
+                  scenes_.path() / "cornell-diffuse.bin");
+    const fs::path out = scenes_.path() / "mirrors.gltf";
+    std::ofstream(out) << doc.dump();
+    return out.string();
+  }
+  /// Exit 2, exactly one "caustic: error: " line containing `part`, nothing written.
+  void expect_usage_error(const test::CommandResult& r, const std::string& part) {
+    EXPECT_EQ(r.status, 2) << r.err;
+    const auto lines = r.err_lines();
+    ASSERT_EQ(lines.size(), 1u) << r.err;
+    EXPECT_EQ(lines[0].rfind("caustic: error: ", 0), 0u) << lines[0];
+    EXPECT_NE(lines[0].find(part), std::string::npos) << lines[0];
+    EXPECT_TRUE(fs::is_empty(out_.path())) << "a failed run left files behind";
+  }
+};
+
+// Bad values get one error line naming the flag (or the scene), exit status 2 and no output:
+// a non-positive or non-numeric tolerance, an unknown solver, radiosity flags without
+// radiosity, and a scene with no diffuse surface (all ideal mirrors), for render, bake and maps.
+TEST_F(RadiosityCli, BadValuesGiveOneErrorLineAndNoOutput) {
+  const std::string scene = test::scene_path("cornell-diffuse");
+  const std::string exr = (out_.path() / "out.exr").string();
+  const std::string gltf = (out_.path() / "baked.gltf").string();
+  const std::string dir = (out_.path() / "maps").string();
+  auto render = [&](std::vector<std::string> extra, const std::string& on = "") {
+    std::vector<std::string> a = {
+        "render",   on.empty() ? scene : on, "-o", exr, "--width", "8", "--spp", "1", "--method",
+        "radiosity"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return test::run_caustic(a, cap_.path());
+  };
+  for (const char* t : {"0", "-1e-3", "abc", "1"})
+    expect_usage_error(render({"--radiosity-tolerance", t}), "--radiosity-tolerance");
+  expect_usage_error(render({"--radiosity-solver", "conjugate-gradient"}), "--radiosity-solver");
+  expect_usage_error(render({"--hierarchical", "maybe"}), "--hierarchical");
+  expect_usage_error(render({"--radiosity-iterations", "0"}), "--radiosity-iterations");
+  expect_usage_error(render({"--lightmap-filter", "1"}), "--lightmap-filter");
+  expect_usage_error(test::run_caustic({"render", scene, "-o", exr, "--method", "path",
+                                        "--radiosity-solver", "jacobi"},
+                                       cap_.path()),
+                     "--radiosity-solver");
+  const std::string mirrors = mirror_scene();
+  expect_usage_error(render({}, mirrors), "no diffuse surface");
+  expect_usage_error(test::run_caustic({"bake", scene, "--solver", "radiosity",
+                                        "--radiosity-tolerance", "0", "-o", gltf},
+                                       cap_.path()),
+                     "--radiosity-tolerance");
+  expect_usage_error(
+      test::run_caustic({"bake", scene, "--solver", "radiosity", "--photons", "1000", "-o", gltf},
+                        cap_.path()),
+      "--photons");
+  expect_usage_error(
+      test::run_caustic({"bake", scene, "--solver", "finite-elements", "-o", gltf}, cap_.path()),
+      "--solver");
+  expect_usage_error(
+      test::run_caustic({"bake", mirrors, "--solver", "radiosity", "-o", gltf}, cap_.path()),
+      "no diffuse surface");
+  expect_usage_error(test::run_caustic({"maps", scene, "--solver", "radiosity",
+                                        "--radiosity-solver", "newton", "--out", dir},
+                                       cap_.path()),
+                     "--radiosity-solver");
+  expect_usage_error(
+      test::run_caustic({"maps", mirrors, "--solver", "radiosity", "--out", dir}, cap_.path()),
+      "no diffuse surface");
+}
+
+// caustic bake --solver radiosity writes a baked scene that the loader reads back with
+// TEXCOORD_1 on every triangle and each mesh's lightmap images beside it; the EXR holds the
+// radiosity solution itself (the same options solved in this process give the same texels, to
+// float rounding of the EXR's 32-bit channels: bound 1e-6 relative).
+TEST_F(RadiosityCli, BakeWritesAValidBakedScene) {
+  const std::string scene = test::scene_path("cornell-diffuse");
+  const std::string gltf = (out_.path() / "baked.gltf").string();
+  const test::CommandResult r = test::run_caustic(
+      {"bake", scene, "--solver", "radiosity", "--lightmap-texels", "2048", "-o", gltf, "-q"},
+      cap_.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  testing::internal::CaptureStderr();
+  const SceneData baked = load_gltf(gltf);
+  testing::internal::GetCapturedStderr();
+  const SceneData original = load_gltf(scene);
+  ASSERT_EQ(baked.triangles.size(), original.triangles.size());
+  for (const Triangle& t : baked.triangles) EXPECT_TRUE(t.has_uv1);
+  const nlohmann::json doc = nlohmann::json::parse(test::slurp(gltf));
+  std::vector<std::string> exrs;
+  for (const auto& node : doc["nodes"])
+    if (node.contains("extras") && node["extras"].contains("caustic_lightmap")) {
+      const auto& lm = node["extras"]["caustic_lightmap"];
+      exrs.push_back(lm["hdr"].get<std::string>());
+      EXPECT_TRUE(fs::exists(out_.path() / exrs.back()));
+      const int img = doc["textures"][lm["texture"].get<int>()]["source"];
+      EXPECT_TRUE(fs::exists(out_.path() / doc["images"][img]["uri"].get<std::string>()));
+    }
+  ASSERT_EQ(exrs.size(), original.meshes.size());
+  Scene s(load_gltf(scene));
+  RadiosityOptions o;
+  o.lightmap.atlas.texel_budget = 2048;
+  Lightmaps maps(s.data(), o.lightmap);
+  solve_radiosity(s, maps, o, true);
+  ASSERT_EQ(maps.grids().size(), exrs.size());
+  for (size_t m = 0; m < exrs.size(); ++m) {
+    const Image img = read_image((out_.path() / exrs[m]).string());
+    const LightmapGrid& g = maps.grids()[m];
+    ASSERT_EQ(size_t(img.width) * img.height, g.area.size());
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x) {
+        const Color want = g.value[0][size_t(y) * img.width + x];
+        const Color got = img.rgb(x, y);
+        for (int c = 0; c < 3; ++c) ASSERT_NEAR(got[c], want[c], 1e-6f * (1 + want[c]));
+      }
+  }
+}
+
+// caustic maps --solver radiosity dumps the radiosity lightmaps (one EXR + PNG per mesh), the
+// residual of every iteration as a plot (residual.svg) and in maps.json, with the energy
+// figures; the last solve's final residual is within the tolerance.
+TEST_F(RadiosityCli, MapsDumpsLightmapsAndResidualPlot) {
+  const fs::path dir = out_.path() / "m";
+  const test::CommandResult r = test::run_caustic({"maps",
+                                                   test::scene_path("cornell-diffuse"),
+                                                   "--solver",
+                                                   "radiosity",
+                                                   "--radiosity-solver",
+                                                   "shooting",
+                                                   "--lightmap-texels",
+                                                   "2048",
+                                                   "--photons",
+                                                   "2000",
+                                                   "--caustic-photons",
+                                                   "0",
+                                                   "--shadow-photons",
+                                                   "0",
+                                                   "--width",
+                                                   "8",
+                                                   "--spp",
+                                                   "1",
+                                                   "--out",
+                                                   dir.string(),
+                                                   "-q"},
+                                                  cap_.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(test::slurp(dir / "maps.json"));
+  EXPECT_EQ(j["lightmaps"]["solver"], "radiosity");
+  ASSERT_EQ(j["lightmaps"]["meshes"].size(), 4u);
+  for (const auto& m : j["lightmaps"]["meshes"]) {
+    EXPECT_TRUE(fs::exists(dir / m["file"].get<std::string>()));
+    const std::string png = m["file"].get<std::string>();
+    EXPECT_TRUE(fs::exists(dir / (png.substr(0, png.size() - 4) + ".png")));
+  }
+  const nlohmann::json& rad = j["radiosity"];
+  EXPECT_EQ(rad["solver"], "shooting");
+  ASSERT_GE(rad["history"].size(), 1u);
+  size_t points = 0;
+  for (const auto& pass : rad["history"]) points += pass["iterations"].size();
+  EXPECT_GE(points, 2u);
+  const auto& last = rad["history"].back()["iterations"].back();
+  EXPECT_LE(last["residual"].get<double>(), RadiosityOptions().tolerance);
+  EXPECT_NEAR(last["unshot_W"].get<double>(),
+              last["residual"].get<double>() * rad["emitted_W"].get<double>(), 1e-9);
+  const std::string svg = test::slurp(dir / "residual.svg");
+  EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+  EXPECT_NE(svg.find("residual"), std::string::npos);
+  EXPECT_NE(svg.find("<path"), std::string::npos) << "no line drawn";
 }
 
 }  // namespace
