@@ -110,12 +110,11 @@ LoadedScene load_scene(const CommonOptions& common, int default_width) {
   return out;
 }
 
-LightmapOptions parse_lightmap_options(const cli::Args& args, int filter) {
+LightmapOptions parse_lightmap_options(const cli::Args& args, int filter, uint64_t budget) {
   LightmapOptions o;
   o.atlas.texels_per_meter =
       static_cast<float>(args.real("--lightmap-texels-per-meter", 0, 1e-3, 1e6));
-  o.atlas.texel_budget =
-      count_flag(args, "--lightmap-texels", LightmapOptions().atlas.texel_budget, 16, 1ull << 28);
+  o.atlas.texel_budget = count_flag(args, "--lightmap-texels", budget, 16, 1ull << 28);
   o.filter_radius = static_cast<int>(args.integer("--lightmap-filter", filter, 0, 8));
   try {
     o.validate();
@@ -160,7 +159,7 @@ RadiosityOptions parse_radiosity_options(const cli::Args& args) {
   }
   if (args.has("--lightmap-filter"))
     throw UsageError("--lightmap-filter: radiosity lightmaps are not noisy and are never filtered");
-  o.lightmap = parse_lightmap_options(args, 0);
+  o.lightmap = parse_lightmap_options(args, 0, o.lightmap.atlas.texel_budget);
   try {
     o.validate();
   } catch (const std::invalid_argument& e) {

@@ -72,8 +72,10 @@ auto parse_choice(const std::string& flag, const std::string& value, Parse parse
 }
 
 /// The lightmap flags (--lightmap-texels-per-meter, --lightmap-texels, --lightmap-filter) as
-/// validated options, with `filter` as the default filter radius.
-LightmapOptions parse_lightmap_options(const cli::Args& args, int filter);
+/// validated options, with `filter` as the default filter radius and `budget` as the default
+/// texel budget.
+LightmapOptions parse_lightmap_options(const cli::Args& args, int filter,
+                                       uint64_t budget = LightmapOptions().atlas.texel_budget);
 inline const std::vector<std::string_view>& lightmap_flag_names() {
   static const std::vector<std::string_view> n = {"--lightmap-texels-per-meter",
                                                   "--lightmap-texels", "--lightmap-filter"};

@@ -175,7 +175,9 @@ std::vector<FlagDef> make_table() {
       {"--lightmap-texels-per-meter", "", "T",
        "lightmap texel density per metre of surface, 1e-3..1e6", "from --lightmap-texels"},
       {"--lightmap-texels", "", "N",
-       "total texel budget of all lightmap atlases (one per mesh), 16..2^28 (k, M allowed)",
+       "total texel budget of all lightmap atlases (one per mesh), 16..2^28 (k, M allowed); "
+       "radiosity's patches (--method radiosity, --solver radiosity) default to " +
+           num(uint64_t(ro.lightmap.atlas.texel_budget)),
        num(lm.atlas.texel_budget)},
       {"--lightmap-filter",
        "",

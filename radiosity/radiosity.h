@@ -32,8 +32,16 @@ struct RadiosityOptions {
   /// Render: read direct light from the lightmaps too (else next-event estimation per pixel,
   /// and only the indirect layer from the lightmaps).
   bool direct_from_lightmap = false;
-  LightmapOptions lightmap;  // the atlas: texel density or budget
-  void validate() const;     // throws std::invalid_argument naming the field
+  /// The atlas: texel density or budget. The solve's cost grows with the texels (the per-leaf
+  /// form factors about linearly), and on the diffuse Cornell box 16384 texels render as
+  /// accurately as 65536 (docs/radiosity.md), so the budget is a quarter of the lightmaps'.
+  LightmapOptions lightmap = [] {
+    LightmapOptions o;
+    o.atlas.texel_budget = kDefaultTexels;
+    return o;
+  }();
+  static constexpr uint64_t kDefaultTexels = 16384;
+  void validate() const;  // throws std::invalid_argument naming the field
 };
 
 /// What a radiosity solution cost and how it balances.

@@ -594,6 +594,145 @@ TEST(Radiosity, SolversAgreeTexelByTexel) {
   }
 }
 
+// Hierarchical links against the patch count on cornell-diffuse as the texel density rises
+// (1024, 4096, 16384 texels): the full matrix would link n^2 / 2 pairs of leaf nodes (both
+// sides of n patches), while the BF oracle stops refining where a link carries less than its
+// share of the emitted power, so the links stop growing once the patches are smaller than
+// that: the fitted exponent of links against patches must be under 1 (measured 0.36 over the
+// three densities, 0.05 over the last two), and at 16384 texels the links must be under 1e-3
+// of the leaf pairs (measured 22458 links for 9757 patches: 1.2e-4 of 1.9e8 pairs).
+TEST(Radiosity, HierarchicalLinksGrowSlowerThanPatches) {
+  Scene scene(load_gltf(test::scene_path("cornell-diffuse")));
+  std::vector<double> lp, ll;
+  for (uint64_t texels : {1024u, 4096u, 16384u}) {
+    RadiosityOptions o;
+    o.lightmap.atlas.texel_budget = texels;
+    Lightmaps maps(scene.data(), o.lightmap);
+    const RadiosityReport r = solve_radiosity(scene, maps, o, true);
+    const double pairs = 0.5 * (2.0 * r.leaves) * (2.0 * r.leaves);
+    std::printf(
+        "%llu texels: %llu patches, %llu links (%.2e of the %.2e leaf pairs), %llu "
+        "per-leaf form factors\n",
+        static_cast<unsigned long long>(texels), static_cast<unsigned long long>(r.leaves),
+        static_cast<unsigned long long>(r.links), r.links / pairs, pairs,
+        static_cast<unsigned long long>(r.leaf_factors));
+    lp.push_back(std::log(double(r.leaves)));
+    ll.push_back(std::log(double(r.links)));
+    if (texels == 16384) EXPECT_LT(r.links, 1e-3 * pairs);
+  }
+  const double mx = (lp[0] + lp[1] + lp[2]) / 3, my = (ll[0] + ll[1] + ll[2]) / 3;
+  double sxy = 0, sxx = 0;
+  for (int i = 0; i < 3; ++i)
+    sxy += (lp[i] - mx) * (ll[i] - my), sxx += (lp[i] - mx) * (lp[i] - mx);
+  std::printf("fitted exponent of links against patches: %.3f\n", sxy / sxx);
+  EXPECT_LT(sxy / sxx, 1.0);
+}
+
+// ---- rendering
+
+/// Bias² of `img` against `ref` with its standard error, from the per-pixel terms
+/// [(x - y)^2 - v_x - v_y] / (y^2 + 0.01) (channels averaged), v being each film's variance of
+/// the pixel mean (both rendered with the independent sampler, so that it is unbiased): the
+/// relative bias² of docs/study.md. Pixels are independent, so se = sd / sqrt(P).
+struct Bias {
+  double bias2 = 0, se = 0, mean = 0, ref_mean = 0;
+};
+Bias relative_bias2(const Film& img, const Film& ref) {
+  std::vector<double> t;
+  Bias b;
+  for (int y = 0; y < ref.height(); ++y)
+    for (int x = 0; x < ref.width(); ++x) {
+      const Color a = img.value(x, y), r = ref.value(x, y);
+      const Color va = img.variance_of_mean(x, y), vr = ref.variance_of_mean(x, y);
+      double s = 0;
+      for (int c = 0; c < 3; ++c) {
+        const double d = double(a[c]) - r[c];
+        s += (d * d - va[c] - vr[c]) / (double(r[c]) * r[c] + 0.01);
+        b.mean += a[c];
+        b.ref_mean += r[c];
+      }
+      t.push_back(s / 3);
+    }
+  const test::MeanVar mv = test::mean_var(t);
+  b.bias2 = mv.mean;
+  b.se = std::sqrt(mv.var / t.size());
+  b.mean /= 3.0 * t.size();
+  b.ref_mean /= 3.0 * t.size();
+  return b;
+}
+
+RenderOptions render_options(Method m, uint32_t spp, uint64_t seed) {
+  RenderOptions o;
+  o.method = m;
+  o.spp = spp;
+  o.seed = seed;
+  o.sampler = SamplerKind::Independent;
+  o.layers.variance = true;
+  return o;
+}
+
+// On cornell-diffuse, radiosity with direct light by next-event estimation against a 1024-spp
+// path render (32 x 32, both with the independent sampler): the relative bias² (the
+// reference's and the radiosity render's own noise subtracted) is radiosity's discretisation
+// error. It is measured at two texel densities, 256 and 16384 texels (hierarchical, the
+// default) and 256 and 1024 texels (the full matrix), and must fall significantly each time
+// (z > 3 on the difference); at 16384 texels it must be under 2e-3. Measured: hierarchical
+// 3.6e-2 +- 2.6e-3 and 3.7e-4 +- 1.3e-4, full matrix 3.6e-2 and 1.6e-3 +- 3.7e-4.
+TEST(RadiosityRender, CornellDiffuseMatchesPathAsTexelsShrink) {
+  Scene scene(load_gltf(test::scene_path("cornell-diffuse")));
+  const Camera& cam = scene.data().cameras[0];
+  const RenderResult ref =
+      test::render_scene(scene, cam, 32, 32, render_options(Method::Path, 1024, 7));
+  for (bool hierarchical : {true, false}) {
+    std::vector<Bias> b;
+    for (uint64_t texels : {256u, hierarchical ? 16384u : 1024u}) {
+      RenderOptions o = render_options(Method::Radiosity, 64, 3);
+      o.radiosity.hierarchical = hierarchical;
+      o.radiosity.lightmap.atlas.texel_budget = texels;
+      const RenderResult r = test::render_scene(scene, cam, 32, 32, o);
+      b.push_back(relative_bias2(r.film, ref.film));
+      std::printf("%s, %llu texels: relative bias^2 %.2e +- %.1e, image mean %.5f (path %.5f)\n",
+                  hierarchical ? "hierarchical" : "full matrix",
+                  static_cast<unsigned long long>(texels), b.back().bias2, b.back().se,
+                  b.back().mean, b.back().ref_mean);
+    }
+    const double z = (b[0].bias2 - b[1].bias2) / std::sqrt(b[0].se * b[0].se + b[1].se * b[1].se);
+    EXPECT_GT(z, 3) << "the discretisation error did not fall significantly";
+    if (hierarchical) EXPECT_LT(b[1].bias2, 2e-3);
+  }
+}
+
+// The shipped furnace (camera inside a closed emissive sphere of albedo 0.5, exact radiance 2
+// everywhere): radiosity's image mean agrees with the exact value and with path's within
+// their standard errors (two-sided z-tests at alpha = 1e-3) plus a stated discretisation
+// bound of 0.2 % (the sphere's facets are planar patches; measured: see the output).
+TEST(RadiosityRender, FurnaceAgreesWithExactAndPath) {
+  Scene scene(load_gltf(test::scene_path("furnace-0.5")));
+  const Camera& cam = scene.data().cameras[0];
+  auto mean_se = [](const Film& f) {
+    double m = 0, v = 0;
+    const double n = 3.0 * f.width() * f.height();
+    for (int y = 0; y < f.height(); ++y)
+      for (int x = 0; x < f.width(); ++x)
+        for (int c = 0; c < 3; ++c) m += f.value(x, y)[c], v += f.variance_of_mean(x, y)[c];
+    return std::pair{m / n, std::sqrt(3 * v) / n};  // channels: perfectly correlated, bound
+  };
+  RenderOptions o = render_options(Method::Radiosity, 16, 5);
+  o.radiosity.lightmap.atlas.texel_budget = 4096;
+  const auto [rm, rse] = mean_se(test::render_scene(scene, cam, 16, 16, o).film);
+  const auto [pm, pse] =
+      mean_se(test::render_scene(scene, cam, 16, 16, render_options(Method::Path, 256, 9)).film);
+  std::printf("furnace-0.5: radiosity %.5f +- %.5f, path %.5f +- %.5f (exact 2)\n", rm, rse, pm,
+              pse);
+  const double slack = 0.002 * 2;
+  auto p_value = [&](double diff, double se) {
+    return test::z_two_sided_p(std::max(0.0, std::fabs(diff) - slack) / se);
+  };
+  EXPECT_GT(p_value(rm - 2, rse), 1e-3);
+  EXPECT_GT(p_value(rm - pm, std::sqrt(rse * rse + pse * pse)), 1e-3);
+  EXPECT_LT(rse, 0.01) << "the test lacks power";
+}
+
 // ---- the command line
 
 namespace fs = std::filesystem;
