@@ -40,10 +40,22 @@ void need(bool ok, const std::string& name, const std::string& methods, Method m
 }  // namespace
 
 const std::vector<std::string>& param_names() {
-  static const std::vector<std::string> names = {
-      "photons",        "caustic-photons",      "k",        "gather-rays",
-      "cache-accuracy", "irradiance-cache",     "sampler",  "termination",
-      "strategy",       "fractional-threshold", "rr-depth", "max-depth"};
+  static const std::vector<std::string> names = {"photons",
+                                                 "caustic-photons",
+                                                 "k",
+                                                 "gather-rays",
+                                                 "cache-accuracy",
+                                                 "irradiance-cache",
+                                                 "sampler",
+                                                 "termination",
+                                                 "strategy",
+                                                 "fractional-threshold",
+                                                 "rr-depth",
+                                                 "max-depth",
+                                                 "radiosity-solver",
+                                                 "hierarchical",
+                                                 "radiosity-refine",
+                                                 "lightmap-texels"};
   return names;
 }
 
@@ -91,12 +103,35 @@ void apply_param(RenderOptions& o, const std::string& name, const std::string& v
   } else if (name == "max-depth") {
     o.max_depth = value == "-1" ? kMaxPathDepth
                                 : static_cast<int>(parse_count(name, value, 1, kMaxPathDepth));
+  } else if (name == "radiosity-solver") {
+    need(m == Method::Radiosity, name, "radiosity", m);
+    o.radiosity.solver = radiosity::parse_solver(value);
+  } else if (name == "hierarchical") {
+    need(m == Method::Radiosity, name, "radiosity", m);
+    if (value != "on" && value != "off")
+      throw invalid_argument(name + ": expected on or off, got '" + value + "'");
+    o.radiosity.hierarchical = value == "on";
+  } else if (name == "radiosity-refine") {
+    need(m == Method::Radiosity, name, "radiosity", m);
+    o.radiosity.refine = parse_real(name, value, 1e-9, 0.5);
+  } else if (name == "lightmap-texels") {
+    need(m == Method::Radiosity || reads_lightmaps(m, pm.gather_source), name,
+         "radiosity, lightmap and pm with --gather-source lightmap", m);
+    const uint64_t texels = parse_count(name, value, 16, double(1ull << 28));
+    if (m == Method::Radiosity) {
+      o.radiosity.lightmap.atlas.texels_per_meter = 0;
+      o.radiosity.lightmap.atlas.texel_budget = texels;
+    } else {
+      pm.lightmap.atlas.texels_per_meter = 0;
+      pm.lightmap.atlas.texel_budget = texels;
+    }
   } else {
     std::string names;
     for (const std::string& n : param_names()) names += (names.empty() ? "" : ", ") + n;
     throw invalid_argument("unknown parameter '" + name + "' (expected " + names + ")");
   }
   if (is_pm(m)) pm.validate();
+  if (m == Method::Radiosity) o.radiosity.validate();
 }
 
 std::vector<Variant> make_variants(const std::vector<Method>& methods, const RenderOptions& base,

@@ -39,6 +39,12 @@ const std::vector<PresetInfo>& presets() {
       {"photon-count", "pm on the diffuse Cornell box as the global map grows: bias falls"},
       {"irradiance-cache",
        "pm on the diffuse Cornell box: irradiance-cache accuracy a vs error and time"},
+      {"radiosity",
+       "radiosity (each solver, the full matrix, texel densities) vs photon lightmaps vs path on "
+       "the diffuse Cornell box, equal samples"},
+      {"radiosity-caustics",
+       "radiosity vs photon lightmaps vs pm vs path on the default scene: what radiosity's "
+       "missing caustics cost"},
   };
   return list;
 }
@@ -108,6 +114,53 @@ StudySpec preset(const std::string& name, const std::string& dir) {
     s.budget_kind = BudgetKind::Samples;
     s.budgets = {4};
     s.repeats = 6;
+    s.reference.amount = 4096;
+  } else if (name == "radiosity" || name == "radiosity-caustics") {
+    const bool diffuse = name == "radiosity";
+    s.preset = name;
+    s.scene = scene_file(dir, diffuse ? "cornell-diffuse" : "cornell-box");
+    if (diffuse) {
+      s.title =
+          "Radiosity: solvers, hierarchical links and the meshing bias against photon lightmaps "
+          "and path (diffuse Cornell box)";
+      // Each solver at the default texels (hierarchical), the full matrix at 1024 and 4096
+      // texels (its n^2 links limit it to few patches), and the meshing bias as the texel
+      // density grows.
+      for (const std::string& solver : {"jacobi", "gauss-seidel", "shooting"})
+        for (Variant& v :
+             make_variants({Method::Radiosity}, RenderOptions{}, "radiosity-solver", {solver}))
+          s.variants.push_back(v);
+      for (const std::string& texels : {"1024", "4096"}) {
+        RenderOptions full;
+        full.method = Method::Radiosity;
+        apply_param(full, "lightmap-texels", texels);
+        apply_param(full, "hierarchical", "off");
+        s.variants.push_back({"radiosity hierarchical=off lightmap-texels=" + texels,
+                              "hierarchical",
+                              "off",
+                              full,
+                              {}});
+      }
+      for (Variant& v : make_variants({Method::Radiosity}, RenderOptions{}, "lightmap-texels",
+                                      {"256", "1024", "4096"}))
+        s.variants.push_back(v);
+    } else {
+      s.title =
+          "Radiosity on the default scene: its caustics are missing (no light through the "
+          "mirror and the glass), against photon lightmaps, pm and path";
+      s.variants = make_variants({Method::Radiosity, Method::Pm}, RenderOptions{}, "", {});
+    }
+    for (Variant& v : make_variants({Method::Lightmap, Method::Path}, RenderOptions{}, "", {}))
+      s.variants.push_back(v);
+    // The light out of view (as photon-count): its edge pixels' variance would swamp the
+    // differences between the ways of computing the indirect light.
+    if (diffuse) s.camera = "floor";
+    s.width = s.height = 48;
+    s.budget_kind = BudgetKind::Samples;
+    // On the default scene the caustics' share of the image is small: more samples, so that
+    // radiosity's bias stands out of the noise.
+    s.budgets = diffuse ? std::vector<double>{4, 16} : std::vector<double>{16, 64};
+    s.repeats = diffuse ? 2 : 3;
     s.reference.amount = 4096;
   } else {
     std::string names;

@@ -21,7 +21,7 @@ TEST(CliStudy, HelpListsEveryFlagWithDefaults) {
         "--height", "--sampler", "--seed", "--threads", "--camera", "--quiet"})
     EXPECT_NE(out.find(flag), std::string::npos) << flag;
   for (const char* preset : {"termination", "samplers", "gather-vs-shoot", "light-vs-bsdf",
-                             "photon-count", "irradiance-cache"})
+                             "photon-count", "irradiance-cache", "radiosity", "radiosity-caustics"})
     EXPECT_NE(out.find(preset), std::string::npos) << preset;
 }
 

@@ -145,6 +145,40 @@ TEST(Study, TerminationPresetDetectsFractionalBias) {
       frac.err.bias2_z, frac.err.mean);
 }
 
+// The radiosity preset as shipped (its floor view of cornell-diffuse), at 24 x 24 and 4 spp,
+// with four of its variants: the meshing bias, radiosity's bias² at 256 texels, is significant
+// (one-sided z-test, alpha = 0.001) and falls significantly by 4096 texels (z > 3 on the
+// difference); path's bias² is within noise of 0 (two-sided, alpha = 0.01). Measured: 4.7e-4 +-
+// 3.8e-5 and 2.6e-5 +- 2.6e-5.
+TEST(Study, RadiosityPresetShowsTheMeshingBias) {
+  StudySpec spec = study::preset("radiosity", kScenes);
+  std::vector<study::Variant> kept;
+  for (const study::Variant& v : spec.variants)
+    if (v.label == "radiosity lightmap-texels=256" || v.label == "radiosity lightmap-texels=4096" ||
+        v.label == "path")
+      kept.push_back(v);
+  ASSERT_EQ(kept.size(), 3u);
+  spec.variants = kept;
+  spec.width = spec.height = 24;
+  spec.budgets = {4};
+  spec.reference.amount = 1024;
+  spec.quiet = true;
+  const study::StudyResult r = study::run_study(spec);
+  ASSERT_EQ(r.rows.size(), 3u);
+  const study::ErrorFigures &coarse = r.rows[0].err, &fine = r.rows[1].err, &path = r.rows[2].err;
+  std::printf(
+      "radiosity bias2: 256 texels %.3g +- %.2g, 4096 texels %.3g +- %.2g; path %.3g +- "
+      "%.2g\n",
+      coarse.bias2, coarse.bias2_stderr, fine.bias2, fine.bias2_stderr, path.bias2,
+      path.bias2_stderr);
+  EXPECT_LT(coarse.bias2_p, 0.001);
+  const double z =
+      (coarse.bias2 - fine.bias2) /
+      std::sqrt(coarse.bias2_stderr * coarse.bias2_stderr + fine.bias2_stderr * fine.bias2_stderr);
+  EXPECT_GT(z, 3);
+  EXPECT_LT(std::fabs(path.bias2_z), z_critical(0.01));
+}
+
 // MSE = bias² + variance on what the tool reports (JSON and CSV), each computed from its own
 // estimator, on a rendered (noisy) reference and two methods.
 TEST(Study, DecompositionHoldsOnReportedFigures) {
