@@ -8,11 +8,13 @@
 #include <optional>
 
 #include "app/common.h"
+#include "core/digest.h"
 #include "core/image_io.h"
 #include "lightmaps/lightmap.h"
 #include "passes/lightmap.h"
 #include "passes/radiosity.h"
 #include "photon/dump.h"
+#include "photon/map_file.h"
 #include "photon/shoot.h"
 #include "study/svg.h"
 
@@ -157,7 +159,7 @@ std::vector<std::string_view> maps_flag_names() {
         "--termination", "--max-depth", "--k", "--caustic-k", "--max-radius", "--filter", "--spp"},
        common_flag_names(),
        lightmap_flag_names(),
-       {"--solver"},
+       {"--save", "--solver"},
        bake_radiosity_flag_names()});
 }
 
@@ -177,9 +179,11 @@ int cmd_maps(const std::vector<std::string>& argv) {
         stdout);
     return 0;
   }
-  if (!args.has("--out")) throw UsageError("--out DIR is required");
+  const auto save = args.get("--save");
+  if (!args.has("--out") && !save) throw UsageError("--out DIR (or --save FILE) is required");
   const fs::path out_dir = args.text("--out", "");
-  check_output_folder("--out", out_dir.string());
+  if (!out_dir.empty()) check_output_folder("--out", out_dir.string());
+  if (save) check_writable_destination("--save", *save, ".cmap");
   const CommonOptions common = parse_common(args);
   ShootOptions shoot = parse_shoot_options(args, common);
   const PhotonMappingOptions pm;
@@ -197,6 +201,8 @@ int cmd_maps(const std::vector<std::string>& argv) {
   const RadiosityOptions radiosity_opts =
       use_radiosity ? parse_radiosity_options(args) : RadiosityOptions();
   if (use_radiosity) shoot.record_hits = false;  // the lightmaps come from radiosity
+  if (use_radiosity && out_dir.empty())
+    throw UsageError("--solver radiosity: its lightmaps go to --out DIR, which is missing");
 
   LoadedScene loaded = load_scene(common);
   const Scene& scene = *loaded.scene;
@@ -216,6 +222,20 @@ int cmd_maps(const std::vector<std::string>& argv) {
   const double atlas_seconds =
       use_radiosity ? stats.seconds("lightmaps: atlas and texel areas") : atlas_timer.seconds();
   ShootResult shot = shoot_photons(scene, shoot);
+  if (save) {  // before the maps take the photons (docs/farm.md)
+    MapFile file;
+    file.scene = scene_digest(scene.data(), false);
+    file.shoot = shoot;
+    file.global = shot.global;
+    file.caustic = shot.caustic;
+    file.shadow = shot.shadow;
+    const uint64_t sum = write_map_file(*save, file);
+    std::fprintf(stderr,
+                 "maps: wrote %s (global %zu, caustic %zu, shadow %zu photons; checksum %s)\n",
+                 save->c_str(), shot.global.photons.size(), shot.caustic.photons.size(),
+                 shot.shadow.photons.size(), hex64(sum).c_str());
+    if (out_dir.empty()) return 0;
+  }
   const BakeStats baked =
       use_radiosity ? BakeStats() : bake_lightmaps(lightmaps, shot.global, stats);
   for (const PhotonSet* s : {&shot.global, &shot.caustic, &shot.shadow})

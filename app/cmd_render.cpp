@@ -3,7 +3,9 @@
 #include <cstdio>
 
 #include "app/common.h"
+#include "app/farm.h"
 #include "core/image_io.h"
+#include "core/partial.h"
 #include "passes/pass.h"
 
 namespace caustic::app {
@@ -76,6 +78,7 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
     throw UsageError("--gather-source applies to --method pm only");
   reject_radiosity_flags(args, opt.method == Method::Radiosity, "--method radiosity");
   if (opt.method == Method::Radiosity) opt.radiosity = parse_radiosity_options(args);
+  parse_partial_flags(args, opt);  // --crop, --sample-range (docs/farm.md)
   return opt;
 }
 
@@ -89,7 +92,24 @@ std::vector<std::string_view> render_flag_names() {
                pm_flag_names(),
                map_mode_flag_names(),
                lightmap_flag_names(),
-               radiosity_flag_names()});
+               radiosity_flag_names(),
+               {"--crop", "--sample-range", "--load-maps"}});
+}
+
+RenderRequest parse_render(const cli::Args& args) {
+  RenderRequest r;
+  r.common = parse_common(args);
+  r.options = parse_render_options(args, r.common);
+  r.map_modes = parse_map_modes(args, r.options.method);
+  if (r.map_modes.lightmaps == Mode::Off && r.options.pm.gather_source == GatherSource::Lightmap)
+    throw UsageError("--lightmaps off: --gather-source lightmap reads the lightmaps");
+  r.output = args.text("--output", "render.exr");
+  check_writable_destination("--output", r.output, ".exr");
+  r.preview = args.get("--preview");
+  if (r.preview) check_writable_destination("--preview", *r.preview, ".png");
+  r.stats = args.get("--stats");
+  if (r.stats) check_writable_destination("--stats", *r.stats, ".json");
+  return r;
 }
 
 int cmd_render(const std::vector<std::string>& argv) {
@@ -103,21 +123,24 @@ int cmd_render(const std::vector<std::string>& argv) {
                stdout);
     return 0;
   }
-  const CommonOptions common = parse_common(args);
-  RenderOptions opt = parse_render_options(args, common);
-  const MapModes map_modes = parse_map_modes(args, opt.method);
-  if (map_modes.lightmaps == Mode::Off && opt.pm.gather_source == GatherSource::Lightmap)
-    throw UsageError("--lightmaps off: --gather-source lightmap reads the lightmaps");
-  const std::string output = args.text("--output", "render.exr");
-  check_writable_destination("--output", output, ".exr");
-  auto preview = args.get("--preview");
-  if (preview) check_writable_destination("--preview", *preview, ".png");
-  auto stats_path = args.get("--stats");
-  if (stats_path) check_writable_destination("--stats", *stats_path, ".json");
+  const RenderRequest request = parse_render(args);
+  const CommonOptions& common = request.common;
+  RenderOptions opt = request.options;
+  const MapModes& map_modes = request.map_modes;
+  const std::string& output = request.output;
+  const auto& preview = request.preview;
+  const auto& stats_path = request.stats;
 
   LoadedScene loaded = load_scene(common);
+  try {  // before any work: an image too large for this machine fails at once
+    Film::check_memory(loaded.size.width, loaded.size.height, opt.layers);
+  } catch (const std::runtime_error& e) {
+    throw UsageError(e.what());
+  }
   const Scene& scene = *loaded.scene;
   if (opt.method == Method::Radiosity) require_diffuse_surface(scene, common.scene);
+  check_crop(opt, loaded.size.width, loaded.size.height);
+  load_maps_flag(args, scene, opt);
   if (scene.lights().empty())
     std::fprintf(stderr,
                  "caustic: warning: %s: the scene has no light of non-zero power; the image "
@@ -132,6 +155,7 @@ int cmd_render(const std::vector<std::string>& argv) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
+  check_loaded_maps(args.text("--load-maps", ""), opt);
   RenderResult result = render(scene, camera, opt);
   result.stats.merge(plan_stats);
   result.stats.add_seconds("load", loaded.seconds);
@@ -142,7 +166,12 @@ int cmd_render(const std::vector<std::string>& argv) {
 
   Timer write_timer;
   Image image = result.film.develop();
-  write_exr(output, image);
+  if (opt.partial())  // a part of a split render: what caustic merge needs (core/partial.h)
+    write_partial_exr(output, result.film,
+                      partial_info(args, scene, opt, loaded.size.width, loaded.size.height,
+                                   result.film.splat_paths()));
+  else
+    write_exr(output, image);
   if (preview) write_png(*preview, image);
   result.stats.add_seconds("write", write_timer.seconds());
   result.stats.add_text("output", output);

@@ -17,6 +17,7 @@
 #include "passes/analysis.h"
 #include "passes/pass.h"
 #include "passes/plan.h"
+#include "study/study.h"
 
 namespace caustic::app {
 
@@ -124,11 +125,30 @@ PhotonMappingOptions parse_pm_options(const cli::Args& args);
 const std::vector<std::string_view>& pm_flag_names();
 
 // Subcommands: each takes the arguments after its name and returns the exit status.
+/// What render's flags ask for, checked (destinations too) before any file is read.
+struct RenderRequest {
+  CommonOptions common;
+  RenderOptions options;
+  MapModes map_modes;
+  std::string output;
+  std::optional<std::string> preview, stats;
+};
+RenderRequest parse_render(const cli::Args& args);
+
 int cmd_render(const std::vector<std::string>& argv);
 int cmd_maps(const std::vector<std::string>& argv);
 int cmd_bake(const std::vector<std::string>& argv);
+/// What study's flags ask for, checked before any render.
+struct StudyRequest {
+  CommonOptions common;
+  study::StudySpec spec;
+  std::string out;
+};
+StudyRequest parse_study(const cli::Args& args);
+
 int cmd_study(const std::vector<std::string>& argv);
 int cmd_inspect(const std::vector<std::string>& argv);
+int cmd_merge(const std::vector<std::string>& argv);
 /// `caustic flags COMMAND`: that command's flags as the README's Markdown table.
 int cmd_flags(const std::vector<std::string>& argv);
 /// The flag names of each subcommand, in help order (without --help).
@@ -136,6 +156,7 @@ std::vector<std::string_view> render_flag_names();
 std::vector<std::string_view> maps_flag_names();
 std::vector<std::string_view> bake_flag_names();
 std::vector<std::string_view> inspect_flag_names();
+std::vector<std::string_view> merge_flag_names();
 std::vector<std::string_view> study_flag_names();
 
 }  // namespace caustic::app

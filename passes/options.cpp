@@ -12,22 +12,27 @@ namespace {
 using std::invalid_argument;
 
 constexpr std::array<MethodInfo, 8> kMethods = {{
-    {Method::Raycast, "raycast", "L D E: emission and direct light at the first hit", false, false},
-    {Method::Whitted, "whitted", "L [D] S* E: direct light, recursion through ideal specular",
+    {Method::Raycast, "raycast", "L D E: emission and direct light at the first hit", false, false,
      false, false},
+    {Method::Whitted, "whitted", "L [D] S* E: direct light, recursion through ideal specular",
+     false, false, false, false},
     {Method::Path, "path", "L (S|D)* E: path tracing, light and BSDF sampling with MIS", false,
-     false},
-    {Method::Light, "light", "L (S|D)* E from the lights: light tracing, splatted", false, false},
+     false, true, true},
+    {Method::Light, "light", "L (S|D)* E from the lights: light tracing, splatted", false, false,
+     false, true},
     {Method::Pm, "pm",
      "two-pass photon mapping: caustic map, final gathering onto the global map, irradiance "
      "cache",
-     true, true},
+     true, true, true, false},
     {Method::PmDirect, "pm-direct", "photon mapping with the global map read at the first hit",
+     true, false, true, false},
+    {Method::Lightmap, "lightmap", "pm-direct with indirect light from lightmaps", true, false,
      true, false},
-    {Method::Lightmap, "lightmap", "pm-direct with indirect light from lightmaps", true, false},
+    // Radiosity misses L S+ D ... (caustics: ideal specular surfaces are no patches) and
+    // its solution is a finite-element approximation with a meshing bias.
     {Method::Radiosity, "radiosity",
      "L [D] S* E with indirect diffuse light from a radiosity solution on the lightmap texels",
-     false, false},
+     false, false, false, false},
 }};
 
 }  // namespace
@@ -195,6 +200,12 @@ void RenderOptions::validate() const {
   sampler_kind_name(sampler);  // throws for an invalid kind
   if (uses_photon_maps(method)) pm.validate();
   if (method == Method::Radiosity) radiosity.validate();
+  if (sample_end > 0 && !(sample_begin < sample_end && sample_end <= spp))
+    throw invalid_argument("sample range must satisfy begin < end <= spp");
+  if (partial() && time_budget > 0)
+    throw invalid_argument("a partial render (crop or sample range) needs spp, not a time budget");
+  if (!crop.empty() && method == Method::Light)
+    throw invalid_argument("light tracing splats anywhere in the frame: it cannot render a crop");
 }
 
 }  // namespace caustic

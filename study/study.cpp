@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -44,7 +46,21 @@ int channel_index(const Image& img, const std::string& name) {
   return -1;
 }
 
+/// True when the file starts with OpenEXR's magic number.
+bool is_exr_file(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  unsigned char magic[4] = {};
+  f.read(reinterpret_cast<char*>(magic), 4);
+  return f.gcount() == 4 && magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 &&
+         magic[3] == 0x01;
+}
+
 Reference reference_from_file(const std::string& path, int width, int height) {
+  // Radiance needs floating point: an 8-bit image (PNG, JPEG) is display-referred and clipped.
+  if (!is_exr_file(path))
+    throw invalid_argument(path +
+                           ": the reference must be an OpenEXR image (it holds radiance, "
+                           "W m^-2 sr^-1; an 8-bit image is display-referred)");
   Image img;
   try {
     img = read_image(path);
@@ -158,6 +174,11 @@ StudyResult run_study(const StudySpec& spec) {
       spec.reference.amount > 0 ? spec.reference.amount : 20 * largest(spec.budgets);
   const bool render_ref = spec.reference.kind == ReferenceSpec::Kind::Render;
 
+  // A reference file is read before any render, so that a bad one fails at once.
+  std::optional<Reference> file_ref;
+  if (spec.reference.kind == ReferenceSpec::Kind::File)
+    file_ref = reference_from_file(spec.reference.file, width, height);
+
   // Progress in budget units (seconds, or samples per pixel as a proxy for time).
   double units = render_ref ? ref_amount : 0;
   for (double b : spec.budgets)
@@ -180,7 +201,7 @@ StudyResult run_study(const StudySpec& spec) {
     info.description =
         "analytic: " + fixed(spec.reference.value, 6) + " W m^-2 sr^-1 in every pixel (no noise)";
   } else if (spec.reference.kind == ReferenceSpec::Kind::File) {
-    ref = reference_from_file(spec.reference.file, width, height);
+    ref = std::move(*file_ref);
     info.kind = "file";
     info.noise_known = ref.noise_known;
     info.description = spec.reference.file +
