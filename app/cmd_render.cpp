@@ -1,6 +1,8 @@
 // caustic render: flags into RenderOptions, then load, plan, render, write.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <optional>
 
 #include "app/common.h"
 #include "app/farm.h"
@@ -54,6 +56,14 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   opt.quiet = common.quiet;
   opt.spp = static_cast<uint32_t>(count_flag(args, "--spp", opt.spp, 1, 10000000));
   opt.time_budget = args.real("--time", 0, 1e-3, 1e7);
+  opt.passes = static_cast<uint32_t>(count_flag(args, "--passes", opt.passes, 1, 1000000));
+  if (auto a = args.get("--alpha")) {
+    opt.alpha = args.real("--alpha", opt.alpha, 0, 1);
+    if (!(opt.alpha > 0))
+      throw UsageError("--alpha: expected a number in (0, 1], got '" + *a + "'");
+  }
+  if ((args.has("--passes") || args.has("--alpha")) && !renders_in_passes(opt.method))
+    throw UsageError("--passes and --alpha apply to --method pm, pm-direct and sppm only");
   opt.max_depth = max_depth_flag(args);
   opt.rr_depth = static_cast<int>(args.integer("--rr-depth", opt.rr_depth, 1, kMaxPathDepth));
   opt.termination =
@@ -69,7 +79,7 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
     throw UsageError("--fractional-threshold needs --termination fractional");
   if (auto aov = args.get("--aov")) opt.layers = parse_layers(*aov);
   const bool photon_mapping = uses_photon_maps(opt.method);
-  if (opt.layers.any_component() && !photon_mapping)
+  if (opt.layers.any_component() && (!photon_mapping || opt.method == Method::Sppm))
     throw UsageError(
         "--aov: direct, specular, caustic, indirect and cache need --method pm, pm-direct or "
         "lightmap");
@@ -82,18 +92,43 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   return opt;
 }
 
+/// The image's metadata: what made it (output_metadata) and the render's own figures.
+std::vector<std::pair<std::string, std::string>> render_metadata(
+    const std::vector<std::string>& argv, const CommonOptions& common, const RenderOptions& opt,
+    const RenderResult& result) {
+  auto meta = output_metadata("render", argv, common);
+  char seconds[32];
+  std::snprintf(seconds, sizeof seconds, "%.4g", result.stats.seconds("render"));
+  std::string passes;
+  const nlohmann::json times = result.stats.to_json()["pass_seconds"];
+  for (const auto& [name, s] : times.items()) {
+    char b[160];
+    std::snprintf(b, sizeof b, "%s%s %.3f s", passes.empty() ? "" : "; ", name.c_str(),
+                  s.get<double>());
+    passes += b;
+  }
+  meta.insert(meta.end(), {{"caustic:method", std::string(method_name(opt.method))},
+                           {"caustic:spp", std::to_string(result.samples_per_pixel)},
+                           {"caustic:passes", passes},
+                           {"caustic:render_seconds", seconds}});
+  for (const char* key : {"pm.passes", "sppm.passes"})  // progressive photon mapping
+    if (auto n = result.stats.value(key))
+      meta.emplace_back("caustic:photon_passes", std::to_string(static_cast<uint64_t>(*n)));
+  return meta;
+}
+
 }  // namespace
 
 std::vector<std::string_view> render_flag_names() {
-  return join({{"--output", "--method", "--spp", "--time", "--max-depth", "--rr-depth",
-                "--termination", "--fractional-threshold", "--strategy"},
-               common_flag_names(),
-               {"--preview", "--stats", "--aov"},
-               pm_flag_names(),
-               map_mode_flag_names(),
-               lightmap_flag_names(),
-               radiosity_flag_names(),
-               {"--crop", "--sample-range", "--load-maps"}});
+  return join(
+      {{"--output", "--method", "--spp", "--time", "--passes", "--alpha", "--max-depth",
+        "--rr-depth", "--termination", "--fractional-threshold", "--strategy", "--texture-filter"},
+       common_flag_names(),
+       {"--preview", "--stats", "--aov"},
+       pm_flag_names(),
+       map_mode_flag_names(),
+       lightmap_flag_names(),
+       {"--crop", "--sample-range", "--load-maps"}});
 }
 
 RenderRequest parse_render(const cli::Args& args) {
@@ -104,11 +139,22 @@ RenderRequest parse_render(const cli::Args& args) {
   if (r.map_modes.lightmaps == Mode::Off && r.options.pm.gather_source == GatherSource::Lightmap)
     throw UsageError("--lightmaps off: --gather-source lightmap reads the lightmaps");
   r.output = args.text("--output", "render.exr");
-  check_writable_destination("--output", r.output, ".exr");
+  check_image_destination("--output", r.output);
+  if (std::filesystem::path(r.output).extension() != ".exr" && args.has("--aov"))
+    throw UsageError("--aov: layers need an OpenEXR output (-o OUT.exr), not '" + r.output + "'");
+  if (std::filesystem::path(r.output).extension() != ".exr" && r.options.partial())
+    throw UsageError(
+        "--crop/--sample-range: a partial render is an OpenEXR file (-o PART.exr), "
+        "not '" +
+        r.output + "'");
   r.preview = args.get("--preview");
   if (r.preview) check_writable_destination("--preview", *r.preview, ".png");
   r.stats = args.get("--stats");
   if (r.stats) check_writable_destination("--stats", *r.stats, ".json");
+  const std::string filter = args.text("--texture-filter", "footprint");
+  if (filter != "footprint" && filter != "bilinear")
+    throw UsageError("--texture-filter: expected footprint or bilinear, got '" + filter + "'");
+  r.footprint_textures = filter == "footprint";
   return r;
 }
 
@@ -118,7 +164,9 @@ int cmd_render(const std::vector<std::string>& argv) {
   if (args.flag("--help")) {
     std::fputs(cli::format_help(
                    "caustic render [SCENE] [options]",
-                   "Renders SCENE (default: the shipped Cornell box) into an OpenEXR image.", specs)
+                   "Renders SCENE (default: the shipped Cornell box) into an image: OpenEXR by "
+                   "default, any\nformat OpenImageIO writes by the extension of -o.",
+                   specs)
                    .c_str(),
                stdout);
     return 0;
@@ -137,6 +185,8 @@ int cmd_render(const std::vector<std::string>& argv) {
   } catch (const std::runtime_error& e) {
     throw UsageError(e.what());
   }
+  if (request.footprint_textures)
+    loaded.scene->filter_textures(loaded.camera, loaded.size.height, opt.spp);
   const Scene& scene = *loaded.scene;
   if (opt.method == Method::Radiosity) require_diffuse_surface(scene, common.scene);
   check_crop(opt, loaded.size.width, loaded.size.height);
@@ -166,16 +216,21 @@ int cmd_render(const std::vector<std::string>& argv) {
 
   Timer write_timer;
   Image image = result.film.develop();
-  if (opt.partial())  // a part of a split render: what caustic merge needs (core/partial.h)
+  if (opt.partial()) {  // a part of a split render: what caustic merge needs (core/partial.h)
     write_partial_exr(output, result.film,
                       partial_info(args, scene, opt, loaded.size.width, loaded.size.height,
                                    result.film.splat_paths()));
-  else
-    write_exr(output, image);
+  } else {
+    image.metadata = render_metadata(argv, common, opt, result);
+    write_image(output, image);
+  }
   if (preview) write_png(*preview, image);
   result.stats.add_seconds("write", write_timer.seconds());
   result.stats.add_text("output", output);
-  result.stats.print(stderr);
+  report(common, result.stats,
+         {render_summary(result.stats), "wrote " + output +
+                                            (preview ? " and " + *preview : std::string()) +
+                                            (stats_path ? " and " + *stats_path : std::string())});
   if (stats_path) result.stats.write_json(*stats_path);
   return 0;
 }

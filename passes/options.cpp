@@ -11,7 +11,7 @@ namespace {
 
 using std::invalid_argument;
 
-constexpr std::array<MethodInfo, 8> kMethods = {{
+constexpr std::array<MethodInfo, 9> kMethods = {{
     {Method::Raycast, "raycast", "L D E: emission and direct light at the first hit", false, false,
      false, false},
     {Method::Whitted, "whitted", "L [D] S* E: direct light, recursion through ideal specular",
@@ -28,6 +28,10 @@ constexpr std::array<MethodInfo, 8> kMethods = {{
      true, false, true, false},
     {Method::Lightmap, "lightmap", "pm-direct with indirect light from lightmaps", true, false,
      true, false},
+    {Method::Sppm, "sppm",
+     "stochastic progressive photon mapping: visible points behind S chains, per-pixel radii "
+     "shrinking with every photon pass, next-event estimation",
+     true, false, true, false},
     // Radiosity misses L S+ D ... (caustics: ideal specular surfaces are no patches) and
     // its solution is a finite-element approximation with a meshing bias.
     {Method::Radiosity, "radiosity",
@@ -64,6 +68,10 @@ Method parse_method(std::string_view name) {
 std::string_view method_name(Method m) { return method_info(m).name; }
 
 bool uses_photon_maps(Method m) { return method_info(m).photon_maps; }
+
+bool renders_in_passes(Method m) {
+  return m == Method::Pm || m == Method::PmDirect || m == Method::Sppm;
+}
 
 Strategy parse_strategy(std::string_view name) {
   if (name == "mis") return Strategy::Mis;
@@ -198,12 +206,21 @@ void RenderOptions::validate() const {
       !(fractional_threshold > 0 && fractional_threshold < 1))
     throw invalid_argument("fractional_threshold must lie in (0, 1)");
   sampler_kind_name(sampler);  // throws for an invalid kind
+  if (passes > 1 && !renders_in_passes(method))
+    throw invalid_argument("passes apply to methods pm, pm-direct and sppm only");
+  validate_alpha(alpha);
   if (uses_photon_maps(method)) pm.validate();
   if (method == Method::Radiosity) radiosity.validate();
   if (sample_end > 0 && !(sample_begin < sample_end && sample_end <= spp))
     throw invalid_argument("sample range must satisfy begin < end <= spp");
   if (partial() && time_budget > 0)
     throw invalid_argument("a partial render (crop or sample range) needs spp, not a time budget");
+  if (pm.loaded_maps &&
+      (passes > 1 || (renders_in_passes(method) && time_budget > 0 && passes != 1)))
+    throw invalid_argument(
+        "loaded photon maps are one pass's: progressive passes shoot their own (use --passes 1)");
+  if (pm.loaded_maps && method == Method::Sppm)
+    throw invalid_argument("sppm shoots its own photons every pass: it cannot use loaded maps");
   if (!crop.empty() && method == Method::Light)
     throw invalid_argument("light tracing splats anywhere in the frame: it cannot render a crop");
 }

@@ -19,12 +19,13 @@
 #include "passes/irradiance_cache.h"
 #include "photon/density.h"
 #include "photon/map_file.h"
+#include "photon/progressive.h"
 #include "photon/shoot.h"
 #include "radiosity/radiosity.h"
 
 namespace caustic {
 
-enum class Method { Raycast, Whitted, Path, Light, Pm, PmDirect, Lightmap, Radiosity };
+enum class Method { Raycast, Whitted, Path, Light, Pm, PmDirect, Lightmap, Sppm, Radiosity };
 
 /// What each method is and what it can use.
 struct MethodInfo {
@@ -48,6 +49,9 @@ std::string_view method_name(Method m);
 /// "raycast, whitted, ... or lightmap" / "raycast | whitted | ...".
 std::string method_list(std::string_view separator, std::string_view last_separator);
 bool uses_photon_maps(Method m);
+/// Whether a method renders in photon passes (--passes, --alpha; under --time until the
+/// budget is spent): pm and pm-direct (progressive photon mapping, docs/pm.md) and sppm.
+bool renders_in_passes(Method m);
 
 /// How `path` samples direct light at non-ideal vertices: light sampling and BSDF sampling
 /// combined by the power heuristic (Mis), light sampling only (Light: emitters reached by a
@@ -150,8 +154,16 @@ struct PixelWindow {
 
 struct RenderOptions {
   Method method = Method::Pm;
-  uint32_t spp = 16;              // samples per pixel (light: light paths per pixel)
-  double time_budget = 0;         // seconds; > 0 renders progressively until spent
+  uint32_t spp = 16;       // samples per pixel (light: light paths per pixel)
+  double time_budget = 0;  // seconds; > 0 renders progressively until spent
+  /// Photon passes (renders_in_passes methods): each shoots fresh photons (seeds from the
+  /// pass index) and renders `spp` samples per pixel (sppm: visible points) with radii shrunk
+  /// by photon/progressive.h; the image is their running mean. 0 (the default): one pass, or
+  /// under a time budget as many as fit. 1 = one-pass pm. Under a time budget a nonzero value
+  /// caps the passes; pm and pm-direct then spend the rest on eye samples with the last
+  /// pass's maps (passes = 1: one-pass pm under --time), sppm stops.
+  uint32_t passes = 0;
+  double alpha = kDefaultAlpha;   // the progressive rule's alpha, in (0, 1]
   int max_depth = kMaxPathDepth;  // most scattering events per path (default: no limit but
                                   // the safety stop; Russian roulette ends paths)
   int rr_depth = 3;               // bounces before Russian roulette starts

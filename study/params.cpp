@@ -1,5 +1,6 @@
 #include "study/params.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <tuple>
@@ -37,101 +38,124 @@ void need(bool ok, const std::string& name, const std::string& methods, Method m
                            std::string(method_name(m)));
 }
 
+bool pm_only(Method m) { return m == Method::Pm; }
+bool path_only(Method m) { return m == Method::Path; }
+
+bool radiosity_only(Method m) { return m == Method::Radiosity; }
+
+bool parse_on_off(const std::string& name, const std::string& v) {
+  if (v != "on" && v != "off")
+    throw invalid_argument(name + ": expected on or off, got '" + v + "'");
+  return v == "on";
+}
+
+/// One parameter a study can sweep: the methods it applies to (every method when `applies` is
+/// null; `methods` names them for the error) and how it sets its value.
+struct Param {
+  const char* name;
+  bool (*applies)(Method);
+  const char* methods;
+  void (*set)(RenderOptions& o, const std::string& name, const std::string& value);
+};
+
+constexpr const char* kPhotonMethods = "pm, pm-direct and lightmap";
+constexpr const char* kPassMethods = "pm, pm-direct and sppm";
+constexpr const char* kLightmapMethods = "radiosity, lightmap and pm with --gather-source lightmap";
+
+/// Every parameter, in the order help texts list them.
+const std::vector<Param>& params() {
+  using O = RenderOptions;
+  using S = const std::string&;
+  static const std::vector<Param> table = {
+      {"photons", is_pm, kPhotonMethods,
+       [](O& o, S n, S v) { o.pm.global_photons = parse_count(n, v, 1, double(kMaxPhotons)); }},
+      {"caustic-photons", is_pm, kPhotonMethods,
+       [](O& o, S n, S v) { o.pm.caustic_photons = parse_count(n, v, 0, double(kMaxPhotons)); }},
+      {"k", is_pm, kPhotonMethods,
+       [](O& o, S n, S v) { o.pm.k = static_cast<uint32_t>(parse_count(n, v, 1, 100000)); }},
+      {"gather-rays", pm_only, "pm",
+       [](O& o, S n, S v) {
+         try {
+           std::tie(o.pm.gather_theta, o.pm.gather_phi) = parse_gather_rays(v);
+         } catch (const invalid_argument& e) {
+           throw invalid_argument(n + ": " + e.what());
+         }
+       }},
+      {"cache-accuracy", pm_only, "pm",
+       [](O& o, S n, S v) {
+         o.pm.cache.accuracy = static_cast<float>(parse_real(n, v, 1e-3, 10));
+       }},
+      {"irradiance-cache", pm_only, "pm",
+       [](O& o, S n, S v) { o.pm.irradiance_cache = parse_on_off(n, v); }},
+      {"sampler", nullptr, "", [](O& o, S, S v) { o.sampler = parse_sampler_kind(v); }},
+      {"termination", path_only, "path",
+       [](O& o, S, S v) { o.termination = parse_termination(v); }},
+      {"strategy", path_only, "path", [](O& o, S, S v) { o.strategy = parse_strategy(v); }},
+      {"fractional-threshold", path_only, "path",
+       [](O& o, S n, S v) {
+         o.termination = Termination::Fractional;
+         o.fractional_threshold = static_cast<float>(parse_real(n, v, 1e-9, 1 - 1e-6));
+       }},
+      {"rr-depth", nullptr, "",
+       [](O& o, S n, S v) { o.rr_depth = static_cast<int>(parse_count(n, v, 1, kMaxPathDepth)); }},
+      {"max-depth", nullptr, "",
+       [](O& o, S n, S v) {
+         o.max_depth =
+             v == "-1" ? kMaxPathDepth : static_cast<int>(parse_count(n, v, 1, kMaxPathDepth));
+       }},
+      {"passes", renders_in_passes, kPassMethods,
+       [](O& o, S n, S v) { o.passes = static_cast<uint32_t>(parse_count(n, v, 1, 1000000)); }},
+      {"alpha", renders_in_passes, kPassMethods,
+       [](O& o, S n, S v) {
+         o.alpha = parse_real(n, v, 0, 1);
+         if (!(o.alpha > 0))
+           throw invalid_argument(n + ": expected a number in (0, 1], got '" + v + "'");
+       }},
+      {"radiosity-solver", radiosity_only, "radiosity",
+       [](O& o, S, S v) { o.radiosity.solver = radiosity::parse_solver(v); }},
+      {"hierarchical", radiosity_only, "radiosity",
+       [](O& o, S n, S v) { o.radiosity.hierarchical = parse_on_off(n, v); }},
+      {"radiosity-refine", radiosity_only, "radiosity",
+       [](O& o, S n, S v) { o.radiosity.refine = parse_real(n, v, 1e-9, 0.5); }},
+      // Which methods it applies to depends on pm's gather source too: checked in `set`.
+      {"lightmap-texels", nullptr, kLightmapMethods,
+       [](O& o, S n, S v) {
+         need(o.method == Method::Radiosity || reads_lightmaps(o.method, o.pm.gather_source), n,
+              kLightmapMethods, o.method);
+         const uint64_t texels = parse_count(n, v, 16, double(1ull << 28));
+         LightmapOptions& lm =
+             o.method == Method::Radiosity ? o.radiosity.lightmap : o.pm.lightmap;
+         lm.atlas.texels_per_meter = 0;
+         lm.atlas.texel_budget = texels;
+       }},
+  };
+  return table;
+}
+
 }  // namespace
 
 const std::vector<std::string>& param_names() {
-  static const std::vector<std::string> names = {"photons",
-                                                 "caustic-photons",
-                                                 "k",
-                                                 "gather-rays",
-                                                 "cache-accuracy",
-                                                 "irradiance-cache",
-                                                 "sampler",
-                                                 "termination",
-                                                 "strategy",
-                                                 "fractional-threshold",
-                                                 "rr-depth",
-                                                 "max-depth",
-                                                 "radiosity-solver",
-                                                 "hierarchical",
-                                                 "radiosity-refine",
-                                                 "lightmap-texels"};
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    for (const Param& p : params()) out.push_back(p.name);
+    return out;
+  }();
   return names;
 }
 
 void apply_param(RenderOptions& o, const std::string& name, const std::string& value) {
-  const Method m = o.method;
-  PhotonMappingOptions& pm = o.pm;
-  if (name == "photons") {
-    need(is_pm(m), name, "pm, pm-direct and lightmap", m);
-    pm.global_photons = parse_count(name, value, 1, double(kMaxPhotons));
-  } else if (name == "caustic-photons") {
-    need(is_pm(m), name, "pm, pm-direct and lightmap", m);
-    pm.caustic_photons = parse_count(name, value, 0, double(kMaxPhotons));
-  } else if (name == "k") {
-    need(is_pm(m), name, "pm, pm-direct and lightmap", m);
-    pm.k = static_cast<uint32_t>(parse_count(name, value, 1, 100000));
-  } else if (name == "gather-rays") {
-    need(m == Method::Pm, name, "pm", m);
-    try {
-      std::tie(pm.gather_theta, pm.gather_phi) = parse_gather_rays(value);
-    } catch (const invalid_argument& e) {
-      throw invalid_argument(name + ": " + e.what());
-    }
-  } else if (name == "cache-accuracy") {
-    need(m == Method::Pm, name, "pm", m);
-    pm.cache.accuracy = static_cast<float>(parse_real(name, value, 1e-3, 10));
-  } else if (name == "irradiance-cache") {
-    need(m == Method::Pm, name, "pm", m);
-    if (value != "on" && value != "off")
-      throw invalid_argument(name + ": expected on or off, got '" + value + "'");
-    pm.irradiance_cache = value == "on";
-  } else if (name == "sampler") {
-    o.sampler = parse_sampler_kind(value);
-  } else if (name == "termination") {
-    need(m == Method::Path, name, "path", m);
-    o.termination = parse_termination(value);
-  } else if (name == "strategy") {
-    need(m == Method::Path, name, "path", m);
-    o.strategy = parse_strategy(value);
-  } else if (name == "fractional-threshold") {
-    need(m == Method::Path, name, "path", m);
-    o.termination = Termination::Fractional;
-    o.fractional_threshold = static_cast<float>(parse_real(name, value, 1e-9, 1 - 1e-6));
-  } else if (name == "rr-depth") {
-    o.rr_depth = static_cast<int>(parse_count(name, value, 1, kMaxPathDepth));
-  } else if (name == "max-depth") {
-    o.max_depth = value == "-1" ? kMaxPathDepth
-                                : static_cast<int>(parse_count(name, value, 1, kMaxPathDepth));
-  } else if (name == "radiosity-solver") {
-    need(m == Method::Radiosity, name, "radiosity", m);
-    o.radiosity.solver = radiosity::parse_solver(value);
-  } else if (name == "hierarchical") {
-    need(m == Method::Radiosity, name, "radiosity", m);
-    if (value != "on" && value != "off")
-      throw invalid_argument(name + ": expected on or off, got '" + value + "'");
-    o.radiosity.hierarchical = value == "on";
-  } else if (name == "radiosity-refine") {
-    need(m == Method::Radiosity, name, "radiosity", m);
-    o.radiosity.refine = parse_real(name, value, 1e-9, 0.5);
-  } else if (name == "lightmap-texels") {
-    need(m == Method::Radiosity || reads_lightmaps(m, pm.gather_source), name,
-         "radiosity, lightmap and pm with --gather-source lightmap", m);
-    const uint64_t texels = parse_count(name, value, 16, double(1ull << 28));
-    if (m == Method::Radiosity) {
-      o.radiosity.lightmap.atlas.texels_per_meter = 0;
-      o.radiosity.lightmap.atlas.texel_budget = texels;
-    } else {
-      pm.lightmap.atlas.texels_per_meter = 0;
-      pm.lightmap.atlas.texel_budget = texels;
-    }
-  } else {
+  const std::vector<Param>& table = params();
+  const auto p =
+      std::find_if(table.begin(), table.end(), [&](const Param& q) { return name == q.name; });
+  if (p == table.end()) {
     std::string names;
     for (const std::string& n : param_names()) names += (names.empty() ? "" : ", ") + n;
     throw invalid_argument("unknown parameter '" + name + "' (expected " + names + ")");
   }
-  if (is_pm(m)) pm.validate();
-  if (m == Method::Radiosity) o.radiosity.validate();
+  if (p->applies) need(p->applies(o.method), name, p->methods, o.method);
+  p->set(o, name, value);
+  if (is_pm(o.method)) o.pm.validate();
+  if (o.method == Method::Radiosity) o.radiosity.validate();
 }
 
 std::vector<Variant> make_variants(const std::vector<Method>& methods, const RenderOptions& base,

@@ -14,7 +14,7 @@ struct PresetInfo {
 };
 
 /// termination, samplers, gather-vs-shoot, light-vs-bsdf, photon-count, irradiance-cache,
-/// radiosity, radiosity-caustics.
+/// progressive, progressive-furnace, radiosity, radiosity-caustics.
 const std::vector<PresetInfo>& presets();
 
 /// The preset's full configuration; `scenes_dir` is the folder of the shipped scenes.
