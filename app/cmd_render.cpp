@@ -128,6 +128,7 @@ std::vector<std::string_view> render_flag_names() {
        pm_flag_names(),
        map_mode_flag_names(),
        lightmap_flag_names(),
+       radiosity_flag_names(),
        {"--crop", "--sample-range", "--load-maps"}});
 }
 

@@ -260,8 +260,8 @@ std::vector<FlagDef> photon_and_tool_flags() {
        "1991), or off: the full matrix of all texel pairs (O(n^2))",
        ro.hierarchical ? "on" : "off"},
       {"--radiosity-refine", "", "EPS",
-       "radiosity: hierarchical links are split while they carry more than EPS of the emitted "
-       "power, in (0, 1)",
+       "radiosity: hierarchical links are split while they carry more than EPS of the power the "
+       "patches send out (emitted and reflected), in (0, 1)",
        num(ro.refine)},
       {"--radiosity-direct", "", "trace|lightmap",
        "radiosity: direct light by next-event estimation at every pixel (trace) or read from the "

@@ -4,6 +4,9 @@
 // their albedo, so they read the lightmaps as Lambertian ones would (a diffuse approximation).
 #include "passes/radiosity.h"
 
+#include <cstdio>
+#include <string>
+
 #include "passes/estimators.h"
 #include "passes/lightmap.h"
 #include "passes/shading.h"
@@ -32,6 +35,20 @@ RadiosityLightmaps radiosity_lightmaps(const Scene& scene, const RadiosityOption
   stats.add("radiosity.residual", r.residual, "", "radiosity: final residual (of emitted power)");
   stats.add("radiosity.unshot", r.history.empty() ? 0.0 : r.history.back().unshot, "W",
             "radiosity: final unshot energy");
+  if (!r.converged)
+    std::fprintf(stderr,
+                 "caustic: warning: radiosity stopped at residual %.3g, above its tolerance %.3g "
+                 "(the iteration or time budget ran out); %s\n",
+                 r.residual, options.tolerance,
+                 r.tail_rate > 0 ? ("the rest of the series was extrapolated at rate " +
+                                    std::to_string(r.tail_rate))
+                                       .c_str()
+                 : options.solver == radiosity::SolverKind::Shooting
+                     ? "the ambient term stands for what is unshot"
+                     : "the solution is short of the light still to come");
+  stats.add("radiosity.converged", r.converged ? 1 : 0, "", "radiosity: reached the tolerance");
+  stats.add("radiosity.tail_rate", r.tail_rate, "",
+            "radiosity: extrapolation rate when stopped early (0: none)");
   stats.add("radiosity.form_factor_pairs", double(r.pairs), "pairs",
             "radiosity: node pairs estimated");
   stats.add("radiosity.shadow_rays", double(r.rays), "rays", "radiosity: shadow rays");

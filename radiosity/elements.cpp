@@ -399,24 +399,98 @@ struct Elements::Builder {
     }
   }
 
+  /// A cluster of two cells of one mesh (Smits et al.'s clustering, here over whole charts):
+  /// the union of their pieces, points and bounds; not planar unless both lie in one plane.
+  int32_t make_cluster(int32_t a, int32_t b) {
+    Cell c;
+    c.mesh = mesh;
+    c.chart = kNoChart;
+    c.child = {a, b};
+    c.pieces_begin = uint32_t(out.pieces_.size());
+    D3 nsum;
+    for (int32_t ch : {a, b}) {
+      const Cell& k = out.cells_[size_t(ch)];
+      for (uint32_t i = k.pieces_begin; i < k.pieces_end; ++i) out.pieces_.push_back(out.pieces_[i]);
+      c.area += k.area;
+      nsum = nsum + d3(k.normal) * k.area;
+      c.bounds.expand(k.bounds.lo);
+      c.bounds.expand(k.bounds.hi);
+      c.reflectance += k.reflectance * float(k.area);
+      c.emission += k.emission * float(k.area);
+    }
+    c.pieces_end = uint32_t(out.pieces_.size());
+    c.reflectance = c.reflectance / float(c.area);
+    c.emission = c.emission / float(c.area);
+    const double nl = dlen(nsum);
+    c.normal = nl > 1e-12 * c.area ? f3(nsum * (1 / nl)) : Vec3();
+    const auto pieces = std::span(out.pieces_).subspan(c.pieces_begin);
+    c.plane_point = pieces[0].v[0];
+    for (const Piece& pc : pieces)
+      if (dot(pc.normal, c.normal) < 1 - 1e-5f ||
+          std::fabs(dot(pc.v[0] - c.plane_point, c.normal)) > 1e-5f * (1 + length(c.plane_point)))
+        c.planar = false;
+    const int32_t id = int32_t(out.cells_.size());
+    reps.push_back(representative(pieces));
+    out.cells_.push_back(c);
+    out.cells_[size_t(a)].parent = out.cells_[size_t(b)].parent = id;
+    return id;
+  }
+
+  /// A balanced binary tree of clusters over consecutive chart roots [lo, hi) of one mesh.
+  int32_t cluster(const std::vector<int32_t>& roots, size_t lo, size_t hi) {
+    if (hi - lo == 1) return roots[lo];
+    const size_t mid = (lo + hi) / 2;
+    const int32_t a = cluster(roots, lo, mid), b = cluster(roots, mid, hi);
+    return make_cluster(a, b);
+  }
+
   void run() {
     std::map<uint32_t, std::vector<uint32_t>> charts;  // chart -> its triangles, ascending
     for (uint32_t t = 0; t < data.triangles.size(); ++t)
       if (atlas.tri_chart[t] != kNoChart && maps[t].ok) charts[atlas.tri_chart[t]].push_back(t);
+    // Charts by mesh, each mesh's in Morton order of their centroids, so that the clusters over
+    // consecutive charts are compact (a curved mesh has one chart per triangle).
+    Bounds all;
+    for (const Vec3& v : data.positions) all.expand(v);
+    const Vec3 lo = all.lo, ext = all.extent();
+    auto morton = [&](Vec3 c) {
+      uint64_t code = 0;
+      uint32_t q[3];
+      for (int k = 0; k < 3; ++k)
+        q[k] = uint32_t(std::clamp(ext[k] > 0 ? (c[k] - lo[k]) / ext[k] : 0.0f, 0.0f, 1.0f) * 1023);
+      for (int bit = 9; bit >= 0; --bit)
+        for (int k = 0; k < 3; ++k) code = code << 1 | ((q[k] >> bit) & 1u);
+      return code;
+    };
+    std::map<uint32_t, std::vector<std::pair<uint64_t, uint32_t>>> by_mesh;  // (code, chart)
     for (const auto& [id, tris] : charts) {
-      mesh = atlas.tri_mesh[tris[0]];
-      chart = id;
-      double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300;
+      Vec3 c;
       for (uint32_t t : tris)
-        for (const Vec2& v : atlas.tri_texel[t]) {
-          lo_x = std::min(lo_x, double(v.x)), hi_x = std::max(hi_x, double(v.x));
-          lo_y = std::min(lo_y, double(v.y)), hi_y = std::max(hi_y, double(v.y));
-        }
-      const Rect r{int(std::floor(lo_x)), int(std::floor(lo_y)),
-                   std::max(int(std::ceil(hi_x)), int(std::floor(lo_x)) + 1),
-                   std::max(int(std::ceil(hi_y)), int(std::floor(lo_y)) + 1)};
-      const int32_t root = build(r, tris);
-      if (root >= 0) out.roots_.push_back(uint32_t(root));
+        for (uint32_t v : data.triangles[t].v) c += data.positions[v];
+      by_mesh[atlas.tri_mesh[tris[0]]].push_back({morton(c / float(3 * tris.size())), id});
+    }
+    for (auto& [m, list] : by_mesh) {
+      std::sort(list.begin(), list.end());
+      std::vector<int32_t> mesh_roots;
+      for (const auto& [code, id] : list) {
+        const std::vector<uint32_t>& tris = charts[id];
+        mesh = m;
+        chart = id;
+        double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300;
+        for (uint32_t t : tris)
+          for (const Vec2& v : atlas.tri_texel[t]) {
+            lo_x = std::min(lo_x, double(v.x)), hi_x = std::max(hi_x, double(v.x));
+            lo_y = std::min(lo_y, double(v.y)), hi_y = std::max(hi_y, double(v.y));
+          }
+        const Rect r{int(std::floor(lo_x)), int(std::floor(lo_y)),
+                     std::max(int(std::ceil(hi_x)), int(std::floor(lo_x)) + 1),
+                     std::max(int(std::ceil(hi_y)), int(std::floor(lo_y)) + 1)};
+        const int32_t root = build(r, tris);
+        if (root >= 0) mesh_roots.push_back(root);
+      }
+      if (mesh_roots.empty()) continue;
+      mesh = m;
+      out.roots_.push_back(uint32_t(cluster(mesh_roots, 0, mesh_roots.size())));
     }
     internal_points();
     for (Cell& c : out.cells_) {

@@ -3,8 +3,10 @@
 // halved across their longer side down to single texels, the leaves. A cell knows its geometry
 // exactly (the chart's triangles clipped to its rectangle, in world space), its area, a few
 // quadrature points on the surface, its reflectance and its emission; each cell is two nodes,
-// one per side of its surface. Ideal mirrors and glass have no texels, so they are no patches.
-// See docs/radiosity.md.
+// one per side of its surface. Above the charts, each mesh's chart roots are clustered into a
+// balanced binary tree (charts in Morton order of their centroids), so that a curved mesh of
+// many one-triangle charts has one root, not one per triangle. Ideal mirrors and glass have no
+// texels, so they are no patches. See docs/radiosity.md.
 #pragma once
 
 #include <array>
@@ -35,11 +37,12 @@ struct Point {
   float error = 0;   // bound of p's distance from its triangle (ray origins are moved past it)
 };
 
-/// A texel rectangle of one chart, shared by the two sides (nodes) of its surface.
+/// A texel rectangle of one chart (or a cluster of charts of one mesh), shared by the two
+/// sides (nodes) of its surface.
 struct Cell {
   int32_t parent = -1;
   std::array<int32_t, 2> child = {-1, -1};
-  uint32_t chart = 0, mesh = 0;
+  uint32_t chart = 0, mesh = 0;        // a cluster of charts: chart kNoChart
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // texels [x0, x1) x [y0, y1) of the mesh's grid
   uint32_t pieces_begin = 0, pieces_end = 0;
   uint32_t points_begin = 0, points_end = 0;
@@ -72,7 +75,7 @@ class Elements {
 
   const std::vector<Cell>& cells() const { return cells_; }
   size_t nodes() const { return 2 * cells_.size(); }
-  /// Root cells, one per chart, in chart order.
+  /// Root cells, one per mesh with patches (the root of its cluster tree), in mesh order.
   const std::vector<uint32_t>& roots() const { return roots_; }
   std::span<const Piece> pieces(uint32_t cell) const {
     const Cell& c = cells_[cell];

@@ -74,7 +74,12 @@ double node_form_factor(const Elements& e, Vec3 x, Vec3 n, uint32_t node) {
   double f = 0;
   const uint32_t side = side_of(node);
   for (const Piece& pc : e.pieces(cell_of(node))) {
-    if (!(dot(x - pc.v[0], Elements::facing(pc.normal, side)) > 0)) continue;  // seen from behind
+    // Seen from behind, or from its own plane: a point on a piece (a leaf of a curved cell or
+    // of a cluster gathering from itself) would see it as its whole hemisphere by the contour
+    // integral; it sees nothing of it. Heights under 1e-4 of the piece's size count as in the
+    // plane (a neighbour on a curved mesh stands far higher: its curvature times its size).
+    const float height = dot(x - pc.v[0], Elements::facing(pc.normal, side));
+    if (!(height > 1e-4f * std::sqrt(float(pc.area)))) continue;
     f += polygon_form_factor(x, n, std::span(pc.v.data(), pc.count));
   }
   return std::min(f, 1.0);

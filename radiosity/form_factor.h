@@ -21,7 +21,7 @@ namespace caustic::radiosity {
 double polygon_form_factor(Vec3 x, Vec3 n, std::span<const Vec3> polygon);
 
 /// Unoccluded form factor from x (normal n) to the pieces of a node whose emitting side
-/// faces x (pieces seen from behind count 0).
+/// faces x (pieces seen from behind, or with x in their plane, count 0).
 double node_form_factor(const Elements& e, Vec3 x, Vec3 n, uint32_t node);
 
 /// Whether a straight segment joins the two surface points without hitting anything, the ends

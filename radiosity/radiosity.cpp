@@ -222,7 +222,10 @@ RadiosityReport solve_radiosity(const Scene& scene, Lightmaps& maps, const Radio
     // the roots light has newly reached (always: else their light would be lost).
     link_timer = Timer();
     const std::vector<double> brightness = sys->brightness();
-    const Oracle oracle{o.refine * sys->emitted_power(), &brightness};
+    // Against the power the patches send out, not what the lights emit: where light bounces
+    // many times (a furnace of albedo 0.999 sends out 1000 times what it emits) the
+    // threshold stays a share of the light in the scene, not of its source.
+    const Oracle oracle{o.refine * sys->exitant_power(), &brightness};
     LinkCounts more;
     uint64_t changed = 0;
     if (pass < o.passes) links = refine_links(scene, e, links, oracle, more, changed);
@@ -239,6 +242,8 @@ RadiosityReport solve_radiosity(const Scene& scene, Lightmaps& maps, const Radio
   rep.links = links.size();
   rep.residual = rep.history.back().residual;
   rep.ambient = sys->ambient();
+  rep.tail_rate = sys->tail_rate();
+  rep.converged = rep.residual <= o.tolerance;
   energy_balance(*sys, rep);
   write_texels(*sys, punctual, maps, rep.ambient, rep);
   return rep;

@@ -23,8 +23,9 @@ struct RadiosityOptions {
   double time_budget = 0;          // seconds per solve; 0 = none
   bool hierarchical = true;        // hierarchical links (else the full leaf-to-leaf matrix)
   /// The BF oracle's threshold: links are split while they carry more than this fraction of
-  /// the emitted power.
-  double refine = 1e-4;
+  /// the power the patches send out (emitted and reflected; the emitted power at the first
+  /// pass).
+  double refine = 5e-5;
   /// Refinement passes of hierarchical radiosity: link, solve, re-link with the new radiosities
   /// and solve again, this many times in all (1..16).
   int passes = 3;
@@ -65,6 +66,8 @@ struct RadiosityReport {
   double emitted = 0, absorbed = 0, escaped = 0;  // W (mean of R, G, B)
   double residual = 0;                            // the last solve's
   Color ambient;                                  // shooting's ambient irradiance, W/m^2
+  double tail_rate = 0;  // the gathering solvers' extrapolation rate when stopped early (0: none)
+  bool converged = true;  // the last solve reached the tolerance
 };
 
 /// Solves radiosity on the texels of `maps` (built on scene.data()) and writes the

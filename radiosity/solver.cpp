@@ -248,6 +248,13 @@ void System::compute_factors(float exact, const Scene* scene, FactorCache* cache
   }
 }
 
+double System::exitant_power() const {
+  double sum = 0;
+  for (uint32_t c : leaves_)
+    for (uint32_t side = 0; side < 2; ++side) sum += area_[node_of(c, side)] * mean(b_[node_of(c, side)]);
+  return sum;
+}
+
 std::vector<double> System::brightness() const {
   std::vector<double> out(b_.size());
   for (size_t i = 0; i < b_.size(); ++i) out[i] = mean(b_[i]);
@@ -363,6 +370,7 @@ struct SolverRun {
     for (uint32_t r : e.roots()) roots.push_back(node_of(r, 0)), roots.push_back(node_of(r, 1));
     std::vector<double> change(roots.size());
     for (uint32_t it = 1;; ++it) {
+      before = s.b_;
       tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 512), [&](const auto& r) {
         for (size_t i = r.begin(); i != r.end(); ++i) lin[i] = linear_part(uint32_t(i));
       });
@@ -380,6 +388,27 @@ struct SolverRun {
       pull();
       if (record(it, total)) break;
     }
+    extrapolate();
+  }
+
+  /// When a gathering solver stops above its tolerance (an iteration or time budget), the
+  /// rest of the geometric series it was summing: each leaf's last step times r / (1 - r), r
+  /// the ratio of the last two residuals (the iteration's spectral radius, asymptotically;
+  /// exact in a uniform furnace). Shooting's counterpart is the ambient term.
+  std::vector<Color> before;  // B before the last iteration
+  void extrapolate() {
+    s.tail_rate_ = 0;
+    if (history.size() < 2 || history.back().residual <= o.tolerance) return;
+    const double rate = history.back().residual / history[history.size() - 2].residual;
+    if (!(rate > 0 && rate < 1)) return;
+    const float k = float(rate / (1 - rate));
+    for (uint32_t leaf_cell : s.leaves_)
+      for (uint32_t side = 0; side < 2; ++side) {
+        const uint32_t leaf = node_of(leaf_cell, side);
+        s.b_[leaf] = vmax(s.b_[leaf] + (s.b_[leaf] - before[leaf]) * k, Color());
+      }
+    pull();
+    s.tail_rate_ = rate;
   }
 
   /// Gauss-Seidel's visit: gather with the latest radiosities, leaves updated at once.
@@ -404,11 +433,13 @@ struct SolverRun {
 
   void gauss_seidel() {
     for (uint32_t it = 1;; ++it) {
+      before = s.b_;
       double change = 0;
       for (uint32_t r : e.roots())
         for (uint32_t side = 0; side < 2; ++side) seidel_visit(node_of(r, side), Linear(), change);
       if (record(it, change)) break;
     }
+    extrapolate();
   }
 
   // ---- shooting
@@ -552,6 +583,7 @@ struct SolverRun {
 
   std::vector<Iteration> run() {
     s.ambient_ = Color();
+    s.tail_rate_ = 0;
     if (!(s.emitted_ > 0)) {  // nothing emits: B = 0 is the solution
       s.b_.assign(s.nodes(), Color());
       s.u_.assign(s.nodes(), Color());

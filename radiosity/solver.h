@@ -107,8 +107,14 @@ class System {
   /// Mean radiosity (R, G, B) by node, for the refinement oracle.
   std::vector<double> brightness() const;
   double emitted_power() const { return emitted_; }  // sum of A E over leaves (mean of R, G, B)
+  /// Sum of A B over leaves (mean of R, G, B): the power the patches send out, emitted and
+  /// reflected.
+  double exitant_power() const;
   /// Irradiance of what shooting left unshot, spread evenly (Cohen et al.'s ambient term).
   Color ambient() const { return ambient_; }
+  /// The rate at which Jacobi or Gauss-Seidel extrapolated the rest of its series when it
+  /// stopped above the tolerance (0: it did not).
+  double tail_rate() const { return tail_rate_; }
   /// Exact per-leaf form factors stored, and how many of them this system computed (the rest
   /// came from the cache).
   size_t leaf_factors() const { return factors_.size(); }
@@ -146,6 +152,7 @@ class System {
   double emitted_ = 0;
   size_t computed_ = 0;
   Color ambient_;
+  double tail_rate_ = 0;
 };
 
 }  // namespace caustic::radiosity

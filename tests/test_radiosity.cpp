@@ -111,8 +111,10 @@ std::pair<double, double> mesh_form_factors(const Elements& e, const std::vector
 
 /// A closed cube room of side 1 m, every face Lambertian of albedo `albedo` facing inward, one
 /// mesh per face; every face emits `emission` (the furnace) or only the ceiling does. With
-/// `occluder`, a floating cube of side 0.3 m in the middle, faces outward.
-SceneData closed_room(float albedo, Color emission, bool furnace, bool occluder = false) {
+/// `occluder`, a floating cube of side 0.3 m in the middle, faces outward: one mesh (its six
+/// charts clustered) or six.
+SceneData closed_room(float albedo, Color emission, bool furnace, bool occluder = false,
+                      bool occluder_one_mesh = true) {
   SceneData d;
   d.materials.push_back(test::lambert(Color(albedo)));
   d.materials.push_back(test::lambert(Color(albedo), emission));
@@ -137,9 +139,10 @@ SceneData closed_room(float albedo, Color emission, bool furnace, bool occluder 
     for (int f = 0; f < 6; ++f) {
       const uint32_t first = uint32_t(d.triangles.size());
       test::add_quad(d, box[f].p, box[f].a, box[f].b, 0);
-      for (size_t t = first; t < d.triangles.size(); ++t) d.triangles[t].mesh = 6;
+      for (size_t t = first; t < d.triangles.size(); ++t)
+        d.triangles[t].mesh = occluder_one_mesh ? 6 : uint32_t(6 + f);
+      if (!occluder_one_mesh || f == 0) d.meshes.push_back({"box" + std::to_string(f)});
     }
-    d.meshes.push_back({"box"});
   }
   d.cameras.push_back(test::camera_at({0.5f, 0.5f, 0.95f}, {0.5f, 0.45f, 0}, 1.2f));
   return d;
@@ -416,20 +419,30 @@ double leaf_l1(const System& a, const System& b) {
   return d;
 }
 
-// Jacobi, Gauss-Seidel and Southwell shooting on the same links (full matrix and hierarchical;
-// the room with a floating occluder, lit from the ceiling, albedo 0.7) converge to one solution.
+// Jacobi, Gauss-Seidel and Southwell shooting on the same links (the full matrix; hierarchical
+// with the floating occluder as six meshes, and as one whose six charts are clustered; the
+// room lit from the ceiling, albedo 0.7) converge to one solution.
 // The bound is the residual's: for B = E + K B with ||K|| < 1 in the area-weighted L1 norm
 // (computed from the links: about the albedo, as the form factors nearly tile each
 // hemisphere), any B' has ||B' - B|| <= ||r(B')|| / (1 - ||K||), so two solutions differ by at
 // most the sum of their true residuals (computed here from the links, not taken from the
-// solver) over 1 - ||K||. Each solver's reported final residual must be within its tolerance,
-// and the true one within a factor 2 of it.
+// solver) over 1 - ||K||. A cluster shines with the mean of faces that see different things,
+// so its columns can sum over 1 in this norm (1.08 here) although the iteration contracts:
+// there the bound uses the rate Jacobi converges at (its spectral radius, asymptotically). Each
+// solver's reported final residual must be within its tolerance, and the true one within a
+// factor 2 of it.
 TEST(RadiositySolver, ThreeSolversAgree) {
-  for (bool hierarchical : {false, true}) {
-    Built b = build(closed_room(0.7f, Color(1.0f), false, true), 8);
-    const std::vector<Link> links = make_links(*b.scene, *b.e, hierarchical);
+  struct Case {
+    bool hierarchical, one_mesh;
+    const char* name;
+  };
+  for (const Case& c : {Case{false, true, "full matrix"}, Case{true, false, "hierarchical"},
+                        Case{true, true, "hierarchical, clustered occluder"}}) {
+    Built b = build(closed_room(0.7f, Color(1.0f), false, true, c.one_mesh), 8);
+    const std::vector<Link> links = make_links(*b.scene, *b.e, c.hierarchical);
     std::vector<std::unique_ptr<System>> systems;
     std::vector<double> residuals;
+    double rate = 0;  // Jacobi's largest residual ratio over its last five iterations
     for (SolverKind k : {SolverKind::Jacobi, SolverKind::GaussSeidel, SolverKind::Shooting}) {
       systems.push_back(std::make_unique<System>(*b.e, links, std::vector<std::array<Color, 2>>{},
                                                  0.0f, b.scene.get()));
@@ -439,23 +452,30 @@ TEST(RadiositySolver, ThreeSolversAgree) {
       so.max_iterations = 100000;
       so.quiet = true;
       const std::vector<Iteration> h = systems.back()->solve(so);
-      ASSERT_FALSE(h.empty());
+      ASSERT_GE(h.size(), 6u);
       EXPECT_LE(h.back().residual, so.tolerance) << solver_name(k);
+      if (k == SolverKind::Jacobi)
+        for (size_t i = h.size() - 5; i < h.size(); ++i)
+          rate = std::max(rate, h[i].residual / h[i - 1].residual);
       const double phi = systems.back()->emitted_power();
       residuals.push_back(true_residual(*systems.back()));
-      std::printf("%s %s: %u iterations, reported residual %.2e, true %.2e\n",
-                  hierarchical ? "hierarchical" : "full matrix",
+      std::printf("%s %s: %u iterations, reported residual %.2e, true %.2e\n", c.name,
                   std::string(solver_name(k)).c_str(), h.back().iteration, h.back().residual,
                   residuals.back() / phi);
       EXPECT_LE(residuals.back() / phi, 2 * so.tolerance) << solver_name(k);
     }
+    // The contraction: ||K||, or where clusters shine with the mean of faces that see
+    // different things (their columns can sum over 1 in this norm), Jacobi's observed rate
+    // (the spectral radius it converges at: the asymptotic bound).
     const double norm = operator_norm(*systems[0]);
-    std::printf("  ||K|| = %.4f\n", norm);
-    ASSERT_LT(norm, 1.0);
+    const double contraction = norm < 1 ? norm : rate;
+    std::printf("  ||K|| = %.4f, Jacobi's rate %.4f\n", norm, rate);
+    if (!c.one_mesh || !c.hierarchical) EXPECT_LT(norm, 1.0) << "no clusters here";
+    ASSERT_LT(contraction, 1.0);
     for (size_t i = 0; i < 3; ++i)
       for (size_t j = i + 1; j < 3; ++j) {
         const double d = leaf_l1(*systems[i], *systems[j]);
-        const double bound = (residuals[i] + residuals[j]) / (1 - norm);
+        const double bound = (residuals[i] + residuals[j]) / (1 - contraction);
         std::printf("  solvers %zu and %zu differ by %.3e W (bound %.3e W)\n", i, j, d, bound);
         EXPECT_LE(d, bound) << i << " " << j;
       }
@@ -814,6 +834,15 @@ TEST_F(RadiosityCli, BadValuesGiveOneErrorLineAndNoOutput) {
   expect_usage_error(
       test::run_caustic({"maps", mirrors, "--solver", "radiosity", "--out", dir}, cap_.path()),
       "no diffuse surface");
+  // Every radiosity flag with a good value is accepted by render (so the errors above are
+  // about their values, not about unknown flags).
+  const test::CommandResult ok = render(
+      {"--radiosity-solver", "gauss-seidel", "--radiosity-tolerance", "1e-3",
+       "--radiosity-iterations", "200", "--radiosity-time", "60", "--hierarchical", "on",
+       "--radiosity-refine", "1e-3", "--radiosity-direct", "lightmap", "--lightmap-texels", "256",
+       "-q"});
+  EXPECT_EQ(ok.status, 0) << ok.err;
+  EXPECT_TRUE(fs::exists(exr));
 }
 
 // caustic bake --solver radiosity writes a baked scene that the loader reads back with
