@@ -557,8 +557,10 @@ def bad_inputs():
 #   kind "finite":    exit 0 and finite, non-negative pixels only;
 #   kind "error":     exit 2 with one line containing `message`.
 # `flags` adds render flags; `methods` limits the claim to those methods, `exclude` takes
-# methods out of it (they must still exit 0 with finite pixels); `note` says why the case is
-# hard, and why a method is excluded.
+# methods out of it (they must still exit 0 with finite pixels); `exact_also` names methods
+# that are not complete but must reach an "exact" case's value too (within twice its
+# tolerance, as biased methods); `note` says why the case is hard, and why a method is
+# excluded.
 
 HARD = os.path.join(ROOT, "scenes", "hard")
 
@@ -620,9 +622,11 @@ def hard_furnaces():
         g = furnace_doc("furnace-%g" % a, a, "albedo %g: a capped roulette (0.95) has infinite "
                         "variance here; exact radiance 1/(1-a)" % a)
         g.expect(kind="exact", value=round(1 / (1 - a), 6), flags=["--photons", photons],
-                 tolerance=int(tol) / 100,
+                 tolerance=int(tol) / 100, exact_also=["radiosity"],
                  note="unbiased methods: a z-test with the power to see a %s %% error; photon "
-                 "mapping within twice that" % tol)
+                 "mapping within twice that; radiosity too (it is not complete, but a closed "
+                 "diffuse room is all it needs: its error is the solver's stopping point and "
+                 "the facets' meshing)" % tol)
         hard_write(g)
 
 
@@ -723,11 +727,13 @@ def hard_closed_boxes():
     g.node("inner_lamp", mesh=g.mesh("inner_lamp", [quad(
         g, [(-0.1, 0.6, -0.1), (0.1, 0.6, -0.1), (0.1, 0.6, 0.1), (-0.1, 0.6, 0.1)], light,
         (0, -1, 0))]))
-    g.expect(kind="black", exclude=["lightmap", "sppm"],
+    g.expect(kind="black", exclude=["lightmap", "sppm", "radiosity"],
              note="no light leaves the box: photons inside must not be found outside (the "
                   "lightmap method still leaks at texel scale where a texel straddles a wall: "
                   "docs/lightmaps.md; sppm leaks about 1e-7, its visibility test checks each "
-                  "point's nearest photon only: docs/pm.md)")
+                  "point's nearest photon only: docs/pm.md; radiosity leaks the same way as "
+                  "lightmap: a floor texel under a wall of the box has its quadrature point "
+                  "inside and is read outside: docs/radiosity.md)")
     hard_write(g)
 
     g = Gltf("camera-in-glass", "the camera inside a glass block, looking at a lit floor")
@@ -838,9 +844,11 @@ def hard_glass_ior_1():
             g.doc["scenes"][0]["nodes"].remove(index)
         if keep_glass:
             g.expect(kind="invariant", reference="hard/glass-ior-1-reference",
-                     exclude=["raycast", "whitted"],
+                     exclude=["raycast", "whitted", "radiosity"],
                      note="an interface of ior 1 must not change the image (raycast shades the "
-                          "sphere's surface; Whitted's shadow rays stop at glass)")
+                          "sphere's surface; Whitted's shadow rays stop at glass, and so do "
+                          "radiosity's, and its form factors' visibility rays: ideal specular "
+                          "surfaces are no patches and pass no light on, the classical limit)")
         else:
             g.expect(kind="finite", note="the reference of glass-ior-1")
         hard_write(g)

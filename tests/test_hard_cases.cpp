@@ -9,7 +9,9 @@
 //                0.3 %), each with its standard error small enough to see a 1 % (a = 0.99)
 //                or 2 % (a = 0.999) error; photon mapping within twice that, as a bound:
 //                its error is a density-estimation bias plus the photon maps' noise, which
-//                the eye samples' variance does not show;
+//                the eye samples' variance does not show; methods the case lists in
+//                `exact_also` (not complete, but the case needs no more than they solve:
+//                radiosity in the closed diffuse furnaces) within twice it as well;
 //   "invariant": each method's image mean equals its own on the reference scene;
 //   "agree":     the methods that solve the whole equation agree with path.
 // Comparisons of unbiased image means use the variance layer (per-pixel variance of the mean)
@@ -188,6 +190,13 @@ TEST_P(HardCases, EveryMethodSatisfiesTheCase) {
     return std::find(claimed.begin(), claimed.end(), m) != claimed.end();
   };
   const double bound = c.expect.value("bound", 0.05);
+  std::vector<std::string> exact_also;
+  if (c.expect.contains("exact_also"))
+    exact_also = c.expect["exact_also"].get<std::vector<std::string>>();
+  auto claims_exact = [&](const std::string& m) {
+    return complete(m) || m == "light" ||
+           std::find(exact_also.begin(), exact_also.end(), m) != exact_also.end();
+  };
   for (const std::string& method : method_names()) {
     if (kind == "error") {
       RunOut run = render(c.path(), method, 1, 0);
@@ -198,7 +207,7 @@ TEST_P(HardCases, EveryMethodSatisfiesTheCase) {
       EXPECT_FALSE(fs::exists(tmp_.path() / "out.exr"));
       continue;
     }
-    if (kind == "exact" && (complete(method) || method == "light")) {
+    if (kind == "exact" && claims_exact(method)) {
       const double value = c.expect["value"].get<double>();
       // The case's tolerance; the samples give a standard error of a third of it (a path's
       // relative spread is about 1 here: 1/(1-a) bounces, each of them a term).
