@@ -189,11 +189,10 @@ int cmd_bake(const std::vector<std::string>& argv) {
                   bake_mode_name(mode), lightmap_count,
                   si_rate(static_cast<double>(maps.texels()), "").c_str(), stats.total_seconds());
   else
-    std::snprintf(line, sizeof line,
-                  "bake (%s), %s photons stored, %zu lightmaps, %s texels, %.3g s",
-                  bake_mode_name(mode), si_rate(static_cast<double>(stored), "").c_str(),
-                  lightmap_count, si_rate(static_cast<double>(maps.texels()), "").c_str(),
-                  stats.total_seconds());
+    std::snprintf(
+        line, sizeof line, "bake (%s), %s photons stored, %zu lightmaps, %s texels, %.3g s",
+        bake_mode_name(mode), si_rate(static_cast<double>(stored), "").c_str(), lightmap_count,
+        si_rate(static_cast<double>(maps.texels()), "").c_str(), stats.total_seconds());
   report(common, stats, {line, "wrote " + output + " and its lightmaps beside it"});
   if (stats_path) stats.write_json(*stats_path);
   return 0;

@@ -52,8 +52,8 @@ struct Ladder {
 void ladder(const Scene& scene, bool hierarchical, uint64_t lo, uint64_t hi) {
   std::printf("\n== %s: time against patches\n",
               hierarchical ? "hierarchical links (BF oracle, push-pull)" : "full matrix");
-  std::printf("%10s %10s %12s %14s %12s %10s %10s\n", "texels", "patches", "links",
-              "leaf factors", "factors s", "solve s", "total s");
+  std::printf("%10s %10s %12s %14s %12s %10s %10s\n", "texels", "patches", "links", "leaf factors",
+              "factors s", "solve s", "total s");
   Ladder l;
   for (uint64_t budget = lo; budget <= hi; budget *= 4) {
     RadiosityOptions o;
@@ -65,20 +65,20 @@ void ladder(const Scene& scene, bool hierarchical, uint64_t lo, uint64_t hi) {
     const double total = t.seconds();
     std::printf("%10llu %10llu %12llu %14llu %12.3f %10.3f %10.3f\n",
                 static_cast<unsigned long long>(maps.texels()),
-                static_cast<unsigned long long>(r.leaves),
-                static_cast<unsigned long long>(r.links),
-                static_cast<unsigned long long>(r.leaf_factors), r.links_seconds,
-                r.solve_seconds, total);
+                static_cast<unsigned long long>(r.leaves), static_cast<unsigned long long>(r.links),
+                static_cast<unsigned long long>(r.leaf_factors), r.links_seconds, r.solve_seconds,
+                total);
     l.patches.push_back(double(r.leaves));
     l.links.push_back(double(r.links));
     l.factor_s.push_back(r.links_seconds);
     l.solve_s.push_back(r.solve_seconds);
     l.total_s.push_back(total);
   }
-  std::printf("fitted exponents against patches: links %.2f, form-factor seconds %.2f, solve "
-              "seconds %.2f, total seconds %.2f\n",
-              loglog_slope(l.patches, l.links), loglog_slope(l.patches, l.factor_s),
-              loglog_slope(l.patches, l.solve_s), loglog_slope(l.patches, l.total_s));
+  std::printf(
+      "fitted exponents against patches: links %.2f, form-factor seconds %.2f, solve "
+      "seconds %.2f, total seconds %.2f\n",
+      loglog_slope(l.patches, l.links), loglog_slope(l.patches, l.factor_s),
+      loglog_slope(l.patches, l.solve_s), loglog_slope(l.patches, l.total_s));
 }
 
 void rates(const Scene& scene) {
@@ -123,13 +123,14 @@ void rates(const Scene& scene) {
   const double ff_per_s = double(samples) / ff_s;
   const double pairs_per_s = double(counts.pairs) / link_s;
   std::printf("shadow rays (1 thread):                 %12.0f /s\n", rays_per_s);
-  std::printf("point-to-patch form factors (1 thread): %12.0f /s   ratio to rays %.3f\n",
-              ff_per_s, ff_per_s / rays_per_s);
-  std::printf("full-matrix links (all threads):        %12.0f /s   (%llu pairs, %llu rays, %.2f "
-              "rays and %.2f point form factors per pair, %zu links kept, %.1f s)\n",
-              pairs_per_s, static_cast<unsigned long long>(counts.pairs),
-              static_cast<unsigned long long>(counts.rays), double(counts.rays) / counts.pairs,
-              double(counts.evaluations) / counts.pairs, links.size(), link_s);
+  std::printf("point-to-patch form factors (1 thread): %12.0f /s   ratio to rays %.3f\n", ff_per_s,
+              ff_per_s / rays_per_s);
+  std::printf(
+      "full-matrix links (all threads):        %12.0f /s   (%llu pairs, %llu rays, %.2f "
+      "rays and %.2f point form factors per pair, %zu links kept, %.1f s)\n",
+      pairs_per_s, static_cast<unsigned long long>(counts.pairs),
+      static_cast<unsigned long long>(counts.rays), double(counts.rays) / counts.pairs,
+      double(counts.evaluations) / counts.pairs, links.size(), link_s);
   std::printf("  (checksums %.3f, %llu)\n", sink, static_cast<unsigned long long>(arrived));
 }
 

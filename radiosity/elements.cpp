@@ -410,7 +410,8 @@ struct Elements::Builder {
     D3 nsum;
     for (int32_t ch : {a, b}) {
       const Cell& k = out.cells_[size_t(ch)];
-      for (uint32_t i = k.pieces_begin; i < k.pieces_end; ++i) out.pieces_.push_back(out.pieces_[i]);
+      for (uint32_t i = k.pieces_begin; i < k.pieces_end; ++i)
+        out.pieces_.push_back(out.pieces_[i]);
       c.area += k.area;
       nsum = nsum + d3(k.normal) * k.area;
       c.bounds.expand(k.bounds.lo);

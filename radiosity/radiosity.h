@@ -66,7 +66,7 @@ struct RadiosityReport {
   double emitted = 0, absorbed = 0, escaped = 0;  // W (mean of R, G, B)
   double residual = 0;                            // the last solve's
   Color ambient;                                  // shooting's ambient irradiance, W/m^2
-  double tail_rate = 0;  // the gathering solvers' extrapolation rate when stopped early (0: none)
+  double tail_rate = 0;   // the gathering solvers' extrapolation rate when stopped early (0: none)
   bool converged = true;  // the last solve reached the tolerance
 };
 

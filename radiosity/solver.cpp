@@ -251,7 +251,8 @@ void System::compute_factors(float exact, const Scene* scene, FactorCache* cache
 double System::exitant_power() const {
   double sum = 0;
   for (uint32_t c : leaves_)
-    for (uint32_t side = 0; side < 2; ++side) sum += area_[node_of(c, side)] * mean(b_[node_of(c, side)]);
+    for (uint32_t side = 0; side < 2; ++side)
+      sum += area_[node_of(c, side)] * mean(b_[node_of(c, side)]);
   return sum;
 }
 

@@ -123,8 +123,7 @@ const std::vector<Param>& params() {
          need(o.method == Method::Radiosity || reads_lightmaps(o.method, o.pm.gather_source), n,
               kLightmapMethods, o.method);
          const uint64_t texels = parse_count(n, v, 16, double(1ull << 28));
-         LightmapOptions& lm =
-             o.method == Method::Radiosity ? o.radiosity.lightmap : o.pm.lightmap;
+         LightmapOptions& lm = o.method == Method::Radiosity ? o.radiosity.lightmap : o.pm.lightmap;
          lm.atlas.texels_per_meter = 0;
          lm.atlas.texel_budget = texels;
        }},

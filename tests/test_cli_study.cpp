@@ -22,10 +22,9 @@ TEST(CliStudy, HelpListsEveryFlagWithDefaults) {
         "--analytic", "--reference-time", "--reference-spp", "--param", "--out", "--width",
         "--height", "--sampler", "--seed", "--threads", "--camera", "--quiet"})
     EXPECT_NE(out.find(flag), std::string::npos) << flag;
-  for (const char* preset :
-       {"termination", "samplers", "gather-vs-shoot", "light-vs-bsdf", "photon-count",
-        "irradiance-cache", "progressive", "progressive-furnace", "radiosity",
-        "radiosity-caustics"})
+  for (const char* preset : {"termination", "samplers", "gather-vs-shoot", "light-vs-bsdf",
+                             "photon-count", "irradiance-cache", "progressive",
+                             "progressive-furnace", "radiosity", "radiosity-caustics"})
     EXPECT_NE(out.find(preset), std::string::npos) << preset;
 }
 

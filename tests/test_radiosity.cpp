@@ -836,11 +836,11 @@ TEST_F(RadiosityCli, BadValuesGiveOneErrorLineAndNoOutput) {
       "no diffuse surface");
   // Every radiosity flag with a good value is accepted by render (so the errors above are
   // about their values, not about unknown flags).
-  const test::CommandResult ok = render(
-      {"--radiosity-solver", "gauss-seidel", "--radiosity-tolerance", "1e-3",
-       "--radiosity-iterations", "200", "--radiosity-time", "60", "--hierarchical", "on",
-       "--radiosity-refine", "1e-3", "--radiosity-direct", "lightmap", "--lightmap-texels", "256",
-       "-q"});
+  const test::CommandResult ok =
+      render({"--radiosity-solver", "gauss-seidel", "--radiosity-tolerance", "1e-3",
+              "--radiosity-iterations", "200", "--radiosity-time", "60", "--hierarchical", "on",
+              "--radiosity-refine", "1e-3", "--radiosity-direct", "lightmap", "--lightmap-texels",
+              "256", "-q"});
   EXPECT_EQ(ok.status, 0) << ok.err;
   EXPECT_TRUE(fs::exists(exr));
 }
