@@ -86,6 +86,8 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   opt.pm = parse_pm_options(args);
   if (args.has("--gather-source") && opt.method != Method::Pm)
     throw UsageError("--gather-source applies to --method pm only");
+  reject_radiosity_flags(args, opt.method == Method::Radiosity, "--method radiosity");
+  if (opt.method == Method::Radiosity) opt.radiosity = parse_radiosity_options(args);
   parse_partial_flags(args, opt);  // --crop, --sample-range (docs/farm.md)
   return opt;
 }
@@ -126,6 +128,7 @@ std::vector<std::string_view> render_flag_names() {
        pm_flag_names(),
        map_mode_flag_names(),
        lightmap_flag_names(),
+       radiosity_flag_names(),
        {"--crop", "--sample-range", "--load-maps"}});
 }
 
@@ -186,6 +189,7 @@ int cmd_render(const std::vector<std::string>& argv) {
   if (request.footprint_textures)
     loaded.scene->filter_textures(loaded.camera, loaded.size.height, opt.spp);
   const Scene& scene = *loaded.scene;
+  if (opt.method == Method::Radiosity) require_diffuse_surface(scene, common.scene);
   check_crop(opt, loaded.size.width, loaded.size.height);
   load_maps_flag(args, scene, opt);
   if (scene.lights().empty())

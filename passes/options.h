@@ -21,10 +21,11 @@
 #include "photon/map_file.h"
 #include "photon/progressive.h"
 #include "photon/shoot.h"
+#include "radiosity/radiosity.h"
 
 namespace caustic {
 
-enum class Method { Raycast, Whitted, Path, Light, Pm, PmDirect, Lightmap, Sppm };
+enum class Method { Raycast, Whitted, Path, Light, Pm, PmDirect, Lightmap, Sppm, Radiosity };
 
 /// What each method is and what it can use.
 struct MethodInfo {
@@ -97,6 +98,10 @@ inline LightmapOptions default_render_lightmap() {
   o.filter_radius = 1;
   return o;
 }
+
+/// Radiosity (`radiosity`; docs/radiosity.md): its solver, stopping rules, links, and the
+/// atlas of its patches (the lightmap texels).
+using RadiosityOptions = radiosity::RadiosityOptions;
 
 /// Photon mapping (`pm`, `pm-direct`, `lightmap`; see docs/pm.md). A zero max_radius means
 /// "from the scene" (default_search_radius).
@@ -171,8 +176,9 @@ struct RenderOptions {
   SamplerKind sampler = SamplerKind::Sobol;
   uint64_t seed = 0;
   FilmLayers layers;
-  bool quiet = false;       // no progress bar
-  PhotonMappingOptions pm;  // photon-mapping methods only
+  bool quiet = false;          // no progress bar
+  PhotonMappingOptions pm;     // photon-mapping methods only
+  RadiosityOptions radiosity;  // radiosity only
   /// A part of a split render (docs/farm.md): only the pixels of `crop` (empty: all), and
   /// only samples [sample_begin, sample_end) of each (0, 0: all spp). spp stays the whole
   /// render's count, so each sample is seeded as in the whole render.

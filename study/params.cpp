@@ -41,6 +41,8 @@ void need(bool ok, const std::string& name, const std::string& methods, Method m
 bool pm_only(Method m) { return m == Method::Pm; }
 bool path_only(Method m) { return m == Method::Path; }
 
+bool radiosity_only(Method m) { return m == Method::Radiosity; }
+
 bool parse_on_off(const std::string& name, const std::string& v) {
   if (v != "on" && v != "off")
     throw invalid_argument(name + ": expected on or off, got '" + v + "'");
@@ -58,6 +60,7 @@ struct Param {
 
 constexpr const char* kPhotonMethods = "pm, pm-direct and lightmap";
 constexpr const char* kPassMethods = "pm, pm-direct and sppm";
+constexpr const char* kLightmapMethods = "radiosity, lightmap and pm with --gather-source lightmap";
 
 /// Every parameter, in the order help texts list them.
 const std::vector<Param>& params() {
@@ -108,6 +111,22 @@ const std::vector<Param>& params() {
          if (!(o.alpha > 0))
            throw invalid_argument(n + ": expected a number in (0, 1], got '" + v + "'");
        }},
+      {"radiosity-solver", radiosity_only, "radiosity",
+       [](O& o, S, S v) { o.radiosity.solver = radiosity::parse_solver(v); }},
+      {"hierarchical", radiosity_only, "radiosity",
+       [](O& o, S n, S v) { o.radiosity.hierarchical = parse_on_off(n, v); }},
+      {"radiosity-refine", radiosity_only, "radiosity",
+       [](O& o, S n, S v) { o.radiosity.refine = parse_real(n, v, 1e-9, 0.5); }},
+      // Which methods it applies to depends on pm's gather source too: checked in `set`.
+      {"lightmap-texels", nullptr, kLightmapMethods,
+       [](O& o, S n, S v) {
+         need(o.method == Method::Radiosity || reads_lightmaps(o.method, o.pm.gather_source), n,
+              kLightmapMethods, o.method);
+         const uint64_t texels = parse_count(n, v, 16, double(1ull << 28));
+         LightmapOptions& lm = o.method == Method::Radiosity ? o.radiosity.lightmap : o.pm.lightmap;
+         lm.atlas.texels_per_meter = 0;
+         lm.atlas.texel_budget = texels;
+       }},
   };
   return table;
 }
@@ -135,6 +154,7 @@ void apply_param(RenderOptions& o, const std::string& name, const std::string& v
   if (p->applies) need(p->applies(o.method), name, p->methods, o.method);
   p->set(o, name, value);
   if (is_pm(o.method)) o.pm.validate();
+  if (o.method == Method::Radiosity) o.radiosity.validate();
 }
 
 std::vector<Variant> make_variants(const std::vector<Method>& methods, const RenderOptions& base,
