@@ -123,7 +123,10 @@ void check_reference_flags(const cli::Args& args, bool seconds_mode) {
 void study_reference(const cli::Args& args, study::StudySpec& spec) {
   check_reference_flags(args, spec.budget_kind == study::BudgetKind::Seconds);
   if (auto ref = args.get("--reference")) {
-    if (!fs::is_regular_file(*ref)) throw UsageError("--reference: '" + *ref + "' does not exist");
+    std::error_code ec;  // (a name the system cannot look up, e.g. too long, is not a file either)
+    if (!fs::is_regular_file(*ref, ec))
+      throw UsageError("--reference: '" + *ref + "' does not exist" +
+                       (ec ? " (" + ec.message() + ")" : ""));
     spec.reference = {study::ReferenceSpec::Kind::File, *ref, 0, 0};
   } else if (args.has("--analytic")) {
     spec.reference = {study::ReferenceSpec::Kind::Analytic, "", args.real("--analytic", 0, 0, 1e30),

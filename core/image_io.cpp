@@ -245,8 +245,10 @@ Image grey_as_rgb(Image img) {
 }  // namespace
 
 Image read_image(const std::string& path) {
-  if (!fs::is_regular_file(path))
-    throw std::runtime_error(path + ": cannot read image: no such file");
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec))
+    throw std::runtime_error(path + ": cannot read image: no such file" +
+                             (ec ? " (" + ec.message() + ")" : ""));
   if (Imf::isOpenExrFile(path.c_str())) {
     try {
       return read_exr(path);

@@ -94,7 +94,9 @@ TEST(CliStudy, BadReferenceFailsBeforeRendering) {
   for (const auto& [ref, message] :
        {std::pair{small, std::string("is 8x8 pixels, the study renders 16x16")},
         std::pair{truncated, std::string("cannot read image")},
-        std::pair{png, std::string("must be an OpenEXR image")}}) {
+        std::pair{png, std::string("must be an OpenEXR image")},
+        // found by fuzz_cli: a name too long to look up threw std::filesystem_error (exit 1)
+        std::pair{std::string(5000, 'a'), std::string("does not exist (File name too long)")}}) {
     auto r = run_caustic(
         {"study", "scenes/furnace-0.5/furnace-0.5.gltf", "--width", "16", "--height", "16",
          "--budgets", "30", "--reference", ref, "--out", (cap.path() / "out").string()},
