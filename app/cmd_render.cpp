@@ -1,10 +1,13 @@
 // caustic render: flags into RenderOptions, then load, plan, render, write.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 #include "app/common.h"
 #include "core/image_io.h"
+#include "passes/estimators.h"
 #include "passes/pass.h"
+#include "passes/strategy_images.h"
 
 namespace caustic::app {
 
@@ -42,6 +45,43 @@ FilmLayers parse_layers(const std::string& list) {
   return l;
 }
 
+/// Usage error unless --method is `method` when any of `flags` is given.
+void only_for(const cli::Args& args, Method method, Method chosen,
+              std::initializer_list<const char*> flags) {
+  for (const char* f : flags)
+    if (args.has(f) && chosen != method)
+      throw UsageError(std::string(f) + " applies to --method " + std::string(method_name(method)) +
+                       " only");
+}
+
+/// The flags of bdpt, vcm, mlt and distribution (each method's own), validated.
+void parse_solver_options(const cli::Args& args, RenderOptions& opt) {
+  const Method m = opt.method;
+  only_for(args, Method::Bdpt, m, {"--strategy-images"});
+  only_for(args, Method::Vcm, m, {"--vcm-mode", "--alpha", "--merge-radius"});
+  only_for(args, Method::Mlt, m,
+           {"--large-step-probability", "--mutation-sigma", "--chains", "--bootstrap"});
+  only_for(args, Method::Distribution, m, {"--branching", "--force"});
+  opt.bdpt.strategy_images = args.has("--strategy-images");
+  opt.vcm.mode = parse_choice("--vcm-mode", args.text("--vcm-mode", "vcm"), parse_vcm_mode);
+  opt.vcm.alpha = args.real("--alpha", opt.vcm.alpha, 1e-6, 1);
+  opt.vcm.radius = static_cast<float>(args.real("--merge-radius", 0, 1e-9, 1e9));
+  opt.mlt.large_step_probability = static_cast<float>(
+      args.real("--large-step-probability", opt.mlt.large_step_probability, 0, 1));
+  opt.mlt.mutation_sigma =
+      static_cast<float>(args.real("--mutation-sigma", opt.mlt.mutation_sigma, 1e-6, 1 - 1e-6));
+  opt.mlt.chains = static_cast<uint32_t>(count_flag(args, "--chains", opt.mlt.chains, 1, 1u << 24));
+  opt.mlt.bootstrap =
+      static_cast<uint32_t>(count_flag(args, "--bootstrap", opt.mlt.bootstrap, 1, 1u << 28));
+  opt.distribution.branching =
+      static_cast<uint32_t>(args.integer("--branching", opt.distribution.branching, 1, 1024));
+  opt.distribution.force = args.flag("--force");
+  if (m == Method::Distribution && args.get("--max-depth") == std::optional<std::string>("-1"))
+    throw UsageError(
+        "--max-depth -1: distribution ray tracing needs a finite depth (no roulette "
+        "ends its rays)");
+}
+
 /// The method, its sampling and its path flags.
 RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& common) {
   RenderOptions opt;
@@ -74,19 +114,35 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   opt.pm = parse_pm_options(args);
   if (args.has("--gather-source") && opt.method != Method::Pm)
     throw UsageError("--gather-source applies to --method pm only");
+  parse_solver_options(args, opt);
   return opt;
+}
+
+/// bdpt's strategy images into `dir` (created): s<S>-t<T>.exr, s<S>-t<T>-weighted.exr and the
+/// contact sheet strategies.png.
+void write_strategy_images(const std::string& dir, const std::vector<StrategyImage>& images) {
+  std::filesystem::create_directories(dir);
+  for (const StrategyImage& s : images) {
+    const std::string stem = dir + "/s" + std::to_string(s.s) + "-t" + std::to_string(s.t);
+    write_exr(stem + ".exr", s.unweighted);
+    write_exr(stem + "-weighted.exr", s.weighted);
+  }
+  write_png(dir + "/strategies.png", strategy_contact_sheet(images));
 }
 
 }  // namespace
 
 std::vector<std::string_view> render_flag_names() {
-  return join({{"--output", "--method", "--spp", "--time", "--max-depth", "--rr-depth",
-                "--termination", "--fractional-threshold", "--strategy"},
-               common_flag_names(),
-               {"--preview", "--stats", "--aov"},
-               pm_flag_names(),
-               map_mode_flag_names(),
-               lightmap_flag_names()});
+  return join(
+      {{"--output", "--method", "--spp", "--time", "--max-depth", "--rr-depth", "--termination",
+        "--fractional-threshold", "--strategy"},
+       common_flag_names(),
+       {"--preview", "--stats", "--aov"},
+       {"--strategy-images", "--vcm-mode", "--alpha", "--merge-radius", "--large-step-probability",
+        "--mutation-sigma", "--chains", "--bootstrap", "--branching", "--force"},
+       pm_flag_names(),
+       map_mode_flag_names(),
+       lightmap_flag_names()});
 }
 
 int cmd_render(const std::vector<std::string>& argv) {
@@ -111,6 +167,8 @@ int cmd_render(const std::vector<std::string>& argv) {
   if (preview) check_writable_destination("--preview", *preview, ".png");
   auto stats_path = args.get("--stats");
   if (stats_path) check_writable_destination("--stats", *stats_path, ".json");
+  auto strategy_dir = args.get("--strategy-images");
+  if (strategy_dir) check_output_folder("--strategy-images", *strategy_dir);
 
   LoadedScene loaded = load_scene(common);
   const Scene& scene = *loaded.scene;
@@ -122,6 +180,11 @@ int cmd_render(const std::vector<std::string>& argv) {
 
   ThreadLimit threads(common.threads);
   PerspectiveCamera camera(loaded.camera, loaded.size.width, loaded.size.height);
+  if (opt.method == Method::Distribution) try {
+      check_distribution_cost(opt, camera.width(), camera.height());
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
   Stats plan_stats;
   try {
     plan_maps(scene, camera, opt, map_modes, plan_stats);
@@ -140,6 +203,7 @@ int cmd_render(const std::vector<std::string>& argv) {
   Image image = result.film.develop();
   write_exr(output, image);
   if (preview) write_png(*preview, image);
+  if (strategy_dir) write_strategy_images(*strategy_dir, result.strategies);
   result.stats.add_seconds("write", write_timer.seconds());
   result.stats.add_text("output", output);
   result.stats.print(stderr);

@@ -21,7 +21,8 @@ namespace caustic::app {
 /// needs more photons than render's global map (PhotonMappingOptions::global_photons).
 inline constexpr uint64_t kBakeDefaultPhotons = 1000000;
 
-/// One subcommand's different default for a flag, and why.
+/// One subcommand's different default for a flag, and why; or one method's, shown after the
+/// command's default (command "render --method distribution").
 struct DefaultOverride {
   std::string command;       // "maps"
   std::string default_text;  // "4"

@@ -35,4 +35,12 @@ std::optional<CameraConnection> PerspectiveCamera::connect(Vec3 p) const {
   return c;
 }
 
+float PerspectiveCamera::pdf_direction(Vec3 w) const {
+  const float cz = dot(w, cam_.forward);
+  if (!(cz > 1e-7f)) return 0;
+  const float x = dot(w, cam_.right) / cz, y = dot(w, cam_.up) / cz;
+  if (!(std::fabs(x) <= tan_x_ && std::fabs(y) <= tan_y_)) return 0;
+  return 1.0f / (4 * tan_x_ * tan_y_ * cz * cz * cz);
+}
+
 }  // namespace caustic

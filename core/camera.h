@@ -36,6 +36,10 @@ class PerspectiveCamera {
   }
   /// Projects a point into the image; nullopt when it lies behind or outside the image.
   std::optional<CameraConnection> connect(Vec3 p) const;
+  /// Solid-angle density of generate()'s direction w for a raster position uniform over the
+  /// whole image: 1 / (A cos^3 theta), A the image's area on the plane at distance 1; 0 outside
+  /// the image. The bidirectional methods weigh their camera strategies with it.
+  float pdf_direction(Vec3 w) const;
 
  private:
   Camera cam_;

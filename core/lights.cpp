@@ -142,6 +142,12 @@ float LightSet::pdf_li_area(Vec3 p, uint32_t triangle, Vec3 p_light, Vec3 n_ligh
   return choice_.pmf(li) * d2 / (cos_l * lights_[li].area);
 }
 
+float LightSet::pdf_area_point(uint32_t triangle) const {
+  const int li = area_light_of(triangle);
+  if (li < 0) return 0;
+  return choice_.pmf(li) / lights_[li].area;
+}
+
 float LightSet::pdf_li_environment() const {
   if (lights_.empty() || lights_.back().kind != LightKind::Environment) return 0;
   return choice_.pmf(static_cast<uint32_t>(lights_.size() - 1)) * warp::uniform_sphere_pdf({});

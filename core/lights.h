@@ -112,6 +112,9 @@ class LightSet {
     s.pdf = pick.pmf * d2 / (cos_l * l.area);
     return s;
   }
+  /// Density per square metre, incl. the choice, with which sample_le (and sample_li, before
+  /// its conversion to solid angle) picks a point on the area light of `triangle`; 0 if none.
+  float pdf_area_point(uint32_t triangle) const;
   /// Density (solid angle, incl. choice) with which sample_li picks the point `p_light` on
   /// the area light of `triangle` (normal n_light) from reference point p.
   float pdf_li_area(Vec3 p, uint32_t triangle, Vec3 p_light, Vec3 n_light) const;
@@ -122,7 +125,9 @@ class LightSet {
 
   /// Spot attenuation (glTF's smooth falloff, squared ramp) for cosine c to the axis.
   static float spot_falloff(const Light& l, float c);
-  /// Environment and directional lights emit from a disc of this radius around the centre.
+  /// Environment and directional lights emit from a disc of this radius around the centre
+  /// (sample_le's origin density there is the choice's probability / (pi radius^2)).
+  float emission_radius() const { return radius_; }
 
  private:
   /// sample_li for the other kinds of light, with choice probability pmf.

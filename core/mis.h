@@ -21,4 +21,11 @@ inline F power_heuristic(F pdf_a, F pdf_b) {
   return a > 0 ? (mis_detail::finite(a) ? a / (a + b) : F{} + 1.0f) : F{};
 }
 
+/// The power heuristic's term for a density ratio r = p_i / p_s, in a weight written as
+/// 1 / sum_i (p_i / p_s)^2 (the recursive weights of the bidirectional methods): r^2.
+template <typename F>
+inline F power_heuristic_ratio(F r) {
+  return r * r;
+}
+
 }  // namespace caustic

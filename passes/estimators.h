@@ -2,6 +2,7 @@
 // tracer, which drives its own loop because it splats.
 #pragma once
 
+#include <memory>
 #include <span>
 #include <utility>
 #include <vector>
@@ -13,11 +14,14 @@
 namespace caustic {
 
 class PhotonMapping;
+class BidirectionalPass;
+class StrategySink;
 
 struct EstimatorContext {
   const Scene& scene;
   const RenderOptions& options;
-  const PhotonMapping* pm = nullptr;  // the maps and cache of pm / pm-direct (passes/pm.h)
+  const PhotonMapping* pm = nullptr;         // the maps and cache of pm / pm-direct (passes/pm.h)
+  const BidirectionalPass* bidir = nullptr;  // bdpt and vcm (below)
 };
 
 /// One camera sample: the sampler sample it is, its camera ray and that ray's closest hit
@@ -72,6 +76,21 @@ Color path_li_one(const Scene& scene, const RenderOptions& options, const Camera
 void path_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler,
              RayCounts& rays);
 
+/// L (S|D)* E to a fixed depth: Cook's distribution ray tracing, a fan-out of
+/// DistributionOptions::branching BSDF samples at every non-ideal vertex (passes/distribution.cpp).
+void distribution_li(const EstimatorContext& ctx, std::span<CameraSample> samples, Sampler& sampler,
+                     RayCounts& rays);
+/// The number of rays one camera sample of `distribution` traces at most (all vertices
+/// non-specular): 1 + (1 + N) (N^D - 1) / (N - 1) for branching N and depth D (infinite when
+/// that overflows a double).
+double distribution_rays_per_sample(uint32_t branching, int depth);
+/// The depth distribution renders to: RenderOptions::max_depth, or the method's own default
+/// when that says "no limit".
+int distribution_depth(const RenderOptions& options);
+/// Throws std::invalid_argument, with the estimated ray count, when a distribution render of
+/// width x height would trace more than kDistributionForceRays rays and options say no force.
+void check_distribution_cost(const RenderOptions& options, int width, int height);
+
 /// pm, pm-direct and lightmap: the per-sample estimator is PhotonMapping::li (passes/pm.h),
 /// because it also reports components for the film layers and counters.
 
@@ -80,6 +99,36 @@ struct Splat {
   uint32_t pixel;
   Color value;
 };
+
+/// bdpt and vcm (passes/bdpt.cpp, passes/vcm.cpp): what the render driver asks of them. Each
+/// camera sample's radiance comes from li(); their light paths' camera connections (t = 1) are
+/// splats, merged in tile order like the light tracer's (film pixel = splats / light paths).
+class BidirectionalPass {
+ public:
+  virtual ~BidirectionalPass() = default;
+  /// Most samples per pixel in one round (vcm: one iteration).
+  virtual uint32_t max_round() const = 0;
+  /// Before the round of samples first .. first + count - 1 (vcm traces the iteration's light
+  /// paths and builds its merging grid); splats to add, per tile in tile order (or none).
+  virtual std::vector<std::vector<Splat>> prepare(uint64_t first, uint32_t count,
+                                                  RayCounts& rays) = 0;
+  /// The radiance camera sample `id` (the sampler started at it) brings to its pixel, the
+  /// camera ray through `raster` (counted by the caller); t = 1 splats appended to `splats`.
+  virtual Color li(Sampler& sampler, SampleId id, Vec2 raster, RayCounts& rays,
+                   std::vector<Splat>& splats, StrategySink* sink) const = 0;
+  /// The method's own figures (after the render).
+  virtual void add_stats(Stats& stats, uint64_t samples_per_pixel) const = 0;
+};
+std::unique_ptr<BidirectionalPass> make_bdpt(const Scene& scene, const PerspectiveCamera& camera,
+                                             const RenderOptions& options);
+std::unique_ptr<BidirectionalPass> make_vcm(const Scene& scene, const PerspectiveCamera& camera,
+                                            const RenderOptions& options);
+
+/// mlt renders with its own loop (Markov chains, not tiles; passes/mlt.cpp), called by
+/// render(): the bootstrap, then rounds of mutations of every chain, splats merged in chain
+/// order.
+RenderResult render_mlt(const Scene& scene, const PerspectiveCamera& camera,
+                        const RenderOptions& options);
 
 /// Light tracing: traces the light path of sampler sample (px, py, index) (the pixel only
 /// seeds the sampler; the path lands wherever it projects) and appends its camera

@@ -11,7 +11,7 @@ namespace {
 
 using std::invalid_argument;
 
-constexpr std::array<MethodInfo, 7> kMethods = {{
+constexpr std::array<MethodInfo, 11> kMethods = {{
     {Method::Raycast, "raycast", "L D E: emission and direct light at the first hit", false, false},
     {Method::Whitted, "whitted", "L [D] S* E: direct light, recursion through ideal specular",
      false, false},
@@ -25,6 +25,22 @@ constexpr std::array<MethodInfo, 7> kMethods = {{
     {Method::PmDirect, "pm-direct", "photon mapping with the global map read at the first hit",
      true, false},
     {Method::Lightmap, "lightmap", "pm-direct with indirect light from lightmaps", true, false},
+    {Method::Bdpt, "bdpt",
+     "L (S|D)* E: bidirectional path tracing, every (s, t) connection weighted by the power "
+     "heuristic, light-path connections to the camera splatted",
+     false, false},
+    {Method::Vcm, "vcm",
+     "vertex connection and merging: bdpt's connections and progressive photon merging under "
+     "one MIS (--vcm-mode)",
+     false, false},
+    {Method::Mlt, "mlt",
+     "primary-sample-space Metropolis light transport over bdpt's path sampler (--spp: "
+     "mutations per pixel)",
+     false, false},
+    {Method::Distribution, "distribution",
+     "L (S|D)* E to a fixed depth: Cook's distribution ray tracing, --branching BSDF rays at "
+     "every non-ideal vertex",
+     false, false},
 }};
 
 }  // namespace
@@ -86,6 +102,29 @@ GatherSource parse_gather_source(std::string_view name) {
 
 std::string_view gather_source_name(GatherSource s) {
   return s == GatherSource::Lightmap ? "lightmap" : "photons";
+}
+
+VcmMode parse_vcm_mode(std::string_view name) {
+  if (name == "vcm") return VcmMode::Vcm;
+  if (name == "bpt") return VcmMode::Bpt;
+  if (name == "ppm") return VcmMode::Ppm;
+  if (name == "bpm") return VcmMode::Bpm;
+  throw invalid_argument("unknown vcm mode '" + std::string(name) +
+                         "' (expected vcm, bpt, ppm or bpm)");
+}
+
+std::string_view vcm_mode_name(VcmMode m) {
+  switch (m) {
+    case VcmMode::Vcm:
+      return "vcm";
+    case VcmMode::Bpt:
+      return "bpt";
+    case VcmMode::Ppm:
+      return "ppm";
+    case VcmMode::Bpm:
+      return "bpm";
+  }
+  return "?";
 }
 
 uint64_t parse_count(std::string_view text, uint64_t lo, uint64_t hi) {
@@ -178,6 +217,35 @@ void PhotonMappingOptions::validate() const {
   lightmap.validate();
 }
 
+void BdptOptions::validate() const {
+  if (strategy_depth < 0 || strategy_depth > 8)
+    throw invalid_argument("strategy depth must be in 0..8");
+}
+
+void VcmOptions::validate() const {
+  if (mode != VcmMode::Vcm && mode != VcmMode::Bpt && mode != VcmMode::Ppm && mode != VcmMode::Bpm)
+    throw invalid_argument("unknown vcm mode");
+  validate_alpha(alpha);
+  if (!(radius >= 0) || !std::isfinite(radius))
+    throw invalid_argument("vcm radius must be finite and >= 0 metres (0 = from the scene)");
+}
+
+void MltOptions::validate() const {
+  if (!(large_step_probability >= 0 && large_step_probability <= 1))
+    throw invalid_argument("large step probability must be in [0, 1]");
+  if (!(mutation_sigma > 0 && mutation_sigma < 1))
+    throw invalid_argument("mutation sigma must be in (0, 1)");
+  if (chains < 1 || chains > (1u << 24)) throw invalid_argument("chains must be in 1..2^24");
+  if (bootstrap < 1 || bootstrap > (1u << 28))
+    throw invalid_argument("bootstrap samples must be in 1..2^28");
+}
+
+void DistributionOptions::validate() const {
+  if (branching < 1 || branching > 1024) throw invalid_argument("branching must be in 1..1024");
+  if (max_depth < 1 || max_depth > kMaxPathDepth)
+    throw invalid_argument("distribution depth must be in 1.." + std::to_string(kMaxPathDepth));
+}
+
 void RenderOptions::validate() const {
   method_info(method);  // throws for a value outside the enum
   if (spp == 0 && time_budget <= 0) throw invalid_argument("spp must be at least 1");
@@ -191,6 +259,14 @@ void RenderOptions::validate() const {
     throw invalid_argument("fractional_threshold must lie in (0, 1)");
   sampler_kind_name(sampler);  // throws for an invalid kind
   if (uses_photon_maps(method)) pm.validate();
+  validate_solver_options();
+}
+
+void RenderOptions::validate_solver_options() const {
+  if (method == Method::Bdpt) bdpt.validate();
+  if (method == Method::Vcm) vcm.validate();
+  if (method == Method::Mlt) mlt.validate();
+  if (method == Method::Distribution) distribution.validate();
 }
 
 }  // namespace caustic

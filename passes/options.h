@@ -17,11 +17,24 @@
 #include "lightmaps/lightmap.h"
 #include "passes/irradiance_cache.h"
 #include "photon/density.h"
+#include "photon/progressive.h"
 #include "photon/shoot.h"
 
 namespace caustic {
 
-enum class Method { Raycast, Whitted, Path, Light, Pm, PmDirect, Lightmap };
+enum class Method {
+  Raycast,
+  Whitted,
+  Path,
+  Light,
+  Pm,
+  PmDirect,
+  Lightmap,
+  Bdpt,
+  Vcm,
+  Mlt,
+  Distribution
+};
 
 /// What each method is and what it can use.
 struct MethodInfo {
@@ -124,6 +137,54 @@ struct PhotonMappingOptions {
   void validate() const;  // throws std::invalid_argument naming the field
 };
 
+/// `bdpt` (docs/bidirectional.md). Strategy images: the render also keeps, for every (s, t)
+/// with s + t - 2 <= strategy_depth scattering events, that strategy's contributions with and
+/// without their MIS weights (RenderResult::strategies).
+struct BdptOptions {
+  bool strategy_images = false;
+  int strategy_depth = 4;  // deepest paths shown, 0..8 (0: the emitters seen directly)
+  void validate() const;   // throws std::invalid_argument naming the field
+};
+
+/// vcm's sub-methods (SmallVCM's): vcm = connection and merging; bpt = connection only (bdpt's
+/// estimator); ppm = merging at the first non-specular camera vertex only, without MIS
+/// (progressive photon mapping); bpm = merging at every camera vertex, MIS among the merges.
+enum class VcmMode { Vcm, Bpt, Ppm, Bpm };
+VcmMode parse_vcm_mode(std::string_view name);  // throws std::invalid_argument
+std::string_view vcm_mode_name(VcmMode m);
+
+/// `vcm`: vertex connection and merging (Georgiev et al. 2012). Iteration i (1-based) merges
+/// within r_i, r_i^2 = r_1^2 progressive_radius2_scale(i, alpha) (photon/progressive.h).
+struct VcmOptions {
+  VcmMode mode = VcmMode::Vcm;
+  double alpha = kDefaultAlpha;  // radius schedule, in (0, 1]
+  float radius = 0;              // r_1 in metres; 0 = kVcmRadiusFraction of the scene diagonal
+  void validate() const;         // throws std::invalid_argument naming the field
+};
+inline constexpr float kVcmRadiusFraction = 0.005f;
+
+/// `mlt`: primary-sample-space Metropolis light transport (Kelemen et al. 2002) over bdpt's
+/// path sampler. RenderOptions::spp counts mutations per pixel.
+struct MltOptions {
+  float large_step_probability = 0.3f;  // in [0, 1]
+  float mutation_sigma = 0.01f;         // small steps: Gaussian of this deviation, in (0, 1)
+  uint32_t chains = 1000;               // independent Markov chains, 1..2^24
+  uint32_t bootstrap = 100000;          // bootstrap samples estimating b, 1..2^28
+  void validate() const;                // throws std::invalid_argument naming the field
+};
+
+/// `distribution`: Cook's distribution ray tracing, `branching` BSDF-sampled children at every
+/// non-ideal vertex, to a fixed depth: RenderOptions::max_depth, or `max_depth` when that says
+/// "no limit" (kMaxPathDepth: the method has none). A render whose estimated ray count exceeds
+/// kDistributionForceRays needs `force`.
+struct DistributionOptions {
+  uint32_t branching = 4;  // 1..1024
+  int max_depth = 4;       // the method's default depth (its cost grows as branching^depth)
+  bool force = false;
+  void validate() const;  // throws std::invalid_argument naming the field
+};
+inline constexpr double kDistributionForceRays = 1e11;  // about 3 hours at 10 M rays/s
+
 struct RenderOptions {
   Method method = Method::Pm;
   uint32_t spp = 16;              // samples per pixel (light: light paths per pixel)
@@ -142,7 +203,14 @@ struct RenderOptions {
   FilmLayers layers;
   bool quiet = false;       // no progress bar
   PhotonMappingOptions pm;  // photon-mapping methods only
-  void validate() const;    // throws std::invalid_argument naming the field
+  BdptOptions bdpt;
+  VcmOptions vcm;
+  MltOptions mlt;
+  DistributionOptions distribution;
+  void validate() const;  // throws std::invalid_argument naming the field
+
+ private:
+  void validate_solver_options() const;  // bdpt, vcm, mlt, distribution
 };
 
 }  // namespace caustic

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include "core/camera.h"
 #include "core/film.h"
@@ -27,11 +28,19 @@ struct RayCounts {
   }
 };
 
+/// One (s, t) strategy's share of a bdpt render (BdptOptions::strategy_images): s light
+/// vertices, t camera vertices, its image with and without its MIS weight (linear RGB).
+struct StrategyImage {
+  int s = 0, t = 0;
+  Image weighted, unweighted;
+};
+
 struct RenderResult {
   Film film;
   Stats stats;
   uint64_t samples_per_pixel = 0;
   RayCounts rays;
+  std::vector<StrategyImage> strategies;  // bdpt with strategy images only
 };
 
 /// Renders with the chosen method. Threads come from the caller's TBB arena.

@@ -13,6 +13,7 @@
 #include "passes/estimators.h"
 #include "passes/pass.h"
 #include "passes/pm.h"
+#include "passes/strategy_images.h"
 
 namespace caustic {
 
@@ -48,7 +49,12 @@ PacketEstimator estimator_for(Method m) {
       return whitted_li;
     case Method::Path:
       return path_li;
-    case Method::Light:
+    case Method::Distribution:
+      return distribution_li;
+    case Method::Light:  // light tracing, bdpt and vcm splat (Driver::splat_sample)
+    case Method::Bdpt:
+    case Method::Vcm:
+    case Method::Mlt:  // its own loop (render_mlt)
     case Method::Pm:
     case Method::PmDirect:
     case Method::Lightmap:
@@ -77,14 +83,20 @@ struct Round {
 class Driver {
  public:
   Driver(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options,
-         const PhotonMapping* pm)
+         const PhotonMapping* pm, BidirectionalPass* bidir = nullptr)
       : scene_(scene),
         camera_(camera),
         options_(options),
-        ctx_{scene, options, pm},
+        ctx_{scene, options, pm, bidir},
         tiles_(make_tiles(camera.width(), camera.height())),
         proto_(make_sampler(options.sampler, options.seed, std::max<uint32_t>(options.spp, 1))),
-        samplers_([this] { return proto_->clone(); }) {}
+        samplers_([this] { return proto_->clone(); }),
+        bidir_(bidir) {
+    if (bidir && options.method == Method::Bdpt && options.bdpt.strategy_images)
+      strategies_ = std::make_unique<StrategyImages>(
+          camera.width(), camera.height(), std::min(options.bdpt.strategy_depth, options.max_depth),
+          tiles_.size());
+  }
 
   void run_round(Round r, Film& film, Progress& progress) {
     PacketEstimator li = estimator_for(options_.method);
@@ -164,8 +176,10 @@ class Driver {
               for (int x = t.x0; x < t.x1; ++x)
                 for (uint32_t s = 0; s < r.count; ++s) {
                   sampler.start(static_cast<uint32_t>(x), static_cast<uint32_t>(y), r.first + s);
-                  if (light) {
-                    light_trace(ctx_, camera_, sampler, rays, splats[ti]);
+                  if (light) {  // light tracing, bdpt, vcm
+                    splat_sample(sampler,
+                                 {static_cast<uint32_t>(x), static_cast<uint32_t>(y), r.first + s},
+                                 film, rays, splats[ti], ti, bad);
                     continue;
                   }
                   sampler.seek(dims::kPixel);
@@ -182,15 +196,45 @@ class Driver {
           }
         },
         tbb::simple_partitioner());
-    for (const auto& tile_splats : splats)  // merged in tile order: deterministic
-      for (const Splat& s : tile_splats) {
-        if (!is_finite(s.value)) {
-          ++nonfinite_;
-          continue;
-        }
-        film.splat(static_cast<int>(s.pixel % camera_.width()),
-                   static_cast<int>(s.pixel / camera_.width()), s.value);
+    merge_splats(splats, film);
+  }
+
+  /// The rounds of a whole render: `spp` samples per pixel, or as many as the time budget
+  /// allows (rounds of 1, 2, 4, ... sized by the last round's cost); the samples per pixel done.
+  uint64_t run(Film& film, const std::string& label, const Timer& timer) {
+    const uint32_t most = bidir_ ? bidir_->max_round() : UINT32_MAX;
+    if (options_.time_budget <= 0) {
+      Progress progress(label, static_cast<double>(options_.spp) * tiles_.size(), options_.quiet);
+      for (uint64_t done = 0; done < options_.spp;) {
+        const uint32_t n = std::min<uint32_t>(most, options_.spp - static_cast<uint32_t>(done));
+        prepared_round({done, n}, film, progress);
+        done += n;
       }
+      progress.finish();
+      return options_.spp;
+    }
+    Progress progress(label, options_.time_budget, options_.quiet);
+    uint64_t done = 0;
+    uint32_t chunk = 1;
+    for (;;) {
+      Timer round_timer;
+      prepared_round({done, chunk}, film, progress);
+      done += chunk;
+      double elapsed = timer.seconds(), per_spp = round_timer.seconds() / chunk;
+      progress.set_fraction(elapsed / options_.time_budget);
+      double left = options_.time_budget - elapsed;
+      if (left < per_spp) break;
+      chunk = static_cast<uint32_t>(
+          std::clamp(std::floor(left / per_spp), 1.0, std::min(2.0 * chunk, double(most))));
+    }
+    progress.finish();
+    return done;
+  }
+
+  /// bdpt's strategy images, developed for `spp` samples per pixel (empty unless asked for).
+  std::vector<StrategyImage> strategy_images(uint64_t spp) const {
+    return strategies_ ? strategies_->develop(static_cast<double>(spp))
+                       : std::vector<StrategyImage>{};
   }
 
   RayCounts rays() const {
@@ -202,6 +246,50 @@ class Driver {
   size_t tile_count() const { return tiles_.size(); }
 
  private:
+  /// A round, after the bidirectional pass (vcm: its iteration's light paths) is ready for it.
+  void prepared_round(Round r, Film& film, Progress& progress) {
+    if (bidir_) {
+      RayCounts rays;
+      merge_splats(bidir_->prepare(r.first, r.count, rays), film);
+      add_counts(rays, 0, {});
+    }
+    run_round(r, film, progress);
+  }
+
+  /// A sample that splats: light tracing's light path, or bdpt's and vcm's camera sample
+  /// (whose light path splats too).
+  void splat_sample(Sampler& sampler, SampleId id, Film& film, RayCounts& rays,
+                    std::vector<Splat>& splats, size_t tile, uint64_t& bad) {
+    if (!bidir_) {
+      light_trace(ctx_, camera_, sampler, rays, splats);
+      return;
+    }
+    sampler.seek(dims::kPixel);
+    const Vec2 j = sampler.next_2d();
+    ++rays.camera;
+    StrategySink* sink = strategies_ ? &strategies_->tile(tile) : nullptr;
+    Color l = bidir_->li(sampler, id, {id.x + j.x, id.y + j.y}, rays, splats, sink);
+    if (!is_finite(l) || min_component(l) < 0) {
+      ++bad;
+      l = Color();
+    }
+    film.add(static_cast<int>(id.x), static_cast<int>(id.y), l);
+  }
+
+  /// The round's splats, merged in tile order: deterministic.
+  void merge_splats(const std::vector<std::vector<Splat>>& splats, Film& film) {
+    for (const auto& tile_splats : splats)
+      for (const Splat& s : tile_splats) {
+        if (!is_finite(s.value)) {
+          ++nonfinite_;
+          continue;
+        }
+        film.splat(static_cast<int>(s.pixel % camera_.width()),
+                   static_cast<int>(s.pixel / camera_.width()), s.value);
+      }
+    if (strategies_) strategies_->merge_splats();
+  }
+
   void add_counts(const RayCounts& r, uint64_t bad, const PmCounters& pm) {
     camera_rays_ += r.camera;
     bounce_rays_ += r.bounce;
@@ -223,14 +311,33 @@ class Driver {
   std::atomic<uint64_t> camera_rays_{0}, bounce_rays_{0}, shadow_rays_{0}, gather_rays_{0},
       skipped_{0}, nonfinite_{0};
   std::atomic<uint64_t> interpolated_{0}, computed_{0};
+  BidirectionalPass* bidir_ = nullptr;
+  std::unique_ptr<StrategyImages> strategies_;
 };
+
+/// Whether a method's film holds splats (pixel = splat sum / light paths), and so its light
+/// path count: samples per pixel x pixels.
+bool splats_light_paths(Method m) {
+  return m == Method::Light || m == Method::Bdpt || m == Method::Vcm;
+}
+
+std::unique_ptr<BidirectionalPass> make_bidirectional(const Scene& scene,
+                                                      const PerspectiveCamera& camera,
+                                                      const RenderOptions& options) {
+  if (options.method == Method::Bdpt) return make_bdpt(scene, camera, options);
+  if (options.method == Method::Vcm) return make_vcm(scene, camera, options);
+  return nullptr;
+}
 
 }  // namespace
 
 RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
                     const RenderOptions& options) {
   options.validate();
-  RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}};
+  if (options.method == Method::Mlt) return render_mlt(scene, camera, options);
+  if (options.method == Method::Distribution)
+    check_distribution_cost(options, camera.width(), camera.height());
+  RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}, {}};
   Timer timer;
   std::string label(method_name(options.method));
   const bool photon_mapping = uses_photon_maps(options.method);
@@ -238,33 +345,14 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
   std::unique_ptr<PhotonMapping> pm;
   if (photon_mapping)
     pm = std::make_unique<PhotonMapping>(scene, camera, options, result.stats, &result.film);
-  Driver driver(scene, camera, options, pm.get());
+  std::unique_ptr<BidirectionalPass> bidir = make_bidirectional(scene, camera, options);
+  Driver driver(scene, camera, options, pm.get(), bidir.get());
   Timer image_timer;
-  if (options.time_budget > 0) {
-    Progress progress(label, options.time_budget, options.quiet);
-    uint64_t done = 0;
-    uint32_t chunk = 1;
-    for (;;) {
-      Timer round_timer;
-      driver.run_round({done, chunk}, result.film, progress);
-      done += chunk;
-      double elapsed = timer.seconds(), per_spp = round_timer.seconds() / chunk;
-      progress.set_fraction(elapsed / options.time_budget);
-      double left = options.time_budget - elapsed;
-      if (left < per_spp) break;
-      chunk = static_cast<uint32_t>(std::clamp(std::floor(left / per_spp), 1.0, 2.0 * chunk));
-    }
-    progress.finish();
-    result.samples_per_pixel = done;
-  } else {
-    Progress progress(label, static_cast<double>(options.spp) * driver.tile_count(), options.quiet);
-    driver.run_round({0, options.spp}, result.film, progress);
-    progress.finish();
-    result.samples_per_pixel = options.spp;
-  }
-  if (options.method == Method::Light)
+  result.samples_per_pixel = driver.run(result.film, label, timer);
+  if (splats_light_paths(options.method))
     result.film.set_splat_scale(static_cast<double>(result.samples_per_pixel) * camera.width() *
                                 camera.height());
+  result.strategies = driver.strategy_images(result.samples_per_pixel);
   double seconds = timer.seconds();
   result.rays = driver.rays();
   Stats& st = result.stats;
@@ -294,6 +382,11 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
          "rays per second");
   st.add("nonfinite_samples", static_cast<double>(driver.nonfinite()), "samples",
          "non-finite samples dropped");
+  if (bidir) bidir->add_stats(st, result.samples_per_pixel);
+  if (options.method == Method::Distribution)
+    st.add("rays_per_pixel",
+           static_cast<double>(result.rays.total()) / (camera.width() * camera.height()), "rays/px",
+           "rays per pixel");
   st.add_seconds("render", seconds);
   return result;
 }

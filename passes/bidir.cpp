@@ -1,0 +1,474 @@
+// The bidirectional strategies of passes/bidir.h. Notation of docs/bidirectional.md: a
+// subpath's partial quantities after it arrives at a vertex are d_vcm = term(1 / p_fwd(v))
+// (the density of the vertex from its predecessor, area measure), d_vc the sum of the terms of
+// the connection strategies further back along the subpath, d_vm those of the merges, with
+// term(r) = r^2 (power heuristic) and the reverse densities that only a connection can tell
+// multiplied in at connection time.
+#include "passes/bidir.h"
+
+#include <cmath>
+
+#include "core/mis.h"
+#include "core/warp.h"
+#include "passes/shading.h"
+#include "passes/vertex_grid.h"
+
+namespace caustic {
+
+namespace {
+
+double term(double ratio) { return power_heuristic_ratio(ratio); }
+
+/// 1 / (1 + the other strategies' terms); 0 when they overflowed (or came out NaN).
+float weight_of(double others) {
+  return std::isfinite(others) && others >= 0 ? static_cast<float>(1 / (1 + others)) : 0.0f;
+}
+
+/// Geometric cosines are kept away from 0: a vertex hit exactly edge-on has an area density of
+/// 0, and its terms become large, not infinite.
+constexpr float kMinCos = 1e-7f;
+
+/// The subpath arrives at a vertex `dist` away whose geometric normal makes cosine `cos_in`
+/// with the segment. `finite`: false for the first segment from the environment or a
+/// directional light, whose origin densities are already per unit of projected area.
+void arrive(SubpathMis& m, float dist, float cos_in, bool finite) {
+  if (finite) m.vcm *= term(static_cast<double>(dist) * dist);
+  const double c = term(static_cast<double>(std::max(cos_in, kMinCos)));
+  m.vcm /= c;
+  m.vc /= c;
+  m.vm /= c;
+}
+
+/// The subpath leaves a vertex by a BSDF sample of density pdf_fwd whose reverse density (the
+/// vertex sampling its predecessor from the new direction) is pdf_rev, cos_out the geometric
+/// cosine of the new direction. At an ideal specular vertex no strategy can connect or merge:
+/// d_vcm is 0 and the discrete probabilities cancel.
+void leave(SubpathMis& m, const BidirSetup& b, float pdf_fwd, float pdf_rev, float cos_out,
+           bool delta) {
+  const double c = std::max(cos_out, kMinCos);
+  if (delta) {
+    m.vcm = 0;
+    m.vc *= term(c);
+    m.vm *= term(c);
+    return;
+  }
+  const double g = term(c / pdf_fwd), rev = term(static_cast<double>(pdf_rev));
+  const double vc = g * (m.vc * rev + m.vcm + b.vm_factor);
+  const double vm = g * (m.vm * rev + m.vcm * b.vc_factor + 1);
+  m.vcm = term(1.0 / pdf_fwd);
+  m.vc = vc;
+  m.vm = vm;
+}
+
+/// Two ways a light subpath can begin at an emitter point: next-event estimation picks it
+/// with density `direct` (per square metre for area lights, per steradian for the
+/// environment, the choice's probability for delta lights) and emission picks it and the
+/// direction it leaves in with density `emission` (sample_le's pdf_pos x pdf_dir).
+struct EmitterDensity {
+  double direct = 0, emission = 0;
+};
+
+/// The densities of the point next-event estimation sampled on light `l` (chosen with
+/// probability pmf), seen from the vertex along ls.wi.
+EmitterDensity nee_density(const LightSet& lights, const Light& l, float pmf,
+                           const LightSample& ls) {
+  const double disc = kPi * sqr(lights.emission_radius());
+  switch (l.kind) {
+    case LightKind::Area: {  // the choice's probability as emission and s = 0 read it
+      const double direct = lights.pdf_area_point(l.triangle);
+      return {direct, direct * std::max(-dot(l.ng, ls.wi), 0.0f) * kInvPi};
+    }
+    case LightKind::Point:
+      return {pmf, pmf * warp::uniform_sphere_pdf({})};
+    case LightKind::Spot: {
+      const Vec3 local = Frame(l.direction).to_local(-ls.wi);
+      return {pmf, pmf * warp::uniform_cone_pdf(local, l.cos_outer)};
+    }
+    case LightKind::Directional:
+      return {pmf, pmf / disc};
+    case LightKind::Environment:
+      return {ls.pdf, pmf / disc * warp::uniform_sphere_pdf({})};
+  }
+  return {};
+}
+
+/// A camera subpath's vertex, as its strategies read it.
+struct CameraVertex {
+  const SurfaceHit& hit;
+  const Shading& sh;
+  Vec3 wo;
+  Vec3 wo_local;
+  Color beta;
+  const SubpathMis& mis;
+  int depth;  // bounces before it (0: the camera ray's hit); t = depth + 2
+};
+
+/// The BSDF of a vertex toward wi (f |cos| and the two densities), when wi is on a side the
+/// BSDF can send light to; nullopt otherwise.
+struct Toward {
+  Color f;
+  float pdf_fwd, pdf_rev;  // sampling wi from wo, and wo from wi
+  Vec3 wi_local;
+};
+std::optional<Toward> toward(const Shading& sh, Vec3 wo, Vec3 wo_local, Vec3 wi) {
+  const bool transmission = dot(wi, sh.ng) * dot(wo, sh.ng) < 0;
+  if (transmission && !sh.bsdf.has_transmission()) return std::nullopt;
+  const Vec3 wi_local = sh.frame.to_local(wi);
+  const Color f = sh.bsdf.eval(wo_local, wi_local);
+  if (is_black(f)) return std::nullopt;
+  return Toward{f, sh.bsdf.pdf(wo_local, wi_local), sh.bsdf.pdf(wi_local, wo_local), wi_local};
+}
+
+/// s = 1: next-event estimation at a camera vertex (its numbers at bounce dimension `dim`).
+Color next_event(const BidirSetup& b, const CameraVertex& z, Sampler& sampler, uint32_t dim,
+                 RayCounts& rays, StrategySink* sink, uint32_t pixel) {
+  const LightSet& lights = b.scene.lights();
+  sampler.seek(dim + dims::kLightPoint);
+  const Vec2 u = sampler.next_2d();
+  const auto chosen = lights.choose(u);
+  if (!chosen) return {};
+  const auto ls = lights.sample_li(z.hit.p, u);
+  if (!ls || is_black(ls->li) || !(ls->pdf > 0)) return {};
+  const auto t = toward(z.sh, z.wo, z.wo_local, ls->wi);
+  if (!t) return {};
+  const Light& light = lights.lights()[chosen->pick.index];
+  const EmitterDensity e = nee_density(lights, light, chosen->pick.pmf, *ls);
+  const bool finite = !std::isinf(ls->dist);
+  const double d2 = finite ? static_cast<double>(ls->dist) * ls->dist : 1.0;
+  const float cos_z = std::fabs(dot(ls->wi, z.sh.ng));
+  // Light side: the camera path continuing and hitting the light (s = 0), by the BSDF's
+  // density against the light sample's, both per steradian; none for a delta light.
+  const double w_light = ls->delta ? 0.0 : term(t->pdf_fwd / ls->pdf);
+  // Camera side: the light path emitted there reaching this vertex (s = 2), and beyond.
+  const double w_camera = term(e.emission * cos_z / (d2 * e.direct)) *
+                          (b.vm_factor + z.mis.vcm + z.mis.vc * term(t->pdf_rev));
+  const Color c = z.beta * t->f * ls->li / ls->pdf;
+  const float w = weight_of(w_light + w_camera);
+  if (is_black(c)) return {};
+  const Ray shadow = std::isinf(ls->dist)
+                         ? Scene::spawn(z.hit, ls->wi)
+                         : Scene::spawn_to(z.hit, ls->p_light, ls->n_light, ls->p_light_error);
+  ++rays.shadow;
+  if (b.scene.occluded(shadow)) return {};
+  if (sink) sink->add(1, z.depth + 2, pixel, c, w);
+  return c * w;
+}
+
+/// s >= 2, t >= 2: a camera vertex joined to a light vertex by one shadow ray.
+Color connect(const BidirSetup& b, const CameraVertex& z, const LightVertex& y, RayCounts& rays,
+              StrategySink* sink, uint32_t pixel) {
+  Vec3 d = y.p - z.hit.p;
+  const float dist2 = dot(d, d);
+  if (!(dist2 > 0)) return {};
+  const float dist = std::sqrt(dist2);
+  d = d / dist;
+  const auto tz = toward(z.sh, z.wo, z.wo_local, d);
+  if (!tz) return {};
+  const Shading ys{Frame(y.ns), y.ng, y.bsdf};
+  const auto ty = toward(ys, y.wo, ys.frame.to_local(y.wo), -d);
+  if (!ty) return {};
+  const float cos_y = std::fabs(dot(d, y.ng)), cos_z = std::fabs(dot(d, z.sh.ng));
+  // Each side's density of the other side's vertex, per square metre.
+  const double camera_picks_y = static_cast<double>(tz->pdf_fwd) * cos_y / dist2;
+  const double light_picks_z = static_cast<double>(ty->pdf_fwd) * cos_z / dist2;
+  const double w_light =
+      term(camera_picks_y) * (b.vm_factor + y.mis.vcm + y.mis.vc * term(ty->pdf_rev));
+  const double w_camera =
+      term(light_picks_z) * (b.vm_factor + z.mis.vcm + z.mis.vc * term(tz->pdf_rev));
+  // The light vertex scatters importance: the adjoint shading-normal correction (as the light
+  // tracer's camera connections); its geometric cosine toward z is in that correction.
+  const Color fy = ty->f * shading_correction(y.wo, -d, y.ng, y.ns);
+  const Color c = z.beta * tz->f * fy * y.beta / dist2;
+  if (is_black(c)) return {};
+  ++rays.shadow;
+  if (b.scene.occluded(Scene::spawn_to(z.hit, y.p, y.ng, y.p_error))) return {};
+  const float w = weight_of(w_light + w_camera);
+  if (sink) sink->add(y.depth + 1, z.depth + 2, pixel, c, w);
+  return c * w;
+}
+
+/// Vertex merging at a camera vertex: every light vertex of the iteration within the radius
+/// (its path length allowed) as a photon, density-estimated over the disc of the radius.
+Color merge(const BidirSetup& b, const CameraVertex& z) {
+  Color sum;
+  b.grid->query(z.hit.p, [&](const LightVertex& y, float) {
+    if (y.depth + z.depth > b.max_depth) return;
+    const Vec3 wi = y.wo;
+    const auto t = toward(z.sh, z.wo, z.wo_local, wi);
+    if (!t) return;
+    // The light path's flux arrives through its geometric cosine; the camera vertex's BSDF
+    // reads the shading cosine (eval's |cos|): f |cos_s| / |cos_g|.
+    const float cos_g = std::max(std::fabs(dot(wi, z.sh.ng)), 1e-6f);
+    float w = 1;
+    if (!b.merge_first) {
+      const double w_light = y.mis.vcm * b.vc_factor + y.mis.vm * term(t->pdf_fwd);
+      const double w_camera = z.mis.vcm * b.vc_factor + z.mis.vm * term(t->pdf_rev);
+      w = weight_of(w_light + w_camera);
+    }
+    sum += t->f * y.beta * (w / cos_g);
+  });
+  return z.beta * sum * static_cast<float>(b.merge_scale);
+}
+
+/// Every strategy at a non-specular camera vertex: next-event estimation, the connections to
+/// the light path's vertices, merging.
+Color vertex_strategies(const BidirSetup& b, const CameraVertex& z, Sampler& sampler, uint32_t dim,
+                        std::span<const LightVertex> light_path, RayCounts& rays,
+                        StrategySink* sink, uint32_t pixel) {
+  Color l;
+  if (b.connect) {
+    l += next_event(b, z, sampler, dim, rays, sink, pixel);
+    for (const LightVertex& y : light_path) {
+      if (y.depth + z.depth + 1 > b.max_depth) break;  // in order of depth
+      l += connect(b, z, y, rays, sink, pixel);
+    }
+  }
+  if (b.merge && b.grid) l += merge(b, z);
+  return l;
+}
+
+/// The MIS weight of emission the camera path found (s = 0), with the emitter's densities.
+float emission_weight(const BidirSetup& b, const SubpathMis& m, bool specular_path,
+                      EmitterDensity e) {
+  // Merging alone cannot find light through ideal specular chains only: emission counts
+  // there, and nowhere else (merging brings the rest).
+  if (!b.connect) return specular_path ? 1.0f : 0.0f;
+  return weight_of(term(e.direct) * m.vcm + term(e.emission) * m.vc);
+}
+
+/// s = 0 at a surface: emission leaving the hit toward the previous camera vertex.
+Color surface_emission(const BidirSetup& b, const SurfaceHit& hit, Vec3 wo, const SubpathMis& m,
+                       bool specular_path, Color beta, int depth, StrategySink* sink,
+                       uint32_t pixel) {
+  const Color le = b.scene.emitted(hit, wo);
+  if (is_black(le)) return {};
+  EmitterDensity e;
+  e.direct = b.scene.lights().pdf_area_point(hit.prim);
+  e.emission = e.direct * std::max(dot(wo, hit.ng), 0.0f) * kInvPi;
+  const float w = emission_weight(b, m, specular_path, e);
+  const Color c = beta * le;
+  if (sink) sink->add(0, depth + 2, pixel, c, w);
+  return c * w;
+}
+
+/// s = 0 at infinity: the camera path left the scene (the MIS quantities before arrival).
+Color background_emission(const BidirSetup& b, const SubpathMis& m, bool specular_path, Color beta,
+                          int depth, StrategySink* sink, uint32_t pixel) {
+  const Color bg = b.scene.background();
+  if (is_black(bg)) return {};
+  EmitterDensity e;
+  if (depth > 0) {  // the camera seeing the environment has no other strategy
+    const LightSet& lights = b.scene.lights();
+    e.direct = lights.pdf_li_environment();
+    e.emission = e.direct / (kPi * sqr(lights.emission_radius()));
+  }
+  const float w = emission_weight(b, m, specular_path, e);
+  const Color c = beta * bg;
+  if (sink) sink->add(0, depth + 2, pixel, c, w);
+  return c * w;
+}
+
+/// t = 1: a light vertex at a surface, connected to the camera.
+void connect_to_camera(const BidirSetup& b, const SurfaceHit& hit, const Shading& sh, Vec3 wo,
+                       Color beta, const SubpathMis& m, int depth, RayCounts& rays,
+                       std::vector<Splat>& splats, StrategySink* sink) {
+  const PerspectiveCamera& camera = b.camera;
+  const auto c = camera.connect(hit.p);
+  if (!c) return;
+  const auto t = toward(sh, wo, sh.frame.to_local(wo), c->wi);
+  if (!t) return;
+  const float cos_y = std::fabs(dot(c->wi, sh.ng));
+  const double camera_picks_y = static_cast<double>(camera.pdf_direction(-c->wi)) * cos_y /
+                                (static_cast<double>(c->dist) * c->dist);
+  const double w_light = term(camera_picks_y) * (b.vm_factor + m.vcm + m.vc * term(t->pdf_rev));
+  const Color v = beta * t->f * (shading_correction(wo, c->wi, sh.ng, sh.frame.n) * c->importance);
+  if (is_black(v)) return;
+  ++rays.shadow;
+  if (b.scene.occluded(Scene::spawn_to(hit, camera.position()))) return;
+  const float w = weight_of(w_light);
+  const int x = static_cast<int>(c->raster.x), y = static_cast<int>(c->raster.y);
+  const uint32_t pixel = static_cast<uint32_t>(y * camera.width() + x);
+  if (sink) sink->add(depth + 1, 1, pixel, v, w);
+  splats.push_back({pixel, v * w});
+}
+
+/// (s, t) = (1, 1): an area light's emission point connected to the camera.
+void emitter_to_camera(const BidirSetup& b, const EmissionSample& e, double direct, RayCounts& rays,
+                       std::vector<Splat>& splats, StrategySink* sink) {
+  const PerspectiveCamera& camera = b.camera;
+  const auto c = camera.connect(e.ray.o);
+  if (!c) return;
+  const float cos_l = dot(e.n, c->wi);
+  if (!(cos_l > 0)) return;
+  const double camera_picks_y = static_cast<double>(camera.pdf_direction(-c->wi)) * cos_l /
+                                (static_cast<double>(c->dist) * c->dist);
+  const Color v = e.le * (cos_l * c->importance / e.pdf_pos);
+  ++rays.shadow;
+  if (b.scene.occluded(Ray{e.ray.o, c->wi, c->dist * (1 - 1e-4f)})) return;
+  const float w = weight_of(term(camera_picks_y / direct));
+  const int x = static_cast<int>(c->raster.x), y = static_cast<int>(c->raster.y);
+  const uint32_t pixel = static_cast<uint32_t>(y * camera.width() + x);
+  if (sink) sink->add(1, 1, pixel, v, w);
+  splats.push_back({pixel, v * w});
+}
+
+/// The light subpath's start: the emission sample, its flux and its MIS quantities.
+struct LightStart {
+  EmissionSample e;
+  SubpathMis mis;
+  bool finite = true;
+};
+std::optional<LightStart> start_light_path(const BidirSetup& b, Sampler& sampler) {
+  const LightSet& lights = b.scene.lights();
+  const uint32_t dim = dims::bounce(1);
+  sampler.seek(dim + dims::kLightChoice);
+  const float u_choice = sampler.next_1d();
+  const Vec2 u_pos = sampler.next_2d();
+  sampler.seek(dim + dims::kBsdfDir);
+  const Vec2 u_dir = sampler.next_2d();
+  const auto e = lights.sample_le(u_choice, u_pos, u_dir);
+  if (!e || is_black(e->weight) || !is_finite(e->weight) || !(e->pdf_pos > 0) || !(e->pdf_dir > 0))
+    return std::nullopt;
+  const Light& light = lights.lights()[e->light];
+  const double disc = kPi * sqr(lights.emission_radius());
+  LightStart s{*e, {}, true};
+  double direct = e->pdf_pos;  // area, point and spot lights: the choice / area, or the choice
+  float cos_light = 1;         // infinitely far lights: their density is per projected area
+  bool delta = e->delta_pos;
+  switch (light.kind) {
+    case LightKind::Area:
+      cos_light = std::max(dot(e->n, e->ray.d), 0.0f);
+      break;
+    case LightKind::Directional:
+      direct = e->pdf_pos * disc;
+      delta = true;
+      s.finite = false;
+      break;
+    case LightKind::Environment:
+      direct = e->pdf_pos * disc * warp::uniform_sphere_pdf({});
+      s.finite = false;
+      break;
+    default:
+      break;
+  }
+  const double emission = static_cast<double>(e->pdf_pos) * e->pdf_dir;
+  s.mis.vcm = term(direct / emission);
+  s.mis.vc = delta ? 0.0 : term(cos_light / emission);
+  s.mis.vm = s.mis.vc * b.vc_factor;
+  return s;
+}
+
+/// The light subpath leaves its vertex at `depth` by a BSDF sample (importance transport,
+/// adjoint shading-normal correction, importance_roulette from rr_depth on: the flux never
+/// grows); the new direction, or nullopt when the path ends.
+std::optional<Vec3> scatter_light(const BidirSetup& b, const Shading& sh, Vec3 wo, Sampler& sampler,
+                                  int depth, Color& beta, SubpathMis& mis) {
+  const uint32_t dim = dims::bounce(2 * static_cast<uint32_t>(depth) + 1);
+  const Vec3 wo_local = sh.frame.to_local(wo);
+  const auto ws =
+      usable_sample(sh, wo, sh.bsdf.sample(wo_local, sampler, dim, Transport::Importance));
+  if (!ws) return std::nullopt;
+  const Color w = ws->s.weight * shading_correction(wo, ws->wi, sh.ng, sh.frame.n);
+  const float pdf_rev = ws->s.delta ? ws->s.pdf : sh.bsdf.pdf(ws->s.wi, wo_local);
+  leave(mis, b, ws->s.pdf, pdf_rev, std::fabs(dot(ws->wi, sh.ng)), ws->s.delta);
+  if (depth >= b.rr_depth) {
+    const auto factor = importance_roulette(w, [&] {
+      sampler.seek(dim + dims::kRoulette);
+      return sampler.next_1d();
+    });
+    if (!factor) return std::nullopt;
+    beta *= *factor;
+  } else {
+    beta *= w;
+  }
+  if (!is_finite(beta)) return std::nullopt;
+  return ws->wi;
+}
+
+}  // namespace
+
+void BidirSetup::set_merging(float r, double light_paths) {
+  radius = r;
+  const double eta = kPi * static_cast<double>(r) * r * light_paths;
+  vm_factor = merge && !merge_first ? term(eta) : 0.0;
+  vc_factor = merge && connect ? term(1 / eta) : 0.0;
+  merge_scale = 1 / eta;
+}
+
+void trace_light_path(const BidirSetup& b, Sampler& sampler, std::vector<LightVertex>& vertices,
+                      std::vector<Splat>& splats, RayCounts& rays, StrategySink* sink) {
+  auto start = start_light_path(b, sampler);
+  if (!start) return;
+  const EmissionSample& e = start->e;
+  SubpathMis mis = start->mis;
+  if (b.connect && b.scene.lights().lights()[e.light].kind == LightKind::Area)
+    emitter_to_camera(b, e, e.pdf_pos, rays, splats, sink);
+  Color beta = e.weight;
+  Ray ray = e.ray;
+  for (int depth = 1; depth <= b.max_depth; ++depth) {
+    ++rays.bounce;
+    const auto hit = b.scene.intersect(ray);
+    if (!hit) return;
+    const Vec3 wo = -ray.d;
+    arrive(mis, hit->t, std::fabs(dot(wo, hit->ng)), depth > 1 || start->finite);
+    const Shading sh = shade(b.scene, *hit, wo);
+    if (!sh.bsdf.is_delta()) {
+      if (b.connect || b.merge)
+        vertices.push_back(
+            {hit->p, hit->p_error.x, sh.ng, sh.frame.n, wo, beta, sh.bsdf, mis, depth});
+      if (b.connect) connect_to_camera(b, *hit, sh, wo, beta, mis, depth, rays, splats, sink);
+    }
+    if (depth >= b.max_depth) return;
+    const auto wi = scatter_light(b, sh, wo, sampler, depth, beta, mis);
+    if (!wi) return;
+    ray = Scene::spawn(*hit, *wi);
+  }
+}
+
+Color trace_camera_path(const BidirSetup& b, const Ray& camera_ray, Sampler& sampler,
+                        std::span<const LightVertex> light_path, uint32_t pixel, RayCounts& rays,
+                        StrategySink* sink) {
+  const float pdf_camera = b.camera.pdf_direction(camera_ray.d);
+  if (!(pdf_camera > 0)) return {};
+  SubpathMis mis;
+  mis.vcm = term(1.0 / pdf_camera);  // the light path connected to the camera (t = 1)
+  Color l, beta(1.0f);
+  float eta_scale = 1;
+  bool specular_path = true;  // no non-specular bounce yet
+  Ray ray = camera_ray;
+  for (int depth = 0;; ++depth) {
+    if (depth > 0) ++rays.bounce;
+    const auto hit = b.scene.intersect(ray);
+    if (!hit) return l + background_emission(b, mis, specular_path, beta, depth, sink, pixel);
+    const Vec3 wo = -ray.d;
+    arrive(mis, hit->t, std::fabs(dot(wo, hit->ng)), true);
+    l += surface_emission(b, *hit, wo, mis, specular_path, beta, depth, sink, pixel);
+    if (depth >= b.max_depth) return l;
+    const Shading sh = shade(b.scene, *hit, wo);
+    const uint32_t dim = dims::bounce(2 * static_cast<uint32_t>(depth));
+    const CameraVertex z{*hit, sh, wo, sh.frame.to_local(wo), beta, mis, depth};
+    if (!sh.bsdf.is_delta()) {
+      l += vertex_strategies(b, z, sampler, dim, light_path, rays, sink, pixel);
+      if (b.merge_first) return l;  // ppm: the first non-specular vertex is the last
+    }
+    const auto next = continue_path(sh, wo, sampler, dim, depth, b.rr_depth, beta, eta_scale);
+    if (!next) return l;
+    const float pdf_rev =
+        next->delta ? next->pdf : sh.bsdf.pdf(sh.frame.to_local(next->wi), z.wo_local);
+    leave(mis, b, next->pdf, pdf_rev, std::fabs(dot(next->wi, sh.ng)), next->delta);
+    specular_path = specular_path && next->delta;
+    beta = next->beta;
+    eta_scale = next->eta_scale;
+    ray = Scene::spawn(*hit, next->wi);
+  }
+}
+
+Color bdpt_sample(const BidirSetup& b, Sampler& sampler, Vec2 raster, uint32_t pixel,
+                  std::vector<LightVertex>& scratch, std::vector<Splat>& splats, RayCounts& rays,
+                  StrategySink* sink) {
+  scratch.clear();
+  trace_light_path(b, sampler, scratch, splats, rays, sink);
+  return trace_camera_path(b, b.camera.generate(raster), sampler, scratch, pixel, rays, sink);
+}
+
+}  // namespace caustic
