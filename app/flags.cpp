@@ -20,10 +20,55 @@ std::string num(double v) {
 }
 std::string num(uint64_t v) { return std::to_string(v); }
 
-std::vector<FlagDef> make_table() {
+/// The flags of bdpt, vcm, mlt and distribution (docs/bidirectional.md).
+std::vector<FlagDef> solver_rows() {
   const RenderOptions r;
   const DistributionOptions& dist = r.distribution;
   const MltOptions& mlt = r.mlt;
+  return {
+      {"--strategy-images", "", "DIR",
+       "bdpt: also write every (s, t) strategy's image with and without its MIS weight "
+       "(s<S>-t<T>.exr, s<S>-t<T>-weighted.exr, paths of up to " +
+           std::to_string(r.bdpt.strategy_depth) +
+           " bounces) and a contact sheet (strategies.png) into DIR (created; its parent must "
+           "exist)",
+       ""},
+      {"--vcm-mode", "", "vcm|bpt|ppm|bpm",
+       "vcm: connection and merging, connection only (bdpt), merging at the first diffuse "
+       "vertex (progressive photon mapping) or at every vertex (bidirectional photon mapping)",
+       std::string(vcm_mode_name(r.vcm.mode))},
+      {"--alpha", "", "A",
+       "vcm: radius schedule, r_i^2 = r_1^2 (i - 1 + A) / i per iteration, in (0, 1] (1: a fixed "
+       "radius)",
+       r.vcm.alpha == 2.0 / 3.0 ? std::string("2/3") : num(r.vcm.alpha)},
+      {"--merge-radius", "", "METRES",
+       "vcm: merging radius of the first iteration in metres, 1e-9..1e9",
+       num(100.0 * kVcmRadiusFraction) + "% of the scene's bounding-box diagonal"},
+      {"--large-step-probability", "", "P",
+       "mlt: probability that a mutation redraws the whole path (a large step), in [0, 1]",
+       num(mlt.large_step_probability)},
+      {"--mutation-sigma", "", "S",
+       "mlt: deviation of a small step's Gaussian in primary sample space, in (0, 1)",
+       num(mlt.mutation_sigma)},
+      {"--chains", "", "N", "mlt: Markov chains, 1..16777216 (k, M allowed)",
+       num(uint64_t(mlt.chains))},
+      {"--bootstrap", "", "N",
+       "mlt: bootstrap samples that estimate the normalisation b and start the chains, "
+       "1..268435456 (k, M allowed)",
+       num(uint64_t(mlt.bootstrap))},
+      {"--branching", "", "N",
+       "distribution: BSDF-sampled child rays at every non-ideal vertex, 1..1024",
+       num(uint64_t(dist.branching))},
+      {"--force", "", "",
+       "distribution: render even when the estimated ray count exceeds " +
+           num(kDistributionForceRays) + " (hours)",
+       ""},
+  };
+}
+
+std::vector<FlagDef> make_table() {
+  const RenderOptions r;
+  const DistributionOptions& dist = r.distribution;
   const PhotonMappingOptions& pm = r.pm;
   const LightmapOptions lm = default_render_lightmap();
   const AnalysisOptions ao;
@@ -115,44 +160,6 @@ std::vector<FlagDef> make_table() {
        "path: direct light by light and BSDF sampling with MIS, light sampling only, or BSDF "
        "sampling only (misses point lights)",
        std::string(strategy_name(r.strategy))},
-      // ---- bidirectional methods, Metropolis, distribution ray tracing (docs/bidirectional.md)
-      {"--strategy-images", "", "DIR",
-       "bdpt: also write every (s, t) strategy's image with and without its MIS weight "
-       "(s<S>-t<T>.exr, s<S>-t<T>-weighted.exr, paths of up to " +
-           std::to_string(r.bdpt.strategy_depth) +
-           " bounces) and a contact sheet (strategies.png) into DIR (created; its parent must "
-           "exist)",
-       ""},
-      {"--vcm-mode", "", "vcm|bpt|ppm|bpm",
-       "vcm: connection and merging, connection only (bdpt), merging at the first diffuse "
-       "vertex (progressive photon mapping) or at every vertex (bidirectional photon mapping)",
-       std::string(vcm_mode_name(r.vcm.mode))},
-      {"--alpha", "", "A",
-       "vcm: radius schedule, r_i^2 = r_1^2 (i - 1 + A) / i per iteration, in (0, 1] (1: a fixed "
-       "radius)",
-       r.vcm.alpha == 2.0 / 3.0 ? std::string("2/3") : num(r.vcm.alpha)},
-      {"--merge-radius", "", "METRES",
-       "vcm: merging radius of the first iteration in metres, 1e-9..1e9",
-       num(100.0 * kVcmRadiusFraction) + "% of the scene's bounding-box diagonal"},
-      {"--large-step-probability", "", "P",
-       "mlt: probability that a mutation redraws the whole path (a large step), in [0, 1]",
-       num(mlt.large_step_probability)},
-      {"--mutation-sigma", "", "S",
-       "mlt: deviation of a small step's Gaussian in primary sample space, in (0, 1)",
-       num(mlt.mutation_sigma)},
-      {"--chains", "", "N", "mlt: Markov chains, 1..16777216 (k, M allowed)",
-       num(uint64_t(mlt.chains))},
-      {"--bootstrap", "", "N",
-       "mlt: bootstrap samples that estimate the normalisation b and start the chains, "
-       "1..268435456 (k, M allowed)",
-       num(uint64_t(mlt.bootstrap))},
-      {"--branching", "", "N",
-       "distribution: BSDF-sampled child rays at every non-ideal vertex, 1..1024",
-       num(uint64_t(dist.branching))},
-      {"--force", "", "",
-       "distribution: render even when the estimated ray count exceeds " +
-           num(kDistributionForceRays) + " (hours)",
-       ""},
       // ---- photon mapping
       {"--photons",
        "",
@@ -283,7 +290,11 @@ std::string FlagDef::default_for(std::string_view command) const {
 }
 
 const std::vector<FlagDef>& flag_table() {
-  static const std::vector<FlagDef> table = make_table();
+  static const std::vector<FlagDef> table = [] {
+    std::vector<FlagDef> t = make_table();
+    for (FlagDef& f : solver_rows()) t.push_back(std::move(f));
+    return t;
+  }();
   return table;
 }
 

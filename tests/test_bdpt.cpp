@@ -71,6 +71,51 @@ TEST(BdptAgainstPath, CornellBox) { check_against_path("cornell-box", 32, 32, 8,
 TEST(BdptAgainstPath, Glossy) { check_against_path("glossy", 32, 24, 8, 16, 48, 16, 0.1); }
 TEST(BdptAgainstPath, VeachMis) { check_against_path("veach-mis", 32, 24, 8, 16, 48, 16, 0.1); }
 
+// Point, spot and directional lights and the environment (delta lights: no strategy may hit
+// them, and emission starts at a delta position or direction): the diffuse Cornell box lit by
+// all of them besides its area light, with the open front showing the environment. And the
+// glass furnace: light through glass, exactly 2 everywhere.
+TEST(BdptAgainstPath, PunctualLightsAndEnvironment) {
+  LoadedTestScene s("cornell-diffuse");
+  SceneData lit = s.data;
+  lit.lights.push_back(
+      {"point", PunctualKind::Point, {0.2f, 1.2f, 0.3f}, {0, 0, -1}, Color(2.0f), 0, kPi / 4});
+  lit.lights.push_back(
+      {"spot", PunctualKind::Spot, {-0.3f, 1.5f, 0.2f}, {0, -1, 0}, Color(3.0f), 0.3f, 0.6f});
+  lit.lights.push_back({"sun",
+                        PunctualKind::Directional,
+                        {},
+                        normalize(Vec3(0.3f, -1, -0.2f)),
+                        Color(0.5f),
+                        0,
+                        kPi / 4});
+  lit.background = Color(0.2f, 0.3f, 0.4f);
+  s.scene = std::make_unique<Scene>(std::move(lit));
+  RenderOptions path;
+  path.method = Method::Path;
+  path.spp = 16;
+  const auto a = test::block_means(s, 32, 32, 8, bdpt(8), 16, 30);
+  const auto p = test::block_means(s, 32, 32, 8, path, 16, 70);
+  EXPECT_GT(test::expect_blocks_agree(a, p, kAlpha, 0.1, "punctual lights"), 40);
+}
+
+TEST(BdptFurnace, ThroughGlass) {
+  LoadedTestScene s("furnace-glass");
+  std::vector<double> centre;
+  for (int r = 0; r < 10; ++r) {
+    RenderOptions o = bdpt(8);
+    o.seed = 40 + r;
+    const RenderResult res = test::render_scene(*s.scene, s.cam, 24, 24, o);
+    double c = 0;
+    for (int ch = 0; ch < 3; ++ch) c += test::block_mean(res.film, 8, 8, 8, 8, ch) / 3;
+    centre.push_back(c);
+  }
+  const test::MeanVar mc = test::mean_var(centre);
+  EXPECT_GT(test::t_test_one_sample(centre, 2.0), kAlpha)
+      << "through glass: " << mc.mean << " +- " << mc.standard_error();
+  EXPECT_LT(mc.standard_error() / 2.0, 0.005) << "too noisy to be a test";
+}
+
 /// A bdpt render of the diffuse Cornell box with strategy images of paths up to depth 3.
 RenderResult strategies_render(const LoadedTestScene& s, uint32_t spp, uint64_t seed) {
   RenderOptions o = bdpt(spp);
