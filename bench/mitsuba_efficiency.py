@@ -159,8 +159,10 @@ SUPPORTED = """Supported by the converter (anything else is an error, not a sile
     are given to Mitsuba without vertex normals so it emits on the geometric normal's side,
     which is the counter-clockwise front face of glTF;
   - the first perspective camera depth first -> 'perspective', fov_axis 'y', box filter;
-  - scene extras.background [r, g, b] -> 'constant' emitter.
-Not supported: mirrors, glass, GGX/metal materials, textures, KHR_lights_punctual."""
+  - scene extras.background [r, g, b] -> 'constant' emitter;
+  - KHR_lights_punctual point lights -> 'point' emitters, intensity = color x intensity
+    (W/sr in Caustic's conventions, as in Mitsuba's).
+Not supported: GGX/metal materials, textures, spot and directional lights."""
 
 
 def mat_mul(a, b):
@@ -218,9 +220,12 @@ class GltfScene:
             else:
                 with open(os.path.join(os.path.dirname(path), b["uri"]), "rb") as f:
                     self.buffers.append(f.read())
-        if "KHR_lights_punctual" in g.get("extensionsUsed", []) and g.get("extensions", {}).get(
-                "KHR_lights_punctual", {}).get("lights"):
-            die(f"{path}: KHR_lights_punctual lights are not supported by the converter\n" + SUPPORTED)
+        self.punctual = g.get("extensions", {}).get("KHR_lights_punctual", {}).get("lights", [])
+        for li in self.punctual:
+            if li.get("type") != "point":
+                die(f"{path}: KHR_lights_punctual light '{li.get('name')}' is a {li.get('type')} light; "
+                    "the converter supports point lights only\n" + SUPPORTED)
+        self.point_lights = []  # (world position, W/sr RGB)
         self.materials = [self.material(i, m) for i, m in enumerate(g.get("materials", []))]
         self.primitives = []  # dicts: positions (n,3), normals (n,3)|None, faces (m,3), material index|None
         self.camera = None
@@ -313,6 +318,12 @@ class GltfScene:
                 faces = faces[keep]
                 self.primitives.append({"name": where, "positions": pos, "normals": nrm,
                                         "faces": faces, "material": prim.get("material")})
+        light = node.get("extensions", {}).get("KHR_lights_punctual", {}).get("light")
+        if light is not None:
+            li = self.punctual[light]
+            colour = [float(v) for v in li.get("color", [1, 1, 1])]
+            self.point_lights.append(([float(world[i][3]) for i in range(3)],
+                                      [c * float(li.get("intensity", 1)) for c in colour]))
         if "camera" in node and self.camera is None:
             cam = self.gltf["cameras"][node["camera"]]
             if cam.get("type") == "perspective":
@@ -393,6 +404,10 @@ def to_mitsuba(scene, width, height, spp, seed=0, sampler="independent"):
             params["vertex_normals"] = dr.ravel(mi.Normal3f(normals.astype(np.float32).T))
         params.update()
         d[f"prim{i}"] = mesh
+    for i, (position, intensity) in enumerate(scene.point_lights):
+        d[f"point{i}"] = {"type": "point", "position": position,
+                          "intensity": {"type": "rgb", "value": intensity}}
+        emitters += 1
     if emitters == 0 and "background" not in d:
         die(f"{scene.path}: no emissive material and no background: nothing emits light")
     return d

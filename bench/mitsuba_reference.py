@@ -5,8 +5,9 @@
         --width 64 --height 64 --spp 65536 -o tests/data/refs/cornell-box-64.exr
 
 Converts the scene with mitsuba_efficiency.py's converter (Lambertian, ideal mirror and smooth
-dielectric materials, emissive triangles; anything else is an error), renders it with
-Mitsuba's `path` integrator (llvm_ad_rgb, unlimited depth, independent sampler, box filter) in
+dielectric materials, emissive triangles, point lights; anything else is an error), renders it
+with Mitsuba's `path` integrator, or `ptracer` with --integrator ptracer (llvm_ad_rgb,
+unlimited depth, independent sampler, box filter) in
 passes of --spp-per-pass with distinct seeds, as two halves, and writes their mean as a
 32-bit float RGB EXR, plus OUT.json: the spp, the noise (RMSE(half1 - half2) / 2, an estimate
 of the reference's own RMSE against the exact image), the mean RGB, the versions and the
@@ -34,6 +35,11 @@ def main():
     ap.add_argument("--spp", type=int, default=65536, help="samples per pixel in all (two halves)")
     ap.add_argument("--spp-per-pass", type=int, default=1024)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--integrator", choices=["path", "ptracer"], default="path",
+                    help="Mitsuba's path tracer, or its light tracer (ptracer: particles from the "
+                         "lights connected to the camera; converges far faster where light "
+                         "reaches the camera's surfaces only indirectly, as in scenes/small-light, "
+                         "but cannot see paths whose last bounce is ideal specular)")
     ap.add_argument("-o", "--output", required=True, help="OUT.exr (and OUT.json beside it)")
     args = ap.parse_args()
     if args.width < 1 or args.height < 1 or args.spp < 2 or args.spp_per_pass < 1:
@@ -49,7 +55,9 @@ def main():
 
     scene_path = os.path.abspath(args.scene)
     gs = me.GltfScene(scene_path)
-    mscene = mi.load_dict(me.to_mitsuba(gs, args.width, args.height, args.spp_per_pass))
+    scene_dict = me.to_mitsuba(gs, args.width, args.height, args.spp_per_pass)
+    scene_dict["integrator"] = {"type": args.integrator, "max_depth": -1}
+    mscene = mi.load_dict(scene_dict)
     half = args.spp // 2
     t0 = time.perf_counter()
     halves = []
@@ -73,8 +81,8 @@ def main():
         "noise_rmse": noise,
         "noise_note": "RMSE(half1 - half2) / 2: the reference's own RMSE against the exact image",
         "mean_rgb": img.reshape(-1, 3).mean(0).tolist(),
-        "renderer": f"Mitsuba {mi.__version__} (drjit {dr.__version__}), llvm_ad_rgb, path max_depth -1, "
-                    "independent sampler, box filter",
+        "renderer": f"Mitsuba {mi.__version__} (drjit {dr.__version__}), llvm_ad_rgb, {args.integrator} "
+                    "max_depth -1, independent sampler, box filter",
         "seconds": time.perf_counter() - t0,
         "command": "python3 bench/mitsuba_reference.py " + " ".join(sys.argv[1:]),
     }

@@ -17,7 +17,9 @@ namespace {
 class Bdpt final : public BidirectionalPass {
  public:
   Bdpt(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& o)
-      : setup_{scene, camera, o.max_depth, o.rr_depth} {}
+      : setup_{scene, camera, o.max_depth, o.rr_depth} {
+    setup_.set_neighbours();
+  }
 
   uint32_t max_round() const override { return UINT32_MAX; }
   std::vector<std::vector<Splat>> prepare(uint64_t, uint32_t, RayCounts&) override { return {}; }

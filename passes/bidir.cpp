@@ -7,6 +7,8 @@
 #include "passes/bidir.h"
 
 #include <cmath>
+#include <map>
+#include <tuple>
 
 #include "core/mis.h"
 #include "core/warp.h"
@@ -227,12 +229,52 @@ Color vertex_strategies(const BidirSetup& b, const CameraVertex& z, Sampler& sam
   return l;
 }
 
-/// The MIS weight of emission the camera path found (s = 0), with the emitter's densities.
-float emission_weight(const BidirSetup& b, const SubpathMis& m, bool specular_path,
-                      EmitterDensity e) {
+/// The emitter seen directly is made by two strategies only, the camera ray (0, 2) and the
+/// emission point connected to the camera (1, 1), so any partition of unity between them is
+/// unbiased. The power heuristic gives it to (1, 1) for almost any light (one light path per
+/// camera sample lands on the light's silhouette far more densely than camera rays do), which
+/// is right at the silhouette's edges and wherever the light is smaller than a pixel, but
+/// inside the silhouette the camera ray is exact and light tracing is not. So a pixel whose
+/// footprint on the light's plane lies wholly inside the light's triangle is the camera's
+/// (weight 1); elsewhere the power heuristic decides. The test is a function of the path
+/// alone (the light point fixes the pixel), so both strategies agree on it.
+/// Whether the ray r meets area light l's triangle (inclusive).
+bool ray_meets_triangle(const Ray& r, const Light& l) {
+  const Vec3 n = cross(l.e1, l.e2);  // unnormalised: barycentrics by ratios of its projections
+  const float den = dot(r.d, n), n2 = dot(n, n);
+  if (!(std::fabs(den) > 0)) return false;
+  const float t = dot(l.p0 - r.o, n) / den;
+  const Vec3 q = r.o + r.d * t - l.p0;
+  const float u = dot(cross(q, l.e2), n) / n2, v = dot(cross(l.e1, q), n) / n2;
+  return t > 0 && u >= 0 && v >= 0 && u + v <= 1;
+}
+
+/// `light` is the area light (LightSet index) that y lies on.
+bool pixel_inside_emitter(const BidirSetup& b, int light, Vec3 y) {
+  const auto c = b.camera.connect(y);
+  if (!c || light < 0 || static_cast<size_t>(light) >= b.neighbours.size()) return false;
+  const std::vector<Light>& lights = b.scene.lights().lights();
+  const float px = std::floor(c->raster.x), py = std::floor(c->raster.y);
+  for (int corner = 0; corner < 4; ++corner) {
+    const Ray r = b.camera.generate({px + (corner & 1), py + (corner >> 1)});
+    bool inside = ray_meets_triangle(r, lights[light]);
+    for (int k = 0; k < 3 && !inside; ++k) {
+      const int other = b.neighbours[light][k];
+      inside = other >= 0 && ray_meets_triangle(r, lights[other]);
+    }
+    if (!inside) return false;
+  }
+  return true;
+}
+
+/// The MIS weight of emission the camera path found (s = 0) after `depth` bounces, with the
+/// emitter's densities; at depth 0 `inside` says that the pixel lies inside the light.
+float emission_weight(const BidirSetup& b, const SubpathMis& m, bool specular_path, int depth,
+                      EmitterDensity e, bool inside = false) {
   // Merging alone cannot find light through ideal specular chains only: emission counts
   // there, and nowhere else (merging brings the rest).
   if (!b.connect) return specular_path ? 1.0f : 0.0f;
+  if (depth == 0 && inside) return 1.0f;
   return weight_of(term(e.direct) * m.vcm + term(e.emission) * m.vc);
 }
 
@@ -245,7 +287,12 @@ Color surface_emission(const BidirSetup& b, const SurfaceHit& hit, Vec3 wo, cons
   EmitterDensity e;
   e.direct = b.scene.lights().pdf_area_point(hit.prim);
   e.emission = e.direct * std::max(dot(wo, hit.ng), 0.0f) * kInvPi;
-  const float w = emission_weight(b, m, specular_path, e);
+  bool inside = false;
+  if (depth == 0 && b.connect) {
+    const int li = b.scene.lights().area_light_of(hit.prim);
+    inside = pixel_inside_emitter(b, li, hit.p);
+  }
+  const float w = emission_weight(b, m, specular_path, depth, e, inside);
   const Color c = beta * le;
   if (sink) sink->add(0, depth + 2, pixel, c, w);
   return c * w;
@@ -262,7 +309,7 @@ Color background_emission(const BidirSetup& b, const SubpathMis& m, bool specula
     e.direct = lights.pdf_li_environment();
     e.emission = e.direct / (kPi * sqr(lights.emission_radius()));
   }
-  const float w = emission_weight(b, m, specular_path, e);
+  const float w = emission_weight(b, m, specular_path, depth, e);
   const Color c = beta * bg;
   if (sink) sink->add(0, depth + 2, pixel, c, w);
   return c * w;
@@ -292,7 +339,8 @@ void connect_to_camera(const BidirSetup& b, const SurfaceHit& hit, const Shading
   splats.push_back({pixel, v * w});
 }
 
-/// (s, t) = (1, 1): an area light's emission point connected to the camera.
+/// (s, t) = (1, 1): an area light's emission point connected to the camera (weighted against
+/// the camera ray as pixel_inside_emitter says).
 void emitter_to_camera(const BidirSetup& b, const EmissionSample& e, double direct, RayCounts& rays,
                        std::vector<Splat>& splats, StrategySink* sink) {
   const PerspectiveCamera& camera = b.camera;
@@ -305,7 +353,9 @@ void emitter_to_camera(const BidirSetup& b, const EmissionSample& e, double dire
   const Color v = e.le * (cos_l * c->importance / e.pdf_pos);
   ++rays.shadow;
   if (b.scene.occluded(Ray{e.ray.o, c->wi, c->dist * (1 - 1e-4f)})) return;
-  const float w = weight_of(term(camera_picks_y / direct));
+  const float w = pixel_inside_emitter(b, static_cast<int>(e.light), e.ray.o)
+                      ? 0.0f
+                      : weight_of(term(camera_picks_y / direct));
   const int x = static_cast<int>(c->raster.x), y = static_cast<int>(c->raster.y);
   const uint32_t pixel = static_cast<uint32_t>(y * camera.width() + x);
   if (sink) sink->add(1, 1, pixel, v, w);
@@ -386,6 +436,36 @@ std::optional<Vec3> scatter_light(const BidirSetup& b, const Shading& sh, Vec3 w
 }
 
 }  // namespace
+
+void BidirSetup::set_neighbours() {
+  const std::vector<Light>& lights = scene.lights().lights();
+  neighbours.assign(lights.size(), {-1, -1, -1});
+  // Edges by their two end points (in either order), for the area lights only.
+  auto key = [](Vec3 a, Vec3 b) {
+    if (std::tie(b.x, b.y, b.z) < std::tie(a.x, a.y, a.z)) std::swap(a, b);
+    return std::array<float, 6>{a.x, a.y, a.z, b.x, b.y, b.z};
+  };
+  std::map<std::array<float, 6>, std::vector<int>> edges;
+  for (size_t i = 0; i < lights.size(); ++i) {
+    const Light& l = lights[i];
+    if (l.kind != LightKind::Area) continue;
+    const Vec3 p[3] = {l.p0, l.p0 + l.e1, l.p0 + l.e2};
+    for (int e = 0; e < 3; ++e) edges[key(p[e], p[(e + 1) % 3])].push_back(static_cast<int>(i));
+  }
+  for (const auto& [edge, ls] : edges)
+    for (int a : ls)
+      for (int other : ls) {
+        const Light &la = lights[a], &lb = lights[other];
+        if (other == a || !(dot(la.ng, lb.ng) > 0.99999f) || !(la.radiance == lb.radiance))
+          continue;
+        std::array<int, 3>& n = neighbours[a];
+        for (int& slot : n)
+          if (slot == -1 || slot == other) {
+            slot = other;
+            break;
+          }
+      }
+}
 
 void BidirSetup::set_merging(float r, double light_paths) {
   radius = r;

@@ -20,6 +20,7 @@
 // its k-th surface vertex) dims::bounce(2k + 1).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -68,6 +69,12 @@ struct BidirSetup {
   float radius = 0;          // merging radius, metres
   double merge_scale = 0;    // 1 / (pi radius^2 light paths)
   const LightVertexGrid* grid = nullptr;  // the iteration's light vertices (merging)
+  /// Per area light (LightSet order), up to three other area lights that share an edge with
+  /// it, lie in its plane and emit the same radiance (-1: none): a pixel's footprint inside
+  /// their union is inside the emitter (the emitter seen directly; set_neighbours).
+  std::vector<std::array<int, 3>> neighbours;
+  /// Fills `neighbours` from the scene's lights.
+  void set_neighbours();
   /// Sets vm_factor, vc_factor, radius and merge_scale for `light_paths` light paths merged
   /// within `r` (eta = pi r^2 light_paths).
   void set_merging(float r, double light_paths);

@@ -112,7 +112,9 @@ struct Bootstrap {
 class Mlt {
  public:
   Mlt(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& o)
-      : o_(o), setup_{scene, camera, o.max_depth, o.rr_depth} {}
+      : o_(o), setup_{scene, camera, o.max_depth, o.rr_depth} {
+    setup_.set_neighbours();
+  }
 
   RenderResult render() {
     RenderResult result{Film(setup_.camera.width(), setup_.camera.height()), Stats(), 0, {}, {}};

@@ -27,6 +27,7 @@ BidirSetup vcm_setup(const Scene& scene, const PerspectiveCamera& camera, const 
   b.connect = m == VcmMode::Vcm || m == VcmMode::Bpt;
   b.merge = m != VcmMode::Bpt;
   b.merge_first = m == VcmMode::Ppm;
+  b.set_neighbours();
   return b;
 }
 

@@ -291,6 +291,43 @@ def cornell_box():
     g.write(os.path.join(ROOT, "scenes", "cornell-box"))
 
 
+def cornell_boxes(g, mats):
+    """The two boxes of cornell-diffuse."""
+    box = open_box(g, mats["white"])
+    angle = math.radians(17)
+    g.node("short_box", translation=[0.35, 0.3, 0.35], rotation=y_rotation(-angle),
+           scale=[0.6, 0.6, 0.6], mesh=box)
+    g.node("tall_box", translation=[-0.35, 0.6, -0.3], rotation=y_rotation(angle),
+           scale=[0.6, 1.2, 0.6], mesh=box)
+
+
+def small_light():
+    """The diffuse Cornell box lit by a 1 cm square light 10 cm below the ceiling, facing up
+    with the 0.5 m light's power: everything but the ceiling's bright spot is lit indirectly
+    (the case bidirectional methods are for, docs/bidirectional.md)."""
+    g = Gltf("small-light", "Cornell box, all Lambertian, lit by a 1 cm light facing the ceiling")
+    mats = cornell_room(g)
+    cornell_boxes(g, mats)
+    lamp = g.material("lamp", (0.0, 0.0, 0.0), emissive=(1.0, 0.8, 0.55), strength=50000.0)
+    h, y = 0.005, 1.9
+    corners = [(-h, y, h), (h, y, h), (h, y, -h), (-h, y, -h)]  # counter-clockwise from above
+    light = g.primitive(corners, [(0, 1, 2), (0, 2, 3)], lamp, [(0, 1, 0)] * 4)
+    g.node("light", mesh=g.mesh("light", [light]))
+    g.camera("camera", (0.0, 1.0, 3.9), math.radians(40))
+    g.write(os.path.join(ROOT, "scenes", "small-light"))
+
+
+def point_light():
+    """The diffuse Cornell box lit by a point light where the ceiling light was (no area light:
+    no strategy can hit it, every path starts or ends at it by a delta choice)."""
+    g = Gltf("point-light", "Cornell box, all Lambertian, lit by a point light below the ceiling")
+    mats = cornell_room(g)
+    cornell_boxes(g, mats)
+    g.point_light("bulb", (0.0, 1.9, 0.0), (1.0, 0.8, 0.55), 2.5)
+    g.camera("camera", (0.0, 1.0, 3.9), math.radians(40))
+    g.write(os.path.join(ROOT, "scenes", "point-light"))
+
+
 # ------------------------------------------------------------------------------------------
 # Furnace: a closed emissive Lambertian sphere seen from its centre; L = 1 / (1 - a) exactly.
 
@@ -535,6 +572,8 @@ def main():
     furnace_glass()
     glossy()
     veach_mis()
+    small_light()
+    point_light()
     bad_inputs()
 
 

@@ -37,13 +37,62 @@ void need(bool ok, const std::string& name, const std::string& methods, Method m
                            std::string(method_name(m)));
 }
 
+/// The parameters of vcm, mlt and distribution; false when `name` is none of them.
+bool apply_solver_param(RenderOptions& o, const std::string& name, const std::string& value) {
+  const Method m = o.method;
+  if (name == "vcm-mode") {
+    need(m == Method::Vcm, name, "vcm", m);
+    o.vcm.mode = parse_vcm_mode(value);
+  } else if (name == "alpha") {
+    need(m == Method::Vcm, name, "vcm", m);
+    o.vcm.alpha = parse_real(name, value, 1e-6, 1);
+  } else if (name == "merge-radius") {
+    need(m == Method::Vcm, name, "vcm", m);
+    o.vcm.radius = static_cast<float>(parse_real(name, value, 1e-9, 1e9));
+  } else if (name == "large-step-probability") {
+    need(m == Method::Mlt, name, "mlt", m);
+    o.mlt.large_step_probability = static_cast<float>(parse_real(name, value, 0, 1));
+  } else if (name == "mutation-sigma") {
+    need(m == Method::Mlt, name, "mlt", m);
+    o.mlt.mutation_sigma = static_cast<float>(parse_real(name, value, 1e-6, 1 - 1e-6));
+  } else if (name == "chains") {
+    need(m == Method::Mlt, name, "mlt", m);
+    o.mlt.chains = static_cast<uint32_t>(parse_count(name, value, 1, 1 << 24));
+  } else if (name == "bootstrap") {
+    need(m == Method::Mlt, name, "mlt", m);
+    o.mlt.bootstrap = static_cast<uint32_t>(parse_count(name, value, 1, 1 << 28));
+  } else if (name == "branching") {
+    need(m == Method::Distribution, name, "distribution", m);
+    o.distribution.branching = static_cast<uint32_t>(parse_count(name, value, 1, 1024));
+  } else {
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 const std::vector<std::string>& param_names() {
-  static const std::vector<std::string> names = {
-      "photons",        "caustic-photons",      "k",        "gather-rays",
-      "cache-accuracy", "irradiance-cache",     "sampler",  "termination",
-      "strategy",       "fractional-threshold", "rr-depth", "max-depth"};
+  static const std::vector<std::string> names = {"photons",
+                                                 "caustic-photons",
+                                                 "k",
+                                                 "gather-rays",
+                                                 "cache-accuracy",
+                                                 "irradiance-cache",
+                                                 "sampler",
+                                                 "termination",
+                                                 "strategy",
+                                                 "fractional-threshold",
+                                                 "rr-depth",
+                                                 "max-depth",
+                                                 "vcm-mode",
+                                                 "alpha",
+                                                 "merge-radius",
+                                                 "large-step-probability",
+                                                 "mutation-sigma",
+                                                 "chains",
+                                                 "bootstrap",
+                                                 "branching"};
   return names;
 }
 
@@ -91,7 +140,7 @@ void apply_param(RenderOptions& o, const std::string& name, const std::string& v
   } else if (name == "max-depth") {
     o.max_depth = value == "-1" ? kMaxPathDepth
                                 : static_cast<int>(parse_count(name, value, 1, kMaxPathDepth));
-  } else {
+  } else if (!apply_solver_param(o, name, value)) {
     std::string names;
     for (const std::string& n : param_names()) names += (names.empty() ? "" : ", ") + n;
     throw invalid_argument("unknown parameter '" + name + "' (expected " + names + ")");

@@ -10,7 +10,8 @@ namespace caustic::study {
 
 /// The parameter names, for help texts: photons, caustic-photons, k, gather-rays,
 /// cache-accuracy, irradiance-cache, sampler, termination, fractional-threshold, strategy,
-/// rr-depth, max-depth.
+/// rr-depth, max-depth, vcm-mode, alpha, merge-radius, large-step-probability,
+/// mutation-sigma, chains, bootstrap, branching.
 const std::vector<std::string>& param_names();
 
 /// Sets `name` to `value` in `options`. Counts take k / M suffixes (10k = 10000). Throws

@@ -23,6 +23,53 @@ StudySpec sweep(const std::string& name, const std::string& title, const std::st
   return s;
 }
 
+/// A Mitsuba reference of the study's size, shipped with the tests (tests/data/refs).
+ReferenceSpec file_reference(const std::string& scenes_dir, const std::string& name) {
+  ReferenceSpec r;
+  r.kind = ReferenceSpec::Kind::File;
+  r.file = scenes_dir + "/../tests/data/refs/" + name;
+  return r;
+}
+
+/// The bidirectional methods' presets (docs/bidirectional.md); false for another name.
+bool solver_preset(const std::string& name, const std::string& dir, StudySpec& s) {
+  s.preset = name;
+  s.width = s.height = 64;
+  s.budget_kind = BudgetKind::Seconds;
+  s.repeats = 4;
+  if (name == "bidirectional" || name == "bidirectional-small-light") {
+    const bool small = name == "bidirectional-small-light";
+    s.title = small ? "Bidirectional methods, equal time: a 1 cm light facing the ceiling"
+                    : "Bidirectional methods, equal time: the default Cornell box";
+    s.scene = scene_file(dir, small ? "small-light" : "cornell-box");
+    s.variants = make_variants({Method::Path, Method::Light, Method::Bdpt, Method::Vcm},
+                               RenderOptions{}, "", {});
+    s.budgets = {0.5, 1, 2};
+    s.reference = file_reference(dir, small ? "small-light-64.exr" : "cornell-box-64.exr");
+  } else if (name == "metropolis") {
+    s.title = "Metropolis light transport against bdpt at equal time (small light)";
+    s.scene = scene_file(dir, "small-light");
+    RenderOptions mlt;
+    mlt.mlt.bootstrap = 16384;  // a tenth of the default, so that short budgets show the chains
+    mlt.mlt.chains = 256;
+    s.variants = make_variants({Method::Mlt, Method::Bdpt}, mlt, "", {});
+    s.budgets = {0.25, 0.5, 1, 2, 4};
+    s.reference = file_reference(dir, "small-light-64.exr");
+  } else if (name == "distribution-vs-path") {
+    s.title = "Distribution ray tracing against path at equal max depth 3 and equal time";
+    s.scene = scene_file(dir, "cornell-diffuse");
+    RenderOptions depth3;
+    depth3.max_depth = 3;
+    s.variants = make_variants({Method::Distribution, Method::Path}, depth3, "", {});
+    s.budgets = {0.5, 1, 2};
+    s.reference.amount = 12;  // path at --max-depth 3 for 12 s
+    s.reference.max_depth = 3;
+  } else {
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 const std::vector<PresetInfo>& presets() {
@@ -39,6 +86,16 @@ const std::vector<PresetInfo>& presets() {
       {"photon-count", "pm on the diffuse Cornell box as the global map grows: bias falls"},
       {"irradiance-cache",
        "pm on the diffuse Cornell box: irradiance-cache accuracy a vs error and time"},
+      {"bidirectional",
+       "path, light, bdpt and vcm at equal time on the default scene (Mitsuba's reference)"},
+      {"bidirectional-small-light",
+       "path, light, bdpt and vcm at equal time on scenes/small-light (a 1 cm light facing the "
+       "ceiling)"},
+      {"metropolis",
+       "mlt against bdpt at equal time on scenes/small-light: start-up bias at "
+       "short budgets"},
+      {"distribution-vs-path",
+       "Cook's distribution ray tracing against path at equal max depth (3) and equal time"},
   };
   return list;
 }
@@ -109,7 +166,7 @@ StudySpec preset(const std::string& name, const std::string& dir) {
     s.budgets = {4};
     s.repeats = 6;
     s.reference.amount = 4096;
-  } else {
+  } else if (!solver_preset(name, dir, s)) {
     std::string names;
     for (const PresetInfo& p : presets()) names += (names.empty() ? "" : ", ") + p.name;
     throw std::invalid_argument("unknown preset '" + name + "' (expected " + names + ")");

@@ -13,7 +13,8 @@ struct PresetInfo {
   std::string name, summary;
 };
 
-/// termination, samplers, gather-vs-shoot, light-vs-bsdf, photon-count, irradiance-cache.
+/// termination, samplers, gather-vs-shoot, light-vs-bsdf, photon-count, irradiance-cache,
+/// bidirectional, bidirectional-small-light, metropolis, distribution-vs-path.
 const std::vector<PresetInfo>& presets();
 
 /// The preset's full configuration; `scenes_dir` is the folder of the shipped scenes.

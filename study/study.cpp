@@ -195,6 +195,7 @@ StudyResult run_study(const StudySpec& spec) {
     o.method = Method::Path;
     o.sampler = SamplerKind::Independent;
     o.seed = spec.seed + kReferenceSeedOffset;
+    o.max_depth = spec.reference.max_depth;
     o.quiet = true;
     if (seconds_mode)
       o.time_budget = ref_amount;

@@ -31,6 +31,7 @@ struct ReferenceSpec {
   std::string file;   // File: an EXR of the same size (a variance.R/G/B layer gives its noise)
   double value = 0;   // Analytic: the exact radiance of every pixel and channel
   double amount = 0;  // Render (path, MIS, RR): seconds or spp as the budgets; 0 = 20 x the largest
+  int max_depth = kMaxPathDepth;  // Render: path's --max-depth (a depth-limited comparison)
 };
 
 /// Seed of repeat r: seed + r; the rendered reference uses seed + kReferenceSeedOffset.
