@@ -1,13 +1,14 @@
 #include "passes/vertex_grid.h"
 
-#include "core/rng.h"
-
 namespace caustic {
 
 uint32_t LightVertexGrid::bucket(int64_t x, int64_t y, int64_t z) const {
-  const uint64_t h = hash_combine(hash_combine(static_cast<uint64_t>(x), static_cast<uint64_t>(y)),
-                                  static_cast<uint64_t>(z));
-  return static_cast<uint32_t>(h % (starts_.size() - 1));
+  // Teschner et al.'s spatial hash (large primes, xor), folded to 64 bits: eight of these per
+  // query, so cheaper than a full mix; collisions only cost distance tests.
+  const uint64_t h = (static_cast<uint64_t>(x) * 73856093u) ^
+                     (static_cast<uint64_t>(y) * 19349663u) ^
+                     (static_cast<uint64_t>(z) * 83492791u);
+  return static_cast<uint32_t>((h ^ (h >> 29)) % (starts_.size() - 1));
 }
 
 uint32_t LightVertexGrid::bucket_of(Vec3 p) const {
@@ -20,6 +21,7 @@ void LightVertexGrid::build(std::span<const LightVertex> vertices, float radius)
   vertices_ = vertices;
   radius_ = radius;
   order_.clear();
+  positions_.clear();
   starts_.assign(std::max<size_t>(vertices.size(), 1) + 1, 0);
   if (vertices.empty()) return;
   Bounds bounds;
@@ -42,6 +44,8 @@ void LightVertexGrid::build(std::span<const LightVertex> vertices, float radius)
   std::vector<uint32_t> fill(starts_.begin(), starts_.end() - 1);
   for (size_t i = 0; i < vertices.size(); ++i)
     if (of[i] != UINT32_MAX) order_[fill[of[i]]++] = static_cast<uint32_t>(i);
+  positions_.resize(order_.size());
+  for (size_t k = 0; k < order_.size(); ++k) positions_[k] = vertices[order_[k]].p;
 }
 
 }  // namespace caustic

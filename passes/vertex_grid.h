@@ -46,10 +46,9 @@ class LightVertexGrid {
     const float r2 = radius_ * radius_;
     for (int i = 0; i < n; ++i)
       for (uint32_t k = starts_[buckets[i]]; k < starts_[buckets[i] + 1]; ++k) {
-        const LightVertex& v = vertices_[order_[k]];
-        const Vec3 d = v.p - p;
+        const Vec3 d = positions_[k] - p;  // positions in bucket order: one cache line for several
         const float d2 = dot(d, d);
-        if (d2 <= r2) visit(v, d2);
+        if (d2 <= r2) visit(vertices_[order_[k]], d2);
       }
   }
 
@@ -59,6 +58,7 @@ class LightVertexGrid {
 
   std::span<const LightVertex> vertices_;
   std::vector<uint32_t> order_;   // vertex indices, grouped by bucket
+  std::vector<Vec3> positions_;   // their positions, in the same order
   std::vector<uint32_t> starts_;  // bucket b holds order_[starts_[b] .. starts_[b + 1])
   Vec3 lo_;
   float radius_ = 0, inv_cell_ = 1;

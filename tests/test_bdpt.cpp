@@ -116,6 +116,35 @@ TEST(BdptFurnace, ThroughGlass) {
   EXPECT_LT(mc.standard_error() / 2.0, 0.005) << "too noisy to be a test";
 }
 
+// Against an independent renderer where bdpt matters most: scenes/small-light (a 1 cm light
+// facing the ceiling, so that everything seen is lit indirectly) and Mitsuba 3's light tracer's
+// reference (tests/data/refs/small-light-64.json: 64 x 64, 32768 paths per pixel, noise RMSE
+// 8.3e-4, a per-block noise of 5e-5 against the block means' spread of ~5e-3 here, so it is
+// left out). Blocks of 16 x 16 pixels (per-pixel comparisons would also see how the two
+// renderers assign light-traced paths at silhouettes, docs/bidirectional.md): one-sample
+// t-test per block and channel over 8 seeds, alpha 0.01 Sidak over the 48; power: a block's
+// standard error averages below 1/3.5 of 5 % of its mean.
+TEST(BdptAgainstMitsuba, SmallLight) {
+  LoadedTestScene s("small-light");
+  const Image ref =
+      read_image(std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/small-light-64.exr");
+  const auto blocks = test::block_means(s, 64, 64, 16, bdpt(8), 8, 900);
+  const double level = test::sidak(kAlpha, static_cast<int>(blocks.size()));
+  double relative = 0;
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    const int bx = static_cast<int>(k / 3) % 4 * 16, by = static_cast<int>(k / 3) / 4 * 16;
+    double want = 0;
+    for (int y = by; y < by + 16; ++y)
+      for (int x = bx; x < bx + 16; ++x) want += ref.at(x, y, static_cast<int>(k % 3)) / 256;
+    const test::MeanVar m = test::mean_var(blocks[k]);
+    EXPECT_GT(test::t_test_one_sample(blocks[k], want), level)
+        << "block " << k / 3 << " channel " << k % 3 << ": " << m.mean << " +- "
+        << m.standard_error() << ", Mitsuba " << want;
+    relative += m.standard_error() / want / blocks.size();
+  }
+  EXPECT_LT(relative, 0.05 / 3.5) << "too noisy to be a test";
+}
+
 /// A bdpt render of the diffuse Cornell box with strategy images of paths up to depth 3.
 RenderResult strategies_render(const LoadedTestScene& s, uint32_t spp, uint64_t seed) {
   RenderOptions o = bdpt(spp);
