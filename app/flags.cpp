@@ -55,7 +55,9 @@ std::vector<FlagDef> solver_rows() {
       {"--bootstrap", "", "N",
        "mlt: bootstrap samples that estimate the normalisation b and start the chains, "
        "1..268435456 (k, M allowed)",
-       num(uint64_t(mlt.bootstrap))},
+       num(uint64_t(kMltBootstrap)) +
+           ", at most the render's mutations (--spp x pixels; with --time 4 per pixel), at "
+           "least --chains"},
       {"--branching", "", "N",
        "distribution: BSDF-sampled child rays at every non-ideal vertex, 1..1024",
        num(uint64_t(dist.branching))},

@@ -4,6 +4,7 @@ Mitsuba 3's references of the same scenes (tests/data/refs, made by mitsuba_refe
 
     python3 bench/bidir_efficiency.py                       # cornell-box and small-light, 4 s, 3 seeds
     python3 bench/bidir_efficiency.py --time 2 --repeats 5 --methods path,bdpt
+    python3 bench/bidir_efficiency.py --scenes water-block --methods path,bdpt,vcm --time 1
 
 Every method renders each scene at the reference's size with `caustic render --time T` (the
 driver's progressive rounds; mlt runs its bootstrap inside the budget), seeds 1..R, the
@@ -13,7 +14,8 @@ minus the reference's own noise (noise_rmse^2 from its JSON), MSE without the em
 pixels (reference luminance above 1.5: every method sees those with the same camera rays, and
 their antialiasing noise swamps the rest), and the relative MSE of core/film.h (the same
 pixels, (x - r)^2 / (r^2 + 0.01)). Efficiency is 1 / (MSE x mean seconds); the ratios are over
-path's. Writes bench/results/bidir_efficiency.json. Needs numpy and the OpenEXR module.
+path's; the spp column (mlt: mutations per pixel) gives the methods' relative cost per sample.
+Writes bench/results/bidir_efficiency.json. Needs numpy and the OpenEXR module.
 """
 
 import argparse
@@ -72,8 +74,10 @@ def main():
                                stderr=subprocess.DEVNULL)
                 img = read_exr(out)
                 err = (img - ref) ** 2
+                st = json.load(open(stats))
                 runs[m].append({
-                    "seconds": json.load(open(stats))["pass_seconds"]["render"],
+                    "seconds": st["pass_seconds"]["render"],
+                    "spp": st["samples_per_pixel"]["value"],
                     "mse": float(err.mean() - noise2),
                     "mse_no_emitter": float(err[keep].mean() - noise2),
                     "relative_mse": float((err / (ref ** 2 + 0.01))[keep].mean()),
@@ -81,7 +85,7 @@ def main():
         table = {}
         for m, rs in runs.items():
             s = float(np.mean([x["seconds"] for x in rs]))
-            row = {"seconds": s}
+            row = {"seconds": s, "spp": float(np.mean([x["spp"] for x in rs]))}
             for key in ("mse", "mse_no_emitter", "relative_mse"):
                 v = float(np.mean([x[key] for x in rs]))
                 row[key] = v
@@ -90,13 +94,13 @@ def main():
             table[m] = row
         print(f"{scene} ({w} x {h}, --time {args.time}, {args.repeats} seeds; reference noise "
               f"{meta['noise_rmse']:.3g}):")
-        print("  method   seconds  MSE        MSE w/o emitter  rel. MSE   eff.(MSE)  ratio  "
+        print("  method   seconds   spp  MSE        MSE w/o emitter  rel. MSE   eff.(MSE)  ratio  "
               "eff.(w/o em.)  ratio  eff.(rel.)  ratio")
         base = table.get("path")
         for m, row in table.items():
             ratio = {k: (row["efficiency_" + k] / base["efficiency_" + k] if base and base["efficiency_" + k] > 0 else 0)
                      for k in ("mse", "mse_no_emitter", "relative_mse")}
-            print(f"  {m:7s} {row['seconds']:7.2f}  {row['mse']:.3e}  {row['mse_no_emitter']:.3e}        "
+            print(f"  {m:7s} {row['seconds']:7.2f} {row['spp']:5.0f}  {row['mse']:.3e}  {row['mse_no_emitter']:.3e}        "
                   f"{row['relative_mse']:.4f}   {row['efficiency_mse']:9.1f}  {ratio['mse']:5.2f}  "
                   f"{row['efficiency_mse_no_emitter']:13.1f}  {ratio['mse_no_emitter']:5.2f}  "
                   f"{row['efficiency_relative_mse']:10.2f}  {ratio['relative_mse']:5.2f}")

@@ -41,7 +41,8 @@ SCENES = {
     "small-light": ("scenes/small-light/small-light.gltf", "tests/data/refs/small-light-64.exr"),
     "small-light-down": ("build/validation/small-light-down/small-light-down.gltf",
                          "build/refs/small-light-down-64.exr"),
-    "point-light": ("scenes/point-light/point-light.gltf", "build/refs/point-light-64.exr"),
+    "point-light": ("scenes/point-light/point-light.gltf", "tests/data/refs/point-light-64.exr"),
+    "water-block": ("scenes/water-block/water-block.gltf", "tests/data/refs/water-block-64.exr"),
 }
 
 

@@ -157,8 +157,9 @@ Color next_event(const BidirSetup& b, const CameraVertex& z, Sampler& sampler, u
 }
 
 /// s >= 2, t >= 2: a camera vertex joined to a light vertex by one shadow ray.
+/// `scale`: how many connections this one stands for (connect_light_path).
 Color connect(const BidirSetup& b, const CameraVertex& z, const LightVertex& y, RayCounts& rays,
-              StrategySink* sink, uint32_t pixel) {
+              StrategySink* sink, uint32_t pixel, float scale) {
   Vec3 d = y.p - z.hit.p;
   const float dist2 = dot(d, d);
   if (!(dist2 > 0)) return {};
@@ -180,7 +181,7 @@ Color connect(const BidirSetup& b, const CameraVertex& z, const LightVertex& y, 
   // The light vertex scatters importance: the adjoint shading-normal correction (as the light
   // tracer's camera connections); its geometric cosine toward z is in that correction.
   const Color fy = ty->f * shading_correction(y.wo, -d, y.ng, y.ns);
-  const Color c = z.beta * tz->f * fy * y.beta / dist2;
+  const Color c = z.beta * tz->f * fy * y.beta * (scale / dist2);
   if (is_black(c)) return {};
   ++rays.shadow;
   if (b.scene.occluded(Scene::spawn_to(z.hit, y.p, y.ng, y.p_error))) return {};
@@ -212,6 +213,35 @@ Color merge(const BidirSetup& b, const CameraVertex& z) {
   return z.beta * sum * static_cast<float>(b.merge_scale);
 }
 
+/// The connections of a camera vertex to the light path's vertices that the depth allows (n of
+/// them, in order of depth): all of them when n <= kMaxConnections, else a systematic sample of
+/// kMaxConnections (offset u, stride n / kMaxConnections: each vertex is taken with probability
+/// exactly kMaxConnections / n) whose contributions count n / kMaxConnections times. Unbiased,
+/// since a strategy's chance of being taken does not depend on the path it makes (only on how
+/// long its light path went on); the MIS weights are those of the full set, which still sum
+/// to one over the strategies of a path. It bounds a sample's cost by the camera path's length
+/// times kMaxConnections where every-to-every would grow as the product of the two lengths
+/// (1 / (1 - a)^2 connections in a closed room of albedo a: 10^6 at a = 0.999).
+Color connect_light_path(const BidirSetup& b, const CameraVertex& z, Sampler& sampler, uint32_t dim,
+                         std::span<const LightVertex> light_path, RayCounts& rays,
+                         StrategySink* sink, uint32_t pixel) {
+  size_t n = 0;
+  while (n < light_path.size() && light_path[n].depth + z.depth + 1 <= b.max_depth) ++n;
+  Color l;
+  if (n <= static_cast<size_t>(kMaxConnections)) {
+    for (size_t i = 0; i < n; ++i) l += connect(b, z, light_path[i], rays, sink, pixel, 1.0f);
+    return l;
+  }
+  sampler.seek(dim + dims::kSpare);
+  const double u = sampler.next_1d(), stride = static_cast<double>(n) / kMaxConnections;
+  const float scale = static_cast<float>(stride);
+  for (int k = 0; k < kMaxConnections; ++k) {
+    const size_t i = std::min(n - 1, static_cast<size_t>((k + u) * stride));
+    l += connect(b, z, light_path[i], rays, sink, pixel, scale);
+  }
+  return l;
+}
+
 /// Every strategy at a non-specular camera vertex: next-event estimation, the connections to
 /// the light path's vertices, merging.
 Color vertex_strategies(const BidirSetup& b, const CameraVertex& z, Sampler& sampler, uint32_t dim,
@@ -220,10 +250,7 @@ Color vertex_strategies(const BidirSetup& b, const CameraVertex& z, Sampler& sam
   Color l;
   if (b.connect) {
     l += next_event(b, z, sampler, dim, rays, sink, pixel);
-    for (const LightVertex& y : light_path) {
-      if (y.depth + z.depth + 1 > b.max_depth) break;  // in order of depth
-      l += connect(b, z, y, rays, sink, pixel);
-    }
+    l += connect_light_path(b, z, sampler, dim, light_path, rays, sink, pixel);
   }
   if (b.merge && b.grid) l += merge(b, z);
   return l;

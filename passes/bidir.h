@@ -54,9 +54,18 @@ struct LightVertex {
 
 class LightVertexGrid;
 
+/// Most connections of one camera vertex to its light path's vertices: beyond it a systematic
+/// sample of this many stands for them all (passes/bidir.cpp, connect_light_path). Light paths
+/// of ordinary scenes are far shorter, so it changes nothing there; in a closed room of albedo
+/// near 1 it keeps a sample's cost linear in the path lengths.
+inline constexpr int kMaxConnections = 16;
+
 /// What the strategies need to know of a render: scene, camera, depth limits, which
 /// strategies run and how merging and connection weigh against each other.
 struct BidirSetup {
+  BidirSetup(const Scene& s, const PerspectiveCamera& c, int max_depth_ = kMaxPathDepth,
+             int rr_depth_ = 3)
+      : scene(s), camera(c), max_depth(max_depth_), rr_depth(rr_depth_) {}
   const Scene& scene;
   const PerspectiveCamera& camera;
   int max_depth = kMaxPathDepth;  // scattering events per path

@@ -7,8 +7,9 @@
 // position and its light path's t = 1 splats (over width x height, so that E_u[F_j] is pixel
 // j's value over width x height), and its scalar worth I(u) the sum of their luminances.
 //
-// 1. Bootstrap: --bootstrap independent samples estimate b = E[I] (the image's mean
-//    luminance) and keep their worths.
+// 1. Bootstrap: --bootstrap independent samples (mlt_bootstrap_samples: by default 100000, but
+//    no more than the render's mutations) estimate b = E[I] (the image's mean luminance) and
+//    keep their worths.
 // 2. Chains: each of --chains Markov chains starts at a bootstrap sample chosen in proportion
 //    to its worth (importance resampling: the start is distributed as I / b up to the
 //    bootstrap's finite size), then runs its share of the mutations (--spp x pixels in all),
@@ -140,7 +141,9 @@ class Mlt {
  private:
   Bootstrap bootstrap() {
     Bootstrap boot;
-    boot.worth.assign(o_.mlt.bootstrap, 0.0);
+    const uint64_t pixels = static_cast<uint64_t>(setup_.camera.width()) *
+                            static_cast<uint64_t>(setup_.camera.height());
+    boot.worth.assign(mlt_bootstrap_samples(o_, pixels), 0.0);
     tbb::enumerable_thread_specific<Evaluator> evaluators(std::ref(setup_));
     tbb::enumerable_thread_specific<RayCounts> rays;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, boot.worth.size(), 256),

@@ -236,8 +236,15 @@ void MltOptions::validate() const {
   if (!(mutation_sigma > 0 && mutation_sigma < 1))
     throw invalid_argument("mutation sigma must be in (0, 1)");
   if (chains < 1 || chains > (1u << 24)) throw invalid_argument("chains must be in 1..2^24");
-  if (bootstrap < 1 || bootstrap > (1u << 28))
-    throw invalid_argument("bootstrap samples must be in 1..2^28");
+  if (bootstrap > (1u << 28))
+    throw invalid_argument("bootstrap samples must be in 1..2^28 (0: from the render's size)");
+}
+
+uint32_t mlt_bootstrap_samples(const RenderOptions& o, uint64_t pixels) {
+  if (o.mlt.bootstrap > 0) return o.mlt.bootstrap;
+  const uint64_t mutations = o.time_budget > 0 ? 4 * pixels : uint64_t{o.spp} * pixels;
+  return static_cast<uint32_t>(
+      std::max<uint64_t>(std::min<uint64_t>(kMltBootstrap, mutations), o.mlt.chains));
 }
 
 void DistributionOptions::validate() const {

@@ -165,12 +165,13 @@ inline constexpr float kVcmRadiusFraction = 0.005f;
 
 /// `mlt`: primary-sample-space Metropolis light transport (Kelemen et al. 2002) over bdpt's
 /// path sampler. RenderOptions::spp counts mutations per pixel.
+inline constexpr uint32_t kMltBootstrap = 100000;  // pbrt's bootstrap (mlt_bootstrap_samples)
 struct MltOptions {
   float large_step_probability = 0.3f;  // in [0, 1]
   float mutation_sigma = 0.01f;         // small steps: Gaussian of this deviation, in (0, 1)
   uint32_t chains = 1000;               // independent Markov chains, 1..2^24
-  uint32_t bootstrap = 100000;          // bootstrap samples estimating b, 1..2^28
-  void validate() const;                // throws std::invalid_argument naming the field
+  uint32_t bootstrap = 0;  // bootstrap samples estimating b, 1..2^28; 0: mlt_bootstrap_samples
+  void validate() const;   // throws std::invalid_argument naming the field
 };
 
 /// `distribution`: Cook's distribution ray tracing, `branching` BSDF-sampled children at every
@@ -212,5 +213,11 @@ struct RenderOptions {
  private:
   void validate_solver_options() const;  // bdpt, vcm, mlt, distribution
 };
+
+/// The bootstrap mlt runs: MltOptions::bootstrap, or when that is 0 kMltBootstrap, but no more
+/// than the render's mutations (spp x pixels; with a time budget 4 per pixel) and no fewer
+/// than its chains: a bootstrap far larger than the render it normalises costs more than the
+/// render (16 x 16 pixels at 8 mutations per pixel are 2048 mutations).
+uint32_t mlt_bootstrap_samples(const RenderOptions& options, uint64_t pixels);
 
 }  // namespace caustic

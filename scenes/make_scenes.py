@@ -328,6 +328,56 @@ def point_light():
     g.write(os.path.join(ROOT, "scenes", "point-light"))
 
 
+WATER_EYE, WATER_TARGET = (0.0, 1.7, 2.1), (0.0, 0.2, 0.0)
+
+
+def water_block():
+    """A floating water block: a 1.2 x 0.3 x 1.2 m slab of water (ior 1.33, a closed box) 10 cm
+    above a tiled floor, lit by a 2 m square panel overhead, seen through its top face. The
+    floor under the slab is lit and seen only through the water (L S S D S S E: caustics seen
+    through glass, which vertex merging handles and connections cannot)."""
+    g = Gltf("water-block", "a 1.2 x 0.3 x 1.2 m water slab 10 cm above a tiled floor, "
+             "2 m overhead panel")
+    light_tile = g.material("tile_light", (0.8, 0.8, 0.75))
+    dark_tile = g.material("tile_dark", (0.15, 0.2, 0.3))
+    water = g.material("water", (1.0, 1.0, 1.0), metallic=0.0, roughness=0.0, transmission=1.0,
+                       ior=1.33)
+    panel = g.material("panel", (0.0, 0.0, 0.0), emissive=(1.0, 0.95, 0.85), strength=4.0)
+    tile, n = 0.4, 10  # 10 x 10 tiles of 40 cm: a 4 m square floor
+    tiles = {0: [], 1: []}
+    for i in range(n):
+        for j in range(n):
+            x0, z0 = -2 + i * tile, -2 + j * tile
+            tiles[(i + j) % 2].append([(x0, 0, z0 + tile), (x0 + tile, 0, z0 + tile),
+                                       (x0 + tile, 0, z0), (x0, 0, z0)])
+    floor = []
+    for k, m in ((0, light_tile), (1, dark_tile)):
+        pos = [p for q in tiles[k] for p in q]
+        tris = [t for b in range(0, len(pos), 4) for t in ((b, b + 1, b + 2), (b, b + 2, b + 3))]
+        floor.append(g.primitive(pos, tris, m, [(0, 1, 0)] * len(pos)))
+    g.node("floor", mesh=g.mesh("floor", floor))
+    # The slab: a closed box, outward normals (flat faces, no vertex normals shared).
+    x, y0, y1, z = 0.6, 0.1, 0.4, 0.6
+    faces = [
+        ([(-x, y1, z), (x, y1, z), (x, y1, -z), (-x, y1, -z)], (0, 1, 0)),
+        ([(-x, y0, -z), (x, y0, -z), (x, y0, z), (-x, y0, z)], (0, -1, 0)),
+        ([(x, y0, -z), (x, y1, -z), (x, y1, z), (x, y0, z)], (1, 0, 0)),
+        ([(-x, y0, z), (-x, y1, z), (-x, y1, -z), (-x, y0, -z)], (-1, 0, 0)),
+        ([(-x, y0, z), (x, y0, z), (x, y1, z), (-x, y1, z)], (0, 0, 1)),
+        ([(x, y0, -z), (-x, y0, -z), (-x, y1, -z), (x, y1, -z)], (0, 0, -1)),
+    ]
+    pos = [p for c, _ in faces for p in c]
+    nrm = [nn for _, nn in faces for _ in range(4)]
+    tris = [t for b in range(0, 24, 4) for t in ((b, b + 1, b + 2), (b, b + 2, b + 3))]
+    g.node("water", mesh=g.mesh("water", [g.primitive(pos, tris, water, nrm)]))
+    h, y = 1.0, 2.5
+    corners = [(-h, y, -h), (h, y, -h), (h, y, h), (-h, y, h)]  # counter-clockwise from below
+    g.node("panel", mesh=g.mesh("panel", [g.primitive(corners, [(0, 1, 2), (0, 2, 3)], panel,
+                                                       [(0, -1, 0)] * 4)]))
+    g.camera("camera", WATER_EYE, math.radians(40), look_at_rotation(WATER_EYE, WATER_TARGET))
+    g.write(os.path.join(ROOT, "scenes", "water-block"))
+
+
 # ------------------------------------------------------------------------------------------
 # Furnace: a closed emissive Lambertian sphere seen from its centre; L = 1 / (1 - a) exactly.
 
@@ -574,6 +624,7 @@ def main():
     veach_mis()
     small_light()
     point_light()
+    water_block()
     bad_inputs()
 
 

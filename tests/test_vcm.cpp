@@ -8,6 +8,7 @@
 // - consistency on the default Cornell box: the relative MSE against Mitsuba's reference falls
 //   with the iterations as the radius shrinks;
 // - ppm and bpm, merging only, are consistent too: their image means approach path's;
+// - under the floating water block vcm's error is below bdpt's at equal time;
 // - identical images at any thread count.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -129,6 +130,46 @@ TEST(VcmModes, MergingOnlyModesApproachPath) {
     const double m = test::grey_mean(test::render_scene(*s.scene, s.cam, 24, 24, o).film);
     EXPECT_NEAR(m / reference, 1.0, 0.03) << vcm_mode_name(mode);
   }
+}
+
+/// MSE over all pixels and channels against a reference image of the same size.
+double mse(const Film& film, const Image& ref) {
+  double e = 0;
+  for (int y = 0; y < ref.height; ++y)
+    for (int x = 0; x < ref.width; ++x) {
+      const Color v = film.value(x, y);
+      for (int c = 0; c < 3; ++c) e += sqr(static_cast<double>(v[c]) - ref.at(x, y, c));
+    }
+  return e / (3.0 * ref.width * ref.height);
+}
+
+// The floating water block (scenes/water-block: a water slab 10 cm above a tiled floor, a 2 m
+// panel overhead): the floor under the slab is lit and seen only through the water
+// (L S S D S S E), where no connection can join the two subpaths and bdpt is left with the
+// camera path finding the panel; vcm merges there. At equal time vcm's MSE against Mitsuba's
+// reference (tests/data/refs/water-block-64.json) is lower. Equal time without timing the
+// test: bdpt gets 44 samples per pixel to vcm's 32, the ratio of their samples per second at
+// 64 x 64 (bench/bidir_efficiency.py --scenes water-block: vcm 1.3-1.4 times as slow per
+// sample, merging on top of bdpt's paths; bench/README.md). Welch's t-test over 3 seeds each,
+// one-sided at alpha 0.01: measured, vcm 2.95e-3 against bdpt's 3.6e-3, each +- 5 % per render.
+TEST(VcmAgainstBdpt, LowerErrorAtEqualTimeUnderTheWaterBlock) {
+  LoadedTestScene s("water-block");
+  const Image ref =
+      read_image(std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/water-block-64.exr");
+  std::vector<double> v, b;
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    RenderOptions o = vcm(32);
+    o.seed = seed;
+    v.push_back(mse(test::render_scene(*s.scene, s.cam, 64, 64, o).film, ref));
+    o.method = Method::Bdpt;
+    o.spp = 44;
+    b.push_back(mse(test::render_scene(*s.scene, s.cam, 64, 64, o).film, ref));
+  }
+  const test::MeanVar mv = test::mean_var(v), mb = test::mean_var(b);
+  EXPECT_LT(mv.mean, mb.mean) << "vcm " << mv.mean << ", bdpt " << mb.mean;
+  EXPECT_LT(test::welch_t_test(v, b), 2 * kAlpha)
+      << "vcm " << mv.mean << " +- " << mv.standard_error() << ", bdpt " << mb.mean << " +- "
+      << mb.standard_error();
 }
 
 TEST(VcmDeterminism, SameImageAtAnyThreadCount) {
