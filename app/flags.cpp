@@ -50,7 +50,8 @@ std::vector<FlagDef> solver_rows() {
       {"--mutation-sigma", "", "S",
        "mlt: deviation of a small step's Gaussian in primary sample space, in (0, 1)",
        num(mlt.mutation_sigma)},
-      {"--chains", "", "N", "mlt: Markov chains, 1..16777216 (k, M allowed)",
+      {"--chains", "", "N",
+       "mlt: Markov chains, 1..16777216 (k, M allowed); at most a sixteenth of the mutations",
        num(uint64_t(mlt.chains))},
       {"--bootstrap", "", "N",
        "mlt: bootstrap samples that estimate the normalisation b and start the chains, "

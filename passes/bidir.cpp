@@ -6,12 +6,14 @@
 // multiplied in at connection time.
 #include "passes/bidir.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <tuple>
 
 #include "core/mis.h"
 #include "core/warp.h"
+#include "passes/final_gather.h"
 #include "passes/shading.h"
 #include "passes/vertex_grid.h"
 
@@ -156,6 +158,21 @@ Color next_event(const BidirSetup& b, const CameraVertex& z, Sampler& sampler, u
   return c * w;
 }
 
+/// The shadow ray of a connection: from z's hit to the light vertex, both ends moved off their
+/// surfaces by their error bounds (Scene::spawn_to), stopping 1e-6 of its length short of the
+/// moved end, not spawn_to's 1e-4. The end is off its surface already; what the margin must not
+/// miss is another surface that close to the vertex: a light vertex 2e-5 m from the inside
+/// corner of a closed box, joined to a point outside, crosses the near wall within the last
+/// 1e-4 of a 1 m segment (light leaked out of a sealed box that way).
+Ray connection_ray(const SurfaceHit& z, const LightVertex& y) {
+  const Vec3 o = offset_ray_origin(z.p, z.p_error, z.ng, y.p - z.p);
+  const Vec3 t = offset_ray_origin(y.p, Vec3(y.p_error), y.ng, o - y.p);
+  const Vec3 d = t - o;
+  const float len = length(d);
+  if (!(len > 0)) return {o, z.ng, 0};
+  return {o, d / len, len * (1 - 1e-6f)};
+}
+
 /// s >= 2, t >= 2: a camera vertex joined to a light vertex by one shadow ray.
 /// `scale`: how many connections this one stands for (connect_light_path).
 Color connect(const BidirSetup& b, const CameraVertex& z, const LightVertex& y, RayCounts& rays,
@@ -163,6 +180,12 @@ Color connect(const BidirSetup& b, const CameraVertex& z, const LightVertex& y, 
   Vec3 d = y.p - z.hit.p;
   const float dist2 = dot(d, d);
   if (!(dist2 > 0)) return {};
+  // A light vertex on the camera vertex's own plane (or the reverse) within their rounding
+  // errors: the true cosine is 0, so is the contribution, and the shadow ray would run along
+  // the surface, where it can slip past the edge of a wall standing on it (the two faces of a
+  // zero-thickness wall are one plane: light inside a sealed box leaked out this way).
+  const float err = dot(vabs(z.sh.ng), z.hit.p_error) + y.p_error;
+  if (std::fabs(dot(d, z.sh.ng)) <= 4 * err || std::fabs(dot(d, y.ng)) <= 4 * err) return {};
   const float dist = std::sqrt(dist2);
   d = d / dist;
   const auto tz = toward(z.sh, z.wo, z.wo_local, d);
@@ -184,24 +207,47 @@ Color connect(const BidirSetup& b, const CameraVertex& z, const LightVertex& y, 
   const Color c = z.beta * tz->f * fy * y.beta * (scale / dist2);
   if (is_black(c)) return {};
   ++rays.shadow;
-  if (b.scene.occluded(Scene::spawn_to(z.hit, y.p, y.ng, y.p_error))) return {};
+  if (b.scene.occluded(connection_ray(z.hit, y))) return {};
   const float w = weight_of(w_light + w_camera);
   if (sink) sink->add(y.depth + 1, z.depth + 2, pixel, c, w);
   return c * w;
 }
 
 /// Vertex merging at a camera vertex: every light vertex of the iteration within the radius
-/// (its path length allowed) as a photon, density-estimated over the disc of the radius.
-Color merge(const BidirSetup& b, const CameraVertex& z) {
+/// (its path length allowed, on the side of the surface the BSDF sends light to) and visible
+/// from it (photon_visible, as photon mapping's estimates: a wall thinner than the radius would
+/// let light through) as a photon, density-estimated over the disc of the radius. Each merge
+/// costs a visibility ray, so as connect_light_path does, a camera vertex that finds more than
+/// kMaxMerges vertices within the radius merges a systematic sample of kMaxMerges of them
+/// (offset from the bounce's kLightChoice number, which next-event estimation leaves unread),
+/// each counted n / kMaxMerges times: the same expectation, and a bounded cost where light
+/// vertices crowd (18 per query in a closed room of albedo 0.999 at 16 x 16 pixels). The
+/// candidates are picked before they are read (LightVertexGrid::query_indices).
+Color merge(const BidirSetup& b, const CameraVertex& z, Sampler& sampler, uint32_t dim,
+            RayCounts& rays) {
+  thread_local std::vector<uint32_t> found;  // candidates: indices of the vertices within r
+  found.clear();
+  b.grid->query_indices(z.hit.p, [&](uint32_t i, float) { found.push_back(i); });
+  const size_t n = found.size();
+  size_t take = n;
+  double u = 0, stride = 1;
+  if (n > static_cast<size_t>(kMaxMerges)) {
+    take = kMaxMerges;
+    sampler.seek(dim + dims::kLightChoice);
+    u = sampler.next_1d();
+    stride = static_cast<double>(n) / kMaxMerges;
+  }
+  const std::span<const LightVertex> vertices = b.grid->vertices();
   Color sum;
-  b.grid->query(z.hit.p, [&](const LightVertex& y, float) {
-    if (y.depth + z.depth > b.max_depth) return;
-    const Vec3 wi = y.wo;
-    const auto t = toward(z.sh, z.wo, z.wo_local, wi);
-    if (!t) return;
+  for (size_t k = 0; k < take; ++k) {
+    const size_t i = take == n ? k : std::min(n - 1, static_cast<size_t>((k + u) * stride));
+    const LightVertex& y = vertices[found[i]];
+    if (y.depth + z.depth > b.max_depth) continue;
+    const auto t = toward(z.sh, z.wo, z.wo_local, y.wo);
+    if (!t || !photon_visible(b.scene, z.hit, z.sh.ng, y.p, y.ng, rays)) continue;
     // The light path's flux arrives through its geometric cosine; the camera vertex's BSDF
     // reads the shading cosine (eval's |cos|): f |cos_s| / |cos_g|.
-    const float cos_g = std::max(std::fabs(dot(wi, z.sh.ng)), 1e-6f);
+    const float cos_g = std::max(std::fabs(dot(y.wo, z.sh.ng)), 1e-6f);
     float w = 1;
     if (!b.merge_first) {
       const double w_light = y.mis.vcm * b.vc_factor + y.mis.vm * term(t->pdf_fwd);
@@ -209,8 +255,8 @@ Color merge(const BidirSetup& b, const CameraVertex& z) {
       w = weight_of(w_light + w_camera);
     }
     sum += t->f * y.beta * (w / cos_g);
-  });
-  return z.beta * sum * static_cast<float>(b.merge_scale);
+  }
+  return z.beta * sum * static_cast<float>(b.merge_scale * stride);
 }
 
 /// The connections of a camera vertex to the light path's vertices that the depth allows (n of
@@ -225,8 +271,13 @@ Color merge(const BidirSetup& b, const CameraVertex& z) {
 Color connect_light_path(const BidirSetup& b, const CameraVertex& z, Sampler& sampler, uint32_t dim,
                          std::span<const LightVertex> light_path, RayCounts& rays,
                          StrategySink* sink, uint32_t pixel) {
-  size_t n = 0;
-  while (n < light_path.size() && light_path[n].depth + z.depth + 1 <= b.max_depth) ++n;
+  // The light path is in order of depth: the vertices the depth allows are a prefix.
+  const size_t n =
+      static_cast<size_t>(std::partition_point(light_path.begin(), light_path.end(),
+                                               [&](const LightVertex& y) {
+                                                 return y.depth + z.depth + 1 <= b.max_depth;
+                                               }) -
+                          light_path.begin());
   Color l;
   if (n <= static_cast<size_t>(kMaxConnections)) {
     for (size_t i = 0; i < n; ++i) l += connect(b, z, light_path[i], rays, sink, pixel, 1.0f);
@@ -252,7 +303,7 @@ Color vertex_strategies(const BidirSetup& b, const CameraVertex& z, Sampler& sam
     l += next_event(b, z, sampler, dim, rays, sink, pixel);
     l += connect_light_path(b, z, sampler, dim, light_path, rays, sink, pixel);
   }
-  if (b.merge && b.grid) l += merge(b, z);
+  if (b.merge && b.grid) l += merge(b, z, sampler, dim, rays);
   return l;
 }
 
@@ -439,7 +490,7 @@ std::optional<LightStart> start_light_path(const BidirSetup& b, Sampler& sampler
 /// adjoint shading-normal correction, importance_roulette from rr_depth on: the flux never
 /// grows); the new direction, or nullopt when the path ends.
 std::optional<Vec3> scatter_light(const BidirSetup& b, const Shading& sh, Vec3 wo, Sampler& sampler,
-                                  int depth, Color& beta, SubpathMis& mis) {
+                                  int depth, Color& beta, SubpathMis& mis, int& delta_run) {
   const uint32_t dim = dims::bounce(2 * static_cast<uint32_t>(depth) + 1);
   const Vec3 wo_local = sh.frame.to_local(wo);
   const auto ws =
@@ -458,7 +509,7 @@ std::optional<Vec3> scatter_light(const BidirSetup& b, const Shading& sh, Vec3 w
   } else {
     beta *= w;
   }
-  if (!is_finite(beta)) return std::nullopt;
+  if (!is_finite(beta) || specular_chain_ends(delta_run, ws->s.delta)) return std::nullopt;
   return ws->wi;
 }
 
@@ -512,6 +563,7 @@ void trace_light_path(const BidirSetup& b, Sampler& sampler, std::vector<LightVe
     emitter_to_camera(b, e, e.pdf_pos, rays, splats, sink);
   Color beta = e.weight;
   Ray ray = e.ray;
+  int delta_run = 0;  // ideal specular bounces in a row (specular_chain_ends)
   for (int depth = 1; depth <= b.max_depth; ++depth) {
     ++rays.bounce;
     const auto hit = b.scene.intersect(ray);
@@ -526,7 +578,7 @@ void trace_light_path(const BidirSetup& b, Sampler& sampler, std::vector<LightVe
       if (b.connect) connect_to_camera(b, *hit, sh, wo, beta, mis, depth, rays, splats, sink);
     }
     if (depth >= b.max_depth) return;
-    const auto wi = scatter_light(b, sh, wo, sampler, depth, beta, mis);
+    const auto wi = scatter_light(b, sh, wo, sampler, depth, beta, mis, delta_run);
     if (!wi) return;
     ray = Scene::spawn(*hit, *wi);
   }
@@ -542,6 +594,7 @@ Color trace_camera_path(const BidirSetup& b, const Ray& camera_ray, Sampler& sam
   Color l, beta(1.0f);
   float eta_scale = 1;
   bool specular_path = true;  // no non-specular bounce yet
+  int delta_run = 0;          // ideal specular bounces in a row (specular_chain_ends)
   Ray ray = camera_ray;
   for (int depth = 0;; ++depth) {
     if (depth > 0) ++rays.bounce;
@@ -559,7 +612,7 @@ Color trace_camera_path(const BidirSetup& b, const Ray& camera_ray, Sampler& sam
       if (b.merge_first) return l;  // ppm: the first non-specular vertex is the last
     }
     const auto next = continue_path(sh, wo, sampler, dim, depth, b.rr_depth, beta, eta_scale);
-    if (!next) return l;
+    if (!next || specular_chain_ends(delta_run, next->delta)) return l;
     const float pdf_rev =
         next->delta ? next->pdf : sh.bsdf.pdf(sh.frame.to_local(next->wi), z.wo_local);
     leave(mis, b, next->pdf, pdf_rev, std::fabs(dot(next->wi, sh.ng)), next->delta);

@@ -55,10 +55,14 @@ struct LightVertex {
 class LightVertexGrid;
 
 /// Most connections of one camera vertex to its light path's vertices: beyond it a systematic
-/// sample of this many stands for them all (passes/bidir.cpp, connect_light_path). Light paths
-/// of ordinary scenes are far shorter, so it changes nothing there; in a closed room of albedo
-/// near 1 it keeps a sample's cost linear in the path lengths.
-inline constexpr int kMaxConnections = 16;
+/// sample of this many stands for them all (passes/bidir.cpp, connect_light_path). It keeps a
+/// sample's cost linear in the path lengths (in a closed room of albedo a both are about
+/// 1 / (1 - a) long); on the Cornell boxes 4 against 16 left the MSE unchanged within its noise
+/// and saved 8-10 % of the time (docs/bidirectional.md).
+inline constexpr int kMaxConnections = 4;
+/// Most merges (each with its visibility ray) of one camera vertex: beyond it a systematic
+/// sample of this many stands for all the light vertices found (passes/bidir.cpp, merge).
+inline constexpr int kMaxMerges = 4;
 
 /// What the strategies need to know of a render: scene, camera, depth limits, which
 /// strategies run and how merging and connection weigh against each other.

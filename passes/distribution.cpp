@@ -37,6 +37,7 @@ struct Branch {
   bool prev_delta = true;  // from the camera or an ideal specular vertex
   float prev_pdf = 0;      // the BSDF sample's density times the parent's children count
   Vec3 prev_p;
+  int delta_run = 0;  // ideal specular bounces in a row before it (specular_chain_ends)
 };
 
 uint32_t node_dim(uint64_t node) {
@@ -77,6 +78,8 @@ void branch(const Shading& sh, Vec3 wo, const SurfaceHit& hit, const Branch& b, 
         usable_sample(sh, wo, sh.bsdf.sample(wo_l, sampler, node_dim(node), Transport::Radiance));
     if (!ws) continue;
     Branch child;
+    child.delta_run = b.delta_run;
+    if (specular_chain_ends(child.delta_run, ws->s.delta)) continue;
     child.ray = Scene::spawn(hit, ws->wi);
     child.beta = b.beta * ws->s.weight / static_cast<float>(children);
     child.node = node;
@@ -96,7 +99,7 @@ Color distribution_one(const EstimatorContext& ctx, const CameraSample& c, Sampl
   const uint32_t n = ctx.options.distribution.branching;
   Color l;
   stack.clear();
-  stack.push_back({c.ray, Color(1.0f), 0, 0, true, 0, {}});
+  stack.push_back({c.ray, Color(1.0f), 0, 0, true, 0, {}, 0});
   bool first = true;
   while (!stack.empty()) {
     const Branch b = stack.back();

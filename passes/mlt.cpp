@@ -47,6 +47,29 @@ namespace {
 uint64_t bootstrap_seed(uint64_t seed, uint64_t i) { return hash_combine(seed ^ 0x6d6c74b0, i); }
 uint64_t chain_seed(uint64_t seed, uint64_t c) { return hash_combine(seed ^ 0x6d6c74c4, c); }
 uint64_t accept_seed(uint64_t seed, uint64_t c) { return hash_combine(seed ^ 0x6d6c74ac, c); }
+uint64_t stratum_seed(uint64_t seed, uint64_t i) { return hash_combine(seed ^ 0x6d6c7453, i); }
+
+/// Bootstrap sample i of `count`: its own stream, and a film position stratified over the
+/// image. The image's pixels in raster order are cut into `count` runs of equal length and
+/// sample i lies uniformly in run i (a position t in [i, i + 1) / count of the raster order,
+/// its row offset uniform): b's estimate is then a stratified mean, whose error at B samples
+/// is that of B / pixels samples per pixel, not that of B uniform positions (a light seen
+/// directly over a tenth of a black image: 7 % at B = 2048 for the uniform ones).
+PrimarySampleSpace bootstrap_space(const RenderOptions& o, uint64_t i, uint64_t count, int width,
+                                   int height) {
+  PrimarySampleSpace space(o.mlt.mutation_sigma, o.mlt.large_step_probability,
+                           bootstrap_seed(o.seed, i));
+  Pcg32 rng(stratum_seed(o.seed, i), mix64(i));
+  const double pixels = static_cast<double>(width) * height;
+  const double t = (static_cast<double>(i) + rng.next_float()) / static_cast<double>(count);
+  const double raster = std::min(t * pixels, std::nextafter(pixels, 0.0));  // pixel + x offset
+  const double row = std::floor(raster / width);
+  const float u0 = static_cast<float>((raster - row * width) / width);
+  const float u1 = static_cast<float>((row + rng.next_float()) / height);
+  space.preset(dims::kPixel, std::min(u0, std::nextafter(1.0f, 0.0f)));
+  space.preset(dims::kPixel + 1, std::min(u1, std::nextafter(1.0f, 0.0f)));
+  return space;
+}
 
 /// A sample's contributions: pixels and values (pixel j's value over width x height).
 struct Sample {
@@ -151,9 +174,9 @@ class Mlt {
                         Evaluator& eval = evaluators.local();
                         Sample s;
                         for (size_t i = r.begin(); i != r.end(); ++i) {
-                          PrimarySampleSpace space(o_.mlt.mutation_sigma,
-                                                   o_.mlt.large_step_probability,
-                                                   bootstrap_seed(o_.seed, i));
+                          PrimarySampleSpace space =
+                              bootstrap_space(o_, i, boot.worth.size(), setup_.camera.width(),
+                                              setup_.camera.height());
                           eval(space, s, rays.local());
                           boot.worth[i] = s.worth;
                         }
@@ -167,22 +190,24 @@ class Mlt {
   }
 
   /// Each chain at a bootstrap sample drawn in proportion to its worth, reproduced from that
-  /// sample's stream, then continued with the chain's own.
+  /// sample's stream, then continued with the chain's own. No more chains than a sixteenth of
+  /// the mutations (each chain's start costs a sample, and a chain of fewer steps is little more
+  /// than a resampled bootstrap sample).
   void start_chains(const Bootstrap& boot) {
     const uint64_t pixels = static_cast<uint64_t>(setup_.camera.width()) *
                             static_cast<uint64_t>(setup_.camera.height());
     const uint64_t total = o_.time_budget > 0 ? 0 : static_cast<uint64_t>(o_.spp) * pixels;
     const uint64_t n = o_.time_budget > 0
                            ? o_.mlt.chains
-                           : std::min<uint64_t>(o_.mlt.chains, std::max<uint64_t>(total, 1));
+                           : std::min<uint64_t>(o_.mlt.chains, std::max<uint64_t>(total / 16, 1));
     const Distribution1D pick(boot.worth);
     chains_.clear();
     chains_.reserve(n);
     for (uint64_t c = 0; c < n; ++c) {
       Pcg32 rng(accept_seed(o_.seed, c), mix64(c));
       const uint32_t start = pick.sample(rng.next_float()).index;
-      chains_.push_back({PrimarySampleSpace(o_.mlt.mutation_sigma, o_.mlt.large_step_probability,
-                                            bootstrap_seed(o_.seed, start)),
+      chains_.push_back({bootstrap_space(o_, start, boot.worth.size(), setup_.camera.width(),
+                                         setup_.camera.height()),
                          rng,
                          {},
                          {},

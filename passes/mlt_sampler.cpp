@@ -9,6 +9,14 @@ PrimarySampleSpace::PrimarySampleSpace(float sigma, float large_step_probability
 
 void PrimarySampleSpace::reseed(uint64_t seed) { rng_.set_seed(seed, mix64(seed + 1)); }
 
+void PrimarySampleSpace::preset(uint32_t dim, float x) {
+  if (dim >= values_.size()) values_.resize(static_cast<size_t>(dim) + 1);
+  Value& v = values_[dim];
+  v.x = x;
+  v.drawn = true;
+  v.modified = proposal_;
+}
+
 void PrimarySampleSpace::begin_proposal() {
   ++proposal_;
   large_ = rng_.next_float() < large_probability_;

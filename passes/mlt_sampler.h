@@ -26,6 +26,9 @@ class PrimarySampleSpace final : public Sampler {
   /// Draws the mutations from another stream from now on (a chain that starts from a
   /// reproduced bootstrap sample continues with its own randomness).
   void reseed(uint64_t seed);
+  /// Gives value `dim` of the current state, before it is first read (the bootstrap's
+  /// stratified film positions); later proposals mutate it like any other.
+  void preset(uint32_t dim, float x);
   /// Begins a proposal: a large step with the large-step probability, else a small one.
   void begin_proposal();
   bool large_step() const { return large_; }

@@ -12,35 +12,38 @@ namespace {
 using std::invalid_argument;
 
 constexpr std::array<MethodInfo, 11> kMethods = {{
-    {Method::Raycast, "raycast", "L D E: emission and direct light at the first hit", false, false},
-    {Method::Whitted, "whitted", "L [D] S* E: direct light, recursion through ideal specular",
+    {Method::Raycast, "raycast", "L D E: emission and direct light at the first hit", false, false,
      false, false},
+    {Method::Whitted, "whitted", "L [D] S* E: direct light, recursion through ideal specular",
+     false, false, false, false},
     {Method::Path, "path", "L (S|D)* E: path tracing, light and BSDF sampling with MIS", false,
-     false},
-    {Method::Light, "light", "L (S|D)* E from the lights: light tracing, splatted", false, false},
+     false, true, true},
+    {Method::Light, "light", "L (S|D)* E from the lights: light tracing, splatted", false, false,
+     false, true},
     {Method::Pm, "pm",
      "two-pass photon mapping: caustic map, final gathering onto the global map, irradiance "
      "cache",
-     true, true},
+     true, true, true, false},
     {Method::PmDirect, "pm-direct", "photon mapping with the global map read at the first hit",
+     true, false, true, false},
+    {Method::Lightmap, "lightmap", "pm-direct with indirect light from lightmaps", true, false,
      true, false},
-    {Method::Lightmap, "lightmap", "pm-direct with indirect light from lightmaps", true, false},
     {Method::Bdpt, "bdpt",
      "L (S|D)* E: bidirectional path tracing, every (s, t) connection weighted by the power "
      "heuristic, light-path connections to the camera splatted",
-     false, false},
+     false, false, true, true},
     {Method::Vcm, "vcm",
      "vertex connection and merging: bdpt's connections and progressive photon merging under "
      "one MIS (--vcm-mode)",
-     false, false},
+     false, false, true, false},
     {Method::Mlt, "mlt",
      "primary-sample-space Metropolis light transport over bdpt's path sampler (--spp: "
      "mutations per pixel)",
-     false, false},
+     false, false, true, false},
     {Method::Distribution, "distribution",
      "L (S|D)* E to a fixed depth: Cook's distribution ray tracing, --branching BSDF rays at "
      "every non-ideal vertex",
-     false, false},
+     false, false, false, false},
 }};
 
 }  // namespace

@@ -334,6 +334,7 @@ std::unique_ptr<BidirectionalPass> make_bidirectional(const Scene& scene,
 RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
                     const RenderOptions& options) {
   options.validate();
+  Film::check_memory(camera.width(), camera.height(), options.layers);
   if (options.method == Method::Mlt) return render_mlt(scene, camera, options);
   if (options.method == Method::Distribution)
     check_distribution_cost(options, camera.width(), camera.height());

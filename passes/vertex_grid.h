@@ -1,7 +1,7 @@
 // vcm's search structure for merging: a spatial hash grid of one iteration's light vertices
 // with cells of twice the merging radius, so that a query sphere touches at most 2 x 2 x 2
 // cells. Built by a counting sort (a cell's vertices keep their order, so queries visit them
-// in a deterministic order) and queried without allocation. bench_vcm compares it with the
+// in a deterministic order) and queried without allocation. bench_bidir compares it with the
 // photon maps' kD-tree (docs/bidirectional.md).
 #pragma once
 
@@ -22,12 +22,21 @@ class LightVertexGrid {
   void build(std::span<const LightVertex> vertices, float radius);
 
   float radius() const { return radius_; }
+  std::span<const LightVertex> vertices() const { return vertices_; }
   size_t size() const { return vertices_.size(); }
 
   /// Calls visit(vertex, dist2) for every vertex within the radius of p (inclusive), each
   /// once, in a deterministic order.
   template <typename Visit>
   void query(Vec3 p, Visit&& visit) const {
+    query_indices(p, [&](uint32_t i, float d2) { visit(vertices_[i], d2); });
+  }
+
+  /// The same with each vertex's index into the span given to build(), the vertex itself not
+  /// read (merging picks among the candidates before it reads them: a vertex is 128 bytes
+  /// somewhere in a large array, its position here is in a compact one).
+  template <typename Visit>
+  void query_indices(Vec3 p, Visit&& visit) const {
     if (vertices_.empty() || !is_finite(p)) return;
     const Vec3 q = (p - lo_) * inv_cell_ - Vec3(0.5f);
     const int64_t bx = static_cast<int64_t>(std::floor(q.x));
@@ -48,7 +57,7 @@ class LightVertexGrid {
       for (uint32_t k = starts_[buckets[i]]; k < starts_[buckets[i] + 1]; ++k) {
         const Vec3 d = positions_[k] - p;  // positions in bucket order: one cache line for several
         const float d2 = dot(d, d);
-        if (d2 <= r2) visit(vertices_[order_[k]], d2);
+        if (d2 <= r2) visit(order_[k], d2);
       }
   }
 

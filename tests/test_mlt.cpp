@@ -70,6 +70,35 @@ TEST(PrimarySampleSpace, RejectRestoresAndStepsHaveTheirDistributions) {
   EXPECT_GT(test::chi_square(bins_new, expected).p_value, level);
 }
 
+// A preset value (the bootstrap's stratified film position) is what the first read gives, a
+// rejected proposal brings it back, and an accepted small step moves it.
+TEST(PrimarySampleSpace, PresetValuesAreTheStartingState) {
+  PrimarySampleSpace space(0.01f, 0.0f, 3);
+  space.preset(0, 0.25f);
+  space.preset(1, 0.75f);
+  auto read = [&] {
+    space.start(0, 0, 0);
+    return space.next_2d();
+  };
+  Vec2 v = read();
+  EXPECT_EQ(v.x, 0.25f);
+  EXPECT_EQ(v.y, 0.75f);
+  space.begin_proposal();
+  v = read();
+  EXPECT_NE(v.x, 0.25f);
+  EXPECT_LT(std::fabs(v.x - 0.25f), 0.1f);  // a small step: sigma 0.01
+  space.reject();
+  v = read();
+  EXPECT_EQ(v.x, 0.25f);
+  EXPECT_EQ(v.y, 0.75f);
+  space.begin_proposal();
+  const Vec2 moved = read();
+  space.accept();
+  v = read();
+  EXPECT_EQ(v.x, moved.x);
+  EXPECT_EQ(v.y, moved.y);
+}
+
 RenderOptions mlt(uint32_t mutations_per_pixel, uint32_t bootstrap = 4096) {
   RenderOptions o;
   o.method = Method::Mlt;
