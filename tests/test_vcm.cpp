@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <cstdio>
 #include <random>
 
 #include "bidir_util.h"
@@ -148,16 +149,18 @@ double mse(const Film& film, const Image& ref) {
 // (L S S D S S E), where no connection can join the two subpaths and bdpt is left with the
 // camera path finding the panel; vcm merges there. At equal time vcm's MSE against Mitsuba's
 // reference (tests/data/refs/water-block-64.json) is lower. Equal time without timing the
-// test: bdpt gets 44 samples per pixel to vcm's 32, the ratio of their samples per second at
-// 64 x 64 (bench/bidir_efficiency.py --scenes water-block: vcm 1.3-1.4 times as slow per
-// sample, merging on top of bdpt's paths; bench/README.md). Welch's t-test over 3 seeds each,
-// one-sided at alpha 0.01: measured, vcm 2.95e-3 against bdpt's 3.6e-3, each +- 5 % per render.
+// test: bdpt gets 44 samples per pixel to vcm's 32 (1.375 times), more than their ratio of
+// samples per second at 64 x 64 (bench/bidir_efficiency.py --scenes water-block --time 1:
+// 179 against 146, 1.23; 1.45 at 32 spp under heavier load; bench/README.md). Welch's t-test
+// over 6 seeds each, one-sided at alpha 0.01: on seeds 1-3, vcm 2.95e-3 against bdpt's 3.62e-3,
+// per render +- 4 % and 6 % (t = -4.8 with 3 seeds each, too close to the bound; 6 give about
+// twice the degrees of freedom and 1.4 times the t).
 TEST(VcmAgainstBdpt, LowerErrorAtEqualTimeUnderTheWaterBlock) {
   LoadedTestScene s("water-block");
   const Image ref =
       read_image(std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/water-block-64.exr");
   std::vector<double> v, b;
-  for (uint64_t seed = 1; seed <= 3; ++seed) {
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
     RenderOptions o = vcm(32);
     o.seed = seed;
     v.push_back(mse(test::render_scene(*s.scene, s.cam, 64, 64, o).film, ref));
@@ -166,6 +169,8 @@ TEST(VcmAgainstBdpt, LowerErrorAtEqualTimeUnderTheWaterBlock) {
     b.push_back(mse(test::render_scene(*s.scene, s.cam, 64, 64, o).film, ref));
   }
   const test::MeanVar mv = test::mean_var(v), mb = test::mean_var(b);
+  std::printf("water block MSE: vcm %.4g +- %.2g, bdpt %.4g +- %.2g, Welch p %.3g\n", mv.mean,
+              mv.standard_error(), mb.mean, mb.standard_error(), test::welch_t_test(v, b));
   EXPECT_LT(mv.mean, mb.mean) << "vcm " << mv.mean << ", bdpt " << mb.mean;
   EXPECT_LT(test::welch_t_test(v, b), 2 * kAlpha)
       << "vcm " << mv.mean << " +- " << mv.standard_error() << ", bdpt " << mb.mean << " +- "
