@@ -4,7 +4,9 @@
 #include <filesystem>
 
 #include "app/common.h"
+#include "app/farm.h"
 #include "core/image_io.h"
+#include "core/partial.h"
 #include "passes/estimators.h"
 #include "passes/pass.h"
 #include "passes/strategy_images.h"
@@ -58,13 +60,12 @@ void only_for(const cli::Args& args, Method method, Method chosen,
 void parse_solver_options(const cli::Args& args, RenderOptions& opt) {
   const Method m = opt.method;
   only_for(args, Method::Bdpt, m, {"--strategy-images"});
-  only_for(args, Method::Vcm, m, {"--vcm-mode", "--alpha", "--merge-radius"});
+  only_for(args, Method::Vcm, m, {"--vcm-mode", "--merge-radius"});
   only_for(args, Method::Mlt, m,
            {"--large-step-probability", "--mutation-sigma", "--chains", "--bootstrap"});
   only_for(args, Method::Distribution, m, {"--branching", "--force"});
   opt.bdpt.strategy_images = args.has("--strategy-images");
   opt.vcm.mode = parse_choice("--vcm-mode", args.text("--vcm-mode", "vcm"), parse_vcm_mode);
-  opt.vcm.alpha = args.real("--alpha", opt.vcm.alpha, 1e-6, 1);
   opt.vcm.radius = static_cast<float>(args.real("--merge-radius", 0, 1e-9, 1e9));
   opt.mlt.large_step_probability = static_cast<float>(
       args.real("--large-step-probability", opt.mlt.large_step_probability, 0, 1));
@@ -92,6 +93,16 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   opt.quiet = common.quiet;
   opt.spp = static_cast<uint32_t>(count_flag(args, "--spp", opt.spp, 1, 10000000));
   opt.time_budget = args.real("--time", 0, 1e-3, 1e7);
+  opt.passes = static_cast<uint32_t>(count_flag(args, "--passes", opt.passes, 1, 1000000));
+  if (auto a = args.get("--alpha")) {
+    opt.alpha = args.real("--alpha", opt.alpha, 0, 1);
+    if (!(opt.alpha > 0))
+      throw UsageError("--alpha: expected a number in (0, 1], got '" + *a + "'");
+  }
+  if (args.has("--passes") && !renders_in_passes(opt.method))
+    throw UsageError("--passes applies to --method pm, pm-direct and sppm only");
+  if (args.has("--alpha") && !renders_in_passes(opt.method) && opt.method != Method::Vcm)
+    throw UsageError("--alpha applies to --method pm, pm-direct, sppm and vcm only");
   opt.max_depth = max_depth_flag(args);
   opt.rr_depth = static_cast<int>(args.integer("--rr-depth", opt.rr_depth, 1, kMaxPathDepth));
   opt.termination =
@@ -107,7 +118,7 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
     throw UsageError("--fractional-threshold needs --termination fractional");
   if (auto aov = args.get("--aov")) opt.layers = parse_layers(*aov);
   const bool photon_mapping = uses_photon_maps(opt.method);
-  if (opt.layers.any_component() && !photon_mapping)
+  if (opt.layers.any_component() && (!photon_mapping || opt.method == Method::Sppm))
     throw UsageError(
         "--aov: direct, specular, caustic, indirect and cache need --method pm, pm-direct or "
         "lightmap");
@@ -115,6 +126,7 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   if (args.has("--gather-source") && opt.method != Method::Pm)
     throw UsageError("--gather-source applies to --method pm only");
   parse_solver_options(args, opt);
+  parse_partial_flags(args, opt);  // --crop, --sample-range (docs/farm.md)
   return opt;
 }
 
@@ -133,16 +145,16 @@ void write_strategy_images(const std::string& dir, const std::vector<StrategyIma
 }  // namespace
 
 std::vector<std::string_view> render_flag_names() {
-  return join(
-      {{"--output", "--method", "--spp", "--time", "--max-depth", "--rr-depth", "--termination",
-        "--fractional-threshold", "--strategy"},
-       common_flag_names(),
-       {"--preview", "--stats", "--aov"},
-       {"--strategy-images", "--vcm-mode", "--alpha", "--merge-radius", "--large-step-probability",
-        "--mutation-sigma", "--chains", "--bootstrap", "--branching", "--force"},
-       pm_flag_names(),
-       map_mode_flag_names(),
-       lightmap_flag_names()});
+  return join({{"--output", "--method", "--spp", "--time", "--passes", "--alpha", "--max-depth",
+                "--rr-depth", "--termination", "--fractional-threshold", "--strategy"},
+               common_flag_names(),
+               {"--preview", "--stats", "--aov"},
+               {"--strategy-images", "--vcm-mode", "--merge-radius", "--large-step-probability",
+                "--mutation-sigma", "--chains", "--bootstrap", "--branching", "--force"},
+               pm_flag_names(),
+               map_mode_flag_names(),
+               lightmap_flag_names(),
+               {"--crop", "--sample-range", "--load-maps"}});
 }
 
 RenderRequest parse_render(const cli::Args& args) {
@@ -190,6 +202,8 @@ int cmd_render(const std::vector<std::string>& argv) {
     throw UsageError(e.what());
   }
   const Scene& scene = *loaded.scene;
+  check_crop(opt, loaded.size.width, loaded.size.height);
+  load_maps_flag(args, scene, opt);
   if (scene.lights().empty())
     std::fprintf(stderr,
                  "caustic: warning: %s: the scene has no light of non-zero power; the image "
@@ -209,6 +223,7 @@ int cmd_render(const std::vector<std::string>& argv) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
+  check_loaded_maps(args.text("--load-maps", ""), opt);
   RenderResult result = render(scene, camera, opt);
   result.stats.merge(plan_stats);
   result.stats.add_seconds("load", loaded.seconds);
@@ -219,7 +234,12 @@ int cmd_render(const std::vector<std::string>& argv) {
 
   Timer write_timer;
   Image image = result.film.develop();
-  write_exr(output, image);
+  if (opt.partial())  // a part of a split render: what caustic merge needs (core/partial.h)
+    write_partial_exr(output, result.film,
+                      partial_info(args, scene, opt, loaded.size.width, loaded.size.height,
+                                   result.film.splat_paths()));
+  else
+    write_exr(output, image);
   if (preview) write_png(*preview, image);
   if (strategy_dir) write_strategy_images(*strategy_dir, result.strategies);
   result.stats.add_seconds("write", write_timer.seconds());

@@ -37,10 +37,6 @@ std::vector<FlagDef> solver_rows() {
        "vcm: connection and merging, connection only (bdpt), merging at the first diffuse "
        "vertex (progressive photon mapping) or at every vertex (bidirectional photon mapping)",
        std::string(vcm_mode_name(r.vcm.mode))},
-      {"--alpha", "", "A",
-       "vcm: radius schedule, r_i^2 = r_1^2 (i - 1 + A) / i per iteration, in (0, 1] (1: a fixed "
-       "radius)",
-       r.vcm.alpha == 2.0 / 3.0 ? std::string("2/3") : num(r.vcm.alpha)},
       {"--merge-radius", "", "METRES",
        "vcm: merging radius of the first iteration in metres, 1e-9..1e9",
        num(100.0 * kVcmRadiusFraction) + "% of the scene's bounding-box diagonal"},
@@ -112,7 +108,8 @@ std::vector<FlagDef> make_table() {
        "OUT.exr",
        "output image: 32-bit float linear OpenEXR",
        "render.exr",
-       {{"bake", "baked.gltf", "bake writes a scene (OUT.gltf), its lightmaps beside it"}}},
+       {{"bake", "baked.gltf", "bake writes a scene (OUT.gltf), its lightmaps beside it"},
+        {"merge", "merged.exr", ""}}},
       {"--out",
        "",
        "DIR",
@@ -127,6 +124,23 @@ std::vector<FlagDef> make_table() {
        "extra EXR layers, comma separated: albedo, normal, depth, variance (of each pixel's "
        "mean); photon-mapping methods also direct, specular, caustic, indirect, cache",
        "none"},
+      // ---- farm rendering (docs/farm.md)
+      {"--crop", "", "x0,y0,x1,y1",
+       "render only this pixel window of the frame (x1, y1 exclusive) into a partial EXR for "
+       "caustic merge (display window: the whole frame; data window: the crop)",
+       "the whole frame"},
+      {"--sample-range", "", "A:B",
+       "render only samples A..B-1 of each pixel (of --spp in all), seeded as in the whole "
+       "render, into a partial EXR for caustic merge",
+       "all samples"},
+      {"--load-maps", "", "FILE",
+       "render with the photon maps of FILE (caustic maps --save) instead of shooting them; "
+       "the file fixes the photon counts",
+       "shoot them"},
+      {"--save", "", "FILE",
+       "also write the shot photons (global, caustic, shadow) to FILE for caustic render "
+       "--load-maps; with --save, --out is optional",
+       ""},
       // ---- the method and its sampling
       {"--method", "", "NAME", methods, std::string(method_name(r.method))},
       {"--spp",
@@ -137,8 +151,19 @@ std::vector<FlagDef> make_table() {
        {{"maps", "4", "the views show the maps, not a converged image"}}},
       {"--time", "", "SECONDS",
        "render progressively until this wall-clock budget (seconds) is spent; overrides "
-       "--spp",
+       "--spp (pm, pm-direct, sppm: photon passes of --spp samples each run until it is spent, "
+       "photon shooting, maps and cache inside it)",
        "off"},
+      {"--passes", "", "N",
+       "pm, pm-direct, sppm: photon passes, 1..1000000, each with fresh photons, radii shrunk "
+       "by the progressive rule and --spp samples per pixel; the image is their mean (pm: 1 = "
+       "one-pass photon mapping). With --time: at most N passes, then pm and pm-direct render "
+       "eye samples with the last maps until the budget is spent, sppm stops",
+       "1 (sppm: 8); with --time, until spent"},
+      {"--alpha", "", "A",
+       "pm, pm-direct, sppm, vcm: the progressive radius rule's alpha (r^2 of pass i + 1, vcm: "
+       "of iteration i + 1, is pass i's times (i + A) / (i + 1)), in (0, 1] (1 keeps the radius)",
+       "2/3"},
       {"--max-depth",
        "",
        "D",

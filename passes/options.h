@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
@@ -17,6 +18,7 @@
 #include "lightmaps/lightmap.h"
 #include "passes/irradiance_cache.h"
 #include "photon/density.h"
+#include "photon/map_file.h"
 #include "photon/progressive.h"
 #include "photon/shoot.h"
 
@@ -30,6 +32,7 @@ enum class Method {
   Pm,
   PmDirect,
   Lightmap,
+  Sppm,
   Bdpt,
   Vcm,
   Mlt,
@@ -58,6 +61,9 @@ std::string_view method_name(Method m);
 /// "raycast, whitted, ... or lightmap" / "raycast | whitted | ...".
 std::string method_list(std::string_view separator, std::string_view last_separator);
 bool uses_photon_maps(Method m);
+/// Whether a method renders in photon passes (--passes, --alpha; under --time until the
+/// budget is spent): pm and pm-direct (progressive photon mapping, docs/pm.md) and sppm.
+bool renders_in_passes(Method m);
 
 /// How `path` samples direct light at non-ideal vertices: light sampling and BSDF sampling
 /// combined by the power heuristic (Mis), light sampling only (Light: emitters reached by a
@@ -140,6 +146,9 @@ struct PhotonMappingOptions {
   /// sample, next-event estimation with MIS); rougher ones are gathered (BSDF-sampled,
   /// uncached).
   float glossy_roughness = 0.2f;
+  /// Photons shot earlier (`--load-maps`, photon/map_file.h), used instead of shooting; the
+  /// caller has checked that they fit (scene, seed, sampler, depth, the maps this render uses).
+  std::shared_ptr<const MapFile> loaded_maps;
   void validate() const;  // throws std::invalid_argument naming the field
 };
 
@@ -160,12 +169,12 @@ VcmMode parse_vcm_mode(std::string_view name);  // throws std::invalid_argument
 std::string_view vcm_mode_name(VcmMode m);
 
 /// `vcm`: vertex connection and merging (Georgiev et al. 2012). Iteration i (1-based) merges
-/// within r_i, r_i^2 = r_1^2 progressive_radius2_scale(i, alpha) (photon/progressive.h).
+/// within r_i, r_i^2 = r_1^2 progressive_radius2_scale(i, RenderOptions::alpha)
+/// (photon/progressive.h, the progressive photon mappers' rule).
 struct VcmOptions {
   VcmMode mode = VcmMode::Vcm;
-  double alpha = kDefaultAlpha;  // radius schedule, in (0, 1]
-  float radius = 0;              // r_1 in metres; 0 = kVcmRadiusFraction of the scene diagonal
-  void validate() const;         // throws std::invalid_argument naming the field
+  float radius = 0;       // r_1 in metres; 0 = kVcmRadiusFraction of the scene diagonal
+  void validate() const;  // throws std::invalid_argument naming the field
 };
 inline constexpr float kVcmRadiusFraction = 0.005f;
 
@@ -192,10 +201,26 @@ struct DistributionOptions {
 };
 inline constexpr double kDistributionForceRays = 1e11;  // about 3 hours at 10 M rays/s
 
+/// A pixel window [x0, x1) x [y0, y1) of the frame; an empty one (the default) is the whole
+/// frame.
+struct PixelWindow {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+  bool operator==(const PixelWindow&) const = default;
+};
+
 struct RenderOptions {
   Method method = Method::Pm;
-  uint32_t spp = 16;              // samples per pixel (light: light paths per pixel)
-  double time_budget = 0;         // seconds; > 0 renders progressively until spent
+  uint32_t spp = 16;       // samples per pixel (light: light paths per pixel)
+  double time_budget = 0;  // seconds; > 0 renders progressively until spent
+  /// Photon passes (renders_in_passes methods): each shoots fresh photons (seeds from the
+  /// pass index) and renders `spp` samples per pixel (sppm: visible points) with radii shrunk
+  /// by photon/progressive.h; the image is their running mean. 0 (the default): one pass, or
+  /// under a time budget as many as fit. 1 = one-pass pm. Under a time budget a nonzero value
+  /// caps the passes; pm and pm-direct then spend the rest on eye samples with the last
+  /// pass's maps (passes = 1: one-pass pm under --time), sppm stops.
+  uint32_t passes = 0;
+  double alpha = kDefaultAlpha;   // the progressive rule's alpha, in (0, 1]
   int max_depth = kMaxPathDepth;  // most scattering events per path (default: no limit but
                                   // the safety stop; Russian roulette ends paths)
   int rr_depth = 3;               // bounces before Russian roulette starts
@@ -210,6 +235,12 @@ struct RenderOptions {
   FilmLayers layers;
   bool quiet = false;       // no progress bar
   PhotonMappingOptions pm;  // photon-mapping methods only
+  /// A part of a split render (docs/farm.md): only the pixels of `crop` (empty: all), and
+  /// only samples [sample_begin, sample_end) of each (0, 0: all spp). spp stays the whole
+  /// render's count, so each sample is seeded as in the whole render.
+  PixelWindow crop;
+  uint64_t sample_begin = 0, sample_end = 0;
+  bool partial() const { return !crop.empty() || sample_end > 0; }
   BdptOptions bdpt;
   VcmOptions vcm;
   MltOptions mlt;

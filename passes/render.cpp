@@ -13,7 +13,9 @@
 #include "passes/estimators.h"
 #include "passes/pass.h"
 #include "passes/pm.h"
+#include "passes/sppm.h"
 #include "passes/strategy_images.h"
+#include "photon/progressive.h"
 
 namespace caustic {
 
@@ -27,12 +29,24 @@ struct Tile {
   int x0, y0, x1, y1;
 };
 
-std::vector<Tile> make_tiles(int w, int h) {
+/// The tiles covering `window` (a crop, or the whole frame), on the frame's tile grid.
+std::vector<Tile> make_tiles(PixelWindow window) {
   std::vector<Tile> tiles;
-  for (int y = 0; y < h; y += kTile)
-    for (int x = 0; x < w; x += kTile)
-      tiles.push_back({x, y, std::min(x + kTile, w), std::min(y + kTile, h)});
+  for (int y = window.y0; y < window.y1; y += kTile)
+    for (int x = window.x0; x < window.x1; x += kTile)
+      tiles.push_back({x, y, std::min(x + kTile, window.x1), std::min(y + kTile, window.y1)});
   return tiles;
+}
+
+PixelWindow render_window(const PerspectiveCamera& camera, const RenderOptions& options) {
+  const PixelWindow& c = options.crop;
+  if (c.empty()) return {0, 0, camera.width(), camera.height()};
+  if (c.x0 < 0 || c.y0 < 0 || c.x1 > camera.width() || c.y1 > camera.height())
+    throw std::invalid_argument("crop " + std::to_string(c.x0) + "," + std::to_string(c.y0) + "," +
+                                std::to_string(c.x1) + "," + std::to_string(c.y1) +
+                                " lies outside the " + std::to_string(camera.width()) + " x " +
+                                std::to_string(camera.height()) + " frame");
+  return c;
 }
 
 }  // namespace
@@ -54,7 +68,8 @@ PacketEstimator estimator_for(Method m) {
     case Method::Light:  // light tracing, bdpt and vcm splat (Driver::splat_sample)
     case Method::Bdpt:
     case Method::Vcm:
-    case Method::Mlt:  // its own loop (render_mlt)
+    case Method::Mlt:   // its own loop (render_mlt)
+    case Method::Sppm:  // its own loop (render_sppm)
     case Method::Pm:
     case Method::PmDirect:
     case Method::Lightmap:
@@ -88,7 +103,7 @@ class Driver {
         camera_(camera),
         options_(options),
         ctx_{scene, options, pm, bidir},
-        tiles_(make_tiles(camera.width(), camera.height())),
+        tiles_(make_tiles(render_window(camera, options))),
         proto_(make_sampler(options.sampler, options.seed, std::max<uint32_t>(options.spp, 1))),
         samplers_([this] { return proto_->clone(); }),
         bidir_(bidir) {
@@ -98,7 +113,31 @@ class Driver {
           tiles_.size());
   }
 
+  /// Samples r.first .. r.first + r.count - 1 of every pixel of the window. A bidirectional
+  /// pass takes them in rounds of at most its max_round() (vcm: one iteration), each prepared
+  /// first (vcm traces the iteration's light paths and builds its merging grid).
   void run_round(Round r, Film& film, Progress& progress) {
+    const uint32_t most = bidir_ ? bidir_->max_round() : UINT32_MAX;
+    for (uint32_t done = 0; done < r.count;) {
+      const uint32_t n = std::min(most, r.count - done);
+      if (bidir_) {
+        RayCounts rays;
+        merge_splats(bidir_->prepare(r.first + done, n, rays), film);
+        add_counts(rays, 0, {});
+      }
+      trace_round({r.first + done, n}, film, progress);
+      done += n;
+    }
+  }
+
+  /// bdpt's strategy images, developed for `spp` samples per pixel (empty unless asked for).
+  std::vector<StrategyImage> strategy_images(uint64_t spp) const {
+    return strategies_ ? strategies_->develop(static_cast<double>(spp))
+                       : std::vector<StrategyImage>{};
+  }
+
+ private:
+  void trace_round(Round r, Film& film, Progress& progress) {
     PacketEstimator li = estimator_for(options_.method);
     const PhotonMapping* pm = ctx_.pm;
     const bool light = !li && !pm;
@@ -199,63 +238,6 @@ class Driver {
     merge_splats(splats, film);
   }
 
-  /// The rounds of a whole render: `spp` samples per pixel, or as many as the time budget
-  /// allows (rounds of 1, 2, 4, ... sized by the last round's cost); the samples per pixel done.
-  uint64_t run(Film& film, const std::string& label, const Timer& timer) {
-    const uint32_t most = bidir_ ? bidir_->max_round() : UINT32_MAX;
-    if (options_.time_budget <= 0) {
-      Progress progress(label, static_cast<double>(options_.spp) * tiles_.size(), options_.quiet);
-      for (uint64_t done = 0; done < options_.spp;) {
-        const uint32_t n = std::min<uint32_t>(most, options_.spp - static_cast<uint32_t>(done));
-        prepared_round({done, n}, film, progress);
-        done += n;
-      }
-      progress.finish();
-      return options_.spp;
-    }
-    Progress progress(label, options_.time_budget, options_.quiet);
-    uint64_t done = 0;
-    uint32_t chunk = 1;
-    for (;;) {
-      Timer round_timer;
-      prepared_round({done, chunk}, film, progress);
-      done += chunk;
-      double elapsed = timer.seconds(), per_spp = round_timer.seconds() / chunk;
-      progress.set_fraction(elapsed / options_.time_budget);
-      double left = options_.time_budget - elapsed;
-      if (left < per_spp) break;
-      chunk = static_cast<uint32_t>(
-          std::clamp(std::floor(left / per_spp), 1.0, std::min(2.0 * chunk, double(most))));
-    }
-    progress.finish();
-    return done;
-  }
-
-  /// bdpt's strategy images, developed for `spp` samples per pixel (empty unless asked for).
-  std::vector<StrategyImage> strategy_images(uint64_t spp) const {
-    return strategies_ ? strategies_->develop(static_cast<double>(spp))
-                       : std::vector<StrategyImage>{};
-  }
-
-  RayCounts rays() const {
-    return {camera_rays_.load(), bounce_rays_.load(), shadow_rays_.load(), gather_rays_.load(),
-            skipped_.load()};
-  }
-  PmCounters pm_counters() const { return {interpolated_.load(), computed_.load()}; }
-  uint64_t nonfinite() const { return nonfinite_.load(); }
-  size_t tile_count() const { return tiles_.size(); }
-
- private:
-  /// A round, after the bidirectional pass (vcm: its iteration's light paths) is ready for it.
-  void prepared_round(Round r, Film& film, Progress& progress) {
-    if (bidir_) {
-      RayCounts rays;
-      merge_splats(bidir_->prepare(r.first, r.count, rays), film);
-      add_counts(rays, 0, {});
-    }
-    run_round(r, film, progress);
-  }
-
   /// A sample that splats: light tracing's light path, or bdpt's and vcm's camera sample
   /// (whose light path splats too).
   void splat_sample(Sampler& sampler, SampleId id, Film& film, RayCounts& rays,
@@ -290,6 +272,19 @@ class Driver {
     if (strategies_) strategies_->merge_splats();
   }
 
+ public:
+  /// The maps and cache the next rounds read (progressive pm: a new set per photon pass).
+  void set_pm(const PhotonMapping* pm) { ctx_.pm = pm; }
+
+  RayCounts rays() const {
+    return {camera_rays_.load(), bounce_rays_.load(), shadow_rays_.load(), gather_rays_.load(),
+            skipped_.load()};
+  }
+  PmCounters pm_counters() const { return {interpolated_.load(), computed_.load()}; }
+  uint64_t nonfinite() const { return nonfinite_.load(); }
+  size_t tile_count() const { return tiles_.size(); }
+
+ private:
   void add_counts(const RayCounts& r, uint64_t bad, const PmCounters& pm) {
     camera_rays_ += r.camera;
     bounce_rays_ += r.bounce;
@@ -331,9 +326,71 @@ std::unique_ptr<BidirectionalPass> make_bidirectional(const Scene& scene,
 
 }  // namespace
 
+namespace {
+
+/// Progressive pm (docs/pm.md): photon passes, each with fresh maps (seeds from the pass index,
+/// radii shrunk by photon/progressive.h), radiance photons and cache, and `spp` samples per
+/// pixel that continue the sample sequence; the film's mean over all samples is the running
+/// mean of the passes. Under a time budget the passes, shooting and cache included, run until
+/// it is spent (at least one). The first pass's stage figures go to `stats`.
+struct PassesRun {
+  uint64_t samples_per_pixel = 0;
+  double last_pass_seconds = 0;
+};
+
+PassesRun render_pm_passes(const Scene& scene, const PerspectiveCamera& camera,
+                           const RenderOptions& options, Driver& driver,
+                           std::unique_ptr<PhotonMapping>& pm, RenderResult& result, Timer& timer) {
+  const bool timed = options.time_budget > 0;
+  const uint32_t spp = std::max<uint32_t>(options.spp, 1);
+  // Untimed: options.passes (0: 1). Timed: until the budget is spent, at most options.passes
+  // when set.
+  const uint64_t max_passes = options.passes > 0 ? options.passes : (timed ? UINT64_MAX : 1);
+  Progress progress(std::string(method_name(options.method)) + " passes",
+                    timed ? options.time_budget : static_cast<double>(max_passes), options.quiet);
+  RenderOptions pass_options = options;
+  Stats scratch;
+  uint64_t pass = 0;
+  double maps_seconds = 0, last = 0;
+  for (;;) {
+    Timer pass_timer;
+    ++pass;
+    pass_options.seed = progressive_pass_seed(options.seed, pass);
+    pass_options.quiet = options.quiet || pass > 1;
+    pm.reset();  // the previous pass's maps and cache go before the next ones are built
+    Timer maps_timer;
+    pm = std::make_unique<PhotonMapping>(scene, camera, pass_options,
+                                         pass == 1 ? result.stats : scratch, &result.film, pass);
+    maps_seconds += maps_timer.seconds();
+    driver.set_pm(pm.get());
+    Progress quiet_progress("", 1, true);
+    driver.run_round({(pass - 1) * spp, spp}, result.film, quiet_progress);
+    last = pass_timer.seconds();
+    if (pass >= max_passes) break;
+    if (timed) {
+      progress.set_fraction(timer.seconds() / options.time_budget);
+      if (options.time_budget - timer.seconds() < last) break;
+    } else {
+      progress.add(1);
+    }
+  }
+  progress.finish();
+  Stats& st = result.stats;
+  st.add("pm.passes", static_cast<double>(pass), "passes", "photon passes");
+  st.add("pm.alpha", options.alpha, "", "progressive alpha");
+  st.add("pm.last_radius_scale", std::sqrt(progressive_radius2_scale(pass, options.alpha)), "",
+         "last pass's search radius / the first's");
+  st.add_seconds("pm: maps and cache, all passes", maps_seconds);
+  st.add("pm.last_pass_seconds", last, "s", "time of the last photon pass");
+  return {pass * spp, last};
+}
+
+}  // namespace
+
 RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
                     const RenderOptions& options) {
   options.validate();
+  render_window(camera, options);  // a crop outside the frame fails before any work
   Film::check_memory(camera.width(), camera.height(), options.layers);
   if (options.method == Method::Mlt) return render_mlt(scene, camera, options);
   if (options.method == Method::Distribution)
@@ -341,15 +398,79 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
   RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}, {}};
   Timer timer;
   std::string label(method_name(options.method));
+  if (options.method == Method::Sppm) {
+    result.stats.add_text("method", label);
+    SppmResult r = render_sppm(scene, camera, options, result.film, result.stats);
+    const double seconds = timer.seconds();
+    result.samples_per_pixel = r.samples_per_pixel;
+    result.rays = r.rays;
+    Stats& st = result.stats;
+    st.add("width", camera.width(), "px");
+    st.add("height", camera.height(), "px");
+    st.add("samples_per_pixel", static_cast<double>(result.samples_per_pixel), "samples/px",
+           "visible points per pixel, all passes");
+    st.add("rays", static_cast<double>(result.rays.total()), "rays", "rays traced (eye passes)");
+    st.add("camera_rays", static_cast<double>(result.rays.camera), "rays", "camera rays");
+    st.add("bounce_rays", static_cast<double>(result.rays.bounce), "rays", "bounce rays");
+    st.add("shadow_rays", static_cast<double>(result.rays.shadow), "rays",
+           "shadow/connection rays");
+    st.add("rays_per_second", seconds > 0 ? result.rays.total() / seconds : 0.0, "rays/s",
+           "rays per second (eye passes)");
+    st.add("nonfinite_samples", static_cast<double>(r.nonfinite), "samples",
+           "non-finite samples dropped");
+    st.add_seconds("render", seconds);
+    return result;
+  }
   const bool photon_mapping = uses_photon_maps(options.method);
+  // Photon passes: --passes above 1, or --time without --passes 1 (one-pass pm under --time).
+  const bool in_passes = photon_mapping && renders_in_passes(options.method) &&
+                         (options.passes > 1 || (options.time_budget > 0 && options.passes != 1));
   if (photon_mapping) result.stats.add_text("method", label);  // first, as for every method
   std::unique_ptr<PhotonMapping> pm;
-  if (photon_mapping)
+  if (photon_mapping && !in_passes)
     pm = std::make_unique<PhotonMapping>(scene, camera, options, result.stats, &result.film);
   std::unique_ptr<BidirectionalPass> bidir = make_bidirectional(scene, camera, options);
   Driver driver(scene, camera, options, pm.get(), bidir.get());
   Timer image_timer;
-  result.samples_per_pixel = driver.run(result.film, label, timer);
+  // Eye samples from sample index `done` on until the budget is spent (per_spp: the expected
+  // seconds of one sample per pixel, 0 if unknown: then at least one round runs).
+  auto timed_rounds = [&](uint64_t done, double per_spp) {
+    if (options.time_budget - timer.seconds() < per_spp) return done;
+    Progress progress(label, options.time_budget, options.quiet);
+    uint32_t chunk = 1;
+    for (;;) {
+      Timer round_timer;
+      driver.run_round({done, chunk}, result.film, progress);
+      done += chunk;
+      double elapsed = timer.seconds();
+      per_spp = round_timer.seconds() / chunk;
+      progress.set_fraction(elapsed / options.time_budget);
+      double left = options.time_budget - elapsed;
+      if (left < per_spp) break;
+      chunk = static_cast<uint32_t>(std::clamp(std::floor(left / per_spp), 1.0, 2.0 * chunk));
+    }
+    progress.finish();
+    return done;
+  };
+  if (in_passes) {
+    const PassesRun run = render_pm_passes(scene, camera, options, driver, pm, result, timer);
+    result.samples_per_pixel = run.samples_per_pixel;
+    // --passes N under --time: the last maps render eye samples for the rest of the budget.
+    if (options.time_budget > 0 && options.passes > 1)
+      result.samples_per_pixel = timed_rounds(
+          run.samples_per_pixel, run.last_pass_seconds / std::max<uint32_t>(options.spp, 1));
+  } else if (options.time_budget > 0) {
+    result.samples_per_pixel = timed_rounds(0, 0);
+  } else {
+    // A sample range renders samples [begin, end) as the whole render does (same seeds).
+    const uint64_t begin = options.sample_end > 0 ? options.sample_begin : 0;
+    const uint64_t end = options.sample_end > 0 ? options.sample_end : options.spp;
+    const auto count = static_cast<uint32_t>(end - begin);
+    Progress progress(label, static_cast<double>(count) * driver.tile_count(), options.quiet);
+    driver.run_round({begin, count}, result.film, progress);
+    progress.finish();
+    result.samples_per_pixel = count;
+  }
   if (splats_light_paths(options.method))
     result.film.set_splat_scale(static_cast<double>(result.samples_per_pixel) * camera.width() *
                                 camera.height());
@@ -360,6 +481,7 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
   if (pm) {
     st.add_seconds("pm: gathering (image pass)", image_timer.seconds());
     pm->add_image_stats(st, result.rays, driver.pm_counters());
+    if (!in_passes) st.add("pm.passes", 1, "passes", "photon passes");
   } else {
     st.add_text("method", label);
     if (options.method == Method::Path) {

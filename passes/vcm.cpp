@@ -52,9 +52,8 @@ class Vcm final : public BidirectionalPass {
   std::vector<std::vector<Splat>> prepare(uint64_t first, uint32_t, RayCounts& rays) override {
     const PerspectiveCamera& camera = setup_.camera;
     const double light_paths = static_cast<double>(camera.width()) * camera.height();
-    const float r =
-        radius1_ *
-        static_cast<float>(std::sqrt(progressive_radius2_scale(first + 1, options_.vcm.alpha)));
+    const float r = radius1_ * static_cast<float>(
+                                   std::sqrt(progressive_radius2_scale(first + 1, options_.alpha)));
     setup_.set_merging(r, light_paths);
     last_radius_ = r;
     std::vector<std::vector<Splat>> splats(tiles_.size());
@@ -92,7 +91,7 @@ class Vcm final : public BidirectionalPass {
 
   void add_stats(Stats& st, uint64_t) const override {
     st.add_text("vcm_mode", std::string(vcm_mode_name(options_.vcm.mode)), "vcm mode");
-    st.add("vcm_alpha", options_.vcm.alpha, "", "radius schedule alpha");
+    st.add("vcm_alpha", options_.alpha, "", "radius schedule alpha");
     st.add("vcm_radius_first", radius1_, "m", "merging radius, first iteration");
     st.add("vcm_radius_last", last_radius_, "m", "merging radius, last iteration");
     st.add("vcm_iterations", static_cast<double>(iterations_), "iterations", "iterations");

@@ -43,9 +43,6 @@ bool apply_solver_param(RenderOptions& o, const std::string& name, const std::st
   if (name == "vcm-mode") {
     need(m == Method::Vcm, name, "vcm", m);
     o.vcm.mode = parse_vcm_mode(value);
-  } else if (name == "alpha") {
-    need(m == Method::Vcm, name, "vcm", m);
-    o.vcm.alpha = parse_real(name, value, 1e-6, 1);
   } else if (name == "merge-radius") {
     need(m == Method::Vcm, name, "vcm", m);
     o.vcm.radius = static_cast<float>(parse_real(name, value, 1e-9, 1e9));
@@ -85,8 +82,9 @@ const std::vector<std::string>& param_names() {
                                                  "fractional-threshold",
                                                  "rr-depth",
                                                  "max-depth",
-                                                 "vcm-mode",
+                                                 "passes",
                                                  "alpha",
+                                                 "vcm-mode",
                                                  "merge-radius",
                                                  "large-step-probability",
                                                  "mutation-sigma",
@@ -135,6 +133,14 @@ void apply_param(RenderOptions& o, const std::string& name, const std::string& v
     need(m == Method::Path, name, "path", m);
     o.termination = Termination::Fractional;
     o.fractional_threshold = static_cast<float>(parse_real(name, value, 1e-9, 1 - 1e-6));
+  } else if (name == "passes") {
+    need(renders_in_passes(m), name, "pm, pm-direct and sppm", m);
+    o.passes = static_cast<uint32_t>(parse_count(name, value, 1, 1000000));
+  } else if (name == "alpha") {
+    need(renders_in_passes(m) || m == Method::Vcm, name, "pm, pm-direct, sppm and vcm", m);
+    o.alpha = parse_real(name, value, 0, 1);
+    if (!(o.alpha > 0))
+      throw invalid_argument(name + ": expected a number in (0, 1], got '" + value + "'");
   } else if (name == "rr-depth") {
     o.rr_depth = static_cast<int>(parse_count(name, value, 1, kMaxPathDepth));
   } else if (name == "max-depth") {

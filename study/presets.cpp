@@ -50,7 +50,8 @@ bool solver_preset(const std::string& name, const std::string& dir, StudySpec& s
     s.title = "Metropolis light transport against bdpt at equal time (small light)";
     s.scene = scene_file(dir, "small-light");
     RenderOptions mlt;
-    mlt.mlt.bootstrap = 16384;  // a tenth of the default, so that short budgets show the chains
+    mlt.mlt.bootstrap = 16384;  // as under --time at 64 x 64 (4 per pixel), stated: the study
+                                // measures start-up bias, which the bootstrap bounds
     mlt.mlt.chains = 256;
     s.variants = make_variants({Method::Mlt, Method::Bdpt}, mlt, "", {});
     s.budgets = {0.25, 0.5, 1, 2, 4};
@@ -70,6 +71,26 @@ bool solver_preset(const std::string& name, const std::string& dir, StudySpec& s
   return true;
 }
 
+/// One-pass pm (--passes 1: one set of maps, eye samples until the budget is spent),
+/// progressive pm and sppm (photon passes until the budget is spent), equal time.
+StudySpec progressive(const std::string& name, const std::string& title, const std::string& scene) {
+  StudySpec s;
+  s.preset = name;
+  s.title = title;
+  s.scene = scene;
+  RenderOptions one;
+  one.method = Method::Pm;
+  apply_param(one, "passes", "1");
+  s.variants.push_back({"pm passes=1", "passes", "1", one, {}});
+  for (Variant& v : make_variants({Method::Pm, Method::Sppm}, RenderOptions{}, "", {}))
+    s.variants.push_back(v);
+  s.width = s.height = 32;
+  s.budget_kind = BudgetKind::Seconds;
+  s.budgets = {1, 2, 4, 8};
+  s.repeats = 4;
+  return s;
+}
+
 }  // namespace
 
 const std::vector<PresetInfo>& presets() {
@@ -86,6 +107,11 @@ const std::vector<PresetInfo>& presets() {
       {"photon-count", "pm on the diffuse Cornell box as the global map grows: bias falls"},
       {"irradiance-cache",
        "pm on the diffuse Cornell box: irradiance-cache accuracy a vs error and time"},
+      {"progressive",
+       "one-pass pm vs progressive pm vs sppm on the Cornell box's caustics, equal time: MSE "
+       "slopes"},
+      {"progressive-furnace",
+       "one-pass pm vs progressive pm vs sppm on the a = 0.95 furnace (exact 20), equal time"},
       {"bidirectional",
        "path, light, bdpt and vcm at equal time on the default scene (Mitsuba's reference)"},
       {"bidirectional-small-light",
@@ -166,6 +192,19 @@ StudySpec preset(const std::string& name, const std::string& dir) {
     s.budgets = {4};
     s.repeats = 6;
     s.reference.amount = 4096;
+  } else if (name == "progressive") {
+    s = progressive(name,
+                    "Accuracy that time buys: one-pass pm, progressive pm and sppm (Cornell box "
+                    "with glass and mirror spheres)",
+                    scene_file(dir, "cornell-box"));
+    s.reference.amount = 160;  // path, seconds: 20 x the largest budget
+  } else if (name == "progressive-furnace") {
+    s = progressive(name,
+                    "Accuracy that time buys: one-pass pm, progressive pm and sppm (furnace "
+                    "a = 0.95)",
+                    scene_file(dir, "furnace-0.95"));
+    s.reference.kind = ReferenceSpec::Kind::Analytic;
+    s.reference.value = 20;  // 1 / (1 - 0.95)
   } else if (!solver_preset(name, dir, s)) {
     std::string names;
     for (const PresetInfo& p : presets()) names += (names.empty() ? "" : ", ") + p.name;
