@@ -1,8 +1,14 @@
 // caustic study as a user runs it: help lists every flag; bad flags exit 2 with one
-// `caustic: error:` line and no output folder; a tiny study writes csv, json and html.
+// `caustic: error:` line and no output folder; a tiny study writes csv, json and html; the
+// study accepts bdpt, vcm, mlt and distribution and their parameters.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "cli_util.h"
 
@@ -122,6 +128,52 @@ TEST(CliStudy, TinyStudyWritesEveryOutput) {
   EXPECT_NE(r.err.find("efficiency"), std::string::npos) << r.err;  // the summary table
   const std::string csv = test::slurp(out / "study.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);  // header + 2 methods x 2 budgets
+}
+
+// The study accepts the bidirectional methods, distribution ray tracing and their parameters.
+// On the a = 0.5 furnace distribution's image mean is the truncated sum 1 + a + ... + a^4 =
+// 1.9375 (its default depth 4), not the full 2: its per-pixel variance (about 3e-5 at 1 spp)
+// gives the mean of 2 x 256 pixels a standard error near 3e-4, so a 0.5 % bound separates the
+// two (3.1 % apart).
+TEST(CliStudy, AcceptsTheSolversAndTheirParams) {
+  TempDir cap("caustic-cli-study");
+  const auto out = cap.path() / "out";
+  auto r = run_caustic({"study", "scenes/furnace-0.5/furnace-0.5.gltf", "--methods",
+                        "bdpt,vcm,mlt,distribution", "--spp-budgets", "1,2", "--repeats", "2",
+                        "--width", "16", "--analytic", "2", "--out", out.string(), "-q"},
+                       cap.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::istringstream csv(test::slurp(out / "study.csv"));
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::string> header;
+  for (std::istringstream h(line); std::getline(h, line, ',');) header.push_back(line);
+  const auto column = [&](const std::string& name) {
+    return std::find(header.begin(), header.end(), name) - header.begin();
+  };
+  const auto method_col = column("method"), mean_col = column("mean [W m^-2 sr^-1]");
+  ASSERT_LT(mean_col, static_cast<long>(header.size()));
+  std::map<std::string, int> rows;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> cells;
+    for (std::istringstream c(line); std::getline(c, line, ',');) cells.push_back(line);
+    ASSERT_EQ(cells.size(), header.size());
+    ++rows[cells[method_col]];
+    if (cells[method_col] == "distribution") {
+      EXPECT_NEAR(std::stod(cells[mean_col]), 1.9375, 0.005 * 1.9375);
+    }
+  }
+  for (const char* m : {"bdpt", "vcm", "mlt", "distribution"}) EXPECT_EQ(rows[m], 2) << m;
+
+  const auto modes = cap.path() / "modes";
+  r = run_caustic({"study", "scenes/furnace-0.5/furnace-0.5.gltf", "--methods", "vcm", "--param",
+                   "vcm-mode=bpt,ppm", "--spp-budgets", "1", "--repeats", "2", "--width", "16",
+                   "--analytic", "2", "--out", modes.string(), "-q"},
+                  cap.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string modes_csv = test::slurp(modes / "study.csv");
+  EXPECT_NE(modes_csv.find("vcm vcm-mode=bpt"), std::string::npos) << modes_csv;
+  EXPECT_NE(modes_csv.find("vcm vcm-mode=ppm"), std::string::npos) << modes_csv;
 }
 
 }  // namespace
