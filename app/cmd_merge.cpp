@@ -9,6 +9,7 @@
 #include "app/common.h"
 #include "core/image_io.h"
 #include "core/partial.h"
+#include "core/version.h"
 
 namespace caustic::app {
 
@@ -64,7 +65,7 @@ int cmd_merge(const std::vector<std::string>& argv) {
     throw UsageError("merge: expected at least two partial renders, got " +
                      std::to_string(files.size()) + " (one part is not a split render)");
   const std::string output = args.text("--output", "merged.exr");
-  check_writable_destination("--output", output, ".exr");
+  check_image_destination("--output", output);
 
   std::vector<Partial> parts;
   for (const std::string& f : files) {
@@ -136,7 +137,18 @@ int cmd_merge(const std::vector<std::string>& argv) {
           film.add_pixel(x, y, part.pixels[static_cast<size_t>(y - p.y0) * w + (x - p.x0)]);
     }
   if (splat_paths > 0) film.set_splat_scale(splat_paths);
-  write_exr(output, film.develop());
+  Image image = film.develop();
+  // What made it, as a whole render's image records it (caustic inspect prints it); the parts
+  // name their scene by its digest.
+  image.metadata = {{"caustic:version", version_string()},
+                    {"caustic:command", command_line("merge", argv)},
+                    {"caustic:method", first.method},
+                    {"caustic:seed", std::to_string(first.seed)},
+                    {"caustic:spp", std::to_string(first.samples_total)},
+                    {"caustic:scene_digest", first.scene},
+                    {"caustic:flags", first.flags},
+                    {"caustic:parts", std::to_string(parts.size())}};
+  write_image(output, image);
   if (!args.flag("--quiet"))
     std::fprintf(stderr, "merge: %zu parts (%zu crops) of a %d x %d %s render, %llu spp -> %s\n",
                  parts.size(), crops.size(), first.width, first.height, first.method.c_str(),

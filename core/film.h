@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/math.h"
@@ -27,6 +28,13 @@ struct Image {
   int width = 0, height = 0;
   std::vector<std::string> channels;  // e.g. R G B albedo.R ...
   std::vector<float> pixels;          // width * height * channels.size()
+  /// Named texts that describe the image (caustic:method, caustic:version, ...): written as
+  /// string attributes of the EXR header (and as metadata in other formats), read back.
+  using Metadata = std::vector<std::pair<std::string, std::string>>;
+  Metadata metadata;
+  /// Read from a file that stores floating-point values (OpenEXR, Radiance HDR, float TIFF):
+  /// radiance as rendered, not an 8- or 16-bit display-referred picture.
+  bool floating_point = false;
   float at(int x, int y, int c) const {
     return pixels[(static_cast<size_t>(y) * width + x) * channels.size() + c];
   }
@@ -109,6 +117,12 @@ class Film {
   Image develop() const;
 
  private:
+  std::vector<std::string> channel_names() const;  // develop()'s channels, in order
+  /// Pixel i's averaged albedo, normal and depth channels, and its photon-mapping component
+  /// channels, written from `out` on in develop()'s order; each returns the end of what it
+  /// wrote.
+  float* develop_aux(size_t i, float* out) const;
+  float* develop_components(size_t i, float* out) const;
   struct Aux {
     double albedo[3] = {0, 0, 0}, normal[3] = {0, 0, 0}, depth = 0;
     uint64_t count = 0;

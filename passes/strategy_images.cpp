@@ -49,7 +49,7 @@ std::vector<StrategyImage> StrategyImages::develop(double samples_per_pixel) con
   const double light_paths = samples_per_pixel * width_ * height_;
   for (const Accumulator& a : strategies_) {
     const double scale = 1 / std::max(a.t == 1 ? light_paths : samples_per_pixel, 1.0);
-    StrategyImage img{a.s, a.t, {width_, height_, {"R", "G", "B"}, {}}, {}};
+    StrategyImage img{a.s, a.t, {width_, height_, {"R", "G", "B"}, {}, {}}, {}};
     img.unweighted = img.weighted;
     img.weighted.pixels.resize(a.weighted.size());
     img.unweighted.pixels.resize(a.unweighted.size());
@@ -70,7 +70,7 @@ Image strategy_contact_sheet(const std::vector<StrategyImage>& images) {
   for (const StrategyImage& s : images) depths = std::max(depths, s.s + s.t - 1);
   const int columns = depths + 1;  // the deepest row has depth + 2 strategies
   const int half = columns * (w + kGap);
-  Image sheet{2 * half + kGap, depths * (h + kGap), {"R", "G", "B"}, {}};
+  Image sheet{2 * half + kGap, depths * (h + kGap), {"R", "G", "B"}, {}, {}};
   sheet.pixels.assign(static_cast<size_t>(sheet.width) * sheet.height * 3, 0.0f);
   for (const StrategyImage& s : images) {
     const int row = s.s + s.t - 2;

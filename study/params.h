@@ -10,7 +10,7 @@ namespace caustic::study {
 
 /// The parameter names, for help texts: photons, caustic-photons, k, gather-rays,
 /// cache-accuracy, irradiance-cache, sampler, termination, fractional-threshold, strategy,
-/// rr-depth, max-depth, vcm-mode, alpha, merge-radius, large-step-probability,
+/// rr-depth, max-depth, passes, alpha, vcm-mode, merge-radius, large-step-probability,
 /// mutation-sigma, chains, bootstrap, branching.
 const std::vector<std::string>& param_names();
 

@@ -86,7 +86,7 @@ TEST(VcmFurnace, NinetyFive) { check_furnace("furnace-0.95", 0.95, 8); }
 Image cornell_box_reference_32() {
   const Image ref =
       read_image(std::string(CAUSTIC_SOURCE_DIR) + "/tests/data/refs/cornell-box-64.exr");
-  Image out{32, 32, {"R", "G", "B"}, std::vector<float>(32 * 32 * 3, 0.0f)};
+  Image out{32, 32, {"R", "G", "B"}, std::vector<float>(32 * 32 * 3, 0.0f), {}};
   for (int y = 0; y < 64; ++y)
     for (int x = 0; x < 64; ++x)
       for (int c = 0; c < 3; ++c)
