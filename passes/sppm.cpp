@@ -30,6 +30,7 @@
 
 #include "core/progress.h"
 #include "passes/final_gather.h"
+#include "passes/pass_loop.h"
 #include "passes/shading.h"
 #include "photon/density.h"
 #include "photon/photon_map.h"
@@ -212,11 +213,8 @@ class Sppm {
   Color trace_eye(Ray ray, Sampler& sampler, RayCounts& rays, VisiblePoint& vp) const {
     vp.valid = false;
     const LightSet& lights = scene_.lights();
-    Color total, beta(1.0f);
-    float eta_scale = 1, prev_pdf = 0;
-    bool prev_delta = true;
-    Vec3 prev_p;
-    int delta_run = 0;
+    Color total;
+    EyePathState st;
     float distance = 0;
     for (int depth = 0;; ++depth) {
       auto hit = scene_.intersect(ray);
@@ -225,7 +223,7 @@ class Sppm {
       if (!hit) {
         const Color bg = scene_.background();
         if (!is_black(bg))
-          total += beta * bg * emission_weight(Strategy::Mis, prev_delta, prev_pdf, [&] {
+          total += st.beta * bg * emission_weight(Strategy::Mis, st.prev_delta, st.prev_pdf, [&] {
                      return lights.pdf_li_environment();
                    });
         return total;
@@ -233,8 +231,8 @@ class Sppm {
       const Vec3 wo = -ray.d;
       const Color le = scene_.emitted(*hit, wo);
       if (!is_black(le))
-        total += beta * le * emission_weight(Strategy::Mis, prev_delta, prev_pdf, [&] {
-                   return lights.pdf_li_area(prev_p, hit->prim, hit->p, hit->ng);
+        total += st.beta * le * emission_weight(Strategy::Mis, st.prev_delta, st.prev_pdf, [&] {
+                   return lights.pdf_li_area(st.prev_p, hit->prim, hit->p, hit->ng);
                  });
       if (depth >= options_.max_depth) return total;
       Shading sh = shade(scene_, *hit, wo);
@@ -242,85 +240,94 @@ class Sppm {
       if (!sh.bsdf.is_delta() && !near_specular(sh.bsdf, glossy_alpha_)) {
         // The visible point. Light sampling alone (no MIS): the path ends here, so emission a
         // BSDF sample would find is never counted twice.
-        total += beta * direct_light(scene_, *hit, sh, wo, sampler, dim, false, rays);
+        total += st.beta * direct_light(scene_, *hit, sh, wo, sampler, dim, false, rays);
         vp.sh = sh;
         vp.hit = *hit;
         vp.p = hit->p;
         vp.wo = wo;
-        vp.beta = beta;
+        vp.beta = st.beta;
         vp.distance = distance;
-        vp.valid = !is_black(beta);
+        vp.valid = !is_black(st.beta);
         return total;
       }
       if (!po_.specular_recursion) return total;
       if (!sh.bsdf.is_delta())
-        total += beta * direct_light(scene_, *hit, sh, wo, sampler, dim, true, rays);
-      auto next = continue_path(sh, wo, sampler, dim, depth, options_.rr_depth, beta, eta_scale);
-      if (!next || specular_chain_ends(delta_run, next->delta)) return total;
-      beta = next->beta;
-      eta_scale = next->eta_scale;
-      prev_delta = next->delta;
-      prev_pdf = next->pdf;
-      prev_p = hit->p;
-      ray = Scene::spawn(*hit, next->wi);
+        total += st.beta * direct_light(scene_, *hit, sh, wo, sampler, dim, true, rays);
+      auto next =
+          continue_path(sh, wo, sampler, dim, depth, options_.rr_depth, st.beta, st.eta_scale);
+      const auto spawned = st.advance(next, *hit);
+      if (!spawned) return total;
+      ray = *spawned;
     }
   }
 
   /// Folds the pass's photons into every pixel's statistics.
   void gather(const PhotonMap& map) {
-    const double alpha = options_.alpha;
     tbb::enumerable_thread_specific<RayCounts> counts;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels_.size(), 64),
                       [&](const tbb::blocked_range<size_t>& r) {
                         PhotonQuery& q = thread_query();
                         RayCounts& rays = counts.local();
-                        for (size_t pi = r.begin(); pi != r.end(); ++pi) {
-                          PixelState& px = pixels_[pi];
-                          if (px.stats.r2 == 0) first_radius(pi, map, q);
-                          if (px.stats.r2 == 0) continue;  // no visible point yet
-                          const float radius = static_cast<float>(std::sqrt(px.stats.r2));
-                          double m = 0, flux[3] = {0, 0, 0};
-                          for (uint32_t s = 0; s < spp_; ++s) {
-                            const VisiblePoint& vp = points_[pi * spp_ + s];
-                            if (!vp.valid || map.empty()) continue;
-                            const Vec3 n = vp.sh.frame.n;
-                            const Vec3 wo_l = vp.sh.frame.to_local(vp.wo);
-                            Color sum;
-                            double mv = 0;
-                            bool first = true;
-                            for (const Neighbor& nb : q.radius(map, vp.p, radius)) {
-                              const Photon& ph = map[nb.index];
-                              const Vec3 wi = ph.incoming();
-                              if (!(dot(wi, vp.sh.ng) > 0)) continue;  // the back side
-                              Vec3 np = ph.surface_normal();
-                              if (dot(np, wi) < 0) np = -np;
-                              if (!(dot(np, n) >= kNormalThreshold)) continue;
-                              if (first) {
-                                // No light leaks (pm's rule, final_gather.h): the nearest
-                                // accepted photon must be visible from the point, else the
-                                // point takes nothing from this pass. Able to fail:
-                                // hard/sealed-box (photons on the floor inside a box).
-                                first = false;
-                                if (!photon_visible(scene_, vp.hit, n, ph.position, np, rays))
-                                  break;
-                              }
-                              const Vec3 wi_l = vp.sh.frame.to_local(wi);
-                              mv += 1;
-                              const Color f = vp.sh.bsdf.eval(wo_l, wi_l) /
-                                              std::max(std::fabs(wi_l.z), kMinCos);
-                              sum += f * ph.power;
-                            }
-                            if (!first && mv == 0) continue;  // nearest photon hidden
-                            const Color c = vp.beta * sum;
-                            if (!is_finite(c)) continue;
-                            m += mv;
-                            for (int k = 0; k < 3; ++k) flux[k] += c[k];
-                          }
-                          for (double& f : flux) f /= spp_;
-                          progressive_update(px.stats, m / spp_, flux, alpha);
-                        }
+                        for (size_t pi = r.begin(); pi != r.end(); ++pi)
+                          gather_pixel(pi, map, q, rays);
                       });
     for (const RayCounts& c : counts) rays_ += c;
+  }
+
+  /// Pixel pi's share of the pass: its visible points' photons within its radius, folded into
+  /// its statistics by the progressive update.
+  void gather_pixel(size_t pi, const PhotonMap& map, PhotonQuery& q, RayCounts& rays) {
+    PixelState& px = pixels_[pi];
+    if (px.stats.r2 == 0) first_radius(pi, map, q);
+    if (px.stats.r2 == 0) return;  // no visible point yet
+    const float radius = static_cast<float>(std::sqrt(px.stats.r2));
+    double m = 0, flux[3] = {0, 0, 0};
+    for (uint32_t s = 0; s < spp_; ++s) {
+      const VisiblePoint& vp = points_[pi * spp_ + s];
+      if (!vp.valid || map.empty()) continue;
+      const auto found = gather_point(vp, map, q, radius, rays);
+      if (!found) continue;
+      m += found->first;
+      for (int k = 0; k < 3; ++k) flux[k] += found->second[k];
+    }
+    for (double& f : flux) f /= spp_;
+    progressive_update(px.stats, m / spp_, flux, options_.alpha);
+  }
+
+  /// One visible point's photons within `radius`: how many it accepts and vp.beta times the sum
+  /// of f x power over them; nullopt when the point takes nothing from this pass (its nearest
+  /// accepted photon is hidden from it, or the sum is not finite).
+  std::optional<std::pair<double, Color>> gather_point(const VisiblePoint& vp, const PhotonMap& map,
+                                                       PhotonQuery& q, float radius,
+                                                       RayCounts& rays) const {
+    const Vec3 n = vp.sh.frame.n;
+    const Vec3 wo_l = vp.sh.frame.to_local(vp.wo);
+    Color sum;
+    double mv = 0;
+    bool first = true;
+    for (const Neighbor& nb : q.radius(map, vp.p, radius)) {
+      const Photon& ph = map[nb.index];
+      const Vec3 wi = ph.incoming();
+      if (!(dot(wi, vp.sh.ng) > 0)) continue;  // the back side
+      Vec3 np = ph.surface_normal();
+      if (dot(np, wi) < 0) np = -np;
+      if (!(dot(np, n) >= kNormalThreshold)) continue;
+      if (first) {
+        // No light leaks (pm's rule, final_gather.h): the nearest accepted photon must be
+        // visible from the point, else the point takes nothing from this pass. Able to fail:
+        // hard/sealed-box (photons on the floor inside a box).
+        first = false;
+        if (!photon_visible(scene_, vp.hit, n, ph.position, np, rays)) break;
+      }
+      const Vec3 wi_l = vp.sh.frame.to_local(wi);
+      mv += 1;
+      const Color f = vp.sh.bsdf.eval(wo_l, wi_l) / std::max(std::fabs(wi_l.z), kMinCos);
+      sum += f * ph.power;
+    }
+    if (!first && mv == 0) return std::nullopt;  // nearest photon hidden
+    const Color c = vp.beta * sum;
+    if (!is_finite(c)) return std::nullopt;
+    return std::pair{mv, c};
   }
 
   /// Sets pixel pi's first radius in the first pass in which it has a visible point: the
@@ -377,29 +384,12 @@ SppmResult render_sppm(const Scene& scene, const PerspectiveCamera& camera,
   options.pm.validate();
   Timer timer;
   Sppm sppm(scene, camera, options);
-  const bool timed = options.time_budget > 0;
-  // Untimed: options.passes (0: kSppmDefaultPasses). Timed: until the budget is spent, at most
-  // options.passes when set.
-  const uint64_t max_passes =
-      options.passes > 0 ? options.passes : (timed ? UINT64_MAX : kSppmDefaultPasses);
-  Progress progress("sppm", timed ? options.time_budget : static_cast<double>(max_passes),
-                    options.quiet);
-  uint64_t pass = 0, photons = 0;
-  double last = 0;
-  for (;;) {
-    Timer pass_timer;
-    ++pass;
-    photons += sppm.run_pass(pass, stats);
-    last = pass_timer.seconds();
-    if (pass >= max_passes) break;
-    if (timed) {
-      progress.set_fraction(timer.seconds() / options.time_budget);
-      if (options.time_budget - timer.seconds() < last) break;
-    } else {
-      progress.add(1);
-    }
-  }
-  progress.finish();
+  uint64_t photons = 0;
+  const PassCount run =
+      run_passes("sppm", options.passes, kSppmDefaultPasses, options.time_budget, timer,
+                 options.quiet, [&](uint64_t pass) { photons += sppm.run_pass(pass, stats); });
+  const uint64_t pass = run.passes;
+  const double last = run.last_pass_seconds;
   sppm.develop(film, pass);
   sppm.add_stats(stats, pass);
   stats.add("sppm.photons_gathered", static_cast<double>(photons), "photons",
