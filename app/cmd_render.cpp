@@ -8,7 +8,9 @@
 #include "app/farm.h"
 #include "core/image_io.h"
 #include "core/partial.h"
+#include "passes/estimators.h"
 #include "passes/pass.h"
+#include "passes/strategy_images.h"
 
 namespace caustic::app {
 
@@ -46,6 +48,42 @@ FilmLayers parse_layers(const std::string& list) {
   return l;
 }
 
+/// Usage error unless --method is `method` when any of `flags` is given.
+void only_for(const cli::Args& args, Method method, Method chosen,
+              std::initializer_list<const char*> flags) {
+  for (const char* f : flags)
+    if (args.has(f) && chosen != method)
+      throw UsageError(std::string(f) + " applies to --method " + std::string(method_name(method)) +
+                       " only");
+}
+
+/// The flags of bdpt, vcm, mlt and distribution (each method's own), validated.
+void parse_solver_options(const cli::Args& args, RenderOptions& opt) {
+  const Method m = opt.method;
+  only_for(args, Method::Bdpt, m, {"--strategy-images"});
+  only_for(args, Method::Vcm, m, {"--vcm-mode", "--merge-radius"});
+  only_for(args, Method::Mlt, m,
+           {"--large-step-probability", "--mutation-sigma", "--chains", "--bootstrap"});
+  only_for(args, Method::Distribution, m, {"--branching", "--force"});
+  opt.bdpt.strategy_images = args.has("--strategy-images");
+  opt.vcm.mode = parse_choice("--vcm-mode", args.text("--vcm-mode", "vcm"), parse_vcm_mode);
+  opt.vcm.radius = static_cast<float>(args.real("--merge-radius", 0, 1e-9, 1e9));
+  opt.mlt.large_step_probability = static_cast<float>(
+      args.real("--large-step-probability", opt.mlt.large_step_probability, 0, 1));
+  opt.mlt.mutation_sigma =
+      static_cast<float>(args.real("--mutation-sigma", opt.mlt.mutation_sigma, 1e-6, 1 - 1e-6));
+  opt.mlt.chains = static_cast<uint32_t>(count_flag(args, "--chains", opt.mlt.chains, 1, 1u << 24));
+  opt.mlt.bootstrap =
+      static_cast<uint32_t>(count_flag(args, "--bootstrap", opt.mlt.bootstrap, 1, 1u << 28));
+  opt.distribution.branching =
+      static_cast<uint32_t>(args.integer("--branching", opt.distribution.branching, 1, 1024));
+  opt.distribution.force = args.flag("--force");
+  if (m == Method::Distribution && args.get("--max-depth") == std::optional<std::string>("-1"))
+    throw UsageError(
+        "--max-depth -1: distribution ray tracing needs a finite depth (no roulette "
+        "ends its rays)");
+}
+
 /// The method, its sampling and its path flags.
 RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& common) {
   RenderOptions opt;
@@ -62,8 +100,10 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
     if (!(opt.alpha > 0))
       throw UsageError("--alpha: expected a number in (0, 1], got '" + *a + "'");
   }
-  if ((args.has("--passes") || args.has("--alpha")) && !renders_in_passes(opt.method))
-    throw UsageError("--passes and --alpha apply to --method pm, pm-direct and sppm only");
+  if (args.has("--passes") && !renders_in_passes(opt.method))
+    throw UsageError("--passes applies to --method pm, pm-direct and sppm only");
+  if (args.has("--alpha") && !renders_in_passes(opt.method) && opt.method != Method::Vcm)
+    throw UsageError("--alpha applies to --method pm, pm-direct, sppm and vcm only");
   opt.max_depth = max_depth_flag(args);
   opt.rr_depth = static_cast<int>(args.integer("--rr-depth", opt.rr_depth, 1, kMaxPathDepth));
   opt.termination =
@@ -88,8 +128,21 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
     throw UsageError("--gather-source applies to --method pm only");
   reject_radiosity_flags(args, opt.method == Method::Radiosity, "--method radiosity");
   if (opt.method == Method::Radiosity) opt.radiosity = parse_radiosity_options(args);
+  parse_solver_options(args, opt);
   parse_partial_flags(args, opt);  // --crop, --sample-range (docs/farm.md)
   return opt;
+}
+
+/// bdpt's strategy images into `dir` (created): s<S>-t<T>.exr, s<S>-t<T>-weighted.exr and the
+/// contact sheet strategies.png.
+void write_strategy_images(const std::string& dir, const std::vector<StrategyImage>& images) {
+  std::filesystem::create_directories(dir);
+  for (const StrategyImage& s : images) {
+    const std::string stem = dir + "/s" + std::to_string(s.s) + "-t" + std::to_string(s.t);
+    write_exr(stem + ".exr", s.unweighted);
+    write_exr(stem + "-weighted.exr", s.weighted);
+  }
+  write_png(dir + "/strategies.png", strategy_contact_sheet(images));
 }
 
 /// The image's metadata: what made it (output_metadata) and the render's own figures.
@@ -125,6 +178,8 @@ std::vector<std::string_view> render_flag_names() {
         "--rr-depth", "--termination", "--fractional-threshold", "--strategy", "--texture-filter"},
        common_flag_names(),
        {"--preview", "--stats", "--aov"},
+       {"--strategy-images", "--vcm-mode", "--merge-radius", "--large-step-probability",
+        "--mutation-sigma", "--chains", "--bootstrap", "--branching", "--force"},
        pm_flag_names(),
        map_mode_flag_names(),
        lightmap_flag_names(),
@@ -152,6 +207,8 @@ RenderRequest parse_render(const cli::Args& args) {
   if (r.preview) check_writable_destination("--preview", *r.preview, ".png");
   r.stats = args.get("--stats");
   if (r.stats) check_writable_destination("--stats", *r.stats, ".json");
+  r.strategy_images = args.get("--strategy-images");
+  if (r.strategy_images) check_output_folder("--strategy-images", *r.strategy_images);
   const std::string filter = args.text("--texture-filter", "footprint");
   if (filter != "footprint" && filter != "bilinear")
     throw UsageError("--texture-filter: expected footprint or bilinear, got '" + filter + "'");
@@ -179,6 +236,7 @@ int cmd_render(const std::vector<std::string>& argv) {
   const std::string& output = request.output;
   const auto& preview = request.preview;
   const auto& stats_path = request.stats;
+  const auto& strategy_dir = request.strategy_images;
 
   LoadedScene loaded = load_scene(common);
   try {  // before any work: an image too large for this machine fails at once
@@ -200,6 +258,11 @@ int cmd_render(const std::vector<std::string>& argv) {
 
   ThreadLimit threads(common.threads);
   PerspectiveCamera camera(loaded.camera, loaded.size.width, loaded.size.height);
+  if (opt.method == Method::Distribution) try {
+      check_distribution_cost(opt, camera.width(), camera.height());
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
   Stats plan_stats;
   try {
     plan_maps(scene, camera, opt, map_modes, plan_stats);
@@ -226,6 +289,7 @@ int cmd_render(const std::vector<std::string>& argv) {
     write_image(output, image);
   }
   if (preview) write_png(*preview, image);
+  if (strategy_dir) write_strategy_images(*strategy_dir, result.strategies);
   result.stats.add_seconds("write", write_timer.seconds());
   result.stats.add_text("output", output);
   report(common, result.stats,

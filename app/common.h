@@ -151,7 +151,8 @@ struct RenderRequest {
   MapModes map_modes;
   std::string output;
   std::optional<std::string> preview, stats;
-  bool footprint_textures = true;  // --texture-filter footprint
+  std::optional<std::string> strategy_images;  // bdpt's --strategy-images folder
+  bool footprint_textures = true;              // --texture-filter footprint
 };
 RenderRequest parse_render(const cli::Args& args);
 

@@ -45,10 +45,16 @@ void parse_partial_flags(const cli::Args& args, RenderOptions& options) {
                     static_cast<int>(std::min<long long>(v[1], kMaxImageSide + 1)),
                     static_cast<int>(std::min<long long>(v[2], kMaxImageSide + 1)),
                     static_cast<int>(std::min<long long>(v[3], kMaxImageSide + 1))};
-    if (options.method == Method::Light)
-      throw UsageError("--crop: light tracing splats anywhere in the frame; use --sample-range");
+    if (options.method == Method::Light || options.method == Method::Bdpt ||
+        options.method == Method::Vcm)
+      throw UsageError("--crop: " + std::string(method_name(options.method)) +
+                       " splats light paths anywhere in the frame; use --sample-range");
+    if (options.method == Method::Mlt)
+      throw UsageError("--crop: mlt's Markov chains roam the whole frame");
   }
   if (auto r = args.get("--sample-range")) {
+    if (options.method == Method::Mlt)
+      throw UsageError("--sample-range: mlt's Markov chains are not split by samples");
     const auto v = numbers("--sample-range", *r, ':', 2);
     if (v[1] <= v[0])
       throw UsageError("--sample-range: B must exceed A (samples A to B-1), got '" + *r + "'");

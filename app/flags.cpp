@@ -20,9 +20,55 @@ std::string num(double v) {
 }
 std::string num(uint64_t v) { return std::to_string(v); }
 
+/// The flags of bdpt, vcm, mlt and distribution (docs/bidirectional.md).
+std::vector<FlagDef> solver_rows() {
+  const RenderOptions r;
+  const DistributionOptions& dist = r.distribution;
+  const MltOptions& mlt = r.mlt;
+  return {
+      {"--strategy-images", "", "DIR",
+       "bdpt: also write every (s, t) strategy's image with and without its MIS weight "
+       "(s<S>-t<T>.exr, s<S>-t<T>-weighted.exr, paths of up to " +
+           std::to_string(r.bdpt.strategy_depth) +
+           " bounces) and a contact sheet (strategies.png) into DIR (created; its parent must "
+           "exist)",
+       ""},
+      {"--vcm-mode", "", "vcm|bpt|ppm|bpm",
+       "vcm: connection and merging, connection only (bdpt), merging at the first diffuse "
+       "vertex (progressive photon mapping) or at every vertex (bidirectional photon mapping)",
+       std::string(vcm_mode_name(r.vcm.mode))},
+      {"--merge-radius", "", "METRES",
+       "vcm: merging radius of the first iteration in metres, 1e-9..1e9",
+       num(100.0 * kVcmRadiusFraction) + "% of the scene's bounding-box diagonal"},
+      {"--large-step-probability", "", "P",
+       "mlt: probability that a mutation redraws the whole path (a large step), in [0, 1]",
+       num(mlt.large_step_probability)},
+      {"--mutation-sigma", "", "S",
+       "mlt: deviation of a small step's Gaussian in primary sample space, in (0, 1)",
+       num(mlt.mutation_sigma)},
+      {"--chains", "", "N",
+       "mlt: Markov chains, 1..16777216 (k, M allowed); at most a sixteenth of the mutations",
+       num(uint64_t(mlt.chains))},
+      {"--bootstrap", "", "N",
+       "mlt: bootstrap samples that estimate the normalisation b and start the chains, "
+       "1..268435456 (k, M allowed)",
+       num(uint64_t(kMltBootstrap)) +
+           ", at most the render's mutations (--spp x pixels; with --time 4 per pixel), at "
+           "least --chains"},
+      {"--branching", "", "N",
+       "distribution: BSDF-sampled child rays at every non-ideal vertex, 1..1024",
+       num(uint64_t(dist.branching))},
+      {"--force", "", "",
+       "distribution: render even when the estimated ray count exceeds " +
+           num(kDistributionForceRays) + " (hours)",
+       ""},
+  };
+}
+
 /// The flags of every subcommand that renders, its outputs, the method and its sampling.
 std::vector<FlagDef> general_flags() {
   const RenderOptions r;
+  const DistributionOptions& dist = r.distribution;
   std::string methods;
   for (const MethodInfo& m : caustic::methods())
     methods +=
@@ -123,13 +169,18 @@ std::vector<FlagDef> general_flags() {
        "eye samples with the last maps until the budget is spent, sppm stops",
        "1 (sppm: 8); with --time, until spent"},
       {"--alpha", "", "A",
-       "pm, pm-direct, sppm: the progressive radius rule's alpha, in (0, 1] (1 keeps the radius)",
+       "pm, pm-direct, sppm, vcm: the progressive radius rule's alpha (r^2 of pass i + 1, vcm: "
+       "of iteration i + 1, is pass i's times (i + A) / (i + 1)), in (0, 1] (1 keeps the radius)",
        "2/3"},
-      {"--max-depth", "", "D",
+      {"--max-depth",
+       "",
+       "D",
        "most scattering events per path, 1.." + max_depth +
            ", or -1: no limit (Russian roulette ends paths; a safety stop at " + max_depth +
            " bounces)",
-       "-1"},
+       "-1",
+       {{"render --method distribution", std::to_string(dist.max_depth),
+         "distribution has no roulette: its rays grow as --branching^depth"}}},
       {"--rr-depth", "", "D", "bounces before Russian roulette starts, 1.." + max_depth,
        std::to_string(r.rr_depth)},
       {"--termination", "", "rr|fractional",
@@ -327,13 +378,24 @@ std::vector<FlagDef> make_table() {
 }  // namespace
 
 std::string FlagDef::default_for(std::string_view command) const {
+  std::string text = default_text;
   for (const DefaultOverride& o : overrides)
-    if (o.command == command) return o.default_text + (o.why.empty() ? "" : ": " + o.why);
-  return default_text;
+    if (o.command == command) text = o.default_text + (o.why.empty() ? "" : ": " + o.why);
+  // A method's own default ("render --method distribution") follows the command's.
+  const std::string method_prefix = std::string(command) + " --method ";
+  for (const DefaultOverride& o : overrides)
+    if (o.command.rfind(method_prefix, 0) == 0)
+      text += "; " + o.command.substr(command.size() + 1) + ": " + o.default_text +
+              (o.why.empty() ? "" : " (" + o.why + ")");
+  return text;
 }
 
 const std::vector<FlagDef>& flag_table() {
-  static const std::vector<FlagDef> table = make_table();
+  static const std::vector<FlagDef> table = [] {
+    std::vector<FlagDef> t = make_table();
+    for (FlagDef& f : solver_rows()) t.push_back(std::move(f));
+    return t;
+  }();
   return table;
 }
 

@@ -11,7 +11,7 @@ namespace {
 
 using std::invalid_argument;
 
-constexpr std::array<MethodInfo, 9> kMethods = {{
+constexpr std::array<MethodInfo, 13> kMethods = {{
     {Method::Raycast, "raycast", "L D E: emission and direct light at the first hit", false, false,
      false, false},
     {Method::Whitted, "whitted", "L [D] S* E: direct light, recursion through ideal specular",
@@ -36,6 +36,22 @@ constexpr std::array<MethodInfo, 9> kMethods = {{
     // its solution is a finite-element approximation with a meshing bias.
     {Method::Radiosity, "radiosity",
      "L [D] S* E with indirect diffuse light from a radiosity solution on the lightmap texels",
+     false, false, false, false},
+    {Method::Bdpt, "bdpt",
+     "L (S|D)* E: bidirectional path tracing, every (s, t) connection weighted by the power "
+     "heuristic, light-path connections to the camera splatted",
+     false, false, true, true},
+    {Method::Vcm, "vcm",
+     "vertex connection and merging: bdpt's connections and progressive photon merging under "
+     "one MIS (--vcm-mode)",
+     false, false, true, false},
+    {Method::Mlt, "mlt",
+     "primary-sample-space Metropolis light transport over bdpt's path sampler (--spp: "
+     "mutations per pixel)",
+     false, false, true, false},
+    {Method::Distribution, "distribution",
+     "L (S|D)* E to a fixed depth: Cook's distribution ray tracing, --branching BSDF rays at "
+     "every non-ideal vertex",
      false, false, false, false},
 }};
 
@@ -102,6 +118,29 @@ GatherSource parse_gather_source(std::string_view name) {
 
 std::string_view gather_source_name(GatherSource s) {
   return s == GatherSource::Lightmap ? "lightmap" : "photons";
+}
+
+VcmMode parse_vcm_mode(std::string_view name) {
+  if (name == "vcm") return VcmMode::Vcm;
+  if (name == "bpt") return VcmMode::Bpt;
+  if (name == "ppm") return VcmMode::Ppm;
+  if (name == "bpm") return VcmMode::Bpm;
+  throw invalid_argument("unknown vcm mode '" + std::string(name) +
+                         "' (expected vcm, bpt, ppm or bpm)");
+}
+
+std::string_view vcm_mode_name(VcmMode m) {
+  switch (m) {
+    case VcmMode::Vcm:
+      return "vcm";
+    case VcmMode::Bpt:
+      return "bpt";
+    case VcmMode::Ppm:
+      return "ppm";
+    case VcmMode::Bpm:
+      return "bpm";
+  }
+  return "?";
 }
 
 uint64_t parse_count(std::string_view text, uint64_t lo, uint64_t hi) {
@@ -223,6 +262,12 @@ void validate_partial_and_loaded_maps(const RenderOptions& o) {
     fail("sppm shoots its own photons every pass: it cannot use loaded maps");
   if (!o.crop.empty() && o.method == Method::Light)
     fail("light tracing splats anywhere in the frame: it cannot render a crop");
+  if (!o.crop.empty() &&
+      (o.method == Method::Bdpt || o.method == Method::Vcm || o.method == Method::Mlt))
+    fail(std::string(method_name(o.method)) +
+         " splats light paths anywhere in the frame: it cannot render a crop");
+  if (o.sample_end > 0 && o.method == Method::Mlt)
+    fail("mlt's Markov chains are not split by samples: it cannot render a sample range");
 }
 
 }  // namespace
@@ -238,6 +283,41 @@ void PhotonMappingOptions::validate() const {
   lightmap.validate();
 }
 
+void BdptOptions::validate() const {
+  if (strategy_depth < 0 || strategy_depth > 8)
+    throw invalid_argument("strategy depth must be in 0..8");
+}
+
+void VcmOptions::validate() const {
+  if (mode != VcmMode::Vcm && mode != VcmMode::Bpt && mode != VcmMode::Ppm && mode != VcmMode::Bpm)
+    throw invalid_argument("unknown vcm mode");
+  if (!(radius >= 0) || !std::isfinite(radius))
+    throw invalid_argument("vcm radius must be finite and >= 0 metres (0 = from the scene)");
+}
+
+void MltOptions::validate() const {
+  if (!(large_step_probability >= 0 && large_step_probability <= 1))
+    throw invalid_argument("large step probability must be in [0, 1]");
+  if (!(mutation_sigma > 0 && mutation_sigma < 1))
+    throw invalid_argument("mutation sigma must be in (0, 1)");
+  if (chains < 1 || chains > (1u << 24)) throw invalid_argument("chains must be in 1..2^24");
+  if (bootstrap > (1u << 28))
+    throw invalid_argument("bootstrap samples must be in 1..2^28 (0: from the render's size)");
+}
+
+uint32_t mlt_bootstrap_samples(const RenderOptions& o, uint64_t pixels) {
+  if (o.mlt.bootstrap > 0) return o.mlt.bootstrap;
+  const uint64_t mutations = o.time_budget > 0 ? 4 * pixels : uint64_t{o.spp} * pixels;
+  return static_cast<uint32_t>(
+      std::max<uint64_t>(std::min<uint64_t>(kMltBootstrap, mutations), o.mlt.chains));
+}
+
+void DistributionOptions::validate() const {
+  if (branching < 1 || branching > 1024) throw invalid_argument("branching must be in 1..1024");
+  if (max_depth < 1 || max_depth > kMaxPathDepth)
+    throw invalid_argument("distribution depth must be in 1.." + std::to_string(kMaxPathDepth));
+}
+
 void RenderOptions::validate() const {
   method_info(method);  // throws for a value outside the enum
   validate_sampling(*this);
@@ -247,6 +327,14 @@ void RenderOptions::validate() const {
   if (uses_photon_maps(method)) pm.validate();
   if (method == Method::Radiosity) radiosity.validate();
   validate_partial_and_loaded_maps(*this);
+  validate_solver_options();
+}
+
+void RenderOptions::validate_solver_options() const {
+  if (method == Method::Bdpt) bdpt.validate();
+  if (method == Method::Vcm) vcm.validate();
+  if (method == Method::Mlt) mlt.validate();
+  if (method == Method::Distribution) distribution.validate();
 }
 
 }  // namespace caustic

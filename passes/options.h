@@ -25,7 +25,21 @@
 
 namespace caustic {
 
-enum class Method { Raycast, Whitted, Path, Light, Pm, PmDirect, Lightmap, Sppm, Radiosity };
+enum class Method {
+  Raycast,
+  Whitted,
+  Path,
+  Light,
+  Pm,
+  PmDirect,
+  Lightmap,
+  Sppm,
+  Radiosity,
+  Bdpt,
+  Vcm,
+  Mlt,
+  Distribution
+};
 
 /// What each method is and what it can use.
 struct MethodInfo {
@@ -144,6 +158,55 @@ struct PhotonMappingOptions {
   void validate() const;  // throws std::invalid_argument naming the field
 };
 
+/// `bdpt` (docs/bidirectional.md). Strategy images: the render also keeps, for every (s, t)
+/// with s + t - 2 <= strategy_depth scattering events, that strategy's contributions with and
+/// without their MIS weights (RenderResult::strategies).
+struct BdptOptions {
+  bool strategy_images = false;
+  int strategy_depth = 4;  // deepest paths shown, 0..8 (0: the emitters seen directly)
+  void validate() const;   // throws std::invalid_argument naming the field
+};
+
+/// vcm's sub-methods (SmallVCM's): vcm = connection and merging; bpt = connection only (bdpt's
+/// estimator); ppm = merging at the first non-specular camera vertex only, without MIS
+/// (progressive photon mapping); bpm = merging at every camera vertex, MIS among the merges.
+enum class VcmMode { Vcm, Bpt, Ppm, Bpm };
+VcmMode parse_vcm_mode(std::string_view name);  // throws std::invalid_argument
+std::string_view vcm_mode_name(VcmMode m);
+
+/// `vcm`: vertex connection and merging (Georgiev et al. 2012). Iteration i (1-based) merges
+/// within r_i, r_i^2 = r_1^2 progressive_radius2_scale(i, RenderOptions::alpha)
+/// (photon/progressive.h, the progressive photon mappers' rule).
+struct VcmOptions {
+  VcmMode mode = VcmMode::Vcm;
+  float radius = 0;       // r_1 in metres; 0 = kVcmRadiusFraction of the scene diagonal
+  void validate() const;  // throws std::invalid_argument naming the field
+};
+inline constexpr float kVcmRadiusFraction = 0.005f;
+
+/// `mlt`: primary-sample-space Metropolis light transport (Kelemen et al. 2002) over bdpt's
+/// path sampler. RenderOptions::spp counts mutations per pixel.
+inline constexpr uint32_t kMltBootstrap = 100000;  // pbrt's bootstrap (mlt_bootstrap_samples)
+struct MltOptions {
+  float large_step_probability = 0.3f;  // in [0, 1]
+  float mutation_sigma = 0.01f;         // small steps: Gaussian of this deviation, in (0, 1)
+  uint32_t chains = 1000;               // independent Markov chains, 1..2^24
+  uint32_t bootstrap = 0;  // bootstrap samples estimating b, 1..2^28; 0: mlt_bootstrap_samples
+  void validate() const;   // throws std::invalid_argument naming the field
+};
+
+/// `distribution`: Cook's distribution ray tracing, `branching` BSDF-sampled children at every
+/// non-ideal vertex, to a fixed depth: RenderOptions::max_depth, or `max_depth` when that says
+/// "no limit" (kMaxPathDepth: the method has none). A render whose estimated ray count exceeds
+/// kDistributionForceRays needs `force`.
+struct DistributionOptions {
+  uint32_t branching = 4;  // 1..1024
+  int max_depth = 4;       // the method's default depth (its cost grows as branching^depth)
+  bool force = false;
+  void validate() const;  // throws std::invalid_argument naming the field
+};
+inline constexpr double kDistributionForceRays = 1e11;  // about 3 hours at 10 M rays/s
+
 /// A pixel window [x0, x1) x [y0, y1) of the frame; an empty one (the default) is the whole
 /// frame.
 struct PixelWindow {
@@ -185,7 +248,20 @@ struct RenderOptions {
   PixelWindow crop;
   uint64_t sample_begin = 0, sample_end = 0;
   bool partial() const { return !crop.empty() || sample_end > 0; }
+  BdptOptions bdpt;
+  VcmOptions vcm;
+  MltOptions mlt;
+  DistributionOptions distribution;
   void validate() const;  // throws std::invalid_argument naming the field
+
+ private:
+  void validate_solver_options() const;  // bdpt, vcm, mlt, distribution
 };
+
+/// The bootstrap mlt runs: MltOptions::bootstrap, or when that is 0 kMltBootstrap, but no more
+/// than the render's mutations (spp x pixels; with a time budget 4 per pixel) and no fewer
+/// than its chains: a bootstrap far larger than the render it normalises costs more than the
+/// render (16 x 16 pixels at 8 mutations per pixel are 2048 mutations).
+uint32_t mlt_bootstrap_samples(const RenderOptions& options, uint64_t pixels);
 
 }  // namespace caustic

@@ -16,6 +16,7 @@
 #include "passes/pm.h"
 #include "passes/radiosity.h"
 #include "passes/sppm.h"
+#include "passes/strategy_images.h"
 #include "photon/progressive.h"
 
 namespace caustic {
@@ -66,11 +67,16 @@ PacketEstimator estimator_for(Method m) {
       return path_li;
     case Method::Radiosity:
       return radiosity_li;
-    case Method::Light:
+    case Method::Distribution:
+      return distribution_li;
+    case Method::Light:  // light tracing, bdpt and vcm splat (Driver::splat_sample)
+    case Method::Bdpt:
+    case Method::Vcm:
+    case Method::Mlt:   // its own loop (render_mlt)
+    case Method::Sppm:  // its own loop (render_sppm)
     case Method::Pm:
     case Method::PmDirect:
     case Method::Lightmap:
-    case Method::Sppm:
       return nullptr;
   }
   return nullptr;
@@ -96,16 +102,47 @@ struct Round {
 class Driver {
  public:
   Driver(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options,
-         const PhotonMapping* pm, const Lightmaps* radiosity = nullptr)
+         const PhotonMapping* pm, const Lightmaps* radiosity = nullptr,
+         BidirectionalPass* bidir = nullptr)
       : scene_(scene),
         camera_(camera),
         options_(options),
-        ctx_{scene, options, pm, radiosity},
+        ctx_{scene, options, pm, radiosity, bidir},
         tiles_(make_tiles(render_window(camera, options))),
         proto_(make_sampler(options.sampler, options.seed, std::max<uint32_t>(options.spp, 1))),
-        samplers_([this] { return proto_->clone(); }) {}
+        samplers_([this] { return proto_->clone(); }),
+        bidir_(bidir) {
+    if (bidir && options.method == Method::Bdpt && options.bdpt.strategy_images)
+      strategies_ = std::make_unique<StrategyImages>(
+          camera.width(), camera.height(), std::min(options.bdpt.strategy_depth, options.max_depth),
+          tiles_.size());
+  }
 
+  /// Samples r.first .. r.first + r.count - 1 of every pixel of the window. A bidirectional
+  /// pass takes them in rounds of at most its max_round() (vcm: one iteration), each prepared
+  /// first (vcm traces the iteration's light paths and builds its merging grid).
   void run_round(Round r, Film& film, Progress& progress) {
+    const uint32_t most = bidir_ ? bidir_->max_round() : UINT32_MAX;
+    for (uint32_t done = 0; done < r.count;) {
+      const uint32_t n = std::min(most, r.count - done);
+      if (bidir_) {
+        RayCounts rays;
+        merge_splats(bidir_->prepare(r.first + done, n, rays), film);
+        add_counts(rays, 0, {});
+      }
+      trace_round({r.first + done, n}, film, progress);
+      done += n;
+    }
+  }
+
+  /// bdpt's strategy images, developed for `spp` samples per pixel (empty unless asked for).
+  std::vector<StrategyImage> strategy_images(uint64_t spp) const {
+    return strategies_ ? strategies_->develop(static_cast<double>(spp))
+                       : std::vector<StrategyImage>{};
+  }
+
+ private:
+  void trace_round(Round r, Film& film, Progress& progress) {
     PacketEstimator li = estimator_for(options_.method);
     const PhotonMapping* pm = ctx_.pm;
     const bool light = !li && !pm;
@@ -183,8 +220,10 @@ class Driver {
               for (int x = t.x0; x < t.x1; ++x)
                 for (uint32_t s = 0; s < r.count; ++s) {
                   sampler.start(static_cast<uint32_t>(x), static_cast<uint32_t>(y), r.first + s);
-                  if (light) {
-                    light_trace(ctx_, camera_, sampler, rays, splats[ti]);
+                  if (light) {  // light tracing, bdpt, vcm
+                    splat_sample(sampler,
+                                 {static_cast<uint32_t>(x), static_cast<uint32_t>(y), r.first + s},
+                                 film, rays, splats[ti], ti, bad);
                     continue;
                   }
                   sampler.seek(dims::kPixel);
@@ -201,7 +240,32 @@ class Driver {
           }
         },
         tbb::simple_partitioner());
-    for (const auto& tile_splats : splats)  // merged in tile order: deterministic
+    merge_splats(splats, film);
+  }
+
+  /// A sample that splats: light tracing's light path, or bdpt's and vcm's camera sample
+  /// (whose light path splats too).
+  void splat_sample(Sampler& sampler, SampleId id, Film& film, RayCounts& rays,
+                    std::vector<Splat>& splats, size_t tile, uint64_t& bad) {
+    if (!bidir_) {
+      light_trace(ctx_, camera_, sampler, rays, splats);
+      return;
+    }
+    sampler.seek(dims::kPixel);
+    const Vec2 j = sampler.next_2d();
+    ++rays.camera;
+    StrategySink* sink = strategies_ ? &strategies_->tile(tile) : nullptr;
+    Color l = bidir_->li(sampler, id, {id.x + j.x, id.y + j.y}, rays, splats, sink);
+    if (!is_finite(l) || min_component(l) < 0) {
+      ++bad;
+      l = Color();
+    }
+    film.add(static_cast<int>(id.x), static_cast<int>(id.y), l);
+  }
+
+  /// The round's splats, merged in tile order: deterministic.
+  void merge_splats(const std::vector<std::vector<Splat>>& splats, Film& film) {
+    for (const auto& tile_splats : splats)
       for (const Splat& s : tile_splats) {
         if (!is_finite(s.value)) {
           ++nonfinite_;
@@ -210,8 +274,10 @@ class Driver {
         film.splat(static_cast<int>(s.pixel % camera_.width()),
                    static_cast<int>(s.pixel / camera_.width()), s.value);
       }
+    if (strategies_) strategies_->merge_splats();
   }
 
+ public:
   /// The maps and cache the next rounds read (progressive pm: a new set per photon pass).
   void set_pm(const PhotonMapping* pm) { ctx_.pm = pm; }
 
@@ -245,7 +311,23 @@ class Driver {
   std::atomic<uint64_t> camera_rays_{0}, bounce_rays_{0}, shadow_rays_{0}, gather_rays_{0},
       skipped_{0}, nonfinite_{0};
   std::atomic<uint64_t> interpolated_{0}, computed_{0};
+  BidirectionalPass* bidir_ = nullptr;
+  std::unique_ptr<StrategyImages> strategies_;
 };
+
+/// Whether a method's film holds splats (pixel = splat sum / light paths), and so its light
+/// path count: samples per pixel x pixels.
+bool splats_light_paths(Method m) {
+  return m == Method::Light || m == Method::Bdpt || m == Method::Vcm;
+}
+
+std::unique_ptr<BidirectionalPass> make_bidirectional(const Scene& scene,
+                                                      const PerspectiveCamera& camera,
+                                                      const RenderOptions& options) {
+  if (options.method == Method::Bdpt) return make_bdpt(scene, camera, options);
+  if (options.method == Method::Vcm) return make_vcm(scene, camera, options);
+  return nullptr;
+}
 
 }  // namespace
 
@@ -301,7 +383,10 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
   options.validate();
   render_window(camera, options);  // a crop outside the frame fails before any work
   Film::check_memory(camera.width(), camera.height(), options.layers);
-  RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}};
+  if (options.method == Method::Mlt) return render_mlt(scene, camera, options);
+  if (options.method == Method::Distribution)
+    check_distribution_cost(options, camera.width(), camera.height());
+  RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}, {}};
   Timer timer;
   std::string label(method_name(options.method));
   if (options.method == Method::Sppm) {
@@ -339,7 +424,8 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
   std::optional<RadiosityLightmaps> rad;
   if (options.method == Method::Radiosity)
     rad = radiosity_lightmaps(scene, options.radiosity, result.stats, options.quiet);
-  Driver driver(scene, camera, options, pm.get(), rad ? &rad->maps : nullptr);
+  std::unique_ptr<BidirectionalPass> bidir = make_bidirectional(scene, camera, options);
+  Driver driver(scene, camera, options, pm.get(), rad ? &rad->maps : nullptr, bidir.get());
   Timer image_timer;
   // Eye samples from sample index `done` on until the budget is spent (per_spp: the expected
   // seconds of one sample per pixel, 0 if unknown: then at least one round runs).
@@ -380,9 +466,10 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
     progress.finish();
     result.samples_per_pixel = count;
   }
-  if (options.method == Method::Light)
+  if (splats_light_paths(options.method))
     result.film.set_splat_scale(static_cast<double>(result.samples_per_pixel) * camera.width() *
                                 camera.height());
+  result.strategies = driver.strategy_images(result.samples_per_pixel);
   double seconds = timer.seconds();
   result.rays = driver.rays();
   Stats& st = result.stats;
@@ -413,6 +500,11 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
          "rays per second");
   st.add("nonfinite_samples", static_cast<double>(driver.nonfinite()), "samples",
          "non-finite samples dropped");
+  if (bidir) bidir->add_stats(st, result.samples_per_pixel);
+  if (options.method == Method::Distribution)
+    st.add("rays_per_pixel",
+           static_cast<double>(result.rays.total()) / (camera.width() * camera.height()), "rays/px",
+           "rays per pixel");
   st.add_seconds("render", seconds);
   return result;
 }

@@ -40,6 +40,10 @@ void need(bool ok, const std::string& name, const std::string& methods, Method m
 
 bool pm_only(Method m) { return m == Method::Pm; }
 bool path_only(Method m) { return m == Method::Path; }
+bool vcm_only(Method m) { return m == Method::Vcm; }
+bool mlt_only(Method m) { return m == Method::Mlt; }
+bool distribution_only(Method m) { return m == Method::Distribution; }
+bool passes_or_vcm(Method m) { return renders_in_passes(m) || m == Method::Vcm; }
 
 bool radiosity_only(Method m) { return m == Method::Radiosity; }
 
@@ -105,7 +109,7 @@ const std::vector<Param>& params() {
        }},
       {"passes", renders_in_passes, kPassMethods,
        [](O& o, S n, S v) { o.passes = static_cast<uint32_t>(parse_count(n, v, 1, 1000000)); }},
-      {"alpha", renders_in_passes, kPassMethods,
+      {"alpha", passes_or_vcm, "pm, pm-direct, sppm and vcm",
        [](O& o, S n, S v) {
          o.alpha = parse_real(n, v, 0, 1);
          if (!(o.alpha > 0))
@@ -126,6 +130,28 @@ const std::vector<Param>& params() {
          LightmapOptions& lm = o.method == Method::Radiosity ? o.radiosity.lightmap : o.pm.lightmap;
          lm.atlas.texels_per_meter = 0;
          lm.atlas.texel_budget = texels;
+       }},
+      // vcm, mlt and distribution (docs/bidirectional.md)
+      {"vcm-mode", vcm_only, "vcm", [](O& o, S, S v) { o.vcm.mode = parse_vcm_mode(v); }},
+      {"merge-radius", vcm_only, "vcm",
+       [](O& o, S n, S v) { o.vcm.radius = static_cast<float>(parse_real(n, v, 1e-9, 1e9)); }},
+      {"large-step-probability", mlt_only, "mlt",
+       [](O& o, S n, S v) {
+         o.mlt.large_step_probability = static_cast<float>(parse_real(n, v, 0, 1));
+       }},
+      {"mutation-sigma", mlt_only, "mlt",
+       [](O& o, S n, S v) {
+         o.mlt.mutation_sigma = static_cast<float>(parse_real(n, v, 1e-6, 1 - 1e-6));
+       }},
+      {"chains", mlt_only, "mlt",
+       [](O& o, S n, S v) { o.mlt.chains = static_cast<uint32_t>(parse_count(n, v, 1, 1 << 24)); }},
+      {"bootstrap", mlt_only, "mlt",
+       [](O& o, S n, S v) {
+         o.mlt.bootstrap = static_cast<uint32_t>(parse_count(n, v, 1, 1 << 28));
+       }},
+      {"branching", distribution_only, "distribution",
+       [](O& o, S n, S v) {
+         o.distribution.branching = static_cast<uint32_t>(parse_count(n, v, 1, 1024));
        }},
   };
   return table;

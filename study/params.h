@@ -11,7 +11,8 @@ namespace caustic::study {
 /// The parameter names, for help texts: photons, caustic-photons, k, gather-rays,
 /// cache-accuracy, irradiance-cache, sampler, termination, fractional-threshold, strategy,
 /// rr-depth, max-depth, passes, alpha, radiosity-solver, hierarchical, radiosity-refine,
-/// lightmap-texels.
+/// lightmap-texels, vcm-mode, merge-radius, large-step-probability, mutation-sigma, chains,
+/// bootstrap, branching.
 const std::vector<std::string>& param_names();
 
 /// Sets `name` to `value` in `options`. Counts take k / M suffixes (10k = 10000). Throws

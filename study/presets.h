@@ -14,7 +14,8 @@ struct PresetInfo {
 };
 
 /// termination, samplers, gather-vs-shoot, light-vs-bsdf, photon-count, irradiance-cache,
-/// progressive, progressive-furnace, radiosity, radiosity-caustics.
+/// progressive, progressive-furnace, radiosity, radiosity-caustics, bidirectional,
+/// bidirectional-small-light, metropolis, distribution-vs-path.
 const std::vector<PresetInfo>& presets();
 
 /// The preset's full configuration; `scenes_dir` is the folder of the shipped scenes.

@@ -253,6 +253,7 @@ StudyReference rendered_reference(const Scene& scene, const PerspectiveCamera& c
   o.method = Method::Path;
   o.sampler = SamplerKind::Independent;
   o.seed = spec.seed + kReferenceSeedOffset;
+  o.max_depth = spec.reference.max_depth;
   o.quiet = true;
   if (spec.budget_kind == BudgetKind::Seconds)
     o.time_budget = reference_amount(spec);

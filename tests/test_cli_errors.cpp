@@ -158,7 +158,7 @@ TEST_F(CliTest, ZeroSamplesPerPixel) {
 }
 
 // Progressive photon mapping's flags: --passes 1..1000000, --alpha in (0, 1], both for the
-// methods that render in passes only.
+// methods that render in passes only (--alpha for vcm's merging radius too).
 TEST_F(CliTest, ProgressiveFlags) {
   for (const char* m : {"pm", "sppm"}) {
     expect_usage_error(render(kGoodScene, {"--method", m, "--passes", "0"}), {"--passes"});
@@ -172,7 +172,7 @@ TEST_F(CliTest, ProgressiveFlags) {
   expect_usage_error(render(kGoodScene, {"--method", "path", "--passes", "4"}),
                      {"--passes", "pm, pm-direct and sppm"});
   expect_usage_error(render(kGoodScene, {"--method", "lightmap", "--alpha", "0.5"}),
-                     {"--alpha", "pm, pm-direct and sppm"});
+                     {"--alpha", "pm, pm-direct, sppm and vcm"});
   expect_usage_error(render(kGoodScene, {"--method", "sppm", "--aov", "caustic"}), {"--aov"});
 }
 

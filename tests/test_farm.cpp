@@ -82,6 +82,44 @@ TEST(Farm, PathPartsMergeToTheWholeRender) {
   EXPECT_LE(ranges, 64);
 }
 
+// bdpt and vcm split by sample ranges (their light paths splat anywhere: no crops; vcm's
+// iterations keep their radii, taken from the sample index), distribution by both: the merged
+// images equal the whole ones (measured: 0 ulps for all four).
+TEST(Farm, BidirectionalAndDistributionPartsMergeToTheWholeRender) {
+  for (const char* m : {"bdpt", "vcm", "distribution"}) {
+    SCOPED_TRACE(m);
+    const std::vector<std::string> base = {"render",   "scenes/glossy/glossy.gltf",
+                                           "--method", m,
+                                           "--width",  "40",
+                                           "--height", "30",
+                                           "--spp",    "8",
+                                           "--seed",   "3",
+                                           "-q"};
+    if (std::string(m) == "distribution") {
+      const auto [crops, ranges] = split_and_merge(with(base, {"--max-depth", "2"}));
+      EXPECT_EQ(crops, 0);
+      EXPECT_LE(ranges, 1);
+      continue;
+    }
+    TempDir tmp("caustic-farm");
+    const auto dir = tmp.path();
+    auto ok = [&](const std::vector<std::string>& args) {
+      auto r = run_caustic(args, dir);
+      EXPECT_EQ(r.status, 0) << r.err;
+    };
+    ok(with(base, {"-o", (dir / "whole.exr").string()}));
+    std::vector<std::string> ranges = {"merge"};
+    for (size_t i = 0; i < 4; ++i) {
+      ranges.push_back((dir / ("s" + std::to_string(i) + ".exr")).string());
+      ok(with(base, {"--sample-range", kRanges[i], "-o", ranges.back()}));
+    }
+    ok(with(ranges, {"-o", (dir / "ranges.exr").string()}));
+    EXPECT_LE(max_ulps(read_image((dir / "whole.exr").string()),
+                       read_image((dir / "ranges.exr").string())),
+              1);
+  }
+}
+
 TEST(Farm, PmWithLoadedMapsEqualsTheShootingRenderAndMerges) {
   TempDir tmp("caustic-farm");
   const auto dir = tmp.path();
@@ -130,6 +168,13 @@ TEST(Farm, BadPartsAndMapFilesAreRefused) {
   expect_refused(with(base, {"--sample-range", "5:5", "-o", out}), "--sample-range", dir, out);
   expect_refused(with(base, {"--sample-range", "6:2", "-o", out}), "--sample-range", dir, out);
   expect_refused(with(base, {"--sample-range", "0:9", "-o", out}), "--sample-range", dir, out);
+  for (const char* m : {"bdpt", "vcm", "mlt"}) {  // light paths or chains roam the whole frame
+    std::vector<std::string> other = base;
+    other[2] = m;  // --method
+    expect_refused(with(other, {"--crop", "0,0,8,8", "-o", out}), "--crop", dir, out);
+    if (std::string(m) == "mlt")
+      expect_refused(with(other, {"--sample-range", "0:4", "-o", out}), "--sample-range", dir, out);
+  }
 
   auto part = [&](const std::string& name, const std::vector<std::string>& more) {
     const std::string p = (dir / name).string();

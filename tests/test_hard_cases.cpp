@@ -15,7 +15,8 @@
 //   "invariant": each method's image mean equals its own on the reference scene;
 //   "agree":     the methods that solve the whole equation agree with path.
 // Comparisons of unbiased image means use the variance layer (per-pixel variance of the mean)
-// for path and independent repeats for the light tracer, whose splats have no per-pixel count;
+// for path and independent repeats for the light tracer and bdpt, whose splats have no
+// per-pixel count; `exclude` removes methods from a case's claim, "exact" included;
 // biased methods are compared within a stated relative bound.
 #include <gtest/gtest.h>
 
@@ -120,13 +121,14 @@ class HardCases : public ::testing::TestWithParam<std::string> {
   }
 
   /// Image mean of `method` on `scene` with its standard error: from the variance layer, or,
-  /// for the light tracer (no per-pixel counts), from 8 independent repeats.
+  /// for the light tracer (no per-pixel counts) and bdpt (whose variance layer holds its camera
+  /// side only, not its light paths' splats), from 8 independent repeats.
   std::optional<Mean> measure(const std::string& scene, const std::string& method, int spp) {
-    const int repeats = method == "light" ? 8 : 1;
+    const int repeats = method == "light" || method == "bdpt" ? 8 : 1;
     std::vector<double> means;
     Mean total;
     for (int r = 0; r < repeats; ++r) {
-      RunOut run = render(scene, method, spp / repeats, 11 + r);
+      RunOut run = render(scene, method, std::max(spp / repeats, 1), 11 + r);
       EXPECT_EQ(run.result.status, 0) << scene << " " << method << ": " << run.result.err;
       EXPECT_LT(run.seconds, kTimeBound) << scene << " " << method;
       if (!run.image) return std::nullopt;
@@ -207,7 +209,7 @@ TEST_P(HardCases, EveryMethodSatisfiesTheCase) {
       EXPECT_FALSE(fs::exists(tmp_.path() / "out.exr"));
       continue;
     }
-    if (kind == "exact" && claims_exact(method)) {
+    if (kind == "exact" && claims(method) && claims_exact(method)) {
       const double value = c.expect["value"].get<double>();
       // The case's tolerance; the samples give a standard error of a third of it (a path's
       // relative spread is about 1 here: 1/(1-a) bounces, each of them a term).
