@@ -32,6 +32,28 @@ fs::path folder_of(const std::string& path) {
   return parent.empty() ? fs::path(".") : parent;
 }
 
+/// The value of `flag`, a number strictly between 0 and 1, or `fallback` when it is absent.
+double open_unit_flag(const cli::Args& args, const std::string& flag, double fallback) {
+  const auto t = args.get(flag);
+  if (!t) return fallback;
+  char* end = nullptr;
+  const double v = std::strtod(t->c_str(), &end);
+  if (t->empty() || *end != 0 || !(v > 0) || !(v < 1))
+    throw UsageError(flag + ": expected a number in (0, 1), got '" + *t + "'");
+  return v;
+}
+
+/// Whether `flag`, one of the words `first` and `second`, is the word `yes`; `fallback` when it
+/// is absent.
+bool two_word_flag(const cli::Args& args, const std::string& flag, const std::string& first,
+                   const std::string& second, const std::string& yes, bool fallback) {
+  const auto v = args.get(flag);
+  if (!v) return fallback;
+  if (*v != first && *v != second)
+    throw UsageError(flag + ": expected " + first + " or " + second + ", got '" + *v + "'");
+  return *v == yes;
+}
+
 }  // namespace
 
 void check_writable_destination(const std::string& flag, const std::string& path,
@@ -208,33 +230,14 @@ RadiosityOptions parse_radiosity_options(const cli::Args& args) {
       parse_choice("--radiosity-solver",
                    args.text("--radiosity-solver", std::string(radiosity::solver_name(o.solver))),
                    radiosity::parse_solver);
-  if (auto t = args.get("--radiosity-tolerance")) {
-    char* end = nullptr;
-    const double v = std::strtod(t->c_str(), &end);
-    if (t->empty() || *end != 0 || !(v > 0) || !(v < 1))
-      throw UsageError("--radiosity-tolerance: expected a number in (0, 1), got '" + *t + "'");
-    o.tolerance = v;
-  }
+  o.tolerance = open_unit_flag(args, "--radiosity-tolerance", o.tolerance);
   o.max_iterations = static_cast<uint32_t>(
       count_flag(args, "--radiosity-iterations", o.max_iterations, 1, 1000000));
   o.time_budget = args.real("--radiosity-time", 0, 1e-3, 1e7);
-  if (auto h = args.get("--hierarchical")) {
-    if (*h != "on" && *h != "off")
-      throw UsageError("--hierarchical: expected on or off, got '" + *h + "'");
-    o.hierarchical = *h == "on";
-  }
-  if (auto r = args.get("--radiosity-refine")) {
-    char* end = nullptr;
-    const double v = std::strtod(r->c_str(), &end);
-    if (r->empty() || *end != 0 || !(v > 0) || !(v < 1))
-      throw UsageError("--radiosity-refine: expected a number in (0, 1), got '" + *r + "'");
-    o.refine = v;
-  }
-  if (auto d = args.get("--radiosity-direct")) {
-    if (*d != "trace" && *d != "lightmap")
-      throw UsageError("--radiosity-direct: expected trace or lightmap, got '" + *d + "'");
-    o.direct_from_lightmap = *d == "lightmap";
-  }
+  o.hierarchical = two_word_flag(args, "--hierarchical", "on", "off", "on", o.hierarchical);
+  o.refine = open_unit_flag(args, "--radiosity-refine", o.refine);
+  o.direct_from_lightmap = two_word_flag(args, "--radiosity-direct", "trace", "lightmap",
+                                         "lightmap", o.direct_from_lightmap);
   if (args.has("--lightmap-filter"))
     throw UsageError("--lightmap-filter: radiosity lightmaps are not noisy and are never filtered");
   o.lightmap = parse_lightmap_options(args, 0, o.lightmap.atlas.texel_budget);
