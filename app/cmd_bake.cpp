@@ -83,6 +83,108 @@ void write_lightmap_files(const Lightmaps& maps, const SceneData& scene, const f
   }
 }
 
+/// What bake is asked for: its flags, read and checked in the order they always were.
+struct BakeRequest {
+  CommonOptions common;
+  bool radiosity = false;  // --solver radiosity (else photons)
+  ShootOptions shoot;
+  LightmapOptions lightmap;
+  RadiosityOptions radiosity_options;
+  BakeMode mode = BakeMode::Lightmap;
+  std::string output;
+  std::optional<std::string> stats_path;
+};
+
+/// The shooting options of --solver photons: the global photons only, with their hits recorded.
+ShootOptions parse_bake_shoot(const cli::Args& args, const CommonOptions& common) {
+  ShootOptions shoot;
+  shoot.global_photons = count_flag(args, "--photons", kBakeDefaultPhotons, 0, kMaxPhotons);
+  if (shoot.global_photons == 0) throw UsageError("--photons: bake needs at least 1 photon");
+  shoot.max_depth = max_depth_flag(args);
+  shoot.sampler = common.sampler;
+  shoot.seed = common.seed;
+  shoot.quiet = common.quiet;
+  shoot.record_hits = true;
+  return shoot;
+}
+
+BakeRequest parse_bake_request(const cli::Args& args) {
+  BakeRequest r;
+  r.common = parse_common(args);
+  r.radiosity = parse_lightmap_solver(args) == LightmapSolver::Radiosity;
+  reject_radiosity_flags(args, r.radiosity, "--solver radiosity");
+  if (r.radiosity)
+    for (const char* f : {"--photons", "--max-depth", "--sampler"})
+      if (args.has(f)) throw UsageError(std::string(f) + " applies to --solver photons only");
+  r.shoot = parse_bake_shoot(args, r.common);
+  r.lightmap = r.radiosity ? LightmapOptions()
+                           : parse_lightmap_options(args, default_render_lightmap().filter_radius);
+  r.radiosity_options = r.radiosity ? parse_radiosity_options(args) : RadiosityOptions();
+  r.mode = parse_choice("--bake-mode", args.text("--bake-mode", "lightmap"), parse_bake_mode);
+  r.output = args.text("--output", "baked.gltf");
+  check_writable_destination("--output", r.output, ".gltf");
+  r.stats_path = args.get("--stats");
+  if (r.stats_path) check_writable_destination("--stats", *r.stats_path, ".json");
+  return r;
+}
+
+/// The filled lightmaps, and the global photons emitted and stored for them (0 for radiosity).
+struct FilledLightmaps {
+  Lightmaps maps;
+  uint64_t emitted = 0;
+  size_t stored = 0;
+};
+
+FilledLightmaps fill_lightmaps(const Scene& scene, const BakeRequest& r, Stats& stats) {
+  if (r.radiosity)
+    return {radiosity_lightmaps(scene, r.radiosity_options, stats, r.common.quiet).maps, 0, 0};
+  Lightmaps maps = prepare_lightmaps(scene.data(), r.lightmap, stats, r.shoot.quiet);  // areas
+  ShootResult shot = shoot_photons(scene, r.shoot);
+  if (!shot.global.note.empty() && !r.common.quiet)
+    std::fprintf(stderr, "caustic: note: %s\n", shot.global.note.c_str());
+  stats.add_seconds("photons: global", shot.global.seconds);
+  bake_lightmaps(maps, shot.global, stats);
+  return {std::move(maps), shot.global.emitted, shot.global.photons.size()};
+}
+
+/// The metadata of every lightmap EXR: the run's, the method and what filled the lightmaps.
+Image::Metadata bake_metadata(const std::vector<std::string>& argv, const BakeRequest& r,
+                              uint64_t emitted) {
+  Image::Metadata meta = output_metadata("bake", argv, r.common);
+  meta.push_back({"caustic:method", "bake"});
+  if (r.radiosity)
+    meta.push_back({"caustic:lightmap-solver", "radiosity"});
+  else
+    meta.push_back({"caustic:photons", std::to_string(emitted) + " emitted"});
+  return meta;
+}
+
+void add_bake_stats(Stats& stats, const BakeRequest& r, uint64_t emitted) {
+  stats.add_text("scene", r.common.scene);
+  stats.add_text("traversal", std::string(traversal_name(r.common.traversal)));
+  stats.add_text("output", r.output);
+  stats.add_text("lightmaps.solver", r.radiosity ? "radiosity" : "photons", "lightmaps: solver");
+  stats.add_text("bake_mode", bake_mode_name(r.mode));
+  if (!r.radiosity)
+    stats.add("photons.global.emitted", static_cast<double>(emitted), "photons", "photons emitted");
+}
+
+/// The one-line summary bake prints: mode, solver, photons stored, lightmaps, texels, seconds.
+std::string summary_line(const BakeRequest& r, size_t lightmap_count, size_t stored,
+                         uint64_t texels, double seconds) {
+  char line[256];
+  if (r.radiosity)
+    std::snprintf(line, sizeof line, "bake (%s, radiosity), %zu lightmaps, %s texels, %.3g s",
+                  bake_mode_name(r.mode), lightmap_count,
+                  si_rate(static_cast<double>(texels), "").c_str(), seconds);
+  else
+    std::snprintf(line, sizeof line,
+                  "bake (%s), %s photons stored, %zu lightmaps, %s texels, %.3g s",
+                  bake_mode_name(r.mode), si_rate(static_cast<double>(stored), "").c_str(),
+                  lightmap_count, si_rate(static_cast<double>(texels), "").c_str(), seconds);
+  return line;
+}
+
 }  // namespace
 
 std::vector<std::string_view> bake_flag_names() {
@@ -107,37 +209,15 @@ int cmd_bake(const std::vector<std::string>& argv) {
                stdout);
     return 0;
   }
-  const CommonOptions common = parse_common(args);
-  const bool radiosity = parse_lightmap_solver(args) == LightmapSolver::Radiosity;
-  reject_radiosity_flags(args, radiosity, "--solver radiosity");
-  if (radiosity)
-    for (const char* f : {"--photons", "--max-depth", "--sampler"})
-      if (args.has(f)) throw UsageError(std::string(f) + " applies to --solver photons only");
-  ShootOptions shoot;
-  shoot.global_photons = count_flag(args, "--photons", kBakeDefaultPhotons, 0, kMaxPhotons);
-  if (shoot.global_photons == 0) throw UsageError("--photons: bake needs at least 1 photon");
-  shoot.max_depth = max_depth_flag(args);
-  shoot.sampler = common.sampler;
-  shoot.seed = common.seed;
-  shoot.quiet = common.quiet;
-  shoot.record_hits = true;
-  const LightmapOptions lo =
-      radiosity ? LightmapOptions()
-                : parse_lightmap_options(args, default_render_lightmap().filter_radius);
-  const RadiosityOptions ro = radiosity ? parse_radiosity_options(args) : RadiosityOptions();
-  const BakeMode mode =
-      parse_choice("--bake-mode", args.text("--bake-mode", "lightmap"), parse_bake_mode);
-  const std::string output = args.text("--output", "baked.gltf");
-  check_writable_destination("--output", output, ".gltf");
-  auto stats_path = args.get("--stats");
-  if (stats_path) check_writable_destination("--stats", *stats_path, ".json");
+  const BakeRequest req = parse_bake_request(args);
+  const CommonOptions& common = req.common;
 
   Stats stats;
   LoadedScene loaded = load_scene(common);
   const Scene& scene = *loaded.scene;
   const std::string& scene_path = common.scene;
   stats.add_seconds("load", loaded.seconds);
-  if (radiosity) require_diffuse_surface(scene, scene_path);
+  if (req.radiosity) require_diffuse_surface(scene, scene_path);
   if (scene.lights().empty())
     std::fprintf(stderr,
                  "caustic: warning: %s: the scene has no light of non-zero power; the lightmaps "
@@ -145,56 +225,24 @@ int cmd_bake(const std::vector<std::string>& argv) {
                  scene_path.c_str());
   ThreadLimit threads(common.threads);
 
-  std::optional<Lightmaps> filled;
-  uint64_t emitted = 0, stored = 0;
-  if (radiosity) {
-    filled = radiosity_lightmaps(scene, ro, stats, common.quiet).maps;
-  } else {
-    filled = prepare_lightmaps(scene.data(), lo, stats, shoot.quiet);  // texel areas first
-    ShootResult shot = shoot_photons(scene, shoot);
-    if (!shot.global.note.empty() && !common.quiet)
-      std::fprintf(stderr, "caustic: note: %s\n", shot.global.note.c_str());
-    stats.add_seconds("photons: global", shot.global.seconds);
-    bake_lightmaps(*filled, shot.global, stats);
-    emitted = shot.global.emitted;
-    stored = shot.global.photons.size();
-  }
-  const Lightmaps& maps = *filled;
+  const FilledLightmaps filled = fill_lightmaps(scene, req, stats);
+  const Lightmaps& maps = filled.maps;
 
   Timer write_timer;
-  BakeOutput out = bake_output(maps, mode);
+  BakeOutput out = bake_output(maps, req.mode);
   out.generator = version_string();
-  Image::Metadata meta = output_metadata("bake", argv, common);
-  meta.push_back({"caustic:method", "bake"});
-  if (radiosity)
-    meta.push_back({"caustic:lightmap-solver", "radiosity"});
-  else
-    meta.push_back({"caustic:photons", std::to_string(emitted) + " emitted"});
-  write_lightmap_files(maps, scene.data(), fs::path(output).parent_path(), meta, out);
+  write_lightmap_files(maps, scene.data(), fs::path(req.output).parent_path(),
+                       bake_metadata(argv, req, filled.emitted), out);
   const size_t lightmap_count =
       static_cast<size_t>(std::count_if(out.meshes.begin(), out.meshes.end(),
                                         [](const BakedLightmap& lm) { return !lm.png.empty(); }));
-  write_baked_gltf(scene_path, scene.data(), out, output);
+  write_baked_gltf(scene_path, scene.data(), out, req.output);
   stats.add_seconds("write", write_timer.seconds());
-  stats.add_text("scene", scene_path);
-  stats.add_text("traversal", std::string(traversal_name(common.traversal)));
-  stats.add_text("output", output);
-  stats.add_text("lightmaps.solver", radiosity ? "radiosity" : "photons", "lightmaps: solver");
-  stats.add_text("bake_mode", bake_mode_name(mode));
-  if (!radiosity)
-    stats.add("photons.global.emitted", static_cast<double>(emitted), "photons", "photons emitted");
-  char line[256];
-  if (radiosity)
-    std::snprintf(line, sizeof line, "bake (%s, radiosity), %zu lightmaps, %s texels, %.3g s",
-                  bake_mode_name(mode), lightmap_count,
-                  si_rate(static_cast<double>(maps.texels()), "").c_str(), stats.total_seconds());
-  else
-    std::snprintf(
-        line, sizeof line, "bake (%s), %s photons stored, %zu lightmaps, %s texels, %.3g s",
-        bake_mode_name(mode), si_rate(static_cast<double>(stored), "").c_str(), lightmap_count,
-        si_rate(static_cast<double>(maps.texels()), "").c_str(), stats.total_seconds());
-  report(common, stats, {line, "wrote " + output + " and its lightmaps beside it"});
-  if (stats_path) stats.write_json(*stats_path);
+  add_bake_stats(stats, req, filled.emitted);
+  const std::string line =
+      summary_line(req, lightmap_count, filled.stored, maps.texels(), stats.total_seconds());
+  report(common, stats, {line, "wrote " + req.output + " and its lightmaps beside it"});
+  if (req.stats_path) stats.write_json(*req.stats_path);
   return 0;
 }
 
