@@ -152,6 +152,158 @@ nlohmann::json lightmaps_json(const Lightmaps& lightmaps, const Output& out, con
            "valid"}};
 }
 
+/// What maps is asked for: its flags, read and checked in the order they always were.
+struct MapsRequest {
+  std::optional<std::string> save;  // --save FILE.cmap
+  fs::path out_dir;                 // --out DIR (empty with --save alone)
+  CommonOptions common;
+  ShootOptions shoot;
+  EstimateOptions est;  // its max_radius is the scene's default unless --max-radius
+  size_t caustic_k = 0;
+  double max_radius = 0;  // --max-radius in m (0: the scene's default)
+  ViewOptions view;
+  bool use_radiosity = false;  // --solver radiosity
+  LightmapOptions lightmap_opts;
+  RadiosityOptions radiosity_opts;
+  std::string filter;  // --filter as written, for maps.json
+};
+
+MapsRequest parse_maps_request(const cli::Args& args) {
+  MapsRequest r;
+  r.save = args.get("--save");
+  if (!args.has("--out") && !r.save) throw UsageError("--out DIR (or --save FILE) is required");
+  r.out_dir = args.text("--out", "");
+  if (!r.out_dir.empty()) check_output_folder("--out", r.out_dir.string());
+  if (r.save) check_writable_destination("--save", *r.save, ".cmap");
+  r.common = parse_common(args);
+  r.shoot = parse_shoot_options(args, r.common);
+  const PhotonMappingOptions pm;
+  r.est.k = count_flag(args, "--k", pm.k, 1, 100000);
+  r.filter = args.text("--filter", "cone");
+  r.est.filter = parse_choice("--filter", r.filter, parse_filter);
+  r.caustic_k = count_flag(args, "--caustic-k", pm.caustic_k, 1, 100000);
+  r.max_radius = args.real("--max-radius", 0, 1e-9, 1e9);
+  r.view.spp = static_cast<int>(count_flag(args, "--spp", 4, 1, 10000000));
+  r.view.seed = r.shoot.seed;
+  r.use_radiosity = parse_lightmap_solver(args) == LightmapSolver::Radiosity;
+  reject_radiosity_flags(args, r.use_radiosity, "--solver radiosity");
+  r.lightmap_opts = parse_lightmap_options(args, 0);
+  r.radiosity_opts = r.use_radiosity ? parse_radiosity_options(args) : RadiosityOptions();
+  if (r.use_radiosity) r.shoot.record_hits = false;  // the lightmaps come from radiosity
+  if (r.use_radiosity && r.out_dir.empty())
+    throw UsageError("--solver radiosity: its lightmaps go to --out DIR, which is missing");
+  return r;
+}
+
+/// The lightmaps before the photons are shot: solved by radiosity (with its report), or their
+/// texel areas ready for baking; and the seconds their atlas took.
+struct LightmapPhase {
+  Lightmaps maps;
+  std::optional<radiosity::RadiosityReport> report;  // --solver radiosity only
+  double atlas_seconds = 0;
+};
+
+LightmapPhase lightmap_phase(const Scene& scene, const MapsRequest& r, Stats& stats) {
+  Timer atlas_timer;
+  if (r.use_radiosity) {
+    RadiosityLightmaps solved = radiosity_lightmaps(scene, r.radiosity_opts, stats, r.common.quiet);
+    const double atlas_seconds = stats.seconds("lightmaps: atlas and texel areas");
+    return {std::move(solved.maps), std::move(solved.report), atlas_seconds};
+  }
+  Lightmaps maps = prepare_lightmaps(scene.data(), r.lightmap_opts, stats, r.common.quiet);
+  return {std::move(maps), std::nullopt, atlas_timer.seconds()};
+}
+
+/// Writes the shot photons to `path` (docs/farm.md) and says so on stderr.
+void save_map_file(const std::string& path, const Scene& scene, const ShootOptions& shoot,
+                   const ShootResult& shot) {
+  MapFile file;
+  file.scene = scene_digest(scene.data(), false);
+  file.shoot = shoot;
+  file.global = shot.global;
+  file.caustic = shot.caustic;
+  file.shadow = shot.shadow;
+  const uint64_t sum = write_map_file(path, file);
+  std::fprintf(stderr,
+               "maps: wrote %s (global %zu, caustic %zu, shadow %zu photons; checksum %s)\n",
+               path.c_str(), shot.global.photons.size(), shot.caustic.photons.size(),
+               shot.shadow.photons.size(), hex64(sum).c_str());
+}
+
+void print_notes(const ShootResult& shot, bool quiet) {
+  for (const PhotonSet* s : {&shot.global, &shot.caustic, &shot.shadow})
+    if (!s->note.empty() && !quiet) std::fprintf(stderr, "caustic: note: %s\n", s->note.c_str());
+}
+
+/// A photon map and the seconds its k-d tree took.
+struct TimedMap {
+  PhotonMap map;
+  double seconds = 0;
+};
+
+/// The map of a photon set, which gives it its photons.
+TimedMap build_map(std::vector<Photon>&& photons) {
+  Timer t;
+  PhotonMap map(std::move(photons));
+  const double seconds = t.seconds();
+  return {std::move(map), seconds};
+}
+
+struct BuiltMaps {
+  TimedMap global, caustic, shadow;
+};
+
+/// The global, caustic and shadow maps, built in that order; `shot` keeps its counts and notes.
+BuiltMaps build_maps(ShootResult& shot) {
+  TimedMap global = build_map(std::move(shot.global.photons));
+  TimedMap caustic = build_map(std::move(shot.caustic.photons));
+  TimedMap shadow = build_map(std::move(shot.shadow.photons));
+  return {std::move(global), std::move(caustic), std::move(shadow)};
+}
+
+/// The pictures of every map seen from the camera, and the maps' PLY point clouds.
+void write_views(const Scene& scene, const PerspectiveCamera& camera, const BuiltMaps& maps,
+                 const MapsRequest& r, const EstimateOptions& est, const Output& out) {
+  const PhotonMappingOptions pm;
+  ViewOptions view = r.view;
+  view.estimate = est;
+  out.image("global", view_radiance(scene, camera, maps.global.map, view), false);
+  view.estimate.k = r.caustic_k;
+  out.image("caustic", view_radiance(scene, camera, maps.caustic.map, view), false);
+  for (int b = 1; b <= 4; ++b) {
+    PhotonMap part = caustic_by_bounces(maps.caustic.map, b);
+    out.image(b < 4 ? "caustic-" + std::to_string(b) + "-specular" : "caustic-4plus-specular",
+              view_radiance(scene, camera, part, view), false);
+  }
+  out.image("photons-global", view_photon_splats(scene, camera, maps.global.map), true);
+  out.image("photons-caustic", view_photon_splats(scene, camera, maps.caustic.map), true);
+  out.image("photons-shadow", view_photon_splats(scene, camera, maps.shadow.map), true);
+  EstimateOptions shadow_est = est;
+  shadow_est.k = pm.shadow_k;  // the shadow photons the renderer's vote consults
+  out.image("shadow", view_shadow(scene, camera, maps.shadow.map, shadow_est), false);
+  write_ply((out.dir / "global.ply").string(), maps.global.map);
+  write_ply((out.dir / "caustic.ply").string(), maps.caustic.map);
+  write_ply((out.dir / "shadow.ply").string(), maps.shadow.map);
+}
+
+/// maps.json's scene, estimate and maps entries.
+nlohmann::json maps_json(const MapsRequest& r, const EstimateOptions& est, const ShootResult& shot,
+                         const BuiltMaps& maps) {
+  const PhotonMappingOptions pm;
+  nlohmann::json j;
+  j["scene"] = r.common.scene;
+  j["bytes_per_photon_record"] = sizeof(Photon);
+  j["estimate"] = {{"k", est.k},
+                   {"caustic_k", r.caustic_k},
+                   {"shadow_k", pm.shadow_k},
+                   {"max_radius_m", est.max_radius},
+                   {"filter", r.filter}};
+  j["maps"] = {{"global", map_json(shot.global, maps.global.map, maps.global.seconds)},
+               {"caustic", map_json(shot.caustic, maps.caustic.map, maps.caustic.seconds)},
+               {"shadow", map_json(shot.shadow, maps.shadow.map, maps.shadow.seconds)}};
+  return j;
+}
+
 }  // namespace
 
 std::vector<std::string_view> maps_flag_names() {
@@ -180,130 +332,54 @@ int cmd_maps(const std::vector<std::string>& argv) {
         stdout);
     return 0;
   }
-  const auto save = args.get("--save");
-  if (!args.has("--out") && !save) throw UsageError("--out DIR (or --save FILE) is required");
-  const fs::path out_dir = args.text("--out", "");
-  if (!out_dir.empty()) check_output_folder("--out", out_dir.string());
-  if (save) check_writable_destination("--save", *save, ".cmap");
-  const CommonOptions common = parse_common(args);
-  ShootOptions shoot = parse_shoot_options(args, common);
-  const PhotonMappingOptions pm;
-  EstimateOptions est;
-  est.k = count_flag(args, "--k", pm.k, 1, 100000);
-  est.filter = parse_choice("--filter", args.text("--filter", "cone"), parse_filter);
-  const size_t caustic_k = count_flag(args, "--caustic-k", pm.caustic_k, 1, 100000);
-  const double max_radius_flag = args.real("--max-radius", 0, 1e-9, 1e9);
-  ViewOptions view;
-  view.spp = static_cast<int>(count_flag(args, "--spp", 4, 1, 10000000));
-  view.seed = shoot.seed;
-  const bool use_radiosity = parse_lightmap_solver(args) == LightmapSolver::Radiosity;
-  reject_radiosity_flags(args, use_radiosity, "--solver radiosity");
-  const LightmapOptions lightmap_opts = parse_lightmap_options(args, 0);
-  const RadiosityOptions radiosity_opts =
-      use_radiosity ? parse_radiosity_options(args) : RadiosityOptions();
-  if (use_radiosity) shoot.record_hits = false;  // the lightmaps come from radiosity
-  if (use_radiosity && out_dir.empty())
-    throw UsageError("--solver radiosity: its lightmaps go to --out DIR, which is missing");
+  const MapsRequest req = parse_maps_request(args);
+  const CommonOptions& common = req.common;
 
   LoadedScene loaded = load_scene(common);
   const Scene& scene = *loaded.scene;
-  if (use_radiosity) require_diffuse_surface(scene, common.scene);
-  est.max_radius = max_radius_flag > 0 ? static_cast<float>(max_radius_flag)
-                                       : default_search_radius(scene.bounds());
+  if (req.use_radiosity) require_diffuse_surface(scene, common.scene);
+  EstimateOptions est = req.est;
+  est.max_radius = req.max_radius > 0 ? static_cast<float>(req.max_radius)
+                                      : default_search_radius(scene.bounds());
   ThreadLimit threads(common.threads);
 
   // Lightmaps (docs/lightmaps.md): texel areas before tracing, baked from the global map.
   Stats stats;
-  Timer atlas_timer;
-  std::optional<RadiosityLightmaps> solved;
-  if (use_radiosity) solved = radiosity_lightmaps(scene, radiosity_opts, stats, common.quiet);
-  Lightmaps lightmaps = use_radiosity
-                            ? std::move(solved->maps)
-                            : prepare_lightmaps(scene.data(), lightmap_opts, stats, common.quiet);
-  const double atlas_seconds =
-      use_radiosity ? stats.seconds("lightmaps: atlas and texel areas") : atlas_timer.seconds();
-  ShootResult shot = shoot_photons(scene, shoot);
-  if (save) {  // before the maps take the photons (docs/farm.md)
-    MapFile file;
-    file.scene = scene_digest(scene.data(), false);
-    file.shoot = shoot;
-    file.global = shot.global;
-    file.caustic = shot.caustic;
-    file.shadow = shot.shadow;
-    const uint64_t sum = write_map_file(*save, file);
-    std::fprintf(stderr,
-                 "maps: wrote %s (global %zu, caustic %zu, shadow %zu photons; checksum %s)\n",
-                 save->c_str(), shot.global.photons.size(), shot.caustic.photons.size(),
-                 shot.shadow.photons.size(), hex64(sum).c_str());
-    if (out_dir.empty()) return 0;
+  LightmapPhase lm = lightmap_phase(scene, req, stats);
+  ShootResult shot = shoot_photons(scene, req.shoot);
+  if (req.save) {  // before the maps take the photons (docs/farm.md)
+    save_map_file(*req.save, scene, req.shoot, shot);
+    if (req.out_dir.empty()) return 0;
   }
   const BakeStats baked =
-      use_radiosity ? BakeStats() : bake_lightmaps(lightmaps, shot.global, stats);
-  for (const PhotonSet* s : {&shot.global, &shot.caustic, &shot.shadow})
-    if (!s->note.empty() && !common.quiet)
-      std::fprintf(stderr, "caustic: note: %s\n", s->note.c_str());
+      req.use_radiosity ? BakeStats() : bake_lightmaps(lm.maps, shot.global, stats);
+  print_notes(shot, common.quiet);
+  const BuiltMaps maps = build_maps(shot);
 
-  auto build = [](PhotonSet& set, double& seconds) {
-    Timer t;
-    PhotonMap map(std::move(set.photons));
-    seconds = t.seconds();
-    return map;
-  };
-  double global_build = 0, caustic_build = 0, shadow_build = 0;
-  PhotonMap global = build(shot.global, global_build);
-  PhotonMap caustic = build(shot.caustic, caustic_build);
-  PhotonMap shadow = build(shot.shadow, shadow_build);
-
-  fs::create_directories(out_dir);
-  Output out{out_dir, common.verbose};
+  fs::create_directories(req.out_dir);
+  Output out{req.out_dir, common.verbose};
   PerspectiveCamera camera(loaded.camera, loaded.size.width, loaded.size.height);
   Timer views;
-  view.estimate = est;
-  out.image("global", view_radiance(scene, camera, global, view), false);
-  view.estimate.k = caustic_k;
-  out.image("caustic", view_radiance(scene, camera, caustic, view), false);
-  for (int b = 1; b <= 4; ++b) {
-    PhotonMap part = caustic_by_bounces(caustic, b);
-    out.image(b < 4 ? "caustic-" + std::to_string(b) + "-specular" : "caustic-4plus-specular",
-              view_radiance(scene, camera, part, view), false);
-  }
-  out.image("photons-global", view_photon_splats(scene, camera, global), true);
-  out.image("photons-caustic", view_photon_splats(scene, camera, caustic), true);
-  out.image("photons-shadow", view_photon_splats(scene, camera, shadow), true);
-  EstimateOptions shadow_est = est;
-  shadow_est.k = pm.shadow_k;  // the shadow photons the renderer's vote consults
-  out.image("shadow", view_shadow(scene, camera, shadow, shadow_est), false);
-  write_ply((out_dir / "global.ply").string(), global);
-  write_ply((out_dir / "caustic.ply").string(), caustic);
-  write_ply((out_dir / "shadow.ply").string(), shadow);
+  write_views(scene, camera, maps, req, est, out);
 
-  nlohmann::json j;
-  j["scene"] = common.scene;
-  j["bytes_per_photon_record"] = sizeof(Photon);
-  j["estimate"] = {{"k", est.k},
-                   {"caustic_k", caustic_k},
-                   {"shadow_k", pm.shadow_k},
-                   {"max_radius_m", est.max_radius},
-                   {"filter", args.text("--filter", "cone")}};
-  j["maps"] = {{"global", map_json(shot.global, global, global_build)},
-               {"caustic", map_json(shot.caustic, caustic, caustic_build)},
-               {"shadow", map_json(shot.shadow, shadow, shadow_build)}};
-  j["lightmaps"] = lightmaps_json(lightmaps, out, baked, atlas_seconds);
-  j["lightmaps"]["solver"] = use_radiosity ? "radiosity" : "photons";
-  if (use_radiosity) {
-    j["radiosity"] = radiosity_json(solved->report, radiosity_opts);
-    write_text_atomic((out_dir / "residual.svg").string(), residual_plot(solved->report));
+  nlohmann::json j = maps_json(req, est, shot, maps);
+  j["lightmaps"] = lightmaps_json(lm.maps, out, baked, lm.atlas_seconds);
+  j["lightmaps"]["solver"] = req.use_radiosity ? "radiosity" : "photons";
+  if (lm.report) {
+    j["radiosity"] = radiosity_json(*lm.report, req.radiosity_opts);
+    write_text_atomic((req.out_dir / "residual.svg").string(), residual_plot(*lm.report));
     if (!common.quiet)
-      std::fprintf(stderr, "wrote %s\n", (out_dir / "residual.svg").string().c_str());
+      std::fprintf(stderr, "wrote %s\n", (req.out_dir / "residual.svg").string().c_str());
   }
   j["views_seconds"] = views.seconds();
   j["shooting_stats"] = shot.stats.to_json();
   j["traversal"] = std::string(traversal_name(common.traversal));
-  write_text_atomic((out_dir / "maps.json").string(), j.dump(2) + "\n");
+  write_text_atomic((req.out_dir / "maps.json").string(), j.dump(2) + "\n");
   char line[512];
   std::snprintf(line, sizeof line,
                 "maps: global %zu, caustic %zu, shadow %zu photons stored; pictures in %s",
-                global.size(), caustic.size(), shadow.size(), out_dir.string().c_str());
+                maps.global.map.size(), maps.caustic.map.size(), maps.shadow.map.size(),
+                req.out_dir.string().c_str());
   report(common, shot.stats, {line});
   return 0;
 }
