@@ -2,6 +2,7 @@
 // radiosity/form_factor.h).
 #include "radiosity/form_factor.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -114,66 +115,117 @@ bool may_interact(const Elements& e, uint32_t p, uint32_t q) {
   return in_front(a, side_of(p), b) && in_front(b, side_of(q), a);
 }
 
-LinkEstimate estimate_link(const Scene& scene, const Elements& e, uint32_t p, uint32_t q) {
-  LinkEstimate est;
-  const auto P = e.points(cell_of(p)), Q = e.points(cell_of(q));
-  const size_t np = std::min(P.size(), kMaxPoints), nq = std::min(Q.size(), kMaxPoints);
-  std::array<double, kMaxPoints> fl{}, gl{};
-  bool any = false;
-  for (size_t i = 0; i < np; ++i)
-    any |= (fl[i] = node_form_factor(e, P[i].p, Elements::facing(P[i].n, side_of(p)), q)) > 0;
-  for (size_t j = 0; j < nq; ++j)
-    any |= (gl[j] = node_form_factor(e, Q[j].p, Elements::facing(Q[j].n, side_of(q)), p)) > 0;
-  if (!any) return est;
-  est.facing = true;
-  // Shadow rays: receiver point i with source point j, cyclically, both directions at once.
-  std::array<uint8_t, kMaxPoints> seen_p{}, sent_p{}, seen_q{}, sent_q{};
-  uint32_t arrived = 0;
-  const size_t rays = std::max(np, nq);
+namespace {
+
+/// A node's quadrature points (at most kMaxPoints of its cell's) and its side.
+struct NodePoints {
+  std::span<const Point> pts;
+  size_t n = 0;  // points used
+  uint32_t cell = 0, side = 0;
+  Vec3 normal(size_t i) const { return Elements::facing(pts[i].n, side); }
+};
+
+NodePoints node_points(const Elements& e, uint32_t node) {
+  const auto pts = e.points(cell_of(node));
+  return {pts, std::min(pts.size(), kMaxPoints), cell_of(node), side_of(node)};
+}
+
+using PointFactors = std::array<double, kMaxPoints>;
+using PointCounts = std::array<uint8_t, kMaxPoints>;
+
+/// The unoccluded form factor of `node`'s pieces at each of the receiver's points (0 past n).
+PointFactors point_form_factors(const Elements& e, const NodePoints& receiver, uint32_t node) {
+  PointFactors f{};
+  for (size_t i = 0; i < receiver.n; ++i)
+    f[i] = node_form_factor(e, receiver.pts[i].p, receiver.normal(i), node);
+  return f;
+}
+
+bool any_positive(const PointFactors& f) {
+  return std::any_of(f.begin(), f.end(), [](double v) { return v > 0; });
+}
+
+/// The shadow rays of a link: per point the rays it sent and those that arrived, on each side,
+/// and the rays traced and arrived in all.
+struct RayTally {
+  PointCounts seen_p{}, sent_p{}, seen_q{}, sent_q{};
+  uint32_t arrived = 0, rays = 0;
+};
+
+/// Shadow rays: receiver point i with source point j, cyclically, both directions at once.
+RayTally cast_shadow_rays(const Scene& scene, const NodePoints& P, const NodePoints& Q,
+                          const PointFactors& fl, const PointFactors& gl) {
+  RayTally t;
+  const size_t rays = std::max(P.n, Q.n);
   auto faces = [&](size_t i, size_t j) {
-    const Vec3 d = Q[j].p - P[i].p;
-    return dot(d, Elements::facing(P[i].n, side_of(p))) > 0 &&
-           dot(d, Elements::facing(Q[j].n, side_of(q))) < 0;
+    const Vec3 d = Q.pts[j].p - P.pts[i].p;
+    return dot(d, P.normal(i)) > 0 && dot(d, Q.normal(j)) < 0;
   };
   for (size_t k = 0; k < rays; ++k) {
     // Receiver point i with the first source point from k that faces it (cyclically).
-    const size_t i = k % np;
-    size_t j = k % nq, tries = 0;
-    while (tries < nq && !faces(i, j)) j = (j + 1) % nq, ++tries;
-    if (tries == nq || (!(fl[i] > 0) && !(gl[j] > 0))) continue;
-    const bool ok = mutually_visible(scene, P[i], Q[j]);
-    ++est.rays;
-    ++sent_p[i], ++sent_q[j];
-    if (ok) ++seen_p[i], ++seen_q[j], ++arrived;
+    const size_t i = k % P.n;
+    size_t j = k % Q.n, tries = 0;
+    while (tries < Q.n && !faces(i, j)) j = (j + 1) % Q.n, ++tries;
+    if (tries == Q.n || (!(fl[i] > 0) && !(gl[j] > 0))) continue;
+    const bool ok = mutually_visible(scene, P.pts[i], Q.pts[j]);
+    ++t.rays;
+    ++t.sent_p[i], ++t.sent_q[j];
+    if (ok) ++t.seen_p[i], ++t.seen_q[j], ++t.arrived;
   }
+  return t;
+}
+
+/// The weighted mean of the form factors at a receiver's points, without visibility.
+float open_factor(const NodePoints& r, const PointFactors& f) {
+  double sum = 0, w = 0;
+  for (size_t i = 0; i < r.n; ++i) sum += r.pts[i].weight * f[i], w += r.pts[i].weight;
+  return w > 0 ? float(sum / w) : 0.0f;
+}
+
+/// A receiver's form factor with visibility: its weighted mean and its gradient in the plane.
+struct FittedFactor {
+  float mean = 0;
+  Vec3 gradient;
+};
+
+/// Each point's form factor times the fraction of its rays that arrived (`all`, the link's
+/// fraction, for a point that sent none), fitted over the receiver's cell.
+FittedFactor fitted_factor(const NodePoints& r, const PointFactors& f, const PointCounts& seen,
+                           const PointCounts& sent, double all, const Cell& cell) {
+  PointFactors v{};
+  double sum = 0, w = 0;
+  for (size_t i = 0; i < r.n; ++i) {
+    v[i] = f[i] * (sent[i] ? double(seen[i]) / sent[i] : all);
+    sum += r.pts[i].weight * v[i];
+    w += r.pts[i].weight;
+  }
+  const double mean = w > 0 ? sum / w : 0.0;
+  return {float(mean), plane_gradient(r.pts, r.n, v, mean, cell)};
+}
+
+}  // namespace
+
+LinkEstimate estimate_link(const Scene& scene, const Elements& e, uint32_t p, uint32_t q) {
+  LinkEstimate est;
+  const NodePoints P = node_points(e, p), Q = node_points(e, q);
+  const PointFactors fl = point_form_factors(e, P, q), gl = point_form_factors(e, Q, p);
+  if (!any_positive(fl) && !any_positive(gl)) return est;
+  est.facing = true;
+  const RayTally tally = cast_shadow_rays(scene, P, Q, fl, gl);
+  est.rays = tally.rays;
   // Points without a ray of their own take the link's fraction; a link without any ray that
   // could tell (its points all behind one another's horizons) counts as blocked and partial.
-  const double all = est.rays ? double(arrived) / est.rays : 0.0;
+  const double all = est.rays ? double(tally.arrived) / est.rays : 0.0;
   est.visibility = float(all);
-  est.partial = est.rays == 0 || (arrived > 0 && arrived < est.rays);
-  auto fit = [&](std::span<const Point> pts, size_t n, const std::array<double, kMaxPoints>& f,
-                 const std::array<uint8_t, kMaxPoints>& seen,
-                 const std::array<uint8_t, kMaxPoints>& sent, const Cell& cell, Vec3& grad) {
-    std::array<double, kMaxPoints> v{};
-    double sum = 0, w = 0;
-    for (size_t i = 0; i < n; ++i) {
-      v[i] = f[i] * (sent[i] ? double(seen[i]) / sent[i] : all);
-      sum += pts[i].weight * v[i];
-      w += pts[i].weight;
-    }
-    const double mean = w > 0 ? sum / w : 0.0;
-    grad = plane_gradient(pts, n, v, mean, cell);
-    return float(mean);
-  };
-  auto open = [](std::span<const Point> pts, size_t n, const std::array<double, kMaxPoints>& f) {
-    double sum = 0, w = 0;
-    for (size_t i = 0; i < n; ++i) sum += pts[i].weight * f[i], w += pts[i].weight;
-    return w > 0 ? float(sum / w) : 0.0f;
-  };
-  est.open_pq = open(P, np, fl);
-  est.open_qp = open(Q, nq, gl);
-  est.f_pq = fit(P, np, fl, seen_p, sent_p, e.cells()[cell_of(p)], est.g_pq);
-  est.f_qp = fit(Q, nq, gl, seen_q, sent_q, e.cells()[cell_of(q)], est.g_qp);
+  est.partial = est.rays == 0 || (tally.arrived > 0 && tally.arrived < est.rays);
+  est.open_pq = open_factor(P, fl);
+  est.open_qp = open_factor(Q, gl);
+  const FittedFactor fp = fitted_factor(P, fl, tally.seen_p, tally.sent_p, all, e.cells()[P.cell]);
+  const FittedFactor fq = fitted_factor(Q, gl, tally.seen_q, tally.sent_q, all, e.cells()[Q.cell]);
+  est.f_pq = fp.mean;
+  est.g_pq = fp.gradient;
+  est.f_qp = fq.mean;
+  est.g_qp = fq.gradient;
   return est;
 }
 
