@@ -11,20 +11,32 @@
 
 namespace caustic::radiosity {
 
+namespace {
+
+bool known_solver(SolverKind s) {
+  return s == SolverKind::Jacobi || s == SolverKind::GaussSeidel || s == SolverKind::Shooting;
+}
+
+bool in_open_unit_interval(double v) { return v > 0 && v < 1; }  // false for NaN
+
+template <class T>
+bool in_range(T v, T lo, T hi) {
+  return v >= lo && v <= hi;
+}
+
+}  // namespace
+
 void RadiosityOptions::validate() const {
   auto fail = [](const std::string& what) { throw std::invalid_argument(what); };
-  if (solver != SolverKind::Jacobi && solver != SolverKind::GaussSeidel &&
-      solver != SolverKind::Shooting)
-    fail("unknown radiosity solver");
-  if (!(tolerance > 0) || !std::isfinite(tolerance) || tolerance >= 1)
-    fail("radiosity tolerance must be in (0, 1)");
-  if (max_iterations < 1 || max_iterations > 1000000)
+  if (!known_solver(solver)) fail("unknown radiosity solver");
+  if (!in_open_unit_interval(tolerance)) fail("radiosity tolerance must be in (0, 1)");
+  if (!in_range<uint32_t>(max_iterations, 1, 1000000))
     fail("radiosity iterations must be in 1..1000000");
   if (!(time_budget >= 0) || !std::isfinite(time_budget))
     fail("radiosity time budget must be finite and >= 0 seconds");
-  if (!(refine > 0) || !(refine < 1)) fail("radiosity refinement threshold must be in (0, 1)");
-  if (passes < 1 || passes > 16) fail("radiosity refinement passes must be in 1..16");
-  if (points_per_side < 1 || points_per_side > 4)
+  if (!in_open_unit_interval(refine)) fail("radiosity refinement threshold must be in (0, 1)");
+  if (!in_range(passes, 1, 16)) fail("radiosity refinement passes must be in 1..16");
+  if (!in_range(points_per_side, 1, 4))
     fail("radiosity quadrature points per texel side must be in 1..4");
   lightmap.validate();
 }
