@@ -445,55 +445,76 @@ struct Elements::Builder {
     return make_cluster(a, b);
   }
 
-  void run() {
-    std::map<uint32_t, std::vector<uint32_t>> charts;  // chart -> its triangles, ascending
+  using ChartTriangles = std::map<uint32_t, std::vector<uint32_t>>;  // chart -> its triangles
+  using ChartList = std::vector<std::pair<uint64_t, uint32_t>>;      // (Morton code, chart)
+
+  /// The triangles, ascending, of every chart whose triangles have a sound texel map.
+  ChartTriangles chart_triangles() const {
+    ChartTriangles charts;
     for (uint32_t t = 0; t < data.triangles.size(); ++t)
       if (atlas.tri_chart[t] != kNoChart && maps[t].ok) charts[atlas.tri_chart[t]].push_back(t);
-    // Charts by mesh, each mesh's in Morton order of their centroids, so that the clusters over
-    // consecutive charts are compact (a curved mesh has one chart per triangle).
+    return charts;
+  }
+
+  /// The Morton code of c on a 1024^3 grid over the box from lo with extent ext.
+  static uint64_t morton_code(Vec3 c, Vec3 lo, Vec3 ext) {
+    uint64_t code = 0;
+    uint32_t q[3];
+    for (int k = 0; k < 3; ++k)
+      q[k] = uint32_t(std::clamp(ext[k] > 0 ? (c[k] - lo[k]) / ext[k] : 0.0f, 0.0f, 1.0f) * 1023);
+    for (int bit = 9; bit >= 0; --bit)
+      for (int k = 0; k < 3; ++k) code = code << 1 | ((q[k] >> bit) & 1u);
+    return code;
+  }
+
+  /// Charts by mesh, each mesh's in Morton order of their centroids, so that the clusters over
+  /// consecutive charts are compact (a curved mesh has one chart per triangle).
+  std::map<uint32_t, ChartList> charts_by_mesh(const ChartTriangles& charts) const {
     Bounds all;
     for (const Vec3& v : data.positions) all.expand(v);
     const Vec3 lo = all.lo, ext = all.extent();
-    auto morton = [&](Vec3 c) {
-      uint64_t code = 0;
-      uint32_t q[3];
-      for (int k = 0; k < 3; ++k)
-        q[k] = uint32_t(std::clamp(ext[k] > 0 ? (c[k] - lo[k]) / ext[k] : 0.0f, 0.0f, 1.0f) * 1023);
-      for (int bit = 9; bit >= 0; --bit)
-        for (int k = 0; k < 3; ++k) code = code << 1 | ((q[k] >> bit) & 1u);
-      return code;
-    };
-    std::map<uint32_t, std::vector<std::pair<uint64_t, uint32_t>>> by_mesh;  // (code, chart)
+    std::map<uint32_t, ChartList> by_mesh;
     for (const auto& [id, tris] : charts) {
       Vec3 c;
       for (uint32_t t : tris)
         for (uint32_t v : data.triangles[t].v) c += data.positions[v];
-      by_mesh[atlas.tri_mesh[tris[0]]].push_back({morton(c / float(3 * tris.size())), id});
+      by_mesh[atlas.tri_mesh[tris[0]]].push_back(
+          {morton_code(c / float(3 * tris.size()), lo, ext), id});
     }
-    for (auto& [m, list] : by_mesh) {
-      std::sort(list.begin(), list.end());
-      std::vector<int32_t> mesh_roots;
-      for (const auto& [code, id] : list) {
-        const std::vector<uint32_t>& tris = charts[id];
-        mesh = m;
-        chart = id;
-        double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300;
-        for (uint32_t t : tris)
-          for (const Vec2& v : atlas.tri_texel[t]) {
-            lo_x = std::min(lo_x, double(v.x)), hi_x = std::max(hi_x, double(v.x));
-            lo_y = std::min(lo_y, double(v.y)), hi_y = std::max(hi_y, double(v.y));
-          }
-        const Rect r{int(std::floor(lo_x)), int(std::floor(lo_y)),
-                     std::max(int(std::ceil(hi_x)), int(std::floor(lo_x)) + 1),
-                     std::max(int(std::ceil(hi_y)), int(std::floor(lo_y)) + 1)};
-        const int32_t root = build(r, tris);
-        if (root >= 0) mesh_roots.push_back(root);
+    for (auto& [m, list] : by_mesh) std::sort(list.begin(), list.end());
+    return by_mesh;
+  }
+
+  /// The texel rectangle over a chart's triangles, at least one texel wide and high.
+  Rect chart_rect(const std::vector<uint32_t>& tris) const {
+    double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300;
+    for (uint32_t t : tris)
+      for (const Vec2& v : atlas.tri_texel[t]) {
+        lo_x = std::min(lo_x, double(v.x)), hi_x = std::max(hi_x, double(v.x));
+        lo_y = std::min(lo_y, double(v.y)), hi_y = std::max(hi_y, double(v.y));
       }
-      if (mesh_roots.empty()) continue;
+    return {int(std::floor(lo_x)), int(std::floor(lo_y)),
+            std::max(int(std::ceil(hi_x)), int(std::floor(lo_x)) + 1),
+            std::max(int(std::ceil(hi_y)), int(std::floor(lo_y)) + 1)};
+  }
+
+  /// The cell trees of mesh m's charts, in their order, and one root clustering them.
+  void build_mesh(uint32_t m, const ChartList& list, const ChartTriangles& charts) {
+    std::vector<int32_t> mesh_roots;
+    for (const auto& [code, id] : list) {
+      const std::vector<uint32_t>& tris = charts.at(id);
       mesh = m;
-      out.roots_.push_back(uint32_t(cluster(mesh_roots, 0, mesh_roots.size())));
+      chart = id;
+      const int32_t root = build(chart_rect(tris), tris);
+      if (root >= 0) mesh_roots.push_back(root);
     }
-    internal_points();
+    if (mesh_roots.empty()) return;
+    mesh = m;
+    out.roots_.push_back(uint32_t(cluster(mesh_roots, 0, mesh_roots.size())));
+  }
+
+  /// Each cell's centroid: the weighted mean of its quadrature points.
+  void set_centroids() {
     for (Cell& c : out.cells_) {
       D3 sum;
       double w = 0;
@@ -503,6 +524,13 @@ struct Elements::Builder {
       }
       c.centroid = w > 0 ? f3(sum * (1 / w)) : out.points_[c.points_begin].p;
     }
+  }
+
+  void run() {
+    const ChartTriangles charts = chart_triangles();
+    for (const auto& [m, list] : charts_by_mesh(charts)) build_mesh(m, list, charts);
+    internal_points();
+    set_centroids();
     for (uint32_t r : out.roots_) out.total_area_ += out.cells_[r].area;
   }
 };
