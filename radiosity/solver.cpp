@@ -174,10 +174,10 @@ System::System(const Elements& e, const std::vector<Link>& links,
   }
 }
 
-void System::compute_factors(float exact, const Scene* scene, FactorCache* cache) {
+System::ExactWork System::place_exact_factors(float exact, const FactorCache* cache) {
   // Which entries get exact per-leaf factors, and where they go; those an earlier system of
   // the same elements computed come from the cache.
-  std::vector<uint32_t> with, owner;
+  ExactWork work;
   for (uint32_t a = 0; a < nodes(); ++a) {
     const Cell& ac = e_.cells()[cell_of(a)];
     if (ac.leaf()) continue;
@@ -198,54 +198,65 @@ void System::compute_factors(float exact, const Scene* scene, FactorCache* cache
         }
       }
       factors_.resize(factors_.size() + count);
-      with.push_back(k);
-      owner.push_back(a);
+      work.entries.push_back(k);
+      work.owners.push_back(a);
     }
   }
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, with.size(), 1), [&](const auto& r) {
-    for (size_t i = r.begin(); i != r.end(); ++i) {
-      const Entry& en = entries_[with[i]];
-      const uint32_t a = owner[i], c = cell_of(a);
-      const auto targets = e_.points(cell_of(en.node));
-      for (uint32_t k = 0; k < count_[c]; ++k) {
-        // At the leaf's own quadrature, as its own links: at each point the links of the leaf
-        // and of its ancestors tile the hemisphere, so their sum is exact there. A partly
-        // occluded link sends a ray from each point to one of the source's points.
-        const uint32_t leaf = leaves_[first_[c] + k];
-        double sum = 0, w = 0;
-        uint32_t rays = 0, arrived = 0;
-        uint32_t j = rank_[leaf];
-        for (const Point& x : e_.points(leaf)) {
-          const Vec3 n = Elements::facing(x.n, side_of(a));
-          const double f = node_form_factor(e_, x.p, n, en.node);
-          sum += x.weight * f;
-          w += x.weight;
-          if (!(f > 0) || !en.partial || !scene) continue;
-          for (size_t t = 0; t < targets.size(); ++t, ++j) {
-            const Point& y = targets[j % targets.size()];
-            if (!(dot(y.p - x.p, n) > 0) ||
-                !(dot(x.p - y.p, Elements::facing(y.n, side_of(en.node))) > 0))
-              continue;
-            ++rays;
-            arrived += mutually_visible(*scene, x, y);
-            ++j;
-            break;
-          }
-        }
-        const float v = rays ? float(arrived) / float(rays) : en.visibility;
-        factors_[en.factors + k] = float(w > 0 ? sum / w : 0) * v;
-      }
+  return work;
+}
+
+float System::leaf_factor(const Entry& en, uint32_t a, uint32_t leaf, const Scene* scene) const {
+  // At the leaf's own quadrature, as its own links: at each point the links of the leaf and of
+  // its ancestors tile the hemisphere, so their sum is exact there. A partly occluded link
+  // sends a ray from each point to one of the source's points.
+  const auto targets = e_.points(cell_of(en.node));
+  double sum = 0, w = 0;
+  uint32_t rays = 0, arrived = 0;
+  uint32_t j = rank_[leaf];
+  for (const Point& x : e_.points(leaf)) {
+    const Vec3 n = Elements::facing(x.n, side_of(a));
+    const double f = node_form_factor(e_, x.p, n, en.node);
+    sum += x.weight * f;
+    w += x.weight;
+    if (!(f > 0) || !en.partial || !scene) continue;
+    for (size_t t = 0; t < targets.size(); ++t, ++j) {
+      const Point& y = targets[j % targets.size()];
+      if (!(dot(y.p - x.p, n) > 0) ||
+          !(dot(x.p - y.p, Elements::facing(y.n, side_of(en.node))) > 0))
+        continue;
+      ++rays;
+      arrived += mutually_visible(*scene, x, y);
+      ++j;
+      break;
     }
-  });
+  }
+  const float v = rays ? float(arrived) / float(rays) : en.visibility;
+  return float(w > 0 ? sum / w : 0) * v;
+}
+
+void System::record_computed(const ExactWork& work, FactorCache* cache) {
   computed_ = 0;
-  for (size_t i = 0; i < with.size(); ++i) {
-    const Entry& en = entries_[with[i]];
-    const uint32_t count = count_[cell_of(owner[i])];
+  for (size_t i = 0; i < work.entries.size(); ++i) {
+    const Entry& en = entries_[work.entries[i]];
+    const uint32_t count = count_[cell_of(work.owners[i])];
     computed_ += count;
     if (cache)
-      cache->factors[FactorCache::key(owner[i], en.node)].assign(
+      cache->factors[FactorCache::key(work.owners[i], en.node)].assign(
           factors_.begin() + en.factors, factors_.begin() + en.factors + count);
   }
+}
+
+void System::compute_factors(float exact, const Scene* scene, FactorCache* cache) {
+  const ExactWork work = place_exact_factors(exact, cache);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, work.entries.size(), 1), [&](const auto& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) {
+      const Entry& en = entries_[work.entries[i]];
+      const uint32_t a = work.owners[i], c = cell_of(a);
+      for (uint32_t k = 0; k < count_[c]; ++k)
+        factors_[en.factors + k] = leaf_factor(en, a, leaves_[first_[c] + k], scene);
+    }
+  });
+  record_computed(work, cache);
 }
 
 double System::exitant_power() const {

@@ -139,6 +139,16 @@ class System {
  private:
   friend struct SolverRun;
   void compute_factors(float exact, const Scene* scene, FactorCache* cache);
+  /// The entries whose exact per-leaf factors are still to compute (the cache had the others),
+  /// and the node each belongs to; every exact entry gets its place in factors_.
+  struct ExactWork {
+    std::vector<uint32_t> entries, owners;
+  };
+  ExactWork place_exact_factors(float exact, const FactorCache* cache);
+  /// Entry en's exact form factor, visibility included, at `leaf`, a leaf of node a's cell.
+  float leaf_factor(const Entry& en, uint32_t a, uint32_t leaf, const Scene* scene) const;
+  /// Counts the factors computed and keeps them in the cache (may be null).
+  void record_computed(const ExactWork& work, FactorCache* cache);
 
   const Elements& e_;
   std::vector<double> area_;
