@@ -84,6 +84,48 @@ void parse_solver_options(const cli::Args& args, RenderOptions& opt) {
         "ends its rays)");
 }
 
+/// --spp, --time, --passes and --alpha.
+void parse_sample_flags(const cli::Args& args, RenderOptions& o) {
+  o.spp = static_cast<uint32_t>(count_flag(args, "--spp", o.spp, 1, 10000000));
+  o.time_budget = args.real("--time", 0, 1e-3, 1e7);
+  o.passes = static_cast<uint32_t>(count_flag(args, "--passes", o.passes, 1, 1000000));
+  if (auto a = args.get("--alpha")) {
+    o.alpha = args.real("--alpha", o.alpha, 0, 1);
+    if (!(o.alpha > 0)) throw UsageError("--alpha: expected a number in (0, 1], got '" + *a + "'");
+  }
+  if (args.has("--passes") && !renders_in_passes(o.method))
+    throw UsageError("--passes applies to --method pm, pm-direct and sppm only");
+  if (args.has("--alpha") && !renders_in_passes(o.method) && o.method != Method::Vcm)
+    throw UsageError("--alpha applies to --method pm, pm-direct, sppm and vcm only");
+}
+
+/// The path flags: depths, termination and strategy (the last two path only).
+void parse_path_flags(const cli::Args& args, RenderOptions& o) {
+  o.max_depth = max_depth_flag(args);
+  o.rr_depth = static_cast<int>(args.integer("--rr-depth", o.rr_depth, 1, kMaxPathDepth));
+  o.termination =
+      parse_choice("--termination", args.text("--termination", "rr"), parse_termination);
+  o.fractional_threshold = static_cast<float>(
+      args.real("--fractional-threshold", o.fractional_threshold, 1e-9, 1 - 1e-6));
+  o.strategy = parse_choice("--strategy", args.text("--strategy", "mis"), parse_strategy);
+  if ((args.has("--termination") || args.has("--strategy") || args.has("--fractional-threshold")) &&
+      o.method != Method::Path)
+    throw UsageError(
+        "--termination, --fractional-threshold and --strategy apply to --method path only");
+  if (args.has("--fractional-threshold") && o.termination != Termination::Fractional)
+    throw UsageError("--fractional-threshold needs --termination fractional");
+}
+
+/// --aov (its photon-mapping components need a method that has them).
+void parse_aov_flag(const cli::Args& args, RenderOptions& o) {
+  if (auto aov = args.get("--aov")) o.layers = parse_layers(*aov);
+  const bool photon_mapping = uses_photon_maps(o.method);
+  if (o.layers.any_component() && (!photon_mapping || o.method == Method::Sppm))
+    throw UsageError(
+        "--aov: direct, specular, caustic, indirect and cache need --method pm, pm-direct or "
+        "lightmap");
+}
+
 /// The method, its sampling and its path flags.
 RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& common) {
   RenderOptions opt;
@@ -92,37 +134,9 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   opt.sampler = common.sampler;
   opt.seed = common.seed;
   opt.quiet = common.quiet;
-  opt.spp = static_cast<uint32_t>(count_flag(args, "--spp", opt.spp, 1, 10000000));
-  opt.time_budget = args.real("--time", 0, 1e-3, 1e7);
-  opt.passes = static_cast<uint32_t>(count_flag(args, "--passes", opt.passes, 1, 1000000));
-  if (auto a = args.get("--alpha")) {
-    opt.alpha = args.real("--alpha", opt.alpha, 0, 1);
-    if (!(opt.alpha > 0))
-      throw UsageError("--alpha: expected a number in (0, 1], got '" + *a + "'");
-  }
-  if (args.has("--passes") && !renders_in_passes(opt.method))
-    throw UsageError("--passes applies to --method pm, pm-direct and sppm only");
-  if (args.has("--alpha") && !renders_in_passes(opt.method) && opt.method != Method::Vcm)
-    throw UsageError("--alpha applies to --method pm, pm-direct, sppm and vcm only");
-  opt.max_depth = max_depth_flag(args);
-  opt.rr_depth = static_cast<int>(args.integer("--rr-depth", opt.rr_depth, 1, kMaxPathDepth));
-  opt.termination =
-      parse_choice("--termination", args.text("--termination", "rr"), parse_termination);
-  opt.fractional_threshold = static_cast<float>(
-      args.real("--fractional-threshold", opt.fractional_threshold, 1e-9, 1 - 1e-6));
-  opt.strategy = parse_choice("--strategy", args.text("--strategy", "mis"), parse_strategy);
-  if ((args.has("--termination") || args.has("--strategy") || args.has("--fractional-threshold")) &&
-      opt.method != Method::Path)
-    throw UsageError(
-        "--termination, --fractional-threshold and --strategy apply to --method path only");
-  if (args.has("--fractional-threshold") && opt.termination != Termination::Fractional)
-    throw UsageError("--fractional-threshold needs --termination fractional");
-  if (auto aov = args.get("--aov")) opt.layers = parse_layers(*aov);
-  const bool photon_mapping = uses_photon_maps(opt.method);
-  if (opt.layers.any_component() && (!photon_mapping || opt.method == Method::Sppm))
-    throw UsageError(
-        "--aov: direct, specular, caustic, indirect and cache need --method pm, pm-direct or "
-        "lightmap");
+  parse_sample_flags(args, opt);
+  parse_path_flags(args, opt);
+  parse_aov_flag(args, opt);
   opt.pm = parse_pm_options(args);
   if (args.has("--gather-source") && opt.method != Method::Pm)
     throw UsageError("--gather-source applies to --method pm only");

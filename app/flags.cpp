@@ -204,12 +204,11 @@ std::vector<FlagDef> general_flags() {
   };
 }
 
-/// The photon-mapping, map, lightmap, bake, inspect and study flags.
-std::vector<FlagDef> photon_and_tool_flags() {
+/// The photon-mapping, map and lightmap flags.
+std::vector<FlagDef> photon_flags() {
   const RenderOptions r;
   const PhotonMappingOptions& pm = r.pm;
   const LightmapOptions lm = default_render_lightmap();
-  const AnalysisOptions ao;
   const RadiosityOptions ro;
   return {
       // ---- photon mapping
@@ -287,6 +286,14 @@ std::vector<FlagDef> photon_and_tool_flags() {
        "lightmap box filter radius in texels within each chart, 0..8",
        std::to_string(lm.filter_radius),
        {{"maps", "0", "the dumps show the raw texels"}}},
+  };
+}
+
+/// The radiosity, bake, inspect and study flags.
+std::vector<FlagDef> tool_flags() {
+  const AnalysisOptions ao;
+  const RadiosityOptions ro;
+  return {
       // ---- radiosity (docs/radiosity.md)
       {"--solver", "", "photons|radiosity",
        "what fills the lightmaps: the global photon map, or a radiosity solution on the texels "
@@ -366,6 +373,13 @@ std::vector<FlagDef> photon_and_tool_flags() {
        "none"},
       {"--help", "-h", "", "print this help", ""},
   };
+}
+
+/// The photon-mapping, map, lightmap, radiosity, bake, inspect and study flags.
+std::vector<FlagDef> photon_and_tool_flags() {
+  std::vector<FlagDef> flags = photon_flags();
+  for (FlagDef& f : tool_flags()) flags.push_back(std::move(f));
+  return flags;
 }
 
 std::vector<FlagDef> make_table() {

@@ -1,5 +1,6 @@
 #include "study/presets.h"
 
+#include <optional>
 #include <stdexcept>
 
 #include "study/params.h"
@@ -132,7 +133,11 @@ const std::vector<PresetInfo>& presets() {
   return list;
 }
 
-StudySpec preset(const std::string& name, const std::string& dir) {
+namespace {
+
+/// The presets on path tracing's choices (termination, samplers, gathering versus shooting,
+/// sampling strategies); nullopt for another name.
+std::optional<StudySpec> path_preset(const std::string& name, const std::string& dir) {
   StudySpec s;
   if (name == "termination") {
     s = sweep(name, "Russian roulette versus fractional termination (path, furnace a = 0.95)",
@@ -173,7 +178,17 @@ StudySpec preset(const std::string& name, const std::string& dir) {
     s.budgets = {1, 4, 16, 64};
     s.repeats = 6;
     s.reference.amount = 2048;
-  } else if (name == "photon-count") {
+  } else {
+    return std::nullopt;
+  }
+  return s;
+}
+
+/// The photon-mapping presets (photon count, irradiance cache, progressive); nullopt for another
+/// name.
+std::optional<StudySpec> photon_preset(const std::string& name, const std::string& dir) {
+  StudySpec s;
+  if (name == "photon-count") {
     s = sweep(name,
               "Photon count: pm's bias and variance as the global map grows (diffuse Cornell box, "
               "floor view)",
@@ -211,7 +226,16 @@ StudySpec preset(const std::string& name, const std::string& dir) {
                     scene_file(dir, "furnace-0.95"));
     s.reference.kind = ReferenceSpec::Kind::Analytic;
     s.reference.value = 20;  // 1 / (1 - 0.95)
-  } else if (name == "radiosity" || name == "radiosity-caustics") {
+  } else {
+    return std::nullopt;
+  }
+  return s;
+}
+
+/// The radiosity presets; nullopt for another name.
+std::optional<StudySpec> radiosity_preset(const std::string& name, const std::string& dir) {
+  StudySpec s;
+  if (name == "radiosity" || name == "radiosity-caustics") {
     const bool diffuse = name == "radiosity";
     s.preset = name;
     s.scene = scene_file(dir, diffuse ? "cornell-diffuse" : "cornell-box");
@@ -258,7 +282,19 @@ StudySpec preset(const std::string& name, const std::string& dir) {
     s.budgets = diffuse ? std::vector<double>{4, 16} : std::vector<double>{16, 64};
     s.repeats = diffuse ? 2 : 3;
     s.reference.amount = 4096;
-  } else if (!solver_preset(name, dir, s)) {
+  } else {
+    return std::nullopt;
+  }
+  return s;
+}
+
+}  // namespace
+
+StudySpec preset(const std::string& name, const std::string& dir) {
+  for (auto make : {path_preset, photon_preset, radiosity_preset})
+    if (std::optional<StudySpec> s = make(name, dir)) return *s;
+  StudySpec s;
+  if (!solver_preset(name, dir, s)) {
     std::string names;
     for (const PresetInfo& p : presets()) names += (names.empty() ? "" : ", ") + p.name;
     throw std::invalid_argument("unknown preset '" + name + "' (expected " + names + ")");
