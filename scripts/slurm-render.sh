@@ -70,16 +70,22 @@ case $method in
     ;;
 esac
 
-# Task i of N: samples [i*spp/N, (i+1)*spp/N), or rows [i*H/N, (i+1)*H/N).
-task='i=$SLURM_ARRAY_TASK_ID; n='"$parts"'
-if [[ '"$split"' == samples ]]; then
-  a=$(( i * '"$spp"' / n )); b=$(( (i + 1) * '"$spp"' / n )); part="--sample-range $a:$b"
+# Task i of N: samples [i*spp/N, (i+1)*spp/N), or rows [i*H/N, (i+1)*H/N). A script file of
+# its own: sbatch --wrap runs /bin/sh, which cannot read bash's quoting of a multi-line command.
+task=$work/part.sh
+cat > "$task" << EOF
+#!/usr/bin/env bash
+set -euo pipefail
+i=\$SLURM_ARRAY_TASK_ID n=$parts
+if [[ $split == samples ]]; then
+  a=\$((i * $spp / n)) b=\$(((i + 1) * $spp / n)) part=(--sample-range "\$a:\$b")
 else
-  a=$(( i * '"$height"' / n )); b=$(( (i + 1) * '"$height"' / n )); part="--crop 0,$a,'"$width"',$b"
+  a=\$((i * $height / n)) b=\$(((i + 1) * $height / n)) part=(--crop "0,\$a,$width,\$b")
 fi
-exec '"$common"' $part -o '"$(q "$work")"'/part-$i.exr'
+exec $common "\${part[@]}" -o $(printf %q "$work")/part-\$i.exr
+EOF
 array=$(sbatch --parsable $extra_sbatch $deps --array=0-$((parts - 1)) --job-name=caustic-part \
-  --output="$work/part-%a.log" --wrap "bash -c $(q "$task")")
+  --output="$work/part-%a.log" "$task")
 echo "render array: $array"
 files=()
 for ((i = 0; i < parts; i++)); do files+=("$work/part-$i.exr"); done
