@@ -1,4 +1,4 @@
-// caustic merge: the partial EXRs of a split render (crops, sample ranges, or both) into the
+// caustic merge: the partial EXRs of a split render (crops, sample or pass ranges) into the
 // image the whole render makes, after checking that they belong together and cover the frame
 // and every sample exactly once (docs/farm.md).
 #include <algorithm>
@@ -39,6 +39,7 @@ void check_same(const std::string& fa, const PartialInfo& a, const std::string& 
   differ("seed", std::to_string(a.seed), std::to_string(b.seed));
   differ("frame", std::to_string(a.width) + "x" + std::to_string(a.height),
          std::to_string(b.width) + "x" + std::to_string(b.height));
+  differ("photon passes", std::to_string(a.passes_total), std::to_string(b.passes_total));
   differ("samples per pixel", std::to_string(a.samples_total), std::to_string(b.samples_total));
   differ("flags '", a.flags + "'", b.flags + "'");
   differ("variance layer", a.variance ? "on" : "off", b.variance ? "on" : "off");
@@ -53,8 +54,9 @@ int cmd_merge(const std::vector<std::string>& argv) {
   cli::Args args(specs, argv, 1000000);
   if (args.flag("--help")) {
     std::fputs(cli::format_help("caustic merge PART.exr PART.exr ... [-o OUT.exr]",
-                                "Merges the partial EXRs of a split render (caustic render --crop "
-                                "or --sample-range)\ninto the image the whole render makes.",
+                                "Merges the partial EXRs of a split render (caustic render --crop, "
+                                "--sample-range\nor --pass-range) into the image the whole render "
+                                "makes.",
                                 specs)
                    .c_str(),
                stdout);
@@ -77,6 +79,13 @@ int cmd_merge(const std::vector<std::string>& argv) {
     if (parts.size() > 1) check_same(files[0], parts[0].info, f, parts.back().info);
   }
   const PartialInfo& first = parts[0].info;
+  // Samples [a, b) as the parts split them: photon passes for progressive pm (pass i holds
+  // samples [i n, (i + 1) n)), else samples.
+  const uint64_t per_pass = first.passes_total > 0 ? first.samples_total / first.passes_total : 0;
+  auto span = [&](uint64_t a, uint64_t b) {
+    return per_pass > 0 ? "passes " + range_text(a / per_pass, b / per_pass)
+                        : "samples " + range_text(a, b);
+  };
 
   // Parts of one crop must cover its samples [0, total) once; crops must tile the frame.
   std::map<std::tuple<int, int, int, int>, std::vector<size_t>> crops;
@@ -93,17 +102,17 @@ int cmd_merge(const std::vector<std::string>& argv) {
     for (size_t i : list) {
       const PartialInfo& p = parts[i].info;
       if (p.sample_begin < next)
-        throw UsageError("merge: " + files[prev] + " and " + files[i] + " overlap: samples " +
-                         range_text(parts[prev].info.sample_begin, next) + " and " +
-                         range_text(p.sample_begin, p.sample_end) + " of crop " + crop_text(p));
+        throw UsageError("merge: " + files[prev] + " and " + files[i] +
+                         " overlap: " + span(parts[prev].info.sample_begin, next) + " and " +
+                         span(p.sample_begin, p.sample_end) + " of crop " + crop_text(p));
       if (p.sample_begin > next)
-        throw UsageError("merge: samples " + range_text(next, p.sample_begin) + " of crop " +
-                         crop_text(p) + " are missing (no part renders them)");
+        throw UsageError("merge: " + span(next, p.sample_begin) + " of crop " + crop_text(p) +
+                         " are missing (no part renders them)");
       next = p.sample_end;
       prev = i;
     }
     if (next != first.samples_total)
-      throw UsageError("merge: samples " + range_text(next, first.samples_total) + " of crop " +
+      throw UsageError("merge: " + span(next, first.samples_total) + " of crop " +
                        crop_text(parts[prev].info) + " are missing (no part renders them)");
   }
   uint64_t area = 0;
@@ -148,6 +157,8 @@ int cmd_merge(const std::vector<std::string>& argv) {
                     {"caustic:scene_digest", first.scene},
                     {"caustic:flags", first.flags},
                     {"caustic:parts", std::to_string(parts.size())}};
+  if (first.passes_total > 0)  // as a whole render in photon passes records them
+    image.metadata.emplace_back("caustic:photon_passes", std::to_string(first.passes_total));
   write_image(output, image);
   if (!args.flag("--quiet"))
     std::fprintf(stderr, "merge: %zu parts (%zu crops) of a %d x %d %s render, %llu spp -> %s\n",

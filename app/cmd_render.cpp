@@ -126,7 +126,7 @@ std::vector<std::string_view> render_flag_names() {
        pm_flag_names(),
        map_mode_flag_names(),
        lightmap_flag_names(),
-       {"--crop", "--sample-range", "--load-maps"}});
+       {"--crop", "--sample-range", "--pass-range", "--load-maps"}});
 }
 
 RenderRequest parse_render(const cli::Args& args) {
@@ -142,7 +142,7 @@ RenderRequest parse_render(const cli::Args& args) {
     throw UsageError("--aov: layers need an OpenEXR output (-o OUT.exr), not '" + r.output + "'");
   if (std::filesystem::path(r.output).extension() != ".exr" && r.options.partial())
     throw UsageError(
-        "--crop/--sample-range: a partial render is an OpenEXR file (-o PART.exr), "
+        "--crop/--sample-range/--pass-range: a partial render is an OpenEXR file (-o PART.exr), "
         "not '" +
         r.output + "'");
   r.preview = args.get("--preview");

@@ -34,6 +34,26 @@ std::vector<long long> numbers(const std::string& flag, const std::string& text,
   return v;
 }
 
+/// --pass-range A:B: photon passes A..B-1 (0-based) of --passes, for progressive pm only.
+void parse_pass_range(const std::string& text, RenderOptions& options) {
+  if (options.method == Method::Sppm)
+    throw UsageError(
+        "--pass-range: sppm's passes are not independent (each pass's radius and flux depend "
+        "on the photons the pixel gathered in the earlier passes), so they cannot run apart");
+  if (options.method != Method::Pm && options.method != Method::PmDirect)
+    throw UsageError("--pass-range applies to --method pm and pm-direct with --passes only");
+  const auto v = numbers("--pass-range", text, ':', 2);
+  if (options.passes < 2)
+    throw UsageError("--pass-range needs --passes N, N >= 2 (the passes of the whole render)");
+  if (v[1] <= v[0])
+    throw UsageError("--pass-range: B must exceed A (passes A to B-1), got '" + text + "'");
+  if (static_cast<uint64_t>(v[1]) > options.passes)
+    throw UsageError("--pass-range: " + text + " goes past --passes " +
+                     std::to_string(options.passes) + " (the whole render's photon passes)");
+  options.pass_begin = static_cast<uint64_t>(v[0]);
+  options.pass_end = static_cast<uint64_t>(v[1]);
+}
+
 }  // namespace
 
 void parse_partial_flags(const cli::Args& args, RenderOptions& options) {
@@ -57,9 +77,18 @@ void parse_partial_flags(const cli::Args& args, RenderOptions& options) {
                        " (the whole render's samples per pixel)");
     options.sample_begin = static_cast<uint64_t>(v[0]);
     options.sample_end = static_cast<uint64_t>(v[1]);
+    if (options.method == Method::Sppm)
+      throw UsageError(
+          "--sample-range: sppm's samples of a pixel share its statistics (N, tau, R) from "
+          "pass to pass, so they cannot run apart");
+    if (options.passes > 1)
+      throw UsageError(
+          "--sample-range: a render in photon passes (--passes above 1) splits by --pass-range");
   }
+  if (auto r = args.get("--pass-range")) parse_pass_range(*r, options);
   if (options.partial()) {
-    if (args.has("--time")) throw UsageError("--crop and --sample-range need --spp, not --time");
+    if (args.has("--time"))
+      throw UsageError("--crop, --sample-range and --pass-range need --spp, not --time");
     const FilmLayers& l = options.layers;
     if (l.albedo || l.normal || l.depth || l.any_component())
       throw UsageError("--aov: a partial render (--crop, --sample-range) keeps only variance");
@@ -132,9 +161,9 @@ void check_loaded_maps(const std::string& file, const RenderOptions& o) {
 }
 
 std::string image_flags_text(const cli::Args& args, const RenderOptions& options) {
-  static const char* kSkip[] = {"--output", "--preview", "--stats",        "--threads",
-                                "--quiet",  "--crop",    "--sample-range", "--load-maps",
-                                "--seed",   "--method"};
+  static const char* kSkip[] = {"--output",    "--preview", "--stats",        "--threads",
+                                "--quiet",     "--crop",    "--sample-range", "--pass-range",
+                                "--load-maps", "--seed",    "--method"};
   std::vector<std::string> items;
   for (std::string_view name : render_flag_names()) {
     if (std::find(std::begin(kSkip), std::end(kSkip), name) != std::end(kSkip)) continue;
@@ -161,6 +190,15 @@ PartialInfo partial_info(const cli::Args& args, const Scene& scene, const Render
   p.sample_begin = o.sample_end > 0 ? o.sample_begin : 0;
   p.sample_end = o.sample_end > 0 ? o.sample_end : o.spp;
   p.samples_total = o.spp;
+  if ((o.method == Method::Pm || o.method == Method::PmDirect) && o.passes > 1) {
+    // Progressive pm: pass i renders samples [i spp, (i + 1) spp) of passes x spp.
+    p.passes_total = o.passes;
+    p.pass_begin = o.pass_end > 0 ? o.pass_begin : 0;
+    p.pass_end = o.pass_end > 0 ? o.pass_end : o.passes;
+    p.sample_begin = p.pass_begin * o.spp;
+    p.sample_end = p.pass_end * o.spp;
+    p.samples_total = p.passes_total * o.spp;
+  }
   p.scene = hex64(scene_digest(scene.data(), true));
   p.method = std::string(method_name(o.method));
   p.seed = o.seed;

@@ -1,5 +1,5 @@
-// The farm flags of caustic render (docs/farm.md): --crop, --sample-range and --load-maps,
-// parsed and checked before any work, and the header a partial render writes.
+// The farm flags of caustic render (docs/farm.md): --crop, --sample-range, --pass-range and
+// --load-maps, parsed and checked before any work, and the header a partial render writes.
 #pragma once
 
 #include <memory>
@@ -13,8 +13,8 @@
 namespace caustic::app {
 
 /// "x0,y0,x1,y1" (pixels, x1 and y1 exclusive) into options.crop, "A:B" into the sample
-/// range; usage errors name the flag. The crop is checked against the frame later
-/// (check_crop), once the image size is known.
+/// range or (--pass-range, progressive pm) the pass range; usage errors name the flag. The crop is
+/// checked against the frame later (check_crop), once the image size is known.
 void parse_partial_flags(const cli::Args& args, RenderOptions& options);
 /// Usage error unless the crop lies inside a width x height frame.
 void check_crop(const RenderOptions& options, int width, int height);

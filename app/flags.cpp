@@ -95,6 +95,11 @@ std::vector<FlagDef> general_flags() {
        "render only samples A..B-1 of each pixel (of --spp in all), seeded as in the whole "
        "render, into a partial EXR for caustic merge",
        "all samples"},
+      {"--pass-range", "", "A:B",
+       "pm, pm-direct with --passes N: run only photon passes A..B-1 (0-based, of N), each "
+       "with the seed and radii of its pass index, into a partial EXR for caustic merge (not "
+       "sppm: its passes depend on the earlier ones)",
+       "all passes"},
       {"--load-maps", "", "FILE",
        "render with the photon maps of FILE (caustic maps --save) instead of shooting them; "
        "the file fixes the photon counts",

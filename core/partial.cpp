@@ -99,6 +99,11 @@ void write_partial_exr(const std::string& path, const Film& film, const PartialI
     text("caustic.sample_begin", std::to_string(info.sample_begin));
     text("caustic.sample_end", std::to_string(info.sample_end));
     text("caustic.samples_total", std::to_string(info.samples_total));
+    if (info.passes_total > 0) {
+      text("caustic.pass_begin", std::to_string(info.pass_begin));
+      text("caustic.pass_end", std::to_string(info.pass_end));
+      text("caustic.passes_total", std::to_string(info.passes_total));
+    }
     text("caustic.splat_paths", number(info.splat_paths));
     text("caustic.variance", info.variance ? "1" : "0");
     Imf::FrameBuffer fb;
@@ -163,6 +168,19 @@ Partial read_partial_exr(const std::string& path) {
     in.sample_begin = to_u64(attr(hd, "caustic.sample_begin", path), path, "sample range");
     in.sample_end = to_u64(attr(hd, "caustic.sample_end", path), path, "sample range");
     in.samples_total = to_u64(attr(hd, "caustic.samples_total", path), path, "sample total");
+    if (hd.findTypedAttribute<Imf::StringAttribute>("caustic.passes_total")) {
+      in.pass_begin = to_u64(attr(hd, "caustic.pass_begin", path), path, "pass range");
+      in.pass_end = to_u64(attr(hd, "caustic.pass_end", path), path, "pass range");
+      in.passes_total = to_u64(attr(hd, "caustic.passes_total", path), path, "pass total");
+      if (!(in.pass_begin < in.pass_end && in.pass_end <= in.passes_total) ||
+          in.samples_total % in.passes_total != 0 ||
+          in.sample_begin != in.pass_begin * (in.samples_total / in.passes_total) ||
+          in.sample_end != in.pass_end * (in.samples_total / in.passes_total))
+        throw std::runtime_error(path + ": partial render's pass range " +
+                                 std::to_string(in.pass_begin) + ":" + std::to_string(in.pass_end) +
+                                 " of " + std::to_string(in.passes_total) +
+                                 " does not match its sample range");
+    }
     in.splat_paths = std::stod(attr(hd, "caustic.splat_paths", path));
     in.variance = attr(hd, "caustic.variance", path) == "1";
     const int w = in.x1 - in.x0, h = in.y1 - in.y0;

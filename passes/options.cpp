@@ -209,6 +209,12 @@ void RenderOptions::validate() const {
     throw invalid_argument("sample range must satisfy begin < end <= spp");
   if (partial() && time_budget > 0)
     throw invalid_argument("a partial render (crop or sample range) needs spp, not a time budget");
+  if (pass_end > 0 && !((method == Method::Pm || method == Method::PmDirect) && passes > 1 &&
+                        pass_begin < pass_end && pass_end <= passes))
+    throw invalid_argument(
+        "pass range must satisfy begin < end <= passes, with passes > 1 of pm or pm-direct");
+  if (sample_end > 0 && passes > 1)
+    throw invalid_argument("a render in photon passes splits by pass range, not sample range");
   if (pm.loaded_maps &&
       (passes > 1 || (renders_in_passes(method) && time_budget > 0 && passes != 1)))
     throw invalid_argument(

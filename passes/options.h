@@ -174,11 +174,14 @@ struct RenderOptions {
   bool quiet = false;       // no progress bar
   PhotonMappingOptions pm;  // photon-mapping methods only
   /// A part of a split render (docs/farm.md): only the pixels of `crop` (empty: all), and
-  /// only samples [sample_begin, sample_end) of each (0, 0: all spp). spp stays the whole
-  /// render's count, so each sample is seeded as in the whole render.
+  /// only samples [sample_begin, sample_end) of each (0, 0: all spp), or for progressive pm
+  /// (pm, pm-direct with passes > 1) only photon passes [pass_begin, pass_end) (0-based; 0, 0:
+  /// all passes). spp and passes stay the whole render's, so each sample and pass is seeded
+  /// (and its radii set) as in the whole render.
   PixelWindow crop;
   uint64_t sample_begin = 0, sample_end = 0;
-  bool partial() const { return !crop.empty() || sample_end > 0; }
+  uint64_t pass_begin = 0, pass_end = 0;
+  bool partial() const { return !crop.empty() || sample_end > 0 || pass_end > 0; }
   void validate() const;  // throws std::invalid_argument naming the field
 };
 

@@ -252,7 +252,8 @@ namespace {
 /// radii shrunk by photon/progressive.h), radiance photons and cache, and `spp` samples per
 /// pixel that continue the sample sequence; the film's mean over all samples is the running
 /// mean of the passes. Under a time budget the passes, shooting and cache included, run until
-/// it is spent (at least one). The first pass's stage figures go to `stats`.
+/// it is spent (at least one). A pass range (docs/farm.md) runs passes pass_begin..pass_end-1
+/// (0-based) only, each as in the whole render. The first pass's stage figures go to `stats`.
 struct PassesRun {
   uint64_t samples_per_pixel = 0;
   double last_pass_seconds = 0;
@@ -265,30 +266,34 @@ PassesRun render_pm_passes(const Scene& scene, const PerspectiveCamera& camera,
   RenderOptions pass_options = options;
   Stats scratch;
   double maps_seconds = 0;
+  const uint64_t skipped = options.pass_end > 0 ? options.pass_begin : 0;
+  const uint64_t passes = options.pass_end > 0 ? options.pass_end - skipped : options.passes;
   const PassCount run = run_passes(
-      std::string(method_name(options.method)) + " passes", options.passes, 1, options.time_budget,
-      timer, options.quiet, [&](uint64_t pass) {
+      std::string(method_name(options.method)) + " passes", passes, 1, options.time_budget, timer,
+      options.quiet, [&](uint64_t run_pass) {
+        const uint64_t pass = skipped + run_pass;  // the whole render's pass index (1-based)
         pass_options.seed = progressive_pass_seed(options.seed, pass);
-        pass_options.quiet = options.quiet || pass > 1;
+        pass_options.quiet = options.quiet || run_pass > 1;
         pm.reset();  // the previous pass's maps and cache go before the next ones are built
         Timer maps_timer;
-        pm = std::make_unique<PhotonMapping>(
-            scene, camera, pass_options, pass == 1 ? result.stats : scratch, &result.film, pass);
+        pm = std::make_unique<PhotonMapping>(scene, camera, pass_options,
+                                             run_pass == 1 ? result.stats : scratch, &result.film,
+                                             pass);
         maps_seconds += maps_timer.seconds();
         driver.set_pm(pm.get());
         Progress quiet_progress("", 1, true);
         driver.run_round({(pass - 1) * spp, spp}, result.film, quiet_progress);
       });
-  const uint64_t pass = run.passes;
+  const uint64_t pass = skipped + run.passes;
   const double last = run.last_pass_seconds;
   Stats& st = result.stats;
-  st.add("pm.passes", static_cast<double>(pass), "passes", "photon passes");
+  st.add("pm.passes", static_cast<double>(run.passes), "passes", "photon passes");
   st.add("pm.alpha", options.alpha, "", "progressive alpha");
   st.add("pm.last_radius_scale", std::sqrt(progressive_radius2_scale(pass, options.alpha)), "",
          "last pass's search radius / the first's");
   st.add_seconds("pm: maps and cache, all passes", maps_seconds);
   st.add("pm.last_pass_seconds", last, "s", "time of the last photon pass");
-  return {pass * spp, last};
+  return {run.passes * spp, last};
 }
 
 }  // namespace

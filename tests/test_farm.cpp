@@ -189,5 +189,85 @@ TEST(Farm, BadPartsAndMapFilesAreRefused) {
   expect_refused(with(pm, {"--load-maps", a}), "not a caustic photon-map file", dir, out);
 }
 
+/// Renders `base` (progressive pm with --passes 4) whole and as the pass ranges 0:1, 1:3, 3:4
+/// (separate processes), merges them (in shuffled order) and returns the largest ulp
+/// difference against the whole image.
+int64_t pass_ranges_merged(const std::vector<std::string>& base) {
+  TempDir tmp("caustic-farm");
+  const auto dir = tmp.path();
+  auto ok = [&](const std::vector<std::string>& args) {
+    auto r = run_caustic(args, dir);
+    EXPECT_EQ(r.status, 0) << r.err;
+  };
+  ok(with(base, {"-o", (dir / "whole.exr").string()}));
+  std::vector<std::string> merge = {"merge"};
+  for (const std::string range : {"1:3", "3:4", "0:1"}) {
+    merge.push_back((dir / ("p" + range.substr(0, 1) + ".exr")).string());
+    ok(with(base, {"--pass-range", range, "-o", merge.back()}));
+  }
+  ok(with(merge, {"-o", (dir / "merged.exr").string()}));
+  const int64_t ulps =
+      max_ulps(read_image((dir / "whole.exr").string()), read_image((dir / "merged.exr").string()));
+  std::fprintf(stderr, "max ulps: pass ranges %lld\n", static_cast<long long>(ulps));
+  return ulps;
+}
+
+// Pass ranges: each pass is seeded and its radii set from its index alone, and pass i holds
+// samples [i spp, (i + 1) spp) of the whole render's running sum, so the merge is that of
+// sample ranges: the double sums are associated differently, R G B may round to the
+// neighbouring float (1 ulp); the variance layer (cancellation) is allowed 64 ulps.
+TEST(Farm, ProgressivePmPassRangesMergeToTheWholeRender) {
+  const std::vector<std::string> size = {
+      "--width",   "40",  "--height",          "30", "--spp", "2", "-q", "--passes", "4",
+      "--photons", "20k", "--caustic-photons", "10k"};
+  const int64_t pm = pass_ranges_merged(
+      with({"render", "scenes/veach-mis/veach-mis.gltf", "--method", "pm", "--seed", "5"}, size));
+  RecordProperty("max_ulps_pm", std::to_string(pm));
+  EXPECT_LE(pm, 1);
+  const int64_t direct = pass_ranges_merged(with({"render", "scenes/glossy/glossy.gltf", "--method",
+                                                  "pm-direct", "--seed", "7", "--aov", "variance"},
+                                                 size));
+  RecordProperty("max_ulps_pm_direct", std::to_string(direct));
+  EXPECT_LE(direct, 64);
+}
+
+TEST(Farm, BadPassRangesAreRefused) {
+  TempDir tmp("caustic-farm");
+  const auto dir = tmp.path();
+  const std::string out = (dir / "out.exr").string();
+  const std::vector<std::string> base = {
+      "render", "--method",  "pm", "--width",           "16", "--height", "16", "--spp",
+      "1",      "--photons", "5k", "--caustic-photons", "2k", "-q"};
+  const std::vector<std::string> four = with(base, {"--passes", "4"});
+  expect_refused(with(four, {"--pass-range", "2:2", "-o", out}), "--pass-range", dir, out);
+  expect_refused(with(four, {"--pass-range", "3:1", "-o", out}), "B must exceed A", dir, out);
+  expect_refused(with(four, {"--pass-range", "2:5", "-o", out}), "goes past --passes 4", dir, out);
+  expect_refused(with(four, {"--pass-range", "1", "-o", out}), "expected A:B", dir, out);
+  expect_refused(with(base, {"--pass-range", "0:1", "-o", out}), "needs --passes", dir, out);
+  expect_refused(with(four, {"--sample-range", "0:1", "-o", out}), "--pass-range", dir, out);
+  expect_refused(with(four, {"--pass-range", "0:1", "--time", "1", "-o", out}), "--time", dir, out);
+  expect_refused({"render", "--method", "path", "--pass-range", "0:1", "-o", out}, "--pass-range",
+                 dir, out);
+  // sppm: a pass's radius and flux follow from the pixel's earlier passes.
+  expect_refused({"render", "--method", "sppm", "--passes", "4", "--pass-range", "1:2", "-o", out},
+                 "sppm's passes are not independent", dir, out);
+  expect_refused({"render", "--method", "sppm", "--spp", "4", "--sample-range", "0:2", "-o", out},
+                 "sppm", dir, out);
+
+  auto part = [&](const std::string& name, const std::vector<std::string>& args) {
+    const std::string p = (dir / name).string();
+    auto r = run_caustic(with(args, {"-o", p}), dir);
+    EXPECT_EQ(r.status, 0) << r.err;
+    return p;
+  };
+  const std::string a = part("a.exr", with(four, {"--pass-range", "0:2"}));
+  const std::string c = part("c.exr", with(four, {"--pass-range", "3:4"}));
+  const std::string b2 = part("b2.exr", with(four, {"--pass-range", "1:4"}));
+  const std::string other = part("o.exr", with(base, {"--passes", "5", "--pass-range", "2:5"}));
+  expect_refused({"merge", a, c, "-o", out}, "passes 2:3 of crop 0,0,16,16 are missing", dir, out);
+  expect_refused({"merge", a, b2, "-o", out}, "overlap: passes 0:2 and passes 1:4", dir, out);
+  expect_refused({"merge", a, other, "-o", out}, "photon passes", dir, out);
+}
+
 }  // namespace
 }  // namespace caustic
