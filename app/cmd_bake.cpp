@@ -1,8 +1,11 @@
-// caustic bake: shoot the global photon map into lightmaps and write a copy of the scene with
-// them attached (TEXCOORD_1 + images), for real-time engines. See docs/lightmaps.md.
+// caustic bake: fill lightmaps from the global photon map (--solver photons) or a radiosity
+// solution on their texels (--solver radiosity) and write a copy of the scene with them
+// attached (TEXCOORD_1 + images), for real-time engines. See docs/lightmaps.md and
+// docs/radiosity.md.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include "app/common.h"
 #include "core/image_io.h"
@@ -10,6 +13,7 @@
 #include "lightmaps/lightmap.h"
 #include "lightmaps/surface_texels.h"
 #include "passes/lightmap.h"
+#include "passes/radiosity.h"
 #include "photon/shoot.h"
 #include "scenes/bake_writer.h"
 #include "scenes/loader.h"
@@ -82,9 +86,10 @@ void write_lightmap_files(const Lightmaps& maps, const SceneData& scene, const f
 }  // namespace
 
 std::vector<std::string_view> bake_flag_names() {
-  return join({{"--output", "--bake-mode", "--photons", "--max-depth", "--seed", "--sampler",
-                "--threads", "--traversal", "--stats", "--quiet", "--verbose"},
-               lightmap_flag_names()});
+  return join({{"--output", "--solver", "--bake-mode", "--photons", "--max-depth", "--seed",
+                "--sampler", "--threads", "--traversal", "--stats", "--quiet", "--verbose"},
+               lightmap_flag_names(),
+               bake_radiosity_flag_names()});
 }
 
 int cmd_bake(const std::vector<std::string>& argv) {
@@ -93,8 +98,9 @@ int cmd_bake(const std::vector<std::string>& argv) {
   if (args.flag("--help")) {
     std::fputs(cli::format_help(
                    "caustic bake [SCENE] -o OUT.gltf [options]",
-                   "Shoots the global photon map of SCENE into one lightmap per mesh and writes a "
-                   "copy\nof the scene with the lightmaps bound through its materials (TEXCOORD_1, "
+                   "Fills one lightmap per mesh of SCENE from the global photon map, or from a "
+                   "radiosity\nsolution on the lightmap texels (--solver radiosity), and writes a "
+                   "copy of the scene\nwith the lightmaps bound through its materials (TEXCOORD_1, "
                    "MOZ_lightmap or\nKHR_materials_unlit, PNG + EXR images).",
                    specs)
                    .c_str(),
@@ -102,6 +108,11 @@ int cmd_bake(const std::vector<std::string>& argv) {
     return 0;
   }
   const CommonOptions common = parse_common(args);
+  const bool radiosity = parse_lightmap_solver(args) == LightmapSolver::Radiosity;
+  reject_radiosity_flags(args, radiosity, "--solver radiosity");
+  if (radiosity)
+    for (const char* f : {"--photons", "--max-depth", "--sampler"})
+      if (args.has(f)) throw UsageError(std::string(f) + " applies to --solver photons only");
   ShootOptions shoot;
   shoot.global_photons = count_flag(args, "--photons", kBakeDefaultPhotons, 0, kMaxPhotons);
   if (shoot.global_photons == 0) throw UsageError("--photons: bake needs at least 1 photon");
@@ -110,7 +121,10 @@ int cmd_bake(const std::vector<std::string>& argv) {
   shoot.seed = common.seed;
   shoot.quiet = common.quiet;
   shoot.record_hits = true;
-  const LightmapOptions lo = parse_lightmap_options(args, default_render_lightmap().filter_radius);
+  const LightmapOptions lo =
+      radiosity ? LightmapOptions()
+                : parse_lightmap_options(args, default_render_lightmap().filter_radius);
+  const RadiosityOptions ro = radiosity ? parse_radiosity_options(args) : RadiosityOptions();
   const BakeMode mode =
       parse_choice("--bake-mode", args.text("--bake-mode", "lightmap"), parse_bake_mode);
   const std::string output = args.text("--output", "baked.gltf");
@@ -123,6 +137,7 @@ int cmd_bake(const std::vector<std::string>& argv) {
   const Scene& scene = *loaded.scene;
   const std::string& scene_path = common.scene;
   stats.add_seconds("load", loaded.seconds);
+  if (radiosity) require_diffuse_surface(scene, scene_path);
   if (scene.lights().empty())
     std::fprintf(stderr,
                  "caustic: warning: %s: the scene has no light of non-zero power; the lightmaps "
@@ -130,20 +145,31 @@ int cmd_bake(const std::vector<std::string>& argv) {
                  scene_path.c_str());
   ThreadLimit threads(common.threads);
 
-  Lightmaps maps =
-      prepare_lightmaps(scene.data(), lo, stats, shoot.quiet);  // texel areas before tracing
-  ShootResult shot = shoot_photons(scene, shoot);
-  if (!shot.global.note.empty() && !common.quiet)
-    std::fprintf(stderr, "caustic: note: %s\n", shot.global.note.c_str());
-  stats.add_seconds("photons: global", shot.global.seconds);
-  bake_lightmaps(maps, shot.global, stats);
+  std::optional<Lightmaps> filled;
+  uint64_t emitted = 0, stored = 0;
+  if (radiosity) {
+    filled = radiosity_lightmaps(scene, ro, stats, common.quiet).maps;
+  } else {
+    filled = prepare_lightmaps(scene.data(), lo, stats, shoot.quiet);  // texel areas first
+    ShootResult shot = shoot_photons(scene, shoot);
+    if (!shot.global.note.empty() && !common.quiet)
+      std::fprintf(stderr, "caustic: note: %s\n", shot.global.note.c_str());
+    stats.add_seconds("photons: global", shot.global.seconds);
+    bake_lightmaps(*filled, shot.global, stats);
+    emitted = shot.global.emitted;
+    stored = shot.global.photons.size();
+  }
+  const Lightmaps& maps = *filled;
 
   Timer write_timer;
   BakeOutput out = bake_output(maps, mode);
   out.generator = version_string();
   Image::Metadata meta = output_metadata("bake", argv, common);
   meta.push_back({"caustic:method", "bake"});
-  meta.push_back({"caustic:photons", std::to_string(shot.global.emitted) + " emitted"});
+  if (radiosity)
+    meta.push_back({"caustic:lightmap-solver", "radiosity"});
+  else
+    meta.push_back({"caustic:photons", std::to_string(emitted) + " emitted"});
   write_lightmap_files(maps, scene.data(), fs::path(output).parent_path(), meta, out);
   const size_t lightmap_count =
       static_cast<size_t>(std::count_if(out.meshes.begin(), out.meshes.end(),
@@ -153,15 +179,20 @@ int cmd_bake(const std::vector<std::string>& argv) {
   stats.add_text("scene", scene_path);
   stats.add_text("traversal", std::string(traversal_name(common.traversal)));
   stats.add_text("output", output);
+  stats.add_text("lightmaps.solver", radiosity ? "radiosity" : "photons", "lightmaps: solver");
   stats.add_text("bake_mode", bake_mode_name(mode));
-  stats.add("photons.global.emitted", static_cast<double>(shot.global.emitted), "photons",
-            "photons emitted");
+  if (!radiosity)
+    stats.add("photons.global.emitted", static_cast<double>(emitted), "photons", "photons emitted");
   char line[256];
-  std::snprintf(line, sizeof line, "bake (%s), %s photons stored, %zu lightmaps, %s texels, %.3g s",
-                bake_mode_name(mode),
-                si_rate(static_cast<double>(shot.global.photons.size()), "").c_str(),
-                lightmap_count, si_rate(static_cast<double>(maps.texels()), "").c_str(),
-                stats.total_seconds());
+  if (radiosity)
+    std::snprintf(line, sizeof line, "bake (%s, radiosity), %zu lightmaps, %s texels, %.3g s",
+                  bake_mode_name(mode), lightmap_count,
+                  si_rate(static_cast<double>(maps.texels()), "").c_str(), stats.total_seconds());
+  else
+    std::snprintf(
+        line, sizeof line, "bake (%s), %s photons stored, %zu lightmaps, %s texels, %.3g s",
+        bake_mode_name(mode), si_rate(static_cast<double>(stored), "").c_str(), lightmap_count,
+        si_rate(static_cast<double>(maps.texels()), "").c_str(), stats.total_seconds());
   report(common, stats, {line, "wrote " + output + " and its lightmaps beside it"});
   if (stats_path) stats.write_json(*stats_path);
   return 0;

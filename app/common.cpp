@@ -188,12 +188,11 @@ std::string render_summary(const Stats& stats) {
   return b;
 }
 
-LightmapOptions parse_lightmap_options(const cli::Args& args, int filter) {
+LightmapOptions parse_lightmap_options(const cli::Args& args, int filter, uint64_t budget) {
   LightmapOptions o;
   o.atlas.texels_per_meter =
       static_cast<float>(args.real("--lightmap-texels-per-meter", 0, 1e-3, 1e6));
-  o.atlas.texel_budget =
-      count_flag(args, "--lightmap-texels", LightmapOptions().atlas.texel_budget, 16, 1ull << 28);
+  o.atlas.texel_budget = count_flag(args, "--lightmap-texels", budget, 16, 1ull << 28);
   o.filter_radius = static_cast<int>(args.integer("--lightmap-filter", filter, 0, 8));
   try {
     o.validate();
@@ -201,6 +200,70 @@ LightmapOptions parse_lightmap_options(const cli::Args& args, int filter) {
     throw UsageError(std::string("lightmaps: ") + e.what());
   }
   return o;
+}
+
+RadiosityOptions parse_radiosity_options(const cli::Args& args) {
+  RadiosityOptions o;
+  o.solver =
+      parse_choice("--radiosity-solver",
+                   args.text("--radiosity-solver", std::string(radiosity::solver_name(o.solver))),
+                   radiosity::parse_solver);
+  if (auto t = args.get("--radiosity-tolerance")) {
+    char* end = nullptr;
+    const double v = std::strtod(t->c_str(), &end);
+    if (t->empty() || *end != 0 || !(v > 0) || !(v < 1))
+      throw UsageError("--radiosity-tolerance: expected a number in (0, 1), got '" + *t + "'");
+    o.tolerance = v;
+  }
+  o.max_iterations = static_cast<uint32_t>(
+      count_flag(args, "--radiosity-iterations", o.max_iterations, 1, 1000000));
+  o.time_budget = args.real("--radiosity-time", 0, 1e-3, 1e7);
+  if (auto h = args.get("--hierarchical")) {
+    if (*h != "on" && *h != "off")
+      throw UsageError("--hierarchical: expected on or off, got '" + *h + "'");
+    o.hierarchical = *h == "on";
+  }
+  if (auto r = args.get("--radiosity-refine")) {
+    char* end = nullptr;
+    const double v = std::strtod(r->c_str(), &end);
+    if (r->empty() || *end != 0 || !(v > 0) || !(v < 1))
+      throw UsageError("--radiosity-refine: expected a number in (0, 1), got '" + *r + "'");
+    o.refine = v;
+  }
+  if (auto d = args.get("--radiosity-direct")) {
+    if (*d != "trace" && *d != "lightmap")
+      throw UsageError("--radiosity-direct: expected trace or lightmap, got '" + *d + "'");
+    o.direct_from_lightmap = *d == "lightmap";
+  }
+  if (args.has("--lightmap-filter"))
+    throw UsageError("--lightmap-filter: radiosity lightmaps are not noisy and are never filtered");
+  o.lightmap = parse_lightmap_options(args, 0, o.lightmap.atlas.texel_budget);
+  try {
+    o.validate();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  return o;
+}
+
+void reject_radiosity_flags(const cli::Args& args, bool used, const std::string& why) {
+  if (used) return;
+  for (std::string_view f : radiosity_flag_names())
+    if (args.has(std::string(f))) throw UsageError(std::string(f) + " applies to " + why + " only");
+}
+
+LightmapSolver parse_lightmap_solver(const cli::Args& args) {
+  const std::string v = args.text("--solver", "photons");
+  if (v == "photons") return LightmapSolver::Photons;
+  if (v == "radiosity") return LightmapSolver::Radiosity;
+  throw UsageError("--solver: expected photons or radiosity, got '" + v + "'");
+}
+
+void require_diffuse_surface(const Scene& scene, const std::string& scene_path) {
+  if (!radiosity::has_diffuse_surface(scene.data()))
+    throw UsageError(scene_path +
+                     ": the scene has no diffuse surface (every surface is an ideal mirror or "
+                     "glass), so radiosity has no patches");
 }
 
 MapModes parse_map_modes(const cli::Args& args, Method method) {

@@ -11,7 +11,7 @@ namespace {
 
 using std::invalid_argument;
 
-constexpr std::array<MethodInfo, 8> kMethods = {{
+constexpr std::array<MethodInfo, 9> kMethods = {{
     {Method::Raycast, "raycast", "L D E: emission and direct light at the first hit", false, false,
      false, false},
     {Method::Whitted, "whitted", "L [D] S* E: direct light, recursion through ideal specular",
@@ -32,6 +32,11 @@ constexpr std::array<MethodInfo, 8> kMethods = {{
      "stochastic progressive photon mapping: visible points behind S chains, per-pixel radii "
      "shrinking with every photon pass, next-event estimation",
      true, false, true, false},
+    // Radiosity misses L S+ D ... (caustics: ideal specular surfaces are no patches) and
+    // its solution is a finite-element approximation with a meshing bias.
+    {Method::Radiosity, "radiosity",
+     "L [D] S* E with indirect diffuse light from a radiosity solution on the lightmap texels",
+     false, false, false, false},
 }};
 
 }  // namespace
@@ -245,6 +250,7 @@ void RenderOptions::validate() const {
     fail("passes apply to methods pm, pm-direct and sppm only");
   validate_alpha(alpha);
   if (uses_photon_maps(method)) pm.validate();
+  if (method == Method::Radiosity) radiosity.validate();
   validate_partial_and_loaded_maps(*this);
 }
 

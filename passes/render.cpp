@@ -14,6 +14,7 @@
 #include "passes/pass.h"
 #include "passes/pass_loop.h"
 #include "passes/pm.h"
+#include "passes/radiosity.h"
 #include "passes/sppm.h"
 #include "photon/progressive.h"
 
@@ -63,6 +64,8 @@ PacketEstimator estimator_for(Method m) {
       return whitted_li;
     case Method::Path:
       return path_li;
+    case Method::Radiosity:
+      return radiosity_li;
     case Method::Light:
     case Method::Pm:
     case Method::PmDirect:
@@ -93,11 +96,11 @@ struct Round {
 class Driver {
  public:
   Driver(const Scene& scene, const PerspectiveCamera& camera, const RenderOptions& options,
-         const PhotonMapping* pm)
+         const PhotonMapping* pm, const Lightmaps* radiosity = nullptr)
       : scene_(scene),
         camera_(camera),
         options_(options),
-        ctx_{scene, options, pm},
+        ctx_{scene, options, pm, radiosity},
         tiles_(make_tiles(render_window(camera, options))),
         proto_(make_sampler(options.sampler, options.seed, std::max<uint32_t>(options.spp, 1))),
         samplers_([this] { return proto_->clone(); }) {}
@@ -333,11 +336,15 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
   // Photon passes: --passes above 1, or --time without --passes 1 (one-pass pm under --time).
   const bool in_passes = photon_mapping && renders_in_passes(options.method) &&
                          (options.passes > 1 || (options.time_budget > 0 && options.passes != 1));
-  if (photon_mapping) result.stats.add_text("method", label);  // first, as for every method
+  const bool prepass = photon_mapping || options.method == Method::Radiosity;
+  if (prepass) result.stats.add_text("method", label);  // first, as for every method
   std::unique_ptr<PhotonMapping> pm;
   if (photon_mapping && !in_passes)
     pm = std::make_unique<PhotonMapping>(scene, camera, options, result.stats, &result.film);
-  Driver driver(scene, camera, options, pm.get());
+  std::optional<RadiosityLightmaps> rad;
+  if (options.method == Method::Radiosity)
+    rad = radiosity_lightmaps(scene, options.radiosity, result.stats, options.quiet);
+  Driver driver(scene, camera, options, pm.get(), rad ? &rad->maps : nullptr);
   Timer image_timer;
   // Eye samples from sample index `done` on until the budget is spent (per_spp: the expected
   // seconds of one sample per pixel, 0 if unknown: then at least one round runs).
@@ -389,7 +396,7 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
     pm->add_image_stats(st, result.rays, driver.pm_counters());
     if (!in_passes) st.add("pm.passes", 1, "passes", "photon passes");
   } else {
-    st.add_text("method", label);
+    if (!prepass) st.add_text("method", label);
     if (options.method == Method::Path) {
       st.add_text("strategy", std::string(strategy_name(options.strategy)),
                   "direct-light strategy");
