@@ -126,6 +126,11 @@ Imf::Header partial_header(const PartialInfo& info) {
   text("caustic.sample_begin", std::to_string(info.sample_begin));
   text("caustic.sample_end", std::to_string(info.sample_end));
   text("caustic.samples_total", std::to_string(info.samples_total));
+  if (info.passes_total > 0) {
+    text("caustic.pass_begin", std::to_string(info.pass_begin));
+    text("caustic.pass_end", std::to_string(info.pass_end));
+    text("caustic.passes_total", std::to_string(info.passes_total));
+  }
   text("caustic.splat_paths", number(info.splat_paths));
   text("caustic.variance", info.variance ? "1" : "0");
   return header;
@@ -162,6 +167,22 @@ void write_partial_file(const std::string& tmp, const PartialInfo& info, Partial
   file.writePixels(h);
 }
 
+/// Progressive pm's pass range (caustic.pass_begin/end/passes_total), checked against the
+/// sample range: pass i holds samples [i n, (i + 1) n) of n = samples_total / passes_total.
+void read_pass_range(const Imf::Header& hd, const std::string& path, PartialInfo& in) {
+  in.pass_begin = to_u64(attr(hd, "caustic.pass_begin", path), path, "pass range");
+  in.pass_end = to_u64(attr(hd, "caustic.pass_end", path), path, "pass range");
+  in.passes_total = to_u64(attr(hd, "caustic.passes_total", path), path, "pass total");
+  if (!(in.pass_begin < in.pass_end && in.pass_end <= in.passes_total) ||
+      in.samples_total % in.passes_total != 0 ||
+      in.sample_begin != in.pass_begin * (in.samples_total / in.passes_total) ||
+      in.sample_end != in.pass_end * (in.samples_total / in.passes_total))
+    throw std::runtime_error(path + ": partial render's pass range " +
+                             std::to_string(in.pass_begin) + ":" + std::to_string(in.pass_end) +
+                             " of " + std::to_string(in.passes_total) +
+                             " does not match its sample range");
+}
+
 /// A partial render's description from its header: format version, frame, crop, attributes.
 PartialInfo read_partial_info(const Imf::Header& hd, const std::string& path) {
   if (!hd.findTypedAttribute<Imf::StringAttribute>("caustic.partial"))
@@ -192,6 +213,8 @@ PartialInfo read_partial_info(const Imf::Header& hd, const std::string& path) {
   in.sample_begin = to_u64(attr(hd, "caustic.sample_begin", path), path, "sample range");
   in.sample_end = to_u64(attr(hd, "caustic.sample_end", path), path, "sample range");
   in.samples_total = to_u64(attr(hd, "caustic.samples_total", path), path, "sample total");
+  if (hd.findTypedAttribute<Imf::StringAttribute>("caustic.passes_total"))
+    read_pass_range(hd, path, in);
   in.splat_paths = std::stod(attr(hd, "caustic.splat_paths", path));
   in.variance = attr(hd, "caustic.variance", path) == "1";
   return in;

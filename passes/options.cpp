@@ -255,6 +255,11 @@ void validate_partial_and_loaded_maps(const RenderOptions& o) {
     fail("sample range must satisfy begin < end <= spp");
   if (o.partial() && o.time_budget > 0)
     fail("a partial render (crop or sample range) needs spp, not a time budget");
+  if (o.pass_end > 0 && !((o.method == Method::Pm || o.method == Method::PmDirect) &&
+                          o.passes > 1 && o.pass_begin < o.pass_end && o.pass_end <= o.passes))
+    fail("pass range must satisfy begin < end <= passes, with passes > 1 of pm or pm-direct");
+  if (o.sample_end > 0 && o.passes > 1)
+    fail("a render in photon passes splits by pass range, not sample range");
   if (o.pm.loaded_maps &&
       (o.passes > 1 || (renders_in_passes(o.method) && o.time_budget > 0 && o.passes != 1)))
     fail("loaded photon maps are one pass's: progressive passes shoot their own (use --passes 1)");
