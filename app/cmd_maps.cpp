@@ -94,16 +94,7 @@ std::string residual_plot(const radiosity::RadiosityReport& r) {
 }
 
 nlohmann::json radiosity_json(const radiosity::RadiosityReport& r, const RadiosityOptions& o) {
-  nlohmann::json passes = nlohmann::json::array();
-  for (const radiosity::RadiosityReport::Pass& p : r.pass_history) {
-    nlohmann::json its = nlohmann::json::array();
-    for (const radiosity::Iteration& it : p.history)
-      its.push_back({{"iteration", it.iteration},
-                     {"residual", it.residual},
-                     {"unshot_W", it.unshot},
-                     {"seconds", it.seconds}});
-    passes.push_back({{"pass", p.pass}, {"links", p.links}, {"iterations", its}});
-  }
+  const nlohmann::json passes = radiosity_history_json(r);
   return {{"solver", std::string(radiosity::solver_name(o.solver))},
           {"links_kind", o.hierarchical ? "hierarchical" : "full matrix"},
           {"patches", r.leaves},

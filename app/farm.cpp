@@ -54,43 +54,49 @@ void parse_pass_range(const std::string& text, RenderOptions& options) {
   options.pass_end = static_cast<uint64_t>(v[1]);
 }
 
+/// --crop x0,y0,x1,y1 (`c`), for the methods that can render one.
+void parse_crop(const std::string& c, RenderOptions& options) {
+  const auto v = numbers("--crop", c, ',', 4);
+  if (v[2] <= v[0] || v[3] <= v[1])
+    throw UsageError("--crop: x1 must exceed x0 and y1 exceed y0, got '" + c + "'");
+  options.crop = {static_cast<int>(std::min<long long>(v[0], kMaxImageSide + 1)),
+                  static_cast<int>(std::min<long long>(v[1], kMaxImageSide + 1)),
+                  static_cast<int>(std::min<long long>(v[2], kMaxImageSide + 1)),
+                  static_cast<int>(std::min<long long>(v[3], kMaxImageSide + 1))};
+  if (options.method == Method::Light || options.method == Method::Bdpt ||
+      options.method == Method::Vcm)
+    throw UsageError("--crop: " + std::string(method_name(options.method)) +
+                     " splats light paths anywhere in the frame; use --sample-range");
+  if (options.method == Method::Mlt)
+    throw UsageError("--crop: mlt's Markov chains roam the whole frame");
+}
+
+/// --sample-range A:B (`r`), for the methods whose samples run apart.
+void parse_sample_range(const std::string& r, RenderOptions& options) {
+  if (options.method == Method::Mlt)
+    throw UsageError("--sample-range: mlt's Markov chains are not split by samples");
+  const auto v = numbers("--sample-range", r, ':', 2);
+  if (v[1] <= v[0])
+    throw UsageError("--sample-range: B must exceed A (samples A to B-1), got '" + r + "'");
+  if (static_cast<uint64_t>(v[1]) > options.spp)
+    throw UsageError("--sample-range: " + r + " goes past --spp " + std::to_string(options.spp) +
+                     " (the whole render's samples per pixel)");
+  options.sample_begin = static_cast<uint64_t>(v[0]);
+  options.sample_end = static_cast<uint64_t>(v[1]);
+  if (options.method == Method::Sppm)
+    throw UsageError(
+        "--sample-range: sppm's samples of a pixel share its statistics (N, tau, R) from "
+        "pass to pass, so they cannot run apart");
+  if (options.passes > 1)
+    throw UsageError(
+        "--sample-range: a render in photon passes (--passes above 1) splits by --pass-range");
+}
+
 }  // namespace
 
 void parse_partial_flags(const cli::Args& args, RenderOptions& options) {
-  if (auto c = args.get("--crop")) {
-    const auto v = numbers("--crop", *c, ',', 4);
-    if (v[2] <= v[0] || v[3] <= v[1])
-      throw UsageError("--crop: x1 must exceed x0 and y1 exceed y0, got '" + *c + "'");
-    options.crop = {static_cast<int>(std::min<long long>(v[0], kMaxImageSide + 1)),
-                    static_cast<int>(std::min<long long>(v[1], kMaxImageSide + 1)),
-                    static_cast<int>(std::min<long long>(v[2], kMaxImageSide + 1)),
-                    static_cast<int>(std::min<long long>(v[3], kMaxImageSide + 1))};
-    if (options.method == Method::Light || options.method == Method::Bdpt ||
-        options.method == Method::Vcm)
-      throw UsageError("--crop: " + std::string(method_name(options.method)) +
-                       " splats light paths anywhere in the frame; use --sample-range");
-    if (options.method == Method::Mlt)
-      throw UsageError("--crop: mlt's Markov chains roam the whole frame");
-  }
-  if (auto r = args.get("--sample-range")) {
-    if (options.method == Method::Mlt)
-      throw UsageError("--sample-range: mlt's Markov chains are not split by samples");
-    const auto v = numbers("--sample-range", *r, ':', 2);
-    if (v[1] <= v[0])
-      throw UsageError("--sample-range: B must exceed A (samples A to B-1), got '" + *r + "'");
-    if (static_cast<uint64_t>(v[1]) > options.spp)
-      throw UsageError("--sample-range: " + *r + " goes past --spp " + std::to_string(options.spp) +
-                       " (the whole render's samples per pixel)");
-    options.sample_begin = static_cast<uint64_t>(v[0]);
-    options.sample_end = static_cast<uint64_t>(v[1]);
-    if (options.method == Method::Sppm)
-      throw UsageError(
-          "--sample-range: sppm's samples of a pixel share its statistics (N, tau, R) from "
-          "pass to pass, so they cannot run apart");
-    if (options.passes > 1)
-      throw UsageError(
-          "--sample-range: a render in photon passes (--passes above 1) splits by --pass-range");
-  }
+  if (auto c = args.get("--crop")) parse_crop(*c, options);
+  if (auto r = args.get("--sample-range")) parse_sample_range(*r, options);
   if (auto r = args.get("--pass-range")) parse_pass_range(*r, options);
   if (options.partial()) {
     if (args.has("--time"))

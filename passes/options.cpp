@@ -249,8 +249,8 @@ void validate_sampling(const RenderOptions& o) {
   sampler_kind_name(o.sampler);  // throws for an invalid kind
 }
 
-/// Its last part: what partial renders (crop, sample range) and loaded photon maps allow.
-void validate_partial_and_loaded_maps(const RenderOptions& o) {
+/// What partial renders allow: sample and pass ranges.
+void validate_ranges(const RenderOptions& o) {
   if (o.sample_end > 0 && !(o.sample_begin < o.sample_end && o.sample_end <= o.spp))
     fail("sample range must satisfy begin < end <= spp");
   if (o.partial() && o.time_budget > 0)
@@ -260,19 +260,29 @@ void validate_partial_and_loaded_maps(const RenderOptions& o) {
     fail("pass range must satisfy begin < end <= passes, with passes > 1 of pm or pm-direct");
   if (o.sample_end > 0 && o.passes > 1)
     fail("a render in photon passes splits by pass range, not sample range");
-  if (o.pm.loaded_maps &&
-      (o.passes > 1 || (renders_in_passes(o.method) && o.time_budget > 0 && o.passes != 1)))
-    fail("loaded photon maps are one pass's: progressive passes shoot their own (use --passes 1)");
-  if (o.pm.loaded_maps && o.method == Method::Sppm)
-    fail("sppm shoots its own photons every pass: it cannot use loaded maps");
+}
+
+/// Which methods can render a crop (not those that splat light paths anywhere in the frame)
+/// and a sample range (not mlt).
+void validate_splits(const RenderOptions& o) {
+  const bool splats =
+      o.method == Method::Bdpt || o.method == Method::Vcm || o.method == Method::Mlt;
   if (!o.crop.empty() && o.method == Method::Light)
     fail("light tracing splats anywhere in the frame: it cannot render a crop");
-  if (!o.crop.empty() &&
-      (o.method == Method::Bdpt || o.method == Method::Vcm || o.method == Method::Mlt))
+  if (!o.crop.empty() && splats)
     fail(std::string(method_name(o.method)) +
          " splats light paths anywhere in the frame: it cannot render a crop");
   if (o.sample_end > 0 && o.method == Method::Mlt)
     fail("mlt's Markov chains are not split by samples: it cannot render a sample range");
+}
+
+/// What loaded photon maps allow: one pass's maps.
+void validate_loaded_maps(const RenderOptions& o) {
+  if (!o.pm.loaded_maps) return;
+  if (o.passes > 1 || (renders_in_passes(o.method) && o.time_budget > 0 && o.passes != 1))
+    fail("loaded photon maps are one pass's: progressive passes shoot their own (use --passes 1)");
+  if (o.method == Method::Sppm)
+    fail("sppm shoots its own photons every pass: it cannot use loaded maps");
 }
 
 }  // namespace
@@ -331,7 +341,9 @@ void RenderOptions::validate() const {
   validate_alpha(alpha);
   if (uses_photon_maps(method)) pm.validate();
   if (method == Method::Radiosity) radiosity.validate();
-  validate_partial_and_loaded_maps(*this);
+  validate_ranges(*this);
+  validate_loaded_maps(*this);
+  validate_splits(*this);
   validate_solver_options();
 }
 

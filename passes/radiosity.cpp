@@ -52,19 +52,9 @@ RadiosityLightmaps radiosity_lightmaps(const Scene& scene, const RadiosityOption
   stats.add("radiosity.form_factor_pairs", double(r.pairs), "pairs",
             "radiosity: node pairs estimated");
   stats.add("radiosity.shadow_rays", double(r.rays), "rays", "radiosity: shadow rays");
-  nlohmann::json history = nlohmann::json::array();
   size_t iterations = 0;
-  for (const radiosity::RadiosityReport::Pass& p : r.pass_history) {
-    nlohmann::json its = nlohmann::json::array();
-    for (const radiosity::Iteration& it : p.history)
-      its.push_back({{"iteration", it.iteration},
-                     {"residual", it.residual},
-                     {"unshot_W", it.unshot},
-                     {"seconds", it.seconds}});
-    iterations += p.history.size();
-    history.push_back({{"pass", p.pass}, {"links", p.links}, {"iterations", its}});
-  }
-  stats.add_json("radiosity.history", history,
+  for (const radiosity::RadiosityReport::Pass& p : r.pass_history) iterations += p.history.size();
+  stats.add_json("radiosity.history", radiosity_history_json(r),
                  std::to_string(iterations) + " iterations in " +
                      std::to_string(r.pass_history.size()) +
                      " solves (residual and unshot energy of each in the JSON stats)",
@@ -135,6 +125,20 @@ void radiosity_li(const EstimatorContext& ctx, std::span<CameraSample> samples, 
   each_sample(samples, sampler, [&](const CameraSample& c) {
     return trace(ctx, c.ray, c.hit, sampler, rays, 0, Color(1.0f));
   });
+}
+
+nlohmann::json radiosity_history_json(const radiosity::RadiosityReport& r) {
+  nlohmann::json history = nlohmann::json::array();
+  for (const radiosity::RadiosityReport::Pass& p : r.pass_history) {
+    nlohmann::json its = nlohmann::json::array();
+    for (const radiosity::Iteration& it : p.history)
+      its.push_back({{"iteration", it.iteration},
+                     {"residual", it.residual},
+                     {"unshot_W", it.unshot},
+                     {"seconds", it.seconds}});
+    history.push_back({{"pass", p.pass}, {"links", p.links}, {"iterations", its}});
+  }
+  return history;
 }
 
 }  // namespace caustic

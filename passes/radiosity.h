@@ -22,4 +22,8 @@ struct RadiosityLightmaps {
 RadiosityLightmaps radiosity_lightmaps(const Scene& scene, const RadiosityOptions& options,
                                        Stats& stats, bool quiet);
 
+/// Every solve's iterations as JSON: [{pass, links, iterations: [{iteration, residual,
+/// unshot_W, seconds}]}], as the stats and `caustic maps`' maps.json report them.
+nlohmann::json radiosity_history_json(const radiosity::RadiosityReport& r);
+
 }  // namespace caustic

@@ -143,104 +143,124 @@ class Driver {
 
  private:
   void trace_round(Round r, Film& film, Progress& progress) {
-    PacketEstimator li = estimator_for(options_.method);
-    const PhotonMapping* pm = ctx_.pm;
-    const bool light = !li && !pm;
+    const bool light = !estimator_for(options_.method) && !ctx_.pm;
     std::vector<std::vector<Splat>> splats(light ? tiles_.size() : 0);
     tbb::parallel_for(
         tbb::blocked_range<size_t>(0, tiles_.size(), 1),
         [&](const tbb::blocked_range<size_t>& range) {
           Sampler& sampler = *samplers_.local();
           for (size_t ti = range.begin(); ti != range.end(); ++ti) {
-            const Tile& t = tiles_[ti];
-            RayCounts rays;
-            PmCounters pm_counts;
-            uint64_t bad = 0;
-            // Camera rays go out in packets of consecutive (pixel, sample) pairs of the tile,
-            // traced together (coherent, ~3x cheaper per ray), and the estimator gets the
-            // packet. It restarts the sampler at each sample: the sampler's values depend only
-            // on (pixel, index, dimension), so the result is that of one sample at a time.
-            // (An estimator that traces its camera rays itself takes up to kMaxBatch samples
-            // at once, and traces them in packets of Scene::kPacketSize.)
-            const bool self_traced = li && traces_camera_rays(options_.method);
-            const size_t batch_size = self_traced ? kMaxBatch : Scene::kPacketSize;
-            std::array<CameraSample, kMaxBatch> batch;
-            std::array<Ray, kMaxBatch> cam_rays;
-            std::array<std::optional<SurfaceHit>, Scene::kPacketSize> hits;
-            std::array<PmSample, kMaxBatch>
-                parts;  // pm's components, reset per sample (not per packet: path never reads them)
-            size_t queued = 0;
-            auto flush = [&] {
-              if (queued == 0) return;
-              if (!self_traced) scene_.intersect_packet(std::span(cam_rays.data(), queued), hits);
-              for (size_t k = 0; k < queued; ++k) {
-                batch[k].ray = cam_rays[k];
-                batch[k].traced = !self_traced;
-                if (!self_traced) batch[k].hit = hits[k];
-              }
-              const std::span<CameraSample> packet(batch.data(), queued);
-              if (pm) {
-                each_sample(packet, sampler, [&](const CameraSample& c) {
-                  PmSample& part = parts[&c - batch.data()];
-                  part = PmSample();
-                  return pm->li(c.ray, c.hit, sampler, rays, c.id, part);
-                });
-              } else {
-                li(ctx_, packet, sampler, rays);
-              }
-              for (size_t k = 0; k < queued; ++k) {
-                const int x = static_cast<int>(batch[k].id.x), y = static_cast<int>(batch[k].id.y);
-                Color l = batch[k].radiance;
-                PmSample& ps = parts[k];
-                if (!is_finite(l) || min_component(l) < 0) {
-                  ++bad;
-                  l = Color();
-                  ps = PmSample();
-                }
-                film.add(x, y, l);
-                if (pm) {
-                  pm_counts.interpolated += ps.interpolated;
-                  pm_counts.computed += ps.computed;
-                  if (film.layers().any_component()) {
-                    film.add_component(x, y, FilmComponent::Direct, ps.direct);
-                    film.add_component(x, y, FilmComponent::Specular, ps.specular);
-                    film.add_component(x, y, FilmComponent::Caustic, ps.caustic);
-                    film.add_component(x, y, FilmComponent::Indirect, ps.indirect);
-                    film.add_component(x, y, FilmComponent::Cache,
-                                       Color(static_cast<float>(ps.interpolated),
-                                             static_cast<float>(ps.computed), 0));
-                  }
-                }
-                if (film.layers().albedo || film.layers().normal || film.layers().depth)
-                  add_aux(scene_, cam_rays[k], film, x, y);
-              }
-              queued = 0;
-            };
-            for (int y = t.y0; y < t.y1; ++y)
-              for (int x = t.x0; x < t.x1; ++x)
-                for (uint32_t s = 0; s < r.count; ++s) {
-                  sampler.start(static_cast<uint32_t>(x), static_cast<uint32_t>(y), r.first + s);
-                  if (light) {  // light tracing, bdpt, vcm
-                    splat_sample(sampler,
-                                 {static_cast<uint32_t>(x), static_cast<uint32_t>(y), r.first + s},
-                                 film, rays, splats[ti], ti, bad);
-                    continue;
-                  }
-                  sampler.seek(dims::kPixel);
-                  Vec2 j = sampler.next_2d();
-                  batch[queued].id = {static_cast<uint32_t>(x), static_cast<uint32_t>(y),
-                                      r.first + s};
-                  cam_rays[queued] = camera_.generate({x + j.x, y + j.y});
-                  ++rays.camera;
-                  if (++queued == batch_size) flush();
-                }
-            flush();
-            add_counts(rays, bad, pm_counts);
+            TileState ts(options_.method);
+            trace_tile(ti, r, film, sampler, ts, light ? &splats[ti] : nullptr);
+            add_counts(ts.rays, ts.bad, ts.pm_counts);
             if (options_.time_budget <= 0) progress.add(r.count);
           }
         },
         tbb::simple_partitioner());
     merge_splats(splats, film);
+  }
+
+  /// One tile's camera samples on their way through the estimator. Camera rays go out in
+  /// packets of consecutive (pixel, sample) pairs of the tile, traced together (coherent, ~3x
+  /// cheaper per ray), and the estimator gets the packet. It restarts the sampler at each
+  /// sample: the sampler's values depend only on (pixel, index, dimension), so the result is
+  /// that of one sample at a time. (An estimator that traces its camera rays itself takes up to
+  /// kMaxBatch samples at once, and traces them in packets of Scene::kPacketSize.)
+  struct TileState {
+    explicit TileState(Method m)
+        : li(estimator_for(m)),
+          self_traced(li && traces_camera_rays(m)),
+          batch_size(self_traced ? kMaxBatch : Scene::kPacketSize) {}
+    PacketEstimator li;
+    bool self_traced;
+    size_t batch_size;
+    std::array<CameraSample, kMaxBatch> batch;
+    std::array<Ray, kMaxBatch> cam_rays;
+    std::array<std::optional<SurfaceHit>, Scene::kPacketSize> hits;
+    std::array<PmSample, kMaxBatch>
+        parts;  // pm's components, reset per sample (not per packet: path never reads them)
+    size_t queued = 0;
+    RayCounts rays;
+    PmCounters pm_counts;
+    uint64_t bad = 0;
+  };
+
+  /// Every sample of round r in tile ti; `splats` collects the splatting methods' light paths
+  /// (null for the others).
+  void trace_tile(size_t ti, Round r, Film& film, Sampler& sampler, TileState& ts,
+                  std::vector<Splat>* splats) {
+    const Tile& t = tiles_[ti];
+    for (int y = t.y0; y < t.y1; ++y)
+      for (int x = t.x0; x < t.x1; ++x)
+        for (uint32_t s = 0; s < r.count; ++s) {
+          const SampleId id{static_cast<uint32_t>(x), static_cast<uint32_t>(y), r.first + s};
+          sampler.start(id.x, id.y, id.index);
+          if (splats) {  // light tracing, bdpt, vcm
+            splat_sample(sampler, id, film, ts.rays, *splats, ti, ts.bad);
+            continue;
+          }
+          sampler.seek(dims::kPixel);
+          Vec2 j = sampler.next_2d();
+          ts.batch[ts.queued].id = id;
+          ts.cam_rays[ts.queued] = camera_.generate({x + j.x, y + j.y});
+          ++ts.rays.camera;
+          if (++ts.queued == ts.batch_size) flush(ts, sampler, film);
+        }
+    flush(ts, sampler, film);
+  }
+
+  /// Traces and estimates the queued samples and adds them to the film.
+  void flush(TileState& ts, Sampler& sampler, Film& film) {
+    if (ts.queued == 0) return;
+    if (!ts.self_traced) scene_.intersect_packet(std::span(ts.cam_rays.data(), ts.queued), ts.hits);
+    for (size_t k = 0; k < ts.queued; ++k) {
+      ts.batch[k].ray = ts.cam_rays[k];
+      ts.batch[k].traced = !ts.self_traced;
+      if (!ts.self_traced) ts.batch[k].hit = ts.hits[k];
+    }
+    const std::span<CameraSample> packet(ts.batch.data(), ts.queued);
+    if (const PhotonMapping* pm = ctx_.pm) {
+      each_sample(packet, sampler, [&](const CameraSample& c) {
+        PmSample& part = ts.parts[&c - ts.batch.data()];
+        part = PmSample();
+        return pm->li(c.ray, c.hit, sampler, ts.rays, c.id, part);
+      });
+    } else {
+      ts.li(ctx_, packet, sampler, ts.rays);
+    }
+    for (size_t k = 0; k < ts.queued; ++k) record(ts, k, film);
+    ts.queued = 0;
+  }
+
+  /// Sample k of the flushed packet into the film (a non-finite or negative one as 0, counted),
+  /// with pm's components and counters and the auxiliary layers.
+  void record(TileState& ts, size_t k, Film& film) {
+    const int x = static_cast<int>(ts.batch[k].id.x), y = static_cast<int>(ts.batch[k].id.y);
+    Color l = ts.batch[k].radiance;
+    PmSample& ps = ts.parts[k];
+    if (!is_finite(l) || min_component(l) < 0) {
+      ++ts.bad;
+      l = Color();
+      ps = PmSample();
+    }
+    film.add(x, y, l);
+    if (ctx_.pm) {
+      ts.pm_counts.interpolated += ps.interpolated;
+      ts.pm_counts.computed += ps.computed;
+      if (film.layers().any_component()) add_components(film, x, y, ps);
+    }
+    if (film.layers().albedo || film.layers().normal || film.layers().depth)
+      add_aux(scene_, ts.cam_rays[k], film, x, y);
+  }
+
+  static void add_components(Film& film, int x, int y, const PmSample& ps) {
+    film.add_component(x, y, FilmComponent::Direct, ps.direct);
+    film.add_component(x, y, FilmComponent::Specular, ps.specular);
+    film.add_component(x, y, FilmComponent::Caustic, ps.caustic);
+    film.add_component(x, y, FilmComponent::Indirect, ps.indirect);
+    film.add_component(
+        x, y, FilmComponent::Cache,
+        Color(static_cast<float>(ps.interpolated), static_cast<float>(ps.computed), 0));
   }
 
   /// A sample that splats: light tracing's light path, or bdpt's and vcm's camera sample
@@ -383,40 +403,144 @@ PassesRun render_pm_passes(const Scene& scene, const PerspectiveCamera& camera,
 
 }  // namespace
 
+namespace {
+
+/// The figures every render reports: size, samples, rays by kind, ray rate, dropped samples.
+/// sppm's (`eye_passes`) count its visible points and the rays of its eye passes.
+void add_image_stats(Stats& st, const PerspectiveCamera& camera, const RenderResult& result,
+                     Method method, double seconds, uint64_t nonfinite, bool eye_passes) {
+  st.add("width", camera.width(), "px");
+  st.add("height", camera.height(), "px");
+  if (eye_passes)
+    st.add("samples_per_pixel", static_cast<double>(result.samples_per_pixel), "samples/px",
+           "visible points per pixel, all passes");
+  else
+    st.add("samples_per_pixel", static_cast<double>(result.samples_per_pixel),
+           method == Method::Light ? "light paths/px" : "samples/px", "samples per pixel");
+  st.add("rays", static_cast<double>(result.rays.total()), "rays",
+         eye_passes ? "rays traced (eye passes)" : "rays traced");
+  st.add("camera_rays", static_cast<double>(result.rays.camera), "rays", "camera rays");
+  st.add("bounce_rays", static_cast<double>(result.rays.bounce), "rays", "bounce rays");
+  st.add("shadow_rays", static_cast<double>(result.rays.shadow), "rays", "shadow/connection rays");
+  st.add("rays_per_second", seconds > 0 ? result.rays.total() / seconds : 0.0, "rays/s",
+         eye_passes ? "rays per second (eye passes)" : "rays per second");
+  st.add("nonfinite_samples", static_cast<double>(nonfinite), "samples",
+         "non-finite samples dropped");
+}
+
+/// sppm's render: its own passes (passes/sppm.h) and figures.
+RenderResult render_sppm_image(const Scene& scene, const PerspectiveCamera& camera,
+                               const RenderOptions& options) {
+  RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}, {}};
+  Timer timer;
+  result.stats.add_text("method", std::string(method_name(options.method)));
+  SppmResult r = render_sppm(scene, camera, options, result.film, result.stats);
+  const double seconds = timer.seconds();
+  result.samples_per_pixel = r.samples_per_pixel;
+  result.rays = r.rays;
+  add_image_stats(result.stats, camera, result, options.method, seconds, r.nonfinite, true);
+  result.stats.add_seconds("render", seconds);
+  return result;
+}
+
+/// Eye samples from sample index `done` on until the budget on `timer` is spent (per_spp: the
+/// expected seconds of one sample per pixel, 0 if unknown: then at least one round runs), in
+/// rounds that double while they fit. The samples per pixel rendered in all.
+uint64_t timed_rounds(Driver& driver, Film& film, const RenderOptions& options, const Timer& timer,
+                      const std::string& label, uint64_t done, double per_spp) {
+  if (options.time_budget - timer.seconds() < per_spp) return done;
+  Progress progress(label, options.time_budget, options.quiet);
+  uint32_t chunk = 1;
+  for (;;) {
+    Timer round_timer;
+    driver.run_round({done, chunk}, film, progress);
+    done += chunk;
+    double elapsed = timer.seconds();
+    per_spp = round_timer.seconds() / chunk;
+    progress.set_fraction(elapsed / options.time_budget);
+    double left = options.time_budget - elapsed;
+    if (left < per_spp) break;
+    chunk = static_cast<uint32_t>(std::clamp(std::floor(left / per_spp), 1.0, 2.0 * chunk));
+  }
+  progress.finish();
+  return done;
+}
+
+/// The samples of a render that is neither in passes nor timed: all of --spp, or a sample
+/// range's [begin, end) as the whole render renders them (same seeds).
+uint64_t fixed_samples(Driver& driver, Film& film, const RenderOptions& options,
+                       const std::string& label) {
+  const uint64_t begin = options.sample_end > 0 ? options.sample_begin : 0;
+  const uint64_t end = options.sample_end > 0 ? options.sample_end : options.spp;
+  const auto count = static_cast<uint32_t>(end - begin);
+  Progress progress(label, static_cast<double>(count) * driver.tile_count(), options.quiet);
+  driver.run_round({begin, count}, film, progress);
+  progress.finish();
+  return count;
+}
+
+/// The eye samples of a render: pm's photon passes (then, under --time with --passes, more
+/// samples from the last maps for the rest of the budget), rounds until a time budget is spent,
+/// or a fixed count. The samples per pixel rendered in all.
+uint64_t eye_samples(const Scene& scene, const PerspectiveCamera& camera,
+                     const RenderOptions& options, Driver& driver,
+                     std::unique_ptr<PhotonMapping>& pm, RenderResult& result, Timer& timer,
+                     bool in_passes) {
+  const std::string label(method_name(options.method));
+  if (in_passes) {
+    const PassesRun run = render_pm_passes(scene, camera, options, driver, pm, result, timer);
+    if (options.time_budget > 0 && options.passes > 1)
+      return timed_rounds(driver, result.film, options, timer, label, run.samples_per_pixel,
+                          run.last_pass_seconds / std::max<uint32_t>(options.spp, 1));
+    return run.samples_per_pixel;
+  }
+  if (options.time_budget > 0)
+    return timed_rounds(driver, result.film, options, timer, label, 0, 0);
+  return fixed_samples(driver, result.film, options, label);
+}
+
+/// bdpt's and vcm's figures, and distribution's rays per pixel.
+void add_solver_stats(Stats& st, const RenderOptions& options, const PerspectiveCamera& camera,
+                      const RenderResult& result, const BidirectionalPass* bidir) {
+  if (bidir) bidir->add_stats(st, result.samples_per_pixel);
+  if (options.method == Method::Distribution)
+    st.add("rays_per_pixel",
+           static_cast<double>(result.rays.total()) / (camera.width() * camera.height()), "rays/px",
+           "rays per pixel");
+}
+
+/// The method's own figures (pm's image pass, path's strategy and termination).
+void add_method_stats(Stats& st, const RenderOptions& options, const PhotonMapping* pm,
+                      const Driver& driver, const RenderResult& result, double image_seconds,
+                      bool in_passes, bool prepass) {
+  if (pm) {
+    st.add_seconds("pm: gathering (image pass)", image_seconds);
+    pm->add_image_stats(st, result.rays, driver.pm_counters());
+    if (!in_passes) st.add("pm.passes", 1, "passes", "photon passes");
+    return;
+  }
+  if (!prepass) st.add_text("method", std::string(method_name(options.method)));
+  if (options.method != Method::Path) return;
+  st.add_text("strategy", std::string(strategy_name(options.strategy)), "direct-light strategy");
+  st.add_text("termination", std::string(termination_name(options.termination)));
+  if (options.termination == Termination::Fractional)
+    st.add("fractional_threshold", options.fractional_threshold, "of the camera path's throughput");
+}
+
+}  // namespace
+
 RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
                     const RenderOptions& options) {
   options.validate();
   render_window(camera, options);  // a crop outside the frame fails before any work
   Film::check_memory(camera.width(), camera.height(), options.layers);
   if (options.method == Method::Mlt) return render_mlt(scene, camera, options);
+  if (options.method == Method::Sppm) return render_sppm_image(scene, camera, options);
   if (options.method == Method::Distribution)
     check_distribution_cost(options, camera.width(), camera.height());
   RenderResult result{Film(camera.width(), camera.height(), options.layers), Stats(), 0, {}, {}};
   Timer timer;
   std::string label(method_name(options.method));
-  if (options.method == Method::Sppm) {
-    result.stats.add_text("method", label);
-    SppmResult r = render_sppm(scene, camera, options, result.film, result.stats);
-    const double seconds = timer.seconds();
-    result.samples_per_pixel = r.samples_per_pixel;
-    result.rays = r.rays;
-    Stats& st = result.stats;
-    st.add("width", camera.width(), "px");
-    st.add("height", camera.height(), "px");
-    st.add("samples_per_pixel", static_cast<double>(result.samples_per_pixel), "samples/px",
-           "visible points per pixel, all passes");
-    st.add("rays", static_cast<double>(result.rays.total()), "rays", "rays traced (eye passes)");
-    st.add("camera_rays", static_cast<double>(result.rays.camera), "rays", "camera rays");
-    st.add("bounce_rays", static_cast<double>(result.rays.bounce), "rays", "bounce rays");
-    st.add("shadow_rays", static_cast<double>(result.rays.shadow), "rays",
-           "shadow/connection rays");
-    st.add("rays_per_second", seconds > 0 ? result.rays.total() / seconds : 0.0, "rays/s",
-           "rays per second (eye passes)");
-    st.add("nonfinite_samples", static_cast<double>(r.nonfinite), "samples",
-           "non-finite samples dropped");
-    st.add_seconds("render", seconds);
-    return result;
-  }
   const bool photon_mapping = uses_photon_maps(options.method);
   // Photon passes: --passes above 1, or --time without --passes 1 (one-pass pm under --time).
   const bool in_passes = photon_mapping && renders_in_passes(options.method) &&
@@ -432,45 +556,8 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
   std::unique_ptr<BidirectionalPass> bidir = make_bidirectional(scene, camera, options);
   Driver driver(scene, camera, options, pm.get(), rad ? &rad->maps : nullptr, bidir.get());
   Timer image_timer;
-  // Eye samples from sample index `done` on until the budget is spent (per_spp: the expected
-  // seconds of one sample per pixel, 0 if unknown: then at least one round runs).
-  auto timed_rounds = [&](uint64_t done, double per_spp) {
-    if (options.time_budget - timer.seconds() < per_spp) return done;
-    Progress progress(label, options.time_budget, options.quiet);
-    uint32_t chunk = 1;
-    for (;;) {
-      Timer round_timer;
-      driver.run_round({done, chunk}, result.film, progress);
-      done += chunk;
-      double elapsed = timer.seconds();
-      per_spp = round_timer.seconds() / chunk;
-      progress.set_fraction(elapsed / options.time_budget);
-      double left = options.time_budget - elapsed;
-      if (left < per_spp) break;
-      chunk = static_cast<uint32_t>(std::clamp(std::floor(left / per_spp), 1.0, 2.0 * chunk));
-    }
-    progress.finish();
-    return done;
-  };
-  if (in_passes) {
-    const PassesRun run = render_pm_passes(scene, camera, options, driver, pm, result, timer);
-    result.samples_per_pixel = run.samples_per_pixel;
-    // --passes N under --time: the last maps render eye samples for the rest of the budget.
-    if (options.time_budget > 0 && options.passes > 1)
-      result.samples_per_pixel = timed_rounds(
-          run.samples_per_pixel, run.last_pass_seconds / std::max<uint32_t>(options.spp, 1));
-  } else if (options.time_budget > 0) {
-    result.samples_per_pixel = timed_rounds(0, 0);
-  } else {
-    // A sample range renders samples [begin, end) as the whole render does (same seeds).
-    const uint64_t begin = options.sample_end > 0 ? options.sample_begin : 0;
-    const uint64_t end = options.sample_end > 0 ? options.sample_end : options.spp;
-    const auto count = static_cast<uint32_t>(end - begin);
-    Progress progress(label, static_cast<double>(count) * driver.tile_count(), options.quiet);
-    driver.run_round({begin, count}, result.film, progress);
-    progress.finish();
-    result.samples_per_pixel = count;
-  }
+  result.samples_per_pixel =
+      eye_samples(scene, camera, options, driver, pm, result, timer, in_passes);
   if (splats_light_paths(options.method))
     result.film.set_splat_scale(static_cast<double>(result.samples_per_pixel) * camera.width() *
                                 camera.height());
@@ -478,38 +565,10 @@ RenderResult render(const Scene& scene, const PerspectiveCamera& camera,
   double seconds = timer.seconds();
   result.rays = driver.rays();
   Stats& st = result.stats;
-  if (pm) {
-    st.add_seconds("pm: gathering (image pass)", image_timer.seconds());
-    pm->add_image_stats(st, result.rays, driver.pm_counters());
-    if (!in_passes) st.add("pm.passes", 1, "passes", "photon passes");
-  } else {
-    if (!prepass) st.add_text("method", label);
-    if (options.method == Method::Path) {
-      st.add_text("strategy", std::string(strategy_name(options.strategy)),
-                  "direct-light strategy");
-      st.add_text("termination", std::string(termination_name(options.termination)));
-      if (options.termination == Termination::Fractional)
-        st.add("fractional_threshold", options.fractional_threshold,
-               "of the camera path's throughput");
-    }
-  }
-  st.add("width", camera.width(), "px");
-  st.add("height", camera.height(), "px");
-  st.add("samples_per_pixel", static_cast<double>(result.samples_per_pixel),
-         options.method == Method::Light ? "light paths/px" : "samples/px", "samples per pixel");
-  st.add("rays", static_cast<double>(result.rays.total()), "rays", "rays traced");
-  st.add("camera_rays", static_cast<double>(result.rays.camera), "rays", "camera rays");
-  st.add("bounce_rays", static_cast<double>(result.rays.bounce), "rays", "bounce rays");
-  st.add("shadow_rays", static_cast<double>(result.rays.shadow), "rays", "shadow/connection rays");
-  st.add("rays_per_second", seconds > 0 ? result.rays.total() / seconds : 0.0, "rays/s",
-         "rays per second");
-  st.add("nonfinite_samples", static_cast<double>(driver.nonfinite()), "samples",
-         "non-finite samples dropped");
-  if (bidir) bidir->add_stats(st, result.samples_per_pixel);
-  if (options.method == Method::Distribution)
-    st.add("rays_per_pixel",
-           static_cast<double>(result.rays.total()) / (camera.width() * camera.height()), "rays/px",
-           "rays per pixel");
+  add_method_stats(st, options, pm.get(), driver, result, image_timer.seconds(), in_passes,
+                   prepass);
+  add_image_stats(st, camera, result, options.method, seconds, driver.nonfinite(), false);
+  add_solver_stats(st, options, camera, result, bidir.get());
   st.add_seconds("render", seconds);
   return result;
 }

@@ -13,19 +13,6 @@ namespace {
 struct P2 {
   double x = 0, y = 0;
 };
-struct D3 {
-  double x = 0, y = 0, z = 0;
-};
-D3 d3(Vec3 v) { return {v.x, v.y, v.z}; }
-Vec3 f3(D3 v) { return Vec3(float(v.x), float(v.y), float(v.z)); }
-D3 operator+(D3 a, D3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-D3 operator-(D3 a, D3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-D3 operator*(D3 a, double s) { return {a.x * s, a.y * s, a.z * s}; }
-double ddot(D3 a, D3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-D3 dcross(D3 a, D3 b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-double dlen(D3 a) { return std::sqrt(ddot(a, a)); }
 
 /// A polygon in texel space, part of one triangle.
 struct TexPiece {
@@ -103,10 +90,10 @@ bool contains(const TexPiece& t, P2 p) {
 struct TriMap {
   P2 t0;
   double m[2][2] = {{0, 0}, {0, 0}};  // texel offset -> barycentrics (b1, b2)
-  D3 w0, e1, e2;
+  Vec3d w0, e1, e2;
   double ratio = 0;  // world m^2 per texel^2
   bool ok = false;
-  D3 world(P2 p) const {
+  Vec3d world(P2 p) const {
     const double dx = p.x - t0.x, dy = p.y - t0.y;
     const double b1 = m[0][0] * dx + m[0][1] * dy, b2 = m[1][0] * dx + m[1][1] * dy;
     return w0 + e1 * b1 + e2 * b2;
@@ -125,10 +112,10 @@ TriMap make_map(const SceneData& s, const LightmapAtlas& atlas, uint32_t tri) {
   const double ax = double(t[1].x) - t[0].x, ay = double(t[1].y) - t[0].y;
   const double bx = double(t[2].x) - t[0].x, by = double(t[2].y) - t[0].y;
   const double det = ax * by - bx * ay;
-  map.w0 = d3(s.positions[tr.v[0]]);
-  map.e1 = d3(s.positions[tr.v[1]]) - map.w0;
-  map.e2 = d3(s.positions[tr.v[2]]) - map.w0;
-  const double world = 0.5 * dlen(dcross(map.e1, map.e2));
+  map.w0 = to_double(s.positions[tr.v[0]]);
+  map.e1 = to_double(s.positions[tr.v[1]]) - map.w0;
+  map.e2 = to_double(s.positions[tr.v[2]]) - map.w0;
+  const double world = 0.5 * length(cross(map.e1, map.e2));
   if (!(std::fabs(det) > 1e-18) || !(world > 0) || !std::isfinite(world)) return map;
   map.m[0][0] = by / det;
   map.m[0][1] = -bx / det;
@@ -146,28 +133,28 @@ struct Rect {
 /// The representative point of a set of world pieces: their area centroid when it lies on
 /// one of them, else the centroid of the piece nearest to it.
 struct Rep {
-  D3 p;
+  Vec3d p;
   Vec3 n;
 };
 
-bool inside(const Piece& pc, D3 p) {
-  const D3 n = d3(pc.normal);
-  const D3 a0 = d3(pc.v[0]);
-  if (std::fabs(ddot(p - a0, n)) > 1e-6 * (1 + dlen(a0))) return false;
+bool inside(const Piece& pc, Vec3d p) {
+  const Vec3d n = to_double(pc.normal);
+  const Vec3d a0 = to_double(pc.v[0]);
+  if (std::fabs(dot(p - a0, n)) > 1e-6 * (1 + length(a0))) return false;
   for (uint32_t i = 0; i < pc.count; ++i) {
-    const D3 a = d3(pc.v[i]), b = d3(pc.v[(i + 1) % pc.count]);
-    if (ddot(dcross(b - a, p - a), n) < -1e-9 * (1 + ddot(b - a, b - a))) return false;
+    const Vec3d a = to_double(pc.v[i]), b = to_double(pc.v[(i + 1) % pc.count]);
+    if (dot(cross(b - a, p - a), n) < -1e-9 * (1 + dot(b - a, b - a))) return false;
   }
   return true;
 }
 
-D3 piece_centroid(const Piece& pc) {
-  D3 sum;
+Vec3d piece_centroid(const Piece& pc) {
+  Vec3d sum;
   double area = 0;
-  const D3 a = d3(pc.v[0]);
+  const Vec3d a = to_double(pc.v[0]);
   for (uint32_t i = 1; i + 1 < pc.count; ++i) {
-    const D3 b = d3(pc.v[i]), c = d3(pc.v[i + 1]);
-    const double t = 0.5 * dlen(dcross(b - a, c - a));
+    const Vec3d b = to_double(pc.v[i]), c = to_double(pc.v[i + 1]);
+    const double t = 0.5 * length(cross(b - a, c - a));
     sum = sum + (a + b + c) * (t / 3);
     area += t;
   }
@@ -175,19 +162,19 @@ D3 piece_centroid(const Piece& pc) {
 }
 
 Rep representative(std::span<const Piece> pieces) {
-  D3 sum;
+  Vec3d sum;
   double area = 0;
   for (const Piece& pc : pieces) {
     sum = sum + piece_centroid(pc) * pc.area;
     area += pc.area;
   }
-  const D3 c = area > 0 ? sum * (1 / area) : piece_centroid(pieces[0]);
+  const Vec3d c = area > 0 ? sum * (1 / area) : piece_centroid(pieces[0]);
   double best = 1e300;
   Rep rep{c, pieces[0].normal};
   for (const Piece& pc : pieces) {
     if (inside(pc, c)) return {c, pc.normal};
-    const D3 pcc = piece_centroid(pc);
-    const double d = ddot(pcc - c, pcc - c);
+    const Vec3d pcc = piece_centroid(pc);
+    const double d = dot(pcc - c, pcc - c);
     if (d < best) {
       best = d;
       rep = {pcc, pc.normal};
@@ -196,7 +183,7 @@ Rep representative(std::span<const Piece> pieces) {
   return rep;
 }
 
-float point_error(D3 p) {
+float point_error(Vec3d p) {
   const double m = std::max({std::fabs(p.x), std::fabs(p.y), std::fabs(p.z)});
   return float(m * 0x1p-20 + 1e-12);
 }
@@ -248,7 +235,7 @@ struct Elements::Builder {
     Piece pc;
     pc.triangle = tp.tri;
     pc.count = uint32_t(std::min(tp.n, 7));
-    for (uint32_t i = 0; i < pc.count; ++i) pc.v[i] = f3(m.world(tp.v[i]));
+    for (uint32_t i = 0; i < pc.count; ++i) pc.v[i] = to_float(m.world(tp.v[i]));
     pc.normal = scene.triangles()[tp.tri].ng;
     pc.area = std::fabs(signed_area(tp.v.data(), tp.n)) * m.ratio;
     return pc;
@@ -299,13 +286,13 @@ struct Elements::Builder {
         P2 at = centroid(home->v.data(), home->n);
         for (const auto& [part, a] : parts)
           if (contains(part, mid)) home = &part, at = mid;
-        const D3 w = maps[home->tri].world(at);
+        const Vec3d w = maps[home->tri].world(at);
         out.points_.push_back(
-            {f3(w), scene.triangles()[home->tri].ng, float(total), point_error(w)});
+            {to_float(w), scene.triangles()[home->tri].ng, float(total), point_error(w)});
       }
     if (out.points_.size() == c.points_begin) {  // slivers only: the representative point
       const Rep& r = reps.back();
-      out.points_.push_back({f3(r.p), r.n, float(c.area), point_error(r.p)});
+      out.points_.push_back({to_float(r.p), r.n, float(c.area), point_error(r.p)});
     }
     c.points_end = uint32_t(out.points_.size());
   }
@@ -318,12 +305,12 @@ struct Elements::Builder {
     c.x0 = r.x0, c.y0 = r.y0, c.x1 = r.x1, c.y1 = r.y1;
     c.child = {c0, c1};
     c.pieces_begin = uint32_t(out.pieces_.size());
-    D3 nsum;
+    Vec3d nsum;
     for (const TexPiece& tp : tex) {
       const Piece pc = world_piece(tp);
       out.pieces_.push_back(pc);
       c.area += pc.area;
-      nsum = nsum + d3(pc.normal) * pc.area;
+      nsum = nsum + to_double(pc.normal) * pc.area;
       for (uint32_t k = 0; k < pc.count; ++k) c.bounds.expand(pc.v[k]);
       const auto [rho, emit] = material_at(tp.tri, centroid(tp.v.data(), tp.n));
       c.reflectance += rho * float(pc.area);
@@ -333,8 +320,8 @@ struct Elements::Builder {
     const auto pieces = std::span(out.pieces_).subspan(c.pieces_begin);
     c.reflectance = c.reflectance / float(c.area);
     c.emission = c.emission / float(c.area);
-    const double nl = dlen(nsum);
-    c.normal = nl > 1e-12 * c.area ? f3(nsum * (1 / nl)) : Vec3();
+    const double nl = length(nsum);
+    c.normal = nl > 1e-12 * c.area ? to_float(nsum * (1 / nl)) : Vec3();
     c.plane_point = pieces[0].v[0];
     for (const Piece& pc : pieces)
       if (dot(pc.normal, c.normal) < 1 - 1e-5f ||
@@ -393,7 +380,8 @@ struct Elements::Builder {
       c.points_begin = uint32_t(out.points_.size());
       for (int32_t f : frontier) {
         const Rep& r = reps[size_t(f)];
-        out.points_.push_back({f3(r.p), r.n, float(out.cells_[size_t(f)].area), point_error(r.p)});
+        out.points_.push_back(
+            {to_float(r.p), r.n, float(out.cells_[size_t(f)].area), point_error(r.p)});
       }
       c.points_end = uint32_t(out.points_.size());
     }
@@ -407,13 +395,13 @@ struct Elements::Builder {
     c.chart = kNoChart;
     c.child = {a, b};
     c.pieces_begin = uint32_t(out.pieces_.size());
-    D3 nsum;
+    Vec3d nsum;
     for (int32_t ch : {a, b}) {
       const Cell& k = out.cells_[size_t(ch)];
       for (uint32_t i = k.pieces_begin; i < k.pieces_end; ++i)
         out.pieces_.push_back(out.pieces_[i]);
       c.area += k.area;
-      nsum = nsum + d3(k.normal) * k.area;
+      nsum = nsum + to_double(k.normal) * k.area;
       c.bounds.expand(k.bounds.lo);
       c.bounds.expand(k.bounds.hi);
       c.reflectance += k.reflectance * float(k.area);
@@ -422,8 +410,8 @@ struct Elements::Builder {
     c.pieces_end = uint32_t(out.pieces_.size());
     c.reflectance = c.reflectance / float(c.area);
     c.emission = c.emission / float(c.area);
-    const double nl = dlen(nsum);
-    c.normal = nl > 1e-12 * c.area ? f3(nsum * (1 / nl)) : Vec3();
+    const double nl = length(nsum);
+    c.normal = nl > 1e-12 * c.area ? to_float(nsum * (1 / nl)) : Vec3();
     const auto pieces = std::span(out.pieces_).subspan(c.pieces_begin);
     c.plane_point = pieces[0].v[0];
     for (const Piece& pc : pieces)
@@ -516,13 +504,13 @@ struct Elements::Builder {
   /// Each cell's centroid: the weighted mean of its quadrature points.
   void set_centroids() {
     for (Cell& c : out.cells_) {
-      D3 sum;
+      Vec3d sum;
       double w = 0;
       for (uint32_t i = c.points_begin; i < c.points_end; ++i) {
-        sum = sum + d3(out.points_[i].p) * out.points_[i].weight;
+        sum = sum + to_double(out.points_[i].p) * out.points_[i].weight;
         w += out.points_[i].weight;
       }
-      c.centroid = w > 0 ? f3(sum * (1 / w)) : out.points_[c.points_begin].p;
+      c.centroid = w > 0 ? to_float(sum * (1 / w)) : out.points_[c.points_begin].p;
     }
   }
 

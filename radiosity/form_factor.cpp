@@ -10,18 +10,6 @@ namespace caustic::radiosity {
 
 namespace {
 
-struct D3 {
-  double x = 0, y = 0, z = 0;
-};
-D3 d3(Vec3 v) { return {v.x, v.y, v.z}; }
-D3 operator+(D3 a, D3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-D3 operator-(D3 a, D3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-D3 operator*(D3 a, double s) { return {a.x * s, a.y * s, a.z * s}; }
-double ddot(D3 a, D3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-D3 dcross(D3 a, D3 b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-
 constexpr size_t kMaxPoints = 16;  // quadrature points of a cell (elements.cpp makes <= 16)
 
 /// The weighted least-squares gradient, in the cell's plane, of values v at the cell's points
@@ -48,24 +36,24 @@ Vec3 plane_gradient(std::span<const Point> pts, size_t n, const std::array<doubl
 
 double polygon_form_factor(Vec3 x, Vec3 n, std::span<const Vec3> polygon) {
   // Corners relative to x, clipped to the upper half-space dot(v, n) >= 0.
-  std::array<D3, 24> v;
+  std::array<Vec3d, 24> v;
   size_t k = 0;
-  const D3 dn = d3(n), dx = d3(x);
+  const Vec3d dn = to_double(n), dx = to_double(x);
   const size_t m = std::min<size_t>(polygon.size(), 16);
   for (size_t i = 0; i < m; ++i) {
-    const D3 a = d3(polygon[i]) - dx, b = d3(polygon[(i + 1) % m]) - dx;
-    const double da = ddot(a, dn), db = ddot(b, dn);
+    const Vec3d a = to_double(polygon[i]) - dx, b = to_double(polygon[(i + 1) % m]) - dx;
+    const double da = dot(a, dn), db = dot(b, dn);
     if (da >= 0) v[k++] = a;
     if ((da >= 0) != (db >= 0)) v[k++] = a + (b - a) * (da / (da - db));
   }
   if (k < 3) return 0;
   double sum = 0;
   for (size_t i = 0; i < k; ++i) {
-    const D3 a = v[i], b = v[(i + 1) % k];
-    const D3 c = dcross(a, b);
-    const double l = std::sqrt(ddot(c, c));
+    const Vec3d a = v[i], b = v[(i + 1) % k];
+    const Vec3d c = cross(a, b);
+    const double l = std::sqrt(dot(c, c));
     if (!(l > 0)) continue;
-    sum += std::atan2(l, ddot(a, b)) * ddot(c, dn) / l;
+    sum += std::atan2(l, dot(a, b)) * dot(c, dn) / l;
   }
   const double f = std::fabs(sum) / (2 * M_PI);
   return std::isfinite(f) ? std::min(f, 1.0) : 0.0;

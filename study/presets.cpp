@@ -246,11 +246,11 @@ std::optional<StudySpec> radiosity_preset(const std::string& name, const std::st
       // Each solver at the default texels (hierarchical), the full matrix at 1024 and 4096
       // texels (its n^2 links limit it to few patches), and the meshing bias as the texel
       // density grows.
-      for (const std::string& solver : {"jacobi", "gauss-seidel", "shooting"})
+      for (const std::string solver : {"jacobi", "gauss-seidel", "shooting"})
         for (Variant& v :
              make_variants({Method::Radiosity}, RenderOptions{}, "radiosity-solver", {solver}))
           s.variants.push_back(v);
-      for (const std::string& texels : {"1024", "4096"}) {
+      for (const std::string texels : {"1024", "4096"}) {
         RenderOptions full;
         full.method = Method::Radiosity;
         apply_param(full, "lightmap-texels", texels);
