@@ -297,6 +297,27 @@ struct Elements::Builder {
     c.points_end = uint32_t(out.points_.size());
   }
 
+  /// Finishes cell c, whose pieces were just appended to out.pieces_ (their area-weighted
+  /// normal sum `nsum`, reflectance and emission summed times area): the averages per area,
+  /// the normal, whether it is planar; files it with its representative point. Its id.
+  int32_t file_cell(Cell& c, Vec3d nsum) {
+    c.pieces_end = uint32_t(out.pieces_.size());
+    const auto pieces = std::span(out.pieces_).subspan(c.pieces_begin);
+    c.reflectance = c.reflectance / float(c.area);
+    c.emission = c.emission / float(c.area);
+    const double nl = length(nsum);
+    c.normal = nl > 1e-12 * c.area ? to_float(nsum * (1 / nl)) : Vec3();
+    c.plane_point = pieces[0].v[0];
+    for (const Piece& pc : pieces)
+      if (dot(pc.normal, c.normal) < 1 - 1e-5f ||
+          std::fabs(dot(pc.v[0] - c.plane_point, c.normal)) > 1e-5f * (1 + length(c.plane_point)))
+        c.planar = false;
+    const int32_t id = int32_t(out.cells_.size());
+    reps.push_back(representative(pieces));
+    out.cells_.push_back(c);
+    return id;
+  }
+
   /// Creates the cell of rectangle r from its texel pieces and children.
   int32_t make_cell(const Rect& r, const std::vector<TexPiece>& tex, int32_t c0, int32_t c1) {
     Cell c;
@@ -316,20 +337,7 @@ struct Elements::Builder {
       c.reflectance += rho * float(pc.area);
       c.emission += emit * float(pc.area);
     }
-    c.pieces_end = uint32_t(out.pieces_.size());
-    const auto pieces = std::span(out.pieces_).subspan(c.pieces_begin);
-    c.reflectance = c.reflectance / float(c.area);
-    c.emission = c.emission / float(c.area);
-    const double nl = length(nsum);
-    c.normal = nl > 1e-12 * c.area ? to_float(nsum * (1 / nl)) : Vec3();
-    c.plane_point = pieces[0].v[0];
-    for (const Piece& pc : pieces)
-      if (dot(pc.normal, c.normal) < 1 - 1e-5f ||
-          std::fabs(dot(pc.v[0] - c.plane_point, c.normal)) > 1e-5f * (1 + length(c.plane_point)))
-        c.planar = false;
-    const int32_t id = int32_t(out.cells_.size());
-    reps.push_back(representative(pieces));
-    out.cells_.push_back(c);
+    const int32_t id = file_cell(c, nsum);
     for (int32_t ch : {c0, c1})
       if (ch >= 0) out.cells_[size_t(ch)].parent = id;
     if (c0 < 0) {
@@ -407,20 +415,7 @@ struct Elements::Builder {
       c.reflectance += k.reflectance * float(k.area);
       c.emission += k.emission * float(k.area);
     }
-    c.pieces_end = uint32_t(out.pieces_.size());
-    c.reflectance = c.reflectance / float(c.area);
-    c.emission = c.emission / float(c.area);
-    const double nl = length(nsum);
-    c.normal = nl > 1e-12 * c.area ? to_float(nsum * (1 / nl)) : Vec3();
-    const auto pieces = std::span(out.pieces_).subspan(c.pieces_begin);
-    c.plane_point = pieces[0].v[0];
-    for (const Piece& pc : pieces)
-      if (dot(pc.normal, c.normal) < 1 - 1e-5f ||
-          std::fabs(dot(pc.v[0] - c.plane_point, c.normal)) > 1e-5f * (1 + length(c.plane_point)))
-        c.planar = false;
-    const int32_t id = int32_t(out.cells_.size());
-    reps.push_back(representative(pieces));
-    out.cells_.push_back(c);
+    const int32_t id = file_cell(c, nsum);
     out.cells_[size_t(a)].parent = out.cells_[size_t(b)].parent = id;
     return id;
   }
