@@ -29,6 +29,25 @@ inline RenderResult render_scene(const Scene& scene, const Camera& cam, int w, i
   return render(scene, camera, opt);
 }
 
+/// `data` lit also by a point, a spot and a directional light, with an environment of
+/// (0.2, 0.3, 0.4) seen through any opening: every kind of light a test of a light-sampling
+/// method should meet.
+inline SceneData with_punctual_lights(SceneData lit) {
+  lit.lights.push_back(
+      {"point", PunctualKind::Point, {0.2f, 1.2f, 0.3f}, {0, 0, -1}, Color(2.0f), 0, kPi / 4});
+  lit.lights.push_back(
+      {"spot", PunctualKind::Spot, {-0.3f, 1.5f, 0.2f}, {0, -1, 0}, Color(3.0f), 0.3f, 0.6f});
+  lit.lights.push_back({"sun",
+                        PunctualKind::Directional,
+                        {},
+                        normalize(Vec3(0.3f, -1, -0.2f)),
+                        Color(0.5f),
+                        0,
+                        kPi / 4});
+  lit.background = Color(0.2f, 0.3f, 0.4f);
+  return lit;
+}
+
 /// A shipped scene (scene_path) loaded, with its first camera.
 struct Loaded {
   Camera cam;

@@ -77,19 +77,7 @@ TEST(BdptAgainstPath, VeachMis) { check_against_path("veach-mis", 32, 24, 8, 16,
 // glass furnace: light through glass, exactly 2 everywhere.
 TEST(BdptAgainstPath, PunctualLightsAndEnvironment) {
   LoadedTestScene s("cornell-diffuse");
-  SceneData lit = s.data;
-  lit.lights.push_back(
-      {"point", PunctualKind::Point, {0.2f, 1.2f, 0.3f}, {0, 0, -1}, Color(2.0f), 0, kPi / 4});
-  lit.lights.push_back(
-      {"spot", PunctualKind::Spot, {-0.3f, 1.5f, 0.2f}, {0, -1, 0}, Color(3.0f), 0.3f, 0.6f});
-  lit.lights.push_back({"sun",
-                        PunctualKind::Directional,
-                        {},
-                        normalize(Vec3(0.3f, -1, -0.2f)),
-                        Color(0.5f),
-                        0,
-                        kPi / 4});
-  lit.background = Color(0.2f, 0.3f, 0.4f);
+  SceneData lit = test::with_punctual_lights(s.data);
   s.scene = std::make_unique<Scene>(std::move(lit));
   RenderOptions path;
   path.method = Method::Path;

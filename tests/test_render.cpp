@@ -587,19 +587,7 @@ TEST(PathLanes, FourLaneCodeIsTheOnePathCode) {
   // lane's data reaches another. Scenes with glass, mirrors, glossy plates, point and spot lights
   // (light picks that go to the one-path code), a directional light, an environment and a texture;
   // every strategy and both terminations.
-  SceneData lit = load_gltf(test::scene_path("cornell-diffuse"));
-  lit.lights.push_back(
-      {"point", PunctualKind::Point, {0.2f, 1.2f, 0.3f}, {0, 0, -1}, Color(2.0f), 0, kPi / 4});
-  lit.lights.push_back(
-      {"spot", PunctualKind::Spot, {-0.3f, 1.5f, 0.2f}, {0, -1, 0}, Color(3.0f), 0.3f, 0.6f});
-  lit.lights.push_back({"sun",
-                        PunctualKind::Directional,
-                        {},
-                        normalize(Vec3(0.3f, -1, -0.2f)),
-                        Color(0.5f),
-                        0,
-                        kPi / 4});
-  lit.background = Color(0.2f, 0.3f, 0.4f);  // an environment light, seen through the open front
+  SceneData lit = test::with_punctual_lights(load_gltf(test::scene_path("cornell-diffuse")));
   Texture checker;
   checker.name = "checker";
   checker.width = checker.height = 2;
