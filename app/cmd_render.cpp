@@ -138,6 +138,8 @@ RenderOptions parse_render_options(const cli::Args& args, const CommonOptions& c
   parse_path_flags(args, opt);
   parse_aov_flag(args, opt);
   opt.pm = parse_pm_options(args);
+  // Under --time, progressive pm sizes the passes whose counts were not given (pass_size.h).
+  opt.budget_sized = {!args.has("--photons"), !args.has("--caustic-photons"), !args.has("--spp")};
   if (args.has("--gather-source") && opt.method != Method::Pm)
     throw UsageError("--gather-source applies to --method pm only");
   reject_radiosity_flags(args, opt.method == Method::Radiosity, "--method radiosity");

@@ -226,6 +226,13 @@ struct RenderOptions {
   /// caps the passes; pm and pm-direct then spend the rest on eye samples with the last
   /// pass's maps (passes = 1: one-pass pm under --time), sppm stops.
   uint32_t passes = 0;
+  /// pm and pm-direct under a time budget with passes 0 (as many passes as fit): the per-pass
+  /// sizes the caller left at their defaults, which passes/pass_size.h then chooses for the
+  /// budget (caustic render and study: those whose flag or parameter was not given). false:
+  /// as set.
+  struct BudgetSized {
+    bool global_photons = false, caustic_photons = false, spp = false;
+  } budget_sized;
   double alpha = kDefaultAlpha;   // the progressive rule's alpha, in (0, 1]
   int max_depth = kMaxPathDepth;  // most scattering events per path (default: no limit but
                                   // the safety stop; Russian roulette ends paths)

@@ -13,6 +13,7 @@
 #include "passes/estimators.h"
 #include "passes/pass.h"
 #include "passes/pass_loop.h"
+#include "passes/pass_size.h"
 #include "passes/pm.h"
 #include "passes/radiosity.h"
 #include "passes/sppm.h"
@@ -362,13 +363,31 @@ namespace {
 struct PassesRun {
   uint64_t samples_per_pixel = 0;
   double last_pass_seconds = 0;
+  uint32_t pass_spp = 1;  // samples per pixel of each pass
 };
+
+/// Every pass's size: photons per map and samples per pixel, and who chose them.
+void add_pass_size_stats(Stats& st, const PassSize& size, const RenderOptions& options) {
+  if (options.pm.global_map)
+    st.add("pm.pass_global_photons", static_cast<double>(size.global_photons), "photons",
+           "global photons stored per pass (target)");
+  if (options.pm.caustic_map)
+    st.add("pm.pass_caustic_photons", static_cast<double>(size.caustic_photons), "photons",
+           "caustic photons stored per pass (target)");
+  st.add("pm.pass_spp", size.spp, "samples/px", "samples per pixel per pass");
+  st.add_text("pm.pass_size", size.sized ? "chosen for the time budget (docs/pm.md)" : "as given",
+              "who chose the pass size");
+}
 
 PassesRun render_pm_passes(const Scene& scene, const PerspectiveCamera& camera,
                            const RenderOptions& options, Driver& driver,
                            std::unique_ptr<PhotonMapping>& pm, RenderResult& result, Timer& timer) {
-  const uint32_t spp = std::max<uint32_t>(options.spp, 1);
+  const PassSize size = pass_size(options);
+  const uint32_t spp = std::max<uint32_t>(size.spp, 1);
   RenderOptions pass_options = options;
+  pass_options.pm.global_photons = size.global_photons;
+  pass_options.pm.caustic_photons = size.caustic_photons;
+  pass_options.spp = spp;
   Stats scratch;
   double maps_seconds = 0;
   const uint64_t skipped = options.pass_end > 0 ? options.pass_begin : 0;
@@ -398,7 +417,8 @@ PassesRun render_pm_passes(const Scene& scene, const PerspectiveCamera& camera,
          "last pass's search radius / the first's");
   st.add_seconds("pm: maps and cache, all passes", maps_seconds);
   st.add("pm.last_pass_seconds", last, "s", "time of the last photon pass");
-  return {run.passes * spp, last};
+  add_pass_size_stats(st, size, options);
+  return {run.passes * spp, last, spp};
 }
 
 }  // namespace
@@ -479,8 +499,9 @@ uint64_t fixed_samples(Driver& driver, Film& film, const RenderOptions& options,
   return count;
 }
 
-/// The eye samples of a render: pm's photon passes (then, under --time with --passes, more
-/// samples from the last maps for the rest of the budget), rounds until a time budget is spent,
+/// The eye samples of a render: pm's photon passes (then, under --time, more samples from the
+/// last maps for what is left of the budget: less than a pass when the passes were not capped),
+/// rounds until a time budget is spent,
 /// or a fixed count. The samples per pixel rendered in all.
 uint64_t eye_samples(const Scene& scene, const PerspectiveCamera& camera,
                      const RenderOptions& options, Driver& driver,
@@ -489,9 +510,9 @@ uint64_t eye_samples(const Scene& scene, const PerspectiveCamera& camera,
   const std::string label(method_name(options.method));
   if (in_passes) {
     const PassesRun run = render_pm_passes(scene, camera, options, driver, pm, result, timer);
-    if (options.time_budget > 0 && options.passes > 1)
+    if (options.time_budget > 0 && options.pass_end == 0)
       return timed_rounds(driver, result.film, options, timer, label, run.samples_per_pixel,
-                          run.last_pass_seconds / std::max<uint32_t>(options.spp, 1));
+                          run.last_pass_seconds / static_cast<double>(run.pass_spp));
     return run.samples_per_pixel;
   }
   if (options.time_budget > 0)

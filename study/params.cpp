@@ -72,9 +72,15 @@ const std::vector<Param>& params() {
   using S = const std::string&;
   static const std::vector<Param> table = {
       {"photons", is_pm, kPhotonMethods,
-       [](O& o, S n, S v) { o.pm.global_photons = parse_count(n, v, 1, double(kMaxPhotons)); }},
+       [](O& o, S n, S v) {
+         o.pm.global_photons = parse_count(n, v, 1, double(kMaxPhotons));
+         o.budget_sized.global_photons = false;
+       }},
       {"caustic-photons", is_pm, kPhotonMethods,
-       [](O& o, S n, S v) { o.pm.caustic_photons = parse_count(n, v, 0, double(kMaxPhotons)); }},
+       [](O& o, S n, S v) {
+         o.pm.caustic_photons = parse_count(n, v, 0, double(kMaxPhotons));
+         o.budget_sized.caustic_photons = false;
+       }},
       {"k", is_pm, kPhotonMethods,
        [](O& o, S n, S v) { o.pm.k = static_cast<uint32_t>(parse_count(n, v, 1, 100000)); }},
       {"gather-rays", pm_only, "pm",
@@ -191,6 +197,9 @@ std::vector<Variant> make_variants(const std::vector<Method>& methods, const Ren
   for (Method m : methods) {
     RenderOptions o = base;
     o.method = m;
+    // As caustic render without --photons, --caustic-photons and --spp: under a time budget
+    // progressive pm sizes its passes for it (passes/pass_size.h); a swept count is given.
+    o.budget_sized = {true, true, true};
     const std::string method(method_name(m));
     if (param.empty()) {
       out.push_back({method, "", "", o, {}});

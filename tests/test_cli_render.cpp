@@ -64,6 +64,46 @@ TEST_F(CliRender, TimeBudgetRendersProgressively) {
   EXPECT_TRUE(fs::exists(path("t.exr")));
 }
 
+// Progressive pm under --time sizes the passes whose flags were not given (docs/pm.md): here
+// --photons is given and kept, the caustic count and spp are chosen (the default scene's
+// caustic map runs); the JSON records them. Able to fail: a given count resized, or the
+// flags not wired to the rule (every size as the defaults: 100000 caustic photons, 16 spp).
+TEST_F(CliRender, TimedPmSizesThePassesNotGiven) {
+  auto r = run({"render", "-o", path("t.exr"), "--method", "pm", "--width", "16", "--height", "16",
+                "--time", "1", "--photons", "4000", "--stats", path("t.json"), "-q"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  auto stats = nlohmann::json::parse(test::slurp(path("t.json")));
+  EXPECT_EQ(stats["pm.pass_global_photons"]["value"].get<double>(), 4000);
+  EXPECT_EQ(stats["pm.pass_caustic_photons"]["value"].get<double>(), 10000);
+  EXPECT_EQ(stats["pm.pass_spp"]["value"].get<double>(), 4);
+  EXPECT_EQ(stats["pm.pass_size"], "chosen for the time budget (docs/pm.md)");
+  r = run({"render",
+           "-o",
+           path("t.exr"),
+           "--method",
+           "pm",
+           "--width",
+           "16",
+           "--height",
+           "16",
+           "--time",
+           "1",
+           "--photons",
+           "4000",
+           "--caustic-photons",
+           "3000",
+           "--spp",
+           "2",
+           "--stats",
+           path("t.json"),
+           "-q"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  stats = nlohmann::json::parse(test::slurp(path("t.json")));
+  EXPECT_EQ(stats["pm.pass_caustic_photons"]["value"].get<double>(), 3000);
+  EXPECT_EQ(stats["pm.pass_spp"]["value"].get<double>(), 2);
+  EXPECT_EQ(stats["pm.pass_size"], "as given");
+}
+
 TEST_F(CliRender, ThreadsAndSeedGiveIdenticalImages) {
   std::vector<std::string> base = {"render", "--width", "24",     "--height", "24",
                                    "--spp",  "3",       "--seed", "9",        "-q"};

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "passes/pass_size.h"
 #include "photon/progressive.h"
 #include "render_util.h"
 #include "stats.h"
@@ -265,6 +266,53 @@ TEST(Progressive, DefaultPassesAndTheCapUnderTime) {
   o.method = Method::Sppm;
   r = test::render_scene(*s.scene, s.cam, 8, 8, o);
   EXPECT_EQ(stat(r, "sppm.passes"), 2);
+}
+
+// Under a time budget with the pass sizes left to it (caustic render without --photons,
+// --caustic-photons, --spp), progressive pm runs passes of kTimedPassDivisor times fewer
+// photons and kTimedPassSpp samples per pixel (passes/pass_size.h), and records them; the
+// sizes the caller gave stay as given. Able to fail: passes of the default 200k + 100k
+// photons and 16 spp, or unrecorded sizes. Not a timing bound: one 20k + 10k pass at 16x16
+// takes about 0.1 s on the shared machine, so 3 s leave room for many (the test asks for 2).
+TEST(Progressive, TimeBudgetSizesThePasses) {
+  Loaded s = load("cornell-box");
+  RenderOptions o;
+  o.method = Method::Pm;
+  o.seed = 5;
+  o.time_budget = 3;
+  o.budget_sized = {true, true, true};
+  RenderResult r = test::render_scene(*s.scene, s.cam, 16, 16, o);
+  EXPECT_GE(stat(r, "pm.passes"), 2);
+  EXPECT_EQ(stat(r, "pm.pass_global_photons"), 200000.0 / kTimedPassDivisor);
+  EXPECT_EQ(stat(r, "pm.pass_caustic_photons"), 100000.0 / kTimedPassDivisor);
+  EXPECT_EQ(stat(r, "pm.pass_spp"), kTimedPassSpp);
+  EXPECT_EQ(stat(r, "pm.global.stored"), 200000.0 / kTimedPassDivisor);
+  EXPECT_GE(r.samples_per_pixel, stat(r, "pm.passes") * kTimedPassSpp);
+  EXPECT_EQ(r.stats.text("pm.pass_size"), "chosen for the time budget (docs/pm.md)");
+  // Given counts are honoured; here only the global one.
+  o.pm.global_photons = 3000;
+  o.budget_sized.global_photons = false;
+  o.time_budget = 1;
+  r = test::render_scene(*s.scene, s.cam, 16, 16, o);
+  EXPECT_EQ(stat(r, "pm.pass_global_photons"), 3000);
+  EXPECT_EQ(stat(r, "pm.global.stored"), 3000);
+  EXPECT_EQ(stat(r, "pm.pass_caustic_photons"), 100000.0 / kTimedPassDivisor);
+  // Nothing left to the budget: every size as set.
+  o.budget_sized = {};
+  o.pm.caustic_photons = 2000;
+  o.spp = 2;
+  r = test::render_scene(*s.scene, s.cam, 16, 16, o);
+  EXPECT_EQ(stat(r, "pm.pass_caustic_photons"), 2000);
+  EXPECT_EQ(stat(r, "pm.pass_spp"), 2);
+  EXPECT_EQ(r.stats.text("pm.pass_size"), "as given");
+  // Without a budget the passes are as set even when left to it.
+  o.time_budget = 0;
+  o.passes = 2;
+  o.budget_sized = {true, true, true};
+  r = test::render_scene(*s.scene, s.cam, 16, 16, o);
+  EXPECT_EQ(stat(r, "pm.pass_global_photons"), 3000);
+  EXPECT_EQ(stat(r, "pm.pass_spp"), 2);
+  EXPECT_EQ(r.samples_per_pixel, 4u);
 }
 
 }  // namespace
