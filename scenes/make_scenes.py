@@ -359,6 +359,29 @@ def point_light():
     g.write(os.path.join(ROOT, "scenes", "point-light"))
 
 
+def glass_point_light():
+    """The empty diffuse Cornell room lit only by a point light 0.375 m above a floating glass
+    sphere (radius 0.2 m, ior 1.5), which focuses it into a caustic on the floor below (a ball
+    lens of focal length 1.5 r / (2 (1.5 - 1)) = 0.3 m images the light about 1.5 m below its
+    centre). The camera looks at the floor with the sphere above the frame (cornell-diffuse's
+    `floor` view), so every path the camera sees ends L (S|D)* D E: Mitsuba's light tracer
+    renders all of it, while no path tracer reaches the point light through the glass."""
+    g = Gltf("glass-point-light",
+             "Cornell room lit by a point light behind a floating glass sphere, floor view")
+    cornell_room(g)
+    glass = g.material("glass", (1.0, 1.0, 1.0), metallic=0.0, roughness=0.0, transmission=1.0,
+                       ior=1.5)
+    points, tris = uv_sphere(32, 16)
+    prim = {"attributes": {"POSITION": g.vec3s(points), "NORMAL": g.vec3s(points)}, "mode": 4,
+            "indices": g.indices(tris), "material": glass}
+    r = 0.2
+    g.node("glass_sphere", translation=[0.0, 1.5, 0.0], scale=[r, r, r],
+           mesh=g.mesh("glass_sphere", [prim]))
+    g.point_light("bulb", (0.0, 1.875, 0.0), (1.0, 0.8, 0.55), 2.5)
+    g.camera("camera", FLOOR_EYE, math.radians(40), look_at_rotation(FLOOR_EYE, FLOOR_TARGET))
+    g.write(os.path.join(ROOT, "scenes", "glass-point-light"))
+
+
 WATER_EYE, WATER_TARGET = (0.0, 1.7, 2.1), (0.0, 0.2, 0.0)
 
 
@@ -1025,6 +1048,7 @@ def main():
     veach_mis()
     small_light()
     point_light()
+    glass_point_light()
     water_block()
     hard_cases()
     bad_inputs()
