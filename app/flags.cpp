@@ -165,7 +165,9 @@ std::vector<FlagDef> general_flags() {
       {"--time", "", "SECONDS",
        "render progressively until this wall-clock budget (seconds) is spent; overrides "
        "--spp (pm, pm-direct, sppm: photon passes of --spp samples each run until it is spent, "
-       "photon shooting, maps and cache inside it)",
+       "photon shooting, maps and cache inside it; pm, pm-direct without --passes: each pass "
+       "stores 1/10 of the default photon counts and renders 4 spp, unless --photons, "
+       "--caustic-photons or --spp is given)",
        "off"},
       {"--passes", "", "N",
        "pm, pm-direct, sppm: photon passes, 1..1000000, each with fresh photons, radii shrunk "

@@ -10,8 +10,8 @@ with Mitsuba's `path` integrator, or `ptracer` with --integrator ptracer (llvm_a
 unlimited depth, independent sampler, box filter) in
 passes of --spp-per-pass with distinct seeds, as two halves, and writes their mean as a
 32-bit float RGB EXR, plus OUT.json: the spp, the noise (RMSE(half1 - half2) / 2, an estimate
-of the reference's own RMSE against the exact image), the mean RGB, the versions and the
-seconds. Mitsuba is only a measuring stick: it runs in the virtual environment that
+of the reference's own RMSE against the exact image, and noise_relmse, the same in caustic
+compare's relative MSE), the mean RGB, the versions and the seconds. Mitsuba is only a measuring stick: it runs in the virtual environment that
 mitsuba_efficiency.py creates (build-mitsuba-venv/), never as a dependency of Caustic.
 """
 
@@ -72,6 +72,9 @@ def main():
         halves.append(acc / half)
     img = (halves[0] + halves[1]) / 2
     noise = math.sqrt(float(np.mean((halves[0] - halves[1]) ** 2))) / 2
+    # The same in caustic compare's relative MSE ((A - B)^2 / (B^2 + 0.01)): the share of a
+    # render's measured relative MSE against this image that is the image's own noise.
+    noise_relmse = float(np.mean((halves[0] - halves[1]) ** 2 / 4 / (img ** 2 + 0.01)))
     tmp = args.output + ".partial.exr"
     me.write_exr(tmp, img)
     os.replace(tmp, args.output)
@@ -80,6 +83,9 @@ def main():
         "width": args.width, "height": args.height, "spp": 2 * half,
         "noise_rmse": noise,
         "noise_note": "RMSE(half1 - half2) / 2: the reference's own RMSE against the exact image",
+        "noise_relmse": noise_relmse,
+        "noise_relmse_note": "mean of (half1 - half2)^2 / 4 / (ref^2 + 0.01): the reference's own "
+                             "error in caustic compare's relative MSE",
         "mean_rgb": img.reshape(-1, 3).mean(0).tolist(),
         "renderer": f"Mitsuba {mi.__version__} (drjit {dr.__version__}), llvm_ad_rgb, {args.integrator} "
                     "max_depth -1, independent sampler, box filter",
