@@ -341,6 +341,19 @@ TEST(StudyParams, ValidateNamesValuesAndMethods) {
   study::apply_param(o, "gather-rays", "8x32");
   EXPECT_EQ(o.pm.gather_theta * o.pm.gather_phi, 256u);
   EXPECT_THROW(study::apply_param(o, "photons", "4.5k7"), std::invalid_argument);
+  // A study leaves the pass sizes to the budget (as caustic render without the flags) except
+  // a swept count, which is given (passes/pass_size.h).
+  {
+    RenderOptions base;
+    auto v = study::make_variants({Method::Pm}, base, "", {});
+    EXPECT_TRUE(v[0].options.budget_sized.global_photons && v[0].options.budget_sized.spp);
+    v = study::make_variants({Method::Pm}, base, "photons", {"10k"});
+    EXPECT_FALSE(v[0].options.budget_sized.global_photons);
+    EXPECT_TRUE(v[0].options.budget_sized.caustic_photons);
+    v = study::make_variants({Method::Pm}, base, "caustic-photons", {"10k"});
+    EXPECT_TRUE(v[0].options.budget_sized.global_photons);
+    EXPECT_FALSE(v[0].options.budget_sized.caustic_photons);
+  }
   EXPECT_THROW(study::apply_param(o, "termination", "rr"), std::invalid_argument);  // path only
   EXPECT_THROW(study::apply_param(o, "colour", "1"), std::invalid_argument);
   o.method = Method::Path;
