@@ -27,13 +27,14 @@ CAUSTIC = os.path.join(REPO, "build", "caustic")
 # scene -> (Mitsuba integrator, spp of the 256 x 256 reference). ptracer where the camera sees
 # light that no path tracer finds in time (a 1 cm light; a point light through glass, which a
 # path tracer never reaches); path where the camera sees specular surfaces (the light tracer
-# cannot render L ... S E). spp chosen to stay within about 6 minutes each on 2 cores.
+# cannot render L ... S E). spp chosen for a reference noise (noise_relmse) well below 0.005 within about 5 minutes
+# each on 2 shared cores (docs/pm.md has the seconds).
 SCENES = {
     "cornell-box": ("path", 4096),
-    "small-light": ("ptracer", 512),
-    "water-block": ("path", 1024),
+    "small-light": ("ptracer", 2048),
+    "water-block": ("path", 8192),
     "cornell-diffuse": (None, None),  # tests/data/refs/cornell-diffuse (7680 spp, 256 x 256)
-    "glass-point-light": ("ptracer", 512),
+    "glass-point-light": ("ptracer", 4096),
 }
 
 
