@@ -229,7 +229,9 @@ TEST_P(HardCases, EveryMethodSatisfiesTheCase) {
     const auto m = measure(c.path(), method, 8);
     if (!m) continue;
     if (!claims(method)) continue;
-    if (kind == "black") EXPECT_EQ(m->mean, 0.0) << method;
+    if (kind == "black") {
+      EXPECT_EQ(m->mean, 0.0) << method;
+    }
     if (kind == "invariant") {
       const std::string ref = c.expect["reference"].get<std::string>();
       const bool self = ref == "raycast";

@@ -470,7 +470,9 @@ TEST(RadiositySolver, ThreeSolversAgree) {
     const double norm = operator_norm(*systems[0]);
     const double contraction = norm < 1 ? norm : rate;
     std::printf("  ||K|| = %.4f, Jacobi's rate %.4f\n", norm, rate);
-    if (!c.one_mesh || !c.hierarchical) EXPECT_LT(norm, 1.0) << "no clusters here";
+    if (!c.one_mesh || !c.hierarchical) {
+      EXPECT_LT(norm, 1.0) << "no clusters here";
+    }
     ASSERT_LT(contraction, 1.0);
     for (size_t i = 0; i < 3; ++i)
       for (size_t j = i + 1; j < 3; ++j) {
@@ -502,10 +504,15 @@ TEST(RadiositySolver, HistoryReportsResidualAndUnshotEnergy) {
     for (size_t i = 0; i < h.size(); ++i) {
       EXPECT_EQ(h[i].iteration, i + 1);
       EXPECT_NEAR(h[i].unshot, h[i].residual * sys.emitted_power(), 1e-9 * h[i].unshot + 1e-15);
-      if (i > 0) EXPECT_GE(h[i].seconds, h[i - 1].seconds);
-      if (i > 0 && k == SolverKind::Jacobi)
+      if (i > 0) {
+        EXPECT_GE(h[i].seconds, h[i - 1].seconds);
+      }
+      if (i > 0 && k == SolverKind::Jacobi) {
         EXPECT_LE(h[i].residual, 0.5 * 1.05 * h[i - 1].residual);
-      if (i > 0 && k == SolverKind::Shooting) EXPECT_LE(h[i].residual, h[i - 1].residual);
+      }
+      if (i > 0 && k == SolverKind::Shooting) {
+        EXPECT_LE(h[i].residual, h[i - 1].residual);
+      }
     }
     EXPECT_LE(h.back().residual, so.tolerance);
     EXPECT_GT(h[h.size() - 2].residual, so.tolerance);  // it stopped at the first below
@@ -638,7 +645,9 @@ TEST(Radiosity, HierarchicalLinksGrowSlowerThanPatches) {
         static_cast<unsigned long long>(r.leaf_factors));
     lp.push_back(std::log(double(r.leaves)));
     ll.push_back(std::log(double(r.links)));
-    if (texels == 16384) EXPECT_LT(r.links, 1e-3 * pairs);
+    if (texels == 16384) {
+      EXPECT_LT(r.links, 1e-3 * pairs);
+    }
   }
   const double mx = (lp[0] + lp[1] + lp[2]) / 3, my = (ll[0] + ll[1] + ll[2]) / 3;
   double sxy = 0, sxx = 0;
@@ -718,7 +727,9 @@ TEST(RadiosityRender, CornellDiffuseMatchesPathAsTexelsShrink) {
     }
     const double z = (b[0].bias2 - b[1].bias2) / std::sqrt(b[0].se * b[0].se + b[1].se * b[1].se);
     EXPECT_GT(z, 3) << "the discretisation error did not fall significantly";
-    if (hierarchical) EXPECT_LT(b[1].bias2, 2e-3);
+    if (hierarchical) {
+      EXPECT_LT(b[1].bias2, 2e-3);
+    }
   }
 }
 
