@@ -44,8 +44,12 @@ bool photon_visible(const Scene& scene, const SurfaceHit& x, Vec3 nx, Vec3 p, Ve
   const Vec3 d = b - a;
   const float len = length(d);
   if (!(len > 0)) return true;
+  // The segment runs to b itself: b is already off the photon's surface, and a photon can lie
+  // closer to a wall than any fraction of the segment one might shorten it by (hard/sealed-box:
+  // photons 8e-6 m inside a wall, 0.19 m from the point outside; a segment shortened by 1e-4 of
+  // its length stopped 1.9e-5 m short of the wall and let their light out).
   ++rays.gather;
-  return !scene.occluded(Ray{a, d / len, len * (1 - 1e-4f)});
+  return !scene.occluded(Ray{a, d / len, len});
 }
 
 Color FinalGather::global_radiance(const SurfaceHit& hit, const Shading& sh, Vec3 wo,

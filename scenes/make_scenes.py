@@ -823,11 +823,10 @@ def hard_closed_boxes():
     g.node("inner_lamp", mesh=g.mesh("inner_lamp", [quad(
         g, [(-0.1, 0.6, -0.1), (0.1, 0.6, -0.1), (0.1, 0.6, 0.1), (-0.1, 0.6, 0.1)], light,
         (0, -1, 0))]))
-    g.expect(kind="black", exclude=["lightmap", "sppm", "radiosity"],
+    g.expect(kind="black", exclude=["lightmap", "radiosity"],
              note="no light leaves the box: photons inside must not be found outside (the "
                   "lightmap method still leaks at texel scale where a texel straddles a wall: "
-                  "docs/lightmaps.md; sppm leaks about 1e-7, its visibility test checks each "
-                  "point's nearest photon only: docs/pm.md; radiosity leaks the same way as "
+                  "docs/lightmaps.md; radiosity leaks the same way as "
                   "lightmap: a floor texel under a wall of the box has its quadrature point "
                   "inside and is read outside: docs/radiosity.md)")
     hard_write(g)
