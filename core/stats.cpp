@@ -11,11 +11,11 @@ namespace caustic {
 
 void Stats::add(const std::string& key, double value, const std::string& unit,
                 const std::string& label) {
-  entries_.push_back({key, label.empty() ? key : label, unit, "", value, false});
+  entries_.push_back({key, label.empty() ? key : label, unit, "", value, false, {}});
 }
 
 void Stats::add_text(const std::string& key, const std::string& value, const std::string& label) {
-  entries_.push_back({key, label.empty() ? key : label, "", value, 0, true});
+  entries_.push_back({key, label.empty() ? key : label, "", value, 0, true, {}});
 }
 
 void Stats::add_json(const std::string& key, nlohmann::json value, const std::string& summary,
