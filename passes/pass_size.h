@@ -4,8 +4,8 @@
 // fit in a budget of a few seconds; what the caller set stays as set.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
-#include <string>
 
 #include "passes/options.h"
 
