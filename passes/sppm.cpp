@@ -56,6 +56,10 @@ constexpr float kNormalThreshold = 0.9f;
 constexpr double kFootprintRadius = 0.5;
 constexpr uint32_t kFirstPhotons = 20;
 
+/// A pixel's visible points within this many radii of its first one share its kD-tree query
+/// (gather_pixel); measured by bench/bench_sppm (bench/README.md).
+constexpr float kShareSlack = 0.5f;
+
 struct VisiblePoint {
   Shading sh;
   SurfaceHit hit;  // for the leak test (photon_visible)
@@ -275,56 +279,84 @@ class Sppm {
   }
 
   /// Pixel pi's share of the pass: its visible points' photons within its radius, folded into
-  /// its statistics by the progressive update.
+  /// its statistics by the progressive update. The points within kShareSlack radii of the
+  /// pixel's first one (on a surface seen directly, all of them: a pixel's footprint is
+  /// smaller than its disc) share one kD-tree query of the radius plus their spread, which
+  /// each then filters by its own distance; the others query alone. Shared points go first,
+  /// so the order of the sums, and the image, do not depend on threads.
   void gather_pixel(size_t pi, const PhotonMap& map, PhotonQuery& q, RayCounts& rays) {
     PixelState& px = pixels_[pi];
     if (px.stats.r2 == 0) first_radius(pi, map, q);
     if (px.stats.r2 == 0) return;  // no visible point yet
     const float radius = static_cast<float>(std::sqrt(px.stats.r2));
     double m = 0, flux[3] = {0, 0, 0};
-    for (uint32_t s = 0; s < spp_; ++s) {
-      const VisiblePoint& vp = points_[pi * spp_ + s];
-      if (!vp.valid || map.empty()) continue;
-      const auto found = gather_point(vp, map, q, radius, rays);
-      if (!found) continue;
+    auto add = [&](const std::optional<std::pair<double, Color>>& found) {
+      if (!found) return;
       m += found->first;
       for (int k = 0; k < 3; ++k) flux[k] += found->second[k];
+    };
+    const VisiblePoint* points = &points_[pi * spp_];
+    const VisiblePoint* anchor = nullptr;
+    float spread = 0;
+    for (uint32_t s = 0; s < spp_; ++s) {
+      if (!points[s].valid) continue;
+      if (!anchor) anchor = &points[s];
+      const float d = length(points[s].p - anchor->p);
+      if (d <= kShareSlack * radius) spread = std::max(spread, d);
+    }
+    if (anchor && !map.empty()) {
+      const std::span<const Neighbor> shared = q.radius(map, anchor->p, radius + spread);
+      for (uint32_t s = 0; s < spp_; ++s)
+        if (points[s].valid && length(points[s].p - anchor->p) <= kShareSlack * radius)
+          add(gather_point(points[s], map, shared, radius, rays));
+      for (uint32_t s = 0; s < spp_; ++s)
+        if (points[s].valid && !(length(points[s].p - anchor->p) <= kShareSlack * radius))
+          add(gather_point(points[s], map, q.radius(map, points[s].p, radius), radius, rays));
     }
     for (double& f : flux) f /= spp_;
     progressive_update(px.stats, m / spp_, flux, options_.alpha);
   }
 
-  /// One visible point's photons within `radius`: how many it accepts and vp.beta times the sum
+  /// One visible point's photons within `radius` among `candidates` (a radius query around
+  /// it or around a nearby point of its pixel): how many it accepts and vp.beta times the sum
   /// of f x power over them; nullopt when the point takes nothing from this pass (its nearest
   /// accepted photon is hidden from it, or the sum is not finite).
   std::optional<std::pair<double, Color>> gather_point(const VisiblePoint& vp, const PhotonMap& map,
-                                                       PhotonQuery& q, float radius,
-                                                       RayCounts& rays) const {
+                                                       std::span<const Neighbor> candidates,
+                                                       float radius, RayCounts& rays) const {
     const Vec3 n = vp.sh.frame.n;
     const Vec3 wo_l = vp.sh.frame.to_local(vp.wo);
+    const float r2 = radius * radius;
     Color sum;
     double mv = 0;
-    bool first = true;
-    for (const Neighbor& nb : q.radius(map, vp.p, radius)) {
+    const Photon* nearest = nullptr;  // the nearest accepted photon, for the leak test
+    Vec3 nearest_n;
+    float nearest_d2 = 0;
+    for (const Neighbor& nb : candidates) {
       const Photon& ph = map[nb.index];
+      const Vec3 to = ph.position - vp.p;
+      const float d2 = dot(to, to);
+      if (!(d2 <= r2)) continue;
       const Vec3 wi = ph.incoming();
       if (!(dot(wi, vp.sh.ng) > 0)) continue;  // the back side
       Vec3 np = ph.surface_normal();
       if (dot(np, wi) < 0) np = -np;
       if (!(dot(np, n) >= kNormalThreshold)) continue;
-      if (first) {
-        // No light leaks (pm's rule, final_gather.h): the nearest accepted photon must be
-        // visible from the point, else the point takes nothing from this pass. Able to fail:
-        // hard/sealed-box (photons on the floor inside a box).
-        first = false;
-        if (!photon_visible(scene_, vp.hit, n, ph.position, np, rays)) break;
+      if (!nearest || d2 < nearest_d2) {
+        nearest = &ph;
+        nearest_n = np;
+        nearest_d2 = d2;
       }
       const Vec3 wi_l = vp.sh.frame.to_local(wi);
       mv += 1;
       const Color f = vp.sh.bsdf.eval(wo_l, wi_l) / std::max(std::fabs(wi_l.z), kMinCos);
       sum += f * ph.power;
     }
-    if (!first && mv == 0) return std::nullopt;  // nearest photon hidden
+    // No light leaks (pm's rule, final_gather.h): the nearest accepted photon must be visible
+    // from the point, else the point takes nothing from this pass. Able to fail:
+    // hard/sealed-box (photons on the floor inside a box).
+    if (nearest && !photon_visible(scene_, vp.hit, n, nearest->position, nearest_n, rays))
+      return std::nullopt;
     const Color c = vp.beta * sum;
     if (!is_finite(c)) return std::nullopt;
     return std::pair{mv, c};
