@@ -80,6 +80,8 @@ inline float max_component(Vec3 a) { return std::max(a.x, std::max(a.y, a.z)); }
 inline float min_component(Vec3 a) { return std::min(a.x, std::min(a.y, a.z)); }
 inline float average(Vec3 a) { return (a.x + a.y + a.z) * (1.0f / 3.0f); }
 /// Rec. 709 luminance of a linear RGB colour.
+/// The mean of a colour's three channels, in double.
+inline double channel_mean(Color c) { return (double(c.x) + c.y + c.z) / 3.0; }
 inline float luminance(Color c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
 inline bool is_finite(Vec3 a) {
   return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z);

@@ -43,8 +43,6 @@ void RadiosityOptions::validate() const {
 
 namespace {
 
-double mean(Color c) { return (double(c.x) + c.y + c.z) / 3.0; }
-
 /// Irradiance at a point (normal n, the side's) from the lights that are no patches: point,
 /// spot and directional lights, each with one shadow ray.
 Color punctual_irradiance(const Scene& scene, const Point& x, Vec3 n) {
@@ -113,19 +111,16 @@ constexpr float kExactLeaves = 0.0f;
 /// absorb of the irradiance their links bring, and what leaves them toward no patch (one
 /// minus the sum of their form factors).
 void energy_balance(const System& sys, RadiosityReport& rep) {
-  const Elements& e = sys.elements();
   rep.emitted = rep.absorbed = rep.escaped = 0;
-  for (uint32_t c = 0; c < e.cells().size(); ++c) {
-    if (!e.cells()[c].leaf()) continue;
+  for (uint32_t c : sys.leaf_cells())
     for (uint32_t s = 0; s < 2; ++s) {
       const uint32_t leaf = node_of(c, s);
       const Gathered g = sys.gather(leaf);
       const double area = sys.area(leaf);
-      rep.emitted += area * mean(sys.emission(leaf));
-      rep.absorbed += area * mean((Color(1.0f) - sys.reflectance(leaf)) * g.full);
-      rep.escaped += area * mean(sys.radiosity()[leaf]) * (1 - g.covered);
+      rep.emitted += area * channel_mean(sys.emission(leaf));
+      rep.absorbed += area * channel_mean((Color(1.0f) - sys.reflectance(leaf)) * g.full);
+      rep.escaped += area * channel_mean(sys.radiosity()[leaf]) * (1 - g.covered);
     }
-  }
 }
 
 /// Which roots (nodes 2 r + side, Elements::roots() order) have light.

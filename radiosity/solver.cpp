@@ -37,9 +37,6 @@ std::string_view solver_name(SolverKind s) {
 
 namespace {
 
-double mean_abs(Color c) { return (std::fabs(c.x) + std::fabs(c.y) + std::fabs(c.z)) / 3.0; }
-double mean(Color c) { return (double(c.x) + c.y + c.z) / 3.0; }
-
 /// An RGB value in double, for sums of many small increments.
 struct Rgb64 {
   double v[3] = {0, 0, 0};
@@ -124,7 +121,7 @@ System::System(const Elements& e, const std::vector<Link>& links,
       if (cell.parent >= 0) parent_[node] = int32_t(node_of(uint32_t(cell.parent), s));
       if (cell.leaf()) {
         emission_[node] = e.emission(node) + (injected.empty() ? Color() : injected[c][s]);
-        emitted_ += cell.area * mean(emission_[node]);
+        emitted_ += cell.area * channel_mean(emission_[node]);
         continue;
       }
       Color sum;
@@ -263,13 +260,13 @@ double System::exitant_power() const {
   double sum = 0;
   for (uint32_t c : leaves_)
     for (uint32_t side = 0; side < 2; ++side)
-      sum += area_[node_of(c, side)] * mean(b_[node_of(c, side)]);
+      sum += area_[node_of(c, side)] * channel_mean(b_[node_of(c, side)]);
   return sum;
 }
 
 std::vector<double> System::brightness() const {
   std::vector<double> out(b_.size());
-  for (size_t i = 0; i < b_.size(); ++i) out[i] = mean(b_[i]);
+  for (size_t i = 0; i < b_.size(); ++i) out[i] = channel_mean(b_[i]);
   return out;
 }
 
@@ -368,7 +365,7 @@ struct SolverRun {
     if (c.leaf()) {
       const Color h = vmax(down.at(c.centroid) + exact_part(n), Color());
       next[n] = s.emission_[n] + s.rho_[n] * h;
-      change += s.area_[n] * mean_abs(next[n] - s.b_[n]);
+      change += s.area_[n] * channel_mean(vabs(next[n] - s.b_[n]));
       return;
     }
     for (int32_t ch : c.child) push(node_of(uint32_t(ch), side_of(n)), down, lin, next, change);
@@ -430,7 +427,7 @@ struct SolverRun {
     if (c.leaf()) {
       const Color h = vmax(down.at(c.centroid) + exact_part(n), Color());
       const Color b = s.emission_[n] + s.rho_[n] * h;
-      change += s.area_[n] * mean_abs(b - s.b_[n]);
+      change += s.area_[n] * channel_mean(vabs(b - s.b_[n]));
       s.b_[n] = b;
       return;
     }
@@ -465,7 +462,7 @@ struct SolverRun {
   std::vector<double> send;     // by node: what its unshot radiosity delivers, A f summed
   std::vector<Color> send_rho;  // the same times the receivers' reflectance: the residual's
   std::vector<uint32_t> version;
-  std::vector<double> power;  // by node: mean(U send_rho), its share of the residual
+  std::vector<double> power;  // by node: channel_mean(U send_rho), its share of the residual
   std::priority_queue<HeapEntry> heap;
   // B and U accumulate in double: a patch receives one increment per shot of every source
   // that sees it, tens of thousands of them, whose float rounding would add up to a residual

@@ -96,6 +96,8 @@ class System {
     return {entries_.data() + begin_[node], begin_[node + 1] - begin_[node]};
   }
   const Elements& elements() const { return e_; }
+  /// The leaf cells, in rank order (each has nodes node_of(c, 0) and node_of(c, 1)).
+  std::span<const uint32_t> leaf_cells() const { return leaves_; }
   size_t nodes() const { return area_.size(); }
   double area(uint32_t n) const { return area_[n]; }
   Color reflectance(uint32_t n) const { return rho_[n]; }

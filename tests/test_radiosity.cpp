@@ -360,17 +360,14 @@ std::vector<Link> make_links(const Scene& scene, const Elements& e, bool hierarc
 /// The true residual of a solution: sum over leaves of A |E + rho H(B - U) - B| (the gathering
 /// solvers have U = 0; shooting's B - U is what it has shot), and the largest reflectance.
 double true_residual(const System& sys) {
-  const Elements& e = sys.elements();
   double r = 0;
-  for (uint32_t c = 0; c < e.cells().size(); ++c) {
-    if (!e.cells()[c].leaf()) continue;
+  for (uint32_t c : sys.leaf_cells())
     for (uint32_t side = 0; side < 2; ++side) {
       const uint32_t n = node_of(c, side);
       const Color d =
           sys.emission(n) + sys.reflectance(n) * sys.gather(n).full - sys.radiosity()[n];
-      r += sys.area(n) * (std::fabs(d.x) + std::fabs(d.y) + std::fabs(d.z)) / 3;
+      r += sys.area(n) * channel_mean(vabs(d));
     }
-  }
   return r;
 }
 
@@ -380,8 +377,7 @@ double true_residual(const System& sys) {
 double operator_norm(const System& sys) {
   const Elements& e = sys.elements();
   std::vector<double> by_source(sys.nodes(), 0.0);
-  for (uint32_t c = 0; c < e.cells().size(); ++c) {
-    if (!e.cells()[c].leaf()) continue;
+  for (uint32_t c : sys.leaf_cells())
     for (uint32_t side = 0; side < 2; ++side) {
       const uint32_t l = node_of(c, side);
       const double w = sys.area(l) * max_component(sys.reflectance(l));
@@ -391,31 +387,24 @@ double operator_norm(const System& sys) {
           by_source[en.node] += w * std::fabs(sys.factor(en, a, l)) / sys.area(en.node);
       }
     }
-  }
   double norm = 0;
-  for (uint32_t c = 0; c < e.cells().size(); ++c) {
-    if (!e.cells()[c].leaf()) continue;
+  for (uint32_t c : sys.leaf_cells())
     for (uint32_t side = 0; side < 2; ++side) {
       double col = 0;
       for (int32_t x = int32_t(c); x >= 0; x = e.cells()[size_t(x)].parent)
         col += by_source[node_of(uint32_t(x), side)];
       norm = std::max(norm, col);
     }
-  }
   return norm;
 }
 
 double leaf_l1(const System& a, const System& b) {
-  const Elements& e = a.elements();
   double d = 0;
-  for (uint32_t c = 0; c < e.cells().size(); ++c) {
-    if (!e.cells()[c].leaf()) continue;
+  for (uint32_t c : a.leaf_cells())
     for (uint32_t side = 0; side < 2; ++side) {
       const uint32_t n = node_of(c, side);
-      const Color x = a.radiosity()[n] - b.radiosity()[n];
-      d += a.area(n) * (std::fabs(x.x) + std::fabs(x.y) + std::fabs(x.z)) / 3;
+      d += a.area(n) * channel_mean(vabs(a.radiosity()[n] - b.radiosity()[n]));
     }
-  }
   return d;
 }
 
