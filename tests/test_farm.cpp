@@ -16,6 +16,12 @@ namespace {
 using test::run_caustic;
 using test::TempDir;
 
+/// Runs caustic with `args` in `dir` and expects exit 0 (its stderr shown otherwise).
+void expect_ok(const std::filesystem::path& dir, const std::vector<std::string>& args) {
+  const auto r = run_caustic(args, dir);
+  EXPECT_EQ(r.status, 0) << r.err;
+}
+
 /// Largest difference in units in the last place over every channel of two images of equal
 /// size and channels (INT32_MAX for a size or channel mismatch).
 int64_t max_ulps(const Image& a, const Image& b) {
@@ -45,20 +51,16 @@ const std::vector<std::string> kRanges = {"0:2", "2:4", "4:7", "7:8"};
 std::pair<int64_t, int64_t> split_and_merge(const std::vector<std::string>& base) {
   TempDir tmp("caustic-farm");
   const auto dir = tmp.path();
-  auto ok = [&](const std::vector<std::string>& args) {
-    auto r = run_caustic(args, dir);
-    EXPECT_EQ(r.status, 0) << r.err;
-  };
-  ok(with(base, {"-o", (dir / "whole.exr").string()}));
+  expect_ok(dir, with(base, {"-o", (dir / "whole.exr").string()}));
   std::vector<std::string> crops = {"merge"}, ranges = {"merge"};
   for (size_t i = 0; i < 4; ++i) {
     crops.push_back((dir / ("c" + std::to_string(i) + ".exr")).string());
-    ok(with(base, {"--crop", kCrops[i], "-o", crops.back()}));
+    expect_ok(dir, with(base, {"--crop", kCrops[i], "-o", crops.back()}));
     ranges.push_back((dir / ("s" + std::to_string(i) + ".exr")).string());
-    ok(with(base, {"--sample-range", kRanges[i], "-o", ranges.back()}));
+    expect_ok(dir, with(base, {"--sample-range", kRanges[i], "-o", ranges.back()}));
   }
-  ok(with(crops, {"-o", (dir / "crops.exr").string()}));
-  ok(with(ranges, {"-o", (dir / "ranges.exr").string()}));
+  expect_ok(dir, with(crops, {"-o", (dir / "crops.exr").string()}));
+  expect_ok(dir, with(ranges, {"-o", (dir / "ranges.exr").string()}));
   const Image whole = read_image((dir / "whole.exr").string());
   const std::pair<int64_t, int64_t> ulps = {
       max_ulps(whole, read_image((dir / "crops.exr").string())),
@@ -103,17 +105,13 @@ TEST(Farm, BidirectionalAndDistributionPartsMergeToTheWholeRender) {
     }
     TempDir tmp("caustic-farm");
     const auto dir = tmp.path();
-    auto ok = [&](const std::vector<std::string>& args) {
-      auto r = run_caustic(args, dir);
-      EXPECT_EQ(r.status, 0) << r.err;
-    };
-    ok(with(base, {"-o", (dir / "whole.exr").string()}));
+    expect_ok(dir, with(base, {"-o", (dir / "whole.exr").string()}));
     std::vector<std::string> ranges = {"merge"};
     for (size_t i = 0; i < 4; ++i) {
       ranges.push_back((dir / ("s" + std::to_string(i) + ".exr")).string());
-      ok(with(base, {"--sample-range", kRanges[i], "-o", ranges.back()}));
+      expect_ok(dir, with(base, {"--sample-range", kRanges[i], "-o", ranges.back()}));
     }
-    ok(with(ranges, {"-o", (dir / "ranges.exr").string()}));
+    expect_ok(dir, with(ranges, {"-o", (dir / "ranges.exr").string()}));
     EXPECT_LE(max_ulps(read_image((dir / "whole.exr").string()),
                        read_image((dir / "ranges.exr").string())),
               1);
@@ -240,17 +238,13 @@ TEST(Farm, BadPartsAndMapFilesAreRefused) {
 int64_t pass_ranges_merged(const std::vector<std::string>& base) {
   TempDir tmp("caustic-farm");
   const auto dir = tmp.path();
-  auto ok = [&](const std::vector<std::string>& args) {
-    auto r = run_caustic(args, dir);
-    EXPECT_EQ(r.status, 0) << r.err;
-  };
-  ok(with(base, {"-o", (dir / "whole.exr").string()}));
+  expect_ok(dir, with(base, {"-o", (dir / "whole.exr").string()}));
   std::vector<std::string> merge = {"merge"};
   for (const std::string range : {"1:3", "3:4", "0:1"}) {
     merge.push_back((dir / ("p" + range.substr(0, 1) + ".exr")).string());
-    ok(with(base, {"--pass-range", range, "-o", merge.back()}));
+    expect_ok(dir, with(base, {"--pass-range", range, "-o", merge.back()}));
   }
-  ok(with(merge, {"-o", (dir / "merged.exr").string()}));
+  expect_ok(dir, with(merge, {"-o", (dir / "merged.exr").string()}));
   const int64_t ulps =
       max_ulps(read_image((dir / "whole.exr").string()), read_image((dir / "merged.exr").string()));
   std::fprintf(stderr, "max ulps: pass ranges %lld\n", static_cast<long long>(ulps));
