@@ -295,23 +295,24 @@ class Sppm {
       m += found->first;
       for (int k = 0; k < 3; ++k) flux[k] += found->second[k];
     };
-    const VisiblePoint* points = &points_[pi * spp_];
-    const VisiblePoint* anchor = nullptr;
-    float spread = 0;
-    for (uint32_t s = 0; s < spp_; ++s) {
-      if (!points[s].valid) continue;
-      if (!anchor) anchor = &points[s];
-      const float d = length(points[s].p - anchor->p);
-      if (d <= kShareSlack * radius) spread = std::max(spread, d);
-    }
-    if (anchor && !map.empty()) {
-      const std::span<const Neighbor> shared = q.radius(map, anchor->p, radius + spread);
-      for (uint32_t s = 0; s < spp_; ++s)
-        if (points[s].valid && length(points[s].p - anchor->p) <= kShareSlack * radius)
-          add(gather_point(points[s], map, shared, radius, rays));
-      for (uint32_t s = 0; s < spp_; ++s)
-        if (points[s].valid && !(length(points[s].p - anchor->p) <= kShareSlack * radius))
-          add(gather_point(points[s], map, q.radius(map, points[s].p, radius), radius, rays));
+    const std::span<const VisiblePoint> points(&points_[pi * spp_], spp_);
+    const auto first =
+        std::find_if(points.begin(), points.end(), [](const VisiblePoint& vp) { return vp.valid; });
+    if (first != points.end() && !map.empty()) {
+      const Vec3 anchor = first->p;
+      // The one rule for sharing: valid and within kShareSlack radii of the first point.
+      auto shares = [&](const VisiblePoint& vp) {
+        return vp.valid && length(vp.p - anchor) <= kShareSlack * radius;
+      };
+      float spread = 0;
+      for (const VisiblePoint& vp : points)
+        if (shares(vp)) spread = std::max(spread, length(vp.p - anchor));
+      const std::span<const Neighbor> shared = q.radius(map, anchor, radius + spread);
+      for (const VisiblePoint& vp : points)
+        if (shares(vp)) add(gather_point(vp, map, shared, radius, rays));
+      for (const VisiblePoint& vp : points)  // `shared` is not read after the first query here
+        if (vp.valid && !shares(vp))
+          add(gather_point(vp, map, q.radius(map, vp.p, radius), radius, rays));
     }
     for (double& f : flux) f /= spp_;
     progressive_update(px.stats, m / spp_, flux, options_.alpha);
